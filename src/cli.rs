@@ -1,0 +1,73 @@
+//! The command line (clap definitions only).
+
+use std::path::PathBuf;
+
+use clap::Parser;
+use tracer::precision::Precision;
+use tracer::run::Config;
+use tracer::stages::Stage;
+
+/// An educational, step-by-step ray tracer: every stage of the "Ray Tracing Basics"
+/// lecture writes its diagrams and numbers next to the final image.
+#[derive(Debug, Parser)]
+#[command(name = "tracer", version, about, long_about = None)]
+pub struct Cli {
+    /// Which lecture stage to run; `all` runs every stage in order.
+    #[arg(long, value_enum, default_value = "all")]
+    pub stage: Stage,
+
+    /// Scene file (TOML). Without it, the embedded default scene (scenes/default.toml).
+    #[arg(long, value_name = "FILE")]
+    pub scene: Option<PathBuf>,
+
+    /// Output directory; files are named <stage>.<what>.<ext>.
+    #[arg(long, value_name = "DIR", default_value = "out")]
+    pub out: PathBuf,
+
+    /// Trace pixel I,J step by step (i = column from the left, j = row from the BOTTOM).
+    #[arg(long, value_name = "I,J", value_parser = parse_pixel)]
+    pub pixel: Option<(u32, u32)>,
+
+    /// Print the --pixel trace as one JSON object (for autograders).
+    #[arg(long, requires = "pixel")]
+    pub json: bool,
+
+    /// Override the scene's resolution, e.g. 1920x1080.
+    #[arg(long, value_name = "XxY", value_parser = parse_size)]
+    pub size: Option<[u32; 2]>,
+
+    /// Arithmetic precision of the ray stages.
+    #[arg(long, value_enum, default_value = "f32")]
+    pub precision: Precision,
+}
+
+impl Cli {
+    /// The settings of the run.
+    pub fn config(self) -> Config {
+        Config {
+            stage: self.stage,
+            scene: self.scene,
+            out: self.out,
+            pixel: self.pixel,
+            json: self.json,
+            size: self.size,
+            precision: self.precision,
+        }
+    }
+}
+
+fn parse_pixel(s: &str) -> Result<(u32, u32), String> {
+    let (i, j) = s.split_once(',').ok_or("expected I,J (two whole numbers), e.g. 3,2")?;
+    let num = |t: &str, name: &str| {
+        t.trim().parse::<u32>().map_err(|_| format!("{name} = `{t}` is not a whole number ≥ 0"))
+    };
+    Ok((num(i, "I")?, num(j, "J")?))
+}
+
+fn parse_size(s: &str) -> Result<[u32; 2], String> {
+    let (x, y) = s.split_once(['x', 'X', '×']).ok_or("expected XxY, e.g. 640x480")?;
+    let num = |t: &str, name: &str| {
+        t.trim().parse::<u32>().map_err(|_| format!("{name} = `{t}` is not a whole number ≥ 0"))
+    };
+    Ok([num(x, "X")?, num(y, "Y")?])
+}

@@ -1,0 +1,201 @@
+//! A white drawing surface with the few primitives the diagrams need.
+//!
+//! Coordinates are image pixels, `(0, 0)` at the top left, y down. Every primitive is
+//! anti-aliased. Colours are 8-bit sRGB triples (diagrams are illustrations, not
+//! radiometric data).
+
+use tiny_skia::{
+    FillRule, LineCap, LineJoin, Paint, PathBuilder, Pixmap, Rect, Stroke, StrokeDash, Transform,
+};
+
+use super::text;
+
+/// An sRGB colour, 8 bits per channel.
+pub type Rgb = [u8; 3];
+
+/// A point in image pixels.
+pub type Pt = (f32, f32);
+
+/// Horizontal placement of a text label relative to its anchor point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Align {
+    /// The anchor is the left end of the baseline.
+    Left,
+    /// The anchor is the middle of the baseline.
+    Center,
+    /// The anchor is the right end of the baseline.
+    Right,
+}
+
+/// A diagram being drawn.
+pub struct Canvas {
+    pixmap: Pixmap,
+}
+
+fn paint(color: Rgb, alpha: u8) -> Paint<'static> {
+    let mut p = Paint::default();
+    p.set_color_rgba8(color[0], color[1], color[2], alpha);
+    p.anti_alias = true;
+    p
+}
+
+fn stroke(width: f32, dash: Option<f32>) -> Stroke {
+    Stroke {
+        width,
+        line_cap: LineCap::Round,
+        line_join: LineJoin::Round,
+        dash: dash.and_then(|d| StrokeDash::new(vec![d, d * 0.8], 0.0)),
+        ..Stroke::default()
+    }
+}
+
+impl Canvas {
+    /// A white canvas of `width × height` pixels (each clamped to at least 1).
+    pub fn new(width: u32, height: u32) -> Canvas {
+        let mut pixmap = Pixmap::new(width.max(1), height.max(1))
+            .expect("a non-zero canvas size that fits in memory");
+        pixmap.fill(tiny_skia::Color::WHITE);
+        Canvas { pixmap }
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> f32 {
+        self.pixmap.width() as f32
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> f32 {
+        self.pixmap.height() as f32
+    }
+
+    /// A polyline through `points` (closed back to the first if `closed`), solid or
+    /// dashed with dashes `dash` pixels long.
+    pub fn polyline(&mut self, points: &[Pt], closed: bool, color: Rgb, width: f32, dash: Option<f32>) {
+        let mut pb = PathBuilder::new();
+        let Some((&first, rest)) = points.split_first() else { return };
+        pb.move_to(first.0, first.1);
+        for p in rest {
+            pb.line_to(p.0, p.1);
+        }
+        if closed {
+            pb.close();
+        }
+        if let Some(path) = pb.finish() {
+            self.pixmap.stroke_path(&path, &paint(color, 255), &stroke(width, dash), Transform::identity(), None);
+        }
+    }
+
+    /// A straight segment.
+    pub fn line(&mut self, a: Pt, b: Pt, color: Rgb, width: f32) {
+        self.polyline(&[a, b], false, color, width, None);
+    }
+
+    /// A dashed segment.
+    pub fn dashed(&mut self, a: Pt, b: Pt, color: Rgb, width: f32) {
+        self.polyline(&[a, b], false, color, width, Some(6.0));
+    }
+
+    /// A filled polygon with opacity `alpha` (0–255).
+    pub fn fill_polygon(&mut self, points: &[Pt], color: Rgb, alpha: u8) {
+        let mut pb = PathBuilder::new();
+        let Some((&first, rest)) = points.split_first() else { return };
+        pb.move_to(first.0, first.1);
+        for p in rest {
+            pb.line_to(p.0, p.1);
+        }
+        pb.close();
+        if let Some(path) = pb.finish() {
+            self.pixmap.fill_path(&path, &paint(color, alpha), FillRule::Winding, Transform::identity(), None);
+        }
+    }
+
+    /// An arrow from `a` to `b` with a filled head at `b`.
+    pub fn arrow(&mut self, a: Pt, b: Pt, color: Rgb, width: f32) {
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let len = (dx * dx + dy * dy).sqrt();
+        if len < 1e-3 {
+            return;
+        }
+        let (ux, uy) = (dx / len, dy / len);
+        let head = (8.0 + 2.5 * width).min(len * 0.6);
+        let base = (b.0 - ux * head, b.1 - uy * head);
+        self.line(a, base, color, width);
+        let half = head * 0.45;
+        self.fill_polygon(
+            &[b, (base.0 - uy * half, base.1 + ux * half), (base.0 + uy * half, base.1 - ux * half)],
+            color,
+            255,
+        );
+    }
+
+    /// A circle outline (dashed if `dash`).
+    pub fn circle(&mut self, c: Pt, r: f32, color: Rgb, width: f32, dash: Option<f32>) {
+        if let Some(path) = PathBuilder::from_circle(c.0, c.1, r.max(0.5)) {
+            self.pixmap.stroke_path(&path, &paint(color, 255), &stroke(width, dash), Transform::identity(), None);
+        }
+    }
+
+    /// A filled disc with opacity `alpha`.
+    pub fn disc(&mut self, c: Pt, r: f32, color: Rgb, alpha: u8) {
+        if let Some(path) = PathBuilder::from_circle(c.0, c.1, r.max(0.5)) {
+            self.pixmap.fill_path(&path, &paint(color, alpha), FillRule::Winding, Transform::identity(), None);
+        }
+    }
+
+    /// A filled axis-aligned rectangle with opacity `alpha`.
+    pub fn fill_rect(&mut self, x: f32, y: f32, w: f32, h: f32, color: Rgb, alpha: u8) {
+        if let Some(rect) = Rect::from_xywh(x, y, w.max(0.5), h.max(0.5)) {
+            self.pixmap.fill_rect(rect, &paint(color, alpha), Transform::identity(), None);
+        }
+    }
+
+    /// An axis-aligned rectangle outline.
+    pub fn stroke_rect(&mut self, x: f32, y: f32, w: f32, h: f32, color: Rgb, width: f32) {
+        self.polyline(&[(x, y), (x + w, y), (x + w, y + h), (x, y + h)], true, color, width, None);
+    }
+
+    /// Text of `size` px with its baseline at `y`, placed by `align` around `x`, drawn
+    /// over a thin white halo so that it stays legible on top of lines.
+    pub fn text(&mut self, x: f32, y: f32, size: f32, color: Rgb, align: Align, s: &str) {
+        let w = text::text_width(s, size);
+        let x0 = match align {
+            Align::Left => x,
+            Align::Center => x - w / 2.0,
+            Align::Right => x - w,
+        };
+        let Some(path) = text::text_path(s, size, x0, y) else { return };
+        let halo = Stroke { width: (size * 0.18).max(2.0), line_join: LineJoin::Round, ..Stroke::default() };
+        self.pixmap.stroke_path(&path, &paint([255, 255, 255], 230), &halo, Transform::identity(), None);
+        self.pixmap.fill_path(&path, &paint(color, 255), FillRule::Winding, Transform::identity(), None);
+    }
+
+    /// Text vertically centred on `y` (for labels next to markers).
+    pub fn text_mid(&mut self, x: f32, y: f32, size: f32, color: Rgb, align: Align, s: &str) {
+        self.text(x, y + text::cap_height(size) / 2.0, size, color, align, s);
+    }
+
+    /// Several lines of text from a top-left corner, `size * 1.35` apart; returns the
+    /// y just below the last line.
+    pub fn paragraph(&mut self, x: f32, top: f32, size: f32, color: Rgb, lines: &[String]) -> f32 {
+        let step = size * 1.35;
+        let mut y = top + size;
+        for line in lines {
+            self.text(x, y, size, color, Align::Left, line);
+            y += step;
+        }
+        y - size + step * 0.25
+    }
+
+    /// The finished picture as an 8-bit RGB image (the canvas is opaque, so dropping
+    /// alpha loses nothing).
+    pub fn into_rgb(self) -> image::RgbImage {
+        let (w, h) = (self.pixmap.width(), self.pixmap.height());
+        let rgb: Vec<u8> = self.pixmap.data().chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+        image::RgbImage::from_raw(w, h, rgb).expect("buffer size matches the canvas")
+    }
+}
+
+/// Width of `s` in pixels at `size`.
+pub fn text_width(s: &str, size: f32) -> f32 {
+    text::text_width(s, size)
+}

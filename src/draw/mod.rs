@@ -1,0 +1,87 @@
+//! Diagram helpers on top of `tiny-skia`: a canvas with arrows, dashed lines and glyph
+//! labels, an orthographic projection, a shared palette and legends.
+//!
+//! Stage modules compose their figures from these; nothing here knows about rays.
+
+pub mod canvas;
+pub mod projection;
+mod text;
+
+pub use canvas::{Align, Canvas, Pt, Rgb, text_width};
+pub use projection::View;
+
+/// The colours every diagram uses for the same things.
+pub mod palette {
+    use super::Rgb;
+
+    /// Body text and outlines.
+    pub const INK: Rgb = [30, 30, 35];
+    /// Secondary lines (grids, frustum edges).
+    pub const GREY: Rgb = [150, 150, 158];
+    /// Light fills.
+    pub const LIGHT: Rgb = [225, 228, 235];
+    /// The `u` axis (and world X).
+    pub const U: Rgb = [210, 45, 45];
+    /// The `v` axis (and world Y).
+    pub const V: Rgb = [30, 150, 60];
+    /// The `n` axis (and world Z).
+    pub const N: Rgb = [40, 90, 220];
+    /// The view-up vector.
+    pub const UP: Rgb = [150, 60, 180];
+    /// A ray.
+    pub const RAY: Rgb = [235, 130, 20];
+    /// Points of interest (eye, C, L).
+    pub const POINT: Rgb = [20, 20, 20];
+    /// Objects of the scene.
+    pub const OBJECT: Rgb = [95, 95, 105];
+    /// "Hit", "inside the interval", "overlap".
+    pub const GOOD: Rgb = [30, 160, 80];
+    /// "Miss", "gap".
+    pub const BAD: Rgb = [215, 40, 40];
+}
+
+/// Draw a legend of colour swatches and labels, one per line, from the top-left corner
+/// `(x, y)`; returns the height used.
+pub fn legend(canvas: &mut Canvas, x: f32, y: f32, size: f32, entries: &[(Rgb, String)]) -> f32 {
+    let step = size * 1.5;
+    for (k, (color, label)) in entries.iter().enumerate() {
+        let top = y + k as f32 * step;
+        canvas.fill_rect(x, top, size, size, *color, 255);
+        canvas.stroke_rect(x, top, size, size, palette::INK, 1.0);
+        canvas.text_mid(x + size * 1.5, top + size / 2.0, size, palette::INK, Align::Left, label);
+    }
+    entries.len() as f32 * step
+}
+
+/// A number with four significant digits, for labels (`1.000`, `-12.35`, `1.000e5`).
+pub fn fmt_num(x: f64) -> String {
+    if x == 0.0 {
+        "0".to_string()
+    } else if !x.is_finite() {
+        format!("{x}")
+    } else if (1e-3..1e5).contains(&x.abs()) {
+        let digits = (3 - x.abs().log10().floor() as i32).max(0) as usize;
+        format!("{x:.digits$}")
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+/// A vector with [`fmt_num`] components: `(1.000, 0, -2.500)`.
+pub fn fmt_vec(v: glam::DVec3) -> String {
+    format!("({}, {}, {})", fmt_num(v.x), fmt_num(v.y), fmt_num(v.z))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_format_for_labels() {
+        assert_eq!(fmt_num(1.0), "1.000");
+        assert_eq!(fmt_num(-12.34567), "-12.35");
+        assert_eq!(fmt_num(1e5), "1.000e5");
+        assert_eq!(fmt_num(0.0), "0");
+        assert_eq!(fmt_num(f64::INFINITY), "inf");
+    }
+}

@@ -1,0 +1,26 @@
+//! `tracer`: an educational, step-by-step ray tracer.
+//!
+//! It follows the "Ray Tracing Basics" lecture — for every pixel, build a ray from the
+//! eye, intersect every object, keep the closest hit, else paint the background — and
+//! makes each step visible. The module map is the lecture:
+//!
+//! - [`scene`]: TOML → a validated scene;
+//! - [`stages`]: one module per lecture step ([`stages::camera`], [`stages::rays`]);
+//! - [`output`]: PNG, EXR and JSON files, written atomically;
+//! - [`draw`]: the diagram toolkit (tiny-skia, embedded font);
+//! - [`trace`]: the `--pixel` step-by-step trace;
+//! - [`run`]: a whole run, from settings to files;
+//! - [`precision`]: the `f32` / `f64` / double-double number types the math is generic
+//!   over; [`raster`]: parallel per-pixel evaluation; [`error`]: errors and exit codes.
+#![warn(missing_docs)]
+#![forbid(unsafe_code)]
+
+pub mod draw;
+pub mod error;
+pub mod output;
+pub mod precision;
+pub mod raster;
+pub mod run;
+pub mod scene;
+pub mod stages;
+pub mod trace;

@@ -1,0 +1,64 @@
+//! OpenEXR output: one layer, float32 channels with dotted names, scan lines in
+//! increasing order (so the bytes do not depend on which thread compressed which
+//! block), ZIP compression (lossless).
+
+use std::io::{self, BufWriter};
+
+use exr::prelude::*;
+
+use super::Metadata;
+
+/// A float32 image with named channels, in storage order (row 0 = top).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ExrImage {
+    /// Width in pixels.
+    pub width: usize,
+    /// Height in pixels.
+    pub height: usize,
+    /// `(name, samples)` pairs; each has `width · height` samples.
+    pub channels: Vec<(String, Vec<f32>)>,
+}
+
+impl ExrImage {
+    /// An image with no channels yet.
+    pub fn new(width: usize, height: usize) -> ExrImage {
+        ExrImage { width, height, channels: Vec::new() }
+    }
+
+    /// Add a channel (builder style).
+    pub fn with(mut self, name: &str, samples: Vec<f32>) -> ExrImage {
+        debug_assert_eq!(samples.len(), self.width * self.height, "channel {name}");
+        self.channels.push((name.to_string(), samples));
+        self
+    }
+}
+
+/// Encode `image` with `meta` as string attributes of the layer.
+pub(super) fn write<W: io::Write + io::Seek>(
+    image: &ExrImage,
+    meta: &Metadata,
+    w: &mut BufWriter<W>,
+) -> io::Result<()> {
+    let channels: SmallVec<[AnyChannel<FlatSamples>; 4]> = image
+        .channels
+        .iter()
+        .map(|(name, samples)| AnyChannel::new(name.as_str(), FlatSamples::F32(samples.clone())))
+        .collect();
+    let mut attributes = LayerAttributes::default();
+    for (key, value) in meta.pairs() {
+        attributes.other.insert(Text::from(key.as_str()), AttributeValue::Text(Text::from(value.as_str())));
+    }
+    let encoding = Encoding {
+        compression: Compression::ZIP16,
+        blocks: Blocks::ScanLines,
+        line_order: LineOrder::Increasing,
+    };
+    let layer = Layer::new((image.width, image.height), attributes, encoding, AnyChannels::sort(channels));
+    Image::from_layer(layer)
+        .write()
+        .to_buffered(w)
+        .map_err(|e| match e {
+            exr::error::Error::Io(io) => io,
+            other => io::Error::other(other.to_string()),
+        })
+}

@@ -1,0 +1,119 @@
+//! Writing what the stages computed: PNG (via `image`), EXR float32 (via `exr`), JSON
+//! (via `serde_json`), every file atomically, all flat in the output directory and named
+//! `<stage>.<what>.<ext>`.
+//!
+//! Stages never touch the file system: they return [`Artifact`]s and the run hands them
+//! to [`write_all`].
+
+mod atomic;
+pub mod colormap;
+mod exr;
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+pub use self::exr::ExrImage;
+pub use atomic::write_atomic;
+
+use crate::error::{Error, Result};
+
+/// One output file of a stage, not yet written.
+#[derive(Clone, Debug)]
+pub struct Artifact {
+    /// The file name, `<stage>.<what>.<ext>`.
+    pub name: String,
+    /// What goes in it.
+    pub data: ArtifactData,
+}
+
+/// The content of an [`Artifact`].
+#[derive(Clone, Debug)]
+pub enum ArtifactData {
+    /// An 8-bit sRGB image, written as PNG.
+    Png(image::RgbImage),
+    /// A float32 multi-channel image, written as OpenEXR.
+    Exr(ExrImage),
+    /// A JSON object, written pretty-printed. The run adds a `"tracer"` key with the
+    /// [`Metadata`] before writing.
+    Json(serde_json::Value),
+}
+
+impl Artifact {
+    /// A PNG artifact.
+    pub fn png(name: &str, image: image::RgbImage) -> Artifact {
+        Artifact { name: name.to_string(), data: ArtifactData::Png(image) }
+    }
+    /// An EXR artifact.
+    pub fn exr(name: &str, image: ExrImage) -> Artifact {
+        Artifact { name: name.to_string(), data: ArtifactData::Exr(image) }
+    }
+    /// A JSON artifact.
+    pub fn json(name: &str, value: serde_json::Value) -> Artifact {
+        Artifact { name: name.to_string(), data: ArtifactData::Json(value) }
+    }
+}
+
+/// What made a file, so a figure can be reproduced: tracer version, stage, scene,
+/// precision, size. Written into EXR headers (string attributes `tracer.*`) and as the
+/// `"tracer"` object of every JSON file; PNGs are described by their stage's JSON.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Metadata {
+    /// `CARGO_PKG_VERSION` of the tracer that wrote the file.
+    pub version: String,
+    /// The scene's path, or `<embedded default scene>`.
+    pub scene: String,
+    /// The stage that produced the file.
+    pub stage: String,
+    /// `f32` or `f64`.
+    pub precision: String,
+    /// `[X, Y]`.
+    pub size: [u32; 2],
+}
+
+impl Metadata {
+    /// The fields as `tracer.<key>` / value strings.
+    pub fn pairs(&self) -> Vec<(String, String)> {
+        vec![
+            ("tracer.version".into(), self.version.clone()),
+            ("tracer.scene".into(), self.scene.clone()),
+            ("tracer.stage".into(), self.stage.clone()),
+            ("tracer.precision".into(), self.precision.clone()),
+            ("tracer.size".into(), format!("{}x{}", self.size[0], self.size[1])),
+        ]
+    }
+}
+
+/// Write every artifact into `dir` (created if missing), each atomically; returns the
+/// paths written, in order.
+pub fn write_all(dir: &Path, artifacts: &[Artifact], meta: &Metadata) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).map_err(|source| Error::Output { path: dir.to_path_buf(), source })?;
+    let mut written = Vec::with_capacity(artifacts.len());
+    for artifact in artifacts {
+        let path = dir.join(&artifact.name);
+        write_one(&path, &artifact.data, meta)?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
+fn write_one(path: &Path, data: &ArtifactData, meta: &Metadata) -> Result<()> {
+    match data {
+        ArtifactData::Png(img) => write_atomic(path, |w| {
+            use image::ImageEncoder;
+            image::codecs::png::PngEncoder::new(w)
+                .write_image(img.as_raw(), img.width(), img.height(), image::ExtendedColorType::Rgb8)
+                .map_err(std::io::Error::other)
+        }),
+        ArtifactData::Exr(img) => write_atomic(path, |w| exr::write(img, meta, w)),
+        ArtifactData::Json(value) => {
+            let mut value = value.clone();
+            if let serde_json::Value::Object(map) = &mut value {
+                map.insert("tracer".into(), serde_json::to_value(meta).expect("metadata serialises"));
+            }
+            write_atomic(path, |w| {
+                serde_json::to_writer_pretty(&mut *w, &value)?;
+                w.write_all(b"\n")
+            })
+        }
+    }
+}

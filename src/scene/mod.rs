@@ -1,0 +1,188 @@
+//! Scenes: TOML text → a validated [`Scene`].
+//!
+//! The format is DESIGN §4 (documented with every default in the README). Parsing is
+//! serde + `toml`; every value keeps its source span so that any later check — the
+//! camera frame's degenerate cases, a `--pixel` outside the image — can point at the
+//! line and column it came from ([`Scene::error_at`]).
+
+mod parse;
+mod source;
+
+use std::collections::HashMap;
+use std::ops::Range;
+use std::path::Path;
+
+use glam::DVec3;
+
+use crate::error::{Error, Result};
+pub use source::SourceText;
+
+/// The default teaching scene, embedded in the binary and shipped as
+/// `scenes/default.toml`. Used when `--scene` is not given.
+pub const DEFAULT_SCENE: &str = include_str!("../../scenes/default.toml");
+
+/// The name the embedded default scene is reported under.
+pub const DEFAULT_SCENE_NAME: &str = "<embedded default scene>";
+
+/// Largest accepted `|coordinate|`, radius or distance: 1e12 world units. Together with
+/// [`MIN_LENGTH`] it keeps the square of any length, and the product of two, inside the
+/// normal range of `f32` (1.2e-38 … 3.4e38), so `a = D·D`, `R²` and `(e−c)·(e−c)` never
+/// overflow or underflow in either precision.
+pub const MAX_COORDINATE: f64 = 1e12;
+
+/// Smallest accepted radius or image-plane distance: 1e-12 world units (see
+/// [`MAX_COORDINATE`]).
+pub const MIN_LENGTH: f64 = 1e-12;
+
+/// Largest accepted image side, in pixels.
+pub const MAX_SIDE: u32 = 16_384;
+
+/// Largest accepted pixel count `X·Y`: 2^25 ≈ 33.5 Mpixel (an 8K UHD frame, 7680×4320,
+/// fits). The largest stage keeps about 64 bytes per pixel in memory, so this caps a
+/// run at about 2 GiB.
+pub const MAX_PIXELS: u64 = 1 << 25;
+
+/// A validated scene: every number finite and in range, every default filled in.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// Where the scene came from, for messages and output metadata.
+    pub source: SourceText,
+    /// Linear RGB colour of pixels whose ray hits nothing.
+    pub background: DVec3,
+    /// The camera of DESIGN §1.
+    pub camera: CameraSpec,
+    /// Spheres, in file order (object ids `0 .. spheres.len()`).
+    pub spheres: Vec<Sphere>,
+    /// Axis-aligned boxes, in file order (object ids continue after the spheres).
+    pub boxes: Vec<AxisBox>,
+    /// Source span of every value, keyed by its field path (`camera.up`,
+    /// `sphere[1].radius`).
+    locations: HashMap<String, Range<usize>>,
+}
+
+/// The camera inputs: eye `e`, centre of interest, view-up, `θv`, `d`, `X × Y`, aspect.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CameraSpec {
+    /// Eye position `e`.
+    pub eye: DVec3,
+    /// Centre of interest `COI`.
+    pub coi: DVec3,
+    /// View-up vector `V_up` (any length but zero).
+    pub up: DVec3,
+    /// Vertical field of view `θv` in degrees, in (0, 180).
+    pub fov_y: f64,
+    /// Image-plane distance `d` > 0.
+    pub distance: f64,
+    /// Resolution `[X, Y]` in pixels.
+    pub resolution: [u32; 2],
+    /// Image aspect ratio `W/H`; `None` means `X/Y`.
+    pub aspect: Option<f64>,
+}
+
+impl CameraSpec {
+    /// The aspect ratio actually used: the scene's `aspect`, else `X/Y`.
+    pub fn aspect_used(&self) -> f64 {
+        self.aspect
+            .unwrap_or(f64::from(self.resolution[0]) / f64::from(self.resolution[1]))
+    }
+}
+
+/// A sphere: centre `c`, radius `R`, flat colour.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sphere {
+    /// Centre `c`.
+    pub center: DVec3,
+    /// Radius `R` > 0.
+    pub radius: f64,
+    /// Linear RGB colour.
+    pub color: DVec3,
+}
+
+/// An axis-aligned box `[x1,x2]×[y1,y2]×[z1,z2]`, flat colour.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AxisBox {
+    /// `(x1, y1, z1)`.
+    pub min: DVec3,
+    /// `(x2, y2, z2)`, each ≥ the matching `min` (equal makes a flat box).
+    pub max: DVec3,
+    /// Linear RGB colour.
+    pub color: DVec3,
+}
+
+impl AxisBox {
+    /// The eight corners; corner `k` takes `max` on axis `a` where bit `a` of `k` is set.
+    pub fn corners(&self) -> [DVec3; 8] {
+        std::array::from_fn(|k| {
+            DVec3::new(
+                if k & 1 == 0 { self.min.x } else { self.max.x },
+                if k & 2 == 0 { self.min.y } else { self.max.y },
+                if k & 4 == 0 { self.min.z } else { self.max.z },
+            )
+        })
+    }
+}
+
+/// The twelve edges of a box as pairs of [`AxisBox::corners`] indices.
+pub const BOX_EDGES: [(usize, usize); 12] =
+    [(0, 1), (2, 3), (4, 5), (6, 7), (0, 2), (1, 3), (4, 6), (5, 7), (0, 4), (1, 5), (2, 6), (3, 7)];
+
+impl Scene {
+    /// Parse and validate scene text; `name` is how messages refer to it.
+    pub fn parse(name: &str, text: &str) -> Result<Scene> {
+        parse::parse(SourceText { name: name.to_string(), text: text.to_string() })
+    }
+
+    /// Load the scene at `path`, or the embedded default when `path` is `None`.
+    pub fn load(path: Option<&Path>) -> Result<Scene> {
+        match path {
+            None => Scene::parse(DEFAULT_SCENE_NAME, DEFAULT_SCENE),
+            Some(path) => {
+                let text = std::fs::read_to_string(path).map_err(|e| {
+                    Error::Input(format!("error: cannot read scene file {}: {e}", path.display()))
+                })?;
+                Scene::parse(&path.display().to_string(), &text)
+            }
+        }
+    }
+
+    /// An input error located at the value of `field` (e.g. `"camera.up"`); the message
+    /// names the file, line and column and shows the line with a caret. A field the file
+    /// did not write (a default) is reported without a location.
+    pub fn error_at(&self, field: &str, message: &str) -> Error {
+        let span = self.locations.get(field).cloned();
+        let message = match span {
+            Some(_) => message.to_string(),
+            None => format!("{message} (`{field}` is not set in the scene: this is its default)"),
+        };
+        Error::Input(self.source.message_at(span, &message))
+    }
+
+    /// Number of objects (spheres and boxes).
+    pub fn object_count(&self) -> usize {
+        self.spheres.len() + self.boxes.len()
+    }
+
+    /// Replace the resolution (the `--size` flag), checking it like the scene's own.
+    pub fn set_resolution(&mut self, resolution: [u32; 2]) -> std::result::Result<(), String> {
+        check_resolution(resolution)?;
+        self.camera.resolution = resolution;
+        Ok(())
+    }
+}
+
+/// Check `[X, Y]` against [`MAX_SIDE`] and [`MAX_PIXELS`]; the error says what was found.
+pub fn check_resolution([x, y]: [u32; 2]) -> std::result::Result<(), String> {
+    if x == 0 || y == 0 {
+        return Err(format!("resolution must be at least 1×1, found {x}×{y}"));
+    }
+    if x > MAX_SIDE || y > MAX_SIDE {
+        return Err(format!("resolution {x}×{y} has a side over the limit of {MAX_SIDE} pixels"));
+    }
+    let pixels = u64::from(x) * u64::from(y);
+    if pixels > MAX_PIXELS {
+        return Err(format!(
+            "resolution {x}×{y} = {pixels} pixels is over the limit of {MAX_PIXELS} (2^25) pixels"
+        ));
+    }
+    Ok(())
+}

@@ -1,0 +1,246 @@
+//! TOML → raw spanned values (serde) → checked [`Scene`].
+
+use std::collections::HashMap;
+use std::ops::Range;
+
+use glam::DVec3;
+use serde::Deserialize;
+use toml::Spanned;
+
+use super::{
+    AxisBox, CameraSpec, MAX_COORDINATE, MIN_LENGTH, Scene, SourceText, Sphere, check_resolution,
+};
+use crate::error::{Error, Result};
+
+/// Default background colour (linear RGB).
+pub const DEFAULT_BACKGROUND: [f64; 3] = [0.1, 0.1, 0.15];
+/// Default object colour (linear RGB).
+pub const DEFAULT_COLOR: [f64; 3] = [0.8, 0.8, 0.8];
+/// Default eye.
+pub const DEFAULT_EYE: [f64; 3] = [0.0, 0.0, 5.0];
+/// Default centre of interest.
+pub const DEFAULT_COI: [f64; 3] = [0.0, 0.0, 0.0];
+/// Default view-up.
+pub const DEFAULT_UP: [f64; 3] = [0.0, 1.0, 0.0];
+/// Default vertical field of view, degrees.
+pub const DEFAULT_FOV_Y: f64 = 60.0;
+/// Default image-plane distance.
+pub const DEFAULT_DISTANCE: f64 = 1.0;
+/// Default resolution.
+pub const DEFAULT_RESOLUTION: [u32; 2] = [640, 480];
+
+type V3 = Spanned<[f64; 3]>;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScene {
+    background: Option<V3>,
+    camera: Option<RawCamera>,
+    #[serde(default)]
+    sphere: Vec<RawSphere>,
+    #[serde(default, rename = "box")]
+    boxes: Vec<RawBox>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCamera {
+    eye: Option<V3>,
+    coi: Option<V3>,
+    up: Option<V3>,
+    fov_y: Option<Spanned<f64>>,
+    distance: Option<Spanned<f64>>,
+    resolution: Option<Spanned<[u32; 2]>>,
+    aspect: Option<Spanned<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSphere {
+    center: V3,
+    radius: Spanned<f64>,
+    color: Option<V3>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBox {
+    min: V3,
+    max: V3,
+    color: Option<V3>,
+}
+
+/// Parse and check a scene.
+pub(super) fn parse(source: SourceText) -> Result<Scene> {
+    let raw: RawScene = match toml::from_str(&source.text) {
+        Ok(raw) => raw,
+        Err(e) => {
+            let message = e.message().trim_end().to_string();
+            return Err(Error::Input(source.message_at(e.span(), &message)));
+        }
+    };
+    let mut c = Checker { source: &source, locations: HashMap::new() };
+
+    let background = c.color("background", raw.background, DEFAULT_BACKGROUND)?;
+    let camera = c.camera(raw.camera.unwrap_or_else(RawCamera::empty))?;
+    let mut spheres = Vec::with_capacity(raw.sphere.len());
+    for (k, s) in raw.sphere.into_iter().enumerate() {
+        let field = format!("sphere[{k}]");
+        spheres.push(Sphere {
+            center: c.point(&format!("{field}.center"), Some(s.center), [0.0; 3])?,
+            radius: c.length(&format!("{field}.radius"), s.radius)?,
+            color: c.color(&format!("{field}.color"), s.color, DEFAULT_COLOR)?,
+        });
+    }
+    let mut boxes = Vec::with_capacity(raw.boxes.len());
+    for (k, b) in raw.boxes.into_iter().enumerate() {
+        let field = format!("box[{k}]");
+        let min_span = b.min.span();
+        let min = c.point(&format!("{field}.min"), Some(b.min), [0.0; 3])?;
+        let max = c.point(&format!("{field}.max"), Some(b.max), [0.0; 3])?;
+        for axis in 0..3 {
+            if min[axis] > max[axis] {
+                return Err(c.error(
+                    Some(min_span),
+                    &format!(
+                        "{field}.min[{axis}] = {} is greater than {field}.max[{axis}] = {}: \
+                         min must be ≤ max on every axis",
+                        min[axis], max[axis]
+                    ),
+                ));
+            }
+        }
+        let color = c.color(&format!("{field}.color"), b.color, DEFAULT_COLOR)?;
+        boxes.push(AxisBox { min, max, color });
+    }
+    let locations = c.locations;
+    Ok(Scene { source, background, camera, spheres, boxes, locations })
+}
+
+impl RawCamera {
+    fn empty() -> RawCamera {
+        RawCamera {
+            eye: None,
+            coi: None,
+            up: None,
+            fov_y: None,
+            distance: None,
+            resolution: None,
+            aspect: None,
+        }
+    }
+}
+
+/// Checks values one by one, remembering where each came from.
+struct Checker<'a> {
+    source: &'a SourceText,
+    locations: HashMap<String, Range<usize>>,
+}
+
+impl Checker<'_> {
+    fn error(&self, span: Option<Range<usize>>, message: &str) -> Error {
+        Error::Input(self.source.message_at(span, message))
+    }
+
+    /// Record where `field` is and return its value, or the default if absent.
+    fn take<T: Copy>(&mut self, field: &str, value: Option<Spanned<T>>, default: T) -> (T, Option<Range<usize>>) {
+        match value {
+            Some(v) => {
+                self.locations.insert(field.to_string(), v.span());
+                (*v.get_ref(), Some(v.span()))
+            }
+            None => (default, None),
+        }
+    }
+
+    /// A position or direction: finite, `|x| ≤ MAX_COORDINATE` per component.
+    fn point(&mut self, field: &str, value: Option<V3>, default: [f64; 3]) -> Result<DVec3> {
+        let (v, span) = self.take(field, value, default);
+        for (i, x) in v.iter().enumerate() {
+            if !x.is_finite() {
+                return Err(self.error(span, &format!("{field}[{i}] must be a finite number, found {x}")));
+            }
+            if x.abs() > MAX_COORDINATE {
+                return Err(self.error(
+                    span,
+                    &format!("{field}[{i}] = {x:e} is outside the accepted range |x| ≤ {MAX_COORDINATE:e}"),
+                ));
+            }
+        }
+        Ok(DVec3::from_array(v))
+    }
+
+    /// A linear RGB colour: finite, each channel ≥ 0 (values above 1 are allowed, HDR).
+    fn color(&mut self, field: &str, value: Option<V3>, default: [f64; 3]) -> Result<DVec3> {
+        let (v, span) = self.take(field, value, default);
+        for (i, x) in v.iter().enumerate() {
+            if !(x.is_finite() && *x >= 0.0) {
+                return Err(self.error(
+                    span,
+                    &format!("{field}[{i}] must be a finite colour value ≥ 0, found {x}"),
+                ));
+            }
+        }
+        Ok(DVec3::from_array(v))
+    }
+
+    /// A positive length in `[MIN_LENGTH, MAX_COORDINATE]`.
+    fn length(&mut self, field: &str, value: Spanned<f64>) -> Result<f64> {
+        let (x, span) = self.take(field, Some(value), 0.0);
+        self.positive(field, x, span)
+    }
+
+    fn positive(&self, field: &str, x: f64, span: Option<Range<usize>>) -> Result<f64> {
+        if !x.is_finite() {
+            return Err(self.error(span, &format!("{field} must be a finite number, found {x}")));
+        }
+        if x <= 0.0 {
+            return Err(self.error(span, &format!("{field} must be > 0, found {x}")));
+        }
+        if !(MIN_LENGTH..=MAX_COORDINATE).contains(&x) {
+            return Err(self.error(
+                span,
+                &format!("{field} = {x:e} is outside the accepted range [{MIN_LENGTH:e}, {MAX_COORDINATE:e}]"),
+            ));
+        }
+        Ok(x)
+    }
+
+    fn camera(&mut self, raw: RawCamera) -> Result<CameraSpec> {
+        // An empty `[camera]` table and a missing one both mean "all defaults"; the
+        // marker lets messages about defaults say so.
+        let eye = self.point("camera.eye", raw.eye, DEFAULT_EYE)?;
+        let coi = self.point("camera.coi", raw.coi, DEFAULT_COI)?;
+        let up = self.point("camera.up", raw.up, DEFAULT_UP)?;
+
+        let (fov_y, span) = self.take("camera.fov_y", raw.fov_y, DEFAULT_FOV_Y);
+        if !(fov_y.is_finite() && fov_y > 0.0 && fov_y < 180.0) {
+            return Err(self.error(
+                span,
+                &format!("camera.fov_y must be in (0, 180) degrees, both ends excluded, found {fov_y}"),
+            ));
+        }
+
+        let (distance, span) = self.take("camera.distance", raw.distance, DEFAULT_DISTANCE);
+        let distance = self.positive("camera.distance", distance, span)?;
+
+        let (resolution, span) = self.take("camera.resolution", raw.resolution, DEFAULT_RESOLUTION);
+        check_resolution(resolution).map_err(|m| self.error(span, &format!("camera.{m}")))?;
+
+        let aspect = match raw.aspect {
+            None => None,
+            Some(a) => {
+                let (a, span) = self.take("camera.aspect", Some(a), 1.0);
+                // W = H·aspect: beyond 1e6 : 1 a pixel is a line, not an image.
+                if !(a.is_finite() && (1e-6..=1e6).contains(&a)) {
+                    return Err(self.error(
+                        span,
+                        &format!("camera.aspect must be a finite ratio in [1e-6, 1e6], found {a}"),
+                    ));
+                }
+                Some(a)
+            }
+        };
+        Ok(CameraSpec { eye, coi, up, fov_y, distance, resolution, aspect })
+    }
+}

@@ -1,0 +1,508 @@
+//! Stage `camera`: the camera frame `(u, v, n)` and the image plane.
+//!
+//! Lecture step 1. From the eye `e`, the centre of interest `COI` and the view-up
+//! `V_up`:
+//!
+//! ```text
+//! N = e − COI        n = N / |N|        (n points away from the scene)
+//! U = V_up × n       u = U / |U|
+//! v = n × u          (already unit length)
+//! ```
+//!
+//! then the image plane at distance `d` in front of the eye, `θv` high:
+//!
+//! ```text
+//! H = 2·d·tan(θv/2)     W = H·aspect
+//! C = e − d·n           L = C − u·W/2 − v·H/2
+//! ```
+//!
+//! The frame is always computed in `f64`; [`ImagePlane`] rounds it once to the run's
+//! precision. Outputs: `camera.frustum.png` (an oblique view of eye, frame, image plane,
+//! frustum and scene) and `camera.json` (the numbers).
+#![allow(non_snake_case)] // N, U, H, W, C, L are the lecture's symbols.
+
+use glam::DVec3;
+use serde_json::json;
+
+use crate::draw::{self, Align, Canvas, Pt, View, fmt_num, fmt_vec, palette};
+use crate::output::Artifact;
+use crate::precision::{Real, Vector3};
+use crate::scene::{BOX_EDGES, CameraSpec, MIN_LENGTH, Scene};
+
+/// Smallest accepted `sin` of the angle between `V_up` and the view direction `n`:
+/// 1e-3 (an angle of 0.0573°).
+///
+/// Derivation: each component of `U = V_up × n` is a difference of two products, so in
+/// `f64` its error is at most `γ₂·|V_up|·|n|` per component, `|δU| ≤ √3·γ₂·|V_up|`
+/// ≈ 3.8e-16·|V_up|. In exact arithmetic `U ⟂ n`, so the computed `u·n` is
+/// `δU·n / |U| ≤ 3.8e-16 / sin∠(V_up, n)`. Keeping that below the promised 1e-12 needs
+/// `sin ≥ 3.8e-4`; 1e-3 leaves a margin of 2.6 (measured worst case on the random
+/// property test: about 1e-16). Below it the roll of the camera is also ill-determined:
+/// a 1e-3 change of `V_up` would turn the image by a visible angle.
+pub const MIN_SIN_UP_VIEW: f64 = 1e-3;
+
+/// The camera frame, in `f64`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frame {
+    /// `N = e − COI`.
+    pub N: DVec3,
+    /// `n = N / |N|`, pointing from the scene to the eye.
+    pub n: DVec3,
+    /// `U = V_up × n`.
+    pub U: DVec3,
+    /// `u = U / |U|`, the image's right.
+    pub u: DVec3,
+    /// `v = n × u`, the image's up.
+    pub v: DVec3,
+}
+
+/// Why a camera has no frame.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum FrameError {
+    /// `e = COI`: no view direction.
+    #[error("camera.coi equals camera.eye, so the view direction N = e − COI is zero")]
+    EyeOnCoi,
+    /// `|e − COI|` below [`MIN_LENGTH`].
+    #[error("camera.coi is only {distance:e} from camera.eye; they must be at least {MIN_LENGTH:e} apart")]
+    EyeTooCloseToCoi {
+        /// `|N|`.
+        distance: f64,
+    },
+    /// `V_up` zero (or shorter than [`MIN_LENGTH`]).
+    #[error("camera.up must be a non-zero vector, found [{}, {}, {}]", up.x, up.y, up.z)]
+    UpZero {
+        /// The `V_up` given.
+        up: DVec3,
+    },
+    /// `V_up` parallel or nearly parallel to the view direction.
+    #[error(
+        "camera.up is {what} the view direction (angle {angle_deg:.4}°; it must be at least \
+         {min_deg:.4}°, i.e. sin ≥ {MIN_SIN_UP_VIEW:e}), so u = V_up × n is undefined",
+        what = if *sin == 0.0 { "parallel to" } else { "nearly parallel to" },
+        min_deg = MIN_SIN_UP_VIEW.asin().to_degrees()
+    )]
+    UpParallel {
+        /// `sin∠(V_up, n)`.
+        sin: f64,
+        /// The smaller angle between the lines of `V_up` and `n`, in degrees.
+        angle_deg: f64,
+    },
+}
+
+impl FrameError {
+    /// The scene field the error is about.
+    pub fn field(&self) -> &'static str {
+        match self {
+            FrameError::EyeOnCoi | FrameError::EyeTooCloseToCoi { .. } => "camera.coi",
+            FrameError::UpZero { .. } | FrameError::UpParallel { .. } => "camera.up",
+        }
+    }
+}
+
+/// The camera frame of DESIGN §1, or why there is none.
+pub fn camera_frame(eye: DVec3, coi: DVec3, up: DVec3) -> Result<Frame, FrameError> {
+    // Step 1: the view direction, pointing back at the eye.
+    let N = eye - coi;
+    if N == DVec3::ZERO {
+        return Err(FrameError::EyeOnCoi);
+    }
+    let len_N = N.length();
+    if len_N < MIN_LENGTH {
+        return Err(FrameError::EyeTooCloseToCoi { distance: len_N });
+    }
+    let n = N / len_N;
+
+    // Step 2: the image's right, perpendicular to the view-up and to n.
+    let len_up = up.length();
+    if len_up < MIN_LENGTH {
+        return Err(FrameError::UpZero { up });
+    }
+    let U = up.cross(n);
+    let sin = U.length() / len_up;
+    if sin < MIN_SIN_UP_VIEW {
+        let angle_deg = sin.min(1.0).asin().to_degrees();
+        return Err(FrameError::UpParallel { sin, angle_deg });
+    }
+    let u = U / U.length();
+
+    // Step 3: the image's up completes the right-handed frame.
+    let v = n.cross(u);
+    Ok(Frame { N, n, U, u, v })
+}
+
+/// The orthonormality errors of a frame: `|u·v|, |u·n|, |v·n|` and `||u|−1|, ||v|−1|,
+/// ||n|−1|`.
+pub fn orthonormality_errors(f: &Frame) -> [f64; 6] {
+    [
+        f.u.dot(f.v).abs(),
+        f.u.dot(f.n).abs(),
+        f.v.dot(f.n).abs(),
+        (f.u.length() - 1.0).abs(),
+        (f.v.length() - 1.0).abs(),
+        (f.n.length() - 1.0).abs(),
+    ]
+}
+
+/// The camera at one precision: frame and image plane, every lecture symbol the pixel
+/// mapping needs.
+#[derive(Clone, Copy, Debug)]
+pub struct ImagePlane<T: Real> {
+    /// Eye `e`.
+    pub e: T::V3,
+    /// `n`.
+    pub n: T::V3,
+    /// `u`.
+    pub u: T::V3,
+    /// `v`.
+    pub v: T::V3,
+    /// Image-plane distance `d`.
+    pub d: T,
+    /// Image-plane height `H = 2·d·tan(θv/2)`.
+    pub H: T,
+    /// Image-plane width `W = H·aspect`.
+    pub W: T,
+    /// Centre of the image plane `C = e − d·n`.
+    pub C: T::V3,
+    /// Lower-left corner `L = C − u·W/2 − v·H/2`.
+    pub L: T::V3,
+    /// Horizontal resolution `X`.
+    pub X: u32,
+    /// Vertical resolution `Y`.
+    pub Y: u32,
+}
+
+impl<T: Real> ImagePlane<T> {
+    /// The image plane of `spec` with the frame `frame`, at precision `T`.
+    ///
+    /// `H` and `W` are evaluated in `f64` (`tan` is not part of the lesson) and rounded
+    /// once; `e, n, u, v, d` are rounded once; `C` and `L` are computed at `T` — that is
+    /// where the lecture form's cancellation starts when the eye is far from the origin.
+    pub fn new(spec: &CameraSpec, frame: &Frame) -> ImagePlane<T> {
+        let H64 = 2.0 * spec.distance * (spec.fov_y.to_radians() / 2.0).tan();
+        let W64 = H64 * spec.aspect_used();
+        let e = T::V3::from_dvec3(spec.eye);
+        let (n, u, v) = (T::V3::from_dvec3(frame.n), T::V3::from_dvec3(frame.u), T::V3::from_dvec3(frame.v));
+        let d = T::from_f64(spec.distance);
+        let (H, W) = (T::from_f64(H64), T::from_f64(W64));
+        let C = e - n * d;
+        let L = C - u * (W * T::HALF) - v * (H * T::HALF);
+        ImagePlane { e, n, u, v, d, H, W, C, L, X: spec.resolution[0], Y: spec.resolution[1] }
+    }
+
+    /// The same camera widened to its reference precision (inputs rounded from `f64`
+    /// exactly as at `T`, so both see the same `e, n, u, v, d, H, W`).
+    pub fn reference(spec: &CameraSpec, frame: &Frame) -> ImagePlane<T::Reference> {
+        ImagePlane::<T::Reference>::new(spec, frame)
+    }
+}
+
+/// The stage entry point: the frustum diagram and `camera.json`. `ray` is a pixel's ray
+/// `(i, j, s)` to draw through the image plane (from `--pixel`), computed by the `rays`
+/// stage.
+pub fn run(scene: &Scene, frame: &Frame, ray: Option<(u32, u32, DVec3)>) -> Vec<Artifact> {
+    let spec = &scene.camera;
+    let plane = ImagePlane::<f64>::new(spec, frame);
+    let errors = orthonormality_errors(frame);
+    let numbers = json!({
+        "stage": "camera",
+        "inputs": {
+            "eye": spec.eye.to_array(), "coi": spec.coi.to_array(), "up": spec.up.to_array(),
+            "fov_y_degrees": spec.fov_y, "distance": spec.distance,
+            "resolution": spec.resolution, "aspect": spec.aspect,
+        },
+        "N": frame.N.to_array(), "n": frame.n.to_array(),
+        "U": frame.U.to_array(), "u": frame.u.to_array(), "v": frame.v.to_array(),
+        "orthonormality": {
+            "abs_u_dot_v": errors[0], "abs_u_dot_n": errors[1], "abs_v_dot_n": errors[2],
+            "abs_len_u_minus_1": errors[3], "abs_len_v_minus_1": errors[4], "abs_len_n_minus_1": errors[5],
+        },
+        "H": plane.H, "W": plane.W, "C": plane.C.to_array(), "L": plane.L.to_array(),
+        "aspect": spec.aspect_used(),
+    });
+    vec![
+        Artifact::png("camera.frustum.png", frustum_diagram(scene, frame, &plane, ray)),
+        Artifact::json("camera.json", numbers),
+    ]
+}
+
+/// `camera.frustum.png`: the world seen obliquely from beside and above the camera,
+/// with a zoomed detail of the eye, the frame arrows and the image plane.
+fn frustum_diagram(
+    scene: &Scene,
+    frame: &Frame,
+    plane: &ImagePlane<f64>,
+    ray: Option<(u32, u32, DVec3)>,
+) -> image::RgbImage {
+    const W_PX: u32 = 1400;
+    const H_PX: u32 = 820;
+    const PANEL: f32 = 380.0;
+    let spec = &scene.camera;
+    let e = spec.eye;
+    let corners = [
+        plane.L,
+        plane.L + frame.u * plane.W,
+        plane.L + frame.u * plane.W + frame.v * plane.H,
+        plane.L + frame.v * plane.H,
+    ];
+    // How far to draw the frustum: a little beyond the COI or the farthest object, in
+    // units of the image-plane distance (t = 1 on the image plane).
+    let depth = |p: DVec3| (e - p).dot(frame.n);
+    let mut far = depth(spec.coi);
+    for s in &scene.spheres {
+        far = far.max(depth(s.center) + s.radius);
+    }
+    for b in &scene.boxes {
+        for c in b.corners() {
+            far = far.max(depth(c));
+        }
+    }
+    let t_far = (far * 1.1 / spec.distance).max(1.5);
+    let far_corners = corners.map(|c| e + (c - e) * t_far);
+
+    // Oblique viewing direction: from the camera's right, above and behind, so that
+    // both the frustum and the image plane are seen at an angle.
+    let toward_viewer = (frame.u * 0.8 + frame.v * 0.55 + frame.n * 0.6).normalize();
+    let up_hint = if spec.up.cross(toward_viewer).length() > 1e-3 * spec.up.length() { spec.up } else { frame.v };
+    let diagram = camera_frame(toward_viewer, DVec3::ZERO, up_hint).expect("up_hint is not parallel");
+    let (right, up) = (diagram.u, diagram.v);
+
+    let mut c = Canvas::new(W_PX, H_PX);
+    let main_w = W_PX as f32 - PANEL;
+
+    // --- Main view: the whole frustum and scene. ---
+    let mut fit: Vec<DVec3> = vec![e, spec.coi];
+    fit.extend(corners);
+    fit.extend(far_corners);
+    for s in &scene.spheres {
+        fit.extend([right, -right, up, -up].map(|dir| s.center + dir * s.radius));
+    }
+    for b in &scene.boxes {
+        fit.extend(b.corners());
+    }
+    let view = View::fit(right, up, &fit, (60.0, 90.0, main_w - 120.0, H_PX as f32 - 330.0));
+    let p = |x: DVec3| view.project(x);
+    for (k, s) in scene.spheres.iter().enumerate() {
+        let center = p(s.center);
+        c.circle(center, s.radius as f32 * view.scale(), palette::OBJECT, 1.5, None);
+        c.text_mid(center.0, center.1, 13.0, palette::OBJECT, Align::Center, &format!("sphere {k}"));
+    }
+    for (k, b) in scene.boxes.iter().enumerate() {
+        let pts = b.corners().map(p);
+        for (a, bb) in BOX_EDGES {
+            c.line(pts[a], pts[bb], palette::OBJECT, 1.2);
+        }
+        let mid = p((b.min + b.max) * 0.5);
+        c.text_mid(mid.0, mid.1, 13.0, palette::OBJECT, Align::Center, &format!("box {}", scene.spheres.len() + k));
+    }
+    let pe = p(e);
+    for far_c in &far_corners {
+        c.line(pe, p(*far_c), palette::GREY, 1.2);
+    }
+    let far_pts: Vec<Pt> = far_corners.iter().map(|x| p(*x)).collect();
+    c.polyline(&far_pts, true, palette::GREY, 1.0, Some(6.0));
+    let plane_pts: Vec<Pt> = corners.iter().map(|x| p(*x)).collect();
+    c.fill_polygon(&plane_pts, [120, 170, 240], 110);
+    c.polyline(&plane_pts, true, palette::N, 1.4, None);
+    if let Some((i, j, s)) = ray {
+        c.line(pe, p(e + (s - e) * t_far), palette::RAY, 2.2);
+        let end = p(e + (s - e) * t_far);
+        c.text_mid(end.0 + 6.0, end.1, 14.0, palette::RAY, Align::Left, &format!("ray of pixel ({i},{j})"));
+    }
+    let pcoi = p(spec.coi);
+    c.dashed(pe, pcoi, palette::INK, 1.2);
+    let mid = ((pe.0 + pcoi.0) / 2.0, (pe.1 + pcoi.1) / 2.0);
+    c.text_mid(mid.0, mid.1 - 12.0, 14.0, palette::INK, Align::Center, "N = e − COI");
+    c.disc(pcoi, 4.0, palette::POINT, 255);
+    c.text_mid(pcoi.0 + 8.0, pcoi.1 - 10.0, 15.0, palette::INK, Align::Left, "COI");
+    c.disc(pe, 4.5, palette::POINT, 255);
+    c.text_mid(pe.0 - 10.0, pe.1 - 12.0, 15.0, palette::INK, Align::Right, "e (eye)");
+    let far_mid = p((far_corners[2] + far_corners[3]) * 0.5);
+    c.text(far_mid.0, far_mid.1 - 8.0, 13.0, palette::GREY, Align::Center, "frustum (edges through the image-plane corners)");
+
+    // World axes as an orientation gizmo.
+    let origin: Pt = (main_w - 80.0, 130.0);
+    for (axis, color, label) in [(DVec3::X, palette::U, "x"), (DVec3::Y, palette::V, "y"), (DVec3::Z, palette::N, "z")] {
+        let d = view.project_vector(axis);
+        let len = 40.0 / view.scale();
+        let tip = (origin.0 + d.0 * len, origin.1 + d.1 * len);
+        c.arrow(origin, tip, color, 1.6);
+        c.text_mid(tip.0 + d.0 * len * 0.35, tip.1 + d.1 * len * 0.35, 13.0, color, Align::Center, label);
+    }
+    c.text(origin.0, origin.1 + 58.0, 12.0, palette::GREY, Align::Center, "world axes");
+
+    // --- Detail: the eye, the frame and the image plane, zoomed in. ---
+    let box_y = H_PX as f32 - 230.0;
+    let detail_rect = (20.0, box_y, main_w - 40.0, 215.0);
+    c.fill_rect(detail_rect.0, detail_rect.1, detail_rect.2, detail_rect.3, [248, 249, 252], 255);
+    c.stroke_rect(detail_rect.0, detail_rect.1, detail_rect.2, detail_rect.3, palette::LIGHT, 1.0);
+    let arm = spec.distance * 0.7; // frame arrows drawn 0.7·d long
+    let up_dir = spec.up.normalize();
+    let arrows = [(frame.u, palette::U, "u"), (frame.v, palette::V, "v"), (frame.n, palette::N, "n"), (up_dir, palette::UP, "V_up")];
+    let mut fit: Vec<DVec3> = vec![e];
+    fit.extend(corners);
+    fit.extend(arrows.iter().map(|(dir, _, _)| e + *dir * arm * 1.2));
+    let detail = View::fit(right, up, &fit, (detail_rect.0 + 40.0, detail_rect.1 + 30.0, detail_rect.2 - 330.0, detail_rect.3 - 50.0));
+    let q = |x: DVec3| detail.project(x);
+    let qe = q(e);
+    for corner in &corners {
+        c.line(qe, q(e + (*corner - e) * 1.15), palette::GREY, 1.0);
+    }
+    let plane_q: Vec<Pt> = corners.iter().map(|x| q(*x)).collect();
+    c.fill_polygon(&plane_q, [120, 170, 240], 110);
+    c.polyline(&plane_q, true, palette::N, 1.6, None);
+    let (qc, ql) = (q(plane.C), q(plane.L));
+    c.dashed(qe, qc, palette::INK, 1.0);
+    c.disc(qc, 3.5, palette::POINT, 255);
+    c.text_mid(qc.0 + 7.0, qc.1 - 9.0, 15.0, palette::INK, Align::Left, "C");
+    c.disc(ql, 3.5, palette::POINT, 255);
+    c.text_mid(ql.0 - 7.0, ql.1 + 10.0, 15.0, palette::INK, Align::Right, "L");
+    if let Some((i, j, s)) = ray {
+        c.line(qe, q(e + (s - e) * 1.15), palette::RAY, 2.0);
+        let qs = q(s);
+        c.disc(qs, 3.5, palette::RAY, 255);
+        c.text_mid(qs.0 + 7.0, qs.1 + 10.0, 14.0, palette::RAY, Align::Left, &format!("s({i},{j})"));
+    }
+    for (dir, color, label) in arrows {
+        let tip = q(e + dir * arm);
+        c.arrow(qe, tip, color, 2.4);
+        let (dx, dy) = (tip.0 - qe.0, tip.1 - qe.1);
+        let len = (dx * dx + dy * dy).sqrt().max(1.0);
+        c.text_mid(tip.0 + dx / len * 14.0, tip.1 + dy / len * 14.0, 16.0, color, Align::Center, label);
+    }
+    c.disc(qe, 4.5, palette::POINT, 255);
+    c.text_mid(qe.0 - 10.0, qe.1 + 14.0, 15.0, palette::INK, Align::Right, "e");
+    let note_x = detail_rect.0 + detail_rect.2 - 280.0;
+    c.paragraph(
+        note_x,
+        detail_rect.1 + 14.0,
+        13.0,
+        palette::INK,
+        &[
+            "detail: the eye and the image plane".to_string(),
+            format!("(zoomed; arrows are 0.7·d = {} long)", fmt_num(arm)),
+            "the image plane is W × H, at distance d".to_string(),
+            "along −n; C is its centre, L its".to_string(),
+            "lower-left corner".to_string(),
+        ],
+    );
+
+    // Title and the numbers panel.
+    c.text(20.0, 32.0, 20.0, palette::INK, Align::Left, "camera: the frame (u, v, n) and the view frustum");
+    c.text(20.0, 54.0, 13.0, palette::GREY, Align::Left, &format!("scene: {}  ·  oblique orthographic view", scene.source.name));
+    let x0 = main_w + 14.0;
+    c.fill_rect(main_w, 0.0, PANEL, H_PX as f32, [244, 245, 249], 255);
+    let lines = vec![
+        format!("e = {}", fmt_vec(e)),
+        format!("COI = {}", fmt_vec(spec.coi)),
+        format!("V_up = {}", fmt_vec(spec.up)),
+        String::new(),
+        "N = e − COI".to_string(),
+        format!("   = {}", fmt_vec(frame.N)),
+        "n = N / |N|".to_string(),
+        format!("   = {}", fmt_vec(frame.n)),
+        "U = V_up × n".to_string(),
+        format!("   = {}", fmt_vec(frame.U)),
+        "u = U / |U|".to_string(),
+        format!("   = {}", fmt_vec(frame.u)),
+        "v = n × u".to_string(),
+        format!("   = {}", fmt_vec(frame.v)),
+        String::new(),
+        format!("θv = {}°   d = {}", fmt_num(spec.fov_y), fmt_num(spec.distance)),
+        format!("H = 2·d·tan(θv/2) = {}", fmt_num(plane.H)),
+        format!("W = H·aspect = {}   (aspect {})", fmt_num(plane.W), fmt_num(spec.aspect_used())),
+        "C = e − d·n".to_string(),
+        format!("   = {}", fmt_vec(plane.C)),
+        "L = C − u·W/2 − v·H/2".to_string(),
+        format!("   = {}", fmt_vec(plane.L)),
+        format!("X × Y = {} × {} pixels", spec.resolution[0], spec.resolution[1]),
+    ];
+    let y = c.paragraph(x0, 24.0, 14.0, palette::INK, &lines);
+    draw::legend(
+        &mut c,
+        x0,
+        y + 12.0,
+        13.0,
+        &[
+            (palette::U, "u: image right".to_string()),
+            (palette::V, "v: image up".to_string()),
+            (palette::N, "n: toward the eye (the view is −n)".to_string()),
+            (palette::UP, "V_up: the view-up given".to_string()),
+            (palette::OBJECT, "scene objects (outlines)".to_string()),
+            (palette::RAY, "ray of --pixel I,J".to_string()),
+        ],
+    );
+    c.into_rgb()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hand_computed_frame() {
+        // e = (0, 0, 5), COI = 0, V_up = y: the textbook camera looking down −z.
+        let f = camera_frame(DVec3::new(0.0, 0.0, 5.0), DVec3::ZERO, DVec3::Y).unwrap();
+        assert_eq!(f.N, DVec3::new(0.0, 0.0, 5.0));
+        assert_eq!(f.n, DVec3::Z);
+        assert_eq!(f.U, DVec3::X);
+        assert_eq!(f.u, DVec3::X);
+        assert_eq!(f.v, DVec3::Y);
+    }
+
+    #[test]
+    fn hand_computed_oblique_frame() {
+        // e = (3, 0, 4), COI = 0: N = (3, 0, 4), |N| = 5, n = (0.6, 0, 0.8).
+        // U = y × n = (0.8, 0, −0.6) (already unit), v = n × u = (0, 1, 0).
+        let f = camera_frame(DVec3::new(3.0, 0.0, 4.0), DVec3::ZERO, DVec3::new(0.0, 2.0, 0.0)).unwrap();
+        assert!((f.n - DVec3::new(0.6, 0.0, 0.8)).length() < 1e-15);
+        assert!((f.U - DVec3::new(1.6, 0.0, -1.2)).length() < 1e-15);
+        assert!((f.u - DVec3::new(0.8, 0.0, -0.6)).length() < 1e-15);
+        assert!((f.v - DVec3::Y).length() < 1e-15);
+    }
+
+    #[test]
+    fn degenerate_cameras_are_rejected() {
+        let e = DVec3::new(0.0, 0.0, 5.0);
+        assert_eq!(camera_frame(e, e, DVec3::Y), Err(FrameError::EyeOnCoi));
+        assert!(matches!(camera_frame(e, e + DVec3::splat(1e-14), DVec3::Y), Err(FrameError::EyeTooCloseToCoi { .. })));
+        assert!(matches!(camera_frame(e, DVec3::ZERO, DVec3::ZERO), Err(FrameError::UpZero { .. })));
+        assert!(matches!(camera_frame(e, DVec3::ZERO, DVec3::Z), Err(FrameError::UpParallel { sin, .. }) if sin == 0.0));
+        // 0.01° off the view direction: inside the threshold of 0.0573°.
+        let tilt = 0.01f64.to_radians();
+        let up = DVec3::new(tilt.sin(), 0.0, tilt.cos());
+        assert!(matches!(camera_frame(e, DVec3::ZERO, up), Err(FrameError::UpParallel { .. })));
+        // 0.1° off: accepted, and still orthonormal to 1e-12.
+        let tilt = 0.1f64.to_radians();
+        let up = DVec3::new(tilt.sin(), 0.0, tilt.cos());
+        let f = camera_frame(e, DVec3::ZERO, up).unwrap();
+        assert!(orthonormality_errors(&f).iter().all(|&x| x < 1e-12));
+    }
+
+    #[test]
+    fn parallel_up_message_names_the_threshold() {
+        let m = camera_frame(DVec3::new(0.0, 5.0, 0.0), DVec3::ZERO, DVec3::Y).unwrap_err().to_string();
+        assert!(m.contains("camera.up is parallel to the view direction"), "{m}");
+        assert!(m.contains("0.0573°"), "{m}");
+    }
+
+    #[test]
+    fn image_plane_corners() {
+        let spec = CameraSpec {
+            eye: DVec3::new(0.0, 0.0, 5.0),
+            coi: DVec3::ZERO,
+            up: DVec3::Y,
+            fov_y: 90.0,
+            distance: 2.0,
+            resolution: [200, 100],
+            aspect: None,
+        };
+        let f = camera_frame(spec.eye, spec.coi, spec.up).unwrap();
+        let p = ImagePlane::<f64>::new(&spec, &f);
+        // H = 2·2·tan 45° = 4, W = 8, C = (0, 0, 3), L = (−4, −2, 3).
+        assert!((p.H - 4.0).abs() < 1e-14);
+        assert!((p.W - 8.0).abs() < 1e-14);
+        assert_eq!(p.C, DVec3::new(0.0, 0.0, 3.0));
+        assert!((p.L - DVec3::new(-4.0, -2.0, 3.0)).length() < 1e-14);
+    }
+
+}

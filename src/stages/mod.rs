@@ -1,0 +1,38 @@
+//! One module per lecture stage, in the lecture's order. Each holds its math as small
+//! pure functions (both formulations where the lecture's form has a robust twin) and a
+//! `run` entry point that returns the stage's images and numbers as
+//! [`crate::output::Artifact`]s. Stages depend on the scene and on earlier stages only.
+
+pub mod camera;
+pub mod rays;
+
+/// A stage to run (`--stage`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Stage {
+    /// The camera frame u, v, n and the image plane: camera.frustum.png, camera.json.
+    Camera,
+    /// The pixel-to-ray mapping, lecture vs camera-space form: rays.grid.png,
+    /// rays.directions.png, rays.error.exr, rays.json.
+    Rays,
+    /// Every stage above, in order (the default).
+    All,
+}
+
+impl Stage {
+    /// The stages this choice runs, in lecture order.
+    pub fn expand(self) -> Vec<Stage> {
+        match self {
+            Stage::All => vec![Stage::Camera, Stage::Rays],
+            one => vec![one],
+        }
+    }
+
+    /// The stage's name as on the command line and in file names.
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Camera => "camera",
+            Stage::Rays => "rays",
+            Stage::All => "all",
+        }
+    }
+}

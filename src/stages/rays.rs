@@ -1,0 +1,451 @@
+//! Stage `rays`: the pixel-to-ray mapping, in the lecture form and the camera-space
+//! form, and how far each is from the true ray.
+//!
+//! Lecture step 2. Pixel `(i, j)` (`j = 0` is the bottom row) is shot through its
+//! centre, hence the `+½`:
+//!
+//! ```text
+//! s(i,j) = L + u·(i+½)·W/X + v·(j+½)·H/Y          the point on the image plane
+//! p(t)   = e + t·(s − e)                           t = 1 on the image plane
+//! ```
+//!
+//! *Lecture form:* `D = s − e`, with `s` built in world coordinates. When the eye is far
+//! from the origin, `s` and `e` are large and nearly equal, and their difference keeps
+//! only the few bits that survive the cancellation.
+//!
+//! *Camera-space form* (what the renderer uses): the same vector in exact arithmetic,
+//! assembled from small numbers only, so nothing cancels:
+//!
+//! ```text
+//! D = −d·n + u·((i+½)·W/X − W/2) + v·((j+½)·H/Y − H/2)
+//! ```
+//!
+//! Both are generic over the run's precision. Their error is the angle to a reference
+//! direction computed from the same inputs one precision higher (`f64` for `f32` runs,
+//! double-double for `f64` runs), in units of the angular pixel pitch `(H/Y)/d`.
+#![allow(non_snake_case)] // W, H, X, Y, L, D are the lecture's symbols.
+
+use glam::DVec3;
+use serde_json::json;
+
+use super::camera::{Frame, ImagePlane};
+use crate::draw::{Align, Canvas, fmt_num, fmt_vec, palette};
+use crate::output::{Artifact, ExrImage};
+use crate::precision::{Real, Vector3, widen};
+use crate::raster;
+use crate::scene::Scene;
+
+/// The pixel's centre on the image plane: `s(i,j) = L + u·(i+½)·W/X + v·(j+½)·H/Y`.
+#[inline]
+pub fn pixel_point<T: Real>(p: &ImagePlane<T>, i: u32, j: u32) -> T::V3 {
+    let (a, b) = pixel_offsets(p, i, j);
+    p.L + p.u * a + p.v * b
+}
+
+/// `((i+½)·W/X, (j+½)·H/Y)`: how far the pixel centre is from `L` along `u` and `v`.
+#[inline]
+fn pixel_offsets<T: Real>(p: &ImagePlane<T>, i: u32, j: u32) -> (T, T) {
+    // i + ½ and X are exact at either precision (both < 2^24).
+    let a = T::from_f64(f64::from(i) + 0.5) * p.W / T::from_f64(f64::from(p.X));
+    let b = T::from_f64(f64::from(j) + 0.5) * p.H / T::from_f64(f64::from(p.Y));
+    (a, b)
+}
+
+/// The lecture form of the ray direction: `s − e`.
+#[inline]
+pub fn direction_lecture<T: Real>(p: &ImagePlane<T>, i: u32, j: u32) -> T::V3 {
+    pixel_point(p, i, j) - p.e
+}
+
+/// The camera-space form: `D = −d·n + u·((i+½)·W/X − W/2) + v·((j+½)·H/Y − H/2)`.
+#[inline]
+pub fn direction_camera<T: Real>(p: &ImagePlane<T>, i: u32, j: u32) -> T::V3 {
+    let (a, b) = pixel_offsets(p, i, j);
+    -(p.n * p.d) + p.u * (a - p.W * T::HALF) + p.v * (b - p.H * T::HALF)
+}
+
+/// The angle in radians between two directions, evaluated at precision `R`
+/// (`atan2(|a × b|, a·b)`, accurate for nearly parallel vectors).
+pub fn angle_between<R: Real>(a: R::V3, b: R::V3) -> f64 {
+    a.cross(b).length().to_f64().atan2(a.dot(b).to_f64())
+}
+
+/// Summary statistics of a per-pixel error.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct ErrorStats {
+    /// Largest value.
+    pub max: f64,
+    /// Arithmetic mean.
+    pub mean: f64,
+    /// Median (nearest rank).
+    pub median: f64,
+    /// 99th percentile (nearest rank).
+    pub p99: f64,
+    /// How many values were summarised.
+    pub count: usize,
+}
+
+impl ErrorStats {
+    /// Statistics of `values` (NaN-free); all zero for an empty slice.
+    pub fn of(values: &[f64]) -> ErrorStats {
+        if values.is_empty() {
+            return ErrorStats { max: 0.0, mean: 0.0, median: 0.0, p99: 0.0, count: 0 };
+        }
+        let mut sorted = values.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        let rank = |q: f64| sorted[((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len()) - 1];
+        ErrorStats {
+            max: sorted[sorted.len() - 1],
+            // Summed in storage order: the same bits whatever the thread count.
+            mean: values.iter().sum::<f64>() / values.len() as f64,
+            median: rank(0.5),
+            p99: rank(0.99),
+            count: values.len(),
+        }
+    }
+}
+
+/// One pixel's two directions and their errors.
+struct PixelRays<T: Real> {
+    lecture: [T; 3],
+    camera: [T; 3],
+    err_lecture: f64,
+    err_camera: f64,
+}
+
+/// What the stage measured, for `rays.json` and the tests.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct RaysReport {
+    /// The run's precision.
+    pub precision: &'static str,
+    /// The reference precision the errors are measured against.
+    pub reference: &'static str,
+    /// Angular pixel pitch `(H/Y)/d` in radians: the unit of the errors.
+    pub pitch_radians: f64,
+    /// Error of the lecture form `s − e`, in pixel pitches.
+    pub error_lecture_pitch: ErrorStats,
+    /// Error of the camera-space form `D`, in pixel pitches.
+    pub error_camera_pitch: ErrorStats,
+    /// Pairs of horizontally or vertically adjacent pixels.
+    pub adjacent_pairs: u64,
+    /// Adjacent pairs whose lecture-form directions are bit-for-bit identical.
+    pub identical_adjacent_lecture: u64,
+    /// Adjacent pairs whose camera-space directions are bit-for-bit identical.
+    pub identical_adjacent_camera: u64,
+}
+
+/// Measure both forms over every pixel: the report, the `err.lecture` / `err.camera`
+/// channels and the unit camera-space directions (storage order).
+fn measure<T: Real>(scene: &Scene, frame: &Frame) -> (RaysReport, Vec<f32>, Vec<f32>, Vec<DVec3>) {
+    let spec = &scene.camera;
+    let plane = ImagePlane::<T>::new(spec, frame);
+    let reference = ImagePlane::<T>::reference(spec, frame);
+    let plane64 = ImagePlane::<f64>::new(spec, frame);
+    let pitch = plane64.H / f64::from(plane64.Y) / plane64.d;
+    let (X, Y) = (plane.X, plane.Y);
+
+    let pixels: Vec<PixelRays<T>> = raster::map_pixels(X, Y, |i, j| {
+        let lecture = direction_lecture(&plane, i, j);
+        let camera = direction_camera(&plane, i, j);
+        let truth = direction_camera(&reference, i, j);
+        PixelRays {
+            lecture: lecture.to_array(),
+            camera: camera.to_array(),
+            err_lecture: angle_between::<T::Reference>(widen::<T>(lecture), truth) / pitch,
+            err_camera: angle_between::<T::Reference>(widen::<T>(camera), truth) / pitch,
+        }
+    });
+
+    let (mut same_lecture, mut same_camera, mut pairs) = (0u64, 0u64, 0u64);
+    let bits = |v: &[T; 3]| v.map(|x| x.to_f64().to_bits());
+    let idx = |i: u32, r: u32| (r * X + i) as usize;
+    for r in 0..Y {
+        for i in 0..X {
+            let here = &pixels[idx(i, r)];
+            let mut neighbours = Vec::with_capacity(2);
+            if i + 1 < X {
+                neighbours.push(&pixels[idx(i + 1, r)]);
+            }
+            if r + 1 < Y {
+                neighbours.push(&pixels[idx(i, r + 1)]);
+            }
+            for other in neighbours {
+                pairs += 1;
+                same_lecture += u64::from(bits(&here.lecture) == bits(&other.lecture));
+                same_camera += u64::from(bits(&here.camera) == bits(&other.camera));
+            }
+        }
+    }
+    let err_lecture: Vec<f64> = pixels.iter().map(|p| p.err_lecture).collect();
+    let err_camera: Vec<f64> = pixels.iter().map(|p| p.err_camera).collect();
+    let report = RaysReport {
+        precision: T::NAME,
+        reference: <T::Reference as Real>::NAME,
+        pitch_radians: pitch,
+        error_lecture_pitch: ErrorStats::of(&err_lecture),
+        error_camera_pitch: ErrorStats::of(&err_camera),
+        adjacent_pairs: pairs,
+        identical_adjacent_lecture: same_lecture,
+        identical_adjacent_camera: same_camera,
+    };
+    let directions = pixels
+        .iter()
+        .map(|p| DVec3::from_array(p.camera.map(Real::to_f64)).normalize())
+        .collect();
+    (
+        report,
+        err_lecture.iter().map(|&x| x as f32).collect(),
+        err_camera.iter().map(|&x| x as f32).collect(),
+        directions,
+    )
+}
+
+/// The accuracy report alone (what `rays.json` holds), for tests and benchmarks.
+pub fn report<T: Real>(scene: &Scene, frame: &Frame) -> RaysReport {
+    measure::<T>(scene, frame).0
+}
+
+/// The stage entry point: `rays.grid.png`, `rays.directions.png`, `rays.error.exr`,
+/// `rays.json`. `pixel` is highlighted on the grid.
+pub fn run<T: Real>(scene: &Scene, frame: &Frame, pixel: Option<(u32, u32)>) -> Vec<Artifact> {
+    let (report, err_lecture, err_camera, directions) = measure::<T>(scene, frame);
+    let [X, Y] = scene.camera.resolution;
+    let error = ExrImage::new(X as usize, Y as usize)
+        .with("err.lecture", err_lecture)
+        .with("err.camera", err_camera);
+    let numbers = json!({
+        "stage": "rays",
+        "error_unit": "angle to the reference direction, in pixel pitches (H/Y)/d",
+        "report": report,
+    });
+    vec![
+        Artifact::png("rays.grid.png", grid_diagram(scene, frame, pixel)),
+        Artifact::png("rays.directions.png", directions_image(X, Y, frame, &directions)),
+        Artifact::exr("rays.error.exr", error),
+        Artifact::json("rays.json", numbers),
+    ]
+}
+
+/// `rays.directions.png`: each pixel's unit direction `D̂` in camera coordinates as a
+/// colour: R = ½(D̂·u + 1), G = ½(D̂·v + 1), B = −D̂·n (1 straight ahead). Written as
+/// 8-bit values directly (a data visualisation, not a linear colour).
+fn directions_image(X: u32, Y: u32, frame: &Frame, directions: &[DVec3]) -> image::RgbImage {
+    let rgb: Vec<u8> = directions
+        .iter()
+        .flat_map(|d| {
+            let c = [0.5 * (d.dot(frame.u) + 1.0), 0.5 * (d.dot(frame.v) + 1.0), -d.dot(frame.n)];
+            c.map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8)
+        })
+        .collect();
+    image::RgbImage::from_raw(X, Y, rgb).expect("one RGB triple per pixel")
+}
+
+/// `rays.grid.png`: the image plane seen face-on from the eye.
+fn grid_diagram(scene: &Scene, frame: &Frame, pixel: Option<(u32, u32)>) -> image::RgbImage {
+    let spec = &scene.camera;
+    let p = ImagePlane::<f64>::new(spec, frame);
+    let (X, Y) = (p.X, p.Y);
+    let (canvas_w, canvas_h) = (1340u32, 860u32);
+    let area = (90.0f32, 100.0f32, 820.0f32, 640.0f32);
+    let scale = (area.2 as f64 / p.W).min(area.3 as f64 / p.H);
+    let (w_px, h_px) = ((p.W * scale) as f32, (p.H * scale) as f32);
+    let x0 = area.0 + (area.2 - w_px) / 2.0;
+    let y_bottom = area.1 + (area.3 + h_px) / 2.0;
+    // Plane coordinates (along u from L, along v from L) → canvas pixels.
+    let at = |a: f64, b: f64| (x0 + (a * scale) as f32, y_bottom - (b * scale) as f32);
+    let (pitch_u, pitch_v) = (p.W / f64::from(X), p.H / f64::from(Y));
+
+    let mut c = Canvas::new(canvas_w, canvas_h);
+    c.text(20.0, 32.0, 20.0, palette::INK, Align::Left, "rays: the image plane seen from the eye, pixel grid and centres");
+    c.text(20.0, 54.0, 13.0, palette::GREY, Align::Left, &format!("scene: {}", scene.source.name));
+    c.fill_rect(x0, y_bottom - h_px, w_px, h_px, [236, 242, 252], 255);
+
+    // A readable subsample for big images: every k-th grid line and centre.
+    let k = if X <= 32 && Y <= 32 { 1 } else { X.max(Y).div_ceil(16) };
+    let mut i_lines: Vec<u32> = (0..=X).step_by(k as usize).collect();
+    if i_lines.last() != Some(&X) {
+        i_lines.push(X);
+    }
+    let mut j_lines: Vec<u32> = (0..=Y).step_by(k as usize).collect();
+    if j_lines.last() != Some(&Y) {
+        j_lines.push(Y);
+    }
+    for &i in &i_lines {
+        let a = f64::from(i) * pitch_u;
+        c.line(at(a, 0.0), at(a, p.H), palette::GREY, 1.0);
+    }
+    for &j in &j_lines {
+        let b = f64::from(j) * pitch_v;
+        c.line(at(0.0, b), at(p.W, b), palette::GREY, 1.0);
+    }
+    c.stroke_rect(x0, y_bottom - h_px, w_px, h_px, palette::N, 2.0);
+
+    // Highlight the --pixel cell first, so centres draw on top.
+    if let Some((i, j)) = pixel {
+        let (a, b) = (f64::from(i) * pitch_u, f64::from(j + 1) * pitch_v);
+        let tl = at(a, b);
+        c.fill_rect(tl.0, tl.1, (pitch_u * scale) as f32, (pitch_v * scale) as f32, palette::RAY, 110);
+    }
+    let dot = ((pitch_u.min(pitch_v) * scale) as f32 * 0.12).clamp(1.5, 4.0);
+    let cols: Vec<u32> = (0..X).step_by(k as usize).collect();
+    let rows: Vec<u32> = (0..Y).step_by(k as usize).collect();
+    for &j in &rows {
+        for &i in &cols {
+            let centre = at((f64::from(i) + 0.5) * pitch_u, (f64::from(j) + 0.5) * pitch_v);
+            c.disc(centre, dot, palette::INK, 255);
+        }
+    }
+
+    // Index labels along the bottom (i) and the left (j), thinned to stay legible.
+    let cell_px = (pitch_u * scale) as f32 * k as f32;
+    let label_every = (28.0 / cell_px).ceil().max(1.0) as usize;
+    for &i in cols.iter().step_by(label_every) {
+        let pt = at((f64::from(i) + 0.5) * pitch_u, 0.0);
+        c.text(pt.0, pt.1 + 18.0, 12.0, palette::INK, Align::Center, &i.to_string());
+    }
+    let cell_py = (pitch_v * scale) as f32 * k as f32;
+    let label_every = (18.0 / cell_py).ceil().max(1.0) as usize;
+    for &j in rows.iter().step_by(label_every) {
+        let pt = at(0.0, (f64::from(j) + 0.5) * pitch_v);
+        c.text_mid(pt.0 - 8.0, pt.1, 12.0, palette::INK, Align::Right, &j.to_string());
+    }
+    let bottom = at(p.W / 2.0, 0.0);
+    c.text(bottom.0, bottom.1 + 40.0, 14.0, palette::U, Align::Center, &format!("i = 0 … {}  (columns, along u)", X - 1));
+    let left = at(0.0, p.H / 2.0);
+    c.text(left.0 - 60.0, left.1 - 14.0, 14.0, palette::V, Align::Center, "j");
+    c.text(left.0 - 60.0, left.1 + 6.0, 12.0, palette::V, Align::Center, &format!("0 … {}", Y - 1));
+
+    // Corner pixels by index.
+    for (i, j) in [(0, 0), (X - 1, 0), (0, Y - 1), (X - 1, Y - 1)] {
+        let centre = at((f64::from(i) + 0.5) * pitch_u, (f64::from(j) + 0.5) * pitch_v);
+        let right = i + 1 == X && X > 1;
+        let align = if right { Align::Right } else { Align::Left };
+        let dx = if right { -6.0 } else { 6.0 };
+        let dy = if j == 0 { -10.0 } else { 14.0 };
+        c.text_mid(centre.0 + dx, centre.1 + dy, 13.0, palette::INK, align, &format!("({i},{j})"));
+    }
+
+    // L, C and the u, v directions.
+    let pl = at(0.0, 0.0);
+    c.disc(pl, 5.0, palette::POINT, 255);
+    c.text_mid(pl.0 - 16.0, pl.1 + 20.0, 18.0, palette::INK, Align::Right, "L");
+    let pc = at(p.W / 2.0, p.H / 2.0);
+    c.disc(pc, 5.0, palette::POINT, 255);
+    c.text_mid(pc.0 + 9.0, pc.1 - 11.0, 18.0, palette::INK, Align::Left, "C");
+    let arrow = 90.0f32.min(w_px * 0.4).min(h_px * 0.4);
+    c.arrow((pl.0, pl.1 + 60.0), (pl.0 + arrow, pl.1 + 60.0), palette::U, 2.5);
+    c.text_mid(pl.0 + arrow + 8.0, pl.1 + 60.0, 16.0, palette::U, Align::Left, "u");
+    c.arrow((pl.0 - 60.0, pl.1), (pl.0 - 60.0, pl.1 - arrow), palette::V, 2.5);
+    c.text(pl.0 - 60.0, pl.1 - arrow - 8.0, 16.0, palette::V, Align::Center, "v");
+
+    // The numbers, and the --pixel centre.
+    let mut lines = vec![
+        "s(i,j) = L + u·(i+½)·W/X + v·(j+½)·H/Y".to_string(),
+        format!("X × Y = {X} × {Y}    W × H = {} × {}", fmt_num(p.W), fmt_num(p.H)),
+        format!("pixel pitch W/X = {}, H/Y = {}", fmt_num(pitch_u), fmt_num(pitch_v)),
+        format!("L = {}", fmt_vec(p.L)),
+        format!("C = {}", fmt_vec(p.C)),
+        "j = 0 is the bottom row; row 0 of the stored image is j = Y−1".to_string(),
+    ];
+    if k > 1 {
+        lines.push(format!("grid shows every {k}th line and centre"));
+    }
+    if let Some((i, j)) = pixel {
+        let s = pixel_point(&p, i, j);
+        let centre = at((f64::from(i) + 0.5) * pitch_u, (f64::from(j) + 0.5) * pitch_v);
+        c.disc(centre, dot + 2.0, palette::RAY, 255);
+        c.text_mid(centre.0 + 8.0, centre.1 - 12.0, 15.0, palette::RAY, Align::Left, &format!("s({i},{j})"));
+        lines.push(format!("s({i},{j}) = {}", fmt_vec(s)));
+    }
+    c.paragraph(940.0, 100.0, 13.0, palette::INK, &lines);
+    c.into_rgb()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::CameraSpec;
+    use crate::stages::camera::camera_frame;
+
+    fn plane<T: Real>(spec: &CameraSpec) -> ImagePlane<T> {
+        let f = camera_frame(spec.eye, spec.coi, spec.up).unwrap();
+        ImagePlane::new(spec, &f)
+    }
+
+    fn spec(eye: [f64; 3], res: [u32; 2]) -> CameraSpec {
+        CameraSpec {
+            eye: DVec3::from_array(eye),
+            coi: DVec3::new(0.3, -0.2, 0.1),
+            up: DVec3::Y,
+            fov_y: 50.0,
+            distance: 1.5,
+            resolution: res,
+            aspect: None,
+        }
+    }
+
+    #[test]
+    fn centre_pixel_of_an_odd_image_looks_along_minus_n() {
+        let s = spec([2.0, 1.0, 4.0], [7, 5]);
+        let p = plane::<f64>(&s);
+        let d = direction_camera(&p, 3, 2);
+        let expect = -(p.n * p.d);
+        assert!((d - expect).length() < 4.0 * f64::EPSILON * p.W, "{d:?} vs {expect:?}");
+    }
+
+    #[test]
+    fn mirror_pixels_mirror_their_u_component() {
+        let s = spec([2.0, 1.0, 4.0], [9, 4]);
+        let p = plane::<f64>(&s);
+        for j in 0..4 {
+            for i in 0..9 {
+                let a = direction_camera(&p, i, j);
+                let b = direction_camera(&p, 8 - i, j);
+                assert!((a.dot(p.u) + b.dot(p.u)).abs() < 1e-15);
+                assert!((a.dot(p.v) - b.dot(p.v)).abs() < 1e-15);
+                assert!((a.dot(p.n) - b.dot(p.n)).abs() < 1e-15);
+            }
+        }
+    }
+
+    #[test]
+    fn single_pixel_image_shoots_through_c() {
+        let s = spec([2.0, 1.0, 4.0], [1, 1]);
+        let p = plane::<f64>(&s);
+        assert!((pixel_point(&p, 0, 0) - p.C).length() < 1e-15);
+        assert!((direction_camera(&p, 0, 0) + p.n * p.d).length() < 1e-15);
+    }
+
+    #[test]
+    fn both_forms_agree_near_the_origin_in_f64() {
+        let s = spec([2.0, 1.0, 4.0], [64, 48]);
+        let p = plane::<f64>(&s);
+        for j in 0..48 {
+            for i in 0..64 {
+                let diff = (direction_lecture(&p, i, j) - direction_camera(&p, i, j)).length();
+                assert!(diff < 1e-12, "pixel ({i},{j}) differs by {diff}");
+            }
+        }
+    }
+
+    #[test]
+    fn non_square_images_keep_the_aspect_ratio() {
+        // 200 × 100 pixels, default aspect 2: the corner ray spans twice as far along u.
+        let s = spec([0.0, 0.0, 5.0], [200, 100]);
+        let p = plane::<f64>(&s);
+        assert!((p.W / p.H - 2.0).abs() < 1e-15);
+        let d = direction_camera(&p, 199, 99);
+        let (du, dv) = (d.dot(p.u), d.dot(p.v));
+        assert!(((du / dv) - (p.W - p.W / 200.0) / (p.H - p.H / 100.0)).abs() < 1e-12);
+        // Square pixels: the pitch is the same along u and v.
+        assert!((p.W / 200.0 - p.H / 100.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn error_stats_use_nearest_rank() {
+        let v: Vec<f64> = (1..=100).map(f64::from).collect();
+        let s = ErrorStats::of(&v);
+        assert_eq!((s.max, s.median, s.p99, s.count), (100.0, 50.0, 99.0, 100));
+        assert!((s.mean - 50.5).abs() < 1e-12);
+    }
+}

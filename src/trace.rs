@@ -1,0 +1,212 @@
+//! The `--pixel I,J` trace: every lecture quantity of one pixel's ray, in the lecture's
+//! symbols and order, as text (for students) or as one JSON object (for autograders,
+//! DESIGN §2).
+//!
+//! Values are printed at the run's precision with the shortest digits that round-trip
+//! (`0.1` for the `f32` nearest to 0.1), so a student's own computation at that
+//! precision can be compared digit for digit. The camera frame is computed in `f64` and
+//! shown rounded to the run's precision, as the ray uses it. Non-finite numbers are
+//! written as the strings `"inf"`, `"-inf"` (and `"nan"`, which no accepted input
+//! produces).
+#![allow(non_snake_case)] // lecture symbols
+
+use std::fmt::Write as _;
+
+use serde::{Serialize, Serializer};
+
+use crate::precision::{Real, Vector3};
+use crate::stages::camera::{Frame, ImagePlane};
+use crate::stages::rays;
+
+/// A number at its own precision, JSON-safe.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Num<T: Real>(pub T);
+
+impl<T: Real> Serialize for Num<T> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let x = self.0;
+        if x.is_finite() {
+            x.serialize_number(s)
+        } else if x.is_nan() {
+            s.serialize_str("nan")
+        } else if x > T::ZERO {
+            s.serialize_str("inf")
+        } else {
+            s.serialize_str("-inf")
+        }
+    }
+}
+
+impl<T: Real> std::fmt::Display for Num<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.0)
+    }
+}
+
+/// A 3-vector of [`Num`]s, serialised as `[x, y, z]`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(bound(serialize = ""))]
+pub struct Vec3Num<T: Real>(pub [Num<T>; 3]);
+
+impl<T: Real> Vec3Num<T> {
+    /// From a vector of the run's precision.
+    pub fn of(v: T::V3) -> Self {
+        Vec3Num(v.to_array().map(Num))
+    }
+}
+
+impl<T: Real> std::fmt::Display for Vec3Num<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let [x, y, z] = self.0;
+        write!(f, "({x}, {y}, {z})")
+    }
+}
+
+/// The camera block: frame and image plane.
+#[derive(Clone, Debug, Serialize)]
+#[serde(bound(serialize = ""))]
+pub struct CameraTrace<T: Real> {
+    /// `N = e − COI`.
+    pub N: Vec3Num<T>,
+    /// `n = N/|N|`.
+    pub n: Vec3Num<T>,
+    /// `U = V_up × n`.
+    pub U: Vec3Num<T>,
+    /// `u = U/|U|`.
+    pub u: Vec3Num<T>,
+    /// `v = n × u`.
+    pub v: Vec3Num<T>,
+    /// Image-plane distance `d`.
+    pub d: Num<T>,
+    /// `H = 2·d·tan(θv/2)`.
+    pub H: Num<T>,
+    /// `W = H·aspect`.
+    pub W: Num<T>,
+    /// `C = e − d·n`.
+    pub C: Vec3Num<T>,
+    /// `L = C − u·W/2 − v·H/2`.
+    pub L: Vec3Num<T>,
+}
+
+/// The ray block.
+#[derive(Clone, Debug, Serialize)]
+#[serde(bound(serialize = ""))]
+pub struct RayTrace<T: Real> {
+    /// The eye `e`, the ray's origin.
+    pub origin: Vec3Num<T>,
+    /// `s(i,j) = L + u·(i+½)·W/X + v·(j+½)·H/Y`.
+    pub s: Vec3Num<T>,
+    /// The direction the tracer uses: the camera-space form `D`.
+    pub direction: Vec3Num<T>,
+    /// The lecture form `s − e`.
+    pub direction_lecture: Vec3Num<T>,
+}
+
+/// The whole trace of one pixel (DESIGN §2).
+#[derive(Clone, Debug, Serialize)]
+#[serde(bound(serialize = ""))]
+pub struct PixelTrace<T: Real> {
+    /// `[i, j]`, `j = 0` the bottom row.
+    pub pixel: [u32; 2],
+    /// `"f32"` or `"f64"`.
+    pub precision: &'static str,
+    /// Frame and image plane.
+    pub camera: CameraTrace<T>,
+    /// The pixel's ray.
+    pub ray: RayTrace<T>,
+    /// Per-object intersection quantities (filled by the object stages).
+    pub objects: Vec<serde_json::Value>,
+    /// The nearest hit, or `null`.
+    pub hit: Option<serde_json::Value>,
+    /// The text lines of the object stages, in order.
+    #[serde(skip)]
+    pub object_lines: Vec<String>,
+}
+
+impl<T: Real> PixelTrace<T> {
+    /// The camera and ray part of the trace of pixel `(i, j)`.
+    pub fn new(frame: &Frame, plane: &ImagePlane<T>, i: u32, j: u32) -> PixelTrace<T> {
+        let r = |v: glam::DVec3| Vec3Num::<T>::of(T::V3::from_dvec3(v));
+        let camera = CameraTrace {
+            N: r(frame.N),
+            n: Vec3Num::of(plane.n),
+            U: r(frame.U),
+            u: Vec3Num::of(plane.u),
+            v: Vec3Num::of(plane.v),
+            d: Num(plane.d),
+            H: Num(plane.H),
+            W: Num(plane.W),
+            C: Vec3Num::of(plane.C),
+            L: Vec3Num::of(plane.L),
+        };
+        let ray = RayTrace {
+            origin: Vec3Num::of(plane.e),
+            s: Vec3Num::of(rays::pixel_point(plane, i, j)),
+            direction: Vec3Num::of(rays::direction_camera(plane, i, j)),
+            direction_lecture: Vec3Num::of(rays::direction_lecture(plane, i, j)),
+        };
+        PixelTrace {
+            pixel: [i, j],
+            precision: T::NAME,
+            camera,
+            ray,
+            objects: Vec::new(),
+            hit: None,
+            object_lines: Vec::new(),
+        }
+    }
+
+    /// The JSON object, one line.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(self).expect("a trace always serialises")
+    }
+
+    /// The step-by-step text a student reads.
+    pub fn to_text(&self, scene_name: &str, size: [u32; 2]) -> String {
+        let c = &self.camera;
+        let r = &self.ray;
+        let [i, j] = self.pixel;
+        let mut t = String::new();
+        let _ = writeln!(
+            t,
+            "pixel (i, j) = ({i}, {j}) of {} × {} (j = 0 is the bottom row), precision {}, scene {scene_name}",
+            size[0], size[1], self.precision
+        );
+        let row = |t: &mut String, lhs: &str, value: &dyn std::fmt::Display| {
+            let _ = writeln!(t, "  {lhs:<36} = {value}");
+        };
+        let _ = writeln!(t, "\ncamera frame (computed in f64, shown at {})", self.precision);
+        row(&mut t, "N = e − COI", &c.N);
+        row(&mut t, "n = N / |N|", &c.n);
+        row(&mut t, "U = V_up × n", &c.U);
+        row(&mut t, "u = U / |U|", &c.u);
+        row(&mut t, "v = n × u", &c.v);
+        let _ = writeln!(t, "\nimage plane and ray");
+        row(&mut t, "d", &c.d);
+        row(&mut t, "H = 2·d·tan(θv/2)", &c.H);
+        row(&mut t, "W = H·aspect", &c.W);
+        row(&mut t, "C = e − d·n", &c.C);
+        row(&mut t, "L = C − u·W/2 − v·H/2", &c.L);
+        row(&mut t, "s = L + u·(i+½)·W/X + v·(j+½)·H/Y", &r.s);
+        row(&mut t, "e (ray origin)", &r.origin);
+        row(&mut t, "s − e  (lecture direction)", &r.direction_lecture);
+        row(&mut t, "D = −d·n + u·(…) + v·(…)  (used)", &r.direction);
+        for line in &self.object_lines {
+            let _ = writeln!(t, "{line}");
+        }
+        t
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_serialise_at_their_own_precision() {
+        assert_eq!(serde_json::to_string(&Num(0.1f32)).unwrap(), "0.1");
+        assert_eq!(serde_json::to_string(&Num(0.1f64)).unwrap(), "0.1");
+        assert_eq!(serde_json::to_string(&Num(f32::INFINITY)).unwrap(), "\"inf\"");
+        assert_eq!(serde_json::to_string(&Num(f64::NEG_INFINITY)).unwrap(), "\"-inf\"");
+    }
+}
