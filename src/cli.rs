@@ -57,17 +57,25 @@ impl Cli {
 }
 
 fn parse_pixel(s: &str) -> Result<(u32, u32), String> {
-    let (i, j) = s.split_once(',').ok_or("expected I,J (two whole numbers), e.g. 3,2")?;
+    let (i, j) = s
+        .split_once(',')
+        .ok_or("expected I,J (two whole numbers), e.g. 3,2")?;
     let num = |t: &str, name: &str| {
-        t.trim().parse::<u32>().map_err(|_| format!("{name} = `{t}` is not a whole number ≥ 0"))
+        t.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("{name} = `{t}` is not a whole number ≥ 0"))
     };
     Ok((num(i, "I")?, num(j, "J")?))
 }
 
 fn parse_size(s: &str) -> Result<[u32; 2], String> {
-    let (x, y) = s.split_once(['x', 'X', '×']).ok_or("expected XxY, e.g. 640x480")?;
+    let (x, y) = s
+        .split_once(['x', 'X', '×'])
+        .ok_or("expected XxY, e.g. 640x480")?;
     let num = |t: &str, name: &str| {
-        t.trim().parse::<u32>().map_err(|_| format!("{name} = `{t}` is not a whole number ≥ 0"))
+        t.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("{name} = `{t}` is not a whole number ≥ 0"))
     };
     Ok([num(x, "X")?, num(y, "Y")?])
 }

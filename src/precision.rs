@@ -74,7 +74,7 @@ pub trait Real:
 
     /// `γ_n = nε / (1 − nε)`, the classic bound on the relative error of `n` rounded
     /// operations (Higham, *Accuracy and Stability of Numerical Algorithms*, §3.1).
-    fn gamma(n: u32) -> Self {
+    fn gamma_n(n: u32) -> Self {
         let ne = f64::from(n) * Self::UNIT_ROUNDOFF;
         Self::from_f64(ne / (1.0 - ne))
     }
@@ -305,28 +305,44 @@ pub struct DdVec3 {
 impl Add for DdVec3 {
     type Output = Self;
     fn add(self, o: Self) -> Self {
-        DdVec3 { x: self.x + o.x, y: self.y + o.y, z: self.z + o.z }
+        DdVec3 {
+            x: self.x + o.x,
+            y: self.y + o.y,
+            z: self.z + o.z,
+        }
     }
 }
 
 impl Sub for DdVec3 {
     type Output = Self;
     fn sub(self, o: Self) -> Self {
-        DdVec3 { x: self.x - o.x, y: self.y - o.y, z: self.z - o.z }
+        DdVec3 {
+            x: self.x - o.x,
+            y: self.y - o.y,
+            z: self.z - o.z,
+        }
     }
 }
 
 impl Mul<TwoFloat> for DdVec3 {
     type Output = Self;
     fn mul(self, k: TwoFloat) -> Self {
-        DdVec3 { x: self.x * k, y: self.y * k, z: self.z * k }
+        DdVec3 {
+            x: self.x * k,
+            y: self.y * k,
+            z: self.z * k,
+        }
     }
 }
 
 impl Neg for DdVec3 {
     type Output = Self;
     fn neg(self) -> Self {
-        DdVec3 { x: -self.x, y: -self.y, z: -self.z }
+        DdVec3 {
+            x: -self.x,
+            y: -self.y,
+            z: -self.z,
+        }
     }
 }
 
@@ -351,7 +367,11 @@ impl Vector3<TwoFloat> for DdVec3 {
         [self.x, self.y, self.z]
     }
     fn from_dvec3(v: DVec3) -> Self {
-        DdVec3 { x: v.x.into(), y: v.y.into(), z: v.z.into() }
+        DdVec3 {
+            x: v.x.into(),
+            y: v.y.into(),
+            z: v.z.into(),
+        }
     }
     fn to_dvec3(self) -> DVec3 {
         DVec3::new(self.x.to_f64(), self.y.to_f64(), self.z.to_f64())
@@ -393,12 +413,17 @@ mod tests {
         assert_eq!(sum.hi(), 1.0);
         assert_eq!(sum.lo(), 2f64.powi(-70));
         let v = DdVec3::new(sum, TwoFloat::ZERO, TwoFloat::ZERO);
-        assert_eq!((v - DdVec3::new(TwoFloat::ONE, TwoFloat::ZERO, TwoFloat::ZERO)).x.to_f64(), 2f64.powi(-70));
+        assert_eq!(
+            (v - DdVec3::new(TwoFloat::ONE, TwoFloat::ZERO, TwoFloat::ZERO))
+                .x
+                .to_f64(),
+            2f64.powi(-70)
+        );
     }
 
     #[test]
-    fn gamma_is_the_standard_bound() {
-        let g3 = f32::gamma(3);
+    fn gamma_n_is_the_standard_bound() {
+        let g3 = f32::gamma_n(3);
         let expected = 3.0 * 2f64.powi(-24) / (1.0 - 3.0 * 2f64.powi(-24));
         assert_eq!(g3, expected as f32);
     }

@@ -71,7 +71,9 @@ pub struct Prepared {
 pub fn prepare(config: &Config) -> Result<Prepared> {
     let mut scene = Scene::load(config.scene.as_deref())?;
     if let Some(size) = config.size {
-        scene.set_resolution(size).map_err(|m| Error::Input(format!("error: --size: {m}")))?;
+        scene
+            .set_resolution(size)
+            .map_err(|m| Error::Input(format!("error: --size: {m}")))?;
     }
     let spec = &scene.camera;
     let frame = camera::camera_frame(spec.eye, spec.coi, spec.up)
@@ -127,7 +129,11 @@ fn run_at<T: Real>(config: &Config, prepared: &Prepared, start: Instant) -> Resu
 
     let trace = config.pixel.map(|(i, j)| {
         let t = PixelTrace::<T>::new(frame, &plane, i, j);
-        if config.json { t.to_json() } else { t.to_text(&scene.source.name, scene.camera.resolution) }
+        if config.json {
+            t.to_json()
+        } else {
+            t.to_text(&scene.source.name, scene.camera.resolution)
+        }
     });
 
     let names: Vec<&str> = stages.iter().map(|s| s.name()).collect();
@@ -141,5 +147,9 @@ fn run_at<T: Real>(config: &Config, prepared: &Prepared, start: Instant) -> Resu
         scene.object_count(),
         T::NAME,
     );
-    Ok(Summary { written, trace, line })
+    Ok(Summary {
+        written,
+        trace,
+        line,
+    })
 }

@@ -175,7 +175,11 @@ impl<T: Real> PixelTrace<T> {
         let row = |t: &mut String, lhs: &str, value: &dyn std::fmt::Display| {
             let _ = writeln!(t, "  {lhs:<36} = {value}");
         };
-        let _ = writeln!(t, "\ncamera frame (computed in f64, shown at {})", self.precision);
+        let _ = writeln!(
+            t,
+            "\ncamera frame (computed in f64, shown at {})",
+            self.precision
+        );
         row(&mut t, "N = e − COI", &c.N);
         row(&mut t, "n = N / |N|", &c.n);
         row(&mut t, "U = V_up × n", &c.U);
@@ -206,7 +210,13 @@ mod tests {
     fn numbers_serialise_at_their_own_precision() {
         assert_eq!(serde_json::to_string(&Num(0.1f32)).unwrap(), "0.1");
         assert_eq!(serde_json::to_string(&Num(0.1f64)).unwrap(), "0.1");
-        assert_eq!(serde_json::to_string(&Num(f32::INFINITY)).unwrap(), "\"inf\"");
-        assert_eq!(serde_json::to_string(&Num(f64::NEG_INFINITY)).unwrap(), "\"-inf\"");
+        assert_eq!(
+            serde_json::to_string(&Num(f32::INFINITY)).unwrap(),
+            "\"inf\""
+        );
+        assert_eq!(
+            serde_json::to_string(&Num(f64::NEG_INFINITY)).unwrap(),
+            "\"-inf\""
+        );
     }
 }

@@ -70,9 +70,18 @@ impl Canvas {
 
     /// A polyline through `points` (closed back to the first if `closed`), solid or
     /// dashed with dashes `dash` pixels long.
-    pub fn polyline(&mut self, points: &[Pt], closed: bool, color: Rgb, width: f32, dash: Option<f32>) {
+    pub fn polyline(
+        &mut self,
+        points: &[Pt],
+        closed: bool,
+        color: Rgb,
+        width: f32,
+        dash: Option<f32>,
+    ) {
         let mut pb = PathBuilder::new();
-        let Some((&first, rest)) = points.split_first() else { return };
+        let Some((&first, rest)) = points.split_first() else {
+            return;
+        };
         pb.move_to(first.0, first.1);
         for p in rest {
             pb.line_to(p.0, p.1);
@@ -81,7 +90,13 @@ impl Canvas {
             pb.close();
         }
         if let Some(path) = pb.finish() {
-            self.pixmap.stroke_path(&path, &paint(color, 255), &stroke(width, dash), Transform::identity(), None);
+            self.pixmap.stroke_path(
+                &path,
+                &paint(color, 255),
+                &stroke(width, dash),
+                Transform::identity(),
+                None,
+            );
         }
     }
 
@@ -98,14 +113,22 @@ impl Canvas {
     /// A filled polygon with opacity `alpha` (0–255).
     pub fn fill_polygon(&mut self, points: &[Pt], color: Rgb, alpha: u8) {
         let mut pb = PathBuilder::new();
-        let Some((&first, rest)) = points.split_first() else { return };
+        let Some((&first, rest)) = points.split_first() else {
+            return;
+        };
         pb.move_to(first.0, first.1);
         for p in rest {
             pb.line_to(p.0, p.1);
         }
         pb.close();
         if let Some(path) = pb.finish() {
-            self.pixmap.fill_path(&path, &paint(color, alpha), FillRule::Winding, Transform::identity(), None);
+            self.pixmap.fill_path(
+                &path,
+                &paint(color, alpha),
+                FillRule::Winding,
+                Transform::identity(),
+                None,
+            );
         }
     }
 
@@ -122,7 +145,11 @@ impl Canvas {
         self.line(a, base, color, width);
         let half = head * 0.45;
         self.fill_polygon(
-            &[b, (base.0 - uy * half, base.1 + ux * half), (base.0 + uy * half, base.1 - ux * half)],
+            &[
+                b,
+                (base.0 - uy * half, base.1 + ux * half),
+                (base.0 + uy * half, base.1 - ux * half),
+            ],
             color,
             255,
         );
@@ -131,27 +158,46 @@ impl Canvas {
     /// A circle outline (dashed if `dash`).
     pub fn circle(&mut self, c: Pt, r: f32, color: Rgb, width: f32, dash: Option<f32>) {
         if let Some(path) = PathBuilder::from_circle(c.0, c.1, r.max(0.5)) {
-            self.pixmap.stroke_path(&path, &paint(color, 255), &stroke(width, dash), Transform::identity(), None);
+            self.pixmap.stroke_path(
+                &path,
+                &paint(color, 255),
+                &stroke(width, dash),
+                Transform::identity(),
+                None,
+            );
         }
     }
 
     /// A filled disc with opacity `alpha`.
     pub fn disc(&mut self, c: Pt, r: f32, color: Rgb, alpha: u8) {
         if let Some(path) = PathBuilder::from_circle(c.0, c.1, r.max(0.5)) {
-            self.pixmap.fill_path(&path, &paint(color, alpha), FillRule::Winding, Transform::identity(), None);
+            self.pixmap.fill_path(
+                &path,
+                &paint(color, alpha),
+                FillRule::Winding,
+                Transform::identity(),
+                None,
+            );
         }
     }
 
     /// A filled axis-aligned rectangle with opacity `alpha`.
     pub fn fill_rect(&mut self, x: f32, y: f32, w: f32, h: f32, color: Rgb, alpha: u8) {
         if let Some(rect) = Rect::from_xywh(x, y, w.max(0.5), h.max(0.5)) {
-            self.pixmap.fill_rect(rect, &paint(color, alpha), Transform::identity(), None);
+            self.pixmap
+                .fill_rect(rect, &paint(color, alpha), Transform::identity(), None);
         }
     }
 
     /// An axis-aligned rectangle outline.
     pub fn stroke_rect(&mut self, x: f32, y: f32, w: f32, h: f32, color: Rgb, width: f32) {
-        self.polyline(&[(x, y), (x + w, y), (x + w, y + h), (x, y + h)], true, color, width, None);
+        self.polyline(
+            &[(x, y), (x + w, y), (x + w, y + h), (x, y + h)],
+            true,
+            color,
+            width,
+            None,
+        );
     }
 
     /// Text of `size` px with its baseline at `y`, placed by `align` around `x`, drawn
@@ -163,10 +209,28 @@ impl Canvas {
             Align::Center => x - w / 2.0,
             Align::Right => x - w,
         };
-        let Some(path) = text::text_path(s, size, x0, y) else { return };
-        let halo = Stroke { width: (size * 0.18).max(2.0), line_join: LineJoin::Round, ..Stroke::default() };
-        self.pixmap.stroke_path(&path, &paint([255, 255, 255], 230), &halo, Transform::identity(), None);
-        self.pixmap.fill_path(&path, &paint(color, 255), FillRule::Winding, Transform::identity(), None);
+        let Some(path) = text::text_path(s, size, x0, y) else {
+            return;
+        };
+        let halo = Stroke {
+            width: (size * 0.18).max(2.0),
+            line_join: LineJoin::Round,
+            ..Stroke::default()
+        };
+        self.pixmap.stroke_path(
+            &path,
+            &paint([255, 255, 255], 230),
+            &halo,
+            Transform::identity(),
+            None,
+        );
+        self.pixmap.fill_path(
+            &path,
+            &paint(color, 255),
+            FillRule::Winding,
+            Transform::identity(),
+            None,
+        );
     }
 
     /// Text vertically centred on `y` (for labels next to markers).
@@ -190,7 +254,12 @@ impl Canvas {
     /// alpha loses nothing).
     pub fn into_rgb(self) -> image::RgbImage {
         let (w, h) = (self.pixmap.width(), self.pixmap.height());
-        let rgb: Vec<u8> = self.pixmap.data().chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+        let rgb: Vec<u8> = self
+            .pixmap
+            .data()
+            .chunks_exact(4)
+            .flat_map(|p| [p[0], p[1], p[2]])
+            .collect();
         image::RgbImage::from_raw(w, h, rgb).expect("buffer size matches the canvas")
     }
 }

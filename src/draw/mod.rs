@@ -48,7 +48,14 @@ pub fn legend(canvas: &mut Canvas, x: f32, y: f32, size: f32, entries: &[(Rgb, S
         let top = y + k as f32 * step;
         canvas.fill_rect(x, top, size, size, *color, 255);
         canvas.stroke_rect(x, top, size, size, palette::INK, 1.0);
-        canvas.text_mid(x + size * 1.5, top + size / 2.0, size, palette::INK, Align::Left, label);
+        canvas.text_mid(
+            x + size * 1.5,
+            top + size / 2.0,
+            size,
+            palette::INK,
+            Align::Left,
+            label,
+        );
     }
     entries.len() as f32 * step
 }

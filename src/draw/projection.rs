@@ -23,7 +23,10 @@ impl View {
     /// rectangle `(x, y, w, h)` with uniform scale (the same scale on both axes, so
     /// circles stay circles and angles stay angles).
     pub fn fit(right: DVec3, up: DVec3, points: &[DVec3], rect: (f32, f32, f32, f32)) -> View {
-        let (mut lo, mut hi) = ((f64::INFINITY, f64::INFINITY), (f64::NEG_INFINITY, f64::NEG_INFINITY));
+        let (mut lo, mut hi) = (
+            (f64::INFINITY, f64::INFINITY),
+            (f64::NEG_INFINITY, f64::NEG_INFINITY),
+        );
         for p in points {
             let (a, b) = (p.dot(right), p.dot(up));
             lo = (lo.0.min(a), lo.1.min(b));
@@ -34,9 +37,18 @@ impl View {
             hi = (1.0, 1.0);
         }
         // A degenerate extent (one point, or a line) still gets a finite scale.
-        let span = (hi.0 - lo.0).max(1e-9 * (1.0 + hi.0.abs())).max(f64::MIN_POSITIVE);
-        let span_y = (hi.1 - lo.1).max(1e-9 * (1.0 + hi.1.abs())).max(f64::MIN_POSITIVE);
-        let (x, y, w, h) = (f64::from(rect.0), f64::from(rect.1), f64::from(rect.2), f64::from(rect.3));
+        let span = (hi.0 - lo.0)
+            .max(1e-9 * (1.0 + hi.0.abs()))
+            .max(f64::MIN_POSITIVE);
+        let span_y = (hi.1 - lo.1)
+            .max(1e-9 * (1.0 + hi.1.abs()))
+            .max(f64::MIN_POSITIVE);
+        let (x, y, w, h) = (
+            f64::from(rect.0),
+            f64::from(rect.1),
+            f64::from(rect.2),
+            f64::from(rect.3),
+        );
         let scale = (w / span).min(h / span_y);
         View {
             right,
@@ -51,7 +63,10 @@ impl View {
     pub fn project(&self, p: DVec3) -> Pt {
         let a = p.dot(self.right) - self.center.0;
         let b = p.dot(self.up) - self.center.1;
-        ((self.pixel_center.0 + a * self.scale) as f32, (self.pixel_center.1 - b * self.scale) as f32)
+        (
+            (self.pixel_center.0 + a * self.scale) as f32,
+            (self.pixel_center.1 - b * self.scale) as f32,
+        )
     }
 
     /// Pixels per world unit.
@@ -61,7 +76,10 @@ impl View {
 
     /// The on-screen direction (pixels, y down) of a world vector, not normalised.
     pub fn project_vector(&self, v: DVec3) -> Pt {
-        ((v.dot(self.right) * self.scale) as f32, (-v.dot(self.up) * self.scale) as f32)
+        (
+            (v.dot(self.right) * self.scale) as f32,
+            (-v.dot(self.up) * self.scale) as f32,
+        )
     }
 }
 

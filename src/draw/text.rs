@@ -15,12 +15,16 @@ fn face() -> &'static Face<'static> {
     static FACE: OnceLock<Face<'static>> = OnceLock::new();
     // The bytes are a fixed, known-good TTF compiled into the binary; the unit test
     // `embedded_font_parses` keeps this from ever failing at run time.
-    FACE.get_or_init(|| Face::parse(dejavu::sans::regular(), 0).expect("embedded DejaVu Sans parses"))
+    FACE.get_or_init(|| {
+        Face::parse(dejavu::sans::regular(), 0).expect("embedded DejaVu Sans parses")
+    })
 }
 
 /// The glyph for `c`, or the font's `?` when it has none.
 fn glyph(face: &Face<'_>, c: char) -> GlyphId {
-    face.glyph_index(c).or_else(|| face.glyph_index('?')).unwrap_or(GlyphId(0))
+    face.glyph_index(c)
+        .or_else(|| face.glyph_index('?'))
+        .unwrap_or(GlyphId(0))
 }
 
 /// Width in pixels of `text` set at `size` pixels per em.
@@ -48,7 +52,12 @@ pub fn text_path(text: &str, size: f32, x: f32, y: f32) -> Option<Path> {
     let mut pen_x = x;
     for c in text.chars() {
         let id = glyph(face, c);
-        let mut outline = GlyphOutline { path: &mut builder, scale, x: pen_x, y };
+        let mut outline = GlyphOutline {
+            path: &mut builder,
+            scale,
+            x: pen_x,
+            y,
+        };
         face.outline_glyph(id, &mut outline);
         pen_x += f32::from(face.glyph_hor_advance(id).unwrap_or(0)) * scale;
     }

@@ -22,7 +22,11 @@ pub struct ExrImage {
 impl ExrImage {
     /// An image with no channels yet.
     pub fn new(width: usize, height: usize) -> ExrImage {
-        ExrImage { width, height, channels: Vec::new() }
+        ExrImage {
+            width,
+            height,
+            channels: Vec::new(),
+        }
     }
 
     /// Add a channel (builder style).
@@ -44,16 +48,30 @@ pub(super) fn write<W: io::Write + io::Seek>(
         .iter()
         .map(|(name, samples)| AnyChannel::new(name.as_str(), FlatSamples::F32(samples.clone())))
         .collect();
-    let mut attributes = LayerAttributes::default();
-    for (key, value) in meta.pairs() {
-        attributes.other.insert(Text::from(key.as_str()), AttributeValue::Text(Text::from(value.as_str())));
-    }
+    // Provenance goes into two standard attributes rather than the custom-attribute map:
+    // `exr` keeps custom attributes in a HashMap, whose random iteration order would make
+    // two runs write different bytes.
+    let described: Vec<String> = meta
+        .pairs()
+        .into_iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect();
+    let attributes = LayerAttributes {
+        software_name: Some(latin1(&format!("tracer {}", meta.version))),
+        comments: Some(latin1(&described.join("; "))),
+        ..LayerAttributes::default()
+    };
     let encoding = Encoding {
         compression: Compression::ZIP16,
         blocks: Blocks::ScanLines,
         line_order: LineOrder::Increasing,
     };
-    let layer = Layer::new((image.width, image.height), attributes, encoding, AnyChannels::sort(channels));
+    let layer = Layer::new(
+        (image.width, image.height),
+        attributes,
+        encoding,
+        AnyChannels::sort(channels),
+    );
     Image::from_layer(layer)
         .write()
         .to_buffered(w)
@@ -61,4 +79,13 @@ pub(super) fn write<W: io::Write + io::Seek>(
             exr::error::Error::Io(io) => io,
             other => io::Error::other(other.to_string()),
         })
+}
+
+/// EXR text is Latin-1; characters beyond it (in a scene path, say) become `?`.
+fn latin1(s: &str) -> Text {
+    let safe: String = s
+        .chars()
+        .map(|c| if u32::from(c) < 256 { c } else { '?' })
+        .collect();
+    Text::new_or_none(safe).unwrap_or_default()
 }

@@ -41,15 +41,24 @@ pub enum ArtifactData {
 impl Artifact {
     /// A PNG artifact.
     pub fn png(name: &str, image: image::RgbImage) -> Artifact {
-        Artifact { name: name.to_string(), data: ArtifactData::Png(image) }
+        Artifact {
+            name: name.to_string(),
+            data: ArtifactData::Png(image),
+        }
     }
     /// An EXR artifact.
     pub fn exr(name: &str, image: ExrImage) -> Artifact {
-        Artifact { name: name.to_string(), data: ArtifactData::Exr(image) }
+        Artifact {
+            name: name.to_string(),
+            data: ArtifactData::Exr(image),
+        }
     }
     /// A JSON artifact.
     pub fn json(name: &str, value: serde_json::Value) -> Artifact {
-        Artifact { name: name.to_string(), data: ArtifactData::Json(value) }
+        Artifact {
+            name: name.to_string(),
+            data: ArtifactData::Json(value),
+        }
     }
 }
 
@@ -78,7 +87,10 @@ impl Metadata {
             ("tracer.scene".into(), self.scene.clone()),
             ("tracer.stage".into(), self.stage.clone()),
             ("tracer.precision".into(), self.precision.clone()),
-            ("tracer.size".into(), format!("{}x{}", self.size[0], self.size[1])),
+            (
+                "tracer.size".into(),
+                format!("{}x{}", self.size[0], self.size[1]),
+            ),
         ]
     }
 }
@@ -86,7 +98,10 @@ impl Metadata {
 /// Write every artifact into `dir` (created if missing), each atomically; returns the
 /// paths written, in order.
 pub fn write_all(dir: &Path, artifacts: &[Artifact], meta: &Metadata) -> Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(dir).map_err(|source| Error::Output { path: dir.to_path_buf(), source })?;
+    std::fs::create_dir_all(dir).map_err(|source| Error::Output {
+        path: dir.to_path_buf(),
+        source,
+    })?;
     let mut written = Vec::with_capacity(artifacts.len());
     for artifact in artifacts {
         let path = dir.join(&artifact.name);
@@ -101,14 +116,22 @@ fn write_one(path: &Path, data: &ArtifactData, meta: &Metadata) -> Result<()> {
         ArtifactData::Png(img) => write_atomic(path, |w| {
             use image::ImageEncoder;
             image::codecs::png::PngEncoder::new(w)
-                .write_image(img.as_raw(), img.width(), img.height(), image::ExtendedColorType::Rgb8)
+                .write_image(
+                    img.as_raw(),
+                    img.width(),
+                    img.height(),
+                    image::ExtendedColorType::Rgb8,
+                )
                 .map_err(std::io::Error::other)
         }),
         ArtifactData::Exr(img) => write_atomic(path, |w| exr::write(img, meta, w)),
         ArtifactData::Json(value) => {
             let mut value = value.clone();
             if let serde_json::Value::Object(map) = &mut value {
-                map.insert("tracer".into(), serde_json::to_value(meta).expect("metadata serialises"));
+                map.insert(
+                    "tracer".into(),
+                    serde_json::to_value(meta).expect("metadata serialises"),
+                );
             }
             write_atomic(path, |w| {
                 serde_json::to_writer_pretty(&mut *w, &value)?;

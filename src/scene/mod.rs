@@ -123,13 +123,28 @@ impl AxisBox {
 }
 
 /// The twelve edges of a box as pairs of [`AxisBox::corners`] indices.
-pub const BOX_EDGES: [(usize, usize); 12] =
-    [(0, 1), (2, 3), (4, 5), (6, 7), (0, 2), (1, 3), (4, 6), (5, 7), (0, 4), (1, 5), (2, 6), (3, 7)];
+pub const BOX_EDGES: [(usize, usize); 12] = [
+    (0, 1),
+    (2, 3),
+    (4, 5),
+    (6, 7),
+    (0, 2),
+    (1, 3),
+    (4, 6),
+    (5, 7),
+    (0, 4),
+    (1, 5),
+    (2, 6),
+    (3, 7),
+];
 
 impl Scene {
     /// Parse and validate scene text; `name` is how messages refer to it.
     pub fn parse(name: &str, text: &str) -> Result<Scene> {
-        parse::parse(SourceText { name: name.to_string(), text: text.to_string() })
+        parse::parse(SourceText {
+            name: name.to_string(),
+            text: text.to_string(),
+        })
     }
 
     /// Load the scene at `path`, or the embedded default when `path` is `None`.
@@ -138,7 +153,10 @@ impl Scene {
             None => Scene::parse(DEFAULT_SCENE_NAME, DEFAULT_SCENE),
             Some(path) => {
                 let text = std::fs::read_to_string(path).map_err(|e| {
-                    Error::Input(format!("error: cannot read scene file {}: {e}", path.display()))
+                    Error::Input(format!(
+                        "error: cannot read scene file {}: {e}",
+                        path.display()
+                    ))
                 })?;
                 Scene::parse(&path.display().to_string(), &text)
             }
@@ -176,7 +194,9 @@ pub fn check_resolution([x, y]: [u32; 2]) -> std::result::Result<(), String> {
         return Err(format!("resolution must be at least 1×1, found {x}×{y}"));
     }
     if x > MAX_SIDE || y > MAX_SIDE {
-        return Err(format!("resolution {x}×{y} has a side over the limit of {MAX_SIDE} pixels"));
+        return Err(format!(
+            "resolution {x}×{y} has a side over the limit of {MAX_SIDE} pixels"
+        ));
     }
     let pixels = u64::from(x) * u64::from(y);
     if pixels > MAX_PIXELS {

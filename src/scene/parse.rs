@@ -79,7 +79,10 @@ pub(super) fn parse(source: SourceText) -> Result<Scene> {
             return Err(Error::Input(source.message_at(e.span(), &message)));
         }
     };
-    let mut c = Checker { source: &source, locations: HashMap::new() };
+    let mut c = Checker {
+        source: &source,
+        locations: HashMap::new(),
+    };
 
     let background = c.color("background", raw.background, DEFAULT_BACKGROUND)?;
     let camera = c.camera(raw.camera.unwrap_or_else(RawCamera::empty))?;
@@ -114,7 +117,14 @@ pub(super) fn parse(source: SourceText) -> Result<Scene> {
         boxes.push(AxisBox { min, max, color });
     }
     let locations = c.locations;
-    Ok(Scene { source, background, camera, spheres, boxes, locations })
+    Ok(Scene {
+        source,
+        background,
+        camera,
+        spheres,
+        boxes,
+        locations,
+    })
 }
 
 impl RawCamera {
@@ -143,7 +153,12 @@ impl Checker<'_> {
     }
 
     /// Record where `field` is and return its value, or the default if absent.
-    fn take<T: Copy>(&mut self, field: &str, value: Option<Spanned<T>>, default: T) -> (T, Option<Range<usize>>) {
+    fn take<T: Copy>(
+        &mut self,
+        field: &str,
+        value: Option<Spanned<T>>,
+        default: T,
+    ) -> (T, Option<Range<usize>>) {
         match value {
             Some(v) => {
                 self.locations.insert(field.to_string(), v.span());
@@ -158,7 +173,10 @@ impl Checker<'_> {
         let (v, span) = self.take(field, value, default);
         for (i, x) in v.iter().enumerate() {
             if !x.is_finite() {
-                return Err(self.error(span, &format!("{field}[{i}] must be a finite number, found {x}")));
+                return Err(self.error(
+                    span,
+                    &format!("{field}[{i}] must be a finite number, found {x}"),
+                ));
             }
             if x.abs() > MAX_COORDINATE {
                 return Err(self.error(
@@ -207,8 +225,6 @@ impl Checker<'_> {
     }
 
     fn camera(&mut self, raw: RawCamera) -> Result<CameraSpec> {
-        // An empty `[camera]` table and a missing one both mean "all defaults"; the
-        // marker lets messages about defaults say so.
         let eye = self.point("camera.eye", raw.eye, DEFAULT_EYE)?;
         let coi = self.point("camera.coi", raw.coi, DEFAULT_COI)?;
         let up = self.point("camera.up", raw.up, DEFAULT_UP)?;
@@ -217,7 +233,9 @@ impl Checker<'_> {
         if !(fov_y.is_finite() && fov_y > 0.0 && fov_y < 180.0) {
             return Err(self.error(
                 span,
-                &format!("camera.fov_y must be in (0, 180) degrees, both ends excluded, found {fov_y}"),
+                &format!(
+                    "camera.fov_y must be in (0, 180) degrees, both ends excluded, found {fov_y}"
+                ),
             ));
         }
 
@@ -241,6 +259,14 @@ impl Checker<'_> {
                 Some(a)
             }
         };
-        Ok(CameraSpec { eye, coi, up, fov_y, distance, resolution, aspect })
+        Ok(CameraSpec {
+            eye,
+            coi,
+            up,
+            fov_y,
+            distance,
+            resolution,
+            aspect,
+        })
     }
 }

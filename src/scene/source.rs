@@ -71,7 +71,10 @@ mod tests {
     use super::*;
 
     fn src(text: &str) -> SourceText {
-        SourceText { name: "t.toml".into(), text: text.into() }
+        SourceText {
+            name: "t.toml".into(),
+            text: text.into(),
+        }
     }
 
     #[test]

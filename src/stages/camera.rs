@@ -63,7 +63,9 @@ pub enum FrameError {
     #[error("camera.coi equals camera.eye, so the view direction N = e − COI is zero")]
     EyeOnCoi,
     /// `|e − COI|` below [`MIN_LENGTH`].
-    #[error("camera.coi is only {distance:e} from camera.eye; they must be at least {MIN_LENGTH:e} apart")]
+    #[error(
+        "camera.coi is only {distance:e} from camera.eye; they must be at least {MIN_LENGTH:e} apart"
+    )]
     EyeTooCloseToCoi {
         /// `|N|`.
         distance: f64,
@@ -181,12 +183,28 @@ impl<T: Real> ImagePlane<T> {
         let H64 = 2.0 * spec.distance * (spec.fov_y.to_radians() / 2.0).tan();
         let W64 = H64 * spec.aspect_used();
         let e = T::V3::from_dvec3(spec.eye);
-        let (n, u, v) = (T::V3::from_dvec3(frame.n), T::V3::from_dvec3(frame.u), T::V3::from_dvec3(frame.v));
+        let (n, u, v) = (
+            T::V3::from_dvec3(frame.n),
+            T::V3::from_dvec3(frame.u),
+            T::V3::from_dvec3(frame.v),
+        );
         let d = T::from_f64(spec.distance);
         let (H, W) = (T::from_f64(H64), T::from_f64(W64));
         let C = e - n * d;
         let L = C - u * (W * T::HALF) - v * (H * T::HALF);
-        ImagePlane { e, n, u, v, d, H, W, C, L, X: spec.resolution[0], Y: spec.resolution[1] }
+        ImagePlane {
+            e,
+            n,
+            u,
+            v,
+            d,
+            H,
+            W,
+            C,
+            L,
+            X: spec.resolution[0],
+            Y: spec.resolution[1],
+        }
     }
 
     /// The same camera widened to its reference precision (inputs rounded from `f64`
@@ -220,7 +238,10 @@ pub fn run(scene: &Scene, frame: &Frame, ray: Option<(u32, u32, DVec3)>) -> Vec<
         "aspect": spec.aspect_used(),
     });
     vec![
-        Artifact::png("camera.frustum.png", frustum_diagram(scene, frame, &plane, ray)),
+        Artifact::png(
+            "camera.frustum.png",
+            frustum_diagram(scene, frame, &plane, ray),
+        ),
         Artifact::json("camera.json", numbers),
     ]
 }
@@ -262,8 +283,13 @@ fn frustum_diagram(
     // Oblique viewing direction: from the camera's right, above and behind, so that
     // both the frustum and the image plane are seen at an angle.
     let toward_viewer = (frame.u * 0.8 + frame.v * 0.55 + frame.n * 0.6).normalize();
-    let up_hint = if spec.up.cross(toward_viewer).length() > 1e-3 * spec.up.length() { spec.up } else { frame.v };
-    let diagram = camera_frame(toward_viewer, DVec3::ZERO, up_hint).expect("up_hint is not parallel");
+    let up_hint = if spec.up.cross(toward_viewer).length() > 1e-3 * spec.up.length() {
+        spec.up
+    } else {
+        frame.v
+    };
+    let diagram =
+        camera_frame(toward_viewer, DVec3::ZERO, up_hint).expect("up_hint is not parallel");
     let (right, up) = (diagram.u, diagram.v);
 
     let mut c = Canvas::new(W_PX, H_PX);
@@ -279,12 +305,30 @@ fn frustum_diagram(
     for b in &scene.boxes {
         fit.extend(b.corners());
     }
-    let view = View::fit(right, up, &fit, (60.0, 90.0, main_w - 120.0, H_PX as f32 - 330.0));
+    let view = View::fit(
+        right,
+        up,
+        &fit,
+        (60.0, 90.0, main_w - 120.0, H_PX as f32 - 330.0),
+    );
     let p = |x: DVec3| view.project(x);
     for (k, s) in scene.spheres.iter().enumerate() {
         let center = p(s.center);
-        c.circle(center, s.radius as f32 * view.scale(), palette::OBJECT, 1.5, None);
-        c.text_mid(center.0, center.1, 13.0, palette::OBJECT, Align::Center, &format!("sphere {k}"));
+        c.circle(
+            center,
+            s.radius as f32 * view.scale(),
+            palette::OBJECT,
+            1.5,
+            None,
+        );
+        c.text_mid(
+            center.0,
+            center.1,
+            13.0,
+            palette::OBJECT,
+            Align::Center,
+            &format!("sphere {k}"),
+        );
     }
     for (k, b) in scene.boxes.iter().enumerate() {
         let pts = b.corners().map(p);
@@ -292,7 +336,14 @@ fn frustum_diagram(
             c.line(pts[a], pts[bb], palette::OBJECT, 1.2);
         }
         let mid = p((b.min + b.max) * 0.5);
-        c.text_mid(mid.0, mid.1, 13.0, palette::OBJECT, Align::Center, &format!("box {}", scene.spheres.len() + k));
+        c.text_mid(
+            mid.0,
+            mid.1,
+            13.0,
+            palette::OBJECT,
+            Align::Center,
+            &format!("box {}", scene.spheres.len() + k),
+        );
     }
     let pe = p(e);
     for far_c in &far_corners {
@@ -306,42 +357,124 @@ fn frustum_diagram(
     if let Some((i, j, s)) = ray {
         c.line(pe, p(e + (s - e) * t_far), palette::RAY, 2.2);
         let end = p(e + (s - e) * t_far);
-        c.text_mid(end.0 + 6.0, end.1, 14.0, palette::RAY, Align::Left, &format!("ray of pixel ({i},{j})"));
+        c.text_mid(
+            end.0 + 6.0,
+            end.1,
+            14.0,
+            palette::RAY,
+            Align::Left,
+            &format!("ray of pixel ({i},{j})"),
+        );
     }
     let pcoi = p(spec.coi);
     c.dashed(pe, pcoi, palette::INK, 1.2);
     let mid = ((pe.0 + pcoi.0) / 2.0, (pe.1 + pcoi.1) / 2.0);
-    c.text_mid(mid.0, mid.1 - 12.0, 14.0, palette::INK, Align::Center, "N = e − COI");
+    c.text_mid(
+        mid.0,
+        mid.1 - 12.0,
+        14.0,
+        palette::INK,
+        Align::Center,
+        "N = e − COI",
+    );
     c.disc(pcoi, 4.0, palette::POINT, 255);
-    c.text_mid(pcoi.0 + 8.0, pcoi.1 - 10.0, 15.0, palette::INK, Align::Left, "COI");
+    c.text_mid(
+        pcoi.0 + 8.0,
+        pcoi.1 - 10.0,
+        15.0,
+        palette::INK,
+        Align::Left,
+        "COI",
+    );
     c.disc(pe, 4.5, palette::POINT, 255);
-    c.text_mid(pe.0 - 10.0, pe.1 - 12.0, 15.0, palette::INK, Align::Right, "e (eye)");
+    c.text_mid(
+        pe.0 - 10.0,
+        pe.1 - 12.0,
+        15.0,
+        palette::INK,
+        Align::Right,
+        "e (eye)",
+    );
     let far_mid = p((far_corners[2] + far_corners[3]) * 0.5);
-    c.text(far_mid.0, far_mid.1 - 8.0, 13.0, palette::GREY, Align::Center, "frustum (edges through the image-plane corners)");
+    c.text(
+        far_mid.0,
+        far_mid.1 - 8.0,
+        13.0,
+        palette::GREY,
+        Align::Center,
+        "frustum (edges through the image-plane corners)",
+    );
 
     // World axes as an orientation gizmo.
     let origin: Pt = (main_w - 80.0, 130.0);
-    for (axis, color, label) in [(DVec3::X, palette::U, "x"), (DVec3::Y, palette::V, "y"), (DVec3::Z, palette::N, "z")] {
+    for (axis, color, label) in [
+        (DVec3::X, palette::U, "x"),
+        (DVec3::Y, palette::V, "y"),
+        (DVec3::Z, palette::N, "z"),
+    ] {
         let d = view.project_vector(axis);
         let len = 40.0 / view.scale();
         let tip = (origin.0 + d.0 * len, origin.1 + d.1 * len);
         c.arrow(origin, tip, color, 1.6);
-        c.text_mid(tip.0 + d.0 * len * 0.35, tip.1 + d.1 * len * 0.35, 13.0, color, Align::Center, label);
+        c.text_mid(
+            tip.0 + d.0 * len * 0.35,
+            tip.1 + d.1 * len * 0.35,
+            13.0,
+            color,
+            Align::Center,
+            label,
+        );
     }
-    c.text(origin.0, origin.1 + 58.0, 12.0, palette::GREY, Align::Center, "world axes");
+    c.text(
+        origin.0,
+        origin.1 + 58.0,
+        12.0,
+        palette::GREY,
+        Align::Center,
+        "world axes",
+    );
 
     // --- Detail: the eye, the frame and the image plane, zoomed in. ---
     let box_y = H_PX as f32 - 230.0;
     let detail_rect = (20.0, box_y, main_w - 40.0, 215.0);
-    c.fill_rect(detail_rect.0, detail_rect.1, detail_rect.2, detail_rect.3, [248, 249, 252], 255);
-    c.stroke_rect(detail_rect.0, detail_rect.1, detail_rect.2, detail_rect.3, palette::LIGHT, 1.0);
+    c.fill_rect(
+        detail_rect.0,
+        detail_rect.1,
+        detail_rect.2,
+        detail_rect.3,
+        [248, 249, 252],
+        255,
+    );
+    c.stroke_rect(
+        detail_rect.0,
+        detail_rect.1,
+        detail_rect.2,
+        detail_rect.3,
+        palette::LIGHT,
+        1.0,
+    );
     let arm = spec.distance * 0.7; // frame arrows drawn 0.7·d long
     let up_dir = spec.up.normalize();
-    let arrows = [(frame.u, palette::U, "u"), (frame.v, palette::V, "v"), (frame.n, palette::N, "n"), (up_dir, palette::UP, "V_up")];
+    let arrows = [
+        (frame.u, palette::U, "u"),
+        (frame.v, palette::V, "v"),
+        (frame.n, palette::N, "n"),
+        (up_dir, palette::UP, "V_up"),
+    ];
     let mut fit: Vec<DVec3> = vec![e];
     fit.extend(corners);
     fit.extend(arrows.iter().map(|(dir, _, _)| e + *dir * arm * 1.2));
-    let detail = View::fit(right, up, &fit, (detail_rect.0 + 40.0, detail_rect.1 + 30.0, detail_rect.2 - 330.0, detail_rect.3 - 50.0));
+    let detail = View::fit(
+        right,
+        up,
+        &fit,
+        (
+            detail_rect.0 + 40.0,
+            detail_rect.1 + 30.0,
+            detail_rect.2 - 330.0,
+            detail_rect.3 - 50.0,
+        ),
+    );
     let q = |x: DVec3| detail.project(x);
     let qe = q(e);
     for corner in &corners {
@@ -355,22 +488,50 @@ fn frustum_diagram(
     c.disc(qc, 3.5, palette::POINT, 255);
     c.text_mid(qc.0 + 7.0, qc.1 - 9.0, 15.0, palette::INK, Align::Left, "C");
     c.disc(ql, 3.5, palette::POINT, 255);
-    c.text_mid(ql.0 - 7.0, ql.1 + 10.0, 15.0, palette::INK, Align::Right, "L");
+    c.text_mid(
+        ql.0 - 7.0,
+        ql.1 + 10.0,
+        15.0,
+        palette::INK,
+        Align::Right,
+        "L",
+    );
     if let Some((i, j, s)) = ray {
         c.line(qe, q(e + (s - e) * 1.15), palette::RAY, 2.0);
         let qs = q(s);
         c.disc(qs, 3.5, palette::RAY, 255);
-        c.text_mid(qs.0 + 7.0, qs.1 + 10.0, 14.0, palette::RAY, Align::Left, &format!("s({i},{j})"));
+        c.text_mid(
+            qs.0 + 7.0,
+            qs.1 + 10.0,
+            14.0,
+            palette::RAY,
+            Align::Left,
+            &format!("s({i},{j})"),
+        );
     }
     for (dir, color, label) in arrows {
         let tip = q(e + dir * arm);
         c.arrow(qe, tip, color, 2.4);
         let (dx, dy) = (tip.0 - qe.0, tip.1 - qe.1);
         let len = (dx * dx + dy * dy).sqrt().max(1.0);
-        c.text_mid(tip.0 + dx / len * 14.0, tip.1 + dy / len * 14.0, 16.0, color, Align::Center, label);
+        c.text_mid(
+            tip.0 + dx / len * 14.0,
+            tip.1 + dy / len * 14.0,
+            16.0,
+            color,
+            Align::Center,
+            label,
+        );
     }
     c.disc(qe, 4.5, palette::POINT, 255);
-    c.text_mid(qe.0 - 10.0, qe.1 + 14.0, 15.0, palette::INK, Align::Right, "e");
+    c.text_mid(
+        qe.0 - 10.0,
+        qe.1 + 14.0,
+        15.0,
+        palette::INK,
+        Align::Right,
+        "e",
+    );
     let note_x = detail_rect.0 + detail_rect.2 - 280.0;
     c.paragraph(
         note_x,
@@ -387,8 +548,22 @@ fn frustum_diagram(
     );
 
     // Title and the numbers panel.
-    c.text(20.0, 32.0, 20.0, palette::INK, Align::Left, "camera: the frame (u, v, n) and the view frustum");
-    c.text(20.0, 54.0, 13.0, palette::GREY, Align::Left, &format!("scene: {}  ·  oblique orthographic view", scene.source.name));
+    c.text(
+        20.0,
+        32.0,
+        20.0,
+        palette::INK,
+        Align::Left,
+        "camera: the frame (u, v, n) and the view frustum",
+    );
+    c.text(
+        20.0,
+        54.0,
+        13.0,
+        palette::GREY,
+        Align::Left,
+        &format!("scene: {}  ·  oblique orthographic view", scene.source.name),
+    );
     let x0 = main_w + 14.0;
     c.fill_rect(main_w, 0.0, PANEL, H_PX as f32, [244, 245, 249], 255);
     let lines = vec![
@@ -407,14 +582,25 @@ fn frustum_diagram(
         "v = n × u".to_string(),
         format!("   = {}", fmt_vec(frame.v)),
         String::new(),
-        format!("θv = {}°   d = {}", fmt_num(spec.fov_y), fmt_num(spec.distance)),
+        format!(
+            "θv = {}°   d = {}",
+            fmt_num(spec.fov_y),
+            fmt_num(spec.distance)
+        ),
         format!("H = 2·d·tan(θv/2) = {}", fmt_num(plane.H)),
-        format!("W = H·aspect = {}   (aspect {})", fmt_num(plane.W), fmt_num(spec.aspect_used())),
+        format!(
+            "W = H·aspect = {}   (aspect {})",
+            fmt_num(plane.W),
+            fmt_num(spec.aspect_used())
+        ),
         "C = e − d·n".to_string(),
         format!("   = {}", fmt_vec(plane.C)),
         "L = C − u·W/2 − v·H/2".to_string(),
         format!("   = {}", fmt_vec(plane.L)),
-        format!("X × Y = {} × {} pixels", spec.resolution[0], spec.resolution[1]),
+        format!(
+            "X × Y = {} × {} pixels",
+            spec.resolution[0], spec.resolution[1]
+        ),
     ];
     let y = c.paragraph(x0, 24.0, 14.0, palette::INK, &lines);
     draw::legend(
@@ -453,7 +639,12 @@ mod tests {
     fn hand_computed_oblique_frame() {
         // e = (3, 0, 4), COI = 0: N = (3, 0, 4), |N| = 5, n = (0.6, 0, 0.8).
         // U = y × n = (0.8, 0, −0.6) (already unit), v = n × u = (0, 1, 0).
-        let f = camera_frame(DVec3::new(3.0, 0.0, 4.0), DVec3::ZERO, DVec3::new(0.0, 2.0, 0.0)).unwrap();
+        let f = camera_frame(
+            DVec3::new(3.0, 0.0, 4.0),
+            DVec3::ZERO,
+            DVec3::new(0.0, 2.0, 0.0),
+        )
+        .unwrap();
         assert!((f.n - DVec3::new(0.6, 0.0, 0.8)).length() < 1e-15);
         assert!((f.U - DVec3::new(1.6, 0.0, -1.2)).length() < 1e-15);
         assert!((f.u - DVec3::new(0.8, 0.0, -0.6)).length() < 1e-15);
@@ -464,13 +655,24 @@ mod tests {
     fn degenerate_cameras_are_rejected() {
         let e = DVec3::new(0.0, 0.0, 5.0);
         assert_eq!(camera_frame(e, e, DVec3::Y), Err(FrameError::EyeOnCoi));
-        assert!(matches!(camera_frame(e, e + DVec3::splat(1e-14), DVec3::Y), Err(FrameError::EyeTooCloseToCoi { .. })));
-        assert!(matches!(camera_frame(e, DVec3::ZERO, DVec3::ZERO), Err(FrameError::UpZero { .. })));
-        assert!(matches!(camera_frame(e, DVec3::ZERO, DVec3::Z), Err(FrameError::UpParallel { sin, .. }) if sin == 0.0));
+        assert!(matches!(
+            camera_frame(e, e + DVec3::splat(1e-14), DVec3::Y),
+            Err(FrameError::EyeTooCloseToCoi { .. })
+        ));
+        assert!(matches!(
+            camera_frame(e, DVec3::ZERO, DVec3::ZERO),
+            Err(FrameError::UpZero { .. })
+        ));
+        assert!(
+            matches!(camera_frame(e, DVec3::ZERO, DVec3::Z), Err(FrameError::UpParallel { sin, .. }) if sin == 0.0)
+        );
         // 0.01° off the view direction: inside the threshold of 0.0573°.
         let tilt = 0.01f64.to_radians();
         let up = DVec3::new(tilt.sin(), 0.0, tilt.cos());
-        assert!(matches!(camera_frame(e, DVec3::ZERO, up), Err(FrameError::UpParallel { .. })));
+        assert!(matches!(
+            camera_frame(e, DVec3::ZERO, up),
+            Err(FrameError::UpParallel { .. })
+        ));
         // 0.1° off: accepted, and still orthonormal to 1e-12.
         let tilt = 0.1f64.to_radians();
         let up = DVec3::new(tilt.sin(), 0.0, tilt.cos());
@@ -480,8 +682,13 @@ mod tests {
 
     #[test]
     fn parallel_up_message_names_the_threshold() {
-        let m = camera_frame(DVec3::new(0.0, 5.0, 0.0), DVec3::ZERO, DVec3::Y).unwrap_err().to_string();
-        assert!(m.contains("camera.up is parallel to the view direction"), "{m}");
+        let m = camera_frame(DVec3::new(0.0, 5.0, 0.0), DVec3::ZERO, DVec3::Y)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            m.contains("camera.up is parallel to the view direction"),
+            "{m}"
+        );
         assert!(m.contains("0.0573°"), "{m}");
     }
 
@@ -504,5 +711,4 @@ mod tests {
         assert_eq!(p.C, DVec3::new(0.0, 0.0, 3.0));
         assert!((p.L - DVec3::new(-4.0, -2.0, 3.0)).length() < 1e-14);
     }
-
 }

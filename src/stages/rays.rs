@@ -89,11 +89,18 @@ impl ErrorStats {
     /// Statistics of `values` (NaN-free); all zero for an empty slice.
     pub fn of(values: &[f64]) -> ErrorStats {
         if values.is_empty() {
-            return ErrorStats { max: 0.0, mean: 0.0, median: 0.0, p99: 0.0, count: 0 };
+            return ErrorStats {
+                max: 0.0,
+                mean: 0.0,
+                median: 0.0,
+                p99: 0.0,
+                count: 0,
+            };
         }
         let mut sorted = values.to_vec();
         sorted.sort_by(f64::total_cmp);
-        let rank = |q: f64| sorted[((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len()) - 1];
+        let rank =
+            |q: f64| sorted[((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len()) - 1];
         ErrorStats {
             max: sorted[sorted.len() - 1],
             // Summed in storage order: the same bits whatever the thread count.
@@ -220,7 +227,10 @@ pub fn run<T: Real>(scene: &Scene, frame: &Frame, pixel: Option<(u32, u32)>) -> 
     });
     vec![
         Artifact::png("rays.grid.png", grid_diagram(scene, frame, pixel)),
-        Artifact::png("rays.directions.png", directions_image(X, Y, frame, &directions)),
+        Artifact::png(
+            "rays.directions.png",
+            directions_image(X, Y, frame, &directions),
+        ),
         Artifact::exr("rays.error.exr", error),
         Artifact::json("rays.json", numbers),
     ]
@@ -233,7 +243,11 @@ fn directions_image(X: u32, Y: u32, frame: &Frame, directions: &[DVec3]) -> imag
     let rgb: Vec<u8> = directions
         .iter()
         .flat_map(|d| {
-            let c = [0.5 * (d.dot(frame.u) + 1.0), 0.5 * (d.dot(frame.v) + 1.0), -d.dot(frame.n)];
+            let c = [
+                0.5 * (d.dot(frame.u) + 1.0),
+                0.5 * (d.dot(frame.v) + 1.0),
+                -d.dot(frame.n),
+            ];
             c.map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8)
         })
         .collect();
@@ -256,12 +270,30 @@ fn grid_diagram(scene: &Scene, frame: &Frame, pixel: Option<(u32, u32)>) -> imag
     let (pitch_u, pitch_v) = (p.W / f64::from(X), p.H / f64::from(Y));
 
     let mut c = Canvas::new(canvas_w, canvas_h);
-    c.text(20.0, 32.0, 20.0, palette::INK, Align::Left, "rays: the image plane seen from the eye, pixel grid and centres");
-    c.text(20.0, 54.0, 13.0, palette::GREY, Align::Left, &format!("scene: {}", scene.source.name));
+    c.text(
+        20.0,
+        32.0,
+        20.0,
+        palette::INK,
+        Align::Left,
+        "rays: the image plane seen from the eye, pixel grid and centres",
+    );
+    c.text(
+        20.0,
+        54.0,
+        13.0,
+        palette::GREY,
+        Align::Left,
+        &format!("scene: {}", scene.source.name),
+    );
     c.fill_rect(x0, y_bottom - h_px, w_px, h_px, [236, 242, 252], 255);
 
     // A readable subsample for big images: every k-th grid line and centre.
-    let k = if X <= 32 && Y <= 32 { 1 } else { X.max(Y).div_ceil(16) };
+    let k = if X <= 32 && Y <= 32 {
+        1
+    } else {
+        X.max(Y).div_ceil(16)
+    };
     let mut i_lines: Vec<u32> = (0..=X).step_by(k as usize).collect();
     if i_lines.last() != Some(&X) {
         i_lines.push(X);
@@ -284,14 +316,24 @@ fn grid_diagram(scene: &Scene, frame: &Frame, pixel: Option<(u32, u32)>) -> imag
     if let Some((i, j)) = pixel {
         let (a, b) = (f64::from(i) * pitch_u, f64::from(j + 1) * pitch_v);
         let tl = at(a, b);
-        c.fill_rect(tl.0, tl.1, (pitch_u * scale) as f32, (pitch_v * scale) as f32, palette::RAY, 110);
+        c.fill_rect(
+            tl.0,
+            tl.1,
+            (pitch_u * scale) as f32,
+            (pitch_v * scale) as f32,
+            palette::RAY,
+            110,
+        );
     }
     let dot = ((pitch_u.min(pitch_v) * scale) as f32 * 0.12).clamp(1.5, 4.0);
     let cols: Vec<u32> = (0..X).step_by(k as usize).collect();
     let rows: Vec<u32> = (0..Y).step_by(k as usize).collect();
     for &j in &rows {
         for &i in &cols {
-            let centre = at((f64::from(i) + 0.5) * pitch_u, (f64::from(j) + 0.5) * pitch_v);
+            let centre = at(
+                (f64::from(i) + 0.5) * pitch_u,
+                (f64::from(j) + 0.5) * pitch_v,
+            );
             c.disc(centre, dot, palette::INK, 255);
         }
     }
@@ -301,48 +343,139 @@ fn grid_diagram(scene: &Scene, frame: &Frame, pixel: Option<(u32, u32)>) -> imag
     let label_every = (28.0 / cell_px).ceil().max(1.0) as usize;
     for &i in cols.iter().step_by(label_every) {
         let pt = at((f64::from(i) + 0.5) * pitch_u, 0.0);
-        c.text(pt.0, pt.1 + 18.0, 12.0, palette::INK, Align::Center, &i.to_string());
+        c.text(
+            pt.0,
+            pt.1 + 18.0,
+            12.0,
+            palette::INK,
+            Align::Center,
+            &i.to_string(),
+        );
     }
     let cell_py = (pitch_v * scale) as f32 * k as f32;
     let label_every = (18.0 / cell_py).ceil().max(1.0) as usize;
     for &j in rows.iter().step_by(label_every) {
         let pt = at(0.0, (f64::from(j) + 0.5) * pitch_v);
-        c.text_mid(pt.0 - 8.0, pt.1, 12.0, palette::INK, Align::Right, &j.to_string());
+        c.text_mid(
+            pt.0 - 8.0,
+            pt.1,
+            12.0,
+            palette::INK,
+            Align::Right,
+            &j.to_string(),
+        );
     }
     let bottom = at(p.W / 2.0, 0.0);
-    c.text(bottom.0, bottom.1 + 40.0, 14.0, palette::U, Align::Center, &format!("i = 0 … {}  (columns, along u)", X - 1));
+    c.text(
+        bottom.0,
+        bottom.1 + 40.0,
+        14.0,
+        palette::U,
+        Align::Center,
+        &format!("i = 0 … {}  (columns, along u)", X - 1),
+    );
     let left = at(0.0, p.H / 2.0);
-    c.text(left.0 - 60.0, left.1 - 14.0, 14.0, palette::V, Align::Center, "j");
-    c.text(left.0 - 60.0, left.1 + 6.0, 12.0, palette::V, Align::Center, &format!("0 … {}", Y - 1));
+    c.text(
+        left.0 - 60.0,
+        left.1 - 14.0,
+        14.0,
+        palette::V,
+        Align::Center,
+        "j",
+    );
+    c.text(
+        left.0 - 60.0,
+        left.1 + 6.0,
+        12.0,
+        palette::V,
+        Align::Center,
+        &format!("0 … {}", Y - 1),
+    );
 
     // Corner pixels by index.
     for (i, j) in [(0, 0), (X - 1, 0), (0, Y - 1), (X - 1, Y - 1)] {
-        let centre = at((f64::from(i) + 0.5) * pitch_u, (f64::from(j) + 0.5) * pitch_v);
+        let centre = at(
+            (f64::from(i) + 0.5) * pitch_u,
+            (f64::from(j) + 0.5) * pitch_v,
+        );
         let right = i + 1 == X && X > 1;
         let align = if right { Align::Right } else { Align::Left };
         let dx = if right { -6.0 } else { 6.0 };
         let dy = if j == 0 { -10.0 } else { 14.0 };
-        c.text_mid(centre.0 + dx, centre.1 + dy, 13.0, palette::INK, align, &format!("({i},{j})"));
+        c.text_mid(
+            centre.0 + dx,
+            centre.1 + dy,
+            13.0,
+            palette::INK,
+            align,
+            &format!("({i},{j})"),
+        );
     }
 
     // L, C and the u, v directions.
     let pl = at(0.0, 0.0);
     c.disc(pl, 5.0, palette::POINT, 255);
-    c.text_mid(pl.0 - 16.0, pl.1 + 20.0, 18.0, palette::INK, Align::Right, "L");
+    c.text_mid(
+        pl.0 - 16.0,
+        pl.1 + 20.0,
+        18.0,
+        palette::INK,
+        Align::Right,
+        "L",
+    );
     let pc = at(p.W / 2.0, p.H / 2.0);
     c.disc(pc, 5.0, palette::POINT, 255);
-    c.text_mid(pc.0 + 9.0, pc.1 - 11.0, 18.0, palette::INK, Align::Left, "C");
+    c.text_mid(
+        pc.0 + 9.0,
+        pc.1 - 11.0,
+        18.0,
+        palette::INK,
+        Align::Left,
+        "C",
+    );
     let arrow = 90.0f32.min(w_px * 0.4).min(h_px * 0.4);
-    c.arrow((pl.0, pl.1 + 60.0), (pl.0 + arrow, pl.1 + 60.0), palette::U, 2.5);
-    c.text_mid(pl.0 + arrow + 8.0, pl.1 + 60.0, 16.0, palette::U, Align::Left, "u");
-    c.arrow((pl.0 - 60.0, pl.1), (pl.0 - 60.0, pl.1 - arrow), palette::V, 2.5);
-    c.text(pl.0 - 60.0, pl.1 - arrow - 8.0, 16.0, palette::V, Align::Center, "v");
+    c.arrow(
+        (pl.0, pl.1 + 60.0),
+        (pl.0 + arrow, pl.1 + 60.0),
+        palette::U,
+        2.5,
+    );
+    c.text_mid(
+        pl.0 + arrow + 8.0,
+        pl.1 + 60.0,
+        16.0,
+        palette::U,
+        Align::Left,
+        "u",
+    );
+    c.arrow(
+        (pl.0 - 60.0, pl.1),
+        (pl.0 - 60.0, pl.1 - arrow),
+        palette::V,
+        2.5,
+    );
+    c.text(
+        pl.0 - 60.0,
+        pl.1 - arrow - 8.0,
+        16.0,
+        palette::V,
+        Align::Center,
+        "v",
+    );
 
     // The numbers, and the --pixel centre.
     let mut lines = vec![
         "s(i,j) = L + u·(i+½)·W/X + v·(j+½)·H/Y".to_string(),
-        format!("X × Y = {X} × {Y}    W × H = {} × {}", fmt_num(p.W), fmt_num(p.H)),
-        format!("pixel pitch W/X = {}, H/Y = {}", fmt_num(pitch_u), fmt_num(pitch_v)),
+        format!(
+            "X × Y = {X} × {Y}    W × H = {} × {}",
+            fmt_num(p.W),
+            fmt_num(p.H)
+        ),
+        format!(
+            "pixel pitch W/X = {}, H/Y = {}",
+            fmt_num(pitch_u),
+            fmt_num(pitch_v)
+        ),
         format!("L = {}", fmt_vec(p.L)),
         format!("C = {}", fmt_vec(p.C)),
         "j = 0 is the bottom row; row 0 of the stored image is j = Y−1".to_string(),
@@ -352,9 +485,19 @@ fn grid_diagram(scene: &Scene, frame: &Frame, pixel: Option<(u32, u32)>) -> imag
     }
     if let Some((i, j)) = pixel {
         let s = pixel_point(&p, i, j);
-        let centre = at((f64::from(i) + 0.5) * pitch_u, (f64::from(j) + 0.5) * pitch_v);
+        let centre = at(
+            (f64::from(i) + 0.5) * pitch_u,
+            (f64::from(j) + 0.5) * pitch_v,
+        );
         c.disc(centre, dot + 2.0, palette::RAY, 255);
-        c.text_mid(centre.0 + 8.0, centre.1 - 12.0, 15.0, palette::RAY, Align::Left, &format!("s({i},{j})"));
+        c.text_mid(
+            centre.0 + 8.0,
+            centre.1 - 12.0,
+            15.0,
+            palette::RAY,
+            Align::Left,
+            &format!("s({i},{j})"),
+        );
         lines.push(format!("s({i},{j}) = {}", fmt_vec(s)));
     }
     c.paragraph(940.0, 100.0, 13.0, palette::INK, &lines);
@@ -390,7 +533,10 @@ mod tests {
         let p = plane::<f64>(&s);
         let d = direction_camera(&p, 3, 2);
         let expect = -(p.n * p.d);
-        assert!((d - expect).length() < 4.0 * f64::EPSILON * p.W, "{d:?} vs {expect:?}");
+        assert!(
+            (d - expect).length() < 4.0 * f64::EPSILON * p.W,
+            "{d:?} vs {expect:?}"
+        );
     }
 
     #[test]

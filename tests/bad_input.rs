@@ -1,0 +1,216 @@
+//! Every kind of bad input: one clear message naming the file, line, column and field,
+//! exit status 2, no panic, and the output directory left exactly as it was.
+
+mod common;
+
+use common::*;
+
+/// Run `args` against a scene file holding `scene`, with an output directory that
+/// already holds a good file; check the rejection and return stderr.
+fn rejected(scene: &str, extra: &[&str]) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bad.toml");
+    std::fs::write(&path, scene).unwrap();
+    let out = dir.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("render.png"), b"a good earlier file").unwrap();
+    let before = snapshot(&out);
+    let mut args = vec!["--scene", "bad.toml", "--out", "out"];
+    args.extend_from_slice(extra);
+    let o = tracer(dir.path(), &args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "exit status for {scene:?}: {err}");
+    assert!(
+        !err.contains("panicked") && !err.contains("RUST_BACKTRACE"),
+        "{err}"
+    );
+    assert_eq!(
+        snapshot(&out),
+        before,
+        "output directory changed for {scene:?}"
+    );
+    assert!(
+        stdout(&o).is_empty(),
+        "nothing on stdout for a rejected run"
+    );
+    err
+}
+
+fn assert_mentions(err: &str, parts: &[&str]) {
+    for p in parts {
+        assert!(err.contains(p), "expected {p:?} in:\n{err}");
+    }
+}
+
+#[test]
+fn toml_syntax_error_has_line_column_and_caret() {
+    // The unclosed array runs into the next line, where the parser notices.
+    let err = rejected("[camera]\neye = [0, 0, 5\nfov_y = 60\n", &[]);
+    assert_mentions(&err, &["bad.toml:3:1", "3 | fov_y = 60", "^"]);
+}
+
+#[test]
+fn unknown_keys_are_rejected_with_the_allowed_ones() {
+    let err = rejected("[camera]\nfov = 60\n", &[]);
+    assert_mentions(
+        &err,
+        &[
+            "bad.toml:2:1",
+            "unknown field `fov`",
+            "expected one of",
+            "`fov_y`",
+        ],
+    );
+    let err = rejected("[[spheres]]\ncenter = [0,0,0]\n", &[]);
+    assert_mentions(&err, &["unknown field `spheres`", "`sphere`"]);
+}
+
+#[test]
+fn wrong_types_are_rejected() {
+    let err = rejected("[camera]\nfov_y = \"wide\"\n", &[]);
+    assert_mentions(&err, &["bad.toml:2:9", "invalid type"]);
+    let err = rejected("[[sphere]]\ncenter = [0, 0]\nradius = 1\n", &[]);
+    assert_mentions(&err, &["bad.toml:2:10"]);
+}
+
+#[test]
+fn missing_required_fields_are_named() {
+    let err = rejected("[[sphere]]\ncenter = [0, 0, 0]\n", &[]);
+    assert_mentions(&err, &["missing field `radius`"]);
+}
+
+#[test]
+fn degenerate_cameras_name_their_field() {
+    let err = rejected("[camera]\neye = [1, 2, 3]\ncoi = [1, 2, 3]\n", &[]);
+    assert_mentions(&err, &["bad.toml:3:7", "camera.coi equals camera.eye"]);
+    let err = rejected("[camera]\nup = [0, 0, 0]\n", &[]);
+    assert_mentions(
+        &err,
+        &["bad.toml:2:6", "camera.up must be a non-zero vector"],
+    );
+    let err = rejected("[camera]\neye = [0, 0, 5]\nup = [0, 0, 2]\n", &[]);
+    assert_mentions(
+        &err,
+        &[
+            "bad.toml:3:6",
+            "camera.up is parallel to the view direction",
+            "0.0573°",
+        ],
+    );
+    // 0.01° away from the view direction: nearly parallel.
+    let err = rejected("[camera]\neye = [0, 0, 5]\nup = [0.00017453, 0, 1]\n", &[]);
+    assert_mentions(&err, &["camera.up is nearly parallel"]);
+    // The default up with an eye straight above the COI: the message says it is a default.
+    let err = rejected("[camera]\neye = [0, 9, 0]\n", &[]);
+    assert_mentions(&err, &["camera.up is parallel", "default"]);
+}
+
+#[test]
+fn out_of_range_camera_values() {
+    for (text, field) in [
+        ("[camera]\nfov_y = 0\n", "camera.fov_y"),
+        ("[camera]\nfov_y = 180\n", "camera.fov_y"),
+        ("[camera]\nfov_y = -30\n", "camera.fov_y"),
+        ("[camera]\ndistance = 0\n", "camera.distance must be > 0"),
+        ("[camera]\ndistance = -1\n", "camera.distance must be > 0"),
+        ("[camera]\naspect = 0\n", "camera.aspect"),
+        (
+            "[camera]\nresolution = [0, 480]\n",
+            "camera.resolution must be at least 1×1",
+        ),
+        (
+            "[camera]\nresolution = [100000, 100000]\n",
+            "over the limit",
+        ),
+        (
+            "[camera]\nresolution = [16000, 16000]\n",
+            "over the limit of 33554432",
+        ),
+    ] {
+        let err = rejected(text, &[]);
+        assert_mentions(&err, &["bad.toml:2:", field]);
+    }
+    let err = rejected("[camera]\nresolution = [-5, 480]\n", &[]);
+    assert_mentions(&err, &["bad.toml:2:"]);
+}
+
+#[test]
+fn non_finite_numbers_are_rejected() {
+    let err = rejected("[camera]\neye = [0, nan, 5]\n", &[]);
+    assert_mentions(
+        &err,
+        &[
+            "bad.toml:2:7",
+            "camera.eye[1] must be a finite number, found NaN",
+        ],
+    );
+    let err = rejected("[[sphere]]\ncenter = [0, 0, 0]\nradius = inf\n", &[]);
+    assert_mentions(
+        &err,
+        &["bad.toml:3:10", "sphere[0].radius must be a finite number"],
+    );
+    let err = rejected("background = [0, -inf, 0]\n", &[]);
+    assert_mentions(&err, &["bad.toml:1:14", "background[1]"]);
+    let err = rejected("[camera]\neye = [1e13, 0, 5]\n", &[]);
+    assert_mentions(&err, &["camera.eye[0]", "accepted range"]);
+}
+
+#[test]
+fn bad_objects_are_rejected() {
+    let err = rejected("[[sphere]]\ncenter = [0, 0, 0]\nradius = -1\n", &[]);
+    assert_mentions(
+        &err,
+        &["bad.toml:3:10", "sphere[0].radius must be > 0, found -1"],
+    );
+    let err = rejected(
+        "[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\n[[sphere]]\ncenter = [0, 0, 0]\nradius = 0\n",
+        &[],
+    );
+    assert_mentions(&err, &["bad.toml:6:10", "sphere[1].radius must be > 0"]);
+    let err = rejected("[[box]]\nmin = [0, 2, 0]\nmax = [1, 1, 1]\n", &[]);
+    assert_mentions(
+        &err,
+        &[
+            "bad.toml:2:7",
+            "box[0].min[1] = 2 is greater than box[0].max[1] = 1",
+        ],
+    );
+    let err = rejected(
+        "[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\ncolor = [1, -0.5, 0]\n",
+        &[],
+    );
+    assert_mentions(&err, &["sphere[0].color[1]"]);
+}
+
+#[test]
+fn bad_flags_are_rejected_before_anything_is_written() {
+    let good = "[camera]\nresolution = [8, 6]\n";
+    let err = rejected(good, &["--pixel", "8,0"]);
+    assert_mentions(&err, &["--pixel 8,0 is outside the 8 × 6 image"]);
+    let err = rejected(good, &["--pixel", "0,6"]);
+    assert_mentions(&err, &["--pixel 0,6"]);
+    let err = rejected(good, &["--size", "0x10"]);
+    assert_mentions(&err, &["--size", "at least 1×1"]);
+    let err = rejected(good, &["--size", "20000x20"]);
+    assert_mentions(&err, &["--size", "16384"]);
+    let err = rejected(good, &["--size", "ten"]);
+    assert_mentions(&err, &["--size"]);
+    let err = rejected(good, &["--pixel", "1;2"]);
+    assert_mentions(&err, &["--pixel"]);
+    let err = rejected(good, &["--stage", "nonsense"]);
+    assert_mentions(&err, &["--stage"]);
+    let err = rejected(good, &["--precision", "f16"]);
+    assert_mentions(&err, &["--precision"]);
+}
+
+#[test]
+fn a_missing_scene_file_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = tracer(dir.path(), &["--scene", "no/such.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("no/such.toml"), "{}", stderr(&o));
+    assert!(
+        !dir.path().join("out").exists(),
+        "no output directory for a rejected run"
+    );
+}

@@ -1,0 +1,211 @@
+//! The binary as a student uses it: default run, file formats, the `--pixel` trace.
+
+mod common;
+
+use common::*;
+
+#[test]
+fn default_run_writes_every_listed_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = tracer(dir.path(), &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = dir.path().join("out");
+    for (name, w, h) in [
+        ("camera.frustum.png", None, None),
+        ("rays.grid.png", None, None),
+        ("rays.directions.png", Some(640), Some(480)),
+    ] {
+        let img = image::open(out.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(img.width() > 0 && img.height() > 0);
+        if let (Some(w), Some(h)) = (w, h) {
+            assert_eq!((img.width(), img.height()), (w, h), "{name}");
+        }
+    }
+    let (channels, size) = exr_channels(&out.join("rays.error.exr"));
+    assert_eq!(size, (640, 480));
+    let mut channels = channels;
+    channels.sort();
+    assert_eq!(channels, ["err.camera", "err.lecture"]);
+    for name in ["camera.json", "rays.json"] {
+        let text = std::fs::read_to_string(out.join(name)).unwrap();
+        let v: serde_json::Value =
+            serde_json::from_str(&text).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(v["tracer"]["scene"], "<embedded default scene>", "{name}");
+    }
+    // The summary line says what was written and how long it took.
+    let err = stderr(&o);
+    assert!(
+        err.contains("camera, rays") && err.contains(" s ·"),
+        "{err}"
+    );
+}
+
+#[test]
+fn camera_json_holds_an_orthonormal_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = tracer(dir.path(), &["--stage", "camera"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("out/camera.json")).unwrap())
+            .unwrap();
+    for key in [
+        "abs_u_dot_v",
+        "abs_u_dot_n",
+        "abs_v_dot_n",
+        "abs_len_u_minus_1",
+    ] {
+        let x = v["orthonormality"][key].as_f64().unwrap();
+        assert!(x < 1e-12, "{key} = {x}");
+    }
+    for key in ["n", "u", "v", "C", "L", "N", "U"] {
+        assert_eq!(v[key].as_array().map(Vec::len), Some(3), "{key}");
+    }
+    assert!(v["H"].as_f64().unwrap() > 0.0 && v["W"].as_f64().unwrap() > 0.0);
+    // --stage camera writes only the camera's files.
+    assert!(!dir.path().join("out/rays.json").exists());
+}
+
+#[test]
+fn pixel_json_matches_the_hand_computed_tiny_scene() {
+    // scenes/tiny.toml: e = (0,0,5), COI = 0, V_up = y, θv = 90°, d = 1, 8 × 6.
+    // By hand: n = (0,0,1), u = (1,0,0), v = (0,1,0), H = 2·tan 45° = 2, W = 2·8/6 = 8/3,
+    // C = e − d·n = (0,0,4), L = C − u·W/2 − v·H/2 = (−4/3, −1, 4).
+    // Pixel (2,1): s = L + u·2.5·(8/3)/8 + v·1.5·2/6 = (−4/3 + 5/6, −1 + 1/2, 4)
+    //            = (−0.5, −0.5, 4), so s − e = (−0.5, −0.5, −1) = D.
+    let dir = tempfile::tempdir().unwrap();
+    let scene = repo("scenes/tiny.toml");
+    let o = tracer(
+        dir.path(),
+        &[
+            "--scene",
+            scene.to_str().unwrap(),
+            "--pixel",
+            "2,1",
+            "--json",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value =
+        serde_json::from_str(stdout(&o).trim()).expect("one JSON object on stdout");
+    assert_eq!(v["pixel"], serde_json::json!([2, 1]));
+    assert_eq!(v["precision"], "f32");
+    let close = |x: &serde_json::Value, want: &[f64]| {
+        let got: Vec<f64> = x
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|a| a.as_f64().unwrap())
+            .collect();
+        assert_eq!(got.len(), want.len());
+        for (g, w) in got.iter().zip(want) {
+            assert!((g - w).abs() < 1e-6, "{got:?} vs {want:?}");
+        }
+    };
+    let cam = &v["camera"];
+    close(&cam["n"], &[0.0, 0.0, 1.0]);
+    close(&cam["u"], &[1.0, 0.0, 0.0]);
+    close(&cam["v"], &[0.0, 1.0, 0.0]);
+    assert!((cam["H"].as_f64().unwrap() - 2.0).abs() < 1e-6);
+    assert!((cam["W"].as_f64().unwrap() - 8.0 / 3.0).abs() < 1e-6);
+    close(&cam["C"], &[0.0, 0.0, 4.0]);
+    close(&cam["L"], &[-4.0 / 3.0, -1.0, 4.0]);
+    let ray = &v["ray"];
+    close(&ray["origin"], &[0.0, 0.0, 5.0]);
+    close(&ray["s"], &[-0.5, -0.5, 4.0]);
+    close(&ray["direction"], &[-0.5, -0.5, -1.0]);
+    close(&ray["direction_lecture"], &[-0.5, -0.5, -1.0]);
+    assert!(v["objects"].is_array());
+    assert!(v.get("hit").is_some());
+}
+
+#[test]
+fn pixel_text_trace_lists_the_lecture_quantities_in_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = tracer(dir.path(), &["--pixel", "0,0", "--stage", "rays"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    let order = [
+        "N = e − COI",
+        "n = N / |N|",
+        "U = V_up × n",
+        "u = U / |U|",
+        "v = n × u",
+        "H = ",
+        "W = ",
+        "C = ",
+        "L = ",
+        "s = ",
+        "s − e",
+        "D = ",
+    ];
+    let mut at = 0;
+    for key in order {
+        let found = text[at..]
+            .find(key)
+            .unwrap_or_else(|| panic!("{key:?} missing or out of order in\n{text}"));
+        at += found + key.len();
+    }
+}
+
+#[test]
+fn size_flag_overrides_the_resolution() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = tracer(dir.path(), &["--stage", "rays", "--size", "33x17"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = image::open(dir.path().join("out/rays.directions.png")).unwrap();
+    assert_eq!((img.width(), img.height()), (33, 17));
+    assert_eq!(
+        exr_channels(&dir.path().join("out/rays.error.exr")).1,
+        (33, 17)
+    );
+}
+
+#[test]
+fn directions_image_maps_the_centre_to_straight_ahead() {
+    // Odd size: the centre pixel's direction is −n, i.e. colour (½, ½, 1) → (128, 128, 255).
+    let dir = tempfile::tempdir().unwrap();
+    let o = tracer(dir.path(), &["--stage", "rays", "--size", "31x21"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = image::open(dir.path().join("out/rays.directions.png"))
+        .unwrap()
+        .to_rgb8();
+    // Storage row r holds j = Y − 1 − r; the centre is (15, 10) either way.
+    // ½·255 = 127.5 sits on a rounding boundary, so allow either neighbour.
+    let [r, g, b] = img.get_pixel(15, 10).0;
+    assert!(
+        (127..=128).contains(&r) && (127..=128).contains(&g) && b == 255,
+        "{:?}",
+        [r, g, b]
+    );
+    // Left of centre has a smaller u component → less red; top rows have more green.
+    assert!(img.get_pixel(0, 10).0[0] < 128);
+    assert!(img.get_pixel(15, 0).0[1] > 128);
+}
+
+#[test]
+fn same_input_gives_identical_files() {
+    let a = tempfile::tempdir().unwrap();
+    let b = tempfile::tempdir().unwrap();
+    for d in [&a, &b] {
+        let o = tracer(d.path(), &["--size", "96x64", "--pixel", "3,4"]);
+        assert!(o.status.success());
+    }
+    let strip = |v: Vec<(std::path::PathBuf, Vec<u8>)>, root: &std::path::Path| {
+        v.into_iter()
+            .map(|(p, bytes)| (p.strip_prefix(root).unwrap().to_path_buf(), bytes))
+            .collect::<Vec<_>>()
+    };
+    let (sa, sb) = (
+        strip(snapshot(a.path()), a.path()),
+        strip(snapshot(b.path()), b.path()),
+    );
+    assert_eq!(sa.len(), sb.len());
+    for ((pa, ba), (pb, bb)) in sa.iter().zip(&sb) {
+        assert_eq!(pa, pb);
+        assert!(
+            ba == bb,
+            "{} differs between two identical runs",
+            pa.display()
+        );
+    }
+}
