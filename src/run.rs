@@ -12,7 +12,7 @@ use crate::output::{self, Artifact, Metadata};
 use crate::precision::{Precision, Real};
 use crate::scene::Scene;
 use crate::stages::camera::{self, Frame, ImagePlane};
-use crate::stages::{Stage, rays};
+use crate::stages::{Stage, rays, sphere};
 use crate::trace::PixelTrace;
 
 /// The settings of one run, resolved from the command line.
@@ -115,6 +115,7 @@ fn run_at<T: Real>(config: &Config, prepared: &Prepared, start: Instant) -> Resu
         let artifacts: Vec<Artifact> = match stage {
             Stage::Camera => camera::run(scene, frame, pixel_ray),
             Stage::Rays => rays::run::<T>(scene, frame, config.pixel),
+            Stage::Sphere => sphere::run::<T>(scene, frame),
             Stage::All => unreachable!("expand() never yields All"),
         };
         let meta = Metadata {
@@ -128,7 +129,10 @@ fn run_at<T: Real>(config: &Config, prepared: &Prepared, start: Instant) -> Resu
     }
 
     let trace = config.pixel.map(|(i, j)| {
-        let t = PixelTrace::<T>::new(frame, &plane, i, j);
+        let mut t = PixelTrace::<T>::new(frame, &plane, i, j);
+        if stages.contains(&Stage::Sphere) {
+            t.add_spheres(scene, &plane);
+        }
         if config.json {
             t.to_json()
         } else {

@@ -15,8 +15,10 @@ use std::fmt::Write as _;
 use serde::{Serialize, Serializer};
 
 use crate::precision::{Real, Vector3};
+use crate::scene::Scene;
 use crate::stages::camera::{Frame, ImagePlane};
 use crate::stages::rays;
+use crate::stages::sphere::{self, SphereAt, SphereCase};
 
 /// A number at its own precision, JSON-safe.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -114,13 +116,75 @@ pub struct PixelTrace<T: Real> {
     pub camera: CameraTrace<T>,
     /// The pixel's ray.
     pub ray: RayTrace<T>,
-    /// Per-object intersection quantities (filled by the object stages).
-    pub objects: Vec<serde_json::Value>,
-    /// The nearest hit, or `null`.
-    pub hit: Option<serde_json::Value>,
-    /// The text lines of the object stages, in order.
-    #[serde(skip)]
-    pub object_lines: Vec<String>,
+    /// Per-object intersection quantities, in object-id order (filled by the object
+    /// stages that ran).
+    pub objects: Vec<ObjectTrace<T>>,
+    /// The nearest hit over the traced objects, or `null`.
+    pub hit: Option<HitTrace<T>>,
+}
+
+/// One object's part of the trace.
+#[derive(Clone, Debug, Serialize)]
+#[serde(untagged, bound(serialize = ""))]
+pub enum ObjectTrace<T: Real> {
+    /// A sphere.
+    Sphere(SphereTrace<T>),
+}
+
+/// A sphere's quadratic, both forms.
+#[derive(Clone, Debug, Serialize)]
+#[serde(bound(serialize = ""))]
+pub struct SphereTrace<T: Real> {
+    /// Always `"sphere"`.
+    pub kind: &'static str,
+    /// Object id (spheres first, in file order).
+    pub index: usize,
+    /// Centre `c`.
+    pub center: Vec3Num<T>,
+    /// Radius `R`.
+    pub radius: Num<T>,
+    /// `a = D·D`.
+    pub a: Num<T>,
+    /// `b = 2·D·(e−c)`.
+    pub b: Num<T>,
+    /// `c' = (e−c)·(e−c) − R²`.
+    pub c: Num<T>,
+    /// The stable form's discriminant `4a(R − |l|)(R + |l|)`.
+    pub disc: Num<T>,
+    /// Its rounding bound (the graze band).
+    pub disc_bound: Num<T>,
+    /// `miss`, `two` or `graze` (stable form).
+    pub case: SphereCase,
+    /// Both roots of the stable form, `null` on a miss.
+    pub roots: Option<[Num<T>; 2]>,
+    /// The kept root (smallest `t > 0`), or `null`.
+    pub t: Option<Num<T>>,
+    /// `c' < 0`: the eye is inside, the kept root is the exit.
+    pub eye_inside: bool,
+    /// The lecture form's `b² − 4ac'`.
+    pub disc_lecture: Num<T>,
+    /// The lecture form's case.
+    pub case_lecture: SphereCase,
+    /// The lecture form's roots `(−b ∓ √disc)/2a`.
+    pub roots_lecture: Option<[Num<T>; 2]>,
+    /// The lecture form's kept root.
+    pub t_lecture: Option<Num<T>>,
+}
+
+/// The winning hit.
+#[derive(Clone, Debug, Serialize)]
+#[serde(bound(serialize = ""))]
+pub struct HitTrace<T: Real> {
+    /// Object id.
+    pub index: usize,
+    /// `"sphere"` or `"box"`.
+    pub kind: &'static str,
+    /// The kept root.
+    pub t: Num<T>,
+    /// `p = e + t·D`.
+    pub point: Vec3Num<T>,
+    /// Outward unit normal at `p`.
+    pub normal: Vec3Num<T>,
 }
 
 impl<T: Real> PixelTrace<T> {
@@ -152,7 +216,55 @@ impl<T: Real> PixelTrace<T> {
             ray,
             objects: Vec::new(),
             hit: None,
-            object_lines: Vec::new(),
+        }
+    }
+
+    /// Offer a hit; it replaces the current one if nearer.
+    fn offer_hit(&mut self, hit: HitTrace<T>) {
+        if self.hit.as_ref().is_none_or(|h| hit.t.0 < h.t.0) {
+            self.hit = Some(hit);
+        }
+    }
+
+    /// Add every sphere of the scene (stage `sphere`).
+    pub fn add_spheres(&mut self, scene: &Scene, plane: &ImagePlane<T>) {
+        let [i, j] = self.pixel;
+        let (e, D) = (plane.e, rays::direction_camera(plane, i, j));
+        let t_min = T::from_f64(sphere::T_MIN_PRIMARY);
+        let pair = |r: Option<[T; 2]>| r.map(|[a, b]| [Num(a), Num(b)]);
+        for (index, s) in scene.spheres.iter().enumerate() {
+            let s = SphereAt::<T>::new(s);
+            let st = sphere::sphere_stable(e, D, s.center, s.radius, t_min);
+            let lec = sphere::sphere_lecture(e, D, s.center, s.radius, t_min);
+            self.objects.push(ObjectTrace::Sphere(SphereTrace {
+                kind: "sphere",
+                index,
+                center: Vec3Num::of(s.center),
+                radius: Num(s.radius),
+                a: Num(st.a),
+                b: Num(st.b),
+                c: Num(st.c),
+                disc: Num(st.disc),
+                disc_bound: Num(st.disc_bound),
+                case: st.case,
+                roots: pair(st.roots),
+                t: st.t.map(Num),
+                eye_inside: st.eye_inside(),
+                disc_lecture: Num(lec.disc),
+                case_lecture: lec.case,
+                roots_lecture: pair(lec.roots),
+                t_lecture: lec.t.map(Num),
+            }));
+            if let Some(t) = st.t {
+                let point = e + D * t;
+                self.offer_hit(HitTrace {
+                    index,
+                    kind: "sphere",
+                    t: Num(t),
+                    point: Vec3Num::of(point),
+                    normal: Vec3Num::of((point - s.center).normalize()),
+                });
+            }
         }
     }
 
@@ -195,11 +307,70 @@ impl<T: Real> PixelTrace<T> {
         row(&mut t, "e (ray origin)", &r.origin);
         row(&mut t, "s − e  (lecture direction)", &r.direction_lecture);
         row(&mut t, "D = −d·n + u·(…) + v·(…)  (used)", &r.direction);
-        for line in &self.object_lines {
-            let _ = writeln!(t, "{line}");
+        for object in &self.objects {
+            match object {
+                ObjectTrace::Sphere(s) => {
+                    let _ = writeln!(
+                        t,
+                        "\nsphere {}: c = {}, R = {}",
+                        s.index, s.center, s.radius
+                    );
+                    row(&mut t, "a = D·D", &s.a);
+                    row(&mut t, "b = 2·D·(e−c)", &s.b);
+                    row(&mut t, "c' = (e−c)·(e−c) − R²", &s.c);
+                    let _ = writeln!(t, "  lecture form");
+                    row(
+                        &mut t,
+                        "disc = b² − 4ac'",
+                        &format!("{} → {}", s.disc_lecture, s.case_lecture),
+                    );
+                    row(&mut t, "roots (−b ∓ √disc)/2a", &roots(&s.roots_lecture));
+                    row(&mut t, "t (nearest root > 0)", &opt(&s.t_lecture));
+                    let _ = writeln!(t, "  stable form (used)");
+                    row(
+                        &mut t,
+                        "disc = 4a(R − |l|)(R + |l|)",
+                        &format!("{} → {}", s.disc, s.case),
+                    );
+                    row(&mut t, "graze band |disc| ≤", &s.disc_bound);
+                    row(&mut t, "roots c'/q, q/a", &roots(&s.roots));
+                    let inside = if s.eye_inside {
+                        "  (eye inside: exit root)"
+                    } else {
+                        ""
+                    };
+                    row(
+                        &mut t,
+                        "t (nearest root > 0)",
+                        &format!("{}{inside}", opt(&s.t)),
+                    );
+                }
+            }
+        }
+        if !self.objects.is_empty() {
+            match &self.hit {
+                Some(h) => {
+                    let _ = writeln!(t, "\nhit: {} {} at t = {}", h.kind, h.index, h.t);
+                    row(&mut t, "p = e + t·D", &h.point);
+                    row(&mut t, "N (outward unit normal)", &h.normal);
+                }
+                None => {
+                    let _ = writeln!(t, "\nhit: none (background)");
+                }
+            }
         }
         t
     }
+}
+
+/// `t0, t1` or `none`.
+fn roots<T: Real>(r: &Option<[Num<T>; 2]>) -> String {
+    r.map_or("none".to_string(), |[a, b]| format!("{a}, {b}"))
+}
+
+/// A value or `none`.
+fn opt<T: Real>(x: &Option<Num<T>>) -> String {
+    x.map_or("none".to_string(), |x| x.to_string())
 }
 
 #[cfg(test)]

@@ -21,12 +21,32 @@ fn default_run_writes_every_listed_file() {
             assert_eq!((img.width(), img.height()), (w, h), "{name}");
         }
     }
-    let (channels, size) = exr_channels(&out.join("rays.error.exr"));
-    assert_eq!(size, (640, 480));
-    let mut channels = channels;
-    channels.sort();
-    assert_eq!(channels, ["err.camera", "err.lecture"]);
-    for name in ["camera.json", "rays.json"] {
+    for name in ["sphere.cases.png", "sphere.depth.png", "sphere.diagram.png"] {
+        let img = image::open(out.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(img.width() >= 640 && img.height() >= 480, "{name}");
+    }
+    for (name, expected) in [
+        ("rays.error.exr", vec!["err.camera", "err.lecture"]),
+        ("sphere.depth.exr", vec!["Z", "case", "disc", "id", "t"]),
+        (
+            "sphere.error.exr",
+            vec![
+                "band",
+                "class.lecture",
+                "class.stable",
+                "err_t.lecture",
+                "err_t.stable",
+                "surface.lecture",
+                "surface.stable",
+            ],
+        ),
+    ] {
+        let (mut channels, size) = exr_channels(&out.join(name));
+        assert_eq!(size, (640, 480), "{name}");
+        channels.sort();
+        assert_eq!(channels, expected, "{name}");
+    }
+    for name in ["camera.json", "rays.json", "sphere.json"] {
         let text = std::fs::read_to_string(out.join(name)).unwrap();
         let v: serde_json::Value =
             serde_json::from_str(&text).unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -207,5 +227,101 @@ fn same_input_gives_identical_files() {
             "{} differs between two identical runs",
             pa.display()
         );
+    }
+}
+
+#[test]
+fn pixel_json_sphere_quantities_match_the_hand_computation() {
+    // scenes/tiny.toml, pixel (4, 3): D = (1/6, 1/6, −1) (see the test above for the
+    // mapping). Sphere 0: c = 0, R = 1.5, f = e − c = (0, 0, 5).
+    // a = D·D = 1/36 + 1/36 + 1 = 19/18, b = 2·D·f = −10, c' = 25 − 2.25 = 22.75,
+    // disc = 100 − 4·(19/18)·22.75 = 3.94444…, t = (10 ∓ √disc)/(19/9) = 3.79608, 5.67761.
+    // p = e + t0·D = (0.632679, 0.632679, 1.203924), N = p/1.5.
+    let dir = tempfile::tempdir().unwrap();
+    let scene = repo("scenes/tiny.toml");
+    let o = tracer(
+        dir.path(),
+        &[
+            "--scene",
+            scene.to_str().unwrap(),
+            "--stage",
+            "sphere",
+            "--pixel",
+            "4,3",
+            "--json",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    let num = |x: &serde_json::Value| x.as_f64().unwrap_or_else(|| panic!("not a number: {x}"));
+    let s = &v["objects"][0];
+    assert_eq!(s["kind"], "sphere");
+    assert_eq!(s["index"], 0);
+    assert!((num(&s["a"]) - 19.0 / 18.0).abs() < 1e-6);
+    assert!((num(&s["b"]) + 10.0).abs() < 1e-5);
+    assert!((num(&s["c"]) - 22.75).abs() < 1e-5);
+    assert!((num(&s["disc"]) - 3.944_444).abs() < 1e-4, "{s}");
+    assert!((num(&s["disc_lecture"]) - 3.944_444).abs() < 1e-4, "{s}");
+    assert_eq!(s["case"], "two");
+    let roots: Vec<f64> = s["roots"].as_array().unwrap().iter().map(num).collect();
+    assert!(
+        (roots[0] - 3.796_076).abs() < 1e-5 && (roots[1] - 5.677_609).abs() < 1e-5,
+        "{roots:?}"
+    );
+    assert!((num(&s["t"]) - 3.796_076).abs() < 1e-5);
+    // The box is not traced by the sphere stage; the hit is the sphere.
+    assert_eq!(v["objects"].as_array().unwrap().len(), 1);
+    let hit = &v["hit"];
+    assert_eq!(hit["index"], 0);
+    let p: Vec<f64> = hit["point"].as_array().unwrap().iter().map(num).collect();
+    let n: Vec<f64> = hit["normal"].as_array().unwrap().iter().map(num).collect();
+    for (got, want) in p.iter().zip([0.632_679, 0.632_679, 1.203_924]) {
+        assert!((got - want).abs() < 1e-5, "{p:?}");
+    }
+    for (got, want) in n.iter().zip([0.421_786, 0.421_786, 0.802_616]) {
+        assert!((got - want).abs() < 1e-5, "{n:?}");
+    }
+    // A pixel whose ray misses: hit is null, roots null.
+    let o = tracer(
+        dir.path(),
+        &[
+            "--scene",
+            scene.to_str().unwrap(),
+            "--stage",
+            "sphere",
+            "--pixel",
+            "0,0",
+            "--json",
+        ],
+    );
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    assert!(v["hit"].is_null(), "{v}");
+    assert!(v["objects"][0]["roots"].is_null());
+    assert_eq!(v["objects"][0]["case"], "miss");
+}
+
+#[test]
+fn sphere_case_channel_matches_the_case_map() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = repo("scenes/tiny.toml");
+    let o = tracer(
+        dir.path(),
+        &["--scene", scene.to_str().unwrap(), "--stage", "sphere"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = dir.path().join("out");
+    let case = exr_channel(&out.join("sphere.depth.exr"), "case");
+    let z = exr_channel(&out.join("sphere.depth.exr"), "Z");
+    let id = exr_channel(&out.join("sphere.depth.exr"), "id");
+    // The four centre pixels (i = 3, 4; j = 2, 3) see the sphere, nothing else does.
+    for r in 0..6 {
+        for i in 0..8 {
+            let j = 5 - r;
+            let k = r * 8 + i;
+            let centre = (3..=4).contains(&i) && (2..=3).contains(&j);
+            assert_eq!(case[k] == 1.0, centre, "pixel ({i},{j}) case {}", case[k]);
+            assert_eq!(z[k].is_finite(), centre, "pixel ({i},{j}) Z {}", z[k]);
+            assert_eq!(id[k], if centre { 0.0 } else { -1.0 });
+        }
     }
 }

@@ -250,6 +250,30 @@ impl Canvas {
         y - size + step * 0.25
     }
 
+    /// Copy `img` with its top-left corner at `(x, y)`, each pixel enlarged to a
+    /// `scale × scale` block (nearest neighbour: per-pixel data stays crisp). Parts
+    /// outside the canvas are clipped.
+    pub fn blit(&mut self, x: u32, y: u32, img: &image::RgbImage, scale: u32) {
+        let (w, h) = (self.pixmap.width(), self.pixmap.height());
+        let data = self.pixmap.data_mut();
+        for (px, py, p) in img.enumerate_pixels() {
+            for dy in 0..scale {
+                let ty = y + py * scale + dy;
+                if ty >= h {
+                    break;
+                }
+                for dx in 0..scale {
+                    let tx = x + px * scale + dx;
+                    if tx >= w {
+                        break;
+                    }
+                    let k = ((ty * w + tx) * 4) as usize;
+                    data[k..k + 4].copy_from_slice(&[p[0], p[1], p[2], 255]);
+                }
+            }
+        }
+    }
+
     /// The finished picture as an 8-bit RGB image (the canvas is opaque, so dropping
     /// alpha loses nothing).
     pub fn into_rgb(self) -> image::RgbImage {

@@ -60,6 +60,27 @@ pub fn legend(canvas: &mut Canvas, x: f32, y: f32, size: f32, entries: &[(Rgb, S
     entries.len() as f32 * step
 }
 
+/// A per-pixel image (a case map, a depth map) framed for reading: a title line above,
+/// the image enlarged by a whole factor when small (so an 8 × 6 image is not a speck),
+/// and a sidebar of `sidebar_width` pixels on the right that `sidebar` fills (legend,
+/// colour bar) given its top-left corner.
+pub fn framed_image(
+    img: &image::RgbImage,
+    title: &str,
+    sidebar_width: u32,
+    sidebar: impl FnOnce(&mut Canvas, f32, f32),
+) -> image::RgbImage {
+    const TITLE: u32 = 44;
+    let longest = img.width().max(img.height()).max(1);
+    let scale = (480 / longest).clamp(1, 64);
+    let (w, h) = (img.width() * scale, img.height() * scale);
+    let mut c = Canvas::new(w + sidebar_width + 20, (h + TITLE).max(TITLE + 320));
+    c.text(10.0, 28.0, 17.0, palette::INK, Align::Left, title);
+    c.blit(0, TITLE, img, scale);
+    sidebar(&mut c, (w + 14) as f32, TITLE as f32 + 4.0);
+    c.into_rgb()
+}
+
 /// A number with four significant digits, for labels (`1.000`, `-12.35`, `1.000e5`).
 pub fn fmt_num(x: f64) -> String {
     if x == 0.0 {

@@ -5,6 +5,7 @@
 
 pub mod camera;
 pub mod rays;
+pub mod sphere;
 
 /// A stage to run (`--stage`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -14,6 +15,9 @@ pub enum Stage {
     /// The pixel-to-ray mapping, lecture vs camera-space form: rays.grid.png,
     /// rays.directions.png, rays.error.exr, rays.json.
     Rays,
+    /// The ray–sphere discriminant cases, lecture vs stable form: sphere.cases.png,
+    /// sphere.depth.exr/.png, sphere.diagram.png, sphere.error.exr, sphere.json.
+    Sphere,
     /// Every stage above, in order (the default).
     All,
 }
@@ -22,7 +26,7 @@ impl Stage {
     /// The stages this choice runs, in lecture order.
     pub fn expand(self) -> Vec<Stage> {
         match self {
-            Stage::All => vec![Stage::Camera, Stage::Rays],
+            Stage::All => vec![Stage::Camera, Stage::Rays, Stage::Sphere],
             one => vec![one],
         }
     }
@@ -32,6 +36,7 @@ impl Stage {
         match self {
             Stage::Camera => "camera",
             Stage::Rays => "rays",
+            Stage::Sphere => "sphere",
             Stage::All => "all",
         }
     }

@@ -1,0 +1,1077 @@
+//! Stage `sphere`: the ray–sphere quadratic, its discriminant cases, and which root to
+//! keep — in the lecture form and beside it a numerically stable form.
+//!
+//! Lecture step 3. Put the ray `p(t) = e + t·D` into the sphere `|p − c|² = R²`:
+//!
+//! ```text
+//! (D·D)·t² + 2·D·(e−c)·t + (e−c)·(e−c) − R² = 0      i.e.  a·t² + b·t + c' = 0
+//! disc = b² − 4·a·c'       disc < 0: miss    disc = 0: graze    disc > 0: two roots
+//! t = (−b ∓ √disc) / 2a
+//! ```
+//!
+//! Keep the smallest root `t > t_min`. From inside the sphere (`c' < 0`) the smaller root
+//! is behind the eye and the larger one — the exit — is kept; when both roots are behind
+//! the eye the ray misses even though `disc > 0`.
+//!
+//! [`sphere_lecture`] computes exactly that. [`sphere_stable`] computes the same
+//! quantities the way pbrt-v4 does, because the lecture form fails in floating point on
+//! far, tiny and huge spheres (measured in `docs/sphere.md`). [`sphere_hit`] is the one
+//! sphere intersection of the project: the stage, the `--pixel` trace and the renderer
+//! all call it.
+#![allow(non_snake_case)] // D, R, X, Y are the lecture's symbols.
+
+use glam::DVec3;
+use serde::Serialize;
+use serde_json::json;
+
+use super::camera::{Frame, ImagePlane};
+use super::rays::{ErrorStats, direction_camera};
+use crate::draw::{self, Align, Canvas, Rgb, View, fmt_num, palette};
+use crate::output::{Artifact, ExrImage, colormap};
+use crate::precision::{Real, Vector3, widen};
+use crate::raster;
+use crate::scene::{Scene, Sphere};
+
+/// `t_min` for primary rays: 0.
+///
+/// A primary ray starts at the eye, and the eye is not on a surface, so there is no
+/// self-intersection to step over: every root with `t > 0` lies in front of the eye and is
+/// a real hit, every root `t ≤ 0` lies behind it (or at it). A ray leaving a surface (a
+/// shadow or reflection ray, which the lecture does not have) would need a `t_min`
+/// derived from the error bound of its origin; a fixed `0.001` would be wrong for both.
+pub const T_MIN_PRIMARY: f64 = 0.0;
+
+/// The lecture's discriminant cases.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SphereCase {
+    /// `disc < 0` (beyond its rounding bound): the line misses the sphere.
+    Miss,
+    /// `disc > 0` (beyond its rounding bound): the line enters and leaves.
+    Two,
+    /// `|disc|` within its rounding bound of zero: the line touches the sphere, as far
+    /// as the arithmetic can tell; the single root `−b/2a` is used.
+    Graze,
+}
+
+impl std::fmt::Display for SphereCase {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            SphereCase::Miss => "miss",
+            SphereCase::Two => "two",
+            SphereCase::Graze => "graze",
+        })
+    }
+}
+
+/// Everything one ray–sphere solve computed, in the lecture's symbols.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SphereSolve<T: Real> {
+    /// `a = D·D`.
+    pub a: T,
+    /// `b = 2·D·(e−c)`.
+    pub b: T,
+    /// `c' = (e−c)·(e−c) − R²` (negative when the eye is inside).
+    pub c: T,
+    /// The discriminant `b² − 4ac'` as this form computes it.
+    pub disc: T,
+    /// The rounding bound of `disc`: `|disc|` at or below it is [`SphereCase::Graze`].
+    pub disc_bound: T,
+    /// Which case the discriminant gives.
+    pub case: SphereCase,
+    /// Both roots `t0 ≤ t1` (equal for a graze), `None` for a miss.
+    pub roots: Option<[T; 2]>,
+    /// The root kept: the smallest `t > t_min`, `None` when there is none.
+    pub t: Option<T>,
+}
+
+impl<T: Real> SphereSolve<T> {
+    /// The eye is inside the sphere (`c' < 0`): the kept root, if any, is the exit.
+    pub fn eye_inside(&self) -> bool {
+        self.c < T::ZERO
+    }
+}
+
+/// Pick the smallest root above `t_min` (the exit root when the eye is inside; none when
+/// both are behind the eye).
+fn nearest_root<T: Real>(roots: Option<[T; 2]>, t_min: T) -> Option<T> {
+    let [t0, t1] = roots?;
+    if t0 > t_min {
+        Some(t0)
+    } else if t1 > t_min {
+        Some(t1)
+    } else {
+        None
+    }
+}
+
+/// The case of a discriminant (or of `h = disc/4a`) given its rounding bound.
+fn classify<T: Real>(value: T, bound: T) -> SphereCase {
+    if value > bound {
+        SphereCase::Two
+    } else if value < -bound {
+        SphereCase::Miss
+    } else {
+        SphereCase::Graze
+    }
+}
+
+/// The lecture form: `a, b, c'` from the ray, `disc = b² − 4ac'`, roots
+/// `(−b ∓ √disc)/2a`.
+///
+/// Rounding bound of `disc` (first order, γₙ = nε/(1−nε)): `a` is within `γ₃·a`, `b`
+/// within `γ₅·2|D||f|` (the rounding of `f = e − c` included), `c'` within
+/// `γ₆(|f|² + R²)`; propagating through `b²`, `4ac'` and their difference gives
+/// `|δdisc| ≤ γ₁₂·(b² + 4a(|f|² + R²))`. When the eye is far from the sphere this bound
+/// is far larger than the `4aR²` a hit can produce: the lecture form cannot tell hit from
+/// miss there, and says so by calling most of the neighbourhood a graze.
+pub fn sphere_lecture<T: Real>(
+    e: T::V3,
+    D: T::V3,
+    center: T::V3,
+    R: T,
+    t_min: T,
+) -> SphereSolve<T> {
+    let f = e - center;
+    let a = D.dot(D);
+    let b = T::TWO * D.dot(f);
+    let ff = f.dot(f);
+    let c = ff - R * R;
+    let four = T::TWO * T::TWO;
+    let disc = b * b - four * a * c;
+    let disc_bound = T::gamma_n(12) * (b * b + four * a * (ff + R * R));
+    let case = classify(disc, disc_bound);
+    let roots = match case {
+        SphereCase::Miss => None,
+        // In the graze band a slightly negative disc counts as 0 (one touching point).
+        _ => {
+            let root = disc.max_of(T::ZERO).sqrt();
+            let two_a = T::TWO * a;
+            Some([(-b - root) / two_a, (-b + root) / two_a])
+        }
+    };
+    SphereSolve {
+        a,
+        b,
+        c,
+        disc,
+        disc_bound,
+        case,
+        roots,
+        t: nearest_root(roots, t_min),
+    }
+}
+
+/// The stable form (pbrt-v4, *Ray Tracing Gems* ch. 7).
+///
+/// *Discriminant from the closest approach.* `b² − 4ac'` subtracts two numbers of size
+/// `4a|f|²` to find one of size `4aR²`; far from the sphere everything that matters is
+/// rounded away. Instead take `l = f − (f·D̂)D̂`, the vector from the centre to the point
+/// of the line nearest to it (`f = e − c`). Then `disc = 4a(R² − |l|²)`, evaluated as
+/// `4a(R − |l|)(R + |l|)`: only quantities of the size of the sphere are subtracted.
+///
+/// *Roots without cancellation.* `(−b ± √disc)/2a` subtracts nearly equal numbers for
+/// the root nearer zero when `b² ≫ 4ac'` (a small or distant sphere). With
+/// `q = −½(b + sign(b)·√disc)` — a sum of two numbers of the same sign — the roots are
+/// `c'/q` and `q/a` (Vieta: their product is `c'/a`).
+///
+/// *Graze band.* `h = (R − |l|)(R + |l|)` is within `δh = γ₁₆·(R + |l|)·(|f| + R + |l|)`
+/// of its exact value. `l` carries an absolute error of at most about `14ε|f|`: `ε|f|`
+/// from rounding `f = e − c`, `7ε|f|` from the length of `D̂` (off by up to `3.5ε`, and
+/// it enters `(f·D̂)D̂` twice), `γ₃|f|` from the dot product and `3ε|f|` from the last
+/// product and difference; that moves `R − |l|`, hence `h`, by `(R + |l|)·14ε|f|`. The
+/// square root and the products add `γ`-multiples of `(R + |l|)²`. `γ₁₆` covers both. A
+/// ray with `|h| ≤ δh` is a graze. Measured: the worst of 2·10⁶ random rays (radii
+/// 1e-3 … 1e3, distances 0.1 … 1e5) reached 5.5 of the 16; the property test in
+/// `tests/sphere.rs` checks the bound on every case it draws.
+pub fn sphere_stable<T: Real>(e: T::V3, D: T::V3, center: T::V3, R: T, t_min: T) -> SphereSolve<T> {
+    // Compute sphere quadratic coefficients.
+    let f = e - center;
+    let a = D.dot(D);
+    let b = T::TWO * D.dot(f);
+    let c = f.dot(f) - R * R;
+
+    // Discriminant from the closest-approach vector l.
+    let D_hat = D * (T::ONE / a.sqrt());
+    let l = f - D_hat * f.dot(D_hat);
+    let len_l = l.length();
+    let h = (R - len_l) * (R + len_l);
+    let h_bound = T::gamma_n(16) * (R + len_l) * (f.length() + R + len_l);
+    let four_a = T::TWO * T::TWO * a;
+    let disc = four_a * h;
+    let disc_bound = four_a * h_bound;
+
+    let case = classify(h, h_bound);
+    let roots = match case {
+        SphereCase::Miss => None,
+        _ => {
+            // In the graze band a slightly negative disc counts as 0. Keeping √disc
+            // when it is positive makes t continuous across the edge of the band.
+            let disc = disc.max_of(T::ZERO);
+            if disc == T::ZERO {
+                // The touching point: the closest approach, t = −(f·D)/a = −b/2a.
+                let t = -b / (T::TWO * a);
+                Some([t, t])
+            } else {
+                // q = −½(b + sign(b)·√disc), a sum of two numbers of the same sign;
+                // sign(±0) = ±1, so q ≠ 0 here.
+                let root = disc.sqrt();
+                let q = if b.is_sign_negative() {
+                    (root - b) * T::HALF
+                } else {
+                    -(b + root) * T::HALF
+                };
+                let (t0, t1) = (c / q, q / a);
+                Some(if t0 <= t1 { [t0, t1] } else { [t1, t0] })
+            }
+        }
+    };
+    SphereSolve {
+        a,
+        b,
+        c,
+        disc,
+        disc_bound,
+        case,
+        roots,
+        t: nearest_root(roots, t_min),
+    }
+}
+
+/// The sphere intersection of the project: the nearest root `t > t_min` of the stable
+/// form, or `None`. The renderer calls this.
+#[inline]
+pub fn sphere_hit<T: Real>(e: T::V3, D: T::V3, center: T::V3, R: T, t_min: T) -> Option<T> {
+    sphere_stable(e, D, center, R, t_min).t
+}
+
+/// A scene sphere at precision `T`.
+#[derive(Clone, Copy, Debug)]
+pub struct SphereAt<T: Real> {
+    /// Centre `c`.
+    pub center: T::V3,
+    /// Radius `R`.
+    pub radius: T,
+}
+
+impl<T: Real> SphereAt<T> {
+    /// Round a scene sphere to precision `T`.
+    pub fn new(s: &Sphere) -> Self {
+        SphereAt {
+            center: T::V3::from_dvec3(s.center),
+            radius: T::from_f64(s.radius),
+        }
+    }
+}
+
+/// What a pixel shows in `sphere.cases.png` and the `case` channel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PixelCase {
+    /// No sphere hit.
+    Miss = 0,
+    /// Nearest hit sphere: two roots, eye outside, the entry root kept.
+    Two = 1,
+    /// Nearest hit sphere: a graze (inside the rounding band of `disc = 0`).
+    Graze = 2,
+    /// Nearest hit sphere contains the eye: the exit root kept.
+    Inside = 3,
+    /// No hit, but some sphere has `disc > 0` with both roots behind the eye.
+    Behind = 4,
+}
+
+impl PixelCase {
+    /// All cases in legend order, with colour and label.
+    pub const LEGEND: [(PixelCase, Rgb, &'static str); 5] = [
+        (PixelCase::Miss, [40, 40, 48], "miss (disc < 0)"),
+        (PixelCase::Two, [60, 120, 220], "two roots, entry kept"),
+        (
+            PixelCase::Graze,
+            [250, 200, 30],
+            "graze band (|disc| ≤ bound)",
+        ),
+        (
+            PixelCase::Inside,
+            [40, 170, 90],
+            "eye inside: exit root kept",
+        ),
+        (
+            PixelCase::Behind,
+            [170, 60, 150],
+            "disc > 0, both roots behind",
+        ),
+    ];
+
+    /// The legend colour.
+    pub fn color(self) -> Rgb {
+        Self::LEGEND[self as usize].1
+    }
+}
+
+/// The nearest sphere hit along one ray, with the solve that produced it.
+#[derive(Clone, Copy, Debug)]
+pub struct NearestSphere<T: Real> {
+    /// Index of the sphere in the scene (its object id).
+    pub index: usize,
+    /// The kept root.
+    pub t: T,
+    /// That sphere's solve.
+    pub solve: SphereSolve<T>,
+}
+
+/// A sphere solver: [`sphere_lecture`] or [`sphere_stable`], arguments `(e, D, c, R, t_min)`.
+pub type SphereSolver<T> =
+    fn(<T as Real>::V3, <T as Real>::V3, <T as Real>::V3, T, T) -> SphereSolve<T>;
+
+/// Solve every sphere along `e + t·D` with `solver`.
+pub fn solve_all<T: Real>(
+    spheres: &[SphereAt<T>],
+    e: T::V3,
+    D: T::V3,
+    solver: SphereSolver<T>,
+) -> Vec<SphereSolve<T>> {
+    let t_min = T::from_f64(T_MIN_PRIMARY);
+    spheres
+        .iter()
+        .map(|s| solver(e, D, s.center, s.radius, t_min))
+        .collect()
+}
+
+/// The nearest kept root among `solves` (the closest-hit loop over spheres).
+pub fn nearest<T: Real>(solves: &[SphereSolve<T>]) -> Option<NearestSphere<T>> {
+    let mut best: Option<NearestSphere<T>> = None;
+    for (index, solve) in solves.iter().enumerate() {
+        if let Some(t) = solve.t
+            && best.is_none_or(|b| t < b.t)
+        {
+            best = Some(NearestSphere {
+                index,
+                t,
+                solve: *solve,
+            });
+        }
+    }
+    best
+}
+
+/// Classification of a form's verdict against the reference.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Verdict {
+    Agree = 0,
+    FalseHit = 1,
+    FalseMiss = 2,
+    /// Disagreement inside the tangency band: not counted.
+    InBand = 3,
+}
+
+/// A pixel's case, object id, `t` and `disc` from one form's solves: the nearest hit
+/// sphere decides; on a miss, the sphere closest to being hit (largest `h/R²`) gives
+/// `disc`, and the pixel is [`PixelCase::Behind`] when that sphere has roots, all behind.
+fn pixel_case<T: Real>(
+    nearest: &Option<NearestSphere<T>>,
+    solves: &[SphereSolve<T>],
+    spheres: &[SphereAt<T>],
+) -> (PixelCase, i32, f64, f64) {
+    match nearest {
+        Some(hit) => {
+            let case = if hit.solve.eye_inside() {
+                PixelCase::Inside
+            } else if hit.solve.case == SphereCase::Graze {
+                PixelCase::Graze
+            } else {
+                PixelCase::Two
+            };
+            (
+                case,
+                hit.index as i32,
+                hit.t.to_f64(),
+                hit.solve.disc.to_f64(),
+            )
+        }
+        None => {
+            let score = |k: usize| {
+                let solve = &solves[k];
+                solve.disc.to_f64() / (4.0 * solve.a.to_f64() * spheres[k].radius.to_f64().powi(2))
+            };
+            let best = (0..spheres.len()).max_by(|&a, &b| score(a).total_cmp(&score(b)));
+            let behind = best.is_some_and(|k| solves[k].case != SphereCase::Miss);
+            let case = if behind {
+                PixelCase::Behind
+            } else {
+                PixelCase::Miss
+            };
+            (
+                case,
+                -1,
+                f64::INFINITY,
+                best.map_or(f64::NEG_INFINITY, |k| solves[k].disc.to_f64()),
+            )
+        }
+    }
+}
+
+/// Per-pixel results of the stage.
+struct PixelSpheres {
+    case: PixelCase,
+    case_lecture: PixelCase,
+    id: i32,
+    t: f64,
+    z: f64,
+    disc: f64,
+    err_t: [f64; 2],
+    surface: [f64; 2],
+    verdict: [Verdict; 2],
+    in_band: bool,
+}
+
+/// Accuracy of one form over the image.
+#[derive(Clone, Debug, Serialize)]
+pub struct FormReport {
+    /// Relative error `|t − t_ref| / t_ref` where the form and the reference both hit.
+    pub t_relative_error: ErrorStats,
+    /// Distance of the form's hit point from the surface of the sphere it hit, in units
+    /// of that sphere's radius: `| |p − c| − R | / R`.
+    pub surface_distance_over_r: ErrorStats,
+    /// Pixels the form calls a hit where the reference misses, outside the tangency band.
+    pub false_hits: u64,
+    /// Pixels the form calls a miss where the reference hits, outside the tangency band.
+    pub false_misses: u64,
+    /// Disagreements inside the tangency band (not errors: the run's precision cannot
+    /// decide there).
+    pub disagreements_in_band: u64,
+}
+
+/// What the stage measured, for `sphere.json` and the tests.
+#[derive(Clone, Debug, Serialize)]
+pub struct SphereReport {
+    /// The run's precision.
+    pub precision: &'static str,
+    /// The reference precision.
+    pub reference: &'static str,
+    /// Number of spheres.
+    pub spheres: usize,
+    /// Pixels per case of the stable form (the renderer's): miss, two, graze, inside,
+    /// behind.
+    pub case_counts: [u64; 5],
+    /// The same counts for the lecture form.
+    pub case_counts_lecture: [u64; 5],
+    /// Pixels inside the tangency band: for some sphere the reference `h = R² − |l|²`
+    /// is within twice the run-precision bound `δh` of zero, so rounding may move the
+    /// verdict either way.
+    pub tangency_band_pixels: u64,
+    /// The lecture form against the reference.
+    pub lecture: FormReport,
+    /// The stable form against the reference.
+    pub stable: FormReport,
+}
+
+/// Relative error, guarded against a zero reference.
+fn relative(x: f64, reference: f64) -> f64 {
+    (x - reference).abs() / reference.abs().max(f64::MIN_POSITIVE)
+}
+
+/// Evaluate the stage over every pixel.
+fn measure<T: Real>(scene: &Scene, frame: &Frame) -> (SphereReport, Vec<PixelSpheres>) {
+    type R<T> = <T as Real>::Reference;
+    let plane = ImagePlane::<T>::new(&scene.camera, frame);
+    let spheres: Vec<SphereAt<T>> = scene.spheres.iter().map(SphereAt::new).collect();
+    // The reference sees exactly the inputs of the run, widened.
+    let spheres_ref: Vec<SphereAt<R<T>>> = spheres
+        .iter()
+        .map(|s| SphereAt {
+            center: widen::<T>(s.center),
+            radius: s.radius.to_reference(),
+        })
+        .collect();
+
+    let pixels = raster::map_pixels(plane.X, plane.Y, |i, j| {
+        let e = plane.e;
+        let D = direction_camera(&plane, i, j);
+        let (e_ref, D_ref) = (widen::<T>(e), widen::<T>(D));
+        let lecture_solves = solve_all(&spheres, e, D, sphere_lecture::<T>);
+        let stable_solves = solve_all(&spheres, e, D, sphere_stable::<T>);
+        let reference_solves = solve_all(&spheres_ref, e_ref, D_ref, sphere_stable::<R<T>>);
+        let (lecture, stable, reference) = (
+            nearest(&lecture_solves),
+            nearest(&stable_solves),
+            nearest(&reference_solves),
+        );
+
+        // The tangency band: for some sphere the reference h is within twice the
+        // run-precision bound of zero.
+        let h_of = |disc: f64, a: f64| disc / (4.0 * a);
+        let in_band = stable_solves
+            .iter()
+            .zip(&reference_solves)
+            .any(|(run, exact)| {
+                let h_ref = h_of(exact.disc.to_f64(), exact.a.to_f64());
+                h_ref.abs() <= 2.0 * h_of(run.disc_bound.to_f64(), run.a.to_f64())
+            });
+
+        let judge = |form: &Option<NearestSphere<T>>| -> (f64, f64, Verdict) {
+            let verdict = match (form.is_some(), reference.is_some()) {
+                (a, b) if a == b => Verdict::Agree,
+                _ if in_band => Verdict::InBand,
+                (true, false) => Verdict::FalseHit,
+                _ => Verdict::FalseMiss,
+            };
+            let Some(hit) = form else {
+                return (-1.0, -1.0, verdict);
+            };
+            let p = widen::<T>(e + D * hit.t);
+            let s = &spheres_ref[hit.index];
+            let surface = ((p - s.center).length() - s.radius).abs().to_f64() / s.radius.to_f64();
+            let err_t = reference.map_or(-1.0, |r| relative(hit.t.to_f64(), r.t.to_f64()));
+            (err_t, surface, verdict)
+        };
+        let (err_lec, surf_lec, verdict_lec) = judge(&lecture);
+        let (err_st, surf_st, verdict_st) = judge(&stable);
+
+        // The case map, depth and disc come from the stable form (the renderer's); the
+        // lecture form gets a case map of its own for comparison.
+        let (case, id, t, disc) = pixel_case(&stable, &stable_solves, &spheres);
+        let (case_lecture, ..) = pixel_case(&lecture, &lecture_solves, &spheres);
+        let z = t * D.length().to_f64();
+        PixelSpheres {
+            case,
+            case_lecture,
+            id,
+            t,
+            z,
+            disc,
+            err_t: [err_lec, err_st],
+            surface: [surf_lec, surf_st],
+            verdict: [verdict_lec, verdict_st],
+            in_band,
+        }
+    });
+
+    let form_report = |k: usize| {
+        let err: Vec<f64> = pixels
+            .iter()
+            .map(|p| p.err_t[k])
+            .filter(|&x| x >= 0.0)
+            .collect();
+        let surf: Vec<f64> = pixels
+            .iter()
+            .map(|p| p.surface[k])
+            .filter(|&x| x >= 0.0)
+            .collect();
+        let count = |v: Verdict| pixels.iter().filter(|p| p.verdict[k] == v).count() as u64;
+        FormReport {
+            t_relative_error: ErrorStats::of(&err),
+            surface_distance_over_r: ErrorStats::of(&surf),
+            false_hits: count(Verdict::FalseHit),
+            false_misses: count(Verdict::FalseMiss),
+            disagreements_in_band: count(Verdict::InBand),
+        }
+    };
+    let mut case_counts = [0u64; 5];
+    let mut case_counts_lecture = [0u64; 5];
+    for p in &pixels {
+        case_counts[p.case as usize] += 1;
+        case_counts_lecture[p.case_lecture as usize] += 1;
+    }
+    let report = SphereReport {
+        precision: T::NAME,
+        reference: <R<T> as Real>::NAME,
+        spheres: spheres.len(),
+        case_counts,
+        case_counts_lecture,
+        tangency_band_pixels: pixels.iter().filter(|p| p.in_band).count() as u64,
+        lecture: form_report(0),
+        stable: form_report(1),
+    };
+    (report, pixels)
+}
+
+/// The accuracy report alone (what `sphere.json` holds), for tests.
+pub fn report<T: Real>(scene: &Scene, frame: &Frame) -> SphereReport {
+    measure::<T>(scene, frame).0
+}
+
+/// The stage entry point: `sphere.cases.png`, `sphere.cases_lecture.png`,
+/// `sphere.depth.exr`, `sphere.depth.png`,
+/// `sphere.diagram.png`, `sphere.error.exr`, `sphere.json`.
+pub fn run<T: Real>(scene: &Scene, frame: &Frame) -> Vec<Artifact> {
+    let (report, pixels) = measure::<T>(scene, frame);
+    let [X, Y] = scene.camera.resolution;
+    let (w, h) = (X as usize, Y as usize);
+    let channel =
+        |f: &dyn Fn(&PixelSpheres) -> f64| pixels.iter().map(|p| f(p) as f32).collect::<Vec<f32>>();
+    let depth = ExrImage::new(w, h)
+        .with("Z", channel(&|p| p.z))
+        .with("t", channel(&|p| p.t))
+        .with("disc", channel(&|p| p.disc))
+        .with("case", channel(&|p| p.case as i32 as f64))
+        .with("id", channel(&|p| f64::from(p.id)));
+    let error = ExrImage::new(w, h)
+        .with("err_t.lecture", channel(&|p| p.err_t[0]))
+        .with("err_t.stable", channel(&|p| p.err_t[1]))
+        .with("surface.lecture", channel(&|p| p.surface[0]))
+        .with("surface.stable", channel(&|p| p.surface[1]))
+        .with("class.lecture", channel(&|p| p.verdict[0] as i32 as f64))
+        .with("class.stable", channel(&|p| p.verdict[1] as i32 as f64))
+        .with("band", channel(&|p| f64::from(u8::from(p.in_band))));
+    let numbers = json!({
+        "stage": "sphere",
+        "t_min": T_MIN_PRIMARY,
+        "report": report,
+    });
+    vec![
+        Artifact::png(
+            "sphere.cases.png",
+            cases_image(X, Y, &pixels, &report, false),
+        ),
+        Artifact::png(
+            "sphere.cases_lecture.png",
+            cases_image(X, Y, &pixels, &report, true),
+        ),
+        Artifact::exr("sphere.depth.exr", depth),
+        Artifact::png("sphere.depth.png", depth_image(X, Y, &pixels)),
+        Artifact::png("sphere.diagram.png", diagram()),
+        Artifact::exr("sphere.error.exr", error),
+        Artifact::json("sphere.json", numbers),
+    ]
+}
+
+/// `sphere.cases.png` (stable form) or `sphere.cases_lecture.png`: the case map with a
+/// legend and counts.
+fn cases_image(
+    X: u32,
+    Y: u32,
+    pixels: &[PixelSpheres],
+    report: &SphereReport,
+    lecture: bool,
+) -> image::RgbImage {
+    let case = |p: &PixelSpheres| if lecture { p.case_lecture } else { p.case };
+    let counts = if lecture {
+        &report.case_counts_lecture
+    } else {
+        &report.case_counts
+    };
+    let rgb: Vec<u8> = pixels.iter().flat_map(|p| case(p).color()).collect();
+    let img = image::RgbImage::from_raw(X, Y, rgb).expect("one RGB triple per pixel");
+    let title = if lecture {
+        "sphere: discriminant case per pixel, lecture form b² − 4ac'"
+    } else {
+        "sphere: discriminant case per pixel, stable form (used)"
+    };
+    draw::framed_image(&img, title, 330, |c, x, y| {
+        let entries: Vec<(Rgb, String)> = PixelCase::LEGEND
+            .iter()
+            .map(|(case, color, label)| (*color, format!("{label}: {}", counts[*case as usize])))
+            .collect();
+        let used = draw::legend(c, x, y, 13.0, &entries);
+        c.paragraph(
+            x,
+            y + used + 10.0,
+            12.0,
+            palette::GREY,
+            &[
+                "nearest hit sphere decides the colour;".to_string(),
+                "graze: |disc| within its rounding bound".to_string(),
+                format!("{} spheres, precision {}", report.spheres, report.precision),
+            ],
+        );
+    })
+}
+
+/// `sphere.depth.png`: the distance `Z` along the ray in false colour (viridis, near =
+/// dark), misses in grey, with a labelled colour bar.
+fn depth_image(X: u32, Y: u32, pixels: &[PixelSpheres]) -> image::RgbImage {
+    let hits: Vec<f64> = pixels
+        .iter()
+        .map(|p| p.z)
+        .filter(|z| z.is_finite())
+        .collect();
+    let (lo, hi) = hits
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &z| {
+            (a.min(z), b.max(z))
+        });
+    let span = if hi > lo { hi - lo } else { 1.0 };
+    let rgb: Vec<u8> = pixels
+        .iter()
+        .flat_map(|p| {
+            if p.z.is_finite() {
+                colormap::viridis((p.z - lo) / span)
+            } else {
+                [128, 128, 128]
+            }
+        })
+        .collect();
+    let img = image::RgbImage::from_raw(X, Y, rgb).expect("one RGB triple per pixel");
+    draw::framed_image(
+        &img,
+        "sphere: distance Z = t·|D| to the nearest sphere",
+        200,
+        |c, x, y| {
+            colour_bar(c, x, y, lo, hi, !hits.is_empty());
+        },
+    )
+}
+
+/// A vertical viridis colour bar from `lo` (bottom) to `hi` (top), labelled.
+pub fn colour_bar(c: &mut Canvas, x: f32, y: f32, lo: f64, hi: f64, any: bool) {
+    let (w, h) = (24.0, 240.0);
+    c.text(
+        x,
+        y + 12.0,
+        13.0,
+        palette::INK,
+        Align::Left,
+        "Z (world units)",
+    );
+    let top = y + 26.0;
+    let steps = 120;
+    for k in 0..steps {
+        let frac = 1.0 - (k as f64 + 0.5) / f64::from(steps);
+        let color = colormap::viridis(frac);
+        c.fill_rect(
+            x,
+            top + h * k as f32 / steps as f32,
+            w,
+            h / steps as f32 + 0.6,
+            color,
+            255,
+        );
+    }
+    c.stroke_rect(x, top, w, h, palette::INK, 1.0);
+    if any {
+        for k in 0..=4 {
+            let frac = f64::from(k) / 4.0;
+            let yy = top + h * (1.0 - frac as f32);
+            c.line((x + w, yy), (x + w + 5.0, yy), palette::INK, 1.0);
+            c.text_mid(
+                x + w + 8.0,
+                yy,
+                12.0,
+                palette::INK,
+                Align::Left,
+                &fmt_num(lo + (hi - lo) * frac),
+            );
+        }
+    } else {
+        c.text_mid(
+            x + w + 8.0,
+            top + h / 2.0,
+            12.0,
+            palette::INK,
+            Align::Left,
+            "no hits",
+        );
+    }
+    c.fill_rect(x, top + h + 16.0, w, 14.0, [128, 128, 128], 255);
+    c.text_mid(
+        x + w + 8.0,
+        top + h + 23.0,
+        12.0,
+        palette::INK,
+        Align::Left,
+        "miss (Z = +inf)",
+    );
+}
+
+/// `sphere.diagram.png`: the lecture's cases on a unit circle, computed by
+/// [`sphere_stable`] (every number on it is the function's output).
+fn diagram() -> image::RgbImage {
+    let (w_px, h_px) = (1200u32, 760u32);
+    let mut c = Canvas::new(w_px, h_px);
+    c.text(
+        20.0,
+        32.0,
+        20.0,
+        palette::INK,
+        Align::Left,
+        "sphere: the three cases of the discriminant, and which root to keep",
+    );
+    let center = DVec3::ZERO;
+    let R = 1.0;
+    // (label, origin, direction, drawn length, colour)
+    let rays: [(&str, DVec3, DVec3, f64, Rgb); 5] = [
+        (
+            "miss",
+            DVec3::new(-3.0, 1.45, 0.0),
+            DVec3::X,
+            6.2,
+            palette::BAD,
+        ),
+        (
+            "graze",
+            DVec3::new(-3.0, 1.0, 0.0),
+            DVec3::X,
+            6.2,
+            [200, 140, 0],
+        ),
+        (
+            "two roots",
+            DVec3::new(-3.0, 0.45, 0.0),
+            DVec3::X,
+            6.2,
+            palette::N,
+        ),
+        (
+            "eye inside",
+            DVec3::new(-0.2, -0.2, 0.0),
+            DVec3::new(-0.7, 0.25, 0.0),
+            3.6,
+            palette::GOOD,
+        ),
+        (
+            "behind",
+            DVec3::new(1.7, -0.85, 0.0),
+            DVec3::X,
+            1.5,
+            palette::UP,
+        ),
+    ];
+    let fit = [DVec3::new(-3.4, -1.3, 0.0), DVec3::new(3.3, 1.8, 0.0)];
+    let view = View::fit(DVec3::X, DVec3::Y, &fit, (40.0, 70.0, 720.0, 560.0));
+    let p = |x: DVec3| view.project(x);
+    let pc = p(center);
+    c.disc(pc, R as f32 * view.scale(), palette::LIGHT, 255);
+    c.circle(pc, R as f32 * view.scale(), palette::INK, 2.0, None);
+    c.disc(pc, 3.0, palette::INK, 255);
+    c.text_mid(
+        pc.0 + 8.0,
+        pc.1 + 12.0,
+        14.0,
+        palette::INK,
+        Align::Left,
+        "c",
+    );
+    c.line(
+        pc,
+        p(center + DVec3::new(0.9659, 0.2588, 0.0)),
+        palette::GREY,
+        1.0,
+    );
+    let r_label = p(DVec3::new(0.55, 0.22, 0.0));
+    c.text_mid(
+        r_label.0,
+        r_label.1,
+        14.0,
+        palette::GREY,
+        Align::Center,
+        "R",
+    );
+
+    let mut notes = Vec::new();
+    for (label, e, D, length, color) in rays {
+        let solve = sphere_stable::<f64>(e, D, center, R, T_MIN_PRIMARY);
+        let pe = p(e);
+        let end = p(e + D * length);
+        c.line(pe, end, color, 1.6);
+        // Roots behind the eye: show the line backwards, dashed.
+        if let Some([t0, _]) = solve.roots
+            && t0 < 0.0
+        {
+            c.dashed(pe, p(e + D * (t0 * 1.15)), color, 1.2);
+        }
+        c.arrow(pe, p(e + D * 0.5), color, 2.2);
+        c.disc(pe, 4.0, color, 255);
+        c.text_mid(pe.0 - 8.0, pe.1, 13.0, color, Align::Right, "e");
+        let sign = match solve.case {
+            SphereCase::Two => "disc > 0",
+            SphereCase::Graze => "disc = 0",
+            SphereCase::Miss => "disc < 0",
+        };
+        let align = if D.x < 0.0 { Align::Left } else { Align::Right };
+        c.text(
+            end.0,
+            end.1 - 8.0,
+            14.0,
+            color,
+            align,
+            &format!("{label}: {sign}"),
+        );
+        if let Some([t0, t1]) = solve.roots {
+            for (k, t) in [t0, t1].into_iter().enumerate() {
+                if k == 1 && t1 == t0 {
+                    break;
+                }
+                let q = p(e + D * t);
+                let kept = solve.t == Some(t);
+                c.disc(
+                    q,
+                    if kept { 6.0 } else { 4.0 },
+                    if kept { palette::INK } else { palette::GREY },
+                    255,
+                );
+                let name = if t0 == t1 {
+                    "t".to_string()
+                } else {
+                    format!("t{k}")
+                };
+                let dy = if k == 0 { -12.0 } else { 16.0 };
+                c.text_mid(
+                    q.0 + 6.0,
+                    q.1 + dy,
+                    13.0,
+                    palette::INK,
+                    Align::Left,
+                    &format!("{name} = {}", fmt_num(t)),
+                );
+            }
+        }
+        let kept = solve.t.map_or("none (no root > 0)".to_string(), |t| {
+            format!("t = {}", fmt_num(t))
+        });
+        notes.push(format!(
+            "{label}: a = {}, b = {}, c' = {}",
+            fmt_num(solve.a),
+            fmt_num(solve.b),
+            fmt_num(solve.c)
+        ));
+        notes.push(format!(
+            "    disc = {}  →  kept {kept}",
+            fmt_num(solve.disc)
+        ));
+    }
+    let x0 = 790.0;
+    let mut lines = vec![
+        "ray p(t) = e + t·D, sphere |p − c|² = R²:".to_string(),
+        "(D·D) t² + 2 D·(e−c) t + (e−c)·(e−c) − R² = 0".to_string(),
+        "   a t² + b t + c' = 0".to_string(),
+        "disc = b² − 4 a c'".to_string(),
+        "t = (−b ∓ √disc) / 2a".to_string(),
+        String::new(),
+        "keep the smallest root t > 0 (t_min = 0:".to_string(),
+        "the eye is not on a surface);".to_string(),
+        "from inside (c' < 0) that is the exit root;".to_string(),
+        "both roots ≤ 0: behind the eye, a miss.".to_string(),
+        String::new(),
+    ];
+    lines.extend(notes);
+    c.paragraph(x0, 70.0, 13.0, palette::INK, &lines);
+    draw::legend(
+        &mut c,
+        x0,
+        640.0,
+        13.0,
+        &[
+            (palette::INK, "root kept (nearest t > 0)".to_string()),
+            (palette::GREY, "root not kept".to_string()),
+        ],
+    );
+    c.into_rgb()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    #[test]
+    fn exact_tangency_is_a_graze_at_t_5() {
+        // o = (1, 0, −5), D = (0, 0, 1), unit sphere at the origin: the line x = 1 touches.
+        let (e, d) = (Vec3::new(1.0, 0.0, -5.0), Vec3::Z);
+        for solve in [
+            sphere_stable::<f32>(e, d, Vec3::ZERO, 1.0, 0.0),
+            sphere_lecture::<f32>(e, d, Vec3::ZERO, 1.0, 0.0),
+        ] {
+            assert_eq!(solve.case, SphereCase::Graze, "{solve:?}");
+            assert_eq!(solve.t, Some(5.0));
+        }
+        let (e, d) = (DVec3::new(1.0, 0.0, -5.0), DVec3::Z);
+        let solve = sphere_stable::<f64>(e, d, DVec3::ZERO, 1.0, 0.0);
+        assert_eq!((solve.case, solve.t), (SphereCase::Graze, Some(5.0)));
+    }
+
+    #[test]
+    fn the_three_cases() {
+        let d = Vec3::Z;
+        let two = sphere_stable::<f32>(Vec3::new(0.5, 0.0, -5.0), d, Vec3::ZERO, 1.0, 0.0);
+        assert_eq!(two.case, SphereCase::Two);
+        let [t0, t1] = two.roots.unwrap();
+        // √(1 − 0.25) = 0.8660254: t = 5 ∓ 0.8660254.
+        assert!(
+            (t0 - (5.0 - 0.75f32.sqrt())).abs() < 1e-6
+                && (t1 - (5.0 + 0.75f32.sqrt())).abs() < 1e-6
+        );
+        assert_eq!(two.t, Some(t0));
+        let miss = sphere_stable::<f32>(Vec3::new(1.5, 0.0, -5.0), d, Vec3::ZERO, 1.0, 0.0);
+        assert_eq!((miss.case, miss.t), (SphereCase::Miss, None));
+        assert!(miss.disc < 0.0);
+    }
+
+    #[test]
+    fn from_inside_the_exit_root_is_kept() {
+        let solve =
+            sphere_stable::<f64>(DVec3::new(0.0, 0.0, 0.3), DVec3::Z, DVec3::ZERO, 1.0, 0.0);
+        assert!(solve.eye_inside());
+        let [t0, t1] = solve.roots.unwrap();
+        assert!(t0 < 0.0 && t1 > 0.0);
+        assert!((solve.t.unwrap() - 0.7).abs() < 1e-15);
+    }
+
+    #[test]
+    fn both_roots_behind_is_a_miss_despite_a_positive_disc() {
+        let solve =
+            sphere_stable::<f64>(DVec3::new(0.0, 0.0, 5.0), DVec3::Z, DVec3::ZERO, 1.0, 0.0);
+        assert_eq!(solve.case, SphereCase::Two);
+        assert!(solve.disc > 0.0);
+        assert_eq!(solve.t, None);
+        let lecture =
+            sphere_lecture::<f64>(DVec3::new(0.0, 0.0, 5.0), DVec3::Z, DVec3::ZERO, 1.0, 0.0);
+        assert_eq!(lecture.t, None);
+    }
+
+    #[test]
+    fn scaling_d_scales_t_and_keeps_the_hit_point() {
+        let e = Vec3::new(0.3, -0.2, 7.0);
+        let d = Vec3::new(-0.05, 0.04, -1.0);
+        let c = Vec3::new(0.1, 0.1, 0.0);
+        let p = |k: f32| {
+            let dk = d * k;
+            e + dk * sphere_hit::<f32>(e, dk, c, 1.0, 0.0).unwrap()
+        };
+        let base = p(1.0);
+        for k in [1e-3, 1e3] {
+            // Two roundings of t·D and one of e + …: within a few ulps of |p| ≈ 6.
+            assert!(
+                (p(k) - base).length() < 8.0 * f32::EPSILON * 6.0,
+                "k = {k}: {:?} vs {base:?}",
+                p(k)
+            );
+        }
+    }
+
+    #[test]
+    fn tiny_far_sphere_near_root() {
+        // R = 0.1 seen from 400 units, the ray passing 0.095 from the centre:
+        // t = √(400² − 0.095²) − √(0.1² − 0.095²) = 399.968764…
+        let e = Vec3::ZERO;
+        let c = Vec3::new(0.0, 0.0, -400.0);
+        let target = Vec3::new(0.095, 0.0, -400.0);
+        let d = (target - e).normalize();
+        let exact = {
+            let (ed, cd, dd) = (DVec3::ZERO, DVec3::new(0.0, 0.0, -400.0), d.as_dvec3());
+            sphere_stable::<f64>(ed, dd, cd, f64::from(0.1f32), 0.0)
+                .t
+                .unwrap()
+        };
+        let stable = sphere_stable::<f32>(e, d, c, 0.1, 0.0).t.unwrap();
+        let lecture = sphere_lecture::<f32>(e, d, c, 0.1, 0.0).t.unwrap();
+        assert!((exact - 399.968_76).abs() < 1e-3, "{exact}");
+        assert!(
+            (f64::from(stable) - exact).abs() < 1e-4,
+            "stable {stable} vs {exact}"
+        );
+        assert!(
+            (f64::from(lecture) - exact).abs() > 1e-2,
+            "lecture {lecture} should miss by the cancelled digits"
+        );
+    }
+
+    #[test]
+    fn disc_bound_covers_the_lecture_cancellation() {
+        // Far sphere: the lecture's disc bound exceeds 4aR², so it cannot decide.
+        let e = Vec3::new(0.0, 0.0, 1e4);
+        let solve = sphere_lecture::<f32>(e, -Vec3::Z, Vec3::ZERO, 1.0, 0.0);
+        assert!(solve.disc_bound > 4.0 * solve.a, "{solve:?}");
+        let stable = sphere_stable::<f32>(e, -Vec3::Z, Vec3::ZERO, 1.0, 0.0);
+        assert!(stable.disc_bound < 0.1 * 4.0 * stable.a, "{stable:?}");
+        assert_eq!(stable.case, SphereCase::Two);
+    }
+}
