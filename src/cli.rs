@@ -39,6 +39,10 @@ pub struct Cli {
     /// Arithmetic precision of the ray stages.
     #[arg(long, value_enum, default_value = "f32")]
     pub precision: Precision,
+
+    /// Add a 2D ray o + t·D to the slab2d stage (repeatable), e.g. --ray2d 0,0,1,0.5.
+    #[arg(long, value_name = "OX,OY,DX,DY", value_parser = parse_ray2d, allow_hyphen_values = true)]
+    pub ray2d: Vec<[f64; 4]>,
 }
 
 impl Cli {
@@ -52,6 +56,7 @@ impl Cli {
             json: self.json,
             size: self.size,
             precision: self.precision,
+            rays2d: self.ray2d,
         }
     }
 }
@@ -78,4 +83,17 @@ fn parse_size(s: &str) -> Result<[u32; 2], String> {
             .map_err(|_| format!("{name} = `{t}` is not a whole number ≥ 0"))
     };
     Ok([num(x, "X")?, num(y, "Y")?])
+}
+
+fn parse_ray2d(s: &str) -> Result<[f64; 4], String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    let [ox, oy, dx, dy] = parts.as_slice() else {
+        return Err("expected OX,OY,DX,DY (four numbers), e.g. 0,0,1,0.5".to_string());
+    };
+    let num = |t: &str| {
+        t.trim()
+            .parse::<f64>()
+            .map_err(|_| format!("`{t}` is not a number"))
+    };
+    Ok([num(ox)?, num(oy)?, num(dx)?, num(dy)?])
 }

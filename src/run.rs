@@ -11,8 +11,9 @@ use crate::error::{Error, Result};
 use crate::output::{self, Artifact, Metadata};
 use crate::precision::{Precision, Real};
 use crate::scene::Scene;
+use crate::scene::{Ray2d, check_dir2};
 use crate::stages::camera::{self, Frame, ImagePlane};
-use crate::stages::{Stage, rays, sphere};
+use crate::stages::{Stage, rays, slab2d, slab3d, sphere};
 use crate::trace::PixelTrace;
 
 /// The settings of one run, resolved from the command line.
@@ -32,6 +33,8 @@ pub struct Config {
     pub size: Option<[u32; 2]>,
     /// Arithmetic precision of the ray stages.
     pub precision: Precision,
+    /// Extra 2D rays for the `slab2d` stage (`--ray2d ox,oy,dx,dy`).
+    pub rays2d: Vec<[f64; 4]>,
 }
 
 impl Default for Config {
@@ -44,6 +47,7 @@ impl Default for Config {
             json: false,
             size: None,
             precision: Precision::F32,
+            rays2d: Vec::new(),
         }
     }
 }
@@ -65,6 +69,8 @@ pub struct Prepared {
     pub scene: Scene,
     /// Its camera frame.
     pub frame: Frame,
+    /// The `--ray2d` rays, checked.
+    pub rays2d: Vec<Ray2d>,
 }
 
 /// Load the scene, apply `--size`, build the camera frame and check `--pixel`.
@@ -78,6 +84,37 @@ pub fn prepare(config: &Config) -> Result<Prepared> {
     let spec = &scene.camera;
     let frame = camera::camera_frame(spec.eye, spec.coi, spec.up)
         .map_err(|e| scene.error_at(e.field(), &e.to_string()))?;
+    let stages = config.stage.expand();
+    if config.pixel.is_some() && stages == [Stage::Slab2d] {
+        return Err(Error::Input(
+            "error: --pixel does not apply to --stage slab2d (its rays are not pixels); use --ray2d ox,oy,dx,dy"
+                .to_string(),
+        ));
+    }
+    if !config.rays2d.is_empty() && !stages.contains(&Stage::Slab2d) {
+        return Err(Error::Input(format!(
+            "error: --ray2d only applies to the slab2d stage, not to --stage {}",
+            config.stage.name()
+        )));
+    }
+    let mut rays2d = Vec::with_capacity(config.rays2d.len());
+    for (k, &[ox, oy, dx, dy]) in config.rays2d.iter().enumerate() {
+        if ![ox, oy, dx, dy].iter().all(|x| x.is_finite()) {
+            return Err(Error::Input(format!(
+                "error: --ray2d {ox},{oy},{dx},{dy}: every number must be finite"
+            )));
+        }
+        check_dir2([dx, dy]).map_err(|m| {
+            Error::Input(format!(
+                "error: --ray2d {ox},{oy},{dx},{dy}: the direction {m}"
+            ))
+        })?;
+        rays2d.push(Ray2d {
+            label: format!("--ray2d #{}", k + 1),
+            origin: [ox, oy],
+            dir: [dx, dy],
+        });
+    }
     if let Some((i, j)) = config.pixel {
         let [x, y] = spec.resolution;
         if i >= x || j >= y {
@@ -88,7 +125,11 @@ pub fn prepare(config: &Config) -> Result<Prepared> {
             )));
         }
     }
-    Ok(Prepared { scene, frame })
+    Ok(Prepared {
+        scene,
+        frame,
+        rays2d,
+    })
 }
 
 /// Run the configured stages and write their files.
@@ -102,7 +143,11 @@ pub fn run(config: &Config) -> Result<Summary> {
 }
 
 fn run_at<T: Real>(config: &Config, prepared: &Prepared, start: Instant) -> Result<Summary> {
-    let Prepared { scene, frame } = prepared;
+    let Prepared {
+        scene,
+        frame,
+        rays2d,
+    } = prepared;
     let stages = config.stage.expand();
     let plane = ImagePlane::<T>::new(&scene.camera, frame);
     let pixel_ray = config.pixel.map(|(i, j)| {
@@ -116,6 +161,8 @@ fn run_at<T: Real>(config: &Config, prepared: &Prepared, start: Instant) -> Resu
             Stage::Camera => camera::run(scene, frame, pixel_ray),
             Stage::Rays => rays::run::<T>(scene, frame, config.pixel),
             Stage::Sphere => sphere::run::<T>(scene, frame),
+            Stage::Slab2d => slab2d::run(scene.slab2d.as_ref(), rays2d),
+            Stage::Slab3d => slab3d::run::<T>(scene, frame, config.pixel),
             Stage::All => unreachable!("expand() never yields All"),
         };
         let meta = Metadata {
@@ -132,6 +179,9 @@ fn run_at<T: Real>(config: &Config, prepared: &Prepared, start: Instant) -> Resu
         let mut t = PixelTrace::<T>::new(frame, &plane, i, j);
         if stages.contains(&Stage::Sphere) {
             t.add_spheres(scene, &plane);
+        }
+        if stages.contains(&Stage::Slab3d) {
+            t.add_boxes(scene, &plane);
         }
         if config.json {
             t.to_json()

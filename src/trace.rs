@@ -18,6 +18,8 @@ use crate::precision::{Real, Vector3};
 use crate::scene::Scene;
 use crate::stages::camera::{Frame, ImagePlane};
 use crate::stages::rays;
+use crate::stages::slab2d::Interval;
+use crate::stages::slab3d;
 use crate::stages::sphere::{self, SphereAt, SphereCase};
 
 /// A number at its own precision, JSON-safe.
@@ -129,6 +131,48 @@ pub struct PixelTrace<T: Real> {
 pub enum ObjectTrace<T: Real> {
     /// A sphere.
     Sphere(SphereTrace<T>),
+    /// An axis-aligned box.
+    Box(BoxTrace<T>),
+}
+
+/// A box's slab intervals, robust form (used) and lecture form.
+#[derive(Clone, Debug, Serialize)]
+#[serde(bound(serialize = ""))]
+pub struct BoxTrace<T: Real> {
+    /// Always `"box"`.
+    pub kind: &'static str,
+    /// Object id (after the spheres, in file order).
+    pub index: usize,
+    /// `(x1, y1, z1)`.
+    pub min: Vec3Num<T>,
+    /// `(x2, y2, z2)`.
+    pub max: Vec3Num<T>,
+    /// `[t1, t2]` of the x-slab (robust form; `±inf` for a ray parallel to it).
+    pub x: [Num<T>; 2],
+    /// `[t1, t2]` of the y-slab.
+    pub y: [Num<T>; 2],
+    /// `[t1, t2]` of the z-slab.
+    pub z: [Num<T>; 2],
+    /// Largest entry.
+    pub tnear: Num<T>,
+    /// Smallest exit.
+    pub tfar: Num<T>,
+    /// The hit distance (`tnear`, or `tfar` from inside), or `null`.
+    pub t: Option<Num<T>>,
+    /// Hit or miss.
+    pub hit: bool,
+    /// The verdict in words.
+    pub verdict: String,
+    /// The face hit, `-X +X -Y +Y -Z +Z`, or `null`.
+    pub face: Option<&'static str>,
+    /// The lecture form's `tnear`.
+    pub tnear_lecture: Num<T>,
+    /// The lecture form's `tfar`.
+    pub tfar_lecture: Num<T>,
+    /// The lecture form's hit distance.
+    pub t_lecture: Option<Num<T>>,
+    /// The lecture form's verdict in words.
+    pub verdict_lecture: String,
 }
 
 /// A sphere's quadratic, both forms.
@@ -223,6 +267,49 @@ impl<T: Real> PixelTrace<T> {
     fn offer_hit(&mut self, hit: HitTrace<T>) {
         if self.hit.as_ref().is_none_or(|h| hit.t.0 < h.t.0) {
             self.hit = Some(hit);
+        }
+    }
+
+    /// Add every box of the scene (stage `slab3d`).
+    pub fn add_boxes(&mut self, scene: &Scene, plane: &ImagePlane<T>) {
+        let [i, j] = self.pixel;
+        let (e, D) = (plane.e, rays::direction_camera(plane, i, j));
+        let ray = slab3d::SlabRay::new(e, D);
+        let pair = |iv: Interval<T>| [Num(iv.t1), Num(iv.t2)];
+        for (k, b) in scene.boxes.iter().enumerate() {
+            let b = slab3d::BoxAt::<T>::new(b);
+            let r = slab3d::box_robust(&ray, b.min, b.max);
+            let l = slab3d::box_lecture(e, D, b.min, b.max);
+            let face = slab3d::hit_face(&r, D.to_array());
+            let index = scene.spheres.len() + k;
+            self.objects.push(ObjectTrace::Box(BoxTrace {
+                kind: "box",
+                index,
+                min: Vec3Num(b.min.map(Num)),
+                max: Vec3Num(b.max.map(Num)),
+                x: pair(r.intervals[0]),
+                y: pair(r.intervals[1]),
+                z: pair(r.intervals[2]),
+                tnear: Num(r.tnear),
+                tfar: Num(r.tfar),
+                t: r.t.map(Num),
+                hit: r.verdict.is_hit(),
+                verdict: r.verdict.describe(),
+                face: face.map(|f| ["-X", "+X", "-Y", "+Y", "-Z", "+Z"][f]),
+                tnear_lecture: Num(l.tnear),
+                tfar_lecture: Num(l.tfar),
+                t_lecture: l.t.map(Num),
+                verdict_lecture: l.verdict.describe(),
+            }));
+            if let (Some(t), Some(f)) = (r.t, face) {
+                self.offer_hit(HitTrace {
+                    index,
+                    kind: "box",
+                    t: Num(t),
+                    point: Vec3Num::of(e + D * t),
+                    normal: Vec3Num::of(T::V3::from_dvec3(slab3d::face_normal(f))),
+                });
+            }
         }
     }
 
@@ -343,6 +430,32 @@ impl<T: Real> PixelTrace<T> {
                         &mut t,
                         "t (nearest root > 0)",
                         &format!("{}{inside}", opt(&s.t)),
+                    );
+                }
+                ObjectTrace::Box(b) => {
+                    let _ = writeln!(t, "\nbox {}: min = {}, max = {}", b.index, b.min, b.max);
+                    let iv = |v: &[Num<T>; 2]| format!("[{}, {}]", v[0], v[1]);
+                    let face = b.face.map_or(String::new(), |f| format!(", face {f}"));
+                    row(&mut t, "x: [t1, t2], t = (x1,2 − ex)/Dx", &iv(&b.x));
+                    row(&mut t, "y: [t1, t2]", &iv(&b.y));
+                    row(&mut t, "z: [t1, t2]", &iv(&b.z));
+                    row(&mut t, "tnear = max(t1)", &b.tnear);
+                    row(&mut t, "tfar = min(t2)", &b.tfar);
+                    row(
+                        &mut t,
+                        "verdict (robust, used)",
+                        &format!("{}{face}", b.verdict),
+                    );
+                    row(&mut t, "t", &opt(&b.t));
+                    row(
+                        &mut t,
+                        "lecture form: tnear, tfar",
+                        &format!("{}, {}", b.tnear_lecture, b.tfar_lecture),
+                    );
+                    row(
+                        &mut t,
+                        "lecture form: verdict, t",
+                        &format!("{}, {}", b.verdict_lecture, opt(&b.t_lecture)),
                     );
                 }
             }

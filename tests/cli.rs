@@ -21,13 +21,27 @@ fn default_run_writes_every_listed_file() {
             assert_eq!((img.width(), img.height()), (w, h), "{name}");
         }
     }
-    for name in ["sphere.cases.png", "sphere.depth.png", "sphere.diagram.png"] {
+    for name in ["slab2d.intervals.png", "slab3d.intervals.png"] {
+        let img = image::open(out.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(img.width() > 500, "{name}");
+    }
+    for name in [
+        "sphere.cases.png",
+        "sphere.cases_lecture.png",
+        "sphere.depth.png",
+        "sphere.diagram.png",
+        "slab3d.faces.png",
+    ] {
         let img = image::open(out.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(img.width() >= 640 && img.height() >= 480, "{name}");
     }
     for (name, expected) in [
         ("rays.error.exr", vec!["err.camera", "err.lecture"]),
         ("sphere.depth.exr", vec!["Z", "case", "disc", "id", "t"]),
+        (
+            "slab3d.depth.exr",
+            vec!["Z", "face", "id", "t", "tfar", "tnear"],
+        ),
         (
             "sphere.error.exr",
             vec![
@@ -46,7 +60,13 @@ fn default_run_writes_every_listed_file() {
         channels.sort();
         assert_eq!(channels, expected, "{name}");
     }
-    for name in ["camera.json", "rays.json", "sphere.json"] {
+    for name in [
+        "camera.json",
+        "rays.json",
+        "sphere.json",
+        "slab2d.json",
+        "slab3d.json",
+    ] {
         let text = std::fs::read_to_string(out.join(name)).unwrap();
         let v: serde_json::Value =
             serde_json::from_str(&text).unwrap_or_else(|e| panic!("{name}: {e}"));

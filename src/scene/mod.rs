@@ -6,6 +6,7 @@
 //! line and column it came from ([`Scene::error_at`]).
 
 mod parse;
+pub use parse::check_dir2;
 mod source;
 
 use std::collections::HashMap;
@@ -55,6 +56,8 @@ pub struct Scene {
     pub spheres: Vec<Sphere>,
     /// Axis-aligned boxes, in file order (object ids continue after the spheres).
     pub boxes: Vec<AxisBox>,
+    /// The `[slab2d]` table: the rectangle and rays of the 2D slab stage, if given.
+    pub slab2d: Option<Slab2dSpec>,
     /// Source span of every value, keyed by its field path (`camera.up`,
     /// `sphere[1].radius`).
     locations: HashMap<String, Range<usize>>,
@@ -96,6 +99,36 @@ pub struct Sphere {
     pub radius: f64,
     /// Linear RGB colour.
     pub color: DVec3,
+}
+
+/// The `[slab2d]` table: a rectangle and rays for the 2D slab stage. Either may be left
+/// out; the stage then uses its built-in teaching set.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Slab2dSpec {
+    /// The rectangle `[x1,x2]×[y1,y2]`.
+    pub rect: Option<Rect2d>,
+    /// The rays, in file order.
+    pub rays: Vec<Ray2d>,
+}
+
+/// A rectangle `[x1,x2]×[y1,y2]` (`min ≤ max` on both axes).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rect2d {
+    /// `(x1, y1)`.
+    pub min: [f64; 2],
+    /// `(x2, y2)`.
+    pub max: [f64; 2],
+}
+
+/// A 2D ray `o + t·D` (`D ≠ 0`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Ray2d {
+    /// A name for the diagram.
+    pub label: String,
+    /// Origin `o`.
+    pub origin: [f64; 2],
+    /// Direction `D`, not zero.
+    pub dir: [f64; 2],
 }
 
 /// An axis-aligned box `[x1,x2]×[y1,y2]×[z1,z2]`, flat colour.

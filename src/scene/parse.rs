@@ -8,7 +8,8 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use super::{
-    AxisBox, CameraSpec, MAX_COORDINATE, MIN_LENGTH, Scene, SourceText, Sphere, check_resolution,
+    AxisBox, CameraSpec, MAX_COORDINATE, MIN_LENGTH, Ray2d, Rect2d, Scene, Slab2dSpec, SourceText,
+    Sphere, check_resolution,
 };
 use crate::error::{Error, Result};
 
@@ -40,6 +41,30 @@ struct RawScene {
     sphere: Vec<RawSphere>,
     #[serde(default, rename = "box")]
     boxes: Vec<RawBox>,
+    slab2d: Option<RawSlab2d>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSlab2d {
+    rect: Option<RawRect>,
+    #[serde(default)]
+    ray: Vec<RawRay2d>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRect {
+    min: Spanned<[f64; 2]>,
+    max: Spanned<[f64; 2]>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRay2d {
+    origin: Spanned<[f64; 2]>,
+    dir: Spanned<[f64; 2]>,
+    label: Option<String>,
 }
 
 #[derive(Deserialize)]
@@ -116,6 +141,7 @@ pub(super) fn parse(source: SourceText) -> Result<Scene> {
         let color = c.color(&format!("{field}.color"), b.color, DEFAULT_COLOR)?;
         boxes.push(AxisBox { min, max, color });
     }
+    let slab2d = raw.slab2d.map(|t| c.slab2d(t)).transpose()?;
     let locations = c.locations;
     Ok(Scene {
         source,
@@ -123,6 +149,7 @@ pub(super) fn parse(source: SourceText) -> Result<Scene> {
         camera,
         spheres,
         boxes,
+        slab2d,
         locations,
     })
 }
@@ -224,6 +251,49 @@ impl Checker<'_> {
         Ok(x)
     }
 
+    /// A 2D point or direction: finite, within `MAX_COORDINATE`.
+    fn point2(&mut self, field: &str, value: Spanned<[f64; 2]>) -> Result<[f64; 2]> {
+        let span = value.span();
+        let [x, y] = *value.get_ref();
+        let v = self.point(field, Some(Spanned::new(span, [x, y, 0.0])), [0.0; 3])?;
+        Ok([v.x, v.y])
+    }
+
+    fn slab2d(&mut self, raw: RawSlab2d) -> Result<Slab2dSpec> {
+        let rect = match raw.rect {
+            None => None,
+            Some(r) => {
+                let min_span = r.min.span();
+                let min = self.point2("slab2d.rect.min", r.min)?;
+                let max = self.point2("slab2d.rect.max", r.max)?;
+                for axis in 0..2 {
+                    if min[axis] > max[axis] {
+                        return Err(self.error(
+                            Some(min_span),
+                            &format!(
+                                "slab2d.rect.min[{axis}] = {} is greater than slab2d.rect.max[{axis}] = {}: \
+                                 min must be ≤ max on both axes",
+                                min[axis], max[axis]
+                            ),
+                        ));
+                    }
+                }
+                Some(Rect2d { min, max })
+            }
+        };
+        let mut rays = Vec::with_capacity(raw.ray.len());
+        for (k, r) in raw.ray.into_iter().enumerate() {
+            let field = format!("slab2d.ray[{k}]");
+            let dir_span = r.dir.span();
+            let origin = self.point2(&format!("{field}.origin"), r.origin)?;
+            let dir = self.point2(&format!("{field}.dir"), r.dir)?;
+            check_dir2(dir).map_err(|m| self.error(Some(dir_span), &format!("{field}.dir {m}")))?;
+            let label = r.label.unwrap_or_else(|| format!("ray {k}"));
+            rays.push(Ray2d { label, origin, dir });
+        }
+        Ok(Slab2dSpec { rect, rays })
+    }
+
     fn camera(&mut self, raw: RawCamera) -> Result<CameraSpec> {
         let eye = self.point("camera.eye", raw.eye, DEFAULT_EYE)?;
         let coi = self.point("camera.coi", raw.coi, DEFAULT_COI)?;
@@ -268,5 +338,14 @@ impl Checker<'_> {
             resolution,
             aspect,
         })
+    }
+}
+
+/// A 2D direction must not be zero (the slab test would divide 0 by 0).
+pub fn check_dir2(dir: [f64; 2]) -> std::result::Result<(), String> {
+    if dir == [0.0, 0.0] {
+        Err("must be a non-zero direction, found [0, 0]".to_string())
+    } else {
+        Ok(())
     }
 }

@@ -5,6 +5,8 @@
 
 pub mod camera;
 pub mod rays;
+pub mod slab2d;
+pub mod slab3d;
 pub mod sphere;
 
 /// A stage to run (`--stage`).
@@ -18,6 +20,12 @@ pub enum Stage {
     /// The ray–sphere discriminant cases, lecture vs stable form: sphere.cases.png,
     /// sphere.depth.exr/.png, sphere.diagram.png, sphere.error.exr, sphere.json.
     Sphere,
+    /// The 2D slab method on a rectangle and teaching rays: slab2d.intervals.png,
+    /// slab2d.json.
+    Slab2d,
+    /// The 3D slab method, lecture vs robust form: slab3d.faces.png, slab3d.depth.exr,
+    /// slab3d.intervals.png, slab3d.json.
+    Slab3d,
     /// Every stage above, in order (the default).
     All,
 }
@@ -26,7 +34,13 @@ impl Stage {
     /// The stages this choice runs, in lecture order.
     pub fn expand(self) -> Vec<Stage> {
         match self {
-            Stage::All => vec![Stage::Camera, Stage::Rays, Stage::Sphere],
+            Stage::All => vec![
+                Stage::Camera,
+                Stage::Rays,
+                Stage::Sphere,
+                Stage::Slab2d,
+                Stage::Slab3d,
+            ],
             one => vec![one],
         }
     }
@@ -37,6 +51,8 @@ impl Stage {
             Stage::Camera => "camera",
             Stage::Rays => "rays",
             Stage::Sphere => "sphere",
+            Stage::Slab2d => "slab2d",
+            Stage::Slab3d => "slab3d",
             Stage::All => "all",
         }
     }

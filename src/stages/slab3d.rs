@@ -1,0 +1,677 @@
+//! Stage `slab3d`: the slab method for axis-aligned boxes in 3D — the lecture's
+//! `tnear`/`tfar` loop beside a robust form that the renderer uses.
+//!
+//! Lecture step 5. For each axis the ray is inside the slab `[x1, x2]` for
+//! `t ∈ [t1, t2]`; `tnear` is the largest entry, `tfar` the smallest exit:
+//!
+//! ```text
+//! tnear = −∞, tfar = +∞
+//! for each axis:
+//!     if Dx = 0:  if ex < x1 or ex > x2: miss          (parallel, outside the slab)
+//!     else:       t1 = (x1 − ex)/Dx,  t2 = (x2 − ex)/Dx,  swap if t1 > t2
+//!                 tnear = max(tnear, t1),  tfar = min(tfar, t2)
+//! tnear > tfar: miss        tfar < 0: miss (the box is behind)
+//! hit at tnear — or at tfar when tnear < 0: the origin is inside and the ray meets the
+//! box where it leaves it (the exit is the only surface in front of the eye)
+//! ```
+//!
+//! The lecture form is [`super::slab2d::slabs_lecture`] with three axes. The robust form
+//! [`box_robust`] differs in three ways, each for a failure of the lecture form:
+//!
+//! 1. **Inverse direction with IEEE infinities.** `1/D` is `±∞` for `D = ±0`, so the
+//!    `D = 0` branch disappears: `(x1 − ex)·(+∞)` is `−∞` or `+∞` by the side of the
+//!    plane the origin is on — except exactly *on* the plane, where it is `0·∞ = NaN`.
+//! 2. **No NaN leaks.** The near and far planes of a slab are chosen by the sign of `1/D`
+//!    (so −0 counts as negative and +0 as positive), and a NaN entry becomes `−∞`, a NaN
+//!    exit `+∞`: an origin on a slab plane counts as inside the slab, the same on both
+//!    planes. (`glam`'s `min`/`max` are not used: what they return for NaN differs between
+//!    its scalar and SIMD back-ends.)
+//! 3. **`tfar` enlarged by `1 + 2γ₃`.** Each `t = (x − ex)·(1/Dx)` carries three
+//!    roundings, a relative error of at most `γ₃`. A ray through an edge or corner has
+//!    `tnear = tfar` in exact arithmetic; rounded, `tnear` may exceed `tfar` by up to
+//!    `2γ₃` relative, and the lecture test reports a miss. Comparing `tnear` with
+//!    `tfar·(1 + 2γ₃)` accepts every exact hit (pbrt-v4, `Bounds3::IntersectP`).
+
+#![allow(non_snake_case)] // D, X, Y are the lecture's symbols.
+
+use glam::DVec3;
+use serde::Serialize;
+use serde_json::json;
+
+use super::camera::{Frame, ImagePlane};
+use super::rays::direction_camera;
+use super::slab2d::{
+    AXES, Interval, SlabVerdict, Slabs, interval_json, number_json, slabs_lecture,
+};
+use crate::draw::{self, Align, Canvas, Rgb, fmt_num, palette};
+use crate::output::{Artifact, ExrImage};
+use crate::precision::{Real, Vector3};
+use crate::raster;
+use crate::scene::{AxisBox, Scene};
+
+/// A ray prepared for slab tests: origin and inverse direction `1/D` (±∞ for ±0).
+#[derive(Clone, Copy, Debug)]
+pub struct SlabRay<T: Real> {
+    /// Origin `e`.
+    pub o: [T; 3],
+    /// `1/D` per axis.
+    pub inv: [T; 3],
+}
+
+impl<T: Real> SlabRay<T> {
+    /// Prepare `e + t·D`.
+    #[inline]
+    pub fn new(o: T::V3, D: T::V3) -> Self {
+        let d = D.to_array();
+        SlabRay {
+            o: o.to_array(),
+            inv: d.map(|x| T::ONE / x),
+        }
+    }
+}
+
+/// One slab, robustly: near and far planes by the sign of `1/D`, NaN (origin on a
+/// plane, `D = ±0`) replaced by "no constraint".
+#[inline]
+pub fn slab_interval_robust<T: Real>(o: T, inv: T, lo: T, hi: T) -> Interval<T> {
+    let (near, far) = if inv.is_sign_negative() {
+        (hi, lo)
+    } else {
+        (lo, hi)
+    };
+    let t1 = (near - o) * inv;
+    let t2 = (far - o) * inv;
+    Interval {
+        t1: if t1.is_nan() { -T::INFINITY } else { t1 },
+        t2: if t2.is_nan() { T::INFINITY } else { t2 },
+    }
+}
+
+/// The robust slab test of DESIGN §1 — the box intersection of the project (the stage,
+/// the `--pixel` trace and the renderer call it).
+#[inline]
+pub fn box_robust<T: Real>(ray: &SlabRay<T>, min: [T; 3], max: [T; 3]) -> Slabs<T, 3> {
+    let intervals: [Interval<T>; 3] =
+        std::array::from_fn(|k| slab_interval_robust(ray.o[k], ray.inv[k], min[k], max[k]));
+    // With 1/D = ±∞ the parallel-outside case needs no branch: its interval is empty
+    // (both ends +∞, or both −∞). It is named only for the verdict.
+    let parallel_outside = (0..3)
+        .find(|&k| ray.inv[k].abs() == T::INFINITY && !(min[k] <= ray.o[k] && ray.o[k] <= max[k]));
+    Slabs::combine(intervals, parallel_outside, T::ONE + T::TWO * T::gamma_n(3))
+}
+
+/// The lecture form in 3D, for comparison.
+#[inline]
+pub fn box_lecture<T: Real>(o: T::V3, D: T::V3, min: [T; 3], max: [T; 3]) -> Slabs<T, 3> {
+    slabs_lecture(o.to_array(), D.to_array(), min, max)
+}
+
+/// The face a slab result hit: `0..6` = −X, +X, −Y, +Y, −Z, +Z — the face that gave
+/// `tnear`, or for an origin inside the box the face of the exit `tfar`. `None` on a
+/// miss (or if no slab constrained the ray, which a non-zero `D` rules out).
+pub fn hit_face<T: Real>(s: &Slabs<T, 3>, D: [T; 3]) -> Option<usize> {
+    let (axis, entering) = match s.verdict {
+        SlabVerdict::Hit => (s.near_axis?, true),
+        SlabVerdict::Inside => (s.far_axis?, false),
+        _ => return None,
+    };
+    // Entering through the min plane means moving towards +axis; leaving through the
+    // max plane likewise. −0 counts as negative, as in the interval.
+    let positive = !D[axis].is_sign_negative();
+    let max_plane = positive != entering;
+    Some(2 * axis + usize::from(max_plane))
+}
+
+/// The outward unit normal of face `0..6`.
+pub fn face_normal(face: usize) -> DVec3 {
+    let mut n = DVec3::ZERO;
+    n[face / 2] = if face % 2 == 0 { -1.0 } else { 1.0 };
+    n
+}
+
+/// Face names in `face` order.
+pub const FACE_NAMES: [&str; 6] = ["−X", "+X", "−Y", "+Y", "−Z", "+Z"];
+
+/// A scene box at precision `T`.
+#[derive(Clone, Copy, Debug)]
+pub struct BoxAt<T: Real> {
+    /// `(x1, y1, z1)`.
+    pub min: [T; 3],
+    /// `(x2, y2, z2)`.
+    pub max: [T; 3],
+}
+
+impl<T: Real> BoxAt<T> {
+    /// Round a scene box to precision `T`.
+    pub fn new(b: &AxisBox) -> Self {
+        BoxAt {
+            min: b.min.to_array().map(T::from_f64),
+            max: b.max.to_array().map(T::from_f64),
+        }
+    }
+}
+
+/// The class of a pixel in `slab3d.faces.png` and the `face` channel: `0..6` a face,
+/// 6 = eye inside (exit face shown in the channel `face`, class here), 7 = miss.
+const INSIDE: usize = 6;
+const MISS: usize = 7;
+
+/// Legend colours, in `face` order, then inside and miss.
+const FACE_COLORS: [Rgb; 8] = [
+    [230, 120, 110],
+    [170, 30, 30],
+    [130, 210, 130],
+    [30, 120, 50],
+    [120, 160, 240],
+    [30, 60, 170],
+    [240, 200, 40],
+    [40, 40, 48],
+];
+
+/// Per-pixel results.
+struct PixelBoxes {
+    class: usize,
+    face: f64,
+    id: i32,
+    t: f64,
+    z: f64,
+    tnear: f64,
+    tfar: f64,
+    lecture_hit: bool,
+    robust_hit: bool,
+}
+
+/// What the stage measured.
+#[derive(Clone, Debug, Serialize)]
+pub struct Slab3dReport {
+    /// The run's precision.
+    pub precision: &'static str,
+    /// Number of boxes.
+    pub boxes: usize,
+    /// Hit pixels per entry face −X, +X, −Y, +Y, −Z, +Z (robust form).
+    pub face_counts: [u64; 6],
+    /// Pixels whose eye is inside the nearest box hit.
+    pub inside: u64,
+    /// Pixels that hit no box.
+    pub misses: u64,
+    /// Pixels where the lecture form and the robust form disagree on hit or miss.
+    pub lecture_vs_robust_disagreements: u64,
+    /// Of those, pixels the lecture form misses and the robust form hits.
+    pub lecture_misses_robust_hits: u64,
+}
+
+/// Evaluate the stage over every pixel.
+fn measure<T: Real>(scene: &Scene, frame: &Frame) -> (Slab3dReport, Vec<PixelBoxes>) {
+    let plane = ImagePlane::<T>::new(&scene.camera, frame);
+    let boxes: Vec<BoxAt<T>> = scene.boxes.iter().map(BoxAt::new).collect();
+    let first_id = scene.spheres.len() as i32;
+    let pixels = raster::map_pixels(plane.X, plane.Y, |i, j| {
+        let e = plane.e;
+        let D = direction_camera(&plane, i, j);
+        let ray = SlabRay::new(e, D);
+        let mut best: Option<(usize, T, Slabs<T, 3>)> = None;
+        let mut lecture_hit = false;
+        let mut first = None;
+        for (k, b) in boxes.iter().enumerate() {
+            let s = box_robust(&ray, b.min, b.max);
+            first.get_or_insert(s);
+            lecture_hit |= box_lecture(e, D, b.min, b.max).verdict.is_hit();
+            if let Some(t) = s.t
+                && best.is_none_or(|(_, bt, _)| t < bt)
+            {
+                best = Some((k, t, s));
+            }
+        }
+        let shown = best.map(|(_, _, s)| s).or(first);
+        let (tnear, tfar) = shown.map_or((f64::INFINITY, f64::NEG_INFINITY), |s| {
+            (s.tnear.to_f64(), s.tfar.to_f64())
+        });
+        match best {
+            Some((k, t, s)) => {
+                let face = hit_face(&s, D.to_array()).unwrap_or(0);
+                let class = if s.verdict == SlabVerdict::Inside {
+                    INSIDE
+                } else {
+                    face
+                };
+                PixelBoxes {
+                    class,
+                    face: face as f64,
+                    id: first_id + k as i32,
+                    t: t.to_f64(),
+                    z: t.to_f64() * D.length().to_f64(),
+                    tnear,
+                    tfar,
+                    lecture_hit,
+                    robust_hit: true,
+                }
+            }
+            None => PixelBoxes {
+                class: MISS,
+                face: -1.0,
+                id: -1,
+                t: f64::INFINITY,
+                z: f64::INFINITY,
+                tnear,
+                tfar,
+                lecture_hit,
+                robust_hit: false,
+            },
+        }
+    });
+    let mut face_counts = [0u64; 6];
+    let (mut inside, mut misses, mut disagree, mut lecture_only_misses) = (0, 0, 0, 0);
+    for p in &pixels {
+        match p.class {
+            MISS => misses += 1,
+            INSIDE => inside += 1,
+            f => face_counts[f] += 1,
+        }
+        if p.lecture_hit != p.robust_hit {
+            disagree += 1;
+            lecture_only_misses += u64::from(p.robust_hit);
+        }
+    }
+    let report = Slab3dReport {
+        precision: T::NAME,
+        boxes: boxes.len(),
+        face_counts,
+        inside,
+        misses,
+        lecture_vs_robust_disagreements: disagree,
+        lecture_misses_robust_hits: lecture_only_misses,
+    };
+    (report, pixels)
+}
+
+/// The report alone, for tests.
+pub fn report<T: Real>(scene: &Scene, frame: &Frame) -> Slab3dReport {
+    measure::<T>(scene, frame).0
+}
+
+/// The stage entry point: `slab3d.faces.png`, `slab3d.depth.exr`,
+/// `slab3d.intervals.png` (for `pixel`, else the centre pixel), `slab3d.json`.
+pub fn run<T: Real>(scene: &Scene, frame: &Frame, pixel: Option<(u32, u32)>) -> Vec<Artifact> {
+    let (report, pixels) = measure::<T>(scene, frame);
+    let [X, Y] = scene.camera.resolution;
+    let channel =
+        |f: &dyn Fn(&PixelBoxes) -> f64| pixels.iter().map(|p| f(p) as f32).collect::<Vec<f32>>();
+    let depth = ExrImage::new(X as usize, Y as usize)
+        .with("Z", channel(&|p| p.z))
+        .with("t", channel(&|p| p.t))
+        .with("tnear", channel(&|p| p.tnear))
+        .with("tfar", channel(&|p| p.tfar))
+        .with("face", channel(&|p| p.face))
+        .with("id", channel(&|p| f64::from(p.id)));
+    let (pi, pj) = pixel.unwrap_or((X / 2, Y / 2));
+    let numbers = json!({ "stage": "slab3d", "report": report, "intervals_pixel": [pi, pj] });
+    vec![
+        Artifact::png("slab3d.faces.png", faces_image(X, Y, &pixels, &report)),
+        Artifact::exr("slab3d.depth.exr", depth),
+        Artifact::png(
+            "slab3d.intervals.png",
+            intervals_image::<T>(scene, frame, pi, pj),
+        ),
+        Artifact::json("slab3d.json", numbers),
+    ]
+}
+
+/// `slab3d.faces.png`: which face set `tnear`.
+fn faces_image(X: u32, Y: u32, pixels: &[PixelBoxes], report: &Slab3dReport) -> image::RgbImage {
+    let rgb: Vec<u8> = pixels.iter().flat_map(|p| FACE_COLORS[p.class]).collect();
+    let img = image::RgbImage::from_raw(X, Y, rgb).expect("one RGB triple per pixel");
+    draw::framed_image(
+        &img,
+        "slab3d: which slab gave tnear (the face the ray enters)",
+        300,
+        |c, x, y| {
+            let mut entries: Vec<(Rgb, String)> = (0..6)
+                .map(|f| {
+                    (
+                        FACE_COLORS[f],
+                        format!("{} face: {}", FACE_NAMES[f], report.face_counts[f]),
+                    )
+                })
+                .collect();
+            entries.push((
+                FACE_COLORS[INSIDE],
+                format!("eye inside (exit at tfar): {}", report.inside),
+            ));
+            entries.push((FACE_COLORS[MISS], format!("miss: {}", report.misses)));
+            let used = draw::legend(c, x, y, 13.0, &entries);
+            c.paragraph(
+                x,
+                y + used + 10.0,
+                12.0,
+                palette::GREY,
+                &[
+                    "−X: entered through x = x1, +X: x = x2 …".to_string(),
+                    format!(
+                        "lecture vs robust disagree: {} px",
+                        report.lecture_vs_robust_disagreements
+                    ),
+                    format!("{} boxes, precision {}", report.boxes, report.precision),
+                ],
+            );
+        },
+    )
+}
+
+/// `slab3d.intervals.png`: each box's three slab intervals for one pixel on a common
+/// `t` axis, with `tnear`, `tfar` and the verdict.
+fn intervals_image<T: Real>(scene: &Scene, frame: &Frame, i: u32, j: u32) -> image::RgbImage {
+    let plane = ImagePlane::<T>::new(&scene.camera, frame);
+    let (e, D) = (plane.e, direction_camera(&plane, i, j));
+    let ray = SlabRay::new(e, D);
+    let shown: Vec<(usize, Slabs<f64, 3>)> = scene
+        .boxes
+        .iter()
+        .enumerate()
+        .take(6)
+        .map(|(k, b)| {
+            let b = BoxAt::<T>::new(b);
+            let s = box_robust(&ray, b.min, b.max);
+            (k, to_f64(&s))
+        })
+        .collect();
+    let row_h = 34.0f32;
+    let block_h = 5.0 * row_h + 40.0;
+    let height = 110.0 + block_h * shown.len().max(1) as f32 + 40.0;
+    let (w, left, right) = (1100.0f32, 170.0f32, 1060.0f32);
+    let mut c = Canvas::new(w as u32, height as u32);
+    c.text(
+        16.0,
+        30.0,
+        20.0,
+        palette::INK,
+        Align::Left,
+        &format!("slab3d: the three slab intervals of pixel ({i}, {j}) on a common t axis"),
+    );
+    c.text(
+        16.0,
+        52.0,
+        13.0,
+        palette::GREY,
+        Align::Left,
+        &format!("ray e + t·D, D = {} · tnear = max of the entries, tfar = min of the exits · robust form, {}", fmt_vec3::<T>(D), T::NAME),
+    );
+    if shown.is_empty() {
+        c.text(
+            16.0,
+            100.0,
+            15.0,
+            palette::INK,
+            Align::Left,
+            "the scene has no boxes",
+        );
+        return c.into_rgb();
+    }
+    // A common t range over every finite end, and 0.
+    let mut lo = 0.0f64;
+    let mut hi = 0.0f64;
+    for (_, s) in &shown {
+        for iv in s.intervals {
+            for t in [iv.t1, iv.t2] {
+                if t.is_finite() {
+                    lo = lo.min(t);
+                    hi = hi.max(t);
+                }
+            }
+        }
+    }
+    let pad = 0.08 * (hi - lo).max(1e-9);
+    let (lo, hi) = (lo - pad, hi + pad);
+    let x_of = |t: f64| -> f32 {
+        if t == f64::INFINITY {
+            right
+        } else if t == f64::NEG_INFINITY {
+            left
+        } else {
+            left + ((t - lo) / (hi - lo)) as f32 * (right - left)
+        }
+    };
+    let colors: [Rgb; 3] = [palette::U, palette::V, palette::N];
+    for (b, (k, s)) in shown.iter().enumerate() {
+        let top = 80.0 + b as f32 * block_h;
+        let id = scene.spheres.len() + k;
+        let color = if s.verdict.is_hit() {
+            palette::GOOD
+        } else {
+            palette::BAD
+        };
+        let t = s.t.map_or(String::new(), |t| format!(", t = {}", short(t)));
+        c.text(
+            16.0,
+            top + 4.0,
+            15.0,
+            palette::INK,
+            Align::Left,
+            &format!("box {id}"),
+        );
+        c.text(
+            80.0,
+            top + 4.0,
+            14.0,
+            color,
+            Align::Left,
+            &format!("{}{t}", s.verdict.describe()),
+        );
+        // The t axis with 0 marked.
+        let axis_y = top + 4.0 * row_h + 26.0;
+        c.line((left, axis_y), (right, axis_y), palette::GREY, 1.0);
+        c.dashed(
+            (x_of(0.0), top + 14.0),
+            (x_of(0.0), axis_y),
+            palette::GREY,
+            1.0,
+        );
+        c.text(
+            x_of(0.0),
+            axis_y + 16.0,
+            12.0,
+            palette::GREY,
+            Align::Center,
+            "t = 0 (eye)",
+        );
+        // Each slab's interval, its ends labelled outside the bar.
+        for (a, iv) in s.intervals.iter().enumerate() {
+            let y = top + 26.0 + a as f32 * row_h;
+            c.text_mid(
+                left - 12.0,
+                y,
+                14.0,
+                colors[a],
+                Align::Right,
+                &format!("{}: [t1, t2]", AXES[a]),
+            );
+            let (x1, x2) = (x_of(iv.t1), x_of(iv.t2));
+            if iv.t1 <= iv.t2 {
+                c.line((x1, y), (x2.max(x1 + 1.0), y), colors[a], 8.0);
+                c.text_mid(x1 - 8.0, y, 11.0, colors[a], Align::Right, &short(iv.t1));
+                c.text_mid(x2 + 8.0, y, 11.0, colors[a], Align::Left, &short(iv.t2));
+            } else {
+                c.text_mid(
+                    left + 10.0,
+                    y,
+                    12.0,
+                    colors[a],
+                    Align::Left,
+                    "empty: parallel, outside the slab",
+                );
+            }
+        }
+        // tnear and tfar: the overlap, or the gap.
+        let y = top + 26.0 + 3.0 * row_h;
+        c.text_mid(
+            left - 12.0,
+            y,
+            14.0,
+            palette::INK,
+            Align::Right,
+            "[tnear, tfar]",
+        );
+        let (xn, xf) = (x_of(s.tnear), x_of(s.tfar));
+        for x in [xn, xf] {
+            c.dashed((x, top + 12.0), (x, axis_y), palette::INK, 1.0);
+        }
+        let (near_label, far_label) = (
+            format!("tnear = {}", short(s.tnear)),
+            format!("tfar = {}", short(s.tfar)),
+        );
+        if s.tnear <= s.tfar {
+            c.line((xn, y), (xf.max(xn + 1.0), y), [250, 190, 20], 8.0);
+            c.text_mid(xn - 8.0, y, 12.0, palette::INK, Align::Right, &near_label);
+            c.text_mid(xf + 8.0, y, 12.0, palette::INK, Align::Left, &far_label);
+        } else {
+            c.polyline(&[(xf, y), (xn, y)], false, palette::BAD, 2.0, Some(5.0));
+            c.text_mid(
+                (xn + xf) / 2.0,
+                y - 12.0,
+                12.0,
+                palette::BAD,
+                Align::Center,
+                "gap: tnear > tfar",
+            );
+            c.text_mid(xf - 8.0, y, 12.0, palette::INK, Align::Right, &far_label);
+            c.text_mid(xn + 8.0, y, 12.0, palette::INK, Align::Left, &near_label);
+        }
+    }
+    c.into_rgb()
+}
+
+/// A slab result widened to `f64` for drawing and JSON.
+pub fn to_f64<T: Real>(s: &Slabs<T, 3>) -> Slabs<f64, 3> {
+    Slabs {
+        intervals: s.intervals.map(|iv| Interval {
+            t1: iv.t1.to_f64(),
+            t2: iv.t2.to_f64(),
+        }),
+        tnear: s.tnear.to_f64(),
+        tfar: s.tfar.to_f64(),
+        near_axis: s.near_axis,
+        far_axis: s.far_axis,
+        verdict: s.verdict,
+        t: s.t.map(Real::to_f64),
+    }
+}
+
+/// JSON of a slab result (both ends of each interval, `tnear`, `tfar`, verdict).
+pub fn slabs_json(s: &Slabs<f64, 3>) -> serde_json::Value {
+    json!({
+        "x": interval_json(s.intervals[0]), "y": interval_json(s.intervals[1]), "z": interval_json(s.intervals[2]),
+        "tnear": number_json(s.tnear), "tfar": number_json(s.tfar), "verdict": s.verdict, "t": s.t,
+    })
+}
+
+fn fmt_vec3<T: Real>(v: T::V3) -> String {
+    let [x, y, z] = v.to_array();
+    format!(
+        "({}, {}, {})",
+        fmt_num(x.to_f64()),
+        fmt_num(y.to_f64()),
+        fmt_num(z.to_f64())
+    )
+}
+
+fn short(t: f64) -> String {
+    if t == f64::INFINITY {
+        "+∞".to_string()
+    } else if t == f64::NEG_INFINITY {
+        "−∞".to_string()
+    } else {
+        fmt_num(t)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    const UNIT_MIN: [f32; 3] = [0.0; 3];
+    const UNIT_MAX: [f32; 3] = [1.0; 3];
+
+    fn robust(o: Vec3, d: Vec3) -> Slabs<f32, 3> {
+        box_robust(&SlabRay::new(o, d), UNIT_MIN, UNIT_MAX)
+    }
+
+    #[test]
+    fn origin_on_a_slab_plane_with_zero_direction_is_the_same_on_both_planes() {
+        // On x = x1 and on x = x2, Dx = 0: 0·∞ = NaN in a naive form; here: inside.
+        for x in [0.0, 1.0] {
+            let s = robust(Vec3::new(x, 0.5, -1.0), Vec3::Z);
+            assert_eq!(s.verdict, SlabVerdict::Hit, "x = {x}: {s:?}");
+            assert_eq!(s.t, Some(1.0));
+            assert!(
+                s.intervals
+                    .iter()
+                    .all(|iv| !iv.t1.is_nan() && !iv.t2.is_nan())
+            );
+            let l = box_lecture(Vec3::new(x, 0.5, -1.0), Vec3::Z, UNIT_MIN, UNIT_MAX);
+            assert_eq!(l.verdict, SlabVerdict::Hit);
+        }
+        let s = robust(Vec3::new(0.0, 2.0, -1.0), Vec3::Z);
+        assert!(!s.verdict.is_hit(), "{s:?}");
+    }
+
+    #[test]
+    fn negative_zero_direction_inside_the_slab_hits() {
+        let s = robust(Vec3::new(0.5, 0.5, -1.0), Vec3::new(-0.0, 0.0, 1.0));
+        assert_eq!((s.verdict, s.t), (SlabVerdict::Hit, Some(1.0)));
+        // On the planes too, with −0.
+        for x in [0.0, 1.0] {
+            let s = robust(Vec3::new(x, 0.5, -1.0), Vec3::new(-0.0, -0.0, 1.0));
+            assert_eq!(s.verdict, SlabVerdict::Hit, "{s:?}");
+        }
+    }
+
+    #[test]
+    fn flat_box_is_hit_at_its_plane() {
+        let ray = SlabRay::<f32>::new(Vec3::new(0.5, 0.5, 0.0), Vec3::Z);
+        let s = box_robust(&ray, [0.0, 0.0, 1.0], [1.0, 1.0, 1.0]);
+        assert_eq!((s.verdict, s.t), (SlabVerdict::Hit, Some(1.0)));
+    }
+
+    #[test]
+    fn touching_an_edge_with_tnear_equal_tfar_hits() {
+        // From (−1, 0, 0.5) along (1, 1, 0): at t = 1 the ray is on the edge x = 0, y = 1.
+        let s = robust(Vec3::new(-1.0, 0.0, 0.5), Vec3::new(1.0, 1.0, 0.0));
+        assert_eq!(s.tnear, s.tfar);
+        assert_eq!((s.verdict, s.t), (SlabVerdict::Hit, Some(1.0)));
+        let l = box_lecture(
+            Vec3::new(-1.0, 0.0, 0.5),
+            Vec3::new(1.0, 1.0, 0.0),
+            UNIT_MIN,
+            UNIT_MAX,
+        );
+        assert!(
+            l.verdict.is_hit(),
+            "inclusive in the lecture form too: {l:?}"
+        );
+    }
+
+    #[test]
+    fn behind_inside_and_corner_cases() {
+        let s = robust(Vec3::new(0.5, 0.5, 3.0), Vec3::Z);
+        assert_eq!(s.verdict, SlabVerdict::Behind);
+        assert_eq!(s.t, None);
+        let s = robust(Vec3::new(0.5, 0.25, 0.5), Vec3::new(0.0, -1.0, 0.0));
+        assert_eq!((s.verdict, s.t), (SlabVerdict::Inside, Some(0.25)));
+        assert_eq!(hit_face(&s, [0.0, -1.0, 0.0]), Some(2), "leaves through −Y");
+        // On a corner, pointing outward: touches at t = 0 (and +0, not −0).
+        let s = robust(Vec3::ZERO, Vec3::new(-1.0, -1.0, -1.0));
+        assert!(s.verdict.is_hit(), "{s:?}");
+        let t = s.t.unwrap();
+        assert!(t == 0.0 && t.is_sign_positive(), "{t}");
+    }
+
+    #[test]
+    fn faces_and_normals() {
+        let s = robust(Vec3::new(-1.0, 0.5, 0.5), Vec3::X);
+        assert_eq!(hit_face(&s, [1.0, 0.0, 0.0]), Some(0));
+        assert_eq!(face_normal(0), DVec3::new(-1.0, 0.0, 0.0));
+        let s = robust(Vec3::new(0.5, 0.5, 4.0), -Vec3::Z);
+        assert_eq!(hit_face(&s, [0.0, 0.0, -1.0]), Some(5));
+        assert_eq!(face_normal(5), DVec3::Z);
+    }
+}
