@@ -7,13 +7,15 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
+use rayon::prelude::*;
+
 use crate::error::{Error, Result};
 use crate::output::{self, Artifact, Metadata};
 use crate::precision::{Precision, Real};
 use crate::scene::Scene;
 use crate::scene::{Ray2d, check_dir2};
 use crate::stages::camera::{self, Frame, ImagePlane};
-use crate::stages::{Stage, rays, slab2d, slab3d, sphere};
+use crate::stages::{Stage, rays, render, slab2d, slab3d, sphere};
 use crate::trace::PixelTrace;
 
 /// The settings of one run, resolved from the command line.
@@ -155,33 +157,59 @@ fn run_at<T: Real>(config: &Config, prepared: &Prepared, start: Instant) -> Resu
         (i, j, s)
     });
 
-    let mut written = Vec::new();
-    for &stage in &stages {
-        let artifacts: Vec<Artifact> = match stage {
-            Stage::Camera => camera::run(scene, frame, pixel_ray),
-            Stage::Rays => rays::run::<T>(scene, frame, config.pixel),
-            Stage::Sphere => sphere::run::<T>(scene, frame),
-            Stage::Slab2d => slab2d::run(scene.slab2d.as_ref(), rays2d),
-            Stage::Slab3d => slab3d::run::<T>(scene, frame, config.pixel),
-            Stage::All => unreachable!("expand() never yields All"),
-        };
-        let meta = Metadata {
-            version: env!("CARGO_PKG_VERSION").to_string(),
-            scene: scene.source.name.clone(),
-            stage: stage.name().to_string(),
-            precision: T::NAME.to_string(),
-            size: scene.camera.resolution,
-        };
-        written.extend(output::write_all(&config.out, &artifacts, &meta)?);
+    let meta = |stage: Stage| Metadata {
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        scene: scene.source.name.clone(),
+        stage: stage.name().to_string(),
+        precision: T::NAME.to_string(),
+        size: scene.camera.resolution,
+    };
+    // The diagnostic stages are independent of each other: compute them concurrently
+    // (their results do not depend on the schedule), then write them in lecture order.
+    // The render runs alone afterwards, so that its timing is its own.
+    let computed: Vec<(Stage, Vec<Artifact>)> = stages
+        .par_iter()
+        .filter(|&&stage| stage != Stage::Render)
+        .map(|&stage| {
+            let artifacts = match stage {
+                Stage::Camera => camera::run(scene, frame, pixel_ray),
+                Stage::Rays => rays::run::<T>(scene, frame, config.pixel),
+                Stage::Sphere => sphere::run::<T>(scene, frame),
+                Stage::Slab2d => slab2d::run(scene.slab2d.as_ref(), rays2d),
+                Stage::Slab3d => slab3d::run::<T>(scene, frame, config.pixel),
+                Stage::Render | Stage::All => {
+                    unreachable!("filtered out / never yielded by expand()")
+                }
+            };
+            (stage, artifacts)
+        })
+        .collect();
+    let mut written: Vec<PathBuf> = Vec::new();
+    for (stage, artifacts) in computed {
+        written.extend(
+            output::write_all(&config.out, artifacts, &meta(stage))?
+                .into_iter()
+                .map(|(p, _)| p),
+        );
+    }
+    let mut render_line = String::new();
+    if stages.contains(&Stage::Render) {
+        let (files, line) = run_render::<T>(config, scene, &plane, &meta(Stage::Render), start)?;
+        written.extend(files);
+        render_line = line;
     }
 
     let trace = config.pixel.map(|(i, j)| {
         let mut t = PixelTrace::<T>::new(frame, &plane, i, j);
-        if stages.contains(&Stage::Sphere) {
+        let render = stages.contains(&Stage::Render);
+        if render || stages.contains(&Stage::Sphere) {
             t.add_spheres(scene, &plane);
         }
-        if stages.contains(&Stage::Slab3d) {
+        if render || stages.contains(&Stage::Slab3d) {
             t.add_boxes(scene, &plane);
+        }
+        if render {
+            t.add_render(scene, &plane);
         }
         if config.json {
             t.to_json()
@@ -193,17 +221,127 @@ fn run_at<T: Real>(config: &Config, prepared: &Prepared, start: Instant) -> Resu
     let names: Vec<&str> = stages.iter().map(|s| s.name()).collect();
     let [x, y] = scene.camera.resolution;
     let line = format!(
-        "tracer: {} → {} ({} files) in {:.2} s · {x}×{y}, {} objects, {}",
+        "tracer: {} → {} ({} files) in {:.2} s · {x}×{y}, {} objects, {}, {} threads{render_line}",
         names.join(", "),
         config.out.display(),
         written.len(),
         start.elapsed().as_secs_f64(),
         scene.object_count(),
         T::NAME,
+        rayon::current_num_threads(),
     );
     Ok(Summary {
         written,
         trace,
         line,
     })
+}
+
+/// The render stage: trace (with a progress bar on a terminal), write `render.png` and
+/// `render.exr`, then `render.json` with where the time went. Returns the files written
+/// and the render part of the summary line.
+fn run_render<T: Real>(
+    config: &Config,
+    scene: &Scene,
+    plane: &ImagePlane<T>,
+    meta: &Metadata,
+    run_start: Instant,
+) -> Result<(Vec<PathBuf>, String)> {
+    let [x, y] = scene.camera.resolution;
+    let flat = render::RenderScene::<T>::new(scene);
+    let progress = Progress::new(u64::from(y));
+    let trace_start = Instant::now();
+    let samples = render::render(&flat, plane, &|| progress.row_done());
+    let trace_seconds = trace_start.elapsed().as_secs_f64();
+    progress.finish();
+
+    let build_start = Instant::now();
+    let images = vec![
+        Artifact::png("render.png", render::png_image(x, y, &samples)),
+        Artifact::exr("render.exr", render::exr_image(x, y, &samples)),
+    ];
+    let build_seconds = build_start.elapsed().as_secs_f64();
+    let timed = output::write_all(&config.out, images, meta)?;
+    let rays = u64::from(x) * u64::from(y);
+    let mrays = rays as f64 / trace_seconds.max(1e-9) / 1e6;
+    let threads = rayon::current_num_threads();
+    let numbers = serde_json::json!({
+        "stage": "render",
+        "size": [x, y],
+        "objects": { "spheres": scene.spheres.len(), "boxes": scene.boxes.len() },
+        "shading": scene.shading,
+        "precision": T::NAME,
+        "threads": threads,
+        "rays": rays,
+        "seconds": {
+            "trace": trace_seconds,
+            "images": build_seconds,
+            "png": timed[0].1,
+            "exr": timed[1].1,
+            "total": run_start.elapsed().as_secs_f64(),
+        },
+        "mrays_per_second": mrays,
+        "note": "seconds: trace = the closest-hit loop only; images = building the 8-bit sRGB buffer and \
+                 the ten EXR channels from the samples; png, exr = encoding and atomic writing; total = the \
+                 whole run up to here. These timings are the only values of any output that vary between runs.",
+    });
+    let mut files: Vec<PathBuf> = timed.into_iter().map(|(p, _)| p).collect();
+    files.extend(
+        output::write_all(
+            &config.out,
+            vec![Artifact::json("render.json", numbers)],
+            meta,
+        )?
+        .into_iter()
+        .map(|(p, _)| p),
+    );
+    let line = format!(", render {trace_seconds:.3} s = {mrays:.1} Mrays/s");
+    Ok((files, line))
+}
+
+/// A progress bar on stderr for long renders: hidden unless stderr is a terminal and the
+/// render has already taken 0.3 s (short runs stay silent).
+struct Progress {
+    bar: indicatif::ProgressBar,
+    start: Instant,
+    terminal: bool,
+    shown: std::sync::atomic::AtomicBool,
+}
+
+impl Progress {
+    fn new(rows: u64) -> Progress {
+        use std::io::IsTerminal;
+        let bar = indicatif::ProgressBar::with_draw_target(
+            Some(rows),
+            indicatif::ProgressDrawTarget::hidden(),
+        );
+        if let Ok(style) =
+            indicatif::ProgressStyle::with_template("render {bar:40} {pos}/{len} rows, {eta} left")
+        {
+            bar.set_style(style);
+        }
+        Progress {
+            bar,
+            start: Instant::now(),
+            terminal: std::io::stderr().is_terminal(),
+            shown: std::sync::atomic::AtomicBool::new(false),
+        }
+    }
+
+    fn row_done(&self) {
+        use std::sync::atomic::Ordering;
+        self.bar.inc(1);
+        if self.terminal
+            && !self.shown.load(Ordering::Relaxed)
+            && self.start.elapsed().as_secs_f64() > 0.3
+            && !self.shown.swap(true, Ordering::Relaxed)
+        {
+            self.bar
+                .set_draw_target(indicatif::ProgressDrawTarget::stderr());
+        }
+    }
+
+    fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
 }

@@ -15,12 +15,12 @@ use std::fmt::Write as _;
 use serde::{Serialize, Serializer};
 
 use crate::precision::{Real, Vector3};
-use crate::scene::Scene;
+use crate::scene::{Scene, Shading};
 use crate::stages::camera::{Frame, ImagePlane};
-use crate::stages::rays;
 use crate::stages::slab2d::Interval;
 use crate::stages::slab3d;
 use crate::stages::sphere::{self, SphereAt, SphereCase};
+use crate::stages::{rays, render};
 
 /// A number at its own precision, JSON-safe.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -123,6 +123,20 @@ pub struct PixelTrace<T: Real> {
     pub objects: Vec<ObjectTrace<T>>,
     /// The nearest hit over the traced objects, or `null`.
     pub hit: Option<HitTrace<T>>,
+    /// The final pixel, when the render stage ran.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub render: Option<RenderTrace>,
+}
+
+/// The pixel as the render stage writes it.
+#[derive(Clone, Debug, Serialize)]
+pub struct RenderTrace {
+    /// Linear RGB (the winner's colour, shaded as the scene asks, or the background).
+    pub color: [f32; 3],
+    /// Object id of the winner, −1 for the background.
+    pub id: i32,
+    /// `flat` or `facing`.
+    pub shading: Shading,
 }
 
 /// One object's part of the trace.
@@ -260,7 +274,19 @@ impl<T: Real> PixelTrace<T> {
             ray,
             objects: Vec::new(),
             hit: None,
+            render: None,
         }
+    }
+
+    /// Add the render stage's result for the pixel.
+    pub fn add_render(&mut self, scene: &Scene, plane: &ImagePlane<T>) {
+        let [i, j] = self.pixel;
+        let sample = render::trace_pixel(&render::RenderScene::new(scene), plane, i, j);
+        self.render = Some(RenderTrace {
+            color: sample.rgb,
+            id: sample.id,
+            shading: scene.shading,
+        });
     }
 
     /// Offer a hit; it replaces the current one if nearer.
@@ -471,6 +497,16 @@ impl<T: Real> PixelTrace<T> {
                     let _ = writeln!(t, "\nhit: none (background)");
                 }
             }
+        }
+        if let Some(r) = &self.render {
+            let [red, green, blue] = r.color;
+            let _ = writeln!(t, "\nrender ({:?} shading)", r.shading);
+            row(
+                &mut t,
+                "colour (linear RGB)",
+                &format!("({red}, {green}, {blue})"),
+            );
+            row(&mut t, "object id", &r.id);
         }
         t
     }

@@ -242,6 +242,19 @@ fn same_input_gives_identical_files() {
     assert_eq!(sa.len(), sb.len());
     for ((pa, ba), (pb, bb)) in sa.iter().zip(&sb) {
         assert_eq!(pa, pb);
+        if pa.ends_with("render.json") {
+            // The documented exception: its timings. Everything else in it must match.
+            let strip_timing = |bytes: &[u8]| {
+                let mut v: serde_json::Value = serde_json::from_slice(bytes).unwrap();
+                let map = v.as_object_mut().unwrap();
+                assert!(
+                    map.remove("seconds").is_some() && map.remove("mrays_per_second").is_some()
+                );
+                v
+            };
+            assert_eq!(strip_timing(ba), strip_timing(bb));
+            continue;
+        }
         assert!(
             ba == bb,
             "{} differs between two identical runs",

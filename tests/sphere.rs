@@ -9,7 +9,9 @@ use proptest::prelude::*;
 use tracer::precision::Real;
 use tracer::scene::Scene;
 use tracer::stages::camera::camera_frame;
-use tracer::stages::sphere::{self, SphereCase, SphereReport, sphere_lecture, sphere_stable};
+use tracer::stages::sphere::{
+    self, SphereCase, SphereRay, SphereReport, sphere_hit, sphere_lecture, sphere_stable,
+};
 
 fn report<T: Real>(scene: &Scene) -> SphereReport {
     let c = &scene.camera;
@@ -189,6 +191,18 @@ fn sphere_and_ray() -> impl Strategy<Value = (Vec3, f32, Vec3, Vec3)> {
 
 proptest! {
     #![proptest_config(common::proptest_config(20_000))]
+
+    /// The renderer's `sphere_hit` (with its far-miss shortcut) returns exactly the stable
+    /// solve's root, for rays aimed near the sphere and for rays aimed anywhere.
+    #[test]
+    fn sphere_hit_is_the_stable_solve((c, r, e, d) in sphere_and_ray(), scatter in 0.0f32..1e4) {
+        prop_assume!(d.length() > 1e-3 * r);
+        for d in [d, d + Vec3::new(scatter, -0.5 * scatter, 0.25 * scatter)] {
+            let full = sphere_stable::<f32>(e, d, c, r, 0.0).t;
+            let fast = sphere_hit::<f32>(&SphereRay::new(e, d), c, r, 0.0);
+            prop_assert_eq!(full.map(f32::to_bits), fast.map(f32::to_bits));
+        }
+    }
 
     /// Stated bound: the stable hit point is within 32·ε·(|e| + |c| + 2R) of the sphere
     /// (ε = 2^-24): the rounding of the point itself (ε·|p|) plus a relative error of t

@@ -1,16 +1,70 @@
 //! Colour encodings shared by every image: linear → sRGB, and the false-colour map.
 
-/// Encode a linear-light value in `[0, 1]` with the sRGB transfer function
-/// (IEC 61966-2-1) and quantise to 8 bits, rounding to nearest. Values outside `[0, 1]`
-/// are clamped; NaN becomes 0.
-pub fn linear_to_srgb8(x: f64) -> u8 {
-    let x = if x.is_nan() { 0.0 } else { x.clamp(0.0, 1.0) };
-    let s = if x <= 0.003_130_8 {
+/// The sRGB transfer function (IEC 61966-2-1): linear `[0, 1]` → encoded `[0, 1]`.
+fn srgb_encode(x: f64) -> f64 {
+    if x <= 0.003_130_8 {
         12.92 * x
     } else {
         1.055 * x.powf(1.0 / 2.4) - 0.055
-    };
-    (s * 255.0).round() as u8
+    }
+}
+
+/// Its inverse: encoded `[0, 1]` → linear.
+fn srgb_decode(s: f64) -> f64 {
+    if s <= 0.040_45 {
+        s / 12.92
+    } else {
+        ((s + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// `thresholds()[k]` is the smallest linear value that encodes to at least level
+/// `k + 1`: the linear value of the encoded midpoint `(k + ½)/255`, stepped by ulps to the
+/// exact edge where `round(255·encode(x))` changes.
+fn thresholds() -> &'static [f64; 255] {
+    static TABLE: std::sync::OnceLock<[f64; 255]> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        std::array::from_fn(|k| {
+            let target = (k + 1) as f64;
+            let mut x = srgb_decode((k as f64 + 0.5) / 255.0);
+            while x > 0.0 && (srgb_encode(x) * 255.0).round() >= target {
+                x = f64::from_bits(x.to_bits() - 1);
+            }
+            while (srgb_encode(x) * 255.0).round() < target {
+                x = f64::from_bits(x.to_bits() + 1);
+            }
+            x
+        })
+    })
+}
+
+/// Buckets of the coarse index: the sRGB curve is steepest at 0, where one level spans
+/// `1/(12.92·255) ≈ 1/3295` of the input, so with 4096 buckets a bucket spans at most
+/// 0.8 levels and the scan below takes at most two steps.
+const BUCKETS: usize = 4096;
+
+/// `start()[b]`: the level of the lower edge `b/BUCKETS` of bucket `b`.
+fn start() -> &'static [u8; BUCKETS] {
+    static TABLE: std::sync::OnceLock<[u8; BUCKETS]> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let t = thresholds();
+        std::array::from_fn(|b| t.partition_point(|&edge| edge <= b as f64 / BUCKETS as f64) as u8)
+    })
+}
+
+/// Encode a linear-light value in `[0, 1]` with the sRGB transfer function
+/// (IEC 61966-2-1) and quantise to 8 bits, rounding to nearest. Values outside `[0, 1]`
+/// are clamped; NaN becomes 0. Evaluated with the table of the 255 level edges (a coarse
+/// index, then at most two comparisons) instead of a `powf`, with the same result as
+/// `round(255·encode(x))` (unit test).
+pub fn linear_to_srgb8(x: f64) -> u8 {
+    let x = if x.is_nan() { 0.0 } else { x.clamp(0.0, 1.0) };
+    let edges = thresholds();
+    let mut level = start()[((x * BUCKETS as f64) as usize).min(BUCKETS - 1)] as usize;
+    while level < edges.len() && edges[level] <= x {
+        level += 1;
+    }
+    level as u8
 }
 
 /// Matplotlib's *viridis* (perceptually uniform, colour-blind safe), sampled at nine
@@ -49,6 +103,20 @@ mod tests {
         assert_eq!(linear_to_srgb8(0.5), 188);
         assert_eq!(linear_to_srgb8(f64::NAN), 0);
         assert_eq!(linear_to_srgb8(7.0), 255);
+    }
+
+    #[test]
+    fn the_table_agrees_with_the_formula() {
+        let direct = |x: f64| (srgb_encode(x) * 255.0).round() as u8;
+        for k in 0..=100_000 {
+            let x = f64::from(k) / 100_000.0;
+            assert_eq!(linear_to_srgb8(x), direct(x), "x = {x}");
+        }
+        for &t in thresholds() {
+            assert_eq!(linear_to_srgb8(t), direct(t));
+            let below = f64::from_bits(t.to_bits() - 1);
+            assert_eq!(linear_to_srgb8(below), direct(below));
+        }
     }
 
     #[test]

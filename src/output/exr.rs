@@ -1,6 +1,12 @@
 //! OpenEXR output: one layer, float32 channels with dotted names, scan lines in
 //! increasing order (so the bytes do not depend on which thread compressed which
-//! block), ZIP compression (lossless).
+//! block), RLE compression (lossless).
+//!
+//! Why RLE and not ZIP: measured on this project's 2-core machine, ZIP (deflate level 4)
+//! took 1.05 s for a 1920×1080 `render.exr` against 0.29 s for RLE, and made the default
+//! run (all stages, 640×480) take 1.0 s instead of 0.65 s. ZIP files are 3–7× smaller
+//! (6.5 MB against 47 MB for that render); speed won, as the issue asks for a default
+//! run well under a second. PIZ was no faster than ZIP.
 
 use std::io::{self, BufWriter};
 
@@ -39,14 +45,14 @@ impl ExrImage {
 
 /// Encode `image` with `meta` as string attributes of the layer.
 pub(super) fn write<W: io::Write + io::Seek>(
-    image: &ExrImage,
+    image: ExrImage,
     meta: &Metadata,
     w: &mut BufWriter<W>,
 ) -> io::Result<()> {
     let channels: SmallVec<[AnyChannel<FlatSamples>; 4]> = image
         .channels
-        .iter()
-        .map(|(name, samples)| AnyChannel::new(name.as_str(), FlatSamples::F32(samples.clone())))
+        .into_iter()
+        .map(|(name, samples)| AnyChannel::new(name.as_str(), FlatSamples::F32(samples)))
         .collect();
     // Provenance goes into two standard attributes rather than the custom-attribute map:
     // `exr` keeps custom attributes in a HashMap, whose random iteration order would make
@@ -62,7 +68,7 @@ pub(super) fn write<W: io::Write + io::Seek>(
         ..LayerAttributes::default()
     };
     let encoding = Encoding {
-        compression: Compression::ZIP16,
+        compression: Compression::RLE,
         blocks: Blocks::ScanLines,
         line_order: LineOrder::Increasing,
     };

@@ -96,8 +96,12 @@ impl Metadata {
 }
 
 /// Write every artifact into `dir` (created if missing), each atomically; returns the
-/// paths written, in order.
-pub fn write_all(dir: &Path, artifacts: &[Artifact], meta: &Metadata) -> Result<Vec<PathBuf>> {
+/// paths written, in order, with the seconds each took to encode and write.
+pub fn write_all(
+    dir: &Path,
+    artifacts: Vec<Artifact>,
+    meta: &Metadata,
+) -> Result<Vec<(PathBuf, f64)>> {
     std::fs::create_dir_all(dir).map_err(|source| Error::Output {
         path: dir.to_path_buf(),
         source,
@@ -105,13 +109,14 @@ pub fn write_all(dir: &Path, artifacts: &[Artifact], meta: &Metadata) -> Result<
     let mut written = Vec::with_capacity(artifacts.len());
     for artifact in artifacts {
         let path = dir.join(&artifact.name);
-        write_one(&path, &artifact.data, meta)?;
-        written.push(path);
+        let start = std::time::Instant::now();
+        write_one(&path, artifact.data, meta)?;
+        written.push((path, start.elapsed().as_secs_f64()));
     }
     Ok(written)
 }
 
-fn write_one(path: &Path, data: &ArtifactData, meta: &Metadata) -> Result<()> {
+fn write_one(path: &Path, data: ArtifactData, meta: &Metadata) -> Result<()> {
     match data {
         ArtifactData::Png(img) => write_atomic(path, |w| {
             use image::ImageEncoder;
@@ -125,8 +130,7 @@ fn write_one(path: &Path, data: &ArtifactData, meta: &Metadata) -> Result<()> {
                 .map_err(std::io::Error::other)
         }),
         ArtifactData::Exr(img) => write_atomic(path, |w| exr::write(img, meta, w)),
-        ArtifactData::Json(value) => {
-            let mut value = value.clone();
+        ArtifactData::Json(mut value) => {
             if let serde_json::Value::Object(map) = &mut value {
                 map.insert(
                     "tracer".into(),

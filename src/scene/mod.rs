@@ -56,6 +56,8 @@ pub struct Scene {
     pub spheres: Vec<Sphere>,
     /// Axis-aligned boxes, in file order (object ids continue after the spheres).
     pub boxes: Vec<AxisBox>,
+    /// How the render colours a hit (`shading`, default flat).
+    pub shading: Shading,
     /// The `[slab2d]` table: the rectangle and rays of the 2D slab stage, if given.
     pub slab2d: Option<Slab2dSpec>,
     /// Source span of every value, keyed by its field path (`camera.up`,
@@ -99,6 +101,17 @@ pub struct Sphere {
     pub radius: f64,
     /// Linear RGB colour.
     pub color: DVec3,
+}
+
+/// How the render colours a hit: the top-level `shading` key.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Shading {
+    /// The object's colour, as the lecture says (the default).
+    #[default]
+    Flat,
+    /// The object's colour times the facing ratio `|N̂·D̂|`.
+    Facing,
 }
 
 /// The `[slab2d]` table: a rectangle and rays for the 2D slab stage. Either may be left

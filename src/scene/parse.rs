@@ -8,8 +8,8 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use super::{
-    AxisBox, CameraSpec, MAX_COORDINATE, MIN_LENGTH, Ray2d, Rect2d, Scene, Slab2dSpec, SourceText,
-    Sphere, check_resolution,
+    AxisBox, CameraSpec, MAX_COORDINATE, MIN_LENGTH, Ray2d, Rect2d, Scene, Shading, Slab2dSpec,
+    SourceText, Sphere, check_resolution,
 };
 use crate::error::{Error, Result};
 
@@ -36,6 +36,7 @@ type V3 = Spanned<[f64; 3]>;
 #[serde(deny_unknown_fields)]
 struct RawScene {
     background: Option<V3>,
+    shading: Option<Spanned<Shading>>,
     camera: Option<RawCamera>,
     #[serde(default)]
     sphere: Vec<RawSphere>,
@@ -142,6 +143,7 @@ pub(super) fn parse(source: SourceText) -> Result<Scene> {
         boxes.push(AxisBox { min, max, color });
     }
     let slab2d = raw.slab2d.map(|t| c.slab2d(t)).transpose()?;
+    let (shading, _) = c.take("shading", raw.shading, Shading::Flat);
     let locations = c.locations;
     Ok(Scene {
         source,
@@ -149,6 +151,7 @@ pub(super) fn parse(source: SourceText) -> Result<Scene> {
         camera,
         spheres,
         boxes,
+        shading,
         slab2d,
         locations,
     })
@@ -245,7 +248,9 @@ impl Checker<'_> {
         if !(MIN_LENGTH..=MAX_COORDINATE).contains(&x) {
             return Err(self.error(
                 span,
-                &format!("{field} = {x:e} is outside the accepted range [{MIN_LENGTH:e}, {MAX_COORDINATE:e}]"),
+                &format!(
+                    "{field} = {x:e} is outside the accepted range [{MIN_LENGTH:e}, {MAX_COORDINATE:e}]"
+                ),
             ));
         }
         Ok(x)

@@ -5,6 +5,7 @@
 
 pub mod camera;
 pub mod rays;
+pub mod render;
 pub mod slab2d;
 pub mod slab3d;
 pub mod sphere;
@@ -26,6 +27,9 @@ pub enum Stage {
     /// The 3D slab method, lecture vs robust form: slab3d.faces.png, slab3d.depth.exr,
     /// slab3d.intervals.png, slab3d.json.
     Slab3d,
+    /// The closest-hit loop over every object, the final image: render.png, render.exr,
+    /// render.json.
+    Render,
     /// Every stage above, in order (the default).
     All,
 }
@@ -40,6 +44,7 @@ impl Stage {
                 Stage::Sphere,
                 Stage::Slab2d,
                 Stage::Slab3d,
+                Stage::Render,
             ],
             one => vec![one],
         }
@@ -53,6 +58,7 @@ impl Stage {
             Stage::Sphere => "sphere",
             Stage::Slab2d => "slab2d",
             Stage::Slab3d => "slab3d",
+            Stage::Render => "render",
             Stage::All => "all",
         }
     }

@@ -88,7 +88,8 @@ pub struct ErrorStats {
 impl ErrorStats {
     /// Statistics of `values` (NaN-free); all zero for an empty slice.
     pub fn of(values: &[f64]) -> ErrorStats {
-        if values.is_empty() {
+        let n = values.len();
+        if n == 0 {
             return ErrorStats {
                 max: 0.0,
                 mean: 0.0,
@@ -97,17 +98,20 @@ impl ErrorStats {
                 count: 0,
             };
         }
-        let mut sorted = values.to_vec();
-        sorted.sort_by(f64::total_cmp);
-        let rank =
-            |q: f64| sorted[((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len()) - 1];
+        // Nearest rank: the ⌈q·n⌉-th smallest value, found by selection (O(n)).
+        let mut scratch = values.to_vec();
+        let mut rank = |q: f64| {
+            let k = ((q * n as f64).ceil() as usize).clamp(1, n) - 1;
+            *scratch.select_nth_unstable_by(k, f64::total_cmp).1
+        };
+        let (median, p99) = (rank(0.5), rank(0.99));
         ErrorStats {
-            max: sorted[sorted.len() - 1],
+            max: values.iter().copied().fold(f64::NEG_INFINITY, f64::max),
             // Summed in storage order: the same bits whatever the thread count.
-            mean: values.iter().sum::<f64>() / values.len() as f64,
-            median: rank(0.5),
-            p99: rank(0.99),
-            count: values.len(),
+            mean: values.iter().sum::<f64>() / n as f64,
+            median,
+            p99,
+            count: n,
         }
     }
 }

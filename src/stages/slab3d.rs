@@ -393,7 +393,11 @@ fn intervals_image<T: Real>(scene: &Scene, frame: &Frame, i: u32, j: u32) -> ima
         13.0,
         palette::GREY,
         Align::Left,
-        &format!("ray e + t·D, D = {} · tnear = max of the entries, tfar = min of the exits · robust form, {}", fmt_vec3::<T>(D), T::NAME),
+        &format!(
+            "ray e + t·D, D = {} · tnear = max of the entries, tfar = min of the exits · robust form, {}",
+            fmt_vec3::<T>(D),
+            T::NAME
+        ),
     );
     if shown.is_empty() {
         c.text(

@@ -185,14 +185,52 @@ pub fn sphere_lecture<T: Real>(
 /// 1e-3 … 1e3, distances 0.1 … 1e5) reached 5.5 of the 16; the property test in
 /// `tests/sphere.rs` checks the bound on every case it draws.
 pub fn sphere_stable<T: Real>(e: T::V3, D: T::V3, center: T::V3, R: T, t_min: T) -> SphereSolve<T> {
+    sphere_stable_ray(&SphereRay::new(e, D), center, R, t_min)
+}
+
+/// A ray prepared for sphere tests: what does not depend on the sphere (`a = D·D` and
+/// `D̂`) computed once, so a loop over many spheres does not redo it.
+#[derive(Clone, Copy, Debug)]
+pub struct SphereRay<T: Real> {
+    /// Origin `e`.
+    pub e: T::V3,
+    /// Direction `D`.
+    pub D: T::V3,
+    /// `a = D·D`.
+    pub a: T,
+    /// `D̂ = D / |D|`.
+    pub D_hat: T::V3,
+}
+
+impl<T: Real> SphereRay<T> {
+    /// Prepare `e + t·D`.
+    #[inline]
+    pub fn new(e: T::V3, D: T::V3) -> Self {
+        let a = D.dot(D);
+        SphereRay {
+            e,
+            D,
+            a,
+            D_hat: D * (T::ONE / a.sqrt()),
+        }
+    }
+}
+
+/// [`sphere_stable`] on a prepared ray (the implementation; the renderer calls this).
+#[inline]
+pub fn sphere_stable_ray<T: Real>(
+    ray: &SphereRay<T>,
+    center: T::V3,
+    R: T,
+    t_min: T,
+) -> SphereSolve<T> {
+    let SphereRay { e, D, a, D_hat } = *ray;
     // Compute sphere quadratic coefficients.
     let f = e - center;
-    let a = D.dot(D);
     let b = T::TWO * D.dot(f);
     let c = f.dot(f) - R * R;
 
     // Discriminant from the closest-approach vector l.
-    let D_hat = D * (T::ONE / a.sqrt());
     let l = f - D_hat * f.dot(D_hat);
     let len_l = l.length();
     let h = (R - len_l) * (R + len_l);
@@ -240,9 +278,23 @@ pub fn sphere_stable<T: Real>(e: T::V3, D: T::V3, center: T::V3, R: T, t_min: T)
 
 /// The sphere intersection of the project: the nearest root `t > t_min` of the stable
 /// form, or `None`. The renderer calls this.
+///
+/// It returns exactly `sphere_stable_ray(ray, center, R, t_min).t`, with one shortcut
+/// for the common case of a line passing far from the sphere: when `|l|² > 4R²` and
+/// `|l|² > (4γ₁₆)²·|f|²`, then `|l| − R > |l|/2 > 2γ₁₆(|f| + 1.5|l|)`, so
+/// `h = (R − |l|)(R + |l|) < −2δh`: the full solve is certain to say "miss" (with a factor
+/// 2 to spare for the rounding of these squares), and the two square roots it would take
+/// are skipped. `tests/sphere.rs` checks the equality on random rays.
 #[inline]
-pub fn sphere_hit<T: Real>(e: T::V3, D: T::V3, center: T::V3, R: T, t_min: T) -> Option<T> {
-    sphere_stable(e, D, center, R, t_min).t
+pub fn sphere_hit<T: Real>(ray: &SphereRay<T>, center: T::V3, R: T, t_min: T) -> Option<T> {
+    let f = ray.e - center;
+    let l = f - ray.D_hat * f.dot(ray.D_hat);
+    let ll = l.dot(l);
+    let g = T::TWO * T::TWO * T::gamma_n(16);
+    if ll > T::TWO * T::TWO * R * R && ll > g * g * f.dot(f) {
+        return None;
+    }
+    sphere_stable_ray(ray, center, R, t_min).t
 }
 
 /// A scene sphere at precision `T`.
@@ -1024,7 +1076,7 @@ mod tests {
         let c = Vec3::new(0.1, 0.1, 0.0);
         let p = |k: f32| {
             let dk = d * k;
-            e + dk * sphere_hit::<f32>(e, dk, c, 1.0, 0.0).unwrap()
+            e + dk * sphere_hit::<f32>(&SphereRay::new(e, dk), c, 1.0, 0.0).unwrap()
         };
         let base = p(1.0);
         for k in [1e-3, 1e3] {
