@@ -8,7 +8,7 @@ use tiny_skia::{
     FillRule, LineCap, LineJoin, Paint, PathBuilder, Pixmap, Rect, Stroke, StrokeDash, Transform,
 };
 
-use super::text;
+use super::{palette, text};
 
 /// An sRGB colour, 8 bits per channel.
 pub type Rgb = [u8; 3];
@@ -236,6 +236,13 @@ impl Canvas {
     /// Text vertically centred on `y` (for labels next to markers).
     pub fn text_mid(&mut self, x: f32, y: f32, size: f32, color: Rgb, align: Align, s: &str) {
         self.text(x, y + text::cap_height(size) / 2.0, size, color, align, s);
+    }
+
+    /// The figure's title (20 px) and, under it, a grey subtitle (13 px) at the top left —
+    /// the same place in every diagram.
+    pub fn title(&mut self, title: &str, subtitle: &str) {
+        self.text(18.0, 30.0, 20.0, palette::INK, Align::Left, title);
+        self.text(18.0, 52.0, 13.0, palette::GREY, Align::Left, subtitle);
     }
 
     /// Several lines of text from a top-left corner, `size * 1.35` apart; returns the

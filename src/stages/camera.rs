@@ -548,20 +548,8 @@ fn frustum_diagram(
     );
 
     // Title and the numbers panel.
-    c.text(
-        20.0,
-        32.0,
-        20.0,
-        palette::INK,
-        Align::Left,
+    c.title(
         "camera: the frame (u, v, n) and the view frustum",
-    );
-    c.text(
-        20.0,
-        54.0,
-        13.0,
-        palette::GREY,
-        Align::Left,
         &format!("scene: {}  ·  oblique orthographic view", scene.source.name),
     );
     let x0 = main_w + 14.0;

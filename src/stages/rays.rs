@@ -274,20 +274,8 @@ fn grid_diagram(scene: &Scene, frame: &Frame, pixel: Option<(u32, u32)>) -> imag
     let (pitch_u, pitch_v) = (p.W / f64::from(X), p.H / f64::from(Y));
 
     let mut c = Canvas::new(canvas_w, canvas_h);
-    c.text(
-        20.0,
-        32.0,
-        20.0,
-        palette::INK,
-        Align::Left,
+    c.title(
         "rays: the image plane seen from the eye, pixel grid and centres",
-    );
-    c.text(
-        20.0,
-        54.0,
-        13.0,
-        palette::GREY,
-        Align::Left,
         &format!("scene: {}", scene.source.name),
     );
     c.fill_rect(x0, y_bottom - h_px, w_px, h_px, [236, 242, 252], 255);

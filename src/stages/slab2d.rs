@@ -321,28 +321,13 @@ fn intervals_diagram(rect: &Rect2d, rays: &[Ray2d], results: &[Slabs<f64, 2>]) -
     let rows = rays.len().div_ceil(COLS).max(1);
     let (w, h) = (COLS as f32 * PW + 20.0, rows as f32 * PH + 180.0);
     let mut c = Canvas::new(w as u32, h as u32);
-    c.text(
-        16.0,
-        30.0,
-        20.0,
-        palette::INK,
-        Align::Left,
-        "slab2d: a ray is inside each slab for an interval of t; it hits where they overlap",
-    );
-    c.text(
-        16.0,
-        52.0,
-        13.0,
-        palette::GREY,
-        Align::Left,
-        &format!(
+    c.title("slab2d: a ray is inside each slab for an interval of t; it hits where they overlap", &format!(
             "rectangle [{}, {}] × [{}, {}]  ·  ray p(t) = o + t·D  ·  hit ⇔ tnear = max(txmin, tymin) ≤ tfar = min(txmax, tymax) and tfar ≥ 0",
             fmt_num(rect.min[0]),
             fmt_num(rect.max[0]),
             fmt_num(rect.min[1]),
             fmt_num(rect.max[1])
-        ),
-    );
+        ));
 
     // One world window for every panel, so the panels compare.
     let mut lo = rect.min;

@@ -379,26 +379,11 @@ fn intervals_image<T: Real>(scene: &Scene, frame: &Frame, i: u32, j: u32) -> ima
     let height = 110.0 + block_h * shown.len().max(1) as f32 + 40.0;
     let (w, left, right) = (1100.0f32, 170.0f32, 1060.0f32);
     let mut c = Canvas::new(w as u32, height as u32);
-    c.text(
-        16.0,
-        30.0,
-        20.0,
-        palette::INK,
-        Align::Left,
-        &format!("slab3d: the three slab intervals of pixel ({i}, {j}) on a common t axis"),
-    );
-    c.text(
-        16.0,
-        52.0,
-        13.0,
-        palette::GREY,
-        Align::Left,
-        &format!(
+    c.title(&format!("slab3d: the three slab intervals of pixel ({i}, {j}) on a common t axis"), &format!(
             "ray e + t·D, D = {} · tnear = max of the entries, tfar = min of the exits · robust form, {}",
             fmt_vec3::<T>(D),
             T::NAME
-        ),
-    );
+        ));
     if shown.is_empty() {
         c.text(
             16.0,

@@ -829,13 +829,9 @@ pub fn colour_bar(c: &mut Canvas, x: f32, y: f32, lo: f64, hi: f64, any: bool) {
 fn diagram() -> image::RgbImage {
     let (w_px, h_px) = (1200u32, 760u32);
     let mut c = Canvas::new(w_px, h_px);
-    c.text(
-        20.0,
-        32.0,
-        20.0,
-        palette::INK,
-        Align::Left,
+    c.title(
         "sphere: the three cases of the discriminant, and which root to keep",
+        "a unit circle and five rays p(t) = e + t·D; every number computed by sphere_stable, the renderer's own function",
     );
     let center = DVec3::ZERO;
     let R = 1.0;
