@@ -2,25 +2,27 @@
 
 mod cli;
 
+use std::io::Write;
 use std::process::ExitCode;
 
 use clap::Parser;
 
 fn main() -> ExitCode {
     let config = cli::Cli::parse().config();
+    // Output goes through `write!` rather than `print!`: a closed pipe
+    // (`tracer --pixel … | head -1`) must end the output quietly, not panic.
     match tracer::run::run(&config) {
         Ok(summary) => {
             if let Some(trace) = summary.trace {
-                print!("{trace}");
-                if !trace.ends_with('\n') {
-                    println!();
-                }
+                let mut out = std::io::stdout().lock();
+                let newline = if trace.ends_with('\n') { "" } else { "\n" };
+                let _ = write!(out, "{trace}{newline}").and_then(|()| out.flush());
             }
-            eprintln!("{}", summary.line);
+            let _ = writeln!(std::io::stderr(), "{}", summary.line);
             ExitCode::SUCCESS
         }
         Err(e) => {
-            eprintln!("{e}");
+            let _ = writeln!(std::io::stderr(), "{e}");
             ExitCode::from(e.exit_code())
         }
     }

@@ -78,11 +78,6 @@ pub trait Real:
         let ne = f64::from(n) * Self::UNIT_ROUNDOFF;
         Self::from_f64(ne / (1.0 - ne))
     }
-
-    /// The larger of two numbers (`other` if either is NaN; used on finite values only).
-    fn max_of(self, other: Self) -> Self {
-        if self > other { self } else { other }
-    }
 }
 
 /// A 3-vector over a [`Real`], with the operations the lecture uses.

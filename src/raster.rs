@@ -7,32 +7,29 @@
 
 use rayon::prelude::*;
 
-/// `f(i, j)` for every pixel of an `X × Y` image, in storage order.
-pub fn map_pixels<P, F>(x: u32, y: u32, f: F) -> Vec<P>
+/// `f(i, j)` for every pixel of an `X × Y` image, in storage order, written straight into
+/// one vector (no per-row buffers). `row_done` is called once after each row finishes
+/// (for progress bars); rows finish in any order.
+pub fn map_pixels<P, F>(x: u32, y: u32, row_done: &(dyn Fn() + Sync), f: F) -> Vec<P>
 where
     P: Send,
     F: Fn(u32, u32) -> P + Sync,
 {
-    map_rows(x, y, |j, row| row.extend((0..x).map(|i| f(i, j))))
-}
-
-/// Like [`map_pixels`], but `fill(j, row)` pushes the `X` results of lecture row `j`
-/// itself (for loops that want per-row set-up).
-pub fn map_rows<P, F>(x: u32, y: u32, fill: F) -> Vec<P>
-where
-    P: Send,
-    F: Fn(u32, &mut Vec<P>) + Sync,
-{
-    let rows: Vec<Vec<P>> = (0..y)
+    let (xs, n) = (x as usize, x as usize * y as usize);
+    let mut out = Vec::with_capacity(n);
+    (0..n)
         .into_par_iter()
-        .map(|r| {
-            let mut row = Vec::with_capacity(x as usize);
-            fill(y - 1 - r, &mut row);
-            debug_assert_eq!(row.len(), x as usize);
-            row
+        .with_min_len(xs.max(1))
+        .map(|k| {
+            let (r, i) = ((k / xs) as u32, (k % xs) as u32);
+            let value = f(i, y - 1 - r);
+            if i + 1 == x {
+                row_done();
+            }
+            value
         })
-        .collect();
-    rows.into_iter().flatten().collect()
+        .collect_into_vec(&mut out);
+    out
 }
 
 #[cfg(test)]
@@ -41,7 +38,14 @@ mod tests {
 
     #[test]
     fn storage_order_puts_the_top_row_first() {
-        let v = map_pixels(3, 2, |i, j| (i, j));
+        let rows = std::sync::atomic::AtomicU32::new(0);
+        let v = map_pixels(
+            3,
+            2,
+            &|| _ = rows.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+            |i, j| (i, j),
+        );
         assert_eq!(v, vec![(0, 1), (1, 1), (2, 1), (0, 0), (1, 0), (2, 0)]);
+        assert_eq!(rows.into_inner(), 2);
     }
 }

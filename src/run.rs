@@ -13,7 +13,7 @@ use crate::error::{Error, Result};
 use crate::output::{self, Artifact, Metadata};
 use crate::precision::{Precision, Real};
 use crate::scene::Scene;
-use crate::scene::{Ray2d, check_dir2};
+use crate::scene::{MAX_COORDINATE, Ray2d, check_dir2};
 use crate::stages::camera::{self, Frame, ImagePlane};
 use crate::stages::{Stage, rays, render, slab2d, slab3d, sphere};
 use crate::trace::PixelTrace;
@@ -101,9 +101,12 @@ pub fn prepare(config: &Config) -> Result<Prepared> {
     }
     let mut rays2d = Vec::with_capacity(config.rays2d.len());
     for (k, &[ox, oy, dx, dy]) in config.rays2d.iter().enumerate() {
-        if ![ox, oy, dx, dy].iter().all(|x| x.is_finite()) {
+        if ![ox, oy, dx, dy]
+            .iter()
+            .all(|x| x.is_finite() && x.abs() <= MAX_COORDINATE)
+        {
             return Err(Error::Input(format!(
-                "error: --ray2d {ox},{oy},{dx},{dy}: every number must be finite"
+                "error: --ray2d {ox},{oy},{dx},{dy}: every number must be finite, with |x| ≤ {MAX_COORDINATE:e}"
             )));
         }
         check_dir2([dx, dy]).map_err(|m| {
@@ -126,6 +129,12 @@ pub fn prepare(config: &Config) -> Result<Prepared> {
                 y - 1
             )));
         }
+    }
+    if config.out.exists() && !config.out.is_dir() {
+        return Err(Error::Input(format!(
+            "error: --out {}: exists and is not a directory",
+            config.out.display()
+        )));
     }
     Ok(Prepared {
         scene,
@@ -164,40 +173,56 @@ fn run_at<T: Real>(config: &Config, prepared: &Prepared, start: Instant) -> Resu
         precision: T::NAME.to_string(),
         size: scene.camera.resolution,
     };
+    // One progress bar for every per-pixel pass of the run.
+    let passes = stages.iter().filter(|s| {
+        matches!(
+            s,
+            Stage::Rays | Stage::Sphere | Stage::Slab3d | Stage::Render
+        )
+    });
+    let progress = Progress::new(passes.count() as u64 * u64::from(scene.camera.resolution[1]));
+    let row_done = || progress.row_done();
+
     // The diagnostic stages are independent of each other: compute them concurrently
-    // (their results do not depend on the schedule), then write them in lecture order.
-    // The render runs alone afterwards, so that its timing is its own.
-    let computed: Vec<(Stage, Vec<Artifact>)> = stages
+    // (their results do not depend on the schedule) and write each one's files as soon as
+    // it is done, so that only one stage's images are held at a time per thread. The
+    // render runs alone afterwards, so that its timing is its own.
+    let diagnostic: Vec<Result<Vec<PathBuf>>> = stages
         .par_iter()
         .filter(|&&stage| stage != Stage::Render)
         .map(|&stage| {
             let artifacts = match stage {
                 Stage::Camera => camera::run(scene, frame, pixel_ray),
-                Stage::Rays => rays::run::<T>(scene, frame, config.pixel),
-                Stage::Sphere => sphere::run::<T>(scene, frame),
+                Stage::Rays => rays::run::<T>(scene, frame, config.pixel, &row_done),
+                Stage::Sphere => sphere::run::<T>(scene, frame, &row_done),
                 Stage::Slab2d => slab2d::run(scene.slab2d.as_ref(), rays2d),
-                Stage::Slab3d => slab3d::run::<T>(scene, frame, config.pixel),
+                Stage::Slab3d => slab3d::run::<T>(scene, frame, config.pixel, &row_done),
                 Stage::Render | Stage::All => {
                     unreachable!("filtered out / never yielded by expand()")
                 }
             };
-            (stage, artifacts)
+            let files = output::write_all(&config.out, artifacts, &meta(stage))?;
+            Ok(files.into_iter().map(|(p, _)| p).collect())
         })
         .collect();
     let mut written: Vec<PathBuf> = Vec::new();
-    for (stage, artifacts) in computed {
-        written.extend(
-            output::write_all(&config.out, artifacts, &meta(stage))?
-                .into_iter()
-                .map(|(p, _)| p),
-        );
+    for files in diagnostic {
+        written.extend(files?);
     }
     let mut render_line = String::new();
     if stages.contains(&Stage::Render) {
-        let (files, line) = run_render::<T>(config, scene, &plane, &meta(Stage::Render), start)?;
+        let (files, line) = run_render::<T>(
+            config,
+            scene,
+            &plane,
+            &meta(Stage::Render),
+            &row_done,
+            start,
+        )?;
         written.extend(files);
         render_line = line;
     }
+    progress.finish();
 
     let trace = config.pixel.map(|(i, j)| {
         let mut t = PixelTrace::<T>::new(frame, &plane, i, j);
@@ -245,15 +270,14 @@ fn run_render<T: Real>(
     scene: &Scene,
     plane: &ImagePlane<T>,
     meta: &Metadata,
+    row_done: &(dyn Fn() + Sync),
     run_start: Instant,
 ) -> Result<(Vec<PathBuf>, String)> {
     let [x, y] = scene.camera.resolution;
     let flat = render::RenderScene::<T>::new(scene);
-    let progress = Progress::new(u64::from(y));
     let trace_start = Instant::now();
-    let samples = render::render(&flat, plane, &|| progress.row_done());
+    let samples = render::render(&flat, plane, row_done);
     let trace_seconds = trace_start.elapsed().as_secs_f64();
-    progress.finish();
 
     let build_start = Instant::now();
     let images = vec![
@@ -299,8 +323,9 @@ fn run_render<T: Real>(
     Ok((files, line))
 }
 
-/// A progress bar on stderr for long renders: hidden unless stderr is a terminal and the
-/// render has already taken 0.3 s (short runs stay silent).
+/// A progress bar on stderr for long runs, counting image rows over every per-pixel pass
+/// (rays, sphere, slab3d, render): hidden unless stderr is a terminal and the run has
+/// already taken 0.3 s (short runs stay silent).
 struct Progress {
     bar: indicatif::ProgressBar,
     start: Instant,
@@ -316,7 +341,7 @@ impl Progress {
             indicatif::ProgressDrawTarget::hidden(),
         );
         if let Ok(style) =
-            indicatif::ProgressStyle::with_template("render {bar:40} {pos}/{len} rows, {eta} left")
+            indicatif::ProgressStyle::with_template("tracing {bar:40} {pos}/{len} rows, {eta} left")
         {
             bar.set_style(style);
         }

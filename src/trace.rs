@@ -375,7 +375,11 @@ impl<T: Real> PixelTrace<T> {
                     kind: "sphere",
                     t: Num(t),
                     point: Vec3Num::of(point),
-                    normal: Vec3Num::of((point - s.center).normalize()),
+                    normal: Vec3Num::of(sphere::sphere_normal(
+                        &sphere::SphereRay::new(e, D),
+                        s.center,
+                        t,
+                    )),
                 });
             }
         }

@@ -110,6 +110,19 @@ fn out_of_range_camera_values() {
     for (text, field) in [
         ("[camera]\nfov_y = 0\n", "camera.fov_y"),
         ("[camera]\nfov_y = 180\n", "camera.fov_y"),
+        (
+            "[camera]\nfov_y = 175\n",
+            "camera.fov_y must be in [0.001, 170] degrees",
+        ),
+        ("[camera]\nfov_y = 1e-5\n", "camera.fov_y"),
+        (
+            "[camera]\naspect = 5000\n",
+            "camera.aspect must be a finite ratio in [0.001, 1000]",
+        ),
+        (
+            "[camera]\ndistance = 1e-9\n",
+            "camera.distance = 1e-9 is outside the accepted range",
+        ),
         ("[camera]\nfov_y = -30\n", "camera.fov_y"),
         ("[camera]\ndistance = 0\n", "camera.distance must be > 0"),
         ("[camera]\ndistance = -1\n", "camera.distance must be > 0"),
@@ -151,7 +164,7 @@ fn non_finite_numbers_are_rejected() {
     );
     let err = rejected("background = [0, -inf, 0]\n", &[]);
     assert_mentions(&err, &["bad.toml:1:14", "background[1]"]);
-    let err = rejected("[camera]\neye = [1e13, 0, 5]\n", &[]);
+    let err = rejected("[camera]\neye = [2e6, 0, 5]\n", &[]);
     assert_mentions(&err, &["camera.eye[0]", "accepted range"]);
 }
 
@@ -201,6 +214,23 @@ fn bad_flags_are_rejected_before_anything_is_written() {
     assert_mentions(&err, &["--stage"]);
     let err = rejected(good, &["--precision", "f16"]);
     assert_mentions(&err, &["--precision"]);
+}
+
+#[test]
+fn an_output_path_that_is_a_file_is_rejected_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("out"), b"not a directory").unwrap();
+    let o = tracer(dir.path(), &["--stage", "camera"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("--out out: exists and is not a directory"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        std::fs::read(dir.path().join("out")).unwrap(),
+        b"not a directory"
+    );
 }
 
 #[test]

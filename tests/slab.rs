@@ -150,13 +150,13 @@ fn camera_rays_are_never_zero_or_nan() {
     // D = −d·n + u·a + v·b has D·n = −d ≠ 0: the extreme accepted cameras still give a
     // finite, non-zero direction for every corner pixel.
     for (fov, aspect, d) in [
-        (1e-6, 1e-6, 1e-12),
-        (179.999, 1e6, 1e12),
+        (1e-3, 1e-3, 1e-6),
+        (170.0, 1e3, 1e6),
         (90.0, 1.0, 1.0),
-        (0.001, 1e6, 1e-12),
+        (1e-3, 1e3, 1e-6),
     ] {
         let text = format!(
-            "[camera]\neye = [1e12, -1e12, 3]\ncoi = [0, 0, 0]\nfov_y = {fov}\ndistance = {d}\naspect = {aspect}\nresolution = [16384, 2048]\n"
+            "[camera]\neye = [1e6, -1e6, 3]\ncoi = [0, 0, 0]\nfov_y = {fov}\ndistance = {d}\naspect = {aspect}\nresolution = [16384, 2048]\n"
         );
         let scene = tracer::scene::Scene::parse("extreme", &text).unwrap();
         let c = &scene.camera;
@@ -183,7 +183,8 @@ fn slab2d_rejects_zero_and_nan_directions() {
     let o = tracer(dir.path(), &["--scene", "s.toml", "--stage", "slab2d"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
-        stderr(&o).contains("s.toml:3:7: slab2d.ray[0].dir must be a non-zero direction"),
+        stderr(&o)
+            .contains("s.toml:3:7: slab2d.ray[0].dir must be a direction of length at least 1e-6"),
         "{}",
         stderr(&o)
     );
@@ -211,7 +212,14 @@ fn slab2d_rejects_zero_and_nan_directions() {
         "{}",
         stderr(&o)
     );
-    for bad in ["0,0,0,0", "0,0,nan,1", "1,2,3", "a,b,c,d"] {
+    for bad in [
+        "0,0,0,0",
+        "0,2,1e-320,0",
+        "0,0,nan,1",
+        "1e7,0,1,0",
+        "1,2,3",
+        "a,b,c,d",
+    ] {
         let o = tracer(dir.path(), &["--stage", "slab2d", "--ray2d", bad]);
         assert_eq!(o.status.code(), Some(2), "--ray2d {bad}");
         assert!(stderr(&o).contains("--ray2d"), "{}", stderr(&o));

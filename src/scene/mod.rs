@@ -25,22 +25,37 @@ pub const DEFAULT_SCENE: &str = include_str!("../../scenes/default.toml");
 /// The name the embedded default scene is reported under.
 pub const DEFAULT_SCENE_NAME: &str = "<embedded default scene>";
 
-/// Largest accepted `|coordinate|`, radius or distance: 1e12 world units. Together with
-/// [`MIN_LENGTH`] it keeps the square of any length, and the product of two, inside the
-/// normal range of `f32` (1.2e-38 … 3.4e38), so `a = D·D`, `R²` and `(e−c)·(e−c)` never
-/// overflow or underflow in either precision.
-pub const MAX_COORDINATE: f64 = 1e12;
+/// Largest accepted `|coordinate|`, radius or image-plane distance: 1e6 world units.
+///
+/// Derivation: the largest quantity any stage computes is a term of the lecture's
+/// `b² − 4ac'`, a product of four lengths: `b² = 4(D·f)² ≤ 4|D|²|f|²` with
+/// `|f| = |e − c| ≤ 2√3·1e6` and `|D| ≤ d·κ`, where
+/// `κ = √(1 + tan²(θv/2)·(1 + aspect²)) ≤ 1.9e5` for `θv ≤ 170°` and any aspect up to
+/// 16384 (a 16384 × 1 image). So `b²` and `4ac'` stay below 2e36, a factor 170 inside
+/// `f32`'s 3.4e38. Far scenes (the eye 1e5 from the origin) are well inside.
+pub const MAX_COORDINATE: f64 = 1e6;
 
-/// Smallest accepted radius or image-plane distance: 1e-12 world units (see
-/// [`MAX_COORDINATE`]).
-pub const MIN_LENGTH: f64 = 1e-12;
+/// Smallest accepted radius, image-plane distance, eye–COI distance and 2D direction
+/// length: 1e-6 world units, so that a product of four such lengths (`4a·R²`) stays a
+/// normal `f32` (4e-24 ≫ 1.2e-38) and nothing underflows to zero.
+pub const MIN_LENGTH: f64 = 1e-6;
+
+/// Accepted vertical field of view, degrees: `[1e-3, 170]`. Below 1e-3°, the angular
+/// pixel pitch of a 16384-row image falls under 1e-9 rad; above 170°, `tan(θv/2)`
+/// (which enters `|D|`, see [`MAX_COORDINATE`]) grows without bound towards 180°.
+pub const FOV_Y_RANGE: (f64, f64) = (1e-3, 170.0);
+
+/// Accepted explicit aspect ratio `W/H`: `[1e-3, 1e3]`. (Without `aspect`, `X/Y` is used,
+/// which the resolution limits keep within `[1/16384, 16384]`.)
+pub const ASPECT_RANGE: (f64, f64) = (1e-3, 1e3);
 
 /// Largest accepted image side, in pixels.
 pub const MAX_SIDE: u32 = 16_384;
 
 /// Largest accepted pixel count `X·Y`: 2^25 ≈ 33.5 Mpixel (an 8K UHD frame, 7680×4320,
-/// fits). The largest stage keeps about 64 bytes per pixel in memory, so this caps a
-/// run at about 2 GiB.
+/// fits). Measured peak memory of `--stage all` is about 160 bytes per pixel (675 MB at
+/// 2048×2048), so a run at the cap needs about 5.4 GB; the render stage alone about 80
+/// bytes per pixel.
 pub const MAX_PIXELS: u64 = 1 << 25;
 
 /// A validated scene: every number finite and in range, every default filled in.

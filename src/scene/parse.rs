@@ -8,8 +8,8 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use super::{
-    AxisBox, CameraSpec, MAX_COORDINATE, MIN_LENGTH, Ray2d, Rect2d, Scene, Shading, Slab2dSpec,
-    SourceText, Sphere, check_resolution,
+    ASPECT_RANGE, AxisBox, CameraSpec, FOV_Y_RANGE, MAX_COORDINATE, MIN_LENGTH, Ray2d, Rect2d,
+    Scene, Shading, Slab2dSpec, SourceText, Sphere, check_resolution,
 };
 use crate::error::{Error, Result};
 
@@ -305,12 +305,11 @@ impl Checker<'_> {
         let up = self.point("camera.up", raw.up, DEFAULT_UP)?;
 
         let (fov_y, span) = self.take("camera.fov_y", raw.fov_y, DEFAULT_FOV_Y);
-        if !(fov_y.is_finite() && fov_y > 0.0 && fov_y < 180.0) {
+        let (lo, hi) = FOV_Y_RANGE;
+        if !(fov_y.is_finite() && (lo..=hi).contains(&fov_y)) {
             return Err(self.error(
                 span,
-                &format!(
-                    "camera.fov_y must be in (0, 180) degrees, both ends excluded, found {fov_y}"
-                ),
+                &format!("camera.fov_y must be in [{lo}, {hi}] degrees, found {fov_y}"),
             ));
         }
 
@@ -324,11 +323,11 @@ impl Checker<'_> {
             None => None,
             Some(a) => {
                 let (a, span) = self.take("camera.aspect", Some(a), 1.0);
-                // W = H·aspect: beyond 1e6 : 1 a pixel is a line, not an image.
-                if !(a.is_finite() && (1e-6..=1e6).contains(&a)) {
+                let (lo, hi) = ASPECT_RANGE;
+                if !(a.is_finite() && (lo..=hi).contains(&a)) {
                     return Err(self.error(
                         span,
-                        &format!("camera.aspect must be a finite ratio in [1e-6, 1e6], found {a}"),
+                        &format!("camera.aspect must be a finite ratio in [{lo}, {hi}], found {a}"),
                     ));
                 }
                 Some(a)
@@ -346,11 +345,16 @@ impl Checker<'_> {
     }
 }
 
-/// A 2D direction must not be zero (the slab test would divide 0 by 0).
+/// A 2D direction must have length at least [`MIN_LENGTH`] (a zero direction would make
+/// the slab test divide 0 by 0; a tiny one would put every slab at `t = ±∞`).
 pub fn check_dir2(dir: [f64; 2]) -> std::result::Result<(), String> {
-    if dir == [0.0, 0.0] {
-        Err("must be a non-zero direction, found [0, 0]".to_string())
-    } else {
+    let len = dir[0].hypot(dir[1]);
+    if len >= MIN_LENGTH {
         Ok(())
+    } else {
+        Err(format!(
+            "must be a direction of length at least {MIN_LENGTH:e}, found [{}, {}]",
+            dir[0], dir[1]
+        ))
     }
 }

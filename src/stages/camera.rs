@@ -26,7 +26,7 @@ use serde_json::json;
 
 use crate::draw::{self, Align, Canvas, Pt, View, fmt_num, fmt_vec, palette};
 use crate::output::Artifact;
-use crate::precision::{Real, Vector3};
+use crate::precision::{Real, Vector3, widen};
 use crate::scene::{BOX_EDGES, CameraSpec, MIN_LENGTH, Scene};
 
 /// Smallest accepted `sin` of the angle between `V_up` and the view direction `n`:
@@ -207,10 +207,23 @@ impl<T: Real> ImagePlane<T> {
         }
     }
 
-    /// The same camera widened to its reference precision (inputs rounded from `f64`
-    /// exactly as at `T`, so both see the same `e, n, u, v, d, H, W`).
-    pub fn reference(spec: &CameraSpec, frame: &Frame) -> ImagePlane<T::Reference> {
-        ImagePlane::<T::Reference>::new(spec, frame)
+    /// The same camera in the reference precision, from the same inputs: every field
+    /// widened exactly (so an error measured against it is the error of the arithmetic
+    /// done at `T`, not of rounding the frame to `T`).
+    pub fn widen(&self) -> ImagePlane<T::Reference> {
+        ImagePlane {
+            e: widen::<T>(self.e),
+            n: widen::<T>(self.n),
+            u: widen::<T>(self.u),
+            v: widen::<T>(self.v),
+            d: self.d.to_reference(),
+            H: self.H.to_reference(),
+            W: self.W.to_reference(),
+            C: widen::<T>(self.C),
+            L: widen::<T>(self.L),
+            X: self.X,
+            Y: self.Y,
+        }
     }
 }
 

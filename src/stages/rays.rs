@@ -147,15 +147,19 @@ pub struct RaysReport {
 
 /// Measure both forms over every pixel: the report, the `err.lecture` / `err.camera`
 /// channels and the unit camera-space directions (storage order).
-fn measure<T: Real>(scene: &Scene, frame: &Frame) -> (RaysReport, Vec<f32>, Vec<f32>, Vec<DVec3>) {
+fn measure<T: Real>(
+    scene: &Scene,
+    frame: &Frame,
+    row_done: &(dyn Fn() + Sync),
+) -> (RaysReport, Vec<f32>, Vec<f32>, Vec<DVec3>) {
     let spec = &scene.camera;
     let plane = ImagePlane::<T>::new(spec, frame);
-    let reference = ImagePlane::<T>::reference(spec, frame);
+    let reference = plane.widen();
     let plane64 = ImagePlane::<f64>::new(spec, frame);
     let pitch = plane64.H / f64::from(plane64.Y) / plane64.d;
     let (X, Y) = (plane.X, plane.Y);
 
-    let pixels: Vec<PixelRays<T>> = raster::map_pixels(X, Y, |i, j| {
+    let pixels: Vec<PixelRays<T>> = raster::map_pixels(X, Y, row_done, |i, j| {
         let lecture = direction_lecture(&plane, i, j);
         let camera = direction_camera(&plane, i, j);
         let truth = direction_camera(&reference, i, j);
@@ -213,13 +217,18 @@ fn measure<T: Real>(scene: &Scene, frame: &Frame) -> (RaysReport, Vec<f32>, Vec<
 
 /// The accuracy report alone (what `rays.json` holds), for tests and benchmarks.
 pub fn report<T: Real>(scene: &Scene, frame: &Frame) -> RaysReport {
-    measure::<T>(scene, frame).0
+    measure::<T>(scene, frame, &|| ()).0
 }
 
 /// The stage entry point: `rays.grid.png`, `rays.directions.png`, `rays.error.exr`,
 /// `rays.json`. `pixel` is highlighted on the grid.
-pub fn run<T: Real>(scene: &Scene, frame: &Frame, pixel: Option<(u32, u32)>) -> Vec<Artifact> {
-    let (report, err_lecture, err_camera, directions) = measure::<T>(scene, frame);
+pub fn run<T: Real>(
+    scene: &Scene,
+    frame: &Frame,
+    pixel: Option<(u32, u32)>,
+    row_done: &(dyn Fn() + Sync),
+) -> Vec<Artifact> {
+    let (report, err_lecture, err_camera, directions) = measure::<T>(scene, frame, row_done);
     let [X, Y] = scene.camera.resolution;
     let error = ExrImage::new(X as usize, Y as usize)
         .with("err.lecture", err_lecture)

@@ -26,7 +26,7 @@ use glam::DVec3;
 use super::camera::ImagePlane;
 use super::rays::direction_camera;
 use super::slab3d::{BoxAt, SlabRay, box_robust, face_normal, hit_face};
-use super::sphere::{SphereAt, SphereRay, T_MIN_PRIMARY, sphere_hit};
+use super::sphere::{SphereAt, SphereRay, T_MIN_PRIMARY, sphere_hit, sphere_normal};
 use crate::output::{ExrImage, colormap};
 use crate::precision::{Real, Vector3};
 use crate::raster;
@@ -118,7 +118,7 @@ pub fn closest_hit<T: Real>(
     }
     let id = best?;
     let N = if id < scene.spheres.len() {
-        (e + D * best_t - scene.spheres[id].center).normalize()
+        sphere_normal(&sphere_ray, scene.spheres[id].center, best_t)
     } else {
         // A box won last, so `box_hit` is its slab result.
         let face = box_hit
@@ -176,9 +176,8 @@ pub fn render<T: Real>(
     plane: &ImagePlane<T>,
     row_done: &(dyn Fn() + Sync),
 ) -> Vec<Sample> {
-    raster::map_rows(plane.X, plane.Y, |j, row| {
-        row.extend((0..plane.X).map(|i| trace_pixel(scene, plane, i, j)));
-        row_done();
+    raster::map_pixels(plane.X, plane.Y, row_done, |i, j| {
+        trace_pixel(scene, plane, i, j)
     })
 }
 

@@ -274,7 +274,7 @@ pub fn run(spec: Option<&Slab2dSpec>, extra: &[Ray2d]) -> Vec<Artifact> {
                 "tnear": number_json(s.tnear), "tfar": number_json(s.tfar),
                 "overlap": overlap.map(|[a, b]| [number_json(a), number_json(b)]),
                 "verdict": s.verdict, "explanation": s.verdict.describe(),
-                "hit": s.verdict.is_hit(), "t": s.t,
+                "hit": s.verdict.is_hit(), "t": s.t.map(number_json),
             })
         })
         .collect();
@@ -318,7 +318,11 @@ fn intervals_diagram(rect: &Rect2d, rays: &[Ray2d], results: &[Slabs<f64, 2>]) -
     const COLS: usize = 4;
     const PW: f32 = 400.0;
     const PH: f32 = 380.0;
-    let rows = rays.len().div_ceil(COLS).max(1);
+    // Forty-eight panels at most (12 rows): the picture stays a picture, whatever the
+    // number of rays; every ray is in slab2d.json.
+    const MAX_PANELS: usize = 48;
+    let shown = rays.len().min(MAX_PANELS);
+    let rows = shown.div_ceil(COLS).max(1);
     let (w, h) = (COLS as f32 * PW + 20.0, rows as f32 * PH + 180.0);
     let mut c = Canvas::new(w as u32, h as u32);
     c.title("slab2d: a ray is inside each slab for an interval of t; it hits where they overlap", &format!(
@@ -344,7 +348,21 @@ fn intervals_diagram(rect: &Rect2d, rays: &[Ray2d], results: &[Slabs<f64, 2>]) -
         max: [hi[0] + pad, hi[1] + pad],
     };
 
-    for (k, (ray, s)) in rays.iter().zip(results).enumerate() {
+    if rays.len() > shown {
+        let note = format!(
+            "… and {} more rays, not drawn (all are in slab2d.json)",
+            rays.len() - shown
+        );
+        c.text(
+            16.0,
+            rows as f32 * PH + 72.0,
+            13.0,
+            palette::INK,
+            Align::Left,
+            &note,
+        );
+    }
+    for (k, (ray, s)) in rays.iter().zip(results).take(shown).enumerate() {
         let (col, row) = (k % COLS, k / COLS);
         let (x0, y0) = (col as f32 * PW + 10.0, row as f32 * PH + 70.0);
         panel(

@@ -201,11 +201,15 @@ pub struct Slab3dReport {
 }
 
 /// Evaluate the stage over every pixel.
-fn measure<T: Real>(scene: &Scene, frame: &Frame) -> (Slab3dReport, Vec<PixelBoxes>) {
+fn measure<T: Real>(
+    scene: &Scene,
+    frame: &Frame,
+    row_done: &(dyn Fn() + Sync),
+) -> (Slab3dReport, Vec<PixelBoxes>) {
     let plane = ImagePlane::<T>::new(&scene.camera, frame);
     let boxes: Vec<BoxAt<T>> = scene.boxes.iter().map(BoxAt::new).collect();
     let first_id = scene.spheres.len() as i32;
-    let pixels = raster::map_pixels(plane.X, plane.Y, |i, j| {
+    let pixels = raster::map_pixels(plane.X, plane.Y, row_done, |i, j| {
         let e = plane.e;
         let D = direction_camera(&plane, i, j);
         let ray = SlabRay::new(e, D);
@@ -286,13 +290,18 @@ fn measure<T: Real>(scene: &Scene, frame: &Frame) -> (Slab3dReport, Vec<PixelBox
 
 /// The report alone, for tests.
 pub fn report<T: Real>(scene: &Scene, frame: &Frame) -> Slab3dReport {
-    measure::<T>(scene, frame).0
+    measure::<T>(scene, frame, &|| ()).0
 }
 
 /// The stage entry point: `slab3d.faces.png`, `slab3d.depth.exr`,
 /// `slab3d.intervals.png` (for `pixel`, else the centre pixel), `slab3d.json`.
-pub fn run<T: Real>(scene: &Scene, frame: &Frame, pixel: Option<(u32, u32)>) -> Vec<Artifact> {
-    let (report, pixels) = measure::<T>(scene, frame);
+pub fn run<T: Real>(
+    scene: &Scene,
+    frame: &Frame,
+    pixel: Option<(u32, u32)>,
+    row_done: &(dyn Fn() + Sync),
+) -> Vec<Artifact> {
+    let (report, pixels) = measure::<T>(scene, frame, row_done);
     let [X, Y] = scene.camera.resolution;
     let channel =
         |f: &dyn Fn(&PixelBoxes) -> f64| pixels.iter().map(|p| f(p) as f32).collect::<Vec<f32>>();
@@ -548,7 +557,7 @@ pub fn to_f64<T: Real>(s: &Slabs<T, 3>) -> Slabs<f64, 3> {
 pub fn slabs_json(s: &Slabs<f64, 3>) -> serde_json::Value {
     json!({
         "x": interval_json(s.intervals[0]), "y": interval_json(s.intervals[1]), "z": interval_json(s.intervals[2]),
-        "tnear": number_json(s.tnear), "tfar": number_json(s.tfar), "verdict": s.verdict, "t": s.t,
+        "tnear": number_json(s.tnear), "tfar": number_json(s.tfar), "verdict": s.verdict, "t": s.t.map(number_json),
     })
 }
 

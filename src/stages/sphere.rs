@@ -49,8 +49,9 @@ pub enum SphereCase {
     Miss,
     /// `disc > 0` (beyond its rounding bound): the line enters and leaves.
     Two,
-    /// `|disc|` within its rounding bound of zero: the line touches the sphere, as far
-    /// as the arithmetic can tell; the single root `−b/2a` is used.
+    /// `|disc|` within its rounding bound of zero: as far as the arithmetic can tell, the
+    /// line touches the sphere. The sign of the computed `disc` decides hit (roots from
+    /// `√disc`, a single `−b/2a` when it is 0) or miss.
     Graze,
 }
 
@@ -141,14 +142,13 @@ pub fn sphere_lecture<T: Real>(
     let disc = b * b - four * a * c;
     let disc_bound = T::gamma_n(12) * (b * b + four * a * (ff + R * R));
     let case = classify(disc, disc_bound);
-    let roots = match case {
-        SphereCase::Miss => None,
-        // In the graze band a slightly negative disc counts as 0 (one touching point).
-        _ => {
-            let root = disc.max_of(T::ZERO).sqrt();
-            let two_a = T::TWO * a;
-            Some([(-b - root) / two_a, (-b + root) / two_a])
-        }
+    // In the graze band the sign of the computed disc decides (see `sphere_stable`).
+    let roots = if case == SphereCase::Miss || disc < T::ZERO {
+        None
+    } else {
+        let root = disc.sqrt();
+        let two_a = T::TWO * a;
+        Some([(-b - root) / two_a, (-b + root) / two_a])
     };
     SphereSolve {
         a,
@@ -240,29 +240,26 @@ pub fn sphere_stable_ray<T: Real>(
     let disc_bound = four_a * h_bound;
 
     let case = classify(h, h_bound);
-    let roots = match case {
-        SphereCase::Miss => None,
-        _ => {
-            // In the graze band a slightly negative disc counts as 0. Keeping √disc
-            // when it is positive makes t continuous across the edge of the band.
-            let disc = disc.max_of(T::ZERO);
-            if disc == T::ZERO {
-                // The touching point: the closest approach, t = −(f·D)/a = −b/2a.
-                let t = -b / (T::TWO * a);
-                Some([t, t])
-            } else {
-                // q = −½(b + sign(b)·√disc), a sum of two numbers of the same sign;
-                // sign(±0) = ±1, so q ≠ 0 here.
-                let root = disc.sqrt();
-                let q = if b.is_sign_negative() {
-                    (root - b) * T::HALF
-                } else {
-                    -(b + root) * T::HALF
-                };
-                let (t0, t1) = (c / q, q / a);
-                Some(if t0 <= t1 { [t0, t1] } else { [t1, t0] })
-            }
-        }
+    // Inside the graze band the arithmetic cannot tell touching from missing or crossing;
+    // the sign of the computed disc, its best estimate, decides. Counting the whole band
+    // as a hit instead would grow every silhouette by up to δh/2R.
+    let roots = if case == SphereCase::Miss || disc < T::ZERO {
+        None
+    } else if disc == T::ZERO {
+        // The touching point: the closest approach, t = −(f·D)/a = −b/2a.
+        let t = -b / (T::TWO * a);
+        Some([t, t])
+    } else {
+        // q = −½(b + sign(b)·√disc), a sum of two numbers of the same sign;
+        // sign(±0) = ±1, so q ≠ 0 here.
+        let root = disc.sqrt();
+        let q = if b.is_sign_negative() {
+            (root - b) * T::HALF
+        } else {
+            -(b + root) * T::HALF
+        };
+        let (t0, t1) = (c / q, q / a);
+        Some(if t0 <= t1 { [t0, t1] } else { [t1, t0] })
     };
     SphereSolve {
         a,
@@ -297,6 +294,22 @@ pub fn sphere_hit<T: Real>(ray: &SphereRay<T>, center: T::V3, R: T, t_min: T) ->
     sphere_stable_ray(ray, center, R, t_min).t
 }
 
+/// The outward unit normal at the hit `e + t·D`: `(f + t·D)/|f + t·D|` with
+/// `f = e − c`, which, unlike `(e + t·D) − c`, does not cancel when the scene is far
+/// from the origin. (Seen from inside it still points outward.)
+#[inline]
+pub fn sphere_normal<T: Real>(ray: &SphereRay<T>, center: T::V3, t: T) -> T::V3 {
+    let n = (ray.e - center) + ray.D * t;
+    let len = n.length();
+    // |n| ≈ R ≥ MIN_LENGTH; the fallback only guards against a hit exactly at the centre,
+    // which a sphere of radius > 0 cannot produce.
+    if len > T::ZERO {
+        n * (T::ONE / len)
+    } else {
+        -ray.D_hat
+    }
+}
+
 /// A scene sphere at precision `T`.
 #[derive(Clone, Copy, Debug)]
 pub struct SphereAt<T: Real> {
@@ -323,11 +336,13 @@ pub enum PixelCase {
     Miss = 0,
     /// Nearest hit sphere: two roots, eye outside, the entry root kept.
     Two = 1,
-    /// Nearest hit sphere: a graze (inside the rounding band of `disc = 0`).
+    /// Inside the rounding band of `disc = 0` (the nearest hit sphere's, or on a miss the
+    /// band of the sphere closest to being hit).
     Graze = 2,
     /// Nearest hit sphere contains the eye: the exit root kept.
     Inside = 3,
-    /// No hit, but some sphere has `disc > 0` with both roots behind the eye.
+    /// No hit, and the sphere closest to being hit has `disc > 0` with both roots behind
+    /// the eye.
     Behind = 4,
 }
 
@@ -445,11 +460,11 @@ fn pixel_case<T: Real>(
                 solve.disc.to_f64() / (4.0 * solve.a.to_f64() * spheres[k].radius.to_f64().powi(2))
             };
             let best = (0..spheres.len()).max_by(|&a, &b| score(a).total_cmp(&score(b)));
-            let behind = best.is_some_and(|k| solves[k].case != SphereCase::Miss);
-            let case = if behind {
-                PixelCase::Behind
-            } else {
-                PixelCase::Miss
+            let case = match best.map(|k| solves[k].case) {
+                // In the band, but the computed disc < 0: a miss, drawn as the band.
+                Some(SphereCase::Graze) => PixelCase::Graze,
+                Some(SphereCase::Two) => PixelCase::Behind,
+                _ => PixelCase::Miss,
             };
             (
                 case,
@@ -522,7 +537,11 @@ fn relative(x: f64, reference: f64) -> f64 {
 }
 
 /// Evaluate the stage over every pixel.
-fn measure<T: Real>(scene: &Scene, frame: &Frame) -> (SphereReport, Vec<PixelSpheres>) {
+fn measure<T: Real>(
+    scene: &Scene,
+    frame: &Frame,
+    row_done: &(dyn Fn() + Sync),
+) -> (SphereReport, Vec<PixelSpheres>) {
     type R<T> = <T as Real>::Reference;
     let plane = ImagePlane::<T>::new(&scene.camera, frame);
     let spheres: Vec<SphereAt<T>> = scene.spheres.iter().map(SphereAt::new).collect();
@@ -535,7 +554,7 @@ fn measure<T: Real>(scene: &Scene, frame: &Frame) -> (SphereReport, Vec<PixelSph
         })
         .collect();
 
-    let pixels = raster::map_pixels(plane.X, plane.Y, |i, j| {
+    let pixels = raster::map_pixels(plane.X, plane.Y, row_done, |i, j| {
         let e = plane.e;
         let D = direction_camera(&plane, i, j);
         let (e_ref, D_ref) = (widen::<T>(e), widen::<T>(D));
@@ -638,14 +657,14 @@ fn measure<T: Real>(scene: &Scene, frame: &Frame) -> (SphereReport, Vec<PixelSph
 
 /// The accuracy report alone (what `sphere.json` holds), for tests.
 pub fn report<T: Real>(scene: &Scene, frame: &Frame) -> SphereReport {
-    measure::<T>(scene, frame).0
+    measure::<T>(scene, frame, &|| ()).0
 }
 
 /// The stage entry point: `sphere.cases.png`, `sphere.cases_lecture.png`,
 /// `sphere.depth.exr`, `sphere.depth.png`,
 /// `sphere.diagram.png`, `sphere.error.exr`, `sphere.json`.
-pub fn run<T: Real>(scene: &Scene, frame: &Frame) -> Vec<Artifact> {
-    let (report, pixels) = measure::<T>(scene, frame);
+pub fn run<T: Real>(scene: &Scene, frame: &Frame, row_done: &(dyn Fn() + Sync)) -> Vec<Artifact> {
+    let (report, pixels) = measure::<T>(scene, frame, row_done);
     let [X, Y] = scene.camera.resolution;
     let (w, h) = (X as usize, Y as usize);
     let channel =
