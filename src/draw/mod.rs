@@ -95,6 +95,23 @@ pub fn fmt_num(x: f64) -> String {
     }
 }
 
+/// A ray parameter `t` for interval labels: `∞` / `−∞`, else [`fmt_num`] without
+/// trailing zeros (`1.25`, `3`, `7.126`).
+pub fn fmt_t(t: f64) -> String {
+    if t == f64::INFINITY {
+        "∞".to_string()
+    } else if t == f64::NEG_INFINITY {
+        "−∞".to_string()
+    } else {
+        let s = fmt_num(t);
+        if s.contains('.') && !s.contains('e') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    }
+}
+
 /// A vector with [`fmt_num`] components: `(1.000, 0, -2.500)`.
 pub fn fmt_vec(v: glam::DVec3) -> String {
     format!("({}, {}, {})", fmt_num(v.x), fmt_num(v.y), fmt_num(v.z))
@@ -111,5 +128,15 @@ mod tests {
         assert_eq!(fmt_num(1e5), "1.000e5");
         assert_eq!(fmt_num(0.0), "0");
         assert_eq!(fmt_num(f64::INFINITY), "inf");
+        assert_eq!(
+            (
+                fmt_t(1.25),
+                fmt_t(3.0),
+                fmt_t(-0.0),
+                fmt_t(f64::NEG_INFINITY)
+            ),
+            ("1.25".into(), "3".into(), "0".into(), "−∞".into())
+        );
+        assert_eq!(fmt_t(1e5), "1.000e5");
     }
 }

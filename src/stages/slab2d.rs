@@ -22,7 +22,7 @@
 use serde::Serialize;
 use serde_json::json;
 
-use crate::draw::{self, Align, Canvas, Pt, Rgb, View, fmt_num, palette};
+use crate::draw::{self, Align, Canvas, Pt, Rgb, View, fmt_num, fmt_t, palette};
 use crate::output::Artifact;
 use crate::precision::Real;
 use crate::scene::{Ray2d, Rect2d, Slab2dSpec};
@@ -117,6 +117,18 @@ impl SlabVerdict {
             SlabVerdict::Behind => "miss: tfar < 0, the box is behind".to_string(),
         }
     }
+}
+
+/// The verdict as a diagram label: its colour (green for a hit, red for a miss) and
+/// the sentence, with `t` when there is one.
+pub fn verdict_label<const N: usize>(s: &Slabs<f64, N>) -> (Rgb, String) {
+    let color = if s.verdict.is_hit() {
+        palette::GOOD
+    } else {
+        palette::BAD
+    };
+    let t = s.t.map_or(String::new(), |t| format!(", t = {}", fmt_t(t)));
+    (color, format!("{}{t}", s.verdict.describe()))
 }
 
 /// The slab test of one ray against one box in `N` dimensions.
@@ -562,7 +574,7 @@ fn panel(
                     11.0,
                     color,
                     Align::Center,
-                    &format!("t{name}{end}={}", short(t)),
+                    &format!("t{name}{end}={}", fmt_t(t)),
                 );
             }
         }
@@ -578,53 +590,28 @@ fn panel(
         if iv.t1 > iv.t2 {
             "empty".to_string()
         } else {
-            format!("[{}, {}]", short(iv.t1), short(iv.t2))
+            format!("[{}, {}]", fmt_t(iv.t1), fmt_t(iv.t2))
         }
     };
     let top = y0 + h - 72.0;
     let lines = [
         format!(
             "o = ({}, {})   D = ({}, {})",
-            short(ray.origin[0]),
-            short(ray.origin[1]),
-            short(ray.dir[0]),
-            short(ray.dir[1])
+            fmt_t(ray.origin[0]),
+            fmt_t(ray.origin[1]),
+            fmt_t(ray.dir[0]),
+            fmt_t(ray.dir[1])
         ),
         format!(
             "x: {}   y: {}",
             fmt_iv(s.intervals[0]),
             fmt_iv(s.intervals[1])
         ),
-        format!("tnear = {}   tfar = {}", short(s.tnear), short(s.tfar)),
+        format!("tnear = {}   tfar = {}", fmt_t(s.tnear), fmt_t(s.tfar)),
     ];
     c.paragraph(x0 + 8.0, top, 12.0, palette::INK, &lines);
-    let color = if s.verdict.is_hit() {
-        palette::GOOD
-    } else {
-        palette::BAD
-    };
-    let t = s.t.map_or(String::new(), |t| format!(", t = {}", short(t)));
-    c.text(
-        x0 + 8.0,
-        y0 + h - 8.0,
-        13.0,
-        color,
-        Align::Left,
-        &format!("{}{t}", s.verdict.describe()),
-    );
-}
-
-/// A compact number: `3`, `1.25`, `−∞`.
-fn short(x: f64) -> String {
-    if x == f64::INFINITY {
-        "∞".to_string()
-    } else if x == f64::NEG_INFINITY {
-        "−∞".to_string()
-    } else {
-        let s = format!("{x:.3}");
-        let s = s.trim_end_matches('0').trim_end_matches('.').to_string();
-        if s == "-0" { "0".to_string() } else { s }
-    }
+    let (color, label) = verdict_label(s);
+    c.text(x0 + 8.0, y0 + h - 8.0, 13.0, color, Align::Left, &label);
 }
 
 #[cfg(test)]

@@ -41,9 +41,9 @@ use serde_json::json;
 use super::camera::{Frame, ImagePlane};
 use super::rays::direction_camera;
 use super::slab2d::{
-    AXES, Interval, SlabVerdict, Slabs, interval_json, number_json, slabs_lecture,
+    AXES, Interval, SlabVerdict, Slabs, interval_json, number_json, slabs_lecture, verdict_label,
 };
-use crate::draw::{self, Align, Canvas, Rgb, fmt_num, palette};
+use crate::draw::{self, Align, Canvas, Rgb, fmt_num, fmt_t, palette};
 use crate::output::{Artifact, ExrImage};
 use crate::precision::{Real, Vector3};
 use crate::raster;
@@ -432,12 +432,7 @@ fn intervals_image<T: Real>(scene: &Scene, frame: &Frame, i: u32, j: u32) -> ima
     for (b, (k, s)) in shown.iter().enumerate() {
         let top = 80.0 + b as f32 * block_h;
         let id = scene.spheres.len() + k;
-        let color = if s.verdict.is_hit() {
-            palette::GOOD
-        } else {
-            palette::BAD
-        };
-        let t = s.t.map_or(String::new(), |t| format!(", t = {}", short(t)));
+        let (color, label) = verdict_label(s);
         c.text(
             16.0,
             top + 4.0,
@@ -446,14 +441,7 @@ fn intervals_image<T: Real>(scene: &Scene, frame: &Frame, i: u32, j: u32) -> ima
             Align::Left,
             &format!("box {id}"),
         );
-        c.text(
-            80.0,
-            top + 4.0,
-            14.0,
-            color,
-            Align::Left,
-            &format!("{}{t}", s.verdict.describe()),
-        );
+        c.text(80.0, top + 4.0, 14.0, color, Align::Left, &label);
         // The t axis with 0 marked.
         let axis_y = top + 4.0 * row_h + 26.0;
         c.line((left, axis_y), (right, axis_y), palette::GREY, 1.0);
@@ -485,8 +473,8 @@ fn intervals_image<T: Real>(scene: &Scene, frame: &Frame, i: u32, j: u32) -> ima
             let (x1, x2) = (x_of(iv.t1), x_of(iv.t2));
             if iv.t1 <= iv.t2 {
                 c.line((x1, y), (x2.max(x1 + 1.0), y), colors[a], 8.0);
-                c.text_mid(x1 - 8.0, y, 11.0, colors[a], Align::Right, &short(iv.t1));
-                c.text_mid(x2 + 8.0, y, 11.0, colors[a], Align::Left, &short(iv.t2));
+                c.text_mid(x1 - 8.0, y, 11.0, colors[a], Align::Right, &fmt_t(iv.t1));
+                c.text_mid(x2 + 8.0, y, 11.0, colors[a], Align::Left, &fmt_t(iv.t2));
             } else {
                 c.text_mid(
                     left + 10.0,
@@ -513,8 +501,8 @@ fn intervals_image<T: Real>(scene: &Scene, frame: &Frame, i: u32, j: u32) -> ima
             c.dashed((x, top + 12.0), (x, axis_y), palette::INK, 1.0);
         }
         let (near_label, far_label) = (
-            format!("tnear = {}", short(s.tnear)),
-            format!("tfar = {}", short(s.tfar)),
+            format!("tnear = {}", fmt_t(s.tnear)),
+            format!("tfar = {}", fmt_t(s.tfar)),
         );
         if s.tnear <= s.tfar {
             c.line((xn, y), (xf.max(xn + 1.0), y), [250, 190, 20], 8.0);
@@ -569,16 +557,6 @@ fn fmt_vec3<T: Real>(v: T::V3) -> String {
         fmt_num(y.to_f64()),
         fmt_num(z.to_f64())
     )
-}
-
-fn short(t: f64) -> String {
-    if t == f64::INFINITY {
-        "+∞".to_string()
-    } else if t == f64::NEG_INFINITY {
-        "−∞".to_string()
-    } else {
-        fmt_num(t)
-    }
 }
 
 #[cfg(test)]

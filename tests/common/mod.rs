@@ -46,17 +46,25 @@ pub fn snapshot(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
     out
 }
 
-/// The channel names and size of an EXR file, read back with the `exr` crate.
-pub fn exr_channels(path: &Path) -> (Vec<String>, (usize, usize)) {
+/// An EXR file read back with the `exr` crate (first layer, every channel).
+fn read_exr(
+    path: &Path,
+) -> exr::prelude::Image<exr::prelude::Layer<exr::prelude::AnyChannels<exr::prelude::FlatSamples>>>
+{
     use exr::prelude::*;
-    let image = read()
+    read()
         .no_deep_data()
         .largest_resolution_level()
         .all_channels()
         .first_valid_layer()
         .all_attributes()
         .from_file(path)
-        .unwrap_or_else(|e| panic!("{} is not a readable EXR: {e}", path.display()));
+        .unwrap_or_else(|e| panic!("{} is not a readable EXR: {e}", path.display()))
+}
+
+/// The channel names and size of an EXR file.
+pub fn exr_channels(path: &Path) -> (Vec<String>, (usize, usize)) {
+    let image = read_exr(path);
     let names = image
         .layer_data
         .channel_data
@@ -70,15 +78,7 @@ pub fn exr_channels(path: &Path) -> (Vec<String>, (usize, usize)) {
 
 /// One channel of an EXR file as f32 samples in storage order.
 pub fn exr_channel(path: &Path, name: &str) -> Vec<f32> {
-    use exr::prelude::*;
-    let image = read()
-        .no_deep_data()
-        .largest_resolution_level()
-        .all_channels()
-        .first_valid_layer()
-        .all_attributes()
-        .from_file(path)
-        .unwrap();
+    let image = read_exr(path);
     let channel = image
         .layer_data
         .channel_data
