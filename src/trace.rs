@@ -504,7 +504,11 @@ impl<T: Real> PixelTrace<T> {
         }
         if let Some(r) = &self.render {
             let [red, green, blue] = r.color;
-            let _ = writeln!(t, "\nrender ({:?} shading)", r.shading);
+            let shading = match r.shading {
+                Shading::Flat => "flat",
+                Shading::Facing => "facing: colour × |N̂·D̂|",
+            };
+            let _ = writeln!(t, "\nrender ({shading} shading)");
             row(
                 &mut t,
                 "colour (linear RGB)",
