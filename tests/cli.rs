@@ -114,19 +114,10 @@ fn pixel_json_matches_the_hand_computed_tiny_scene() {
     //            = (−0.5, −0.5, 4), so s − e = (−0.5, −0.5, −1) = D.
     let dir = tempfile::tempdir().unwrap();
     let scene = repo("scenes/tiny.toml");
-    let o = tracer(
+    let v = pixel_json(
         dir.path(),
-        &[
-            "--scene",
-            scene.to_str().unwrap(),
-            "--pixel",
-            "2,1",
-            "--json",
-        ],
+        &["--scene", scene.to_str().unwrap(), "--pixel", "2,1"],
     );
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value =
-        serde_json::from_str(stdout(&o).trim()).expect("one JSON object on stdout");
     assert_eq!(v["pixel"], serde_json::json!([2, 1]));
     assert_eq!(v["precision"], "f32");
     let close = |x: &serde_json::Value, want: &[f64]| {
@@ -272,7 +263,7 @@ fn pixel_json_sphere_quantities_match_the_hand_computation() {
     // p = e + t0·D = (0.632679, 0.632679, 1.203924), N = p/1.5.
     let dir = tempfile::tempdir().unwrap();
     let scene = repo("scenes/tiny.toml");
-    let o = tracer(
+    let v = pixel_json(
         dir.path(),
         &[
             "--scene",
@@ -281,11 +272,8 @@ fn pixel_json_sphere_quantities_match_the_hand_computation() {
             "sphere",
             "--pixel",
             "4,3",
-            "--json",
         ],
     );
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
     let num = |x: &serde_json::Value| x.as_f64().unwrap_or_else(|| panic!("not a number: {x}"));
     let s = &v["objects"][0];
     assert_eq!(s["kind"], "sphere");
@@ -315,7 +303,7 @@ fn pixel_json_sphere_quantities_match_the_hand_computation() {
         assert!((got - want).abs() < 1e-5, "{n:?}");
     }
     // A pixel whose ray misses: hit is null, roots null.
-    let o = tracer(
+    let v = pixel_json(
         dir.path(),
         &[
             "--scene",
@@ -324,10 +312,8 @@ fn pixel_json_sphere_quantities_match_the_hand_computation() {
             "sphere",
             "--pixel",
             "0,0",
-            "--json",
         ],
     );
-    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
     assert!(v["hit"].is_null(), "{v}");
     assert!(v["objects"][0]["roots"].is_null());
     assert_eq!(v["objects"][0]["case"], "miss");

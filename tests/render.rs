@@ -235,7 +235,7 @@ fn facing_shading_is_applied_only_when_the_scene_asks() {
 fn pixel_trace_names_the_winner_over_all_objects() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("scene.toml"), HAND_SCENE).unwrap();
-    let o = tracer(
+    let v = pixel_json(
         dir.path(),
         &[
             "--scene",
@@ -244,11 +244,8 @@ fn pixel_trace_names_the_winner_over_all_objects() {
             "render",
             "--pixel",
             "8,5",
-            "--json",
         ],
     );
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
     let objects = v["objects"].as_array().unwrap();
     assert_eq!(objects.len(), 2);
     assert_eq!(

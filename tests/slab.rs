@@ -175,42 +175,35 @@ fn camera_rays_are_never_zero_or_nan() {
 #[test]
 fn slab2d_rejects_zero_and_nan_directions() {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(
-        dir.path().join("s.toml"),
+    let err = rejected_scene(
+        dir.path(),
+        "s.toml",
         "[[slab2d.ray]]\norigin = [0, 0]\ndir = [0, 0]\n",
-    )
-    .unwrap();
-    let o = tracer(dir.path(), &["--scene", "s.toml", "--stage", "slab2d"]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(
-        stderr(&o)
-            .contains("s.toml:3:7: slab2d.ray[0].dir must be a direction of length at least 1e-6"),
-        "{}",
-        stderr(&o)
+        &["--stage", "slab2d"],
     );
-    std::fs::write(
-        dir.path().join("n.toml"),
+    assert!(
+        err.contains("s.toml:3:7: slab2d.ray[0].dir must be a direction of length at least 1e-6"),
+        "{err}"
+    );
+    let err = rejected_scene(
+        dir.path(),
+        "n.toml",
         "[[slab2d.ray]]\norigin = [nan, 0]\ndir = [1, 0]\n",
-    )
-    .unwrap();
-    let o = tracer(dir.path(), &["--scene", "n.toml", "--stage", "slab2d"]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(
-        stderr(&o).contains("slab2d.ray[0].origin[0] must be a finite number"),
-        "{}",
-        stderr(&o)
+        &["--stage", "slab2d"],
     );
-    std::fs::write(
-        dir.path().join("r.toml"),
-        "[slab2d]\nrect = { min = [2, 0], max = [1, 1] }\n",
-    )
-    .unwrap();
-    let o = tracer(dir.path(), &["--scene", "r.toml", "--stage", "slab2d"]);
-    assert_eq!(o.status.code(), Some(2));
     assert!(
-        stderr(&o).contains("slab2d.rect.min[0] = 2 is greater than slab2d.rect.max[0] = 1"),
-        "{}",
-        stderr(&o)
+        err.contains("slab2d.ray[0].origin[0] must be a finite number"),
+        "{err}"
+    );
+    let err = rejected_scene(
+        dir.path(),
+        "r.toml",
+        "[slab2d]\nrect = { min = [2, 0], max = [1, 1] }\n",
+        &["--stage", "slab2d"],
+    );
+    assert!(
+        err.contains("slab2d.rect.min[0] = 2 is greater than slab2d.rect.max[0] = 1"),
+        "{err}"
     );
     for bad in [
         "0,0,0,0",
@@ -295,7 +288,7 @@ fn pixel_json_box_quantities_match_the_hand_computation() {
     //   tnear = 5 (from z), tfar = 6: hit at t = 5 through the +Z face, p = (2.5, −5/6, 0).
     let dir = tempfile::tempdir().unwrap();
     let scene = repo("scenes/tiny.toml");
-    let o = tracer(
+    let v = pixel_json(
         dir.path(),
         &[
             "--scene",
@@ -304,11 +297,8 @@ fn pixel_json_box_quantities_match_the_hand_computation() {
             "slab3d",
             "--pixel",
             "5,2",
-            "--json",
         ],
     );
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
     let b = &v["objects"][0];
     assert_eq!(b["kind"], "box");
     assert_eq!(b["index"], 1, "boxes are numbered after the spheres");
@@ -343,7 +333,7 @@ fn pixel_json_box_quantities_match_the_hand_computation() {
         "{p:?}"
     );
     // A ray parallel to no slab, missing: the gap is named, intervals are finite or ±inf strings.
-    let o = tracer(
+    let v = pixel_json(
         dir.path(),
         &[
             "--scene",
@@ -352,10 +342,8 @@ fn pixel_json_box_quantities_match_the_hand_computation() {
             "slab3d",
             "--pixel",
             "0,5",
-            "--json",
         ],
     );
-    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
     assert_eq!(v["objects"][0]["hit"], false);
     assert!(v["hit"].is_null());
 }

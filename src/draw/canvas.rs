@@ -90,14 +90,19 @@ impl Canvas {
             pb.close();
         }
         if let Some(path) = pb.finish() {
-            self.pixmap.stroke_path(
-                &path,
-                &paint(color, 255),
-                &stroke(width, dash),
-                Transform::identity(),
-                None,
-            );
+            self.stroke(&path, color, width, dash);
         }
+    }
+
+    /// Stroke `path` opaquely, solid or dashed.
+    fn stroke(&mut self, path: &tiny_skia::Path, color: Rgb, width: f32, dash: Option<f32>) {
+        self.pixmap.stroke_path(
+            path,
+            &paint(color, 255),
+            &stroke(width, dash),
+            Transform::identity(),
+            None,
+        );
     }
 
     /// A straight segment.
@@ -158,13 +163,7 @@ impl Canvas {
     /// A circle outline (dashed if `dash`).
     pub fn circle(&mut self, c: Pt, r: f32, color: Rgb, width: f32, dash: Option<f32>) {
         if let Some(path) = PathBuilder::from_circle(c.0, c.1, r.max(0.5)) {
-            self.pixmap.stroke_path(
-                &path,
-                &paint(color, 255),
-                &stroke(width, dash),
-                Transform::identity(),
-                None,
-            );
+            self.stroke(&path, color, width, dash);
         }
     }
 

@@ -29,6 +29,28 @@ pub fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
+/// Run `tracer` with `args` and `--json` in `dir`: it must succeed and print exactly one
+/// JSON object on stdout, which is returned.
+pub fn pixel_json(dir: &Path, args: &[&str]) -> serde_json::Value {
+    let mut all = args.to_vec();
+    all.push("--json");
+    let o = tracer(dir, &all);
+    assert!(o.status.success(), "{}", stderr(&o));
+    serde_json::from_str(stdout(&o).trim()).expect("one JSON object on stdout")
+}
+
+/// Write `text` to `dir/name`, run `tracer --scene name` with `args`, and check the
+/// rejection: exit status 2, nothing on stdout. Returns stderr.
+pub fn rejected_scene(dir: &Path, name: &str, text: &str, args: &[&str]) -> String {
+    std::fs::write(dir.join(name), text).unwrap();
+    let mut all = vec!["--scene", name];
+    all.extend_from_slice(args);
+    let o = tracer(dir, &all);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stdout(&o).is_empty());
+    stderr(&o)
+}
+
 /// Every file under `dir` with its bytes, sorted: a snapshot to compare before/after.
 pub fn snapshot(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
     let mut out = Vec::new();
