@@ -6,6 +6,7 @@ use clap::Parser;
 use tracer::precision::Precision;
 use tracer::run::Config;
 use tracer::stages::Stage;
+use tracer::stages::render::{AccelChoice, KernelChoice};
 
 /// An educational, step-by-step ray tracer: every stage of the "Ray Tracing Basics"
 /// lecture writes its diagrams and numbers next to the final image.
@@ -43,6 +44,17 @@ pub struct Cli {
     /// Add a 2D ray o + t·D to the slab2d stage (repeatable), e.g. --ray2d 0,0,1,0.5.
     #[arg(long, value_name = "OX,OY,DX,DY", value_parser = parse_ray2d, allow_hyphen_values = true)]
     pub ray2d: Vec<[f64; 4]>,
+
+    /// Which code traces the render: the SIMD packet kernel (auto: the instruction set
+    /// measured fastest here; simd: the widest) or the scalar teaching loop. Every choice
+    /// gives the same image, bit for bit.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub kernel: KernelChoice,
+
+    /// Acceleration of the packet kernel: a BVH visited once per 16×8 tile (auto: from
+    /// 2 objects on), or none (every ray tests every object). Same image either way.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub accel: AccelChoice,
 }
 
 impl Cli {
@@ -57,6 +69,8 @@ impl Cli {
             size: self.size,
             precision: self.precision,
             rays2d: self.ray2d,
+            kernel: self.kernel,
+            accel: self.accel,
         }
     }
 }

@@ -13,8 +13,9 @@
 //! - [`precision`]: the `f32` / `f64` / double-double number types the math is generic
 //!   over; [`raster`]: parallel per-pixel evaluation; [`error`]: errors and exit codes.
 #![warn(missing_docs)]
-#![forbid(unsafe_code)]
+#![deny(unsafe_code)] // except in `arch`, the one audited module that needs it
 
+pub mod arch;
 pub mod draw;
 pub mod error;
 pub mod output;

@@ -9,12 +9,14 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+use crate::arch::Element;
 use crate::error::{Error, Result};
-use crate::output::{self, Artifact, Metadata};
-use crate::precision::{Precision, Real};
+use crate::output::{self, Artifact, ExrRows, Metadata};
+use crate::precision::Precision;
 use crate::scene::Scene;
 use crate::scene::{MAX_COORDINATE, Ray2d, check_dir2};
 use crate::stages::camera::{self, Frame, ImagePlane};
+use crate::stages::render::{Accel, AccelChoice, Kernel, KernelChoice};
 use crate::stages::{Stage, rays, render, slab2d, slab3d, sphere};
 use crate::trace::PixelTrace;
 
@@ -37,6 +39,10 @@ pub struct Config {
     pub precision: Precision,
     /// Extra 2D rays for the `slab2d` stage (`--ray2d ox,oy,dx,dy`).
     pub rays2d: Vec<[f64; 4]>,
+    /// Which code traces the render (`--kernel`).
+    pub kernel: KernelChoice,
+    /// Whether the render uses a BVH (`--accel`).
+    pub accel: AccelChoice,
 }
 
 impl Default for Config {
@@ -50,6 +56,8 @@ impl Default for Config {
             size: None,
             precision: Precision::F32,
             rays2d: Vec::new(),
+            kernel: KernelChoice::Auto,
+            accel: AccelChoice::Auto,
         }
     }
 }
@@ -73,6 +81,8 @@ pub struct Prepared {
     pub frame: Frame,
     /// The `--ray2d` rays, checked.
     pub rays2d: Vec<Ray2d>,
+    /// The render's kernel and acceleration, resolved.
+    pub kernel: (Kernel, Accel),
 }
 
 /// Load the scene, apply `--size`, build the camera frame and check `--pixel`.
@@ -130,6 +140,8 @@ pub fn prepare(config: &Config) -> Result<Prepared> {
             )));
         }
     }
+    let kernel = render::resolve(config.kernel, config.accel, scene.object_count())
+        .map_err(|m| Error::Input(format!("error: {m}")))?;
     if config.out.exists() && !config.out.is_dir() {
         return Err(Error::Input(format!(
             "error: --out {}: exists and is not a directory",
@@ -140,6 +152,7 @@ pub fn prepare(config: &Config) -> Result<Prepared> {
         scene,
         frame,
         rays2d,
+        kernel,
     })
 }
 
@@ -153,11 +166,12 @@ pub fn run(config: &Config) -> Result<Summary> {
     }
 }
 
-fn run_at<T: Real>(config: &Config, prepared: &Prepared, start: Instant) -> Result<Summary> {
+fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> Result<Summary> {
     let Prepared {
         scene,
         frame,
         rays2d,
+        kernel,
     } = prepared;
     let stages = config.stage.expand();
     let plane = ImagePlane::<T>::new(&scene.camera, frame);
@@ -215,6 +229,7 @@ fn run_at<T: Real>(config: &Config, prepared: &Prepared, start: Instant) -> Resu
             config,
             scene,
             &plane,
+            *kernel,
             &meta(Stage::Render),
             &row_done,
             start,
@@ -262,33 +277,65 @@ fn run_at<T: Real>(config: &Config, prepared: &Prepared, start: Instant) -> Resu
     })
 }
 
-/// The render stage: trace (with a progress bar on a terminal), write `render.png` and
-/// `render.exr`, then `render.json` with where the time went. Returns the files written
-/// and the render part of the summary line.
-fn run_render<T: Real>(
+/// The render stage: build the BVH if the run uses one, trace (with a progress bar on a
+/// terminal), write `render.png` and `render.exr` from the hits (concurrently), then
+/// `render.json` with where the time went and what the trace cost. Returns the files
+/// written and the render part of the summary line.
+fn run_render<T: Element>(
     config: &Config,
     scene: &Scene,
     plane: &ImagePlane<T>,
+    (kernel, accel): (Kernel, Accel),
     meta: &Metadata,
     row_done: &(dyn Fn() + Sync),
     run_start: Instant,
 ) -> Result<(Vec<PathBuf>, String)> {
     let [x, y] = scene.camera.resolution;
     let flat = render::RenderScene::<T>::new(scene);
-    let trace_start = Instant::now();
-    let samples = render::render(&flat, plane, row_done);
-    let trace_seconds = trace_start.elapsed().as_secs_f64();
 
     let build_start = Instant::now();
-    let images = vec![
-        Artifact::png("render.png", render::png_image(x, y, &samples)),
-        Artifact::exr("render.exr", render::exr_image(x, y, &samples)),
-    ];
+    let bvh = (accel == Accel::Bvh).then(|| render::bvh::Bvh::build(&flat, plane.e));
     let build_seconds = build_start.elapsed().as_secs_f64();
-    let timed = output::write_all(&config.out, images, meta)?;
+
+    let trace_start = Instant::now();
+    let (hits, cost) = render::trace(&flat, plane, kernel, bvh.as_ref(), row_done);
+    let trace_seconds = trace_start.elapsed().as_secs_f64();
+
+    let images_start = Instant::now();
+    let png = render::png_image(&flat, plane, &hits);
+    let png_build_seconds = images_start.elapsed().as_secs_f64();
+    // render.exr is never held whole: its ten channels are computed block by block from
+    // the hits while it is compressed and written, beside the PNG's encoding.
+    let width = x as usize;
+    let fill = |row0: usize, channels: &mut [&mut [f32]]| {
+        for k in 0..channels[0].len() {
+            let values = render::exr_values(&hits.sample(&flat, plane, row0 * width + k));
+            for (channel, value) in channels.iter_mut().zip(values) {
+                channel[k] = value;
+            }
+        }
+    };
+    let exr = ExrRows {
+        width,
+        height: y as usize,
+        channels: &render::EXR_CHANNELS,
+        fill: &fill,
+    };
+    let outputs_start = Instant::now();
+    let (png_written, exr_written) = rayon::join(
+        || output::write_all(&config.out, vec![Artifact::png("render.png", png)], meta),
+        || output::write_exr_rows(&config.out.join("render.exr"), &exr, meta),
+    );
+    let (png_written, exr_seconds) = (png_written?, exr_written?);
+    let outputs_seconds = outputs_start.elapsed().as_secs_f64();
+
     let rays = u64::from(x) * u64::from(y);
     let mrays = rays as f64 / trace_seconds.max(1e-9) / 1e6;
     let threads = rayon::current_num_threads();
+    let accel_json = match &bvh {
+        Some(b) => serde_json::json!({ "name": accel.name(), "bvh": b.info() }),
+        None => serde_json::json!({ "name": accel.name() }),
+    };
     let numbers = serde_json::json!({
         "stage": "render",
         "size": [x, y],
@@ -297,19 +344,38 @@ fn run_render<T: Real>(
         "precision": T::NAME,
         "threads": threads,
         "rays": rays,
+        "kernel": {
+            "name": kernel.name(),
+            "isa": kernel.isa_name(),
+            "lanes": kernel.lanes::<T>(),
+        },
+        "accel": accel_json,
+        "cost": {
+            "intersection_tests_per_ray": cost.tests_per_ray(),
+            "bvh_nodes_per_ray": cost.nodes_per_ray(),
+            "frustum_object_tests_per_ray": cost.frustum_object_tests as f64 / rays.max(1) as f64,
+            "totals": cost,
+        },
         "seconds": {
+            "bvh_build": build_seconds,
             "trace": trace_seconds,
-            "images": build_seconds,
-            "png": timed[0].1,
-            "exr": timed[1].1,
+            "images": png_build_seconds,
+            "png": png_written[0].1,
+            "exr": exr_seconds,
+            "outputs": outputs_seconds,
             "total": run_start.elapsed().as_secs_f64(),
         },
         "mrays_per_second": mrays,
-        "note": "seconds: trace = the closest-hit loop only; images = building the 8-bit sRGB buffer and \
-                 the ten EXR channels from the samples; png, exr = encoding and atomic writing; total = the \
-                 whole run up to here. These timings are the only values of any output that vary between runs.",
+        "note": "seconds: bvh_build = building the BVH (0 without one); trace = the closest-hit loop \
+                 only, writing t and the object id per pixel; images = building the 8-bit sRGB buffer \
+                 from them; png, exr = encoding and atomic writing, run side by side (the EXR's ten \
+                 channels are computed from the hits while it is written); outputs = both, wall \
+                 clock; total = the whole run up to here. cost: intersection tests and BVH nodes per \
+                 ray count work, not time, and are the same on every machine. Timings are the only \
+                 values of any output that vary between runs.",
     });
-    let mut files: Vec<PathBuf> = timed.into_iter().map(|(p, _)| p).collect();
+    let mut files: Vec<PathBuf> = png_written.into_iter().map(|(p, _)| p).collect();
+    files.push(config.out.join("render.exr"));
     files.extend(
         output::write_all(
             &config.out,
@@ -319,7 +385,17 @@ fn run_render<T: Real>(
         .into_iter()
         .map(|(p, _)| p),
     );
-    let line = format!(", render {trace_seconds:.3} s = {mrays:.1} Mrays/s");
+    let lanes = kernel.lanes::<T>();
+    let accel_note = match &bvh {
+        Some(_) => format!("bvh {:.1} ms", build_seconds * 1e3),
+        None => "no bvh".to_string(),
+    };
+    let line = format!(
+        ", render {trace_seconds:.3} s = {mrays:.1} Mrays/s ({} {}×{lanes}, {accel_note}, {:.2} tests/ray)",
+        kernel.name(),
+        kernel.isa_name(),
+        cost.tests_per_ray(),
+    );
     Ok((files, line))
 }
 

@@ -12,7 +12,7 @@ mod exr;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-pub use self::exr::ExrImage;
+pub use self::exr::{ExrImage, ExrRows};
 pub use atomic::write_atomic;
 
 use crate::error::{Error, Result};
@@ -114,6 +114,20 @@ pub fn write_all(
         written.push((path, start.elapsed().as_secs_f64()));
     }
     Ok(written)
+}
+
+/// Write a float32 EXR computed block by block ([`ExrRows`]) to `path`, atomically;
+/// returns the seconds it took.
+pub fn write_exr_rows(path: &Path, image: &ExrRows<'_>, meta: &Metadata) -> Result<f64> {
+    let start = std::time::Instant::now();
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|source| Error::Output {
+            path: dir.to_path_buf(),
+            source,
+        })?;
+    }
+    write_atomic(path, |w| exr::write_rows(image, meta, w))?;
+    Ok(start.elapsed().as_secs_f64())
 }
 
 fn write_one(path: &Path, data: ArtifactData, meta: &Metadata) -> Result<()> {

@@ -45,10 +45,33 @@ pub fn pixel_point<T: Real>(p: &ImagePlane<T>, i: u32, j: u32) -> T::V3 {
 /// `((i+½)·W/X, (j+½)·H/Y)`: how far the pixel centre is from `L` along `u` and `v`.
 #[inline]
 fn pixel_offsets<T: Real>(p: &ImagePlane<T>, i: u32, j: u32) -> (T, T) {
+    (from_left(p, i), from_bottom(p, j))
+}
+
+/// `(i+½)·W/X`, the distance of column `i`'s centre from `L` along `u`.
+#[inline]
+fn from_left<T: Real>(p: &ImagePlane<T>, i: u32) -> T {
     // i + ½ and X are exact at either precision (both < 2^24).
-    let a = T::from_f64(f64::from(i) + 0.5) * p.W / T::from_f64(f64::from(p.X));
-    let b = T::from_f64(f64::from(j) + 0.5) * p.H / T::from_f64(f64::from(p.Y));
-    (a, b)
+    T::from_f64(f64::from(i) + 0.5) * p.W / T::from_f64(f64::from(p.X))
+}
+
+/// `(j+½)·H/Y`, the distance of row `j`'s centre from `L` along `v`.
+#[inline]
+fn from_bottom<T: Real>(p: &ImagePlane<T>, j: u32) -> T {
+    T::from_f64(f64::from(j) + 0.5) * p.H / T::from_f64(f64::from(p.Y))
+}
+
+/// `(i+½)·W/X − W/2`: column `i`'s centre from the centre `C` of the image plane, along
+/// `u` (the `u` coefficient of the camera-space form).
+#[inline]
+pub fn offset_u<T: Real>(p: &ImagePlane<T>, i: u32) -> T {
+    from_left(p, i) - p.W * T::HALF
+}
+
+/// `(j+½)·H/Y − H/2`: row `j`'s centre from `C` along `v`.
+#[inline]
+pub fn offset_v<T: Real>(p: &ImagePlane<T>, j: u32) -> T {
+    from_bottom(p, j) - p.H * T::HALF
 }
 
 /// The lecture form of the ray direction: `s − e`.
@@ -60,8 +83,14 @@ pub fn direction_lecture<T: Real>(p: &ImagePlane<T>, i: u32, j: u32) -> T::V3 {
 /// The camera-space form: `D = −d·n + u·((i+½)·W/X − W/2) + v·((j+½)·H/Y − H/2)`.
 #[inline]
 pub fn direction_camera<T: Real>(p: &ImagePlane<T>, i: u32, j: u32) -> T::V3 {
-    let (a, b) = pixel_offsets(p, i, j);
-    -(p.n * p.d) + p.u * (a - p.W * T::HALF) + p.v * (b - p.H * T::HALF)
+    direction_from_offsets(p, offset_u(p, i), offset_v(p, j))
+}
+
+/// The camera-space form from the two offsets: `D = −d·n + u·a + v·b`, summed in that
+/// order (the fast render kernel adds the same products in the same order).
+#[inline]
+pub fn direction_from_offsets<T: Real>(p: &ImagePlane<T>, a: T, b: T) -> T::V3 {
+    -(p.n * p.d) + p.u * a + p.v * b
 }
 
 /// The angle in radians between two directions, evaluated at precision `R`

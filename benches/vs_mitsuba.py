@@ -1,0 +1,212 @@
+#!/usr/bin/env python3
+"""tracer against Mitsuba 3, in one run, on the same machine: `python3 benches/vs_mitsuba.py`.
+
+For each benchmark scene this script
+  1. renders it with `tracer --stage render` (the release binary, built first if missing) and
+     reads the trace's Mrays/s from `render.json` (best of `--repeat` runs);
+  2. renders the same scene with Mitsuba 3 (variant `llvm_ad_rgb`, the `aov` integrator with a
+     single `depth` AOV, one sample per pixel, a box filter), timing the `mi.render` call only,
+     best of `--repeat` calls after one warm-up call that compiles the kernel;
+  3. prints one table: both speeds and their ratio.
+
+It also times the whole `tracer` process (start to exit, all three files written) against
+Mitsuba's render call alone.
+
+Scenes: the embedded default scene (3 spheres, 2 boxes) and random sphere scenes made by
+`random_spheres` below, which is the generator of `benches/render.rs` (same xorshift, same
+seed, same ranges), so `cargo bench` and this script measure the same geometry.
+
+Mitsuba is not a dependency of tracer: `pip install mitsuba` first. Without it the script says
+so and exits 0 (skipped). Machines vary by about ±20 % between runs; compare ratios from one run.
+"""
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+try:
+    import tomllib
+except ImportError:  # Python < 3.11
+    tomllib = None
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+MASK = (1 << 64) - 1
+
+
+class Rng:
+    """The xorshift generator of benches/render.rs."""
+
+    def __init__(self, seed):
+        self.s = seed
+
+    def uniform(self, lo, hi):
+        s = self.s
+        s ^= (s << 13) & MASK
+        s ^= s >> 7
+        s ^= (s << 17) & MASK
+        self.s = s
+        return lo + (hi - lo) * ((s >> 11) / float(1 << 53))
+
+
+def random_spheres(n, radius, size):
+    """TOML text of n random spheres (seed 2026), as in benches/render.rs."""
+    rng = Rng(2026)
+    lines = [
+        "[camera]",
+        "eye = [0, 0, 12]",
+        "coi = [0, 0, 0]",
+        "fov_y = 50",
+        f"resolution = [{size[0]}, {size[1]}]",
+    ]
+    for _ in range(n):
+        c = [rng.uniform(-8.0, 8.0), rng.uniform(-5.0, 5.0), rng.uniform(-10.0, 2.0)]
+        r = rng.uniform(radius[0], radius[1])
+        col = [rng.uniform(0.1, 1.0) for _ in range(3)]
+        lines += [
+            "[[sphere]]",
+            f"center = [{c[0]!r}, {c[1]!r}, {c[2]!r}]",
+            f"radius = {r!r}",
+            f"color = [{col[0]!r}, {col[1]!r}, {col[2]!r}]",
+        ]
+    return "\n".join(lines) + "\n"
+
+
+def load_scene(path):
+    """The scene as a dict, with the tracer's defaults filled in."""
+    with open(path, "rb") as f:
+        s = tomllib.load(f)
+    cam = {"eye": [0, 0, 5], "coi": [0, 0, 0], "up": [0, 1, 0], "fov_y": 60, "resolution": [640, 480]}
+    cam.update(s.get("camera", {}))
+    return cam, s.get("sphere", []), s.get("box", [])
+
+
+def mitsuba_scene(mi, path, size):
+    """The tracer scene as a Mitsuba scene dictionary."""
+    cam, spheres, boxes = load_scene(path)
+    T = mi.ScalarTransform4f
+    d = {
+        "type": "scene",
+        "integrator": {"type": "aov", "aovs": "dd.y:depth"},
+        "sensor": {
+            "type": "perspective",
+            "fov": float(cam["fov_y"]),
+            "fov_axis": "y",
+            "near_clip": 1e-6,
+            "far_clip": 1e7,
+            "to_world": T().look_at(origin=cam["eye"], target=cam["coi"], up=cam["up"]),
+            "film": {
+                "type": "hdrfilm",
+                "width": size[0],
+                "height": size[1],
+                "rfilter": {"type": "box"},
+                "pixel_format": "luminance",
+            },
+            "sampler": {"type": "independent", "sample_count": 1},
+        },
+    }
+    for k, s in enumerate(spheres):
+        d[f"sphere{k}"] = {"type": "sphere", "center": s["center"], "radius": float(s["radius"])}
+    for k, b in enumerate(boxes):
+        lo, hi = b["min"], b["max"]
+        centre = [(a + c) / 2 for a, c in zip(lo, hi)]
+        # A flat box (min = max on an axis) gets a tiny thickness: a cube cannot be scaled to 0.
+        half = [max((c - a) / 2, 1e-9) for a, c in zip(lo, hi)]
+        d[f"box{k}"] = {"type": "cube", "to_world": T().translate(centre).scale(half)}
+    return mi.load_dict(d)
+
+
+def time_mitsuba(mi, dr, scene, repeat):
+    """Best seconds of the render call, after one warm-up call."""
+    img = mi.render(scene, spp=1)
+    dr.eval(img)
+    dr.sync_thread()
+    best = float("inf")
+    for _ in range(repeat):
+        t = time.perf_counter()
+        img = mi.render(scene, spp=1)
+        dr.eval(img)
+        dr.sync_thread()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def time_tracer(binary, scene, size, out, repeat, extra):
+    """Best trace Mrays/s from render.json, best whole-process seconds, and the render.json."""
+    best_mrays, best_wall, numbers = 0.0, float("inf"), None
+    args = [binary, "--stage", "render", "--size", f"{size[0]}x{size[1]}", "--out", out] + extra
+    if scene:
+        args += ["--scene", scene]
+    for _ in range(repeat):
+        t = time.perf_counter()
+        subprocess.run(args, check=True, stderr=subprocess.DEVNULL)
+        wall = time.perf_counter() - t
+        with open(os.path.join(out, "render.json")) as f:
+            j = json.load(f)
+        if j["mrays_per_second"] > best_mrays:
+            best_mrays, numbers = j["mrays_per_second"], j
+        best_wall = min(best_wall, wall)
+    return best_mrays, best_wall, numbers
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--repeat", type=int, default=3, help="timed runs per measurement (best is kept)")
+    p.add_argument("--binary", default=os.path.join(ROOT, "target", "release", "tracer"))
+    p.add_argument("--quick", action="store_true", help="only the default scene")
+    p.add_argument("tracer_args", nargs="*", help="extra tracer flags, e.g. -- --kernel scalar")
+    a = p.parse_args()
+    try:
+        import drjit as dr
+        import mitsuba as mi
+    except ImportError:
+        print("skipped: Mitsuba 3 is not installed (pip install mitsuba)")
+        return 0
+    if tomllib is None:
+        print("skipped: needs Python ≥ 3.11 (tomllib)")
+        return 0
+    mi.set_variant("llvm_ad_rgb")
+    if not os.path.exists(a.binary):
+        subprocess.run(["cargo", "build", "--release"], cwd=ROOT, check=True)
+
+    tmp = tempfile.mkdtemp(prefix="tracer-vs-mitsuba-")
+    try:
+        scenes = [("default scene (3 spheres, 2 boxes)", os.path.join(ROOT, "scenes", "default.toml"), [1920, 1080])]
+        if not a.quick:
+            for n, radius in [(100, (0.2, 0.8)), (10_000, (0.02, 0.12))]:
+                path = os.path.join(tmp, f"spheres_{n}.toml")
+                with open(path, "w") as f:
+                    f.write(random_spheres(n, radius, [1920, 1080]))
+                scenes.append((f"{n} random spheres", path, [1920, 1080]))
+        rows = []
+        out = os.path.join(tmp, "out")
+        for name, path, size in scenes:
+            rays = size[0] * size[1]
+            mt = time_mitsuba(mi, dr, mitsuba_scene(mi, path, size), a.repeat)
+            mrays, wall, j = time_tracer(a.binary, path, size, out, a.repeat, a.tracer_args)
+            m_mrays = rays / mt / 1e6
+            rows.append((name, size, mrays, m_mrays, wall, mt, j))
+        print(f"threads: tracer {rows[0][6]['threads']}, Mitsuba {dr.thread_count()} · best of {a.repeat}")
+        print()
+        print("| scene | size | tracer trace Mrays/s | kernel | BVH | Mitsuba 3 llvm Mrays/s | ratio |")
+        print("|---|---|---|---|---|---|---|")
+        for name, size, mrays, m_mrays, wall, mt, j in rows:
+            kernel = j.get("kernel", {}).get("name", "scalar")
+            bvh = "yes" if j.get("accel", {}).get("bvh") else "no"
+            print(f"| {name} | {size[0]}×{size[1]} | {mrays:.1f} | {kernel} | {bvh} | {m_mrays:.1f} | {mrays / m_mrays:.2f}× |")
+        print()
+        print("| scene | tracer process, start to exit (s) | Mitsuba render call (s) | ratio |")
+        print("|---|---|---|---|")
+        for name, size, mrays, m_mrays, wall, mt, j in rows:
+            print(f"| {name} | {wall:.3f} | {mt:.3f} | {wall / mt:.2f}× |")
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

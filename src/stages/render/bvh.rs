@@ -1,0 +1,594 @@
+//! A bounding-volume hierarchy over the scene's objects, visited once per tile of pixels
+//! with the tile's frustum.
+//!
+//! **Build.** Binned SAH (surface-area heuristic, 16 bins on the centroids, leaves of at
+//! most 4 objects), in `f64`, on each object's bounding box (`c ± R` for a sphere, the box
+//! itself); a node whose split would not pay by the SAH stays a leaf of up to 8, and
+//! objects whose centroids coincide stay in one leaf whatever their number. Large subtrees are built in parallel; the node order does not depend on the
+//! schedule (subtrees are numbered after they are built), so the BVH is the same for any
+//! thread count.
+//!
+//! **Traversal.** Primary rays all start at the eye. The rays of one tile of pixels lie in
+//! a pyramid with its apex at the eye — the tile's *frustum*, bounded by four planes
+//! through `e` ([`Frustum`]). The BVH is walked once per tile: a node whose box lies
+//! entirely outside one of the planes is skipped with everything below it; at a leaf each
+//! object's own bound is tested the same way. What survives is the tile's list of
+//! candidates, and the tile's packets test only those, in id order.
+//!
+//! **No missed hit.** Culling only removes objects that no ray of the tile can hit, so the
+//! packets return exactly what the teaching loop returns over all objects. Why: suppose
+//! the intersection routine reports a hit of object `o` for a computed ray `e + t·D` of
+//! the tile. Then
+//!
+//! 1. the ray passes within `δ` of `o`, at a point `Q` with `t ≥ 0`, where
+//!    `δ ≤ 32ε(|c − e| + R)` for a sphere (`ε` the unit roundoff of the run's precision):
+//!    the stable form accepts `h ≥ −δh`, i.e. a computed `|l| ≤ R + γ₁₆(|f| + 2R)`, and the
+//!    computed `|l|` is within `14ε|f|` of the exact distance (the derivation at
+//!    `sphere_stable`); for a box the robust slab test accepts lines passing within
+//!    `(2γ₃ + γ₃)·t|D|` of it, `t|D| ≤ |c − e| + R` with `c`, `R` the box's centre and
+//!    half-diagonal;
+//! 2. the computed `D` is within an angle of `3γ₃ ≈ 9ε` of the exact direction
+//!    `−d·n + u·A + v·B` for that pixel's offsets `A`, `B` (three rounded products and two
+//!    rounded sums per component, and `d + |A| + |B| ≤ √3·|D|`), and that exact direction
+//!    lies inside the pyramid spanned by the tile's extreme offsets. So `Q` is within
+//!    `9ε·|Q − e| ≤ 9ε(|c − e| + R + δ)` of the pyramid.
+//!
+//! Hence `o`'s bound, grown by `(32 + 9 + 1)ε(|c − e| + R)`, meets the pyramid. The test
+//! grows every bound by [`MARGIN_ULPS`]` = 256` such units — six times that — which also
+//! covers the `f64` rounding of the frustum planes themselves (a few `2⁻⁵³` relative).
+//! A node is culled only when its box is outside by more than its own margin
+//! `256ε(|centre − e| + 2·half-diagonal)`, which is at least the margin of every object
+//! inside it, so a culled node holds no object that the leaf test would keep. The tests
+//! in `tests/kernels.rs` compare against brute force on random scenes built to graze.
+
+use super::{RenderScene, TraceCost};
+use crate::precision::{Real, Vector3};
+
+/// Objects from which `--accel auto` uses the BVH; below it every ray tests every object.
+/// Measured on the 2-core development machine (`cargo bench --bench render`, groups
+/// `accel_threshold_*`, `docs/performance.md`): with 1 object the BVH costs about 5 %
+/// more, from 2 objects on it is faster, because a tile's frustum culls objects the
+/// tile cannot see even when there are few.
+pub const AUTO_THRESHOLD: usize = 2;
+
+/// Maximum objects per leaf.
+const LEAF_SIZE: usize = 4;
+/// SAH bins per axis.
+const BINS: usize = 16;
+/// Subtrees with more objects than this are built in parallel (below it, a task costs
+/// more than it saves: measured, `docs/performance.md`).
+const PARALLEL_BUILD: usize = 4096;
+
+/// Bounds are grown by `MARGIN_ULPS · ε · (distance from the eye + size)` before a
+/// frustum test; the module docs derive the `42` this must exceed.
+pub const MARGIN_ULPS: f64 = 256.0;
+
+/// The pyramid from the eye through a tile's pixel centres: four planes through `e`,
+/// unit normals pointing inwards.
+#[derive(Clone, Copy, Debug)]
+pub struct Frustum {
+    e: [f64; 3],
+    planes: [[f64; 3]; 4],
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn unit(a: [f64; 3]) -> [f64; 3] {
+    let len = dot(a, a).sqrt();
+    a.map(|x| x / len)
+}
+
+impl Frustum {
+    /// The frustum of the directions `−d·n + u·A + v·B` with `A ∈ [a.0, a.1]` and
+    /// `B ∈ [b.0, b.1]`, from the eye `e` (`nd = −d·n`).
+    ///
+    /// The plane at `A = a.0` contains `w = −d·n + u·a.0` and `v`; its normal `w × v =
+    /// d·u + a.0·n` has `(w × v)·D = d(A − a.0)` for a direction `D` of the tile (the frame
+    /// is orthonormal): positive inside. Likewise `v × w` at `a.1`, `u × w` at `b.0` and
+    /// `w × u` at `b.1`. A tile one pixel wide has two opposite planes at the same `A`: a
+    /// wedge of no width, which the margins of the tests widen.
+    pub fn new(
+        e: [f64; 3],
+        nd: [f64; 3],
+        u: [f64; 3],
+        v: [f64; 3],
+        a: (f64, f64),
+        b: (f64, f64),
+    ) -> Frustum {
+        let w =
+            |k: f64, axis: [f64; 3]| -> [f64; 3] { std::array::from_fn(|i| nd[i] + axis[i] * k) };
+        Frustum {
+            e,
+            planes: [
+                unit(cross(w(a.0, u), v)),
+                unit(cross(v, w(a.1, u))),
+                unit(cross(u, w(b.0, v))),
+                unit(cross(w(b.1, v), u)),
+            ],
+        }
+    }
+
+    /// The box `[lo, hi]` lies outside one plane by more than `margin`.
+    #[inline]
+    fn excludes_box(&self, lo: [f64; 3], hi: [f64; 3], margin: f64) -> bool {
+        self.planes.iter().any(|n| {
+            // The corner farthest along the inward normal.
+            let p: [f64; 3] = std::array::from_fn(|k| if n[k] >= 0.0 { hi[k] } else { lo[k] });
+            dot(*n, sub(p, self.e)) < -margin
+        })
+    }
+
+    /// The ball `|x − c| ≤ r` lies outside one plane by more than `margin`.
+    #[inline]
+    fn excludes_ball(&self, c: [f64; 3], r: f64, margin: f64) -> bool {
+        let to_c = sub(c, self.e);
+        self.planes.iter().any(|n| dot(*n, to_c) < -(r + margin))
+    }
+}
+
+/// One object as the BVH sees it.
+#[derive(Clone, Copy, Debug)]
+struct Bound {
+    /// Index among the spheres, or among the boxes.
+    index: u32,
+    /// A sphere (else a box).
+    sphere: bool,
+    lo: [f64; 3],
+    hi: [f64; 3],
+    /// Centre and radius of the bounding ball (for a box: centre and half-diagonal).
+    centre: [f64; 3],
+    radius: f64,
+    /// The frustum-test margin.
+    margin: f64,
+}
+
+/// A node: a leaf holds `count > 0` objects from `first` in [`Bvh::objects`]; an inner
+/// node's children are the next node and node `first`.
+#[derive(Clone, Copy, Debug)]
+struct Node {
+    lo: [f64; 3],
+    hi: [f64; 3],
+    margin: f64,
+    first: u32,
+    count: u32,
+}
+
+/// The hierarchy.
+#[derive(Clone, Debug)]
+pub struct Bvh {
+    nodes: Vec<Node>,
+    objects: Vec<Bound>,
+}
+
+/// What a tile's rays must test: sphere and box indices, ascending.
+#[derive(Clone, Debug, Default)]
+pub struct Candidates {
+    /// Spheres (indices into the scene's spheres).
+    pub spheres: Vec<u32>,
+    /// Boxes (indices into the scene's boxes).
+    pub boxes: Vec<u32>,
+    /// The traversal stack, kept between tiles to avoid allocating.
+    stack: Vec<u32>,
+}
+
+/// Summary of a built BVH, for `render.json`.
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct BvhInfo {
+    /// All nodes.
+    pub nodes: usize,
+    /// Leaves among them.
+    pub leaves: usize,
+    /// Longest root-to-leaf path, in nodes.
+    pub depth: usize,
+}
+
+impl Bvh {
+    /// Build the BVH of `scene`'s objects for primary rays from `e` (the eye enters the
+    /// margins).
+    pub fn build<T: Real>(scene: &RenderScene<T>, e: T::V3) -> Bvh {
+        let e = e.to_dvec3().to_array();
+        let eps = T::UNIT_ROUNDOFF * MARGIN_ULPS;
+        let margin =
+            |centre: [f64; 3], size: f64| eps * (dot(sub(centre, e), sub(centre, e)).sqrt() + size);
+        let spheres = scene.spheres.iter().enumerate().map(|(k, s)| {
+            let c = s.center.to_dvec3().to_array();
+            let r = s.radius.to_f64();
+            Bound {
+                index: k as u32,
+                sphere: true,
+                lo: c.map(|x| x - r),
+                hi: c.map(|x| x + r),
+                centre: c,
+                radius: r,
+                margin: margin(c, r),
+            }
+        });
+        let boxes = scene.boxes.iter().enumerate().map(|(k, b)| {
+            let lo = b.min.map(|x| x.to_f64());
+            let hi = b.max.map(|x| x.to_f64());
+            let centre = std::array::from_fn(|i| 0.5 * (lo[i] + hi[i]));
+            let radius = 0.5 * dot(sub(hi, lo), sub(hi, lo)).sqrt();
+            Bound {
+                index: k as u32,
+                sphere: false,
+                lo,
+                hi,
+                centre,
+                radius,
+                margin: margin(centre, radius),
+            }
+        });
+        let mut objects: Vec<Bound> = spheres.chain(boxes).collect();
+        let nodes = build_subtree(&mut objects, 0, &|c, size| margin(c, size));
+        Bvh { nodes, objects }
+    }
+
+    /// Node count, leaves and depth.
+    pub fn info(&self) -> BvhInfo {
+        fn depth(nodes: &[Node], k: usize) -> usize {
+            let n = nodes[k];
+            if n.count > 0 {
+                1
+            } else {
+                1 + depth(nodes, k + 1).max(depth(nodes, n.first as usize))
+            }
+        }
+        BvhInfo {
+            nodes: self.nodes.len(),
+            leaves: self.nodes.iter().filter(|n| n.count > 0).count(),
+            depth: if self.nodes.is_empty() {
+                0
+            } else {
+                depth(&self.nodes, 0)
+            },
+        }
+    }
+
+    /// The objects a ray inside `frustum` may hit, ascending, into `out`; the nodes and
+    /// objects tested are counted in `cost`.
+    pub fn cull(&self, frustum: &Frustum, out: &mut Candidates, cost: &mut TraceCost) {
+        out.spheres.clear();
+        out.boxes.clear();
+        if self.nodes.is_empty() {
+            return;
+        }
+        let stack = &mut out.stack;
+        stack.clear();
+        stack.push(0);
+        while let Some(k) = stack.pop() {
+            let node = self.nodes[k as usize];
+            cost.bvh_nodes_visited += 1;
+            if frustum.excludes_box(node.lo, node.hi, node.margin) {
+                continue;
+            }
+            if node.count > 0 {
+                let first = node.first as usize;
+                for o in &self.objects[first..first + node.count as usize] {
+                    cost.frustum_object_tests += 1;
+                    let outside = frustum.excludes_box(o.lo, o.hi, o.margin)
+                        || (o.sphere && frustum.excludes_ball(o.centre, o.radius, o.margin));
+                    if !outside {
+                        if o.sphere {
+                            out.spheres.push(o.index);
+                        } else {
+                            out.boxes.push(o.index);
+                        }
+                    }
+                }
+            } else {
+                stack.push(node.first);
+                stack.push(k + 1);
+            }
+        }
+        out.spheres.sort_unstable();
+        out.boxes.sort_unstable();
+    }
+}
+
+/// The union of the objects' boxes.
+fn bounds_of(objects: &[Bound]) -> ([f64; 3], [f64; 3]) {
+    objects.iter().fold(
+        ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
+        |(lo, hi), o| {
+            (
+                std::array::from_fn(|k| lo[k].min(o.lo[k])),
+                std::array::from_fn(|k| hi[k].max(o.hi[k])),
+            )
+        },
+    )
+}
+
+/// Half the surface area of a box (the SAH cost of a node is proportional to it).
+fn half_area(lo: [f64; 3], hi: [f64; 3]) -> f64 {
+    let d = sub(hi, lo).map(|x| x.max(0.0));
+    d[0] * d[1] + d[1] * d[2] + d[2] * d[0]
+}
+
+/// Build the subtree of `objects` (reordered in place, so a leaf's objects are
+/// contiguous); `offset` is the position of `objects[0]` in the whole list. Returns the
+/// nodes, the subtree's root first; child indices are relative to that root.
+fn build_subtree(
+    objects: &mut [Bound],
+    offset: usize,
+    margin: &(dyn Fn([f64; 3], f64) -> f64 + Sync),
+) -> Vec<Node> {
+    let (lo, hi) = bounds_of(objects);
+    let centre: [f64; 3] = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
+    let half_diagonal = 0.5 * dot(sub(hi, lo), sub(hi, lo)).sqrt();
+    // Twice the half-diagonal: an object inside is at most that far from the centre and
+    // no larger, so this margin is at least each object's own.
+    let node_margin = margin(centre, 2.0 * half_diagonal);
+    let leaf = |objects: &[Bound]| Node {
+        lo,
+        hi,
+        margin: node_margin,
+        first: offset as u32,
+        count: objects.len() as u32,
+    };
+    if objects.len() <= LEAF_SIZE {
+        return vec![leaf(objects)];
+    }
+    let Some(split) = sah_split(objects) else {
+        return vec![leaf(objects)];
+    };
+    let (left, right) = objects.split_at_mut(split);
+    let (left_nodes, right_nodes) = if left.len() + right.len() > PARALLEL_BUILD {
+        rayon::join(
+            || build_subtree(left, offset, margin),
+            || build_subtree(right, offset + split, margin),
+        )
+    } else {
+        (
+            build_subtree(left, offset, margin),
+            build_subtree(right, offset + split, margin),
+        )
+    };
+    let right_root = 1 + left_nodes.len();
+    let mut nodes = Vec::with_capacity(right_root + right_nodes.len());
+    nodes.push(Node {
+        lo,
+        hi,
+        margin: node_margin,
+        first: 0, // set below, relative to this root
+        count: 0,
+    });
+    nodes[0].first = right_root as u32;
+    let shift = |mut n: Node, by: usize| {
+        if n.count == 0 {
+            n.first += by as u32;
+        }
+        n
+    };
+    nodes.extend(left_nodes.into_iter().map(|n| shift(n, 1)));
+    nodes.extend(right_nodes.into_iter().map(|n| shift(n, right_root)));
+    nodes
+}
+
+/// The binned-SAH split of `objects`: reorder them so the first `k` go left, return `k`;
+/// `None` when no split beats a leaf (all centroids equal, say).
+fn sah_split(objects: &mut [Bound]) -> Option<usize> {
+    let (clo, chi) = objects.iter().fold(
+        ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
+        |(lo, hi), o| {
+            (
+                std::array::from_fn(|k| lo[k].min(o.centre[k])),
+                std::array::from_fn(|k| hi[k].max(o.centre[k])),
+            )
+        },
+    );
+    // (cost, axis, bin boundary): the cheapest split over all axes; ties keep the first.
+    let mut best: Option<(f64, usize, usize)> = None;
+    for axis in 0..3 {
+        let extent = chi[axis] - clo[axis];
+        if extent <= 0.0 {
+            continue;
+        }
+        let bin_of = |o: &Bound| {
+            (((o.centre[axis] - clo[axis]) / extent * BINS as f64) as usize).min(BINS - 1)
+        };
+        let mut count = [0usize; BINS];
+        let mut boxes = [([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]); BINS];
+        for o in objects.iter() {
+            let b = bin_of(o);
+            count[b] += 1;
+            boxes[b] = (
+                std::array::from_fn(|k| boxes[b].0[k].min(o.lo[k])),
+                std::array::from_fn(|k| boxes[b].1[k].max(o.hi[k])),
+            );
+        }
+        // Sweep from the right: the area and count of bins b.. .
+        let mut right_area = [0.0; BINS];
+        let mut right_count = [0usize; BINS];
+        let mut acc = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        let mut n = 0;
+        for b in (1..BINS).rev() {
+            acc = (
+                std::array::from_fn(|k| acc.0[k].min(boxes[b].0[k])),
+                std::array::from_fn(|k| acc.1[k].max(boxes[b].1[k])),
+            );
+            n += count[b];
+            right_area[b] = half_area(acc.0, acc.1);
+            right_count[b] = n;
+        }
+        let mut acc = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        let mut n = 0;
+        for b in 1..BINS {
+            acc = (
+                std::array::from_fn(|k| acc.0[k].min(boxes[b - 1].0[k])),
+                std::array::from_fn(|k| acc.1[k].max(boxes[b - 1].1[k])),
+            );
+            n += count[b - 1];
+            if n == 0 || right_count[b] == 0 {
+                continue;
+            }
+            let cost = half_area(acc.0, acc.1) * n as f64 + right_area[b] * right_count[b] as f64;
+            if best.is_none_or(|(c, ..)| cost < c) {
+                best = Some((cost, axis, b));
+            }
+        }
+    }
+    let (cost, axis, boundary) = best?;
+    let (lo, hi) = bounds_of(objects);
+    // A leaf costs one test per object for every ray that reaches the node; a split costs
+    // a node test plus its children's. Keep the leaf when splitting does not pay.
+    if objects.len() <= 2 * LEAF_SIZE && cost >= half_area(lo, hi) * objects.len() as f64 {
+        return None;
+    }
+    let extent = chi[axis] - clo[axis];
+    let goes_left = |o: &Bound| {
+        ((((o.centre[axis] - clo[axis]) / extent * BINS as f64) as usize).min(BINS - 1)) < boundary
+    };
+    // A stable partition, so the result does not depend on anything but the input order.
+    let (mut left, right): (Vec<Bound>, Vec<Bound>) = objects.iter().partition(|o| goes_left(o));
+    let k = left.len();
+    left.extend(right);
+    objects.copy_from_slice(&left);
+    Some(k)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Scene;
+
+    fn scene(n: usize) -> RenderScene<f32> {
+        let mut text = String::from("[camera]\neye = [0, 0, 30]\n");
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 20.0 - 10.0
+        };
+        for k in 0..n {
+            let (x, y, z) = (uniform(), uniform(), uniform());
+            text.push_str(&format!(
+                "[[sphere]]\ncenter = [{x}, {y}, {z}]\nradius = 0.3\n"
+            ));
+            if k % 3 == 0 {
+                text.push_str(&format!(
+                    "[[box]]\nmin = [{x}, {y}, {z}]\nmax = [{}, {}, {}]\n",
+                    x + 0.5,
+                    y + 0.2,
+                    z + 0.1
+                ));
+            }
+        }
+        RenderScene::new(&Scene::parse("t", &text).unwrap())
+    }
+
+    #[test]
+    fn every_object_is_in_exactly_one_leaf_and_inside_its_nodes() {
+        for n in [1, 2, 5, 37, 1000, 9000] {
+            let rs = scene(n);
+            let bvh = Bvh::build(&rs, glam::Vec3::new(0.0, 0.0, 30.0));
+            let total = rs.spheres.len() + rs.boxes.len();
+            let mut seen = vec![0; total];
+            fn walk(b: &Bvh, k: usize, lo: [f64; 3], hi: [f64; 3], seen: &mut [u32], ns: usize) {
+                let n = b.nodes[k];
+                for a in 0..3 {
+                    assert!(n.lo[a] >= lo[a] && n.hi[a] <= hi[a], "child outside parent");
+                }
+                if n.count > 0 {
+                    assert!(n.count as usize <= 2 * LEAF_SIZE, "leaf of {}", n.count);
+                    for o in &b.objects[n.first as usize..(n.first + n.count) as usize] {
+                        for a in 0..3 {
+                            assert!(o.lo[a] >= n.lo[a] && o.hi[a] <= n.hi[a]);
+                        }
+                        let id = if o.sphere {
+                            o.index as usize
+                        } else {
+                            ns + o.index as usize
+                        };
+                        seen[id] += 1;
+                    }
+                } else {
+                    walk(b, k + 1, n.lo, n.hi, seen, ns);
+                    walk(b, n.first as usize, n.lo, n.hi, seen, ns);
+                }
+            }
+            walk(
+                &bvh,
+                0,
+                [f64::NEG_INFINITY; 3],
+                [f64::INFINITY; 3],
+                &mut seen,
+                rs.spheres.len(),
+            );
+            assert!(seen.iter().all(|&c| c == 1), "n = {n}");
+        }
+    }
+
+    #[test]
+    fn the_build_does_not_depend_on_the_thread_count() {
+        let rs = scene(9000);
+        let e = glam::Vec3::new(0.0, 0.0, 30.0);
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let a = one.install(|| Bvh::build(&rs, e));
+        let b = Bvh::build(&rs, e);
+        assert_eq!(format!("{:?}", a.nodes), format!("{:?}", b.nodes));
+        assert_eq!(format!("{:?}", a.objects), format!("{:?}", b.objects));
+    }
+
+    #[test]
+    fn a_frustum_keeps_what_is_inside_and_drops_what_is_behind() {
+        // Looking down −z from the origin, offsets in [−0.1, 0.1].
+        let f = Frustum::new(
+            [0.0; 3],
+            [0.0, 0.0, -1.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            (-0.1, 0.1),
+            (-0.1, 0.1),
+        );
+        assert!(!f.excludes_ball([0.0, 0.0, -10.0], 0.1, 0.0));
+        assert!(
+            !f.excludes_ball([1.05, 0.0, -10.0], 0.1, 0.0),
+            "touches the plane x = 0.1·10"
+        );
+        assert!(f.excludes_ball([1.5, 0.0, -10.0], 0.1, 0.0));
+        assert!(
+            f.excludes_ball([0.0, 0.0, 10.0], 0.5, 0.0),
+            "behind the eye"
+        );
+        assert!(
+            !f.excludes_ball([0.0, 0.0, 0.9], 1.0, 0.0),
+            "behind, but touching the eye"
+        );
+        assert!(
+            !f.excludes_ball([0.0, 0.0, 0.5], 1.0, 0.0),
+            "contains the eye"
+        );
+        assert!(!f.excludes_box([-1.0, -1.0, -11.0], [-0.9, 1.0, -9.0], 0.0));
+        assert!(f.excludes_box([2.0, 2.0, -11.0], [3.0, 3.0, -9.0], 0.0));
+        // A tile one column wide is a wedge: only the margin widens it.
+        let w = Frustum::new(
+            [0.0; 3],
+            [0.0, 0.0, -1.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            (0.0, 0.0),
+            (-0.1, 0.1),
+        );
+        assert!(!w.excludes_ball([0.05, 0.0, -10.0], 0.1, 0.0));
+        assert!(w.excludes_ball([0.2, 0.0, -10.0], 0.1, 0.05));
+        assert!(!w.excludes_ball([0.2, 0.0, -10.0], 0.1, 0.11));
+    }
+}

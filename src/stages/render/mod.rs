@@ -1,0 +1,571 @@
+//! Stage `render`: the closest-hit loop — the lecture's whole algorithm.
+//!
+//! Lecture step 6:
+//!
+//! ```text
+//! for every pixel (i, j):
+//!     build the ray e + t·D                       (stage rays, camera-space form)
+//!     t_best = ∞
+//!     for every object: t = intersect(ray, object) (stages sphere and slab3d)
+//!         if t < t_best: t_best = t, winner = object
+//!     colour = winner's colour, or the background if there is none
+//! ```
+//!
+//! [`closest_hit`] and [`trace_pixel`] are that loop, as a student reads it; they are also
+//! the `--pixel` reference and the scalar kernel (`--kernel scalar`). The intersections
+//! are the very functions the stages teach — [`sphere_hit`] (the stable form) and
+//! [`box_robust`] — not copies. The scene is first turned into [`RenderScene`]: flat
+//! arrays of plain numbers at the run's precision, one per object kind, with no
+//! per-object dynamic dispatch; a kind the scene does not have costs nothing. Colour is
+//! flat, as in the lecture; `shading = "facing"` in the scene multiplies it by `|N̂·D̂|`.
+//!
+//! Beside the loop stands the fast path, which computes the same `(t, winner)` for every
+//! pixel, bit for bit, many rays at a time:
+//!
+//! - [`packet`]: the same operations on a packet of 4–16 neighbouring rays in SIMD lanes
+//!   (chosen at run time, [`crate::arch`]), with the per-object constants hoisted out of
+//!   the pixel loop;
+//! - [`bvh`]: a bounding-volume hierarchy, visited once per 16 × 8 tile of pixels with the
+//!   tile's frustum, so that a tile's rays test only the objects they can hit.
+//!
+//! [`trace`] runs either and returns [`Hits`]: the compact `(t, id)` of every pixel. The
+//! image channels are built from it afterwards by [`Hits::sample`], which evaluates the
+//! winner's normal and colour with the same functions [`trace_pixel`] uses.
+
+#![allow(non_snake_case)] // D, N, X, Y are the lecture's symbols.
+
+pub mod bvh;
+pub mod packet;
+
+use glam::DVec3;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::camera::ImagePlane;
+use super::rays::direction_camera;
+use super::slab3d::{BoxAt, SlabRay, box_robust, face_normal, hit_face};
+use super::sphere::{SphereAt, SphereRay, T_MIN_PRIMARY, sphere_hit, sphere_normal};
+use crate::arch::{Element, Isa};
+use crate::output::colormap;
+use crate::precision::{Real, Vector3};
+use crate::scene::{Scene, Shading};
+
+/// The scene in the form the loop needs, at precision `T`.
+#[derive(Clone, Debug)]
+pub struct RenderScene<T: Real> {
+    /// Spheres, object ids `0 .. spheres.len()`.
+    pub spheres: Vec<SphereAt<T>>,
+    /// Boxes, object ids after the spheres.
+    pub boxes: Vec<BoxAt<T>>,
+    /// Linear RGB colour per object id.
+    pub colors: Vec<[f32; 3]>,
+    /// Linear RGB of a miss.
+    pub background: [f32; 3],
+    /// Flat, or scaled by the facing ratio.
+    pub shading: Shading,
+}
+
+impl<T: Real> RenderScene<T> {
+    /// Flatten a scene.
+    pub fn new(scene: &Scene) -> Self {
+        let rgb = |c: DVec3| c.as_vec3().to_array();
+        RenderScene {
+            spheres: scene.spheres.iter().map(SphereAt::new).collect(),
+            boxes: scene.boxes.iter().map(BoxAt::new).collect(),
+            colors: scene
+                .spheres
+                .iter()
+                .map(|s| rgb(s.color))
+                .chain(scene.boxes.iter().map(|b| rgb(b.color)))
+                .collect(),
+            background: rgb(scene.background),
+            shading: scene.shading,
+        }
+    }
+}
+
+/// What one pixel's ray found: every channel of `render.exr`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    /// Linear RGB: the winner's (shaded) colour, or the background on a miss.
+    pub rgb: [f32; 3],
+    /// 1 on a hit, 0 on a miss.
+    pub alpha: f32,
+    /// Euclidean distance from the eye, `t·|D|` (`+∞` on a miss).
+    pub z: f32,
+    /// The lecture parameter `t` (`+∞` on a miss).
+    pub t: f32,
+    /// World-space outward unit normal (0 on a miss).
+    pub normal: [f32; 3],
+    /// Object id of the winner, −1 on a miss.
+    pub id: i32,
+}
+
+/// The nearest hit along `e + t·D`: `(t, object id)` — the lecture's loop.
+#[inline]
+pub fn closest_hit<T: Real>(scene: &RenderScene<T>, e: T::V3, D: T::V3) -> Option<(T, usize)> {
+    let t_min = T::from_f64(T_MIN_PRIMARY);
+    let mut best_t = T::INFINITY;
+    let mut best: Option<usize> = None;
+    let sphere_ray = SphereRay::new(e, D);
+    for (k, s) in scene.spheres.iter().enumerate() {
+        if let Some(t) = sphere_hit(&sphere_ray, s.center, s.radius, t_min)
+            && t < best_t
+        {
+            best_t = t;
+            best = Some(k);
+        }
+    }
+    if !scene.boxes.is_empty() {
+        let ray = SlabRay::new(e, D);
+        for (k, b) in scene.boxes.iter().enumerate() {
+            if let Some(t) = box_robust(&ray, b.min, b.max).t
+                && t < best_t
+            {
+                best_t = t;
+                best = Some(scene.spheres.len() + k);
+            }
+        }
+    }
+    Some((best_t, best?))
+}
+
+/// The outward unit normal where `e + t·D` hits object `id`: for a sphere
+/// `(f + t·D)/|f + t·D|` ([`sphere_normal`]); for a box the normal of the face that set
+/// `tnear` (of the exit face from inside), from the box's own slab test.
+pub fn hit_normal<T: Real>(scene: &RenderScene<T>, e: T::V3, D: T::V3, t: T, id: usize) -> T::V3 {
+    if id < scene.spheres.len() {
+        sphere_normal(&SphereRay::new(e, D), scene.spheres[id].center, t)
+    } else {
+        let b = &scene.boxes[id - scene.spheres.len()];
+        let slabs = box_robust(&SlabRay::new(e, D), b.min, b.max);
+        let face = hit_face(&slabs, D.to_array()).unwrap_or(0);
+        T::V3::from_dvec3(face_normal(face))
+    }
+}
+
+/// The sample of a pixel whose ray `e + t·D` found `hit` (`(t, id)`, or `None`): the
+/// winner's colour (shaded if the scene asks), `Z = t·|D|`, `t`, the normal, the id — or
+/// the background.
+pub fn shade<T: Real>(
+    scene: &RenderScene<T>,
+    e: T::V3,
+    D: T::V3,
+    hit: Option<(T, usize)>,
+) -> Sample {
+    let Some((t, id)) = hit else {
+        return Sample {
+            rgb: scene.background,
+            alpha: 0.0,
+            z: f32::INFINITY,
+            t: f32::INFINITY,
+            normal: [0.0; 3],
+            id: -1,
+        };
+    };
+    let N = hit_normal(scene, e, D, t, id);
+    let base = scene.colors[id];
+    let rgb = match scene.shading {
+        Shading::Flat => base,
+        Shading::Facing => {
+            let facing = (N.dot(D) / D.length()).abs().to_f64() as f32;
+            base.map(|c| c * facing)
+        }
+    };
+    Sample {
+        rgb,
+        alpha: 1.0,
+        z: (t * D.length()).to_f64() as f32,
+        t: t.to_f64() as f32,
+        normal: N.to_array().map(|x| x.to_f64() as f32),
+        id: id as i32,
+    }
+}
+
+/// Trace one pixel: the ray, the closest hit, the sample.
+#[inline]
+pub fn trace_pixel<T: Real>(
+    scene: &RenderScene<T>,
+    plane: &ImagePlane<T>,
+    i: u32,
+    j: u32,
+) -> Sample {
+    let D = direction_camera(plane, i, j);
+    shade(scene, plane.e, D, closest_hit(scene, plane.e, D))
+}
+
+/// `--kernel`: which code traces the render.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum KernelChoice {
+    /// The packet kernel on the instruction set measured fastest for this CPU.
+    Auto,
+    /// The packet kernel on the widest SIMD instruction set this CPU has.
+    Simd,
+    /// The teaching loop, one pixel at a time over every object.
+    Scalar,
+}
+
+/// `--accel`: whether the packet kernel uses a BVH.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum AccelChoice {
+    /// A BVH from a measured number of objects on ([`bvh::AUTO_THRESHOLD`]).
+    Auto,
+    /// No acceleration: every ray tests every object.
+    None,
+    /// Always a BVH.
+    Bvh,
+}
+
+/// The kernel and acceleration a run uses, from the choices and the scene's object count;
+/// an error message for a combination that does not exist (`--kernel scalar --accel
+/// bvh`: the teaching loop tests every object by definition).
+pub fn resolve(
+    kernel: KernelChoice,
+    accel: AccelChoice,
+    objects: usize,
+) -> Result<(Kernel, Accel), String> {
+    let k = match kernel {
+        KernelChoice::Auto => Kernel::Packet(Isa::fastest()),
+        KernelChoice::Simd => Kernel::Packet(Isa::widest()),
+        KernelChoice::Scalar => Kernel::Scalar,
+    };
+    let a = match (k, accel) {
+        (Kernel::Scalar, AccelChoice::Bvh) => {
+            return Err(
+                "--accel bvh needs the packet kernel: --kernel scalar is the teaching loop, \
+                        which tests every object (use --kernel auto or simd)"
+                    .to_string(),
+            );
+        }
+        (Kernel::Scalar, _) | (_, AccelChoice::None) => Accel::None,
+        (_, AccelChoice::Bvh) => Accel::Bvh,
+        (_, AccelChoice::Auto) => Accel::auto(objects),
+    };
+    Ok((k, a))
+}
+
+/// Which code traces the pixels, resolved.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kernel {
+    /// The teaching loop, [`closest_hit`], one pixel at a time over every object.
+    Scalar,
+    /// The packet kernel ([`packet`]) on the lanes of an instruction set.
+    Packet(Isa),
+}
+
+impl Kernel {
+    /// `"scalar"` or `"packet"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kernel::Scalar => "scalar",
+            Kernel::Packet(_) => "packet",
+        }
+    }
+
+    /// The instruction set: `"scalar"` for the teaching loop, else the lanes' ([`Isa::name`]).
+    pub fn isa_name(self) -> &'static str {
+        match self {
+            Kernel::Scalar => "scalar",
+            Kernel::Packet(isa) => isa.name(),
+        }
+    }
+
+    /// Rays traced side by side (1 for the teaching loop).
+    pub fn lanes<T: Real>(self) -> usize {
+        match self {
+            Kernel::Scalar => 1,
+            Kernel::Packet(isa) => isa.lanes(std::mem::size_of::<T>()),
+        }
+    }
+}
+
+/// Which acceleration the packet kernel uses (`--accel`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Accel {
+    /// Every ray tests every object.
+    None,
+    /// A BVH, visited once per tile with the tile's frustum ([`bvh`]).
+    Bvh,
+}
+
+impl Accel {
+    /// `"none"` or `"bvh"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Accel::None => "none",
+            Accel::Bvh => "bvh",
+        }
+    }
+
+    /// The acceleration `--accel auto` chooses for a scene of `objects` objects: the BVH
+    /// from [`bvh::AUTO_THRESHOLD`] objects on, where it was measured to win.
+    pub fn auto(objects: usize) -> Accel {
+        if objects >= bvh::AUTO_THRESHOLD {
+            Accel::Bvh
+        } else {
+            Accel::None
+        }
+    }
+}
+
+/// What the trace found for every pixel, in storage order (row 0 at the top): the
+/// winner's `t` at the run's precision and its object id (−1 on a miss). This is all the
+/// trace writes; [`Hits::sample`] derives every image channel from it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Hits<T> {
+    /// Width `X`.
+    pub X: u32,
+    /// Height `Y`.
+    pub Y: u32,
+    /// `t` of the nearest hit, `+∞` on a miss.
+    pub t: Vec<T>,
+    /// Object id of the nearest hit, −1 on a miss.
+    pub id: Vec<i32>,
+}
+
+impl<T: Real> Hits<T> {
+    /// The hit of storage index `k`, as [`closest_hit`] returns it.
+    #[inline]
+    pub fn hit(&self, k: usize) -> Option<(T, usize)> {
+        usize::try_from(self.id[k]).ok().map(|id| (self.t[k], id))
+    }
+
+    /// The full sample of storage index `k`, exactly as [`trace_pixel`] computes it.
+    #[inline]
+    pub fn sample(&self, scene: &RenderScene<T>, plane: &ImagePlane<T>, k: usize) -> Sample {
+        let (x, y) = (self.X as usize, self.Y as usize);
+        let (i, j) = ((k % x) as u32, (y - 1 - k / x) as u32);
+        let D = direction_camera(plane, i, j);
+        shade(scene, plane.e, D, self.hit(k))
+    }
+}
+
+/// The machine-independent cost of a trace, and what the acceleration structure was.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct TraceCost {
+    /// Rays traced (one per pixel).
+    pub rays: u64,
+    /// Ray–object intersection tests.
+    pub intersection_tests: u64,
+    /// BVH nodes tested against a tile frustum.
+    pub bvh_nodes_visited: u64,
+    /// Objects tested against a tile frustum (at BVH leaves).
+    pub frustum_object_tests: u64,
+}
+
+impl TraceCost {
+    /// Intersection tests per ray.
+    pub fn tests_per_ray(&self) -> f64 {
+        self.intersection_tests as f64 / self.rays.max(1) as f64
+    }
+    /// BVH nodes visited per ray.
+    pub fn nodes_per_ray(&self) -> f64 {
+        self.bvh_nodes_visited as f64 / self.rays.max(1) as f64
+    }
+}
+
+impl std::ops::Add for TraceCost {
+    type Output = TraceCost;
+    fn add(self, o: TraceCost) -> TraceCost {
+        TraceCost {
+            rays: self.rays + o.rays,
+            intersection_tests: self.intersection_tests + o.intersection_tests,
+            bvh_nodes_visited: self.bvh_nodes_visited + o.bvh_nodes_visited,
+            frustum_object_tests: self.frustum_object_tests + o.frustum_object_tests,
+        }
+    }
+}
+
+/// Rows per band of the parallel loops: a tile's height, so that a band is one row of
+/// tiles (and a task of a few thousand rays).
+pub const BAND_ROWS: usize = packet::TILE_H;
+
+/// Trace every pixel with `kernel` and `accel` (the BVH, when asked for, must be built
+/// by the caller: `bvh`). Bands of rows run in parallel; every pixel lands in its own
+/// slot, so the result is the same bit for bit for any thread count, and — tested — for
+/// every kernel. `row_done` is called once per image row.
+pub fn trace<T: Element>(
+    scene: &RenderScene<T>,
+    plane: &ImagePlane<T>,
+    kernel: Kernel,
+    bvh: Option<&bvh::Bvh>,
+    row_done: &(dyn Fn() + Sync),
+) -> (Hits<T>, TraceCost) {
+    let (x, y) = (plane.X as usize, plane.Y as usize);
+    let n = x * y;
+    // Zeroed buffers come straight from the kernel, untouched; ask for huge pages
+    // before the trace first writes them (measured: page faults were 15–20 % of a render).
+    let mut t = vec![T::ZERO; n];
+    let mut id = vec![0i32; n];
+    crate::arch::memory::advise_huge_pages(&mut t);
+    crate::arch::memory::advise_huge_pages(&mut id);
+    let band = BAND_ROWS * x;
+    let cost = match kernel {
+        Kernel::Scalar => t
+            .par_chunks_mut(band)
+            .zip(id.par_chunks_mut(band))
+            .enumerate()
+            .map(|(b, (t, id))| {
+                let rows = t.len() / x;
+                for (k, (t, id)) in t.iter_mut().zip(id.iter_mut()).enumerate() {
+                    let (r, i) = (b * BAND_ROWS + k / x, (k % x) as u32);
+                    let D = direction_camera(plane, i, (y - 1 - r) as u32);
+                    (*t, *id) = match closest_hit(scene, plane.e, D) {
+                        Some((hit_t, winner)) => (hit_t, winner as i32),
+                        None => (T::INFINITY, -1),
+                    };
+                }
+                (0..rows).for_each(|_| row_done());
+                let rays = t.len() as u64;
+                TraceCost {
+                    rays,
+                    intersection_tests: rays * scene.colors.len() as u64,
+                    ..TraceCost::default()
+                }
+            })
+            .reduce(TraceCost::default, |a, b| a + b),
+        Kernel::Packet(isa) => {
+            let consts = packet::PacketScene::new(scene, plane);
+            t.par_chunks_mut(band)
+                .zip(id.par_chunks_mut(band))
+                .enumerate()
+                .map(|(b, (t, id))| {
+                    let cost = T::dispatch(
+                        isa,
+                        packet::Band {
+                            scene: &consts,
+                            bvh,
+                            row0: b * BAND_ROWS,
+                            t,
+                            id,
+                        },
+                    );
+                    (0..t.len() / x).for_each(|_| row_done());
+                    cost
+                })
+                .reduce(TraceCost::default, |a, b| a + b)
+        }
+    };
+    (
+        Hits {
+            X: plane.X,
+            Y: plane.Y,
+            t,
+            id,
+        },
+        cost,
+    )
+}
+
+/// Trace every pixel with the teaching loop and return the full samples (for tests and
+/// the `--pixel` reference; the run itself uses [`trace`]).
+pub fn render_samples<T: Real>(scene: &RenderScene<T>, plane: &ImagePlane<T>) -> Vec<Sample> {
+    crate::raster::map_pixels(plane.X, plane.Y, &|| (), |i, j| {
+        trace_pixel(scene, plane, i, j)
+    })
+}
+
+/// The 8-bit sRGB colour of each object and of the background (flat shading needs no
+/// more than a lookup by id).
+fn srgb8_table<T: Real>(scene: &RenderScene<T>) -> (Vec<[u8; 3]>, [u8; 3]) {
+    let enc = |c: [f32; 3]| c.map(|x| colormap::linear_to_srgb8(f64::from(x)));
+    (
+        scene.colors.iter().map(|&c| enc(c)).collect(),
+        enc(scene.background),
+    )
+}
+
+/// `render.png`: linear RGB encoded with the sRGB transfer function, 8 bits, clamped to
+/// `[0, 1]` — built from the hits, rows in parallel.
+pub fn png_image<T: Real>(
+    scene: &RenderScene<T>,
+    plane: &ImagePlane<T>,
+    hits: &Hits<T>,
+) -> image::RgbImage {
+    let (x, y) = (hits.X as usize, hits.Y as usize);
+    let mut rgb = vec![0u8; 3 * x * y];
+    crate::arch::memory::advise_huge_pages(&mut rgb);
+    let (table, background) = srgb8_table(scene);
+    rgb.par_chunks_mut(3 * x * BAND_ROWS)
+        .enumerate()
+        .for_each(|(b, rows)| {
+            let k0 = b * BAND_ROWS * x;
+            for (k, px) in rows.chunks_exact_mut(3).enumerate() {
+                let k = k0 + k;
+                px.copy_from_slice(&match scene.shading {
+                    Shading::Flat => usize::try_from(hits.id[k]).map_or(background, |id| table[id]),
+                    Shading::Facing => hits
+                        .sample(scene, plane, k)
+                        .rgb
+                        .map(|c| colormap::linear_to_srgb8(f64::from(c))),
+                });
+            }
+        });
+    image::RgbImage::from_raw(hits.X, hits.Y, rgb).expect("one RGB triple per pixel")
+}
+
+/// The channels of `render.exr`, in this order.
+pub const EXR_CHANNELS: [&str; 10] = ["R", "G", "B", "A", "Z", "t", "N.X", "N.Y", "N.Z", "id"];
+
+/// The values of [`EXR_CHANNELS`] for one sample.
+#[inline]
+pub fn exr_values(s: &Sample) -> [f32; 10] {
+    [
+        s.rgb[0],
+        s.rgb[1],
+        s.rgb[2],
+        s.alpha,
+        s.z,
+        s.t,
+        s.normal[0],
+        s.normal[1],
+        s.normal[2],
+        s.id as f32,
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stages::camera::camera_frame;
+
+    fn scene(text: &str) -> (RenderScene<f32>, ImagePlane<f32>) {
+        let s = Scene::parse("t", text).unwrap();
+        let f = camera_frame(s.camera.eye, s.camera.coi, s.camera.up).unwrap();
+        (RenderScene::new(&s), ImagePlane::new(&s.camera, &f))
+    }
+
+    #[test]
+    fn the_nearer_object_wins_and_misses_are_background() {
+        let (rs, plane) = scene(
+            "background = [0.5, 0.25, 0]\n[camera]\neye = [0, 0, 10]\nfov_y = 90\nresolution = [11, 11]\n\
+             [[sphere]]\ncenter = [0, 0, 0]\nradius = 1\ncolor = [1, 0, 0]\n\
+             [[box]]\nmin = [-10, -10, -3]\nmax = [10, 10, -2]\ncolor = [0, 1, 0]\n",
+        );
+        let centre = trace_pixel(&rs, &plane, 5, 5);
+        assert_eq!(
+            (centre.id, centre.t, centre.z, centre.alpha),
+            (0, 9.0, 9.0, 1.0)
+        );
+        assert_eq!(centre.normal, [0.0, 0.0, 1.0]);
+        assert_eq!(centre.rgb, [1.0, 0.0, 0.0]);
+        let corner = trace_pixel(&rs, &plane, 0, 0);
+        assert_eq!((corner.id, corner.alpha), (-1, 0.0));
+        assert!(corner.z.is_infinite() && corner.t.is_infinite());
+        assert_eq!(corner.rgb, [0.5, 0.25, 0.0]);
+    }
+
+    #[test]
+    fn facing_shading_scales_by_the_cosine() {
+        let (mut rs, plane) = scene(
+            "shading = \"facing\"\n[camera]\neye = [0, 0, 10]\nfov_y = 90\nresolution = [11, 11]\n\
+             [[box]]\nmin = [-10, -10, -3]\nmax = [10, 10, -2]\ncolor = [1, 1, 1]\n",
+        );
+        let s = trace_pixel(&rs, &plane, 8, 5);
+        // D = (6/11, 0, −1): |N̂·D̂| = 1/√(1 + 36/121).
+        let expect = 1.0 / (1.0f32 + 36.0 / 121.0).sqrt();
+        assert!((s.rgb[0] - expect).abs() < 1e-6, "{s:?}");
+        rs.shading = Shading::Flat;
+        assert_eq!(trace_pixel(&rs, &plane, 8, 5).rgb, [1.0, 1.0, 1.0]);
+    }
+}

@@ -1,0 +1,394 @@
+//! The packet kernel: the closest-hit loop of [`super::closest_hit`] on [`Lanes::WIDTH`]
+//! neighbouring rays at once (4 to 16, by instruction set and precision).
+//!
+//! Lane `k` of every step is the scalar step of the teaching loop for pixel `k` — the same
+//! operations in the same order, so every pixel gets the same bits (tested in
+//! `tests/kernels.rs` against [`super::closest_hit`] on random scenes, for every
+//! instruction set this CPU has). Three things make it fast without changing a bit:
+//!
+//! 1. **Constants hoisted.** Primary rays all start at the eye `e`, so everything of a
+//!    sphere that depends only on `e` and the sphere — `f = e − c`, `c' = f·f − R²`, `|f|`,
+//!    the thresholds of the far-miss shortcut — and the box planes relative to the eye,
+//!    `x1 − ex` and `x2 − ex`, are computed once per render ([`PacketScene`]), by the same
+//!    expressions the scalar functions evaluate per call.
+//! 2. **Lanes.** The ray set-up (`D`, `a = D·D`, `D̂`, `1/D`) and each object test run on a
+//!    whole packet. Branches become masks: a lane that the scalar code would send down
+//!    another branch computes both and keeps the one the scalar code takes. A sphere whose
+//!    far-miss shortcut holds for every lane of the packet is skipped, as the scalar code
+//!    skips it ray by ray.
+//! 3. **Tiles.** The image is cut into [`TILE_W`] × [`TILE_H`] tiles; with a BVH each tile
+//!    gets the list of objects its rays can possibly hit ([`super::bvh`]), and its packets
+//!    test only those. Candidates are kept in id order and a hit replaces the best only
+//!    when strictly nearer, so ties go to the lowest id, as in the teaching loop.
+//!
+//! A miss is `t = +∞` in a lane. The teaching loop's `Some(t)` with `t < t_best` and
+//! the lane's `t < best` agree: a lane with no root carries `+∞`, which is never `< best`.
+#![allow(non_snake_case)] // D, R, A, B are the lecture's symbols.
+
+use super::bvh::{Bvh, Candidates, Frustum};
+use super::{RenderScene, TraceCost};
+use crate::arch::{LaneJob, Lanes, Mask};
+use crate::precision::{Real, Vector3};
+use crate::stages::camera::ImagePlane;
+use crate::stages::rays::{offset_u, offset_v};
+
+/// Tile width in pixels: a multiple of every lane count (16 = the widest, AVX-512 `f32`).
+pub const TILE_W: usize = 16;
+/// Tile height in pixels. A tile of 16 × 8 = 128 rays shares one BVH visit.
+pub const TILE_H: usize = 8;
+
+/// The id carried by a lane that hit nothing; `as i32` it is −1, the miss id of the
+/// outputs.
+const MISS: u32 = u32::MAX;
+
+/// One sphere, as the kernel needs it for rays from the eye `e`.
+#[derive(Clone, Copy, Debug)]
+pub struct SphereConst<T> {
+    /// `f = e − c`.
+    pub f: [T; 3],
+    /// `R`.
+    pub R: T,
+    /// `c' = f·f − R²`.
+    pub c: T,
+    /// `4R²`, the first test of the far-miss shortcut of [`crate::stages::sphere::sphere_hit`].
+    pub four_RR: T,
+    /// `(4γ₁₆)²·f·f`, its second test.
+    pub g2ff: T,
+    /// `|f| + R`, in the graze bound `δh = γ₁₆(R + |l|)(|f| + R + |l|)`.
+    pub len_f_R: T,
+}
+
+impl<T: Real> SphereConst<T> {
+    /// The constants of sphere `(center, R)` for rays from `e`, each by the expression
+    /// `sphere_hit` and `sphere_stable_ray` evaluate.
+    pub fn new(e: T::V3, center: T::V3, R: T) -> Self {
+        let f = e - center;
+        let ff = f.dot(f);
+        let g = T::TWO * T::TWO * T::gamma_n(16);
+        SphereConst {
+            f: f.to_array(),
+            R,
+            c: ff - R * R,
+            four_RR: T::TWO * T::TWO * R * R,
+            g2ff: g * g * ff,
+            len_f_R: f.length() + R,
+        }
+    }
+}
+
+/// One box, as the kernel needs it for rays from `e`: its planes relative to the eye.
+#[derive(Clone, Copy, Debug)]
+pub struct BoxConst<T> {
+    /// `x1 − ex, y1 − ey, z1 − ez`.
+    pub lo_o: [T; 3],
+    /// `x2 − ex, y2 − ey, z2 − ez`.
+    pub hi_o: [T; 3],
+}
+
+/// The scene and camera of one render, prepared for the kernel.
+#[derive(Clone, Debug)]
+pub struct PacketScene<T: Real> {
+    /// Per sphere, object id = index.
+    pub spheres: Vec<SphereConst<T>>,
+    /// Per box, object id = number of spheres + index.
+    pub boxes: Vec<BoxConst<T>>,
+    /// `0 .. spheres.len()`: the candidate list when every object is tested.
+    all_spheres: Vec<u32>,
+    /// `0 .. boxes.len()`.
+    all_boxes: Vec<u32>,
+    /// `−d·n`.
+    nd: [T; 3],
+    /// `u`.
+    u: [T; 3],
+    /// `v`.
+    v: [T; 3],
+    /// The eye.
+    e: [T; 3],
+    /// Column `i`'s `(i+½)·W/X − W/2`, padded past `X` with the last column's value so a
+    /// packet hanging over the right edge loads valid rays (their results are dropped).
+    col_a: Vec<T>,
+    /// Row `j`'s `(j+½)·H/Y − H/2`.
+    row_b: Vec<T>,
+    /// `γ₁₆`.
+    gamma16: T,
+    /// `1 + 2γ₃`, the robust slab test's enlargement of `tfar`.
+    widen_far: T,
+    /// Image size.
+    X: usize,
+    /// Image size.
+    Y: usize,
+}
+
+impl<T: Real> PacketScene<T> {
+    /// Prepare `scene` seen through `plane`.
+    pub fn new(scene: &RenderScene<T>, plane: &ImagePlane<T>) -> Self {
+        let e = plane.e;
+        let (X, Y) = (plane.X as usize, plane.Y as usize);
+        let padded = X.div_ceil(TILE_W) * TILE_W + TILE_W;
+        let col_a = (0..padded)
+            .map(|i| offset_u(plane, i.min(X - 1) as u32))
+            .collect();
+        let eo = e.to_array();
+        PacketScene {
+            spheres: scene
+                .spheres
+                .iter()
+                .map(|s| SphereConst::new(e, s.center, s.radius))
+                .collect(),
+            boxes: scene
+                .boxes
+                .iter()
+                .map(|b| BoxConst {
+                    lo_o: std::array::from_fn(|k| b.min[k] - eo[k]),
+                    hi_o: std::array::from_fn(|k| b.max[k] - eo[k]),
+                })
+                .collect(),
+            all_spheres: (0..scene.spheres.len() as u32).collect(),
+            all_boxes: (0..scene.boxes.len() as u32).collect(),
+            nd: (-(plane.n * plane.d)).to_array(),
+            u: plane.u.to_array(),
+            v: plane.v.to_array(),
+            e: eo,
+            col_a,
+            row_b: (0..Y).map(|j| offset_v(plane, j as u32)).collect(),
+            gamma16: T::gamma_n(16),
+            widen_far: T::ONE + T::TWO * T::gamma_n(3),
+            X,
+            Y,
+        }
+    }
+
+    /// The frustum of the tile of columns `x0 .. x0 + cols` and storage rows
+    /// `row0 .. row0 + rows`: the pyramid from the eye through the pixel centres' offsets.
+    pub fn tile_frustum(&self, x0: usize, cols: usize, row0: usize, rows: usize) -> Frustum {
+        let wide = |v: [T; 3]| v.map(|x| x.to_f64());
+        let range = |values: &mut dyn Iterator<Item = T>| {
+            values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                (lo.min(x.to_f64()), hi.max(x.to_f64()))
+            })
+        };
+        let a = range(&mut self.col_a[x0..x0 + cols].iter().copied());
+        let b = range(&mut (row0..row0 + rows).map(|r| self.row_b[self.Y - 1 - r]));
+        Frustum::new(
+            wide(self.e),
+            wide(self.nd),
+            wide(self.u),
+            wide(self.v),
+            a,
+            b,
+        )
+    }
+}
+
+/// Closest hits of one packet: the rays `e + t·D` with `D = −d·n + u·A + v·B` (lane `k`
+/// has offsets `A[k]`, `B[k]`), against the candidate spheres and boxes (indices into
+/// [`PacketScene::spheres`] and [`PacketScene::boxes`], ascending). Returns each lane's
+/// `t` (`+∞` on a miss) and object id ([`Lanes::splat_id`] bits, `u32::MAX` on a miss).
+#[inline(always)]
+pub fn trace_packet<L: Lanes>(
+    ps: &PacketScene<L::Elem>,
+    A: L,
+    B: L,
+    spheres: &[u32],
+    boxes: &[u32],
+) -> (L, L) {
+    let s = L::splat;
+    let (zero, inf) = (s(L::Elem::ZERO), s(L::Elem::INFINITY));
+    // The ray, camera-space form: D = −d·n + u·A + v·B (stage rays).
+    let D: [L; 3] = std::array::from_fn(|k| s(ps.nd[k]) + s(ps.u[k]) * A + s(ps.v[k]) * B);
+    let mut best = inf;
+    let mut best_id = L::splat_id(MISS);
+
+    if !spheres.is_empty() {
+        // SphereRay::new: a = D·D, D̂ = D·(1/√a).
+        let a = D[0] * D[0] + D[1] * D[1] + D[2] * D[2];
+        let inv_len = s(L::Elem::ONE) / a.sqrt();
+        let D_hat = D.map(|d| d * inv_len);
+        for &k in spheres {
+            let t = sphere_lanes(&ps.spheres[k as usize], ps.gamma16, D, a, D_hat);
+            // Keep the nearest: strictly nearer only, so a tie keeps the lower id.
+            let nearer = t.lt(best);
+            best = L::select(nearer, t, best);
+            best_id = L::select(nearer, L::splat_id(k), best_id);
+        }
+    }
+    if !boxes.is_empty() {
+        // SlabRay::new: 1/D per axis (±∞ for D = ±0); the near plane by the sign of 1/D.
+        let inv = D.map(|d| s(L::Elem::ONE) / d);
+        let flip = inv.map(|x| x.sign_negative());
+        let first_box = ps.spheres.len() as u32;
+        for &k in boxes {
+            let t = box_lanes(&ps.boxes[k as usize], ps.widen_far, inv, flip, zero, inf);
+            let nearer = t.lt(best);
+            best = L::select(nearer, t, best);
+            best_id = L::select(nearer, L::splat_id(first_box + k), best_id);
+        }
+    }
+    (best, best_id)
+}
+
+/// [`crate::stages::sphere::sphere_hit`] on every lane: the nearest root `t > 0` of the
+/// stable form, `+∞` where there is none.
+#[inline(always)]
+fn sphere_lanes<L: Lanes>(
+    sc: &SphereConst<L::Elem>,
+    gamma16: L::Elem,
+    D: [L; 3],
+    a: L,
+    D_hat: [L; 3],
+) -> L {
+    let s = L::splat;
+    let (zero, inf) = (s(L::Elem::ZERO), s(L::Elem::INFINITY));
+    let f = sc.f.map(s);
+    // The closest-approach vector l = f − (f·D̂)D̂ and |l|².
+    let fD_hat = f[0] * D_hat[0] + f[1] * D_hat[1] + f[2] * D_hat[2];
+    let l: [L; 3] = std::array::from_fn(|k| f[k] - D_hat[k] * fD_hat);
+    let ll = l[0] * l[0] + l[1] * l[1] + l[2] * l[2];
+    // Far-miss shortcut: |l|² > 4R² and |l|² > (4γ₁₆)²|f|² means a certain miss.
+    let far = ll.gt(s(sc.four_RR)) & ll.gt(s(sc.g2ff));
+    if !(!far).any() {
+        return inf;
+    }
+    // Sphere quadratic coefficients: b = 2·D·f (c' is a constant of the sphere).
+    let b = s(L::Elem::TWO) * (D[0] * f[0] + D[1] * f[1] + D[2] * f[2]);
+    let R = s(sc.R);
+    // Discriminant from the closest approach: h = (R − |l|)(R + |l|), disc = 4a·h.
+    let len_l = ll.sqrt();
+    let h = (R - len_l) * (R + len_l);
+    let h_bound = s(gamma16) * (R + len_l) * (s(sc.len_f_R) + len_l);
+    let four_a = s(L::Elem::TWO) * s(L::Elem::TWO) * a;
+    let disc = four_a * h;
+    // No roots: the case is Miss (h < −δh), or a graze whose computed disc is negative.
+    let no_roots = h.lt(-h_bound) | disc.lt(zero);
+    // Roots: q = −½(b + sign(b)·√disc), t0 = c'/q, t1 = q/a; or −b/2a when disc = 0.
+    let root = disc.sqrt();
+    let half = s(L::Elem::HALF);
+    let q = L::select(b.sign_negative(), (root - b) * half, -(b + root) * half);
+    let (t0, t1) = (s(sc.c) / q, q / a);
+    let in_order = t0.le(t1);
+    let (lo, hi) = (L::select(in_order, t0, t1), L::select(in_order, t1, t0));
+    let touching = disc.eq(zero);
+    let t_touch = -b / (s(L::Elem::TWO) * a);
+    let (lo, hi) = (
+        L::select(touching, t_touch, lo),
+        L::select(touching, t_touch, hi),
+    );
+    // The nearest root in front of the eye (t_min = 0): the entry, else the exit.
+    let t = L::select(lo.gt(zero), lo, L::select(hi.gt(zero), hi, inf));
+    L::select(no_roots | far, inf, t)
+}
+
+/// [`crate::stages::slab3d::box_robust`] on every lane: `tnear` (or `tfar` from inside)
+/// where the slabs overlap in front of the eye, `+∞` elsewhere.
+///
+/// The scalar test also names an axis with `D = ±0` and the origin outside that slab
+/// ("parallel outside") before comparing. It needs no lanes of its own: with `1/D = ±∞`
+/// that slab's interval is `[+∞, +∞]` or `[−∞, −∞]`, and since `D ≠ 0` some other axis has
+/// finite `t1, t2`, so `tnear = +∞ > tfar·(1 + 2γ₃)` (finite) or `tfar·(1 + 2γ₃) = −∞ <
+/// tnear` — the gap test already says miss, as the scalar verdict does.
+#[inline(always)]
+fn box_lanes<L: Lanes>(
+    bc: &BoxConst<L::Elem>,
+    widen_far: L::Elem,
+    inv: [L; 3],
+    flip: [L::Mask; 3],
+    zero: L,
+    inf: L,
+) -> L {
+    let s = L::splat;
+    let mut tnear = -inf;
+    let mut tfar = inf;
+    for k in 0..3 {
+        // slab_interval_robust: near and far planes by the sign of 1/D.
+        let (lo, hi) = (s(bc.lo_o[k]), s(bc.hi_o[k]));
+        let t1 = L::select(flip[k], hi, lo) * inv[k];
+        let t2 = L::select(flip[k], lo, hi) * inv[k];
+        // 0·∞ (origin on a plane, D = ±0) is NaN: no constraint from that plane.
+        let t1 = L::select(t1.is_nan(), -inf, t1);
+        let t2 = L::select(t2.is_nan(), inf, t2);
+        // combine: tnear = max t1, tfar = min t2. Which of ±0 survives does not matter:
+        // only comparisons and `+ 0` (which makes both +0) follow.
+        tnear = tnear.max(t1);
+        tfar = tfar.min(t2);
+    }
+    let test_far = tfar * s(widen_far);
+    let miss = tnear.gt(test_far) | test_far.lt(zero);
+    // From inside (tnear < 0) the exit tfar; `+ 0` turns −0 into +0.
+    let t = L::select(tnear.lt(zero), tfar + zero, tnear + zero);
+    L::select(miss, inf, t)
+}
+
+/// One band of image rows for [`super::trace`]: the work of one parallel task.
+pub struct Band<'a, T: Real> {
+    /// The prepared scene.
+    pub scene: &'a PacketScene<T>,
+    /// The BVH, if the render uses one.
+    pub bvh: Option<&'a Bvh>,
+    /// The first storage row of the band.
+    pub row0: usize,
+    /// The band's `t`, whole rows.
+    pub t: &'a mut [T],
+    /// The band's ids, whole rows.
+    pub id: &'a mut [i32],
+}
+
+impl<T: Real> LaneJob<T> for Band<'_, T> {
+    type Output = TraceCost;
+
+    #[inline(always)]
+    fn run<L: Lanes<Elem = T>>(self) -> TraceCost {
+        trace_band::<L>(self)
+    }
+}
+
+/// Trace a band tile by tile, packet by packet.
+#[inline(always)]
+fn trace_band<L: Lanes>(band: Band<'_, L::Elem>) -> TraceCost {
+    let Band {
+        scene: ps,
+        bvh,
+        row0,
+        t: t_out,
+        id: id_out,
+    } = band;
+    let x = ps.X;
+    let rows = t_out.len() / x;
+    let mut cost = TraceCost {
+        rays: t_out.len() as u64,
+        ..TraceCost::default()
+    };
+    let mut candidates = Candidates::default();
+    let mut t_lanes = [L::Elem::ZERO; TILE_W];
+    let mut id_lanes = [0u32; TILE_W];
+    for x0 in (0..x).step_by(TILE_W) {
+        let cols = TILE_W.min(x - x0);
+        let (spheres, boxes): (&[u32], &[u32]) = match bvh {
+            None => (&ps.all_spheres, &ps.all_boxes),
+            Some(bvh) => {
+                let frustum = ps.tile_frustum(x0, cols, row0, rows);
+                bvh.cull(&frustum, &mut candidates, &mut cost);
+                (&candidates.spheres, &candidates.boxes)
+            }
+        };
+        cost.intersection_tests += (cols * rows * (spheres.len() + boxes.len())) as u64;
+        for r in 0..rows {
+            let B = L::splat(ps.row_b[ps.Y - 1 - (row0 + r)]);
+            let line = r * x + x0;
+            for c in (0..cols).step_by(L::WIDTH) {
+                let A = L::load(&ps.col_a[x0 + c..]);
+                let (t, id) = trace_packet(ps, A, B, spheres, boxes);
+                let n = L::WIDTH.min(cols - c);
+                t.store(&mut t_lanes);
+                id.store_ids(&mut id_lanes);
+                t_out[line + c..line + c + n].copy_from_slice(&t_lanes[..n]);
+                for (o, &k) in id_out[line + c..line + c + n]
+                    .iter_mut()
+                    .zip(&id_lanes[..n])
+                {
+                    *o = k as i32;
+                }
+            }
+        }
+    }
+    cost
+}
