@@ -302,19 +302,13 @@ fn run_render<T: Element>(
     let trace_seconds = trace_start.elapsed().as_secs_f64();
 
     let images_start = Instant::now();
-    let png = render::png_image(&flat, plane, &hits);
+    let shader = render::Shader::new(&flat, plane, &hits, kernel);
+    let png = shader.png();
     let png_build_seconds = images_start.elapsed().as_secs_f64();
     // render.exr is never held whole: its ten channels are computed block by block from
     // the hits while it is compressed and written, beside the PNG's encoding.
     let width = x as usize;
-    let fill = |row0: usize, channels: &mut [&mut [f32]]| {
-        for k in 0..channels[0].len() {
-            let values = render::exr_values(&hits.sample(&flat, plane, row0 * width + k));
-            for (channel, value) in channels.iter_mut().zip(values) {
-                channel[k] = value;
-            }
-        }
-    };
+    let fill = |row0: usize, channels: &mut [&mut [f32]]| shader.exr_rows(row0, channels);
     let exr = ExrRows {
         width,
         height: y as usize,

@@ -375,11 +375,7 @@ impl<T: Real> PixelTrace<T> {
                     kind: "sphere",
                     t: Num(t),
                     point: Vec3Num::of(point),
-                    normal: Vec3Num::of(sphere::sphere_normal(
-                        &sphere::SphereRay::new(e, D),
-                        s.center,
-                        t,
-                    )),
+                    normal: Vec3Num::of(sphere::sphere_normal(e, D, s.center, t)),
                 });
             }
         }

@@ -124,6 +124,7 @@ impl Isa {
 
     /// Lanes per vector for numbers of `bytes` bytes (4 for `f32`, 8 for `f64`).
     pub fn lanes(self, bytes: usize) -> usize {
+        let _ = bytes; // unused where only `portable` exists
         match self.0 {
             Level::Portable => 1,
             #[cfg(target_arch = "x86_64")]
@@ -199,6 +200,17 @@ pub trait Lanes:
     fn splat_id(id: u32) -> Self;
     /// The ids of [`Lanes::splat_id`] back, into the first `WIDTH` places of `out`.
     fn store_ids(self, out: &mut [u32]);
+
+    /// Each lane rounded to `f32` (`x as f32`: to nearest, ties to even), into the first
+    /// `WIDTH` places of `out`. Exact for `f32` lanes.
+    #[inline(always)]
+    fn store_f32(self, out: &mut [f32]) {
+        let mut lanes = [Self::Elem::ZERO; 16];
+        self.store(&mut lanes);
+        for (o, x) in out[..Self::WIDTH].iter_mut().zip(lanes) {
+            *o = x.to_f64() as f32;
+        }
+    }
 }
 
 /// Work to run on lanes of precision `T`, at whichever width [`Element::dispatch`]

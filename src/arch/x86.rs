@@ -174,6 +174,11 @@ impl Neg for F32x4 {
 
 impl Lanes for F32x4 {
     type Elem = f32;
+    #[inline(always)]
+    fn store_f32(self, out: &mut [f32]) {
+        self.store(out);
+    }
+
     type Mask = M32x4;
     const WIDTH: usize = 4;
 
@@ -397,6 +402,11 @@ macro_rules! cmp256 {
 
 impl Lanes for F32x8 {
     type Elem = f32;
+    #[inline(always)]
+    fn store_f32(self, out: &mut [f32]) {
+        self.store(out);
+    }
+
     type Mask = M32x8;
     const WIDTH: usize = 8;
 
@@ -639,6 +649,11 @@ macro_rules! cmp512 {
 
 impl Lanes for F32x16 {
     type Elem = f32;
+    #[inline(always)]
+    fn store_f32(self, out: &mut [f32]) {
+        self.store(out);
+    }
+
     type Mask = K16;
     const WIDTH: usize = 16;
 

@@ -1,21 +1,39 @@
 //! OpenEXR output: one layer, float32 channels with dotted names, scan lines in
-//! increasing order (so the bytes do not depend on which thread compressed which
-//! block), RLE compression (lossless).
+//! increasing order, ZIP compression (lossless: zlib on 16-line blocks).
 //!
-//! Why RLE and not ZIP: measured on this project's 2-core machine, ZIP (deflate level 4)
-//! took 1.05 s for a 1920×1080 `render.exr` against 0.29 s for RLE, and made the default
-//! run (all stages, 640×480) take 1.0 s instead of 0.65 s. ZIP files are 3–7× smaller
-//! (6.5 MB against 47 MB for that render); speed won, as the issue asks for a default
-//! run well under a second. PIZ was no faster than ZIP.
+//! Every EXR goes through one writer, [`write_rows`]: blocks of rows are filled, compressed
+//! and written a bounded batch at a time, in parallel, in increasing order — so memory
+//! stays a few blocks per thread whatever the image size, and the bytes do not depend on
+//! which thread compressed which block. `render.exr` is never held whole: its channels are
+//! computed block by block from the trace's hits ([`ExrRows`]); the stages' smaller images
+//! ([`ExrImage`]) are copied in row by row.
+//!
+//! **Why ZIP at deflate level 1.** Measured on a 1920×1080 `render.exr` of the default
+//! scene (83 MB of samples) on the 2-core development machine, whole writes with the
+//! blocks compressed on both cores:
+//!
+//! | compression | file | seconds | |
+//! |---|---|---|---|
+//! | none | 83.0 MB | 0.11–0.16 | writing the bytes is the cost |
+//! | RLE (`exr`) | 47.3 MB | 0.16 | |
+//! | ZIP, deflate level 4 (`exr`) | 6.5 MB | 0.22 | |
+//! | ZIP, deflate level 1 (here) | 7.3 MB | 0.07 | zlib-rs, reused buffers |
+//!
+//! A fresh page of file or memory costs about as much here as compressing it, so the
+//! smallest fast encoding wins: ZIP at level 1 is 6.5× smaller than RLE and more than
+//! twice as fast. The `exr` crate fixes ZIP at level 4, so the blocks are compressed here,
+//! by OpenEXR's own recipe (`zip_block`), and handed to `exr` as finished chunks; `exr`
+//! writes the header and the offset table and reads the files back in the tests.
 
 use std::io::{self, BufWriter};
 
-use exr::block::{BlockIndex, UncompressedBlock};
+use exr::block::chunk::{Chunk, CompressedBlock, CompressedScanLineBlock};
 use exr::meta::header::Header;
 use exr::meta::{BlockDescription, Headers};
 use exr::prelude::*;
 
 use super::Metadata;
+use crate::arch::Element as _;
 
 /// A float32 image with named channels, in storage order (row 0 = top).
 #[derive(Clone, Debug, PartialEq)]
@@ -107,108 +125,217 @@ pub(super) fn write_rows<W: io::Write + io::Seek>(
     // EXR stores channels sorted by name (bytewise).
     order.sort_by(|&a, &b| image.channels[a].cmp(image.channels[b]));
     let sorted: Vec<&str> = order.iter().map(|&k| image.channels[k]).collect();
-    let compression = ROWS_COMPRESSION;
     let headers: Headers =
-        std::iter::once(header(width, height, &sorted, compression, meta)).collect();
-    let lines = compression.scan_lines_per_block();
-    let blocks = height.div_ceil(lines);
+        std::iter::once(header(width, height, &sorted, Compression::ZIP16, meta)).collect();
+    let blocks = height.div_ceil(ZIP_LINES);
     let batch = 4 * rayon::current_num_threads();
-    let to_io = |e: exr::error::Error| match e {
-        exr::error::Error::Io(io) => io,
-        other => io::Error::other(other.to_string()),
-    };
-    let block_bytes = |b: usize| -> exr::error::Result<exr::block::chunk::Chunk> {
-        let y0 = b * lines;
-        let rows = lines.min(height - y0);
-        let n = rows * width;
-        let mut samples = vec![0.0f32; n * image.channels.len()];
-        {
-            let mut slices: Vec<&mut [f32]> = samples.chunks_mut(n).collect();
-            (image.fill)(y0, &mut slices);
-        }
-        // The block layout: for each row, each channel's samples (sorted by name), LE.
-        let mut data = Vec::with_capacity(4 * samples.len());
-        for r in 0..rows {
-            for &k in &order {
-                let row = &samples[k * n + r * width..k * n + (r + 1) * width];
-                for x in row {
-                    data.extend_from_slice(&x.to_le_bytes());
-                }
-            }
-        }
-        UncompressedBlock {
-            index: BlockIndex {
-                layer: 0,
-                pixel_position: Vec2(0, y0),
-                pixel_size: Vec2(width, rows),
-                level: Vec2(0, 0),
-            },
-            data,
-        }
-        .compress_to_chunk(&headers)
-    };
-    exr::block::write(w, headers.clone(), true, |_, chunks| {
+    exr::block::write(w, headers, true, |_, chunks| {
         use exr::block::writer::ChunksWriter;
         use rayon::prelude::*;
         for first in (0..blocks).step_by(batch) {
-            let done: Vec<_> = (first..blocks.min(first + batch))
+            let done: Vec<Chunk> = (first..blocks.min(first + batch))
                 .into_par_iter()
-                .map(block_bytes)
+                .map(|b| SCRATCH.with_borrow_mut(|scratch| zip_block(image, &order, b, scratch)))
                 .collect();
             for (k, chunk) in done.into_iter().enumerate() {
-                chunks.write_chunk(first + k, chunk?)?;
+                chunks.write_chunk(first + k, chunk)?;
             }
         }
         Ok(())
     })
-    .map_err(to_io)
+    .map_err(|e| match e {
+        exr::error::Error::Io(io) => io,
+        other => io::Error::other(other.to_string()),
+    })
 }
 
-/// The compression of [`write_rows`]; see the module docs for the measurement.
-const ROWS_COMPRESSION: Compression = Compression::RLE;
+/// Scan lines per block of EXR's ZIP compression.
+const ZIP_LINES: usize = 16;
 
-/// Encode `image` with `meta` as string attributes of the layer.
+/// Deflate level of the ZIP blocks: 1, the fastest. Measured on a 1920×1080 `render.exr`
+/// (83 MB of samples) on the 2-core development machine: level 1 gives 7.3 MB, level 4
+/// (the `exr` crate's fixed choice) 6.7 MB at 25 % more time; see the module docs.
+const ZIP_LEVEL: u32 = 1;
+
+thread_local! {
+    /// Each thread's [`ZipScratch`].
+    static SCRATCH: std::cell::RefCell<ZipScratch> = std::cell::RefCell::new(ZipScratch::default());
+}
+
+/// Buffers of the block encoder, one set per thread, reused from block to block (fresh
+/// 1 MB buffers per block cost more in page faults than the compression itself).
+struct ZipScratch {
+    samples: Vec<f32>,
+    words: Vec<u32>,
+    split: Vec<u32>,
+    predicted: Vec<u8>,
+    deflated: Vec<u8>,
+    deflate: flate2::Compress,
+}
+
+impl Default for ZipScratch {
+    fn default() -> ZipScratch {
+        ZipScratch {
+            samples: Vec::new(),
+            words: Vec::new(),
+            split: Vec::new(),
+            predicted: Vec::new(),
+            deflated: Vec::new(),
+            deflate: flate2::Compress::new(flate2::Compression::new(ZIP_LEVEL), true),
+        }
+    }
+}
+
+/// OpenEXR's ZIP predictor on an even number of little-endian words, 32 bits at a time:
+/// the even bytes then the odd bytes, each replaced by its difference to the byte
+/// before plus 128 (the first byte is kept); `split` is scratch.
+///
+/// Two samples `x, y` give the even-byte word `[x₀, x₂, y₀, y₂]` and the odd-byte word
+/// `[x₁, x₃, y₁, y₃]`. The byte differences of a word `w` (bytes `w₀…w₃`) to its
+/// predecessors (`p = ` the last byte of the previous word, then `w₀, w₁, w₂`) are taken
+/// lane-wise on the four bytes at once with the borrow-free subtraction
+/// `((a | H) − (b & ¬H)) ⊕ ((a ⊕ ¬b) & H)`, `H = 0x80808080`; `+ 128` per byte is `⊕ H`.
+#[inline(always)]
+fn predict_words(words: &[u32], split: &mut Vec<u32>, out: &mut [u8]) {
+    let half = words.len() / 2;
+    let lo = |v: u32| (v & 0xFF) | ((v >> 8) & 0xFF00);
+    let hi = |v: u32| ((v >> 8) & 0xFF) | ((v >> 16) & 0xFF00);
+    split.resize(words.len(), 0);
+    let (even, odd) = split.split_at_mut(half);
+    for ((xy, e), o) in words.chunks_exact(2).zip(even).zip(odd) {
+        *e = lo(xy[0]) | (lo(xy[1]) << 16);
+        *o = hi(xy[0]) | (hi(xy[1]) << 16);
+    }
+    const H: u32 = 0x8080_8080;
+    let predict = |w: u32, before: u32| {
+        let shifted = (w << 8) | (before >> 24);
+        let diff = ((w | H).wrapping_sub(shifted & !H)) ^ ((w ^ !shifted) & H);
+        (diff ^ H).to_le_bytes()
+    };
+    // The byte before the first: 128, so that the first byte stays as it is.
+    out[..4].copy_from_slice(&predict(split[0], 0x80 << 24));
+    let (now, before) = (&split[1..], &split[..split.len() - 1]);
+    for ((o, &w), &b) in out[4..].chunks_exact_mut(4).zip(now).zip(before) {
+        o.copy_from_slice(&predict(w, b));
+    }
+}
+
+/// [`predict_words`] as a job for [`crate::arch::Element::dispatch`]: no lanes of its
+/// own, it only borrows the instruction set, so that the compiler may vectorize it.
+struct Predict<'a> {
+    words: &'a [u32],
+    split: &'a mut Vec<u32>,
+    out: &'a mut [u8],
+}
+
+impl crate::arch::LaneJob<f32> for Predict<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<L: crate::arch::Lanes<Elem = f32>>(self) {
+        predict_words(self.words, self.split, self.out);
+    }
+}
+
+/// [`predict_words`] byte by byte, for an odd number of words (and as its reference).
+fn predict_bytes(words: &[u32], out: &mut [u8]) {
+    let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+    let half = bytes.len().div_ceil(2);
+    let mut split = vec![0u8; bytes.len()];
+    for (k, &b) in bytes.iter().enumerate() {
+        split[if k % 2 == 0 { k / 2 } else { half + k / 2 }] = b;
+    }
+    out[0] = split[0];
+    for k in 1..split.len() {
+        out[k] = split[k].wrapping_sub(split[k - 1]).wrapping_add(128);
+    }
+}
+
+/// Fill and compress block `b` as OpenEXR's ZIP compressor does (`ImfZip.cpp`): the
+/// block's little-endian bytes — row by row, each channel's samples in name order — are
+/// split into the even-indexed bytes followed by the odd-indexed ones, each byte is
+/// replaced by its difference to the previous one plus 128, and the result is
+/// zlib-compressed. A block that does not shrink is stored raw, as the format says.
+fn zip_block(image: &ExrRows<'_>, order: &[usize], b: usize, s: &mut ZipScratch) -> Chunk {
+    let width = image.width;
+    let y0 = b * ZIP_LINES;
+    let rows = ZIP_LINES.min(image.height - y0);
+    let n = rows * width;
+    s.samples.resize(n * order.len(), 0.0);
+    {
+        let mut slices: Vec<&mut [f32]> = s.samples.chunks_mut(n).collect();
+        (image.fill)(y0, &mut slices);
+    }
+    let samples = &s.samples;
+    let row = |k: usize, r: usize| &samples[k * n + r * width..k * n + (r + 1) * width];
+    let total = 4 * samples.len();
+    // The block's samples in file order, as bits.
+    s.words.resize(samples.len(), 0);
+    let mut lines = s.words.chunks_exact_mut(width);
+    for r in 0..rows {
+        for &k in order {
+            let line = lines.next().expect("rows × channels lines");
+            for (w, x) in line.iter_mut().zip(row(k, r)) {
+                *w = x.to_bits();
+            }
+        }
+    }
+    s.predicted.resize(total, 0);
+    if s.words.len().is_multiple_of(2) {
+        // Compiled for the widest instruction set, where the shifts and masks of
+        // `predict_words` run many words at a time.
+        f32::dispatch(
+            crate::arch::Isa::widest(),
+            Predict {
+                words: &s.words,
+                split: &mut s.split,
+                out: &mut s.predicted,
+            },
+        );
+    } else {
+        predict_bytes(&s.words, &mut s.predicted);
+    }
+    s.deflated.clear();
+    s.deflated.reserve(total + total / 64 + 1024);
+    s.deflate.reset();
+    let done = s
+        .deflate
+        .compress_vec(&s.predicted, &mut s.deflated, flate2::FlushCompress::Finish);
+    let compressed = matches!(done, Ok(flate2::Status::StreamEnd)) && s.deflated.len() < total;
+    let bytes = if compressed {
+        s.deflated.clone()
+    } else {
+        s.words.iter().flat_map(|w| w.to_le_bytes()).collect()
+    };
+    Chunk {
+        layer_index: 0,
+        compressed_block: CompressedBlock::ScanLine(CompressedScanLineBlock {
+            y_coordinate: y0 as i32,
+            compressed_pixels_le: bytes,
+        }),
+    }
+}
+
+/// Encode a whole [`ExrImage`] through [`write_rows`], copying its rows into the blocks.
 pub(super) fn write<W: io::Write + io::Seek>(
     image: ExrImage,
     meta: &Metadata,
     w: &mut BufWriter<W>,
 ) -> io::Result<()> {
-    let channels: SmallVec<[AnyChannel<FlatSamples>; 4]> = image
-        .channels
-        .into_iter()
-        .map(|(name, samples)| AnyChannel::new(name.as_str(), FlatSamples::F32(samples)))
-        .collect();
-    // Provenance goes into two standard attributes rather than the custom-attribute map:
-    // `exr` keeps custom attributes in a HashMap, whose random iteration order would make
-    // two runs write different bytes.
-    let described: Vec<String> = meta
-        .pairs()
-        .into_iter()
-        .map(|(k, v)| format!("{k}={v}"))
-        .collect();
-    let attributes = LayerAttributes {
-        software_name: Some(latin1(&format!("tracer {}", meta.version))),
-        comments: Some(latin1(&described.join("; "))),
-        ..LayerAttributes::default()
+    let width = image.width;
+    let names: Vec<&str> = image.channels.iter().map(|(n, _)| n.as_str()).collect();
+    let fill = |row0: usize, out: &mut [&mut [f32]]| {
+        for ((_, samples), out) in image.channels.iter().zip(out.iter_mut()) {
+            let start = row0 * width;
+            out.copy_from_slice(&samples[start..start + out.len()]);
+        }
     };
-    let encoding = Encoding {
-        compression: Compression::RLE,
-        blocks: Blocks::ScanLines,
-        line_order: LineOrder::Increasing,
+    let rows = ExrRows {
+        width,
+        height: image.height,
+        channels: &names,
+        fill: &fill,
     };
-    let layer = Layer::new(
-        (image.width, image.height),
-        attributes,
-        encoding,
-        AnyChannels::sort(channels),
-    );
-    Image::from_layer(layer)
-        .write()
-        .to_buffered(w)
-        .map_err(|e| match e {
-            exr::error::Error::Io(io) => io,
-            other => io::Error::other(other.to_string()),
-        })
+    write_rows(&rows, meta, w)
 }
 
 /// EXR text is Latin-1; characters beyond it (in a scene path, say) become `?`.
@@ -218,4 +345,27 @@ fn latin1(s: &str) -> Text {
         .map(|c| if u32::from(c) < 256 { c } else { '?' })
         .collect();
     Text::new_or_none(safe).unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_word_predictor_is_the_byte_predictor() {
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        let words: Vec<u32> = (0..4098)
+            .map(|k| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                // Runs of equal words too, as in flat image regions.
+                if k % 7 < 3 { 0x3F80_0000 } else { state as u32 }
+            })
+            .collect();
+        let (mut fast, mut slow) = (vec![0u8; 4 * words.len()], vec![0u8; 4 * words.len()]);
+        predict_words(&words, &mut Vec::new(), &mut fast);
+        predict_bytes(&words, &mut slow);
+        assert_eq!(fast, slow);
+    }
 }

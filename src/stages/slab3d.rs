@@ -125,7 +125,7 @@ pub fn hit_face<T: Real>(s: &Slabs<T, 3>, D: [T; 3]) -> Option<usize> {
 /// The outward unit normal of face `0..6`.
 pub fn face_normal(face: usize) -> DVec3 {
     let mut n = DVec3::ZERO;
-    n[face / 2] = if face % 2 == 0 { -1.0 } else { 1.0 };
+    n[face / 2] = if face.is_multiple_of(2) { -1.0 } else { 1.0 };
     n
 }
 

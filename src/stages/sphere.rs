@@ -298,15 +298,15 @@ pub fn sphere_hit<T: Real>(ray: &SphereRay<T>, center: T::V3, R: T, t_min: T) ->
 /// `f = e − c`, which, unlike `(e + t·D) − c`, does not cancel when the scene is far
 /// from the origin. (Seen from inside it still points outward.)
 #[inline]
-pub fn sphere_normal<T: Real>(ray: &SphereRay<T>, center: T::V3, t: T) -> T::V3 {
-    let n = (ray.e - center) + ray.D * t;
+pub fn sphere_normal<T: Real>(e: T::V3, D: T::V3, center: T::V3, t: T) -> T::V3 {
+    let n = (e - center) + D * t;
     let len = n.length();
-    // |n| ≈ R ≥ MIN_LENGTH; the fallback only guards against a hit exactly at the centre,
-    // which a sphere of radius > 0 cannot produce.
+    // |n| ≈ R ≥ MIN_LENGTH; the fallback (−D̂, as `SphereRay` computes it) only guards
+    // against a hit exactly at the centre, which a sphere of radius > 0 cannot produce.
     if len > T::ZERO {
         n * (T::ONE / len)
     } else {
-        -ray.D_hat
+        -SphereRay::<T>::new(e, D).D_hat
     }
 }
 

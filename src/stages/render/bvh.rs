@@ -200,8 +200,14 @@ impl Bvh {
     /// Build the BVH of `scene`'s objects for primary rays from `e` (the eye enters the
     /// margins).
     pub fn build<T: Real>(scene: &RenderScene<T>, e: T::V3) -> Bvh {
+        Bvh::build_with_margin(scene, e, MARGIN_ULPS)
+    }
+
+    /// [`Bvh::build`] with a margin of `margin_ulps` instead of [`MARGIN_ULPS`] units —
+    /// for the tests that show a margin too small to cover rounding does miss hits.
+    pub fn build_with_margin<T: Real>(scene: &RenderScene<T>, e: T::V3, margin_ulps: f64) -> Bvh {
         let e = e.to_dvec3().to_array();
-        let eps = T::UNIT_ROUNDOFF * MARGIN_ULPS;
+        let eps = T::UNIT_ROUNDOFF * margin_ulps;
         let margin =
             |centre: [f64; 3], size: f64| eps * (dot(sub(centre, e), sub(centre, e)).sqrt() + size);
         let spheres = scene.spheres.iter().enumerate().map(|(k, s)| {
@@ -233,7 +239,12 @@ impl Bvh {
             }
         });
         let mut objects: Vec<Bound> = spheres.chain(boxes).collect();
-        let nodes = build_subtree(&mut objects, 0, &|c, size| margin(c, size));
+        // No objects, no nodes (a leaf of none would read as an inner node).
+        let nodes = if objects.is_empty() {
+            Vec::new()
+        } else {
+            build_subtree(&mut objects, 0, &|c, size| margin(c, size))
+        };
         Bvh { nodes, objects }
     }
 

@@ -42,7 +42,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::camera::ImagePlane;
-use super::rays::direction_camera;
+use super::rays::{direction_camera, direction_from_offsets, offset_u, offset_v};
 use super::slab3d::{BoxAt, SlabRay, box_robust, face_normal, hit_face};
 use super::sphere::{SphereAt, SphereRay, T_MIN_PRIMARY, sphere_hit, sphere_normal};
 use crate::arch::{Element, Isa};
@@ -135,7 +135,7 @@ pub fn closest_hit<T: Real>(scene: &RenderScene<T>, e: T::V3, D: T::V3) -> Optio
 /// `tnear` (of the exit face from inside), from the box's own slab test.
 pub fn hit_normal<T: Real>(scene: &RenderScene<T>, e: T::V3, D: T::V3, t: T, id: usize) -> T::V3 {
     if id < scene.spheres.len() {
-        sphere_normal(&SphereRay::new(e, D), scene.spheres[id].center, t)
+        sphere_normal(e, D, scene.spheres[id].center, t)
     } else {
         let b = &scene.boxes[id - scene.spheres.len()];
         let slabs = box_robust(&SlabRay::new(e, D), b.min, b.max);
@@ -329,14 +329,135 @@ impl<T: Real> Hits<T> {
     pub fn hit(&self, k: usize) -> Option<(T, usize)> {
         usize::try_from(self.id[k]).ok().map(|id| (self.t[k], id))
     }
+}
 
-    /// The full sample of storage index `k`, exactly as [`trace_pixel`] computes it.
+/// Builds the image channels from [`Hits`]: each pixel's [`Sample`] exactly as
+/// [`trace_pixel`] computes it — the same ray (from per-column and per-row tables of the
+/// offsets `direction_camera` computes, so no pixel needs a division) and [`shade`].
+pub struct Shader<'a, T: Real> {
+    scene: &'a RenderScene<T>,
+    plane: &'a ImagePlane<T>,
+    hits: &'a Hits<T>,
+    /// The packet kernel's constants and lanes, when the render used them: the EXR
+    /// channels are then shaded a packet at a time ([`packet::shade_packet`]).
+    packets: Option<(Isa, packet::PacketScene<T>)>,
+    /// `offset_u` of each column.
+    col_a: Vec<T>,
+    /// `offset_v` of each storage row (row 0 is `j = Y − 1`).
+    row_b: Vec<T>,
+}
+
+impl<'a, T: Real> Shader<'a, T> {
+    /// The shader of `hits`, traced from `scene` through `plane` by `kernel` (whose
+    /// lanes, if any, it shades with).
+    pub fn new(
+        scene: &'a RenderScene<T>,
+        plane: &'a ImagePlane<T>,
+        hits: &'a Hits<T>,
+        kernel: Kernel,
+    ) -> Self {
+        Shader {
+            scene,
+            plane,
+            hits,
+            packets: match kernel {
+                Kernel::Scalar => None,
+                Kernel::Packet(isa) => Some((isa, packet::PacketScene::new(scene, plane))),
+            },
+            col_a: (0..plane.X).map(|i| offset_u(plane, i)).collect(),
+            row_b: (0..plane.Y)
+                .map(|r| offset_v(plane, plane.Y - 1 - r))
+                .collect(),
+        }
+    }
+
+    /// The sample of storage row `r`, column `i`.
     #[inline]
-    pub fn sample(&self, scene: &RenderScene<T>, plane: &ImagePlane<T>, k: usize) -> Sample {
-        let (x, y) = (self.X as usize, self.Y as usize);
-        let (i, j) = ((k % x) as u32, (y - 1 - k / x) as u32);
-        let D = direction_camera(plane, i, j);
-        shade(scene, plane.e, D, self.hit(k))
+    pub fn sample(&self, r: usize, i: usize) -> Sample {
+        let D = direction_from_offsets(self.plane, self.col_a[i], self.row_b[r]);
+        let k = r * self.plane.X as usize + i;
+        shade(self.scene, self.plane.e, D, self.hits.hit(k))
+    }
+
+    /// Rows `row0 ..` of the [`EXR_CHANNELS`], one slice per channel (in that order), as
+    /// many whole rows as the slices hold.
+    pub fn exr_rows(&self, row0: usize, channels: &mut [&mut [f32]])
+    where
+        T: Element,
+    {
+        if let Some((isa, ps)) = &self.packets {
+            return T::dispatch(
+                *isa,
+                packet::ShadeRows {
+                    scene: ps,
+                    render: self.scene,
+                    eye: self.plane.e,
+                    hits: self.hits,
+                    row0,
+                    channels,
+                },
+            );
+        }
+        self.exr_rows_scalar(row0, channels);
+    }
+
+    /// [`Shader::exr_rows`] pixel by pixel with [`shade`] (the scalar kernel's way).
+    pub fn exr_rows_scalar(&self, row0: usize, channels: &mut [&mut [f32]]) {
+        let x = self.plane.X as usize;
+        let [red, green, blue, alpha, z, t, nx, ny, nz, id] = channels else {
+            panic!("render.exr has {} channels", EXR_CHANNELS.len());
+        };
+        let rows = red.len() / x;
+        for r in 0..rows {
+            let span = r * x..(r + 1) * x;
+            let mut out = [
+                &mut red[span.clone()],
+                &mut green[span.clone()],
+                &mut blue[span.clone()],
+                &mut alpha[span.clone()],
+                &mut z[span.clone()],
+                &mut t[span.clone()],
+                &mut nx[span.clone()],
+                &mut ny[span.clone()],
+                &mut nz[span.clone()],
+                &mut id[span],
+            ];
+            let hit_ids = &self.hits.id[(row0 + r) * x..(row0 + r + 1) * x];
+            let miss = exr_values(&shade(self.scene, self.plane.e, self.plane.e, None));
+            for (i, &hit_id) in hit_ids.iter().enumerate() {
+                // A miss needs no ray: its sample is the same everywhere.
+                let values = if hit_id < 0 {
+                    miss
+                } else {
+                    exr_values(&self.sample(row0 + r, i))
+                };
+                for (channel, value) in out.iter_mut().zip(values) {
+                    channel[i] = value;
+                }
+            }
+        }
+    }
+
+    /// `render.png`: linear RGB encoded with the sRGB transfer function, 8 bits, clamped
+    /// to `[0, 1]`; rows in parallel. Flat shading needs only a lookup by id.
+    pub fn png(&self) -> image::RgbImage {
+        let (x, y) = (self.plane.X as usize, self.plane.Y as usize);
+        let mut rgb = vec![0u8; 3 * x * y];
+        crate::arch::memory::advise_huge_pages(&mut rgb);
+        let enc = |c: [f32; 3]| c.map(|v| colormap::linear_to_srgb8(f64::from(v)));
+        let table: Vec<[u8; 3]> = self.scene.colors.iter().map(|&c| enc(c)).collect();
+        let background = enc(self.scene.background);
+        rgb.par_chunks_mut(3 * x).enumerate().for_each(|(r, row)| {
+            for (i, px) in row.chunks_exact_mut(3).enumerate() {
+                px.copy_from_slice(&match self.scene.shading {
+                    Shading::Flat => {
+                        usize::try_from(self.hits.id[r * x + i]).map_or(background, |id| table[id])
+                    }
+                    Shading::Facing => enc(self.sample(r, i).rgb),
+                });
+            }
+        });
+        image::RgbImage::from_raw(x as u32, y as u32, rgb).expect("one RGB triple per pixel")
     }
 }
 
@@ -463,45 +584,6 @@ pub fn render_samples<T: Real>(scene: &RenderScene<T>, plane: &ImagePlane<T>) ->
     crate::raster::map_pixels(plane.X, plane.Y, &|| (), |i, j| {
         trace_pixel(scene, plane, i, j)
     })
-}
-
-/// The 8-bit sRGB colour of each object and of the background (flat shading needs no
-/// more than a lookup by id).
-fn srgb8_table<T: Real>(scene: &RenderScene<T>) -> (Vec<[u8; 3]>, [u8; 3]) {
-    let enc = |c: [f32; 3]| c.map(|x| colormap::linear_to_srgb8(f64::from(x)));
-    (
-        scene.colors.iter().map(|&c| enc(c)).collect(),
-        enc(scene.background),
-    )
-}
-
-/// `render.png`: linear RGB encoded with the sRGB transfer function, 8 bits, clamped to
-/// `[0, 1]` — built from the hits, rows in parallel.
-pub fn png_image<T: Real>(
-    scene: &RenderScene<T>,
-    plane: &ImagePlane<T>,
-    hits: &Hits<T>,
-) -> image::RgbImage {
-    let (x, y) = (hits.X as usize, hits.Y as usize);
-    let mut rgb = vec![0u8; 3 * x * y];
-    crate::arch::memory::advise_huge_pages(&mut rgb);
-    let (table, background) = srgb8_table(scene);
-    rgb.par_chunks_mut(3 * x * BAND_ROWS)
-        .enumerate()
-        .for_each(|(b, rows)| {
-            let k0 = b * BAND_ROWS * x;
-            for (k, px) in rows.chunks_exact_mut(3).enumerate() {
-                let k = k0 + k;
-                px.copy_from_slice(&match scene.shading {
-                    Shading::Flat => usize::try_from(hits.id[k]).map_or(background, |id| table[id]),
-                    Shading::Facing => hits
-                        .sample(scene, plane, k)
-                        .rgb
-                        .map(|c| colormap::linear_to_srgb8(f64::from(c))),
-                });
-            }
-        });
-    image::RgbImage::from_raw(hits.X, hits.Y, rgb).expect("one RGB triple per pixel")
 }
 
 /// The channels of `render.exr`, in this order.

@@ -26,7 +26,7 @@
 #![allow(non_snake_case)] // D, R, A, B are the lecture's symbols.
 
 use super::bvh::{Bvh, Candidates, Frustum};
-use super::{RenderScene, TraceCost};
+use super::{Hits, RenderScene, TraceCost, hit_normal};
 use crate::arch::{LaneJob, Lanes, Mask};
 use crate::precision::{Real, Vector3};
 use crate::stages::camera::ImagePlane;
@@ -295,9 +295,41 @@ fn box_lanes<L: Lanes>(
     zero: L,
     inf: L,
 ) -> L {
+    // The axes are not needed here; the compiler drops their selects.
+    let slabs = slabs_lanes(bc, inv, flip, inf);
+    let test_far = slabs.tfar * L::splat(widen_far);
+    let miss = slabs.tnear.gt(test_far) | test_far.lt(zero);
+    // From inside (tnear < 0) the exit tfar; `+ 0` turns −0 into +0.
+    let t = L::select(slabs.tnear.lt(zero), slabs.tfar + zero, slabs.tnear + zero);
+    L::select(miss, inf, t)
+}
+
+/// The slab intervals of one box combined on every lane, as `Slabs::combine` does.
+struct SlabLanes<L: Lanes> {
+    /// `max t1` (of ±0, either).
+    tnear: L,
+    /// `min t2`.
+    tfar: L,
+    /// The first axis whose `t1` is the maximum, as a number 0, 1, 2 (3 if none).
+    near_axis: L,
+    /// The first axis whose `t2` is the minimum, as a number (3 if none).
+    far_axis: L,
+}
+
+#[inline(always)]
+fn slabs_lanes<L: Lanes>(
+    bc: &BoxConst<L::Elem>,
+    inv: [L; 3],
+    flip: [L::Mask; 3],
+    inf: L,
+) -> SlabLanes<L> {
     let s = L::splat;
-    let mut tnear = -inf;
-    let mut tfar = inf;
+    let mut out = SlabLanes {
+        tnear: -inf,
+        tfar: inf,
+        near_axis: s(L::Elem::from_f64(3.0)),
+        far_axis: s(L::Elem::from_f64(3.0)),
+    };
     for k in 0..3 {
         // slab_interval_robust: near and far planes by the sign of 1/D.
         let (lo, hi) = (s(bc.lo_o[k]), s(bc.hi_o[k]));
@@ -306,16 +338,15 @@ fn box_lanes<L: Lanes>(
         // 0·∞ (origin on a plane, D = ±0) is NaN: no constraint from that plane.
         let t1 = L::select(t1.is_nan(), -inf, t1);
         let t2 = L::select(t2.is_nan(), inf, t2);
-        // combine: tnear = max t1, tfar = min t2. Which of ±0 survives does not matter:
-        // only comparisons and `+ 0` (which makes both +0) follow.
-        tnear = tnear.max(t1);
-        tfar = tfar.min(t2);
+        // combine: "if larger, take it", axis by axis, so the first axis wins a tie.
+        let (later_in, earlier_out) = (t1.gt(out.tnear), t2.lt(out.tfar));
+        let axis = s(L::Elem::from_f64(k as f64));
+        out.tnear = L::select(later_in, t1, out.tnear);
+        out.near_axis = L::select(later_in, axis, out.near_axis);
+        out.tfar = L::select(earlier_out, t2, out.tfar);
+        out.far_axis = L::select(earlier_out, axis, out.far_axis);
     }
-    let test_far = tfar * s(widen_far);
-    let miss = tnear.gt(test_far) | test_far.lt(zero);
-    // From inside (tnear < 0) the exit tfar; `+ 0` turns −0 into +0.
-    let t = L::select(tnear.lt(zero), tfar + zero, tnear + zero);
-    L::select(miss, inf, t)
+    out
 }
 
 /// One band of image rows for [`super::trace`]: the work of one parallel task.
@@ -391,4 +422,205 @@ fn trace_band<L: Lanes>(band: Band<'_, L::Elem>) -> TraceCost {
         }
     }
     cost
+}
+
+/// Per lane, what the image channels need of a hit beyond `t` and the id, each as
+/// [`super::shade`] computes it: the distance `Z = t·|D|`, the outward normal `N`, and the
+/// facing ratio `|N·D / |D||`.
+struct Shaded<L> {
+    z: L,
+    normal: [L; 3],
+    facing: L,
+}
+
+/// Shade one packet: lanes with offsets `A`, `B`, hits `t` (`+∞` a miss) and object ids
+/// `ids` (−1 a miss; the lanes of a miss get `Z = +∞` and a meaningless normal). Where
+/// every hit of the packet shows the same object — most packets — its normal is computed
+/// on all lanes at once; otherwise lane by lane with [`hit_normal`].
+#[inline(always)]
+fn shade_packet<L: Lanes>(
+    ps: &PacketScene<L::Elem>,
+    scene: &RenderScene<L::Elem>,
+    eye: <L::Elem as Real>::V3,
+    A: L,
+    B: L,
+    t: L,
+    ids: &[i32],
+) -> Shaded<L> {
+    let s = L::splat;
+    let (zero, one, inf) = (s(L::Elem::ZERO), s(L::Elem::ONE), s(L::Elem::INFINITY));
+    let w = L::WIDTH;
+    let D: [L; 3] = std::array::from_fn(|k| s(ps.nd[k]) + s(ps.u[k]) * A + s(ps.v[k]) * B);
+    // D.length(): √(D·D).
+    let a = D[0] * D[0] + D[1] * D[1] + D[2] * D[2];
+    let len_D = a.sqrt();
+    let z = t * len_D;
+    let hits = &ids[..w];
+    let first = hits.iter().copied().find(|&id| id >= 0).unwrap_or(-1);
+    let uniform = hits.iter().all(|&id| id < 0 || id == first);
+    let spheres = ps.spheres.len() as i32;
+    let normal: [L; 3] = if first < 0 {
+        [zero; 3]
+    } else if uniform && first < spheres {
+        // sphere_normal: n = (e − c) + D·t, N = n·(1/|n|), or −D̂ if |n| = 0.
+        let f = ps.spheres[first as usize].f.map(s);
+        let n: [L; 3] = std::array::from_fn(|k| f[k] + D[k] * t);
+        let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        let (inv_len, inv_a) = (one / len, one / a.sqrt());
+        let away = len.gt(zero);
+        std::array::from_fn(|k| L::select(away, n[k] * inv_len, -(D[k] * inv_a)))
+    } else if uniform {
+        // hit_face of box_robust's verdict: the entry face (tnear's axis), or from inside
+        // (tnear < 0) the exit face (tfar's axis); the normal is ±1 on that axis, + where
+        // the face is the max plane: entering and D < 0, or leaving and D ≥ 0.
+        let bc = &ps.boxes[(first - spheres) as usize];
+        let inv = D.map(|d| one / d);
+        let flip = inv.map(|x| x.sign_negative());
+        let slabs = slabs_lanes(bc, inv, flip, inf);
+        let inside = slabs.tnear.lt(zero);
+        let axis = L::select(inside, slabs.far_axis, slabs.near_axis);
+        // No axis (impossible for a hit, as D ≠ 0) is hit_face's fallback, face 0 (−X).
+        let no_axis = axis.eq(s(L::Elem::from_f64(3.0)));
+        std::array::from_fn(|k| {
+            let on_axis = axis.eq(s(L::Elem::from_f64(k as f64)));
+            let positive = !D[k].sign_negative();
+            // max plane ⇔ positive ≠ entering ⇔ positive == inside.
+            let max_plane = (positive & inside) | (!positive & !inside);
+            let n = L::select(on_axis, L::select(max_plane, one, -one), zero);
+            if k == 0 {
+                L::select(no_axis, -one, n)
+            } else {
+                n
+            }
+        })
+    } else {
+        // Mixed objects: lane by lane.
+        let mut d = [[L::Elem::ZERO; TILE_W]; 3];
+        let mut tl = [L::Elem::ZERO; TILE_W];
+        for k in 0..3 {
+            D[k].store(&mut d[k]);
+        }
+        t.store(&mut tl);
+        let mut n = [[L::Elem::ZERO; TILE_W]; 3];
+        for (lane, &id) in hits.iter().enumerate() {
+            if id >= 0 {
+                let Dl = <L::Elem as Real>::V3::new(d[0][lane], d[1][lane], d[2][lane]);
+                let normal = hit_normal(scene, eye, Dl, tl[lane], id as usize).to_array();
+                for k in 0..3 {
+                    n[k][lane] = normal[k];
+                }
+            }
+        }
+        std::array::from_fn(|k| L::load(&n[k]))
+    };
+    // shade's facing ratio: |N·D / |D||.
+    let facing = (normal[0] * D[0] + normal[1] * D[1] + normal[2] * D[2]) / len_D;
+    Shaded {
+        z,
+        normal,
+        facing: L::select(facing.sign_negative(), -facing, facing),
+    }
+}
+
+/// Rows of `render.exr`'s channels from the hits, a packet at a time: the work of one
+/// EXR block for [`super::Shader::exr_rows`].
+pub struct ShadeRows<'a, 'b, 'c, T: Real> {
+    /// The prepared scene.
+    pub scene: &'a PacketScene<T>,
+    /// The scene (for the lane-by-lane fallback and the colours).
+    pub render: &'a RenderScene<T>,
+    /// The eye.
+    pub eye: T::V3,
+    /// The hits.
+    pub hits: &'a Hits<T>,
+    /// The first storage row.
+    pub row0: usize,
+    /// The channels, in [`super::EXR_CHANNELS`] order, whole rows.
+    pub channels: &'b mut [&'c mut [f32]],
+}
+
+impl<T: Real> LaneJob<T> for ShadeRows<'_, '_, '_, T> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run<L: Lanes<Elem = T>>(self) {
+        shade_rows::<L>(self)
+    }
+}
+
+#[inline(always)]
+fn shade_rows<L: Lanes>(job: ShadeRows<'_, '_, '_, L::Elem>) {
+    let ShadeRows {
+        scene: ps,
+        render,
+        eye,
+        hits,
+        row0,
+        channels,
+    } = job;
+    let x = ps.X;
+    let [red, green, blue, alpha, z, t, nx, ny, nz, id] = channels else {
+        panic!("render.exr has ten channels");
+    };
+    let s = L::splat;
+    let (zero, inf) = (s(L::Elem::ZERO), s(L::Elem::INFINITY));
+    let background = render.background;
+    let facing_shading = render.shading == crate::scene::Shading::Facing;
+    let mut t_lanes = [L::Elem::INFINITY; TILE_W];
+    let mut id_lanes = [-1i32; TILE_W];
+    let mut buf = [0.0f32; TILE_W];
+    let mut facing = [0.0f32; TILE_W];
+    for r in 0..red.len() / x {
+        let row = row0 + r;
+        let B = s(ps.row_b[ps.Y - 1 - row]);
+        for i0 in (0..x).step_by(L::WIDTH) {
+            let n = L::WIDTH.min(x - i0);
+            let (k0, out) = (row * x + i0, r * x + i0..r * x + i0 + n);
+            t_lanes[..n].copy_from_slice(&hits.t[k0..k0 + n]);
+            id_lanes[..n].copy_from_slice(&hits.id[k0..k0 + n]);
+            id_lanes[n..].fill(-1);
+            let tl = L::load(&t_lanes);
+            let shaded = shade_packet(ps, render, eye, L::load(&ps.col_a[i0..]), B, tl, &id_lanes);
+            let hit = tl.lt(inf);
+            let normal = shaded.normal.map(|n| L::select(hit, n, zero));
+            if n == L::WIDTH {
+                // A whole packet: straight into the channels.
+                shaded.z.store_f32(&mut z[out.clone()]);
+                tl.store_f32(&mut t[out.clone()]);
+                normal[0].store_f32(&mut nx[out.clone()]);
+                normal[1].store_f32(&mut ny[out.clone()]);
+                normal[2].store_f32(&mut nz[out.clone()]);
+            } else {
+                for (lanes, channel) in [shaded.z, tl, normal[0], normal[1], normal[2]]
+                    .into_iter()
+                    .zip([&mut *z, &mut *t, &mut *nx, &mut *ny, &mut *nz])
+                {
+                    lanes.store_f32(&mut buf);
+                    channel[out.clone()].copy_from_slice(&buf[..n]);
+                }
+            }
+            if facing_shading {
+                shaded.facing.store_f32(&mut facing);
+            }
+            for (lane, k) in out.enumerate() {
+                let (rgb, a) = match usize::try_from(id_lanes[lane]) {
+                    Err(_) => (background, 0.0),
+                    Ok(object) => {
+                        let base = render.colors[object];
+                        if facing_shading {
+                            let facing = facing[lane];
+                            (base.map(|c| c * facing), 1.0)
+                        } else {
+                            (base, 1.0)
+                        }
+                    }
+                };
+                red[k] = rgb[0];
+                green[k] = rgb[1];
+                blue[k] = rgb[2];
+                alpha[k] = a;
+                id[k] = id_lanes[lane] as f32;
+            }
+        }
+    }
 }

@@ -1,0 +1,465 @@
+//! The fast path against the teaching loop: every pixel, bit for bit.
+//!
+//! `render::trace` with the packet kernel — on every instruction set this CPU has, with
+//! and without the BVH, in `f32` and `f64` — must return exactly the `(t, id)` that
+//! `render::closest_hit` returns for each pixel's ray. The scenes are seeded and random,
+//! and built to be hard: spheres tangent to chosen pixel rays (the graze band, where the
+//! BVH's culling margins matter most), eyes inside spheres and boxes and on box faces,
+//! duplicated objects (ties, which the lowest id must win), flat boxes, box corners on
+//! pixel rays, cameras on an axis (direction components of exactly ±0, origins on slab
+//! planes), far and tiny objects, and image sizes that leave partial packets and tiles
+//! (1 × 1 included).
+#![allow(non_snake_case)] // D is the lecture's symbol.
+
+use std::fmt::Write as _;
+
+use tracer::arch::{Element, Isa};
+use tracer::precision::{Real, Vector3};
+use tracer::scene::Scene;
+use tracer::stages::camera::{ImagePlane, camera_frame};
+use tracer::stages::rays::direction_camera;
+use tracer::stages::render::bvh::Bvh;
+use tracer::stages::render::{
+    Hits, Kernel, RenderScene, Shader, TraceCost, closest_hit, exr_values, trace,
+};
+use tracer::stages::slab3d::{SlabRay, box_robust};
+use tracer::stages::sphere::{SphereRay, sphere_hit, sphere_stable};
+
+/// A small xorshift generator: the same scenes on every run.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0
+    }
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * ((self.next() >> 11) as f64 / (1u64 << 53) as f64)
+    }
+    fn below(&mut self, n: u64) -> u64 {
+        self.next() % n
+    }
+    fn log_uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.uniform(lo.ln(), hi.ln()).exp()
+    }
+    fn unit(&mut self) -> [f64; 3] {
+        loop {
+            let v = [
+                self.uniform(-1.0, 1.0),
+                self.uniform(-1.0, 1.0),
+                self.uniform(-1.0, 1.0),
+            ];
+            let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            if l > 0.1 && l <= 1.0 {
+                return v.map(|x| x / l);
+            }
+        }
+    }
+}
+
+fn add(a: [f64; 3], b: [f64; 3], k: f64) -> [f64; 3] {
+    [a[0] + k * b[0], a[1] + k * b[1], a[2] + k * b[2]]
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn normalize(a: [f64; 3]) -> [f64; 3] {
+    let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    a.map(|x| x / l)
+}
+
+fn vec_toml(v: [f64; 3]) -> String {
+    format!("[{:?}, {:?}, {:?}]", v[0], v[1], v[2])
+}
+
+/// A random hard scene (TOML). `kind` picks the camera family.
+fn hard_scene(seed: u64) -> String {
+    let mut rng = Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
+    let sizes: [[u32; 2]; 7] = [
+        [1, 1],
+        [1, 7],
+        [17, 3],
+        [33, 9],
+        [40, 24],
+        [16, 8],
+        [23, 17],
+    ];
+    let size = sizes[rng.below(sizes.len() as u64) as usize];
+    let axis_camera = rng.below(3) == 0;
+    let scale = [1.0, 1.0, 30.0, 1e3][rng.below(4) as usize];
+    let (eye, coi, up, fov) = if axis_camera {
+        // On an axis, θv = 90° and a square image: the middle row and column get
+        // direction components of exactly ±0 in f32.
+        ([0.0, 0.0, 5.0 * scale], [0.0; 3], [0.0, 1.0, 0.0], 90.0)
+    } else {
+        let eye = [
+            rng.uniform(-5.0, 5.0) * scale,
+            rng.uniform(-5.0, 5.0) * scale,
+            rng.uniform(2.0, 8.0) * scale,
+        ];
+        let coi = [rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), 0.0].map(|x| x * scale);
+        (eye, coi, [0.0, 1.0, 0.0], rng.uniform(20.0, 100.0))
+    };
+    let size = if axis_camera {
+        [size[0] | 1, size[0] | 1]
+    } else {
+        size
+    };
+    let mut t = String::new();
+    if rng.below(2) == 0 {
+        t.push_str("shading = \"facing\"\n");
+    }
+    writeln!(
+        t,
+        "[camera]\neye = {}\ncoi = {}\nup = {}\nfov_y = {fov}\nresolution = [{}, {}]",
+        vec_toml(eye),
+        vec_toml(coi),
+        vec_toml(up),
+        size[0],
+        size[1]
+    )
+    .unwrap();
+    // The pixel rays in f64, for tangent spheres and corners on rays.
+    let scene = Scene::parse("probe", &t).unwrap();
+    let frame = camera_frame(scene.camera.eye, scene.camera.coi, scene.camera.up).unwrap();
+    let plane = ImagePlane::<f64>::new(&scene.camera, &frame);
+    let mut spheres = Vec::new();
+    let mut boxes = Vec::new();
+    let objects = 1 + rng.below(14);
+    for _ in 0..objects {
+        let (i, j) = (
+            rng.below(u64::from(size[0])) as u32,
+            rng.below(u64::from(size[1])) as u32,
+        );
+        let d = normalize(direction_camera(&plane, i, j).to_array());
+        let dist = rng.uniform(0.5, 6.0) * scale;
+        match rng.below(9) {
+            0 | 1 => {
+                // Tangent to pixel (i, j)'s ray: the centre R away from the line.
+                let r = rng.log_uniform(0.01, 2.0) * scale;
+                let side = normalize(cross(d, rng.unit()));
+                let c = add(add(eye, d, dist), side, r);
+                spheres.push((c, r));
+            }
+            2 => {
+                // Around the eye.
+                let r = rng.uniform(0.5, 2.0) * scale;
+                spheres.push((add(eye, rng.unit(), 0.3 * r), r));
+            }
+            3 => {
+                // A far, tiny sphere on a pixel ray.
+                let r = rng.log_uniform(1e-3, 1e-1) * scale;
+                spheres.push((add(eye, d, 50.0 * dist), r));
+            }
+            4 => {
+                // A box with a corner on a pixel ray.
+                let p = add(eye, d, dist);
+                let s = [0, 1, 2].map(|_| rng.uniform(0.1, 1.5) * scale);
+                let lo = [p[0], p[1], p[2] - s[2]];
+                boxes.push((lo, [lo[0] + s[0], lo[1] + s[1], p[2]]));
+            }
+            5 => {
+                // The eye on a face of a box, or inside one.
+                let s = [0, 1, 2].map(|_| rng.uniform(0.2, 1.5) * scale);
+                let lo = if rng.below(2) == 0 {
+                    [eye[0], eye[1] - s[1], eye[2] - s[2]]
+                } else {
+                    [
+                        eye[0] - 0.5 * s[0],
+                        eye[1] - 0.5 * s[1],
+                        eye[2] - 0.5 * s[2],
+                    ]
+                };
+                boxes.push((lo, [lo[0] + s[0], lo[1] + s[1], lo[2] + s[2]]));
+            }
+            6 => {
+                // A flat box (zero thickness along one axis) in view.
+                let p = add(eye, d, dist);
+                let mut hi = [0, 1, 2].map(|k| p[k] + rng.uniform(0.2, 1.0) * scale);
+                let flat = rng.below(3) as usize;
+                hi[flat] = p[flat];
+                boxes.push((p, hi));
+            }
+            7 => {
+                // Duplicate an earlier object: a tie the lower id must win.
+                if let Some(&s) = spheres.last() {
+                    spheres.push(s);
+                } else if let Some(&b) = boxes.last() {
+                    boxes.push(b);
+                }
+            }
+            _ => {
+                // A plain sphere somewhere in view.
+                let r = rng.uniform(0.2, 1.5) * scale;
+                spheres.push((add(eye, d, dist), r));
+            }
+        }
+    }
+    for (c, r) in spheres {
+        writeln!(t, "[[sphere]]\ncenter = {}\nradius = {r:?}", vec_toml(c)).unwrap();
+    }
+    for (lo, hi) in boxes {
+        writeln!(t, "[[box]]\nmin = {}\nmax = {}", vec_toml(lo), vec_toml(hi)).unwrap();
+    }
+    t
+}
+
+/// The teaching loop's `(t, id)` for every pixel, in storage order.
+fn reference<T: Real>(rs: &RenderScene<T>, plane: &ImagePlane<T>) -> Hits<T> {
+    let (x, y) = (plane.X, plane.Y);
+    let mut t = Vec::new();
+    let mut id = Vec::new();
+    for r in 0..y {
+        for i in 0..x {
+            let D = direction_camera(plane, i, y - 1 - r);
+            match closest_hit(rs, plane.e, D) {
+                Some((hit, k)) => {
+                    t.push(hit);
+                    id.push(k as i32);
+                }
+                None => {
+                    t.push(T::INFINITY);
+                    id.push(-1);
+                }
+            }
+        }
+    }
+    Hits { X: x, Y: y, t, id }
+}
+
+/// How hard the pixels were: hits inside a sphere's graze band, ties between objects.
+#[derive(Default, Debug)]
+struct Hardness {
+    pixels: u64,
+    hits: u64,
+    graze_hits: u64,
+    ties: u64,
+    culled: u64,
+}
+
+fn hardness<T: Real>(rs: &RenderScene<T>, plane: &ImagePlane<T>, h: &mut Hardness) {
+    for j in 0..plane.Y {
+        for i in 0..plane.X {
+            let D = direction_camera(plane, i, j);
+            let ray = SphereRay::new(plane.e, D);
+            let mut ts: Vec<T> = Vec::new();
+            for s in &rs.spheres {
+                if let Some(t) = sphere_hit(&ray, s.center, s.radius, T::ZERO) {
+                    ts.push(t);
+                    let solve = sphere_stable(plane.e, D, s.center, s.radius, T::ZERO);
+                    if solve.case == tracer::stages::sphere::SphereCase::Graze {
+                        h.graze_hits += 1;
+                    }
+                }
+            }
+            let slab = SlabRay::new(plane.e, D);
+            for b in &rs.boxes {
+                if let Some(t) = box_robust(&slab, b.min, b.max).t {
+                    ts.push(t);
+                }
+            }
+            h.pixels += 1;
+            if let Some(best) = ts.iter().copied().reduce(|a, b| if b < a { b } else { a }) {
+                h.hits += 1;
+                if ts.iter().filter(|&&t| t == best).count() > 1 {
+                    h.ties += 1;
+                }
+            }
+        }
+    }
+}
+
+fn check_scene<T: Element>(text: &str, seed: u64, h: &mut Hardness) {
+    let scene = Scene::parse("hard", text).unwrap_or_else(|e| panic!("seed {seed}: {e}\n{text}"));
+    let c = &scene.camera;
+    let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
+    let plane = ImagePlane::<T>::new(c, &frame);
+    let rs = RenderScene::<T>::new(&scene);
+    let want = reference(&rs, &plane);
+    hardness(&rs, &plane, h);
+    let bvh = Bvh::build(&rs, plane.e);
+    for isa in Isa::available() {
+        for accel in [None, Some(&bvh)] {
+            let (got, cost): (Hits<T>, TraceCost) =
+                trace(&rs, &plane, Kernel::Packet(isa), accel, &|| ());
+            for k in 0..want.t.len() {
+                let same = got.id[k] == want.id[k]
+                    && got.t[k].to_f64().to_bits() == want.t[k].to_f64().to_bits();
+                assert!(
+                    same,
+                    "seed {seed}, {} {isa} bvh={}: pixel {k} got ({:?}, {}) want ({:?}, {})\n{text}",
+                    T::NAME,
+                    accel.is_some(),
+                    got.t[k],
+                    got.id[k],
+                    want.t[k],
+                    want.id[k]
+                );
+            }
+            if accel.is_some() {
+                let all = cost.rays * rs.colors.len() as u64;
+                h.culled += all - cost.intersection_tests;
+            }
+        }
+    }
+    // The image channels built from the hits, packet by packet, against trace_pixel.
+    let samples = tracer::stages::render::render_samples(&rs, &plane);
+    let want_channels: Vec<[f32; 10]> = samples.iter().map(exr_values).collect();
+    let (x, y) = (plane.X as usize, plane.Y as usize);
+    for isa in Isa::available() {
+        let (hits, _) = trace(&rs, &plane, Kernel::Packet(isa), Some(&bvh), &|| ());
+        let shader = Shader::new(&rs, &plane, &hits, Kernel::Packet(isa));
+        let mut data = vec![0.0f32; 10 * x * y];
+        let mut channels: Vec<&mut [f32]> = data.chunks_mut(x * y).collect();
+        shader.exr_rows(0, &mut channels);
+        for (k, want) in want_channels.iter().enumerate() {
+            for c in 0..10 {
+                let got = data[c * x * y + k];
+                assert!(
+                    got.to_bits() == want[c].to_bits(),
+                    "seed {seed}, {} {isa}: pixel {k} channel {} got {got:?} want {:?}\n{text}",
+                    T::NAME,
+                    tracer::stages::render::EXR_CHANNELS[c],
+                    want[c]
+                );
+            }
+        }
+        let png = shader.png();
+        for (k, s) in samples.iter().enumerate() {
+            let want = s
+                .rgb
+                .map(|c| tracer::output::colormap::linear_to_srgb8(f64::from(c)));
+            assert_eq!(
+                png.as_raw()[3 * k..3 * k + 3],
+                want,
+                "seed {seed} png pixel {k}"
+            );
+        }
+    }
+    // The scalar kernel is the reference loop itself.
+    let (scalar, _) = trace(&rs, &plane, Kernel::Scalar, None, &|| ());
+    assert_eq!(scalar.id, want.id, "seed {seed}");
+}
+
+#[test]
+fn packet_kernel_equals_the_teaching_loop_bit_for_bit() {
+    let mut h32 = Hardness::default();
+    let mut h64 = Hardness::default();
+    for seed in 0..2000 {
+        let text = hard_scene(seed);
+        check_scene::<f32>(&text, seed, &mut h32);
+        check_scene::<f64>(&text, seed, &mut h64);
+    }
+    eprintln!("f32: {h32:?}\nf64: {h64:?}");
+    // The scenes must really be hard: graze-band hits, ties, and culling at work.
+    for h in [&h32, &h64] {
+        assert!(h.hits > h.pixels / 10, "{h:?}");
+        assert!(h.graze_hits > 0, "no hit in a graze band: {h:?}");
+        assert!(h.ties > 100, "too few ties: {h:?}");
+        assert!(h.culled > 0, "the BVH culled nothing: {h:?}");
+    }
+}
+
+/// How many pixels the BVH gets wrong with a margin of `ulps` units.
+fn misses_with_margin<T: Element>(text: &str, ulps: f64) -> usize {
+    let scene = Scene::parse("hard", text).unwrap();
+    let c = &scene.camera;
+    let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
+    let plane = ImagePlane::<T>::new(c, &frame);
+    let rs = RenderScene::<T>::new(&scene);
+    let want = reference(&rs, &plane);
+    let bvh = Bvh::build_with_margin(&rs, plane.e, ulps);
+    let (got, _) = trace(
+        &rs,
+        &plane,
+        Kernel::Packet(Isa::widest()),
+        Some(&bvh),
+        &|| (),
+    );
+    (0..want.id.len())
+        .filter(|&k| got.id[k] != want.id[k])
+        .count()
+}
+
+#[test]
+fn without_its_margin_the_bvh_would_miss_grazing_hits() {
+    // The test above can fail: with no margin the same scenes lose hits.
+    let lost: usize = (0..400)
+        .map(|seed| misses_with_margin::<f32>(&hard_scene(seed), 0.0))
+        .sum();
+    eprintln!("pixels lost with margin 0: {lost}");
+    assert!(lost > 0);
+}
+
+#[test]
+fn the_default_scene_is_the_same_on_every_kernel_and_thread_count() {
+    let mut scene = Scene::load(None).unwrap();
+    scene.set_resolution([97, 61]).unwrap();
+    let c = &scene.camera;
+    let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
+    let plane = ImagePlane::<f32>::new(c, &frame);
+    let rs = RenderScene::<f32>::new(&scene);
+    let want = reference(&rs, &plane);
+    let bvh = Bvh::build(&rs, plane.e);
+    for threads in [1, 2, 3] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        for isa in Isa::available() {
+            let (got, _) =
+                pool.install(|| trace(&rs, &plane, Kernel::Packet(isa), Some(&bvh), &|| ()));
+            assert_eq!(got, want, "{isa}, {threads} threads");
+        }
+    }
+}
+
+#[test]
+fn many_spheres_through_the_bvh_equal_brute_force() {
+    // 3000 small spheres, some tangent to pixel rays: deep trees, tiles that cull most.
+    let mut rng = Rng(2026);
+    let mut text = String::from("[camera]\neye = [0, 0, 12]\nfov_y = 50\nresolution = [61, 45]\n");
+    for _ in 0..3000 {
+        let c = [
+            rng.uniform(-8.0, 8.0),
+            rng.uniform(-5.0, 5.0),
+            rng.uniform(-10.0, 2.0),
+        ];
+        let r = rng.uniform(0.02, 0.3);
+        writeln!(text, "[[sphere]]\ncenter = {}\nradius = {r:?}", vec_toml(c)).unwrap();
+    }
+    for _ in 0..30 {
+        let lo = [
+            rng.uniform(-8.0, 8.0),
+            rng.uniform(-5.0, 5.0),
+            rng.uniform(-10.0, 2.0),
+        ];
+        let hi = add(
+            lo,
+            [
+                rng.uniform(0.0, 1.0),
+                rng.uniform(0.0, 1.0),
+                rng.uniform(0.0, 1.0),
+            ],
+            1.0,
+        );
+        writeln!(
+            text,
+            "[[box]]\nmin = {}\nmax = {}",
+            vec_toml(lo),
+            vec_toml(hi)
+        )
+        .unwrap();
+    }
+    let mut h = Hardness::default();
+    check_scene::<f32>(&text, 0, &mut h);
+    check_scene::<f64>(&text, 0, &mut h);
+}
