@@ -275,3 +275,64 @@ fn docs_figure_is_what_its_documented_command_produces() {
     let doc = std::fs::read_to_string(repo("docs/render.md")).unwrap();
     assert!(doc.contains("cargo run --release -- --stage render --out docs/figures/render"));
 }
+
+#[test]
+fn every_kernel_and_acceleration_writes_the_same_files() {
+    // The default scene (spheres and boxes) at an odd size: partial packets and tiles.
+    let run = |args: &[&str]| {
+        let dir = tempfile::tempdir().unwrap();
+        let mut all = vec!["--stage", "render", "--size", "101x37"];
+        all.extend_from_slice(args);
+        let o = tracer(dir.path(), &all);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        let read = |n: &str| std::fs::read(dir.path().join("out").join(n)).unwrap();
+        let json: serde_json::Value = serde_json::from_slice(&read("render.json")).unwrap();
+        ((read("render.png"), read("render.exr")), json, stderr(&o))
+    };
+    let (reference, json, line) = run(&["--kernel", "scalar"]);
+    assert_eq!(json["kernel"]["name"], "scalar");
+    assert_eq!(json["accel"]["name"], "none");
+    assert_eq!(json["cost"]["intersection_tests_per_ray"], 5.0);
+    assert!(line.contains("scalar"), "{line}");
+    for args in [
+        &["--kernel", "simd", "--accel", "none"][..],
+        &["--kernel", "simd", "--accel", "bvh"],
+        &["--kernel", "auto"],
+        &["--kernel", "auto", "--precision", "f32"],
+    ] {
+        let (files, json, line) = run(args);
+        assert!(files == reference, "{args:?} wrote different files");
+        assert_eq!(json["kernel"]["name"], "packet", "{args:?}");
+        assert!(json["kernel"]["lanes"].as_u64().unwrap() >= 1);
+        assert!(line.contains("Mrays/s (packet"), "{line}");
+        if args.contains(&"bvh") {
+            assert_eq!(json["accel"]["name"], "bvh");
+            assert!(json["accel"]["bvh"]["nodes"].as_u64().unwrap() >= 1);
+            // Culling by tile: fewer tests than objects per ray, nodes visited counted.
+            let tests = json["cost"]["intersection_tests_per_ray"].as_f64().unwrap();
+            assert!(tests < 5.0, "{tests}");
+            assert!(json["cost"]["bvh_nodes_per_ray"].as_f64().unwrap() > 0.0);
+        }
+    }
+    // f64 too: the packet kernel against the teaching loop.
+    let (scalar64, ..) = run(&["--kernel", "scalar", "--precision", "f64"]);
+    let (packet64, ..) = run(&["--precision", "f64", "--accel", "bvh"]);
+    assert!(scalar64 == packet64, "f64 packet kernel differs");
+}
+
+#[test]
+fn the_teaching_loop_has_no_bvh() {
+    let dir = tempfile::tempdir().unwrap();
+    let before = snapshot(dir.path());
+    let o = tracer(dir.path(), &["--kernel", "scalar", "--accel", "bvh"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--accel bvh needs the packet kernel"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(snapshot(dir.path()), before, "nothing is written");
+    let o = tracer(dir.path(), &["--kernel", "vectorised"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("auto, simd, scalar"), "{}", stderr(&o));
+}

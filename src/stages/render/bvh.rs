@@ -109,16 +109,32 @@ impl Frustum {
         a: (f64, f64),
         b: (f64, f64),
     ) -> Frustum {
-        let w =
-            |k: f64, axis: [f64; 3]| -> [f64; 3] { std::array::from_fn(|i| nd[i] + axis[i] * k) };
+        Frustum::of_planes(
+            e,
+            Frustum::planes_u(nd, u, v, a),
+            Frustum::planes_v(nd, u, v, b),
+        )
+    }
+
+    /// The two planes of [`Frustum::new`] that bound `A ∈ [a.0, a.1]` (they depend only on
+    /// a tile's columns, so a render computes them once per column of tiles).
+    pub fn planes_u(nd: [f64; 3], u: [f64; 3], v: [f64; 3], a: (f64, f64)) -> [[f64; 3]; 2] {
+        let w = |k: f64| -> [f64; 3] { std::array::from_fn(|i| nd[i] + u[i] * k) };
+        [unit(cross(w(a.0), v)), unit(cross(v, w(a.1)))]
+    }
+
+    /// The two planes that bound `B ∈ [b.0, b.1]` (once per row of tiles).
+    pub fn planes_v(nd: [f64; 3], u: [f64; 3], v: [f64; 3], b: (f64, f64)) -> [[f64; 3]; 2] {
+        let w = |k: f64| -> [f64; 3] { std::array::from_fn(|i| nd[i] + v[i] * k) };
+        [unit(cross(u, w(b.0))), unit(cross(w(b.1), u))]
+    }
+
+    /// The frustum from the eye `e` bounded by the planes of [`Frustum::planes_u`] and
+    /// [`Frustum::planes_v`].
+    pub fn of_planes(e: [f64; 3], pu: [[f64; 3]; 2], pv: [[f64; 3]; 2]) -> Frustum {
         Frustum {
             e,
-            planes: [
-                unit(cross(w(a.0, u), v)),
-                unit(cross(v, w(a.1, u))),
-                unit(cross(u, w(b.0, v))),
-                unit(cross(w(b.1, v), u)),
-            ],
+            planes: [pu[0], pu[1], pv[0], pv[1]],
         }
     }
 

@@ -102,8 +102,6 @@ pub struct PacketScene<T: Real> {
     u: [T; 3],
     /// `v`.
     v: [T; 3],
-    /// The eye.
-    e: [T; 3],
     /// Column `i`'s `(i+½)·W/X − W/2`, padded past `X` with the last column's value so a
     /// packet hanging over the right edge loads valid rays (their results are dropped).
     col_a: Vec<T>,
@@ -117,6 +115,12 @@ pub struct PacketScene<T: Real> {
     X: usize,
     /// Image size.
     Y: usize,
+    /// The eye in `f64`, for frustums.
+    e64: [f64; 3],
+    /// Per column of tiles, its two frustum planes of constant `A`.
+    planes_u: Vec<[[f64; 3]; 2]>,
+    /// Per row of tiles (storage order), its two frustum planes of constant `B`.
+    planes_v: Vec<[[f64; 3]; 2]>,
 }
 
 impl<T: Real> PacketScene<T> {
@@ -129,7 +133,17 @@ impl<T: Real> PacketScene<T> {
             .map(|i| offset_u(plane, i.min(X - 1) as u32))
             .collect();
         let eo = e.to_array();
+        let wide = |v: T::V3| v.to_dvec3().to_array();
+        let frame = [wide(-(plane.n * plane.d)), wide(plane.u), wide(plane.v)];
+        // Storage row r holds j = Y − 1 − r.
+        let b_by_row: Vec<T> = (0..Y)
+            .map(|r| offset_v(plane, (Y - 1 - r) as u32))
+            .collect();
+        let a_by_col: Vec<T> = (0..X).map(|i| offset_u(plane, i as u32)).collect();
         PacketScene {
+            e64: wide(e),
+            planes_u: tile_planes(&a_by_col, X, TILE_W, frame, false),
+            planes_v: tile_planes(&b_by_row, Y, TILE_H, frame, true),
             spheres: scene
                 .spheres
                 .iter()
@@ -148,7 +162,6 @@ impl<T: Real> PacketScene<T> {
             nd: (-(plane.n * plane.d)).to_array(),
             u: plane.u.to_array(),
             v: plane.v.to_array(),
-            e: eo,
             col_a,
             row_b: (0..Y).map(|j| offset_v(plane, j as u32)).collect(),
             gamma16: T::gamma_n(16),
@@ -158,26 +171,43 @@ impl<T: Real> PacketScene<T> {
         }
     }
 
-    /// The frustum of the tile of columns `x0 .. x0 + cols` and storage rows
-    /// `row0 .. row0 + rows`: the pyramid from the eye through the pixel centres' offsets.
-    pub fn tile_frustum(&self, x0: usize, cols: usize, row0: usize, rows: usize) -> Frustum {
-        let wide = |v: [T; 3]| v.map(|x| x.to_f64());
-        let range = |values: &mut dyn Iterator<Item = T>| {
-            values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
-                (lo.min(x.to_f64()), hi.max(x.to_f64()))
-            })
-        };
-        let a = range(&mut self.col_a[x0..x0 + cols].iter().copied());
-        let b = range(&mut (row0..row0 + rows).map(|r| self.row_b[self.Y - 1 - r]));
-        Frustum::new(
-            wide(self.e),
-            wide(self.nd),
-            wide(self.u),
-            wide(self.v),
-            a,
-            b,
+    /// The frustum of the tile whose first column is `x0` and first storage row `row0`
+    /// (both multiples of the tile size): the pyramid from the eye through its pixel
+    /// centres.
+    pub fn tile_frustum(&self, x0: usize, row0: usize) -> Frustum {
+        Frustum::of_planes(
+            self.e64,
+            self.planes_u[x0 / TILE_W],
+            self.planes_v[row0 / TILE_H],
         )
     }
+}
+
+/// The planes bounding the offsets of each tile's columns (`v = false`: the `u` offsets
+/// of `col_a` over `0 .. n` in steps of `TILE_W`) or rows.
+fn tile_planes<T: Real>(
+    offsets: &[T],
+    n: usize,
+    step: usize,
+    frame: [[f64; 3]; 3],
+    v: bool,
+) -> Vec<[[f64; 3]; 2]> {
+    let [nd, u, w] = frame;
+    (0..n)
+        .step_by(step)
+        .map(|first| {
+            let (lo, hi) = offsets[first..(first + step).min(n)]
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                    (lo.min(x.to_f64()), hi.max(x.to_f64()))
+                });
+            if v {
+                Frustum::planes_v(nd, u, w, (lo, hi))
+            } else {
+                Frustum::planes_u(nd, u, w, (lo, hi))
+            }
+        })
+        .collect()
 }
 
 /// Closest hits of one packet: the rays `e + t·D` with `D = −d·n + u·A + v·B` (lane `k`
@@ -396,7 +426,7 @@ fn trace_band<L: Lanes>(band: Band<'_, L::Elem>) -> TraceCost {
         let (spheres, boxes): (&[u32], &[u32]) = match bvh {
             None => (&ps.all_spheres, &ps.all_boxes),
             Some(bvh) => {
-                let frustum = ps.tile_frustum(x0, cols, row0, rows);
+                let frustum = ps.tile_frustum(x0, row0);
                 bvh.cull(&frustum, &mut candidates, &mut cost);
                 (&candidates.spheres, &candidates.boxes)
             }
