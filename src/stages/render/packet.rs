@@ -32,6 +32,29 @@ use crate::precision::{Real, Vector3};
 use crate::stages::camera::ImagePlane;
 use crate::stages::rays::{offset_u, offset_v};
 
+/// `[e(0), e(1), e(2)]` for an expression `e` of the axis `k`, written out. Not
+/// `array::from_fn` or `map`: their closures are compiled as functions of their own,
+/// outside the function compiled for the instruction set, and every lane operation in
+/// them would become a call (measured: a third of the shading time).
+macro_rules! each3 {
+    ($k:ident => $e:expr) => {
+        [
+            {
+                let $k = 0;
+                $e
+            },
+            {
+                let $k = 1;
+                $e
+            },
+            {
+                let $k = 2;
+                $e
+            },
+        ]
+    };
+}
+
 /// Tile width in pixels: a multiple of every lane count (16 = the widest, AVX-512 `f32`).
 pub const TILE_W: usize = 16;
 /// Tile height in pixels. A tile of 16 × 8 = 128 rays shares one BVH visit.
@@ -225,7 +248,7 @@ pub fn trace_packet<L: Lanes>(
     let s = L::splat;
     let (zero, inf) = (s(L::Elem::ZERO), s(L::Elem::INFINITY));
     // The ray, camera-space form: D = −d·n + u·A + v·B (stage rays).
-    let D: [L; 3] = std::array::from_fn(|k| s(ps.nd[k]) + s(ps.u[k]) * A + s(ps.v[k]) * B);
+    let D: [L; 3] = each3!(k => s(ps.nd[k]) + s(ps.u[k]) * A + s(ps.v[k]) * B);
     let mut best = inf;
     let mut best_id = L::splat_id(MISS);
 
@@ -233,7 +256,7 @@ pub fn trace_packet<L: Lanes>(
         // SphereRay::new: a = D·D, D̂ = D·(1/√a).
         let a = D[0] * D[0] + D[1] * D[1] + D[2] * D[2];
         let inv_len = s(L::Elem::ONE) / a.sqrt();
-        let D_hat = D.map(|d| d * inv_len);
+        let D_hat = each3!(k => D[k] * inv_len);
         for &k in spheres {
             let t = sphere_lanes(&ps.spheres[k as usize], ps.gamma16, D, a, D_hat);
             // Keep the nearest: strictly nearer only, so a tie keeps the lower id.
@@ -244,8 +267,8 @@ pub fn trace_packet<L: Lanes>(
     }
     if !boxes.is_empty() {
         // SlabRay::new: 1/D per axis (±∞ for D = ±0); the near plane by the sign of 1/D.
-        let inv = D.map(|d| s(L::Elem::ONE) / d);
-        let flip = inv.map(|x| x.sign_negative());
+        let inv = each3!(k => s(L::Elem::ONE) / D[k]);
+        let flip = each3!(k => inv[k].sign_negative());
         let first_box = ps.spheres.len() as u32;
         for &k in boxes {
             let t = box_lanes(&ps.boxes[k as usize], ps.widen_far, inv, flip, zero, inf);
@@ -269,10 +292,10 @@ fn sphere_lanes<L: Lanes>(
 ) -> L {
     let s = L::splat;
     let (zero, inf) = (s(L::Elem::ZERO), s(L::Elem::INFINITY));
-    let f = sc.f.map(s);
+    let f = each3!(k => s(sc.f[k]));
     // The closest-approach vector l = f − (f·D̂)D̂ and |l|².
     let fD_hat = f[0] * D_hat[0] + f[1] * D_hat[1] + f[2] * D_hat[2];
-    let l: [L; 3] = std::array::from_fn(|k| f[k] - D_hat[k] * fD_hat);
+    let l: [L; 3] = each3!(k => f[k] - D_hat[k] * fD_hat);
     let ll = l[0] * l[0] + l[1] * l[1] + l[2] * l[2];
     // Far-miss shortcut: |l|² > 4R² and |l|² > (4γ₁₆)²|f|² means a certain miss.
     let far = ll.gt(s(sc.four_RR)) & ll.gt(s(sc.g2ff));
@@ -480,7 +503,7 @@ fn shade_packet<L: Lanes>(
     let s = L::splat;
     let (zero, one, inf) = (s(L::Elem::ZERO), s(L::Elem::ONE), s(L::Elem::INFINITY));
     let w = L::WIDTH;
-    let D: [L; 3] = std::array::from_fn(|k| s(ps.nd[k]) + s(ps.u[k]) * A + s(ps.v[k]) * B);
+    let D: [L; 3] = each3!(k => s(ps.nd[k]) + s(ps.u[k]) * A + s(ps.v[k]) * B);
     // D.length(): √(D·D).
     let a = D[0] * D[0] + D[1] * D[1] + D[2] * D[2];
     let len_D = a.sqrt();
@@ -493,19 +516,19 @@ fn shade_packet<L: Lanes>(
         [zero; 3]
     } else if uniform && first < spheres {
         // sphere_normal: n = (e − c) + D·t, N = n·(1/|n|), or −D̂ if |n| = 0.
-        let f = ps.spheres[first as usize].f.map(s);
-        let n: [L; 3] = std::array::from_fn(|k| f[k] + D[k] * t);
+        let f = each3!(k => s(ps.spheres[first as usize].f[k]));
+        let n: [L; 3] = each3!(k => f[k] + D[k] * t);
         let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
         let (inv_len, inv_a) = (one / len, one / a.sqrt());
         let away = len.gt(zero);
-        std::array::from_fn(|k| L::select(away, n[k] * inv_len, -(D[k] * inv_a)))
+        each3!(k => L::select(away, n[k] * inv_len, -(D[k] * inv_a)))
     } else if uniform {
         // hit_face of box_robust's verdict: the entry face (tnear's axis), or from inside
         // (tnear < 0) the exit face (tfar's axis); the normal is ±1 on that axis, + where
         // the face is the max plane: entering and D < 0, or leaving and D ≥ 0.
         let bc = &ps.boxes[(first - spheres) as usize];
-        let inv = D.map(|d| one / d);
-        let flip = inv.map(|x| x.sign_negative());
+        let inv = each3!(k => one / D[k]);
+        let flip = each3!(k => inv[k].sign_negative());
         let slabs = slabs_lanes(bc, inv, flip, inf);
         let inside = slabs.tnear.lt(zero);
         let axis = L::select(inside, slabs.far_axis, slabs.near_axis);
@@ -541,7 +564,7 @@ fn shade_packet<L: Lanes>(
                 }
             }
         }
-        std::array::from_fn(|k| L::load(&n[k]))
+        each3!(k => L::load(&n[k]))
     };
     // shade's facing ratio: |N·D / |D||.
     let facing = (normal[0] * D[0] + normal[1] * D[1] + normal[2] * D[2]) / len_D;
@@ -612,7 +635,7 @@ fn shade_rows<L: Lanes>(job: ShadeRows<'_, '_, '_, L::Elem>) {
             let tl = L::load(&t_lanes);
             let shaded = shade_packet(ps, render, eye, L::load(&ps.col_a[i0..]), B, tl, &id_lanes);
             let hit = tl.lt(inf);
-            let normal = shaded.normal.map(|n| L::select(hit, n, zero));
+            let normal = each3!(k => L::select(hit, shaded.normal[k], zero));
             if n == L::WIDTH {
                 // A whole packet: straight into the channels.
                 shaded.z.store_f32(&mut z[out.clone()]);
