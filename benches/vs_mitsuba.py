@@ -155,7 +155,8 @@ def time_tracer(binary, scene, size, out, repeat, extra):
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--repeat", type=int, default=3, help="timed runs per measurement (best is kept)")
+    p.add_argument("--repeat", type=int, default=5, help="timed Mitsuba render calls (best is kept)")
+    p.add_argument("--runs", type=int, default=10, help="timed tracer runs (best is kept)")
     p.add_argument("--binary", default=os.path.join(ROOT, "target", "release", "tracer"))
     p.add_argument("--quick", action="store_true", help="only the default scene")
     p.add_argument("tracer_args", nargs="*", help="extra tracer flags, e.g. -- --kernel scalar")
@@ -187,17 +188,27 @@ def main():
         for name, path, size in scenes:
             rays = size[0] * size[1]
             mt = time_mitsuba(mi, dr, mitsuba_scene(mi, path, size), a.repeat)
-            mrays, wall, j = time_tracer(a.binary, path, size, out, a.repeat, a.tracer_args)
+            mrays, wall, j = time_tracer(a.binary, path, size, out, a.runs, a.tracer_args)
             m_mrays = rays / mt / 1e6
             rows.append((name, size, mrays, m_mrays, wall, mt, j))
-        print(f"threads: tracer {rows[0][6]['threads']}, Mitsuba {dr.thread_count()} · best of {a.repeat}")
+        print(
+            f"threads: tracer {rows[0][6]['threads']}, Mitsuba {dr.thread_count()} · "
+            f"best of {a.runs} tracer runs and {a.repeat} Mitsuba render calls (after a warm-up)"
+        )
         print()
-        print("| scene | size | tracer trace Mrays/s | kernel | BVH | Mitsuba 3 llvm Mrays/s | ratio |")
-        print("|---|---|---|---|---|---|---|")
+        print("| scene | size | tracer trace Mrays/s | kernel | BVH | tests/ray | nodes/ray | Mitsuba 3 llvm Mrays/s | ratio |")
+        print("|---|---|---|---|---|---|---|---|---|")
         for name, size, mrays, m_mrays, wall, mt, j in rows:
-            kernel = j.get("kernel", {}).get("name", "scalar")
+            k = j.get("kernel", {})
+            kernel = f"{k.get('name', '?')} {k.get('isa', '')}×{k.get('lanes', 1)} {j['precision']}"
             bvh = "yes" if j.get("accel", {}).get("bvh") else "no"
-            print(f"| {name} | {size[0]}×{size[1]} | {mrays:.1f} | {kernel} | {bvh} | {m_mrays:.1f} | {mrays / m_mrays:.2f}× |")
+            cost = j.get("cost", {})
+            tests = cost.get("intersection_tests_per_ray", float("nan"))
+            nodes = cost.get("bvh_nodes_per_ray", float("nan"))
+            print(
+                f"| {name} | {size[0]}×{size[1]} | {mrays:.1f} | {kernel} | {bvh} | {tests:.2f} | {nodes:.3f} "
+                f"| {m_mrays:.1f} | {mrays / m_mrays:.2f}× |"
+            )
         print()
         print("| scene | tracer process, start to exit (s) | Mitsuba render call (s) | ratio |")
         print("|---|---|---|---|")

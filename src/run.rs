@@ -297,8 +297,12 @@ fn run_render<T: Element>(
     let bvh = (accel == Accel::Bvh).then(|| render::bvh::Bvh::build(&flat, plane.e));
     let build_seconds = build_start.elapsed().as_secs_f64();
 
+    let buffers_start = Instant::now();
+    let mut hits = render::Hits::new(x, y);
+    let buffers_seconds = buffers_start.elapsed().as_secs_f64();
+
     let trace_start = Instant::now();
-    let (hits, cost) = render::trace(&flat, plane, kernel, bvh.as_ref(), row_done);
+    let cost = render::trace_into(&mut hits, &flat, plane, kernel, bvh.as_ref(), row_done);
     let trace_seconds = trace_start.elapsed().as_secs_f64();
 
     let images_start = Instant::now();
@@ -352,6 +356,7 @@ fn run_render<T: Element>(
         },
         "seconds": {
             "bvh_build": build_seconds,
+            "hit_buffers": buffers_seconds,
             "trace": trace_seconds,
             "images": png_build_seconds,
             "png": png_written[0].1,
@@ -360,8 +365,9 @@ fn run_render<T: Element>(
             "total": run_start.elapsed().as_secs_f64(),
         },
         "mrays_per_second": mrays,
-        "note": "seconds: bvh_build = building the BVH (0 without one); trace = the closest-hit loop \
-                 only, writing t and the object id per pixel; images = building the 8-bit sRGB buffer \
+        "note": "seconds: bvh_build = building the BVH (0 without one); hit_buffers = allocating the \
+                 per-pixel t and object id (8 or 12 bytes a pixel) and faulting their pages in, on \
+                 every core; trace = the closest-hit loop only, writing t and the id of each pixel; images = building the 8-bit sRGB buffer \
                  from them; png, exr = encoding and atomic writing, run side by side (the EXR's ten \
                  channels are computed from the hits while it is written); outputs = both, wall \
                  clock; total = the whole run up to here. cost: intersection tests and BVH nodes per \

@@ -6,12 +6,13 @@
 //! `always`, or when they are `madvise` (the common default) and the program asks with
 //! `madvise(MADV_HUGEPAGE)` — which is all this module does. Elsewhere it does nothing.
 
-/// Ask the kernel to back `buffer` with huge pages, before it is first written.
+/// Ask the kernel to back `buffer` — a vector's untouched spare capacity — with huge pages,
+/// before it is first written.
 ///
 /// Advice only: the contents are unchanged, and if the kernel says no (no transparent
 /// huge pages, an old kernel, not Linux) nothing happens. Buffers below 4 MB are left
 /// alone: at least one whole 2 MB page must fit inside.
-pub fn advise_huge_pages<T>(buffer: &mut [T]) {
+pub fn advise_huge_pages<T>(buffer: &mut [std::mem::MaybeUninit<T>]) {
     #[cfg(target_os = "linux")]
     {
         const HUGE: usize = 2 << 20;
@@ -49,11 +50,13 @@ mod tests {
 
     #[test]
     fn advice_keeps_the_contents() {
-        let mut v: Vec<u32> = (0..3_000_000).collect();
-        advise_huge_pages(&mut v);
+        let mut v: Vec<u32> = Vec::with_capacity(3_000_000);
+        advise_huge_pages(v.spare_capacity_mut());
+        v.extend(0..3_000_000);
         assert!(v.iter().enumerate().all(|(k, &x)| x == k as u32));
-        let mut small = vec![1u8; 10];
-        advise_huge_pages(&mut small);
+        let mut small: Vec<u8> = Vec::with_capacity(10);
+        advise_huge_pages(small.spare_capacity_mut());
+        small.extend([1u8; 10]);
         assert_eq!(small, vec![1u8; 10]);
     }
 }

@@ -442,22 +442,22 @@ impl<'a, T: Real> Shader<'a, T> {
     /// to `[0, 1]`; rows in parallel. Flat shading needs only a lookup by id.
     pub fn png(&self) -> image::RgbImage {
         let (x, y) = (self.plane.X as usize, self.plane.Y as usize);
-        let mut rgb = vec![0u8; 3 * x * y];
-        crate::arch::memory::advise_huge_pages(&mut rgb);
         let enc = |c: [f32; 3]| c.map(|v| colormap::linear_to_srgb8(f64::from(v)));
         let table: Vec<[u8; 3]> = self.scene.colors.iter().map(|&c| enc(c)).collect();
         let background = enc(self.scene.background);
-        rgb.par_chunks_mut(3 * x).enumerate().for_each(|(r, row)| {
-            for (i, px) in row.chunks_exact_mut(3).enumerate() {
-                px.copy_from_slice(&match self.scene.shading {
-                    Shading::Flat => {
-                        usize::try_from(self.hits.id[r * x + i]).map_or(background, |id| table[id])
-                    }
-                    Shading::Facing => enc(self.sample(r, i).rgb),
-                });
-            }
-        });
-        image::RgbImage::from_raw(x as u32, y as u32, rgb).expect("one RGB triple per pixel")
+        let mut rgb: Vec<[u8; 3]> = Vec::with_capacity(x * y);
+        crate::arch::memory::advise_huge_pages(rgb.spare_capacity_mut());
+        // Written straight into the buffer, pixel by pixel in parallel (first touch too).
+        rgb.par_extend((0..x * y).into_par_iter().with_min_len(x).map(
+            |k| match self.scene.shading {
+                Shading::Flat => {
+                    usize::try_from(self.hits.id[k]).map_or(background, |id| table[id])
+                }
+                Shading::Facing => enc(self.sample(k / x, k % x).rgb),
+            },
+        ));
+        image::RgbImage::from_raw(x as u32, y as u32, rgb.into_flattened())
+            .expect("one RGB triple per pixel")
     }
 }
 
@@ -501,10 +501,8 @@ impl std::ops::Add for TraceCost {
 /// tiles (and a task of a few thousand rays).
 pub const BAND_ROWS: usize = packet::TILE_H;
 
-/// Trace every pixel with `kernel` and `accel` (the BVH, when asked for, must be built
-/// by the caller: `bvh`). Bands of rows run in parallel; every pixel lands in its own
-/// slot, so the result is the same bit for bit for any thread count, and — tested — for
-/// every kernel. `row_done` is called once per image row.
+/// Trace every pixel with `kernel` (and the BVH `bvh`, if given): [`Hits::new`], then
+/// [`trace_into`].
 pub fn trace<T: Element>(
     scene: &RenderScene<T>,
     plane: &ImagePlane<T>,
@@ -512,16 +510,56 @@ pub fn trace<T: Element>(
     bvh: Option<&bvh::Bvh>,
     row_done: &(dyn Fn() + Sync),
 ) -> (Hits<T>, TraceCost) {
+    let mut hits = Hits::new(plane.X, plane.Y);
+    let cost = trace_into(&mut hits, scene, plane, kernel, bvh, row_done);
+    (hits, cost)
+}
+
+impl<T: Real> Hits<T> {
+    /// Buffers for an `X × Y` trace, every pixel a miss (`t = +∞`, id −1). Written in
+    /// parallel, so that the pages are faulted in (and zeroed by the kernel) on every core
+    /// before the trace starts, on huge pages where the system gives them (measured:
+    /// page faults were 15–20 % of a render before).
+    pub fn new(X: u32, Y: u32) -> Hits<T> {
+        let n = X as usize * Y as usize;
+        let mut t: Vec<T> = Vec::with_capacity(n);
+        let mut id: Vec<i32> = Vec::with_capacity(n);
+        // The advice must come before the first write; the spare capacity is untouched.
+        crate::arch::memory::advise_huge_pages(t.spare_capacity_mut());
+        crate::arch::memory::advise_huge_pages(id.spare_capacity_mut());
+        let chunk = (BAND_ROWS * X as usize).max(1);
+        t.par_extend(
+            (0..n)
+                .into_par_iter()
+                .with_min_len(chunk)
+                .map(|_| T::INFINITY),
+        );
+        id.par_extend((0..n).into_par_iter().with_min_len(chunk).map(|_| -1));
+        Hits { X, Y, t, id }
+    }
+}
+
+/// Trace every pixel with `kernel` and `accel` into `hits` (made by [`Hits::new`] for
+/// `plane`'s size). Bands of rows run in parallel; every pixel lands in its own slot, so
+/// the result is the same bit for bit for any thread count, and — tested — for every
+/// kernel. `row_done` is called once per image row.
+pub fn trace_into<T: Element>(
+    hits: &mut Hits<T>,
+    scene: &RenderScene<T>,
+    plane: &ImagePlane<T>,
+    kernel: Kernel,
+    bvh: Option<&bvh::Bvh>,
+    row_done: &(dyn Fn() + Sync),
+) -> TraceCost {
     let (x, y) = (plane.X as usize, plane.Y as usize);
-    let n = x * y;
-    // Zeroed buffers come straight from the kernel, untouched; ask for huge pages
-    // before the trace first writes them (measured: page faults were 15–20 % of a render).
-    let mut t = vec![T::ZERO; n];
-    let mut id = vec![0i32; n];
-    crate::arch::memory::advise_huge_pages(&mut t);
-    crate::arch::memory::advise_huge_pages(&mut id);
+    assert_eq!(
+        (hits.X, hits.Y),
+        (plane.X, plane.Y),
+        "hits sized for the plane"
+    );
+    let Hits { t, id, .. } = hits;
     let band = BAND_ROWS * x;
-    let cost = match kernel {
+    match kernel {
         Kernel::Scalar => t
             .par_chunks_mut(band)
             .zip(id.par_chunks_mut(band))
@@ -566,16 +604,7 @@ pub fn trace<T: Element>(
                 })
                 .reduce(TraceCost::default, |a, b| a + b)
         }
-    };
-    (
-        Hits {
-            X: plane.X,
-            Y: plane.Y,
-            t,
-            id,
-        },
-        cost,
-    )
+    }
 }
 
 /// Trace every pixel with the teaching loop and return the full samples (for tests and
