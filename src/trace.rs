@@ -1,6 +1,6 @@
 //! The `--pixel I,J` trace: every lecture quantity of one pixel's ray, in the lecture's
 //! symbols and order, as text (for students) or as one JSON object (for autograders,
-//! DESIGN §2).
+//! the README documents its keys).
 //!
 //! Values are printed at the run's precision with the shortest digits that round-trip
 //! (`0.1` for the `f32` nearest to 0.1), so a student's own computation at that
@@ -106,7 +106,7 @@ pub struct RayTrace<T: Real> {
     pub direction_lecture: Vec3Num<T>,
 }
 
-/// The whole trace of one pixel (DESIGN §2).
+/// The whole trace of one pixel (its JSON keys are documented in the README).
 #[derive(Clone, Debug, Serialize)]
 #[serde(bound(serialize = ""))]
 pub struct PixelTrace<T: Real> {

@@ -1,6 +1,6 @@
 //! Scenes: TOML text → a validated [`Scene`].
 //!
-//! The format is DESIGN §4 (documented with every default in the README). Parsing is
+//! The format is documented with every default in the README ("Scenes"). Parsing is
 //! serde + `toml`; every value keeps its source span so that any later check — the
 //! camera frame's degenerate cases, a `--pixel` outside the image — can point at the
 //! line and column it came from ([`Scene::error_at`]).
@@ -65,7 +65,7 @@ pub struct Scene {
     pub source: SourceText,
     /// Linear RGB colour of pixels whose ray hits nothing.
     pub background: DVec3,
-    /// The camera of DESIGN §1.
+    /// The camera (`docs/camera.md`).
     pub camera: CameraSpec,
     /// Spheres, in file order (object ids `0 .. spheres.len()`).
     pub spheres: Vec<Sphere>,

@@ -101,7 +101,7 @@ impl FrameError {
     }
 }
 
-/// The camera frame of DESIGN §1, or why there is none.
+/// The camera frame `n, u, v` of `docs/camera.md`, or why there is none.
 pub fn camera_frame(eye: DVec3, coi: DVec3, up: DVec3) -> Result<Frame, FrameError> {
     // Step 1: the view direction, pointing back at the eye.
     let N = eye - coi;

@@ -87,7 +87,7 @@ pub fn slab_interval_robust<T: Real>(o: T, inv: T, lo: T, hi: T) -> Interval<T> 
     }
 }
 
-/// The robust slab test of DESIGN §1 — the box intersection of the project (the stage,
+/// The robust slab test (`docs/slab3d.md`) — the box intersection of the project (the stage,
 /// the `--pixel` trace and the renderer call it).
 #[inline]
 pub fn box_robust<T: Real>(ray: &SlabRay<T>, min: [T; 3], max: [T; 3]) -> Slabs<T, 3> {
