@@ -11,8 +11,11 @@
 //! (1 × 1 included).
 #![allow(non_snake_case)] // D is the lecture's symbol.
 
+mod common;
+
 use std::fmt::Write as _;
 
+use common::Rng;
 use tracer::arch::{Element, Isa};
 use tracer::precision::{Real, Vector3};
 use tracer::scene::Scene;
@@ -24,40 +27,6 @@ use tracer::stages::render::{
 };
 use tracer::stages::slab3d::{SlabRay, box_robust};
 use tracer::stages::sphere::{SphereRay, sphere_hit, sphere_stable};
-
-/// A small xorshift generator: the same scenes on every run.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * ((self.next() >> 11) as f64 / (1u64 << 53) as f64)
-    }
-    fn below(&mut self, n: u64) -> u64 {
-        self.next() % n
-    }
-    fn log_uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.uniform(lo.ln(), hi.ln()).exp()
-    }
-    fn unit(&mut self) -> [f64; 3] {
-        loop {
-            let v = [
-                self.uniform(-1.0, 1.0),
-                self.uniform(-1.0, 1.0),
-                self.uniform(-1.0, 1.0),
-            ];
-            let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-            if l > 0.1 && l <= 1.0 {
-                return v.map(|x| x / l);
-            }
-        }
-    }
-}
 
 fn add(a: [f64; 3], b: [f64; 3], k: f64) -> [f64; 3] {
     [a[0] + k * b[0], a[1] + k * b[1], a[2] + k * b[2]]

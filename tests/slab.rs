@@ -18,26 +18,6 @@ const BOXES: [([f32; 3], [f32; 3]); 3] = [
     ([10.0, 20.0, -7.0], [11.5, 20.25, -5.0]),
 ];
 
-/// A small xorshift generator: seeded, so the same rays every run.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn unit(&mut self) -> DVec3 {
-        loop {
-            let v = DVec3::new(self.next(), self.next(), self.next()) * 2.0 - DVec3::ONE;
-            let l = v.length();
-            if l > 1e-3 && l <= 1.0 {
-                return v / l;
-            }
-        }
-    }
-}
-
 /// The exact verdict for the f32 ray (o, d): the slab intervals of the same f32 inputs in
 /// f64 — the differences x − o are exact in f64, each t carries one rounding (2^-53
 /// relative) — and `None` when tnear and tfar are within that rounding of each other.
@@ -91,7 +71,7 @@ fn rays_through_edges_and_corners_are_never_falsely_missed_by_the_robust_form() 
             };
         }
         let distance = 10f64.powf(1.0 + 4.0 * rng.next()); // 10 … 1e5
-        let o = (target + rng.unit() * distance).as_vec3();
+        let o = (target + DVec3::from_array(rng.unit()) * distance).as_vec3();
         let d = (target.as_vec3() - o).normalize() * (0.5 + rng.next() as f32);
         rays += 1;
         let Some(truth) = reference(o, d, lo, hi) else {

@@ -111,6 +111,45 @@ pub fn exr_channel(path: &Path, name: &str) -> Vec<f32> {
     channel.sample_data.values_as_f32().collect()
 }
 
+/// A small xorshift generator: seeded, so the same cases on every run.
+pub struct Rng(pub u64);
+
+impl Rng {
+    /// The next 64 random bits.
+    pub fn bits(&mut self) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0
+    }
+    /// Uniform in [0, 1).
+    pub fn next(&mut self) -> f64 {
+        (self.bits() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// Uniform in [lo, hi).
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+    /// Uniform in 0 .. n.
+    pub fn below(&mut self, n: u64) -> u64 {
+        self.bits() % n
+    }
+    /// Log-uniform in [lo, hi).
+    pub fn log_uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.uniform(lo.ln(), hi.ln()).exp()
+    }
+    /// A uniformly random unit vector.
+    pub fn unit(&mut self) -> [f64; 3] {
+        loop {
+            let v = [0, 1, 2].map(|_| 2.0 * self.next() - 1.0);
+            let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            if l > 1e-3 && l <= 1.0 {
+                return v.map(|x| x / l);
+            }
+        }
+    }
+}
+
 /// Property-test settings: `cases` cases from a fixed seed (the same cases on every run
 /// and in CI), no failure-persistence files.
 pub fn proptest_config(cases: u32) -> proptest::test_runner::Config {
