@@ -46,8 +46,8 @@ pub struct Cli {
     pub ray2d: Vec<[f64; 4]>,
 
     /// Which code traces the render: the SIMD packet kernel (auto: the instruction set
-    /// measured fastest here; simd: the widest) or the scalar teaching loop. Every choice
-    /// gives the same image, bit for bit.
+    /// chosen by measurement, today the widest; simd: the widest) or the scalar teaching
+    /// loop. Every choice gives the same image, bit for bit.
     #[arg(long, value_enum, default_value = "auto")]
     pub kernel: KernelChoice,
 

@@ -368,6 +368,23 @@ fn without_its_margin_the_bvh_would_miss_grazing_hits() {
     assert!(lost > 0);
 }
 
+/// A review found this: in `f64`, a tiny sphere 6e5 from the origin and 10 from the eye,
+/// seen through a 0.01° field of view. Its bounding box `c ± R`, rounded to nearest, fell
+/// inside the sphere by more than the culling margin (which scales with the distance from
+/// the eye, not from the origin), and the BVH dropped the hit at pixel (16, 4).
+#[test]
+fn regression_far_from_the_origin_bounds_round_outwards() {
+    let text = "[camera]\neye = [600000.0, 0.0, 10.0]\ncoi = [600000.0, 0.0, 0.0]\n\
+                fov_y = 0.01031324028450907\nresolution = [32, 9]\n\
+                [[sphere]]\ncenter = [600000.0000989996, 0.0, -1.0004022999499824e-11]\n\
+                radius = 1.0004109999999999e-6\n\
+                [[sphere]]\ncenter = [600000.0, 50.0, -100.0]\nradius = 1.0\n";
+    let mut h = Hardness::default();
+    check_scene::<f64>(text, 0, &mut h);
+    check_scene::<f32>(text, 0, &mut h);
+    assert!(h.hits > 0, "the tiny sphere is seen: {h:?}");
+}
+
 #[test]
 fn the_default_scene_is_the_same_on_every_kernel_and_thread_count() {
     let mut scene = Scene::load(None).unwrap();

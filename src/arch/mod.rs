@@ -80,7 +80,13 @@ impl Isa {
                     if std::arch::is_x86_feature_detected!("avx2") {
                         v.push(Isa(Level::Avx2));
                     }
-                    if std::arch::is_x86_feature_detected!("avx512f") {
+                    // `avx512f` code is compiled with the features it implies (AVX2, FMA,
+                    // F16C), so the CPU must have those too (every AVX-512 CPU does).
+                    if std::arch::is_x86_feature_detected!("avx512f")
+                        && std::arch::is_x86_feature_detected!("avx2")
+                        && std::arch::is_x86_feature_detected!("fma")
+                        && std::arch::is_x86_feature_detected!("f16c")
+                    {
                         v.push(Isa(Level::Avx512));
                     }
                 }
@@ -97,9 +103,10 @@ impl Isa {
     }
 
     /// The instruction set `--kernel auto` uses: the widest. Measured on the development
-    /// machine (a Zen 4 EPYC, whose AVX-512 units are 256 bits wide inside), 16-lane
-    /// AVX-512 still beat 8-lane AVX2 on every benchmark scene (`docs/performance.md`):
-    /// fewer instructions per ray, and compares straight into mask registers.
+    /// machine (a Zen 4 EPYC, whose AVX-512 units are 256 bits wide inside), AVX-512 beat
+    /// AVX2 by 6–116 % in all but one of the benchmark cases (10 000 spheres in `f64`:
+    /// 8 % slower; `docs/performance.md`): fewer instructions per ray, and compares
+    /// straight into mask registers.
     pub fn fastest() -> Isa {
         Isa::widest()
     }
@@ -243,7 +250,7 @@ macro_rules! impl_element {
                     // after `is_x86_feature_detected!("avx2")` said yes.
                     Level::Avx2 => unsafe { x86::with_avx2::<$t, x86::$avx2, J>(job) },
                     #[cfg(target_arch = "x86_64")]
-                    // SAFETY: as above, with `is_x86_feature_detected!("avx512f")`.
+                    // SAFETY: as above, with `avx512f` and the features it implies detected.
                     Level::Avx512 => unsafe { x86::with_avx512::<$t, x86::$avx512, J>(job) },
                 }
             }

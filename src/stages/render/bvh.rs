@@ -16,17 +16,25 @@
 //! candidates, and the tile's packets test only those, in id order.
 //!
 //! **No missed hit.** Culling only removes objects that no ray of the tile can hit, so the
-//! packets return exactly what the teaching loop returns over all objects. Why: suppose
-//! the intersection routine reports a hit of object `o` for a computed ray `e + t·D` of
-//! the tile. Then
+//! packets return exactly what the teaching loop returns over all objects. Why:
+//!
+//! 0. the bounds contain the objects exactly: a box's bounds are its own corners (exact
+//!    in `f64`), a sphere's are `c ± R` rounded outwards, a node's the union of its
+//!    children's. Every test below is evaluated relative to the eye, so its own `f64`
+//!    rounding is a few `2⁻⁵³` of the distances involved.
+//!
+//! Now suppose the intersection routine reports a hit of object `o` for a computed ray
+//! `e + t·D` of the tile. Then
 //!
 //! 1. the ray passes within `δ` of `o`, at a point `Q` with `t ≥ 0`, where
 //!    `δ ≤ 32ε(|c − e| + R)` for a sphere (`ε` the unit roundoff of the run's precision):
-//!    the stable form accepts `h ≥ −δh`, i.e. a computed `|l| ≤ R + γ₁₆(|f| + 2R)`, and the
-//!    computed `|l|` is within `14ε|f|` of the exact distance (the derivation at
-//!    `sphere_stable`); for a box the robust slab test accepts lines passing within
-//!    `(2γ₃ + γ₃)·t|D|` of it, `t|D| ≤ |c − e| + R` with `c`, `R` the box's centre and
-//!    half-diagonal;
+//!    the stable form keeps a root only where its computed `disc = 4a·h ≥ 0` (and
+//!    `h ≥ −δh`), i.e. where the computed `|l|` is at most `R` plus a few roundings of
+//!    `R`, and the computed `|l|` is within `14ε|f|` of the exact distance of the line from
+//!    the centre (the derivation at `sphere_stable`); for a box the robust slab test
+//!    accepts lines passing within about `5γ₃·t|D|` of it (`tnear` and `tfar` carry `γ₃`
+//!    each, and `tfar` is widened by `2γ₃`), `t|D| ≤ |c − e| + R` with `c`, `R` the box's
+//!    centre and half-diagonal;
 //! 2. the computed `D` is within an angle of `3γ₃ ≈ 9ε` of the exact direction
 //!    `−d·n + u·A + v·B` for that pixel's offsets `A`, `B` (three rounded products and two
 //!    rounded sums per component, and `d + |A| + |B| ≤ √3·|D|`), and that exact direction
@@ -35,20 +43,24 @@
 //!
 //! Hence `o`'s bound, grown by `(32 + 9 + 1)ε(|c − e| + R)`, meets the pyramid. The test
 //! grows every bound by [`MARGIN_ULPS`]` = 256` such units — six times that — which also
-//! covers the `f64` rounding of the frustum planes themselves (a few `2⁻⁵³` relative).
+//! covers the `f64` rounding of the frustum planes and of the tests themselves (point 0).
 //! A node is culled only when its box is outside by more than its own margin
 //! `256ε(|centre − e| + 2·half-diagonal)`, which is at least the margin of every object
-//! inside it, so a culled node holds no object that the leaf test would keep. The tests
-//! in `tests/kernels.rs` compare against brute force on random scenes built to graze.
+//! inside it, so a culled node holds no object that the leaf test would keep.
+//!
+//! Measured, `tests/kernels.rs`: on the 3000 hard scenes of its margin experiment, hits
+//! were lost with margins of 0 to 2 units and none from 4 on; with 256, none of the 2000
+//! scenes of the main test differs from brute force in any pixel, in `f32` or `f64`.
 
 use super::{RenderScene, TraceCost};
 use crate::precision::{Real, Vector3};
 
 /// Objects from which `--accel auto` uses the BVH; below it every ray tests every object.
 /// Measured on the 2-core development machine (`cargo bench --bench render`, groups
-/// `accel_threshold_*`, `docs/performance.md`): with 1 object the BVH costs about 5 %
-/// more, from 2 objects on it is faster, because a tile's frustum culls objects the
-/// tile cannot see even when there are few.
+/// `threshold_bvh` and `threshold_no_bvh`, `docs/performance.md`): with 1 object the two
+/// are within the noise (10 % apart, one way in one run and the other way in another);
+/// from 2 objects on the BVH is faster in every run, because a tile's frustum culls
+/// objects the tile cannot see even when there are few.
 pub const AUTO_THRESHOLD: usize = 2;
 
 /// Maximum objects per leaf.
@@ -232,8 +244,12 @@ impl Bvh {
             Bound {
                 index: k as u32,
                 sphere: true,
-                lo: c.map(|x| x - r),
-                hi: c.map(|x| x + r),
+                // Rounded outwards: `c ± R` to nearest could fall half an ulp of |c| inside
+                // the sphere, which far from the origin (|c| ≫ |c − e|) the margin, scaled
+                // by the distance from the eye, would not cover (a review found an f64
+                // scene 6e5 from the origin that lost a hit this way; it is a test now).
+                lo: c.map(|x| (x - r).next_down()),
+                hi: c.map(|x| (x + r).next_up()),
                 centre: c,
                 radius: r,
                 margin: margin(c, r),

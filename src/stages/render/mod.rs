@@ -197,7 +197,7 @@ pub fn trace_pixel<T: Real>(
 /// `--kernel`: which code traces the render.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum KernelChoice {
-    /// The packet kernel on the instruction set measured fastest for this CPU.
+    /// The packet kernel on the instruction set chosen by measurement ([`Isa::fastest`]).
     Auto,
     /// The packet kernel on the widest SIMD instruction set this CPU has.
     Simd,
