@@ -363,9 +363,13 @@ mod tests {
                 if k % 7 < 3 { 0x3F80_0000 } else { state as u32 }
             })
             .collect();
-        let (mut fast, mut slow) = (vec![0u8; 4 * words.len()], vec![0u8; 4 * words.len()]);
-        predict_words(&words, &mut Vec::new(), &mut fast);
-        predict_bytes(&words, &mut slow);
-        assert_eq!(fast, slow);
+        // Every even length up to 200 words, and a long one.
+        for n in (2..=200).step_by(2).chain([4098]) {
+            let words = &words[..n];
+            let (mut fast, mut slow) = (vec![0u8; 4 * n], vec![0u8; 4 * n]);
+            predict_words(words, &mut Vec::new(), &mut fast);
+            predict_bytes(words, &mut slow);
+            assert_eq!(fast, slow, "{n} words");
+        }
     }
 }
