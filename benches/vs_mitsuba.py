@@ -5,7 +5,7 @@ For each benchmark scene this script
   1. renders it with `tracer --stage render` (the release binary, built first if missing) and
      reads the trace's Mrays/s from `render.json` (best of `--repeat` runs);
   2. renders the same scene with Mitsuba 3 (variant `llvm_ad_rgb`, the `aov` integrator with a
-     single `depth` AOV, one sample per pixel, a box filter), timing the `mi.render` call only,
+     single `depth` AOV, one sample at each pixel centre, a box filter), timing the `mi.render` call only,
      best of `--repeat` calls after one warm-up call that compiles the kernel;
   3. prints one table: both speeds and their ratio.
 
@@ -106,7 +106,8 @@ def mitsuba_scene(mi, path, size):
                 "rfilter": {"type": "box"},
                 "pixel_format": "luminance",
             },
-            "sampler": {"type": "independent", "sample_count": 1},
+            # One sample at the pixel centre: a 1×1 stratified pattern without jitter.
+            "sampler": {"type": "stratified", "sample_count": 1, "jitter": False},
         },
     }
     for k, s in enumerate(spheres):

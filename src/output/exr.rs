@@ -64,10 +64,9 @@ impl ExrImage {
     }
 }
 
-/// A float32 image that is not held in memory: `fill(first_row, channels)` computes rows
-/// `first_row ..` on demand, one slice per channel of [`ExrRows::channels`] (in that
-/// order), each `rows × width` samples, row-major. The writer calls it for many blocks of
-/// rows at once, from several threads.
+/// A float32 image that is not held in memory: `fill(row, channels)` computes row `row`
+/// on demand, one slice of `width` samples per channel of [`ExrRows::channels`] (in that
+/// order). The writer calls it for many rows at once, from several threads.
 pub struct ExrRows<'a> {
     /// Width in pixels.
     pub width: usize,
@@ -125,6 +124,11 @@ pub(super) fn write_rows<W: io::Write + io::Seek>(
     // EXR stores channels sorted by name (bytewise).
     order.sort_by(|&a, &b| image.channels[a].cmp(image.channels[b]));
     let sorted: Vec<&str> = order.iter().map(|&k| image.channels[k]).collect();
+    // Where each of the caller's channels stands in that order.
+    let mut place = vec![0; order.len()];
+    for (at, &k) in order.iter().enumerate() {
+        place[k] = at;
+    }
     let headers: Headers =
         std::iter::once(header(width, height, &sorted, Compression::ZIP16, meta)).collect();
     let blocks = height.div_ceil(ZIP_LINES);
@@ -135,7 +139,7 @@ pub(super) fn write_rows<W: io::Write + io::Seek>(
         for first in (0..blocks).step_by(batch) {
             let done: Vec<Chunk> = (first..blocks.min(first + batch))
                 .into_par_iter()
-                .map(|b| SCRATCH.with_borrow_mut(|scratch| zip_block(image, &order, b, scratch)))
+                .map(|b| SCRATCH.with_borrow_mut(|scratch| zip_block(image, &place, b, scratch)))
                 .collect();
             for (k, chunk) in done.into_iter().enumerate() {
                 chunks.write_chunk(first + k, chunk)?;
@@ -165,9 +169,8 @@ thread_local! {
 /// Buffers of the block encoder, one set per thread, reused from block to block (fresh
 /// 1 MB buffers per block cost more in page faults than the compression itself).
 struct ZipScratch {
+    /// The block's samples in file order: row by row, each channel's row in name order.
     samples: Vec<f32>,
-    words: Vec<u32>,
-    split: Vec<u32>,
     predicted: Vec<u8>,
     deflated: Vec<u8>,
     deflate: flate2::Compress,
@@ -177,8 +180,6 @@ impl Default for ZipScratch {
     fn default() -> ZipScratch {
         ZipScratch {
             samples: Vec::new(),
-            words: Vec::new(),
-            split: Vec::new(),
             predicted: Vec::new(),
             deflated: Vec::new(),
             deflate: flate2::Compress::new(flate2::Compression::new(ZIP_LEVEL), true),
@@ -186,45 +187,56 @@ impl Default for ZipScratch {
     }
 }
 
-/// OpenEXR's ZIP predictor on an even number of little-endian words, 32 bits at a time:
-/// the even bytes then the odd bytes, each replaced by its difference to the byte
-/// before plus 128 (the first byte is kept); `split` is scratch.
+/// OpenEXR's ZIP predictor on an even number of little-endian samples, 32 bits at a
+/// time: the even bytes then the odd bytes, each replaced by its difference to the byte
+/// before plus 128 (the first byte is kept).
 ///
 /// Two samples `x, y` give the even-byte word `[x₀, x₂, y₀, y₂]` and the odd-byte word
 /// `[x₁, x₃, y₁, y₃]`. The byte differences of a word `w` (bytes `w₀…w₃`) to its
 /// predecessors (`p = ` the last byte of the previous word, then `w₀, w₁, w₂`) are taken
 /// lane-wise on the four bytes at once with the borrow-free subtraction
 /// `((a | H) − (b & ¬H)) ⊕ ((a ⊕ ¬b) & H)`, `H = 0x80808080`; `+ 128` per byte is `⊕ H`.
+/// Each word is formed from its pair of samples where it is needed, the previous word
+/// from the previous pair, so no loop carries a value from one step to the next.
 #[inline(always)]
-fn predict_words(words: &[u32], split: &mut Vec<u32>, out: &mut [u8]) {
-    let half = words.len() / 2;
+fn predict_words(samples: &[f32], out: &mut [u8]) {
     let lo = |v: u32| (v & 0xFF) | ((v >> 8) & 0xFF00);
     let hi = |v: u32| ((v >> 8) & 0xFF) | ((v >> 16) & 0xFF00);
-    split.resize(words.len(), 0);
-    let (even, odd) = split.split_at_mut(half);
-    for ((xy, e), o) in words.chunks_exact(2).zip(even).zip(odd) {
-        *e = lo(xy[0]) | (lo(xy[1]) << 16);
-        *o = hi(xy[0]) | (hi(xy[1]) << 16);
-    }
+    let even = |xy: &[f32]| lo(xy[0].to_bits()) | (lo(xy[1].to_bits()) << 16);
+    let odd = |xy: &[f32]| hi(xy[0].to_bits()) | (hi(xy[1].to_bits()) << 16);
     const H: u32 = 0x8080_8080;
     let predict = |w: u32, before: u32| {
         let shifted = (w << 8) | (before >> 24);
         let diff = ((w | H).wrapping_sub(shifted & !H)) ^ ((w ^ !shifted) & H);
         (diff ^ H).to_le_bytes()
     };
+    let n = samples.len();
+    let (first_half, second_half) = out.split_at_mut(2 * n);
+    let pairs = || samples.chunks_exact(2);
     // The byte before the first: 128, so that the first byte stays as it is.
-    out[..4].copy_from_slice(&predict(split[0], 0x80 << 24));
-    let (now, before) = (&split[1..], &split[..split.len() - 1]);
-    for ((o, &w), &b) in out[4..].chunks_exact_mut(4).zip(now).zip(before) {
-        o.copy_from_slice(&predict(w, b));
+    first_half[..4].copy_from_slice(&predict(even(&samples[..2]), 0x80 << 24));
+    for ((o, now), before) in first_half[4..]
+        .chunks_exact_mut(4)
+        .zip(pairs().skip(1))
+        .zip(pairs())
+    {
+        o.copy_from_slice(&predict(even(now), even(before)));
+    }
+    // The odd half follows the last even word.
+    second_half[..4].copy_from_slice(&predict(odd(&samples[..2]), even(&samples[n - 2..])));
+    for ((o, now), before) in second_half[4..]
+        .chunks_exact_mut(4)
+        .zip(pairs().skip(1))
+        .zip(pairs())
+    {
+        o.copy_from_slice(&predict(odd(now), odd(before)));
     }
 }
 
 /// [`predict_words`] as a job for [`crate::arch::Element::dispatch`]: no lanes of its
 /// own, it only borrows the instruction set, so that the compiler may vectorize it.
 struct Predict<'a> {
-    words: &'a [u32],
-    split: &'a mut Vec<u32>,
+    samples: &'a [f32],
     out: &'a mut [u8],
 }
 
@@ -232,13 +244,13 @@ impl crate::arch::LaneJob<f32> for Predict<'_> {
     type Output = ();
     #[inline(always)]
     fn run<L: crate::arch::Lanes<Elem = f32>>(self) {
-        predict_words(self.words, self.split, self.out);
+        predict_words(self.samples, self.out);
     }
 }
 
-/// [`predict_words`] byte by byte, for an odd number of words (and as its reference).
-fn predict_bytes(words: &[u32], out: &mut [u8]) {
-    let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+/// [`predict_words`] byte by byte, for an odd number of samples (and as its reference).
+fn predict_bytes(samples: &[f32], out: &mut [u8]) {
+    let bytes: Vec<u8> = samples.iter().flat_map(|w| w.to_le_bytes()).collect();
     let half = bytes.len().div_ceil(2);
     let mut split = vec![0u8; bytes.len()];
     for (k, &b) in bytes.iter().enumerate() {
@@ -255,44 +267,38 @@ fn predict_bytes(words: &[u32], out: &mut [u8]) {
 /// split into the even-indexed bytes followed by the odd-indexed ones, each byte is
 /// replaced by its difference to the previous one plus 128, and the result is
 /// zlib-compressed. A block that does not shrink is stored raw, as the format says.
-fn zip_block(image: &ExrRows<'_>, order: &[usize], b: usize, s: &mut ZipScratch) -> Chunk {
+/// `place[k]` is the position of the caller's channel `k` in name order.
+fn zip_block(image: &ExrRows<'_>, place: &[usize], b: usize, s: &mut ZipScratch) -> Chunk {
     let width = image.width;
     let y0 = b * ZIP_LINES;
     let rows = ZIP_LINES.min(image.height - y0);
-    let n = rows * width;
-    s.samples.resize(n * order.len(), 0.0);
-    {
-        let mut slices: Vec<&mut [f32]> = s.samples.chunks_mut(n).collect();
-        (image.fill)(y0, &mut slices);
+    let channels = place.len();
+    s.samples.resize(rows * channels * width, 0.0);
+    // Filled straight into file order, one row at a time, each channel's slice where
+    // the file wants it.
+    for (r, row) in s.samples.chunks_exact_mut(channels * width).enumerate() {
+        let mut by_name: Vec<Option<&mut [f32]>> = row.chunks_exact_mut(width).map(Some).collect();
+        let mut slices: Vec<&mut [f32]> = place
+            .iter()
+            .map(|&at| by_name[at].take().expect("each place once"))
+            .collect();
+        (image.fill)(y0 + r, &mut slices);
     }
     let samples = &s.samples;
-    let row = |k: usize, r: usize| &samples[k * n + r * width..k * n + (r + 1) * width];
     let total = 4 * samples.len();
-    // The block's samples in file order, as bits.
-    s.words.resize(samples.len(), 0);
-    let mut lines = s.words.chunks_exact_mut(width);
-    for r in 0..rows {
-        for &k in order {
-            let line = lines.next().expect("rows × channels lines");
-            for (w, x) in line.iter_mut().zip(row(k, r)) {
-                *w = x.to_bits();
-            }
-        }
-    }
     s.predicted.resize(total, 0);
-    if s.words.len().is_multiple_of(2) {
+    if samples.len().is_multiple_of(2) {
         // Compiled for the widest instruction set, where the shifts and masks of
         // `predict_words` run many words at a time.
         f32::dispatch(
             crate::arch::Isa::widest(),
             Predict {
-                words: &s.words,
-                split: &mut s.split,
+                samples,
                 out: &mut s.predicted,
             },
         );
     } else {
-        predict_bytes(&s.words, &mut s.predicted);
+        predict_bytes(samples, &mut s.predicted);
     }
     s.deflated.clear();
     s.deflated.reserve(total + total / 64 + 1024);
@@ -304,7 +310,7 @@ fn zip_block(image: &ExrRows<'_>, order: &[usize], b: usize, s: &mut ZipScratch)
     let bytes = if compressed {
         s.deflated.clone()
     } else {
-        s.words.iter().flat_map(|w| w.to_le_bytes()).collect()
+        s.samples.iter().flat_map(|x| x.to_le_bytes()).collect()
     };
     Chunk {
         layer_index: 0,
@@ -364,12 +370,13 @@ mod tests {
             })
             .collect();
         // Every even length up to 200 words, and a long one.
+        let samples: Vec<f32> = words.iter().map(|&w| f32::from_bits(w)).collect();
         for n in (2..=200).step_by(2).chain([4098]) {
-            let words = &words[..n];
+            let samples = &samples[..n];
             let (mut fast, mut slow) = (vec![0u8; 4 * n], vec![0u8; 4 * n]);
-            predict_words(words, &mut Vec::new(), &mut fast);
-            predict_bytes(words, &mut slow);
-            assert_eq!(fast, slow, "{n} words");
+            predict_words(samples, &mut fast);
+            predict_bytes(samples, &mut slow);
+            assert_eq!(fast, slow, "{n} samples");
         }
     }
 }
