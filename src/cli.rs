@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use clap::Parser;
-use tracer::precision::Precision;
+use tracer::precision::PrecisionChoice;
 use tracer::run::Config;
 use tracer::stages::Stage;
 use tracer::stages::render::{AccelChoice, KernelChoice};
@@ -37,9 +37,10 @@ pub struct Cli {
     #[arg(long, value_name = "XxY", value_parser = parse_size)]
     pub size: Option<[u32; 2]>,
 
-    /// Arithmetic precision of the ray stages.
-    #[arg(long, value_enum, default_value = "f32")]
-    pub precision: Precision,
+    /// Arithmetic precision of the ray stages: f32, f64, or auto — f32 unless the scene's
+    /// geometry (far eye, huge or distant objects) bounds its error above 1/16 pixel.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub precision: PrecisionChoice,
 
     /// Add a 2D ray o + t·D to the slab2d stage (repeatable), e.g. --ray2d 0,0,1,0.5.
     #[arg(long, value_name = "OX,OY,DX,DY", value_parser = parse_ray2d, allow_hyphen_values = true)]

@@ -18,6 +18,7 @@
 pub mod arch;
 pub mod draw;
 pub mod error;
+pub mod measure;
 pub mod output;
 pub mod precision;
 pub mod raster;

@@ -4,7 +4,8 @@
 //! sphere quadratic, the slab intervals, the render loop) is written once, generic over
 //! [`Real`], and instantiated at `f32` or `f64` (`--precision`). Each precision names a
 //! [`Real::Reference`] one step more precise — `f64` for `f32`, double-double
-//! ([`twofloat::TwoFloat`], about 106 significant bits) for `f64` — in which the same
+//! ([`Dd`]: `twofloat`'s, about 106 significant bits, with IEEE infinities) for `f64` —
+//! in which the same
 //! formulas are evaluated from the same inputs to measure the error of a run.
 //!
 //! Vectors are `glam`'s [`glam::Vec3`] and [`glam::DVec3`] (plain scalar structs, no SIMD
@@ -141,7 +142,123 @@ pub enum Precision {
     F64,
 }
 
+/// `--precision`: a precision, or `auto` to choose one from the scene.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PrecisionChoice {
+    /// `f32` where the scene's geometry allows it, else `f64` ([`Precision::choose`]).
+    Auto,
+    /// Always `f32`.
+    F32,
+    /// Always `f64`.
+    F64,
+}
+
+/// What `--precision auto` decided, and why.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Chosen {
+    /// The precision of the run.
+    pub precision: Precision,
+    /// `"auto"`, or the precision asked for.
+    pub asked: PrecisionChoice,
+    /// The a-priori bound on the relative error of a hit distance in `f32` (see
+    /// [`Precision::choose`]).
+    pub f32_bound: f64,
+    /// The angular pixel pitch `(H/Y)/d` in radians.
+    pub pixel_pitch: f64,
+    /// The object that sets the bound (its id), if any.
+    pub worst_object: Option<usize>,
+    /// One sentence.
+    pub reason: String,
+}
+
+/// `K` of [`Precision::choose`]'s bound, a multiple of the unit roundoff per unit of
+/// magnitude: measured, the worst `f32` relative `t` error of the stable sphere form and
+/// the robust slab test over the shipped scenes and the report's suites, divided by
+/// `ε·(|e| + |c| + |c − e| + R)/d`, stayed below 2 (`docs/accuracy.md`); 8 leaves a factor
+/// of 4.
+pub const AUTO_K: f64 = 8.0;
+
+/// `f32` is enough when the bound on the relative depth error is below this fraction of
+/// the pixel pitch: a depth error of `ρ·t|D|` then moves a hit point by less than a
+/// sixteenth of a pixel's footprint at that distance.
+pub const AUTO_FRACTION_OF_PITCH: f64 = 1.0 / 16.0;
+
 impl Precision {
+    /// The precision a scene needs, from an a-priori bound on the error its geometry
+    /// produces in `f32`, against the pixel footprint.
+    ///
+    /// For every object with centre `c` and size `R` (a sphere's radius, a box's
+    /// half-diagonal) seen from the eye `e` at distance `d` from its surface, the relative
+    /// error of a hit distance in `f32` is bounded by `K·ε·(|e| + |c| + |c − e| + R)/d`
+    /// (`ε = 2⁻²⁴`, [`AUTO_K`]): rounding the inputs to `f32` moves `e` and `c` by
+    /// `ε|e|` and `ε|c|` (the *far eye* and far-scene term), the stable and robust forms'
+    /// own errors scale with `|c − e| + R`, and all of it is relative to the distance `d`
+    /// the ray travels (for a huge sphere just below the eye, `R/height`). A relative
+    /// depth error `ρ` displaces the hit point by `ρ` times its distance; compared with
+    /// the pixel footprint at that distance, `ψ` times it (`ψ = (H/Y)/d`, the angular
+    /// pitch), `f32` is chosen when `ρ < ψ/16` for every object.
+    #[allow(non_snake_case)] // H is the lecture's symbol.
+    pub fn choose(scene: &crate::scene::Scene) -> Chosen {
+        let c = &scene.camera;
+        let H = 2.0 * c.distance * (c.fov_y.to_radians() / 2.0).tan();
+        let pitch = H / f64::from(c.resolution[1]) / c.distance;
+        let e = c.eye;
+        let term = |centre: DVec3, size: f64, d: f64| {
+            let d = d.max(size * 1e-6).max(f64::MIN_POSITIVE);
+            AUTO_K
+                * f32::UNIT_ROUNDOFF
+                * (e.length() + centre.length() + (centre - e).length() + size)
+                / d
+        };
+        let spheres = scene.spheres.iter().map(|s| {
+            term(
+                s.center,
+                s.radius,
+                ((s.center - e).length() - s.radius).abs(),
+            )
+        });
+        let boxes = scene.boxes.iter().map(|b| {
+            let centre = (b.min + b.max) * 0.5;
+            let half = ((b.max - b.min) * 0.5).length();
+            // Distance from the eye to the box (0 inside: then to the nearest face).
+            let outside = (b.min - e).max(e - b.max).max(DVec3::ZERO).length();
+            let inside = (e - b.min).min(b.max - e).min_element();
+            term(centre, half, if outside > 0.0 { outside } else { inside })
+        });
+        let (worst, bound) =
+            spheres
+                .chain(boxes)
+                .enumerate()
+                .fold(
+                    (None, 0.0f64),
+                    |(w, b), (k, x)| if x > b { (Some(k), x) } else { (w, b) },
+                );
+        let limit = pitch * AUTO_FRACTION_OF_PITCH;
+        let precision = if bound < limit {
+            Precision::F32
+        } else {
+            Precision::F64
+        };
+        let reason = match (precision, worst) {
+            (_, None) => "no objects: f32 is exact enough".to_string(),
+            (Precision::F32, Some(k)) => format!(
+                "f32: its depth error bound {bound:.1e} (object {k}) is below 1/16 of the pixel pitch {pitch:.1e} rad"
+            ),
+            (Precision::F64, Some(k)) => format!(
+                "f64: in f32 the depth error bound {bound:.1e} (object {k}) exceeds 1/16 of the pixel pitch {pitch:.1e} rad"
+            ),
+        };
+        Chosen {
+            precision,
+            asked: PrecisionChoice::Auto,
+            f32_bound: bound,
+            pixel_pitch: pitch,
+            worst_object: worst,
+            reason,
+        }
+    }
+
     /// `"f32"` or `"f64"`.
     pub fn name(self) -> &'static str {
         match self {
@@ -241,36 +358,120 @@ macro_rules! impl_real_ieee {
 }
 
 impl_real_ieee!(f32, Vec3, f64, "f32", 24, f64::from);
-impl_real_ieee!(f64, DVec3, TwoFloat, "f64", 53, TwoFloat::from_f64);
+impl_real_ieee!(f64, DVec3, Dd, "f64", 53, Dd::from);
 
-impl Real for TwoFloat {
+/// A double-double number: [`twofloat::TwoFloat`] (about 106 significant bits) with the
+/// IEEE behaviour of `f64` at the infinities, which `twofloat` does not have — it orders
+/// every non-finite value above every number (`3 > −∞` is false) and turns `∞·2` into
+/// NaN, which the slab tests (`1/D = ±∞`, `tnear = −∞`) need. Finite operands and results
+/// are double-double; where an operand or the result is not finite, the operation is the
+/// `f64` one on the leading parts, exactly as IEEE `f64` would give it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dd(pub TwoFloat);
+
+impl Dd {
+    /// The leading `f64` part.
+    pub fn hi(self) -> f64 {
+        self.0.hi()
+    }
+    /// The trailing `f64` part (0 for infinities).
+    pub fn lo(self) -> f64 {
+        self.0.lo()
+    }
+}
+
+impl PartialOrd for Dd {
+    fn partial_cmp(&self, other: &Dd) -> Option<std::cmp::Ordering> {
+        if self.hi().is_finite() && other.hi().is_finite() {
+            self.0.partial_cmp(&other.0)
+        } else {
+            self.hi().partial_cmp(&other.hi())
+        }
+    }
+}
+
+impl fmt::Display for Dd {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.hi().is_finite() {
+            fmt::Display::fmt(&self.0, f)
+        } else {
+            fmt::Display::fmt(&self.hi(), f)
+        }
+    }
+}
+
+macro_rules! dd_op {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl $tr for Dd {
+            type Output = Dd;
+            #[inline]
+            fn $f(self, o: Dd) -> Dd {
+                if self.hi().is_finite() && o.hi().is_finite() {
+                    let r = self.0 $op o.0;
+                    if r.hi().is_finite() {
+                        return Dd(r);
+                    }
+                }
+                Dd(TwoFloat::from_f64(self.hi() $op o.hi()))
+            }
+        }
+    };
+}
+
+dd_op!(Add, add, +);
+dd_op!(Sub, sub, -);
+dd_op!(Mul, mul, *);
+dd_op!(Div, div, /);
+
+impl Neg for Dd {
+    type Output = Dd;
+    fn neg(self) -> Dd {
+        Dd(-self.0)
+    }
+}
+
+impl From<f64> for Dd {
+    fn from(x: f64) -> Dd {
+        Dd(TwoFloat::from_f64(x))
+    }
+}
+
+impl Real for Dd {
     type V3 = DdVec3;
-    type Reference = TwoFloat;
+    type Reference = Dd;
     const NAME: &'static str = "dd";
     // Double-double arithmetic is accurate to about 2^-104 relative per operation
     // (Joldes, Muller, Popescu 2017 bound the basic operations by small multiples of
     // 2^-106); 2^-104 is a safe single figure.
     const UNIT_ROUNDOFF: f64 = 1.0 / (1u128 << 104) as f64;
-    const ZERO: Self = TwoFloat::from_f64(0.0);
-    const ONE: Self = TwoFloat::from_f64(1.0);
-    const TWO: Self = TwoFloat::from_f64(2.0);
-    const HALF: Self = TwoFloat::from_f64(0.5);
-    const INFINITY: Self = TwoFloat::from_f64(f64::INFINITY);
+    const ZERO: Self = Dd(TwoFloat::from_f64(0.0));
+    const ONE: Self = Dd(TwoFloat::from_f64(1.0));
+    const TWO: Self = Dd(TwoFloat::from_f64(2.0));
+    const HALF: Self = Dd(TwoFloat::from_f64(0.5));
+    const INFINITY: Self = Dd(TwoFloat::from_f64(f64::INFINITY));
 
     fn from_f64(x: f64) -> Self {
-        TwoFloat::from_f64(x)
+        Dd(TwoFloat::from_f64(x))
     }
     fn to_f64(self) -> f64 {
-        self.hi() + self.lo()
+        if self.hi().is_finite() {
+            self.hi() + self.lo()
+        } else {
+            self.hi()
+        }
     }
     fn to_reference(self) -> Self {
         self
     }
     fn sqrt(self) -> Self {
-        TwoFloat::sqrt(self)
+        if self.hi().is_finite() && self.hi() > 0.0 {
+            Dd(self.0.sqrt())
+        } else {
+            Dd(TwoFloat::from_f64(self.hi().sqrt()))
+        }
     }
     fn abs(self) -> Self {
-        TwoFloat::abs(&self)
+        if self.is_sign_negative() { -self } else { self }
     }
     fn is_finite(self) -> bool {
         self.hi().is_finite()
@@ -279,7 +480,7 @@ impl Real for TwoFloat {
         self.hi().is_nan()
     }
     fn is_sign_negative(self) -> bool {
-        TwoFloat::is_sign_negative(&self)
+        self.hi().is_sign_negative()
     }
     fn serialize_number<S: serde::Serializer>(self, s: S) -> Result<S::Ok, S::Error> {
         s.serialize_f64(self.to_f64())
@@ -290,11 +491,11 @@ impl Real for TwoFloat {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DdVec3 {
     /// x component.
-    pub x: TwoFloat,
+    pub x: Dd,
     /// y component.
-    pub y: TwoFloat,
+    pub y: Dd,
     /// z component.
-    pub z: TwoFloat,
+    pub z: Dd,
 }
 
 impl Add for DdVec3 {
@@ -319,9 +520,9 @@ impl Sub for DdVec3 {
     }
 }
 
-impl Mul<TwoFloat> for DdVec3 {
+impl Mul<Dd> for DdVec3 {
     type Output = Self;
-    fn mul(self, k: TwoFloat) -> Self {
+    fn mul(self, k: Dd) -> Self {
         DdVec3 {
             x: self.x * k,
             y: self.y * k,
@@ -341,14 +542,14 @@ impl Neg for DdVec3 {
     }
 }
 
-impl Vector3<TwoFloat> for DdVec3 {
-    fn new(x: TwoFloat, y: TwoFloat, z: TwoFloat) -> Self {
+impl Vector3<Dd> for DdVec3 {
+    fn new(x: Dd, y: Dd, z: Dd) -> Self {
         DdVec3 { x, y, z }
     }
-    fn axis(self, i: usize) -> TwoFloat {
+    fn axis(self, i: usize) -> Dd {
         [self.x, self.y, self.z][i]
     }
-    fn dot(self, o: Self) -> TwoFloat {
+    fn dot(self, o: Self) -> Dd {
         self.x * o.x + self.y * o.y + self.z * o.z
     }
     fn cross(self, o: Self) -> Self {
@@ -358,14 +559,14 @@ impl Vector3<TwoFloat> for DdVec3 {
             z: self.x * o.y - self.y * o.x,
         }
     }
-    fn to_array(self) -> [TwoFloat; 3] {
+    fn to_array(self) -> [Dd; 3] {
         [self.x, self.y, self.z]
     }
     fn from_dvec3(v: DVec3) -> Self {
         DdVec3 {
-            x: v.x.into(),
-            y: v.y.into(),
-            z: v.z.into(),
+            x: Dd::from(v.x),
+            y: Dd::from(v.y),
+            z: Dd::from(v.z),
         }
     }
     fn to_dvec3(self) -> DVec3 {
@@ -403,17 +604,28 @@ mod tests {
     #[test]
     fn double_double_carries_more_digits_than_f64() {
         // 1 + 2^-70 is 1 in f64 but not in double-double.
-        let tiny = TwoFloat::from_f64(2f64.powi(-70));
-        let sum = TwoFloat::ONE + tiny;
+        let tiny = Dd::from_f64(2f64.powi(-70));
+        let sum = Dd::ONE + tiny;
         assert_eq!(sum.hi(), 1.0);
         assert_eq!(sum.lo(), 2f64.powi(-70));
-        let v = DdVec3::new(sum, TwoFloat::ZERO, TwoFloat::ZERO);
+        let v = DdVec3::new(sum, Dd::ZERO, Dd::ZERO);
         assert_eq!(
-            (v - DdVec3::new(TwoFloat::ONE, TwoFloat::ZERO, TwoFloat::ZERO))
-                .x
-                .to_f64(),
+            (v - DdVec3::new(Dd::ONE, Dd::ZERO, Dd::ZERO)).x.to_f64(),
             2f64.powi(-70)
         );
+    }
+
+    #[test]
+    fn double_double_orders_and_computes_infinities_as_f64_does() {
+        let (inf, three) = (Dd::INFINITY, Dd::from_f64(3.0));
+        assert!(three > -inf && three < inf && -inf < inf);
+        assert_eq!((inf * Dd::TWO).to_f64(), f64::INFINITY);
+        assert_eq!((-inf * Dd::TWO).to_f64(), f64::NEG_INFINITY);
+        assert!((Dd::ZERO * inf).is_nan());
+        assert_eq!((Dd::ONE / Dd::ZERO).to_f64(), f64::INFINITY);
+        assert_eq!((Dd::ONE / -Dd::ZERO).to_f64(), f64::NEG_INFINITY);
+        assert!((-Dd::ZERO).is_sign_negative());
+        assert_eq!((inf - three).to_f64(), f64::INFINITY);
     }
 
     #[test]

@@ -12,7 +12,7 @@ use rayon::prelude::*;
 use crate::arch::Element;
 use crate::error::{Error, Result};
 use crate::output::{self, Artifact, ExrRows, Metadata};
-use crate::precision::Precision;
+use crate::precision::{Chosen, Precision, PrecisionChoice};
 use crate::scene::Scene;
 use crate::scene::{MAX_COORDINATE, Ray2d, check_dir2};
 use crate::stages::camera::{self, Frame, ImagePlane};
@@ -35,8 +35,8 @@ pub struct Config {
     pub json: bool,
     /// Override the scene's resolution.
     pub size: Option<[u32; 2]>,
-    /// Arithmetic precision of the ray stages.
-    pub precision: Precision,
+    /// Arithmetic precision of the ray stages, or `auto`.
+    pub precision: PrecisionChoice,
     /// Extra 2D rays for the `slab2d` stage (`--ray2d ox,oy,dx,dy`).
     pub rays2d: Vec<[f64; 4]>,
     /// Which code traces the render (`--kernel`).
@@ -54,7 +54,7 @@ impl Default for Config {
             pixel: None,
             json: false,
             size: None,
-            precision: Precision::F32,
+            precision: PrecisionChoice::Auto,
             rays2d: Vec::new(),
             kernel: KernelChoice::Auto,
             accel: AccelChoice::Auto,
@@ -83,6 +83,8 @@ pub struct Prepared {
     pub rays2d: Vec<Ray2d>,
     /// The render's kernel and acceleration, resolved.
     pub kernel: (Kernel, Accel),
+    /// The precision of the run, resolved (and why, for `auto`).
+    pub precision: Chosen,
 }
 
 /// Load the scene, apply `--size`, build the camera frame and check `--pixel`.
@@ -148,11 +150,29 @@ pub fn prepare(config: &Config) -> Result<Prepared> {
             config.out.display()
         )));
     }
+    let auto = Precision::choose(&scene);
+    let precision = match config.precision {
+        PrecisionChoice::Auto => auto,
+        asked => Chosen {
+            precision: if asked == PrecisionChoice::F64 {
+                Precision::F64
+            } else {
+                Precision::F32
+            },
+            asked,
+            reason: format!(
+                "asked for with --precision (auto would choose {})",
+                auto.precision
+            ),
+            ..auto
+        },
+    };
     Ok(Prepared {
         scene,
         frame,
         rays2d,
         kernel,
+        precision,
     })
 }
 
@@ -160,7 +180,7 @@ pub fn prepare(config: &Config) -> Result<Prepared> {
 pub fn run(config: &Config) -> Result<Summary> {
     let start = Instant::now();
     let prepared = prepare(config)?;
-    match config.precision {
+    match prepared.precision.precision {
         Precision::F32 => run_at::<f32>(config, &prepared, start),
         Precision::F64 => run_at::<f64>(config, &prepared, start),
     }
@@ -172,6 +192,7 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
         frame,
         rays2d,
         kernel,
+        precision,
     } = prepared;
     let stages = config.stage.expand();
     let plane = ImagePlane::<T>::new(&scene.camera, frame);
@@ -230,6 +251,7 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
             scene,
             &plane,
             *kernel,
+            precision,
             &meta(Stage::Render),
             &row_done,
             start,
@@ -281,11 +303,13 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
 /// terminal), write `render.png` and `render.exr` from the hits (concurrently), then
 /// `render.json` with where the time went and what the trace cost. Returns the files
 /// written and the render part of the summary line.
+#[allow(clippy::too_many_arguments)] // the run's pieces, each named
 fn run_render<T: Element>(
     config: &Config,
     scene: &Scene,
     plane: &ImagePlane<T>,
     (kernel, accel): (Kernel, Accel),
+    precision: &Chosen,
     meta: &Metadata,
     row_done: &(dyn Fn() + Sync),
     run_start: Instant,
@@ -304,6 +328,12 @@ fn run_render<T: Element>(
     let trace_start = Instant::now();
     let cost = render::trace_into(&mut hits, &flat, plane, kernel, bvh.as_ref(), row_done);
     let trace_seconds = trace_start.elapsed().as_secs_f64();
+
+    // The run's own error, beside its speed: a deterministic sample of pixels against the
+    // teaching loop one precision higher.
+    let error_start = Instant::now();
+    let error = render::measure_error(&flat, plane, &hits);
+    let error_seconds = error_start.elapsed().as_secs_f64();
 
     let images_start = Instant::now();
     let shader = render::Shader::new(&flat, plane, &hits, kernel);
@@ -340,8 +370,10 @@ fn run_render<T: Element>(
         "objects": { "spheres": scene.spheres.len(), "boxes": scene.boxes.len() },
         "shading": scene.shading,
         "precision": T::NAME,
+        "precision_choice": precision,
         "threads": threads,
         "rays": rays,
+        "error": error,
         "kernel": {
             "name": kernel.name(),
             "isa": kernel.isa_name(),
@@ -358,6 +390,7 @@ fn run_render<T: Element>(
             "bvh_build": build_seconds,
             "hit_buffers": buffers_seconds,
             "trace": trace_seconds,
+            "error_sample": error_seconds,
             "images": png_build_seconds,
             "png": png_written[0].1,
             "exr": exr_seconds,
@@ -367,7 +400,9 @@ fn run_render<T: Element>(
         "mrays_per_second": mrays,
         "note": "seconds: bvh_build = building the BVH (0 without one); hit_buffers = allocating the \
                  per-pixel t and object id (8 or 12 bytes a pixel) and faulting their pages in, on \
-                 every core; trace = the closest-hit loop only, writing t and the id of each pixel; images = building the 8-bit sRGB buffer \
+                 every core; trace = the closest-hit loop only, writing t and the id of each pixel; \
+                 error_sample = measuring the error (error: a deterministic sample of pixels against \
+                 the teaching loop one precision higher, from the same rounded inputs); images = building the 8-bit sRGB buffer \
                  from them; png, exr = encoding and atomic writing, run side by side (the EXR's ten \
                  channels are computed from the hits while it is written); outputs = both, wall \
                  clock; total = the whole run up to here. cost: intersection tests and BVH nodes per \
@@ -390,11 +425,24 @@ fn run_render<T: Element>(
         Some(_) => format!("bvh {:.1} ms", build_seconds * 1e3),
         None => "no bvh".to_string(),
     };
+    let a = &error.accuracy;
+    let wrong = a.false_hits + a.false_misses;
+    let verdicts = if wrong == 0 {
+        String::new()
+    } else {
+        format!(
+            ", {} false hits, {} false misses",
+            a.false_hits, a.false_misses
+        )
+    };
     let line = format!(
-        ", render {trace_seconds:.3} s = {mrays:.1} Mrays/s ({} {}×{lanes}, {accel_note}, {:.2} tests/ray)",
+        ", render {trace_seconds:.3} s = {mrays:.1} Mrays/s ({} {}×{lanes}, {accel_note}, {:.2} tests/ray) · t error ≤ {:.1e} (max over {} pixels vs {}{verdicts})",
         kernel.name(),
         kernel.isa_name(),
         cost.tests_per_ray(),
+        a.t_relative_error.max,
+        error.pixels,
+        error.reference,
     );
     Ok((files, line))
 }

@@ -43,11 +43,11 @@ fn far_spheres_break_the_lecture_form_but_not_the_stable_form() {
              band {} px",
             r.lecture.false_hits,
             r.lecture.false_misses,
-            r.lecture.surface_distance_over_r.max,
+            r.lecture.surface_distance.max,
             r.lecture.t_relative_error.median,
             r.stable.false_hits,
             r.stable.false_misses,
-            r.stable.surface_distance_over_r.max,
+            r.stable.surface_distance.max,
             r.stable.t_relative_error.median,
             r.stable.t_relative_error.max,
             r.tangency_band_pixels,
@@ -55,7 +55,7 @@ fn far_spheres_break_the_lecture_form_but_not_the_stable_form() {
         // The lecture form misclassifies silhouette pixels…
         assert!(r.lecture.false_hits + r.lecture.false_misses > 0, "{r:#?}");
         // …and puts hit points far off the surface (a tenth of the radius or more).
-        assert!(r.lecture.surface_distance_over_r.max > 0.1, "{r:#?}");
+        assert!(r.lecture.surface_distance.max > 0.1, "{r:#?}");
         // The stable form: no false verdicts outside the tangency band, accurate t.
         assert_eq!(
             (r.stable.false_hits, r.stable.false_misses),

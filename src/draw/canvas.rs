@@ -3,6 +3,10 @@
 //! Coordinates are image pixels, `(0, 0)` at the top left, y down. Every primitive is
 //! anti-aliased. Colours are 8-bit sRGB triples (diagrams are illustrations, not
 //! radiometric data).
+//!
+//! Every primitive is drawn twice: into the pixmap (tiny-skia) and as an SVG element, so
+//! one drawing gives both a PNG and a vector figure ([`Canvas::to_svg`]) whose text stays
+//! text (`<text>` in DejaVu Sans, the embedded font, with fallbacks).
 
 use tiny_skia::{
     FillRule, LineCap, LineJoin, Paint, PathBuilder, Pixmap, Rect, Stroke, StrokeDash, Transform,
@@ -30,6 +34,44 @@ pub enum Align {
 /// A diagram being drawn.
 pub struct Canvas {
     pixmap: Pixmap,
+    /// The SVG elements drawn so far.
+    svg: Vec<String>,
+    /// A raster image was copied in ([`Canvas::blit`]), which the SVG does not carry.
+    has_raster: bool,
+}
+
+/// `rgb(r,g,b)`.
+fn svg_color(c: Rgb) -> String {
+    format!("rgb({},{},{})", c[0], c[1], c[2])
+}
+
+/// The points of a polyline, 2 decimals.
+fn svg_points(points: &[Pt]) -> String {
+    points
+        .iter()
+        .map(|p| format!("{:.2},{:.2}", p.0, p.1))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// `s` with the five XML specials escaped.
+fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+        .replace('\'', "&apos;")
+}
+
+/// The SVG stroke attributes of [`stroke`].
+fn svg_stroke(color: Rgb, width: f32, dash: Option<f32>) -> String {
+    let dash = dash.map_or(String::new(), |d| {
+        format!(" stroke-dasharray=\"{:.2} {:.2}\"", d, d * 0.8)
+    });
+    format!(
+        "fill=\"none\" stroke=\"{}\" stroke-width=\"{width:.2}\" stroke-linecap=\"round\" stroke-linejoin=\"round\"{dash}",
+        svg_color(color)
+    )
 }
 
 fn paint(color: Rgb, alpha: u8) -> Paint<'static> {
@@ -55,7 +97,29 @@ impl Canvas {
         let mut pixmap = Pixmap::new(width.max(1), height.max(1))
             .expect("a non-zero canvas size that fits in memory");
         pixmap.fill(tiny_skia::Color::WHITE);
-        Canvas { pixmap }
+        Canvas {
+            pixmap,
+            svg: Vec::new(),
+            has_raster: false,
+        }
+    }
+
+    /// The drawing as an SVG document of the same size, or `None` if a raster image was
+    /// copied into it (those are not carried into SVG).
+    pub fn to_svg(&self) -> Option<String> {
+        if self.has_raster {
+            return None;
+        }
+        let (w, h) = (self.pixmap.width(), self.pixmap.height());
+        let mut out = format!(
+            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\">\n<rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>\n"
+        );
+        for element in &self.svg {
+            out.push_str(element);
+            out.push('\n');
+        }
+        out.push_str("</svg>\n");
+        Some(out)
     }
 
     /// Width in pixels.
@@ -92,6 +156,12 @@ impl Canvas {
         if let Some(path) = pb.finish() {
             self.stroke(&path, color, width, dash);
         }
+        let tag = if closed { "polygon" } else { "polyline" };
+        self.svg.push(format!(
+            "<{tag} points=\"{}\" {}/>",
+            svg_points(points),
+            svg_stroke(color, width, dash)
+        ));
     }
 
     /// Stroke `path` opaquely, solid or dashed.
@@ -135,6 +205,12 @@ impl Canvas {
                 None,
             );
         }
+        self.svg.push(format!(
+            "<polygon points=\"{}\" fill=\"{}\" fill-opacity=\"{:.3}\"/>",
+            svg_points(points),
+            svg_color(color),
+            f32::from(alpha) / 255.0
+        ));
     }
 
     /// An arrow from `a` to `b` with a filled head at `b`.
@@ -165,6 +241,13 @@ impl Canvas {
         if let Some(path) = PathBuilder::from_circle(c.0, c.1, r.max(0.5)) {
             self.stroke(&path, color, width, dash);
         }
+        self.svg.push(format!(
+            "<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"{:.2}\" {}/>",
+            c.0,
+            c.1,
+            r.max(0.5),
+            svg_stroke(color, width, dash)
+        ));
     }
 
     /// A filled disc with opacity `alpha`.
@@ -178,6 +261,14 @@ impl Canvas {
                 None,
             );
         }
+        self.svg.push(format!(
+            "<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"{:.2}\" fill=\"{}\" fill-opacity=\"{:.3}\"/>",
+            c.0,
+            c.1,
+            r.max(0.5),
+            svg_color(color),
+            f32::from(alpha) / 255.0
+        ));
     }
 
     /// A filled axis-aligned rectangle with opacity `alpha`.
@@ -186,6 +277,13 @@ impl Canvas {
             self.pixmap
                 .fill_rect(rect, &paint(color, alpha), Transform::identity(), None);
         }
+        self.svg.push(format!(
+            "<rect x=\"{x:.2}\" y=\"{y:.2}\" width=\"{:.2}\" height=\"{:.2}\" fill=\"{}\" fill-opacity=\"{:.3}\"/>",
+            w.max(0.5),
+            h.max(0.5),
+            svg_color(color),
+            f32::from(alpha) / 255.0
+        ));
     }
 
     /// An axis-aligned rectangle outline.
@@ -208,6 +306,13 @@ impl Canvas {
             Align::Center => x - w / 2.0,
             Align::Right => x - w,
         };
+        // In SVG: real text, anchored where the PNG's starts, with the same white halo.
+        self.svg.push(format!(
+            "<text x=\"{x0:.2}\" y=\"{y:.2}\" font-family=\"DejaVu Sans, Verdana, sans-serif\" font-size=\"{size:.2}\" fill=\"{}\" stroke=\"white\" stroke-opacity=\"0.9\" stroke-width=\"{:.2}\" stroke-linejoin=\"round\" paint-order=\"stroke\">{}</text>",
+            svg_color(color),
+            (size * 0.18).max(2.0),
+            xml_escape(s)
+        ));
         let Some(path) = text::text_path(s, size, x0, y) else {
             return;
         };
@@ -260,6 +365,7 @@ impl Canvas {
     /// `scale × scale` block (nearest neighbour: per-pixel data stays crisp). Parts
     /// outside the canvas are clipped.
     pub fn blit(&mut self, x: u32, y: u32, img: &image::RgbImage, scale: u32) {
+        self.has_raster = true;
         let (w, h) = (self.pixmap.width(), self.pixmap.height());
         let data = self.pixmap.data_mut();
         for (px, py, p) in img.enumerate_pixels() {
@@ -297,4 +403,42 @@ impl Canvas {
 /// Width of `s` in pixels at `size`.
 pub fn text_width(s: &str, size: f32) -> f32 {
     text::text_width(s, size)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_svg_has_every_primitive_and_real_text() {
+        let mut c = Canvas::new(200, 100);
+        c.line((0.0, 0.0), (10.0, 10.0), palette::INK, 1.0);
+        c.dashed((0.0, 5.0), (10.0, 5.0), palette::GREY, 1.0);
+        c.arrow((0.0, 0.0), (50.0, 0.0), palette::RAY, 2.0);
+        c.circle((20.0, 20.0), 5.0, palette::U, 1.0, None);
+        c.disc((30.0, 30.0), 3.0, palette::V, 128);
+        c.fill_rect(1.0, 2.0, 3.0, 4.0, palette::N, 255);
+        c.text(5.0, 50.0, 12.0, palette::INK, Align::Left, "t < 1 & \"x\"");
+        let svg = c.to_svg().expect("no raster");
+        for tag in [
+            "<polyline",
+            "stroke-dasharray",
+            "<polygon",
+            "<circle",
+            "<rect x=",
+            "<text",
+        ] {
+            assert!(svg.contains(tag), "{tag} missing:\n{svg}");
+        }
+        assert!(
+            svg.contains(">t &lt; 1 &amp; &quot;x&quot;</text>"),
+            "{svg}"
+        );
+        assert!(svg.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"200\""));
+        c.blit(0, 0, &image::RgbImage::new(2, 2), 1);
+        assert!(
+            c.to_svg().is_none(),
+            "a raster image is not carried into SVG"
+        );
+    }
 }

@@ -36,6 +36,8 @@ pub enum ArtifactData {
     /// A JSON object, written pretty-printed. The run adds a `"tracer"` key with the
     /// [`Metadata`] before writing.
     Json(serde_json::Value),
+    /// Text written as it is, UTF-8 (Markdown, SVG).
+    Text(String),
 }
 
 impl Artifact {
@@ -51,6 +53,13 @@ impl Artifact {
         Artifact {
             name: name.to_string(),
             data: ArtifactData::Exr(image),
+        }
+    }
+    /// A text artifact (Markdown, SVG).
+    pub fn text(name: &str, text: String) -> Artifact {
+        Artifact {
+            name: name.to_string(),
+            data: ArtifactData::Text(text),
         }
     }
     /// A JSON artifact.
@@ -148,6 +157,7 @@ fn write_one(path: &Path, data: ArtifactData, meta: &Metadata) -> Result<()> {
                 .map_err(std::io::Error::other)
         }),
         ArtifactData::Exr(img) => write_atomic(path, |w| exr::write(img, meta, w)),
+        ArtifactData::Text(text) => write_atomic(path, |w| w.write_all(text.as_bytes())),
         ArtifactData::Json(mut value) => {
             if let serde_json::Value::Object(map) = &mut value {
                 map.insert(

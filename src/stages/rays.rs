@@ -99,51 +99,7 @@ pub fn angle_between<R: Real>(a: R::V3, b: R::V3) -> f64 {
     a.cross(b).length().to_f64().atan2(a.dot(b).to_f64())
 }
 
-/// Summary statistics of a per-pixel error.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
-pub struct ErrorStats {
-    /// Largest value.
-    pub max: f64,
-    /// Arithmetic mean.
-    pub mean: f64,
-    /// Median (nearest rank).
-    pub median: f64,
-    /// 99th percentile (nearest rank).
-    pub p99: f64,
-    /// How many values were summarised.
-    pub count: usize,
-}
-
-impl ErrorStats {
-    /// Statistics of `values` (NaN-free); all zero for an empty slice.
-    pub fn of(values: &[f64]) -> ErrorStats {
-        let n = values.len();
-        if n == 0 {
-            return ErrorStats {
-                max: 0.0,
-                mean: 0.0,
-                median: 0.0,
-                p99: 0.0,
-                count: 0,
-            };
-        }
-        // Nearest rank: the ⌈q·n⌉-th smallest value, found by selection (O(n)).
-        let mut scratch = values.to_vec();
-        let mut rank = |q: f64| {
-            let k = ((q * n as f64).ceil() as usize).clamp(1, n) - 1;
-            *scratch.select_nth_unstable_by(k, f64::total_cmp).1
-        };
-        let (median, p99) = (rank(0.5), rank(0.99));
-        ErrorStats {
-            max: values.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            // Summed in storage order: the same bits whatever the thread count.
-            mean: values.iter().sum::<f64>() / n as f64,
-            median,
-            p99,
-            count: n,
-        }
-    }
-}
+pub use crate::measure::ErrorStats;
 
 /// One pixel's two directions and their errors.
 struct PixelRays<T: Real> {
@@ -615,13 +571,5 @@ mod tests {
         assert!(((du / dv) - (p.W - p.W / 200.0) / (p.H - p.H / 100.0)).abs() < 1e-12);
         // Square pixels: the pitch is the same along u and v.
         assert!((p.W / 200.0 - p.H / 100.0).abs() < 1e-15);
-    }
-
-    #[test]
-    fn error_stats_use_nearest_rank() {
-        let v: Vec<f64> = (1..=100).map(f64::from).collect();
-        let s = ErrorStats::of(&v);
-        assert_eq!((s.max, s.median, s.p99, s.count), (100.0, 50.0, 99.0, 100));
-        assert!((s.mean - 50.5).abs() < 1e-12);
     }
 }

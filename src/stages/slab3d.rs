@@ -44,8 +44,9 @@ use super::slab2d::{
     AXES, Interval, SlabVerdict, Slabs, interval_json, number_json, slabs_lecture, verdict_label,
 };
 use crate::draw::{self, Align, Canvas, Rgb, fmt_num, fmt_t, palette};
+use crate::measure::{FormReport, Judged, Tally};
 use crate::output::{Artifact, ExrImage};
-use crate::precision::{Real, Vector3};
+use crate::precision::{Real, Vector3, widen};
 use crate::raster;
 use crate::scene::{AxisBox, Scene};
 
@@ -149,6 +150,116 @@ impl<T: Real> BoxAt<T> {
             max: b.max.to_array().map(T::from_f64),
         }
     }
+
+    /// The same box in the reference precision, widened exactly.
+    pub fn widen(&self) -> BoxAt<T::Reference> {
+        BoxAt {
+            min: self.min.map(T::to_reference),
+            max: self.max.map(T::to_reference),
+        }
+    }
+}
+
+/// The box forms the tracer keeps side by side.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BoxForm {
+    /// [`box_lecture`]: divide, swap, special-case `D = 0`, compare as written.
+    Lecture,
+    /// [`box_robust`]: `1/D` with IEEE infinities, no NaN, `tfar·(1 + 2γ₃)`.
+    Robust,
+}
+
+impl BoxForm {
+    /// Both forms.
+    pub const ALL: [BoxForm; 2] = [BoxForm::Lecture, BoxForm::Robust];
+
+    /// `"lecture"` or `"robust"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            BoxForm::Lecture => "lecture",
+            BoxForm::Robust => "robust",
+        }
+    }
+
+    /// The slab test of this form along `e + t·D`.
+    pub fn test<T: Real>(self, e: T::V3, D: T::V3, b: &BoxAt<T>) -> Slabs<T, 3> {
+        match self {
+            BoxForm::Lecture => box_lecture(e, D, b.min, b.max),
+            BoxForm::Robust => box_robust(&SlabRay::new(e, D), b.min, b.max),
+        }
+    }
+}
+
+/// The band of one box: the reference's `tnear` and `tfar` (finite) are within the
+/// reference's own rounding, `4γ₃` relative, of each other — a ray exactly through an edge
+/// or a corner, which even the reference cannot call hit or miss.
+pub fn in_band_ref<R: Real>(reference: &Slabs<R, 3>) -> bool {
+    let tie = 4.0 * R::gamma_n(3).to_f64();
+    let (tnear, tfar) = (reference.tnear.to_f64(), reference.tfar.to_f64());
+    tnear.is_finite() && tfar.is_finite() && (tnear - tfar).abs() <= tie * tfar.abs()
+}
+
+/// The distance of the point `p` (computed at the run's precision) from the surface of
+/// `b` (in the reference precision), in units of its half-diagonal: positive outside the
+/// box, the distance to the nearest face inside.
+pub fn surface_distance<T: Real>(p: T::V3, b: &BoxAt<T::Reference>) -> f64 {
+    let p = widen::<T>(p).to_dvec3();
+    let (lo, hi) = (b.min.map(|x| x.to_f64()), b.max.map(|x| x.to_f64()));
+    let out = (0..3)
+        .map(|a| (lo[a] - p[a]).max(p[a] - hi[a]))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let half_diagonal = 0.5 * (0..3).map(|a| (hi[a] - lo[a]).powi(2)).sum::<f64>().sqrt();
+    out.abs() / half_diagonal.max(f64::MIN_POSITIVE)
+}
+
+/// One ray measured against a list of boxes: both forms' nearest hit, judged against the
+/// reference — the robust form one precision higher, from the same rounded inputs — as
+/// this stage and `tracer report` measure it.
+///
+/// The *band* of a box is where even the reference cannot tell hit from miss: its
+/// `tnear` and `tfar` within its own rounding (`4γ₃` of the reference precision, relative)
+/// of each other — a ray exactly through an edge or a corner. Rays that the run's
+/// precision cannot decide but the reference can are judged: that is where the lecture
+/// form loses edge rays and where the robust form's enlarged `tfar` accepts them.
+pub fn measure_ray<T: Real>(
+    boxes: &[BoxAt<T>],
+    boxes_ref: &[BoxAt<T::Reference>],
+    e: T::V3,
+    D: T::V3,
+) -> ([Judged; 2], bool) {
+    type R<T> = <T as Real>::Reference;
+    let (e_ref, D_ref) = (widen::<T>(e), widen::<T>(D));
+    let ray_ref = SlabRay::<R<T>>::new(e_ref, D_ref);
+    let mut reference: Option<(f64, usize)> = None;
+    let mut in_band = false;
+    for (k, b) in boxes_ref.iter().enumerate() {
+        let s = box_robust(&ray_ref, b.min, b.max);
+        in_band |= in_band_ref(&s);
+        if let Some(t) = s.t
+            && reference.is_none_or(|(best, _)| t.to_f64() < best)
+        {
+            reference = Some((t.to_f64(), k));
+        }
+    }
+    let judged = BoxForm::ALL.map(|form| {
+        let mut best: Option<(T, usize)> = None;
+        for (k, b) in boxes.iter().enumerate() {
+            if let Some(t) = form.test(e, D, b).t
+                && best.is_none_or(|(bt, _)| t < bt)
+            {
+                best = Some((t, k));
+            }
+        }
+        let surface = best.map(|(t, k)| surface_distance::<T>(e + D * t, &boxes_ref[k]));
+        Judged::of::<T>(
+            best.map(|(t, _)| t.to_f64()),
+            reference.map(|(t, _)| t),
+            in_band,
+            surface,
+        )
+    });
+    (judged, in_band)
 }
 
 /// The class of a pixel in `slab3d.faces.png` and the `face` channel: `0..6` a face,
@@ -179,6 +290,9 @@ struct PixelBoxes {
     tfar: f64,
     lecture_hit: bool,
     robust_hit: bool,
+    /// Both forms judged against the reference, and the band.
+    judged: [Judged; 2],
+    in_band: bool,
 }
 
 /// What the stage measured.
@@ -198,6 +312,14 @@ pub struct Slab3dReport {
     pub lecture_vs_robust_disagreements: u64,
     /// Of those, pixels the lecture form misses and the robust form hits.
     pub lecture_misses_robust_hits: u64,
+    /// The reference precision.
+    pub reference: &'static str,
+    /// Pixels in the band of some box (a ray the reference itself cannot decide).
+    pub band_pixels: u64,
+    /// The lecture form against the reference.
+    pub lecture: FormReport,
+    /// The robust form against the reference.
+    pub robust: FormReport,
 }
 
 /// Evaluate the stage over every pixel.
@@ -208,10 +330,12 @@ fn measure<T: Real>(
 ) -> (Slab3dReport, Vec<PixelBoxes>) {
     let plane = ImagePlane::<T>::new(&scene.camera, frame);
     let boxes: Vec<BoxAt<T>> = scene.boxes.iter().map(BoxAt::new).collect();
+    let boxes_ref: Vec<BoxAt<T::Reference>> = boxes.iter().map(BoxAt::widen).collect();
     let first_id = scene.spheres.len() as i32;
     let pixels = raster::map_pixels(plane.X, plane.Y, row_done, |i, j| {
         let e = plane.e;
         let D = direction_camera(&plane, i, j);
+        let (judged, in_band) = measure_ray(&boxes, &boxes_ref, e, D);
         let ray = SlabRay::new(e, D);
         let mut best: Option<(usize, T, Slabs<T, 3>)> = None;
         let mut lecture_hit = false;
@@ -248,6 +372,8 @@ fn measure<T: Real>(
                     tfar,
                     lecture_hit,
                     robust_hit: true,
+                    judged,
+                    in_band,
                 }
             }
             None => PixelBoxes {
@@ -260,6 +386,8 @@ fn measure<T: Real>(
                 tfar,
                 lecture_hit,
                 robust_hit: false,
+                judged,
+                in_band,
             },
         }
     });
@@ -276,6 +404,13 @@ fn measure<T: Real>(
             lecture_only_misses += u64::from(p.robust_hit);
         }
     }
+    let form_report = |k: usize| {
+        let mut tally = Tally::default();
+        for p in &pixels {
+            tally.add(&p.judged[k]);
+        }
+        tally.report()
+    };
     let report = Slab3dReport {
         precision: T::NAME,
         boxes: boxes.len(),
@@ -284,6 +419,10 @@ fn measure<T: Real>(
         misses,
         lecture_vs_robust_disagreements: disagree,
         lecture_misses_robust_hits: lecture_only_misses,
+        reference: <T::Reference as Real>::NAME,
+        band_pixels: pixels.iter().filter(|p| p.in_band).count() as u64,
+        lecture: form_report(0),
+        robust: form_report(1),
     };
     (report, pixels)
 }

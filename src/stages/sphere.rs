@@ -25,8 +25,9 @@ use serde::Serialize;
 use serde_json::json;
 
 use super::camera::{Frame, ImagePlane};
-use super::rays::{ErrorStats, direction_camera};
+use super::rays::direction_camera;
 use crate::draw::{self, Align, Canvas, Rgb, View, fmt_num, palette};
+use crate::measure::{FormReport, Judged, Tally};
 use crate::output::{Artifact, ExrImage, colormap};
 use crate::precision::{Real, Vector3, widen};
 use crate::raster;
@@ -273,6 +274,194 @@ pub fn sphere_stable_ray<T: Real>(
     }
 }
 
+/// Hearn and Baker's discriminant with the lecture's roots (*Ray Tracing Gems* ch. 7): the
+/// first half of the stable form alone. `disc = 4a(R² − |l|²)` with the closest-approach
+/// vector `l = f − (f·D̂)D̂`, evaluated as written (not factored); roots `(−b ∓ √disc)/2a`.
+/// It cures the far-sphere failure of the discriminant, not the cancellation of the near
+/// root. Its graze band is the stable form's (the same `l`, one more rounding in `R²`).
+pub fn sphere_hearn_baker<T: Real>(
+    e: T::V3,
+    D: T::V3,
+    center: T::V3,
+    R: T,
+    t_min: T,
+) -> SphereSolve<T> {
+    let ray = SphereRay::new(e, D);
+    let f = e - center;
+    let a = ray.a;
+    let b = T::TWO * D.dot(f);
+    let c = f.dot(f) - R * R;
+    let l = f - ray.D_hat * f.dot(ray.D_hat);
+    let len_l = l.length();
+    let h = R * R - l.dot(l);
+    let h_bound = T::gamma_n(16) * (R + len_l) * (f.length() + R + len_l);
+    let four_a = T::TWO * T::TWO * a;
+    let (disc, disc_bound) = (four_a * h, four_a * h_bound);
+    let case = classify(h, h_bound);
+    let roots = if case == SphereCase::Miss || disc < T::ZERO {
+        None
+    } else {
+        let root = disc.sqrt();
+        let two_a = T::TWO * a;
+        Some([(-b - root) / two_a, (-b + root) / two_a])
+    };
+    SphereSolve {
+        a,
+        b,
+        c,
+        disc,
+        disc_bound,
+        case,
+        roots,
+        t: nearest_root(roots, t_min),
+    }
+}
+
+/// The lecture's discriminant with Press et al.'s roots (*Numerical Recipes* §5.6, *Ray
+/// Tracing Gems* ch. 7): the second half of the stable form alone. `disc = b² − 4ac'` as
+/// the lecture computes it (and its band), roots `q = −½(b + sign(b)·√disc)`, `c'/q`,
+/// `q/a`, which do not cancel. It cures the near root, not the far-sphere discriminant.
+pub fn sphere_press<T: Real>(e: T::V3, D: T::V3, center: T::V3, R: T, t_min: T) -> SphereSolve<T> {
+    let lecture = sphere_lecture(e, D, center, R, t_min);
+    let SphereSolve { a, b, c, disc, .. } = lecture;
+    let roots = lecture.roots.map(|_| {
+        if disc == T::ZERO {
+            let t = -b / (T::TWO * a);
+            [t, t]
+        } else {
+            let root = disc.sqrt();
+            let q = if b.is_sign_negative() {
+                (root - b) * T::HALF
+            } else {
+                -(b + root) * T::HALF
+            };
+            let (t0, t1) = (c / q, q / a);
+            if t0 <= t1 { [t0, t1] } else { [t1, t0] }
+        }
+    });
+    SphereSolve {
+        roots,
+        t: nearest_root(roots, t_min),
+        ..lecture
+    }
+}
+
+/// The sphere forms the tracer keeps side by side, in the order of the lecture's fixes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SphereForm {
+    /// [`sphere_lecture`]: the lecture's discriminant and roots.
+    Lecture,
+    /// [`sphere_hearn_baker`]: the closest-approach discriminant, the lecture's roots.
+    HearnBaker,
+    /// [`sphere_press`]: the lecture's discriminant, cancellation-free roots.
+    Press,
+    /// [`sphere_stable`]: both fixes — the form the renderer uses.
+    Stable,
+}
+
+impl SphereForm {
+    /// Every form, in the order above.
+    pub const ALL: [SphereForm; 4] = [
+        SphereForm::Lecture,
+        SphereForm::HearnBaker,
+        SphereForm::Press,
+        SphereForm::Stable,
+    ];
+
+    /// `"lecture"`, `"hearn_baker"`, `"press"` or `"stable"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SphereForm::Lecture => "lecture",
+            SphereForm::HearnBaker => "hearn_baker",
+            SphereForm::Press => "press",
+            SphereForm::Stable => "stable",
+        }
+    }
+
+    /// The form's solver.
+    pub fn solver<T: Real>(self) -> SphereSolver<T> {
+        match self {
+            SphereForm::Lecture => sphere_lecture::<T>,
+            SphereForm::HearnBaker => sphere_hearn_baker::<T>,
+            SphereForm::Press => sphere_press::<T>,
+            SphereForm::Stable => sphere_stable::<T>,
+        }
+    }
+}
+
+/// One ray measured against a list of spheres: every form's solves, nearest hit and
+/// verdict against the reference — the measuring code of this stage and of
+/// `tracer report`.
+#[derive(Clone, Debug)]
+pub struct MeasuredRay<T: Real> {
+    /// Per form (in [`SphereForm::ALL`] order), the solve of every sphere.
+    pub solves: [Vec<SphereSolve<T>>; 4],
+    /// Per form, the nearest kept root.
+    pub nearest: [Option<NearestSphere<T>>; 4],
+    /// Per form, the judgement against the reference.
+    pub judged: [Judged; 4],
+    /// For some sphere the reference `h = R² − |l|²` is within twice the run-precision
+    /// bound `δh` of zero: rounding may move the verdict either way.
+    pub in_band: bool,
+}
+
+/// The tangency band of one sphere: the reference `h = disc/4a` is within twice the run
+/// precision's bound `δh` (from the run's stable solve) of zero, so rounding at the run's
+/// precision may move the verdict either way.
+pub fn in_band<T: Real>(run: &SphereSolve<T>, reference: &SphereSolve<T::Reference>) -> bool {
+    let h_of = |disc: f64, a: f64| disc / (4.0 * a);
+    let h_ref = h_of(reference.disc.to_f64(), reference.a.to_f64());
+    h_ref.abs() <= 2.0 * h_of(run.disc_bound.to_f64(), run.a.to_f64())
+}
+
+/// The distance of the point `p` (computed at the run's precision) from the surface of
+/// `sphere` (in the reference precision), in units of its radius: `| |p − c| − R | / R`,
+/// evaluated in the reference precision.
+pub fn surface_distance<T: Real>(p: T::V3, sphere: &SphereAt<T::Reference>) -> f64 {
+    let p = widen::<T>(p);
+    ((p - sphere.center).length() - sphere.radius)
+        .abs()
+        .to_f64()
+        / sphere.radius.to_f64()
+}
+
+/// Measure every form along `e + t·D` against `spheres` (at the run's precision) and the
+/// same spheres widened to the reference precision (`spheres_ref`): the reference is the
+/// stable form evaluated one precision higher from the same rounded inputs.
+pub fn measure_ray<T: Real>(
+    spheres: &[SphereAt<T>],
+    spheres_ref: &[SphereAt<T::Reference>],
+    e: T::V3,
+    D: T::V3,
+) -> MeasuredRay<T> {
+    let (e_ref, D_ref) = (widen::<T>(e), widen::<T>(D));
+    let solves: [Vec<SphereSolve<T>>; 4] =
+        SphereForm::ALL.map(|form| solve_all(spheres, e, D, form.solver::<T>()));
+    let reference_solves = solve_all(spheres_ref, e_ref, D_ref, sphere_stable::<T::Reference>);
+    let reference = nearest(&reference_solves);
+    let in_band = solves[3]
+        .iter()
+        .zip(&reference_solves)
+        .any(|(run, exact)| in_band(run, exact));
+    let nearest_of: [Option<NearestSphere<T>>; 4] = [0, 1, 2, 3].map(|k| nearest(&solves[k]));
+    let judged = nearest_of.map(|form| {
+        let surface = form.map(|hit| surface_distance::<T>(e + D * hit.t, &spheres_ref[hit.index]));
+        Judged::of::<T>(
+            form.map(|hit| hit.t.to_f64()),
+            reference.map(|r| r.t.to_f64()),
+            in_band,
+            surface,
+        )
+    });
+    MeasuredRay {
+        solves,
+        nearest: nearest_of,
+        judged,
+        in_band,
+    }
+}
+
 /// The sphere intersection of the project: the nearest root `t > t_min` of the stable
 /// form, or `None`. The renderer calls this.
 ///
@@ -320,6 +509,14 @@ pub struct SphereAt<T: Real> {
 }
 
 impl<T: Real> SphereAt<T> {
+    /// The same sphere in the reference precision, widened exactly.
+    pub fn widen(&self) -> SphereAt<T::Reference> {
+        SphereAt {
+            center: widen::<T>(self.center),
+            radius: self.radius.to_reference(),
+        }
+    }
+
     /// Round a scene sphere to precision `T`.
     pub fn new(s: &Sphere) -> Self {
         SphereAt {
@@ -420,16 +617,6 @@ pub fn nearest<T: Real>(solves: &[SphereSolve<T>]) -> Option<NearestSphere<T>> {
     best
 }
 
-/// Classification of a form's verdict against the reference.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Verdict {
-    Agree = 0,
-    FalseHit = 1,
-    FalseMiss = 2,
-    /// Disagreement inside the tangency band: not counted.
-    InBand = 3,
-}
-
 /// A pixel's case, object id, `t` and `disc` from one form's solves: the nearest hit
 /// sphere decides; on a miss, the sphere closest to being hit (largest `h/R²`) gives
 /// `disc`, and the pixel is [`PixelCase::Behind`] when that sphere has roots, all behind.
@@ -484,27 +671,9 @@ struct PixelSpheres {
     t: f64,
     z: f64,
     disc: f64,
-    err_t: [f64; 2],
-    surface: [f64; 2],
-    verdict: [Verdict; 2],
+    /// Per form (in [`SphereForm::ALL`] order), the judgement against the reference.
+    judged: [Judged; 4],
     in_band: bool,
-}
-
-/// Accuracy of one form over the image.
-#[derive(Clone, Debug, Serialize)]
-pub struct FormReport {
-    /// Relative error `|t − t_ref| / t_ref` where the form and the reference both hit.
-    pub t_relative_error: ErrorStats,
-    /// Distance of the form's hit point from the surface of the sphere it hit, in units
-    /// of that sphere's radius: `| |p − c| − R | / R`.
-    pub surface_distance_over_r: ErrorStats,
-    /// Pixels the form calls a hit where the reference misses, outside the tangency band.
-    pub false_hits: u64,
-    /// Pixels the form calls a miss where the reference hits, outside the tangency band.
-    pub false_misses: u64,
-    /// Disagreements inside the tangency band (not errors: the run's precision cannot
-    /// decide there).
-    pub disagreements_in_band: u64,
 }
 
 /// What the stage measured, for `sphere.json` and the tests.
@@ -527,13 +696,12 @@ pub struct SphereReport {
     pub tangency_band_pixels: u64,
     /// The lecture form against the reference.
     pub lecture: FormReport,
+    /// Hearn and Baker's discriminant with the lecture's roots, against the reference.
+    pub hearn_baker: FormReport,
+    /// The lecture's discriminant with Press's roots, against the reference.
+    pub press: FormReport,
     /// The stable form against the reference.
     pub stable: FormReport,
-}
-
-/// Relative error, guarded against a zero reference.
-fn relative(x: f64, reference: f64) -> f64 {
-    (x - reference).abs() / reference.abs().max(f64::MIN_POSITIVE)
 }
 
 /// Evaluate the stage over every pixel.
@@ -546,61 +714,16 @@ fn measure<T: Real>(
     let plane = ImagePlane::<T>::new(&scene.camera, frame);
     let spheres: Vec<SphereAt<T>> = scene.spheres.iter().map(SphereAt::new).collect();
     // The reference sees exactly the inputs of the run, widened.
-    let spheres_ref: Vec<SphereAt<R<T>>> = spheres
-        .iter()
-        .map(|s| SphereAt {
-            center: widen::<T>(s.center),
-            radius: s.radius.to_reference(),
-        })
-        .collect();
+    let spheres_ref: Vec<SphereAt<R<T>>> = spheres.iter().map(SphereAt::widen).collect();
+    let (lecture, stable) = (0, 3);
 
     let pixels = raster::map_pixels(plane.X, plane.Y, row_done, |i, j| {
-        let e = plane.e;
         let D = direction_camera(&plane, i, j);
-        let (e_ref, D_ref) = (widen::<T>(e), widen::<T>(D));
-        let lecture_solves = solve_all(&spheres, e, D, sphere_lecture::<T>);
-        let stable_solves = solve_all(&spheres, e, D, sphere_stable::<T>);
-        let reference_solves = solve_all(&spheres_ref, e_ref, D_ref, sphere_stable::<R<T>>);
-        let (lecture, stable, reference) = (
-            nearest(&lecture_solves),
-            nearest(&stable_solves),
-            nearest(&reference_solves),
-        );
-
-        // The tangency band: for some sphere the reference h is within twice the
-        // run-precision bound of zero.
-        let h_of = |disc: f64, a: f64| disc / (4.0 * a);
-        let in_band = stable_solves
-            .iter()
-            .zip(&reference_solves)
-            .any(|(run, exact)| {
-                let h_ref = h_of(exact.disc.to_f64(), exact.a.to_f64());
-                h_ref.abs() <= 2.0 * h_of(run.disc_bound.to_f64(), run.a.to_f64())
-            });
-
-        let judge = |form: &Option<NearestSphere<T>>| -> (f64, f64, Verdict) {
-            let verdict = match (form.is_some(), reference.is_some()) {
-                (a, b) if a == b => Verdict::Agree,
-                _ if in_band => Verdict::InBand,
-                (true, false) => Verdict::FalseHit,
-                _ => Verdict::FalseMiss,
-            };
-            let Some(hit) = form else {
-                return (-1.0, -1.0, verdict);
-            };
-            let p = widen::<T>(e + D * hit.t);
-            let s = &spheres_ref[hit.index];
-            let surface = ((p - s.center).length() - s.radius).abs().to_f64() / s.radius.to_f64();
-            let err_t = reference.map_or(-1.0, |r| relative(hit.t.to_f64(), r.t.to_f64()));
-            (err_t, surface, verdict)
-        };
-        let (err_lec, surf_lec, verdict_lec) = judge(&lecture);
-        let (err_st, surf_st, verdict_st) = judge(&stable);
-
+        let m = measure_ray(&spheres, &spheres_ref, plane.e, D);
         // The case map, depth and disc come from the stable form (the renderer's); the
         // lecture form gets a case map of its own for comparison.
-        let (case, id, t, disc) = pixel_case(&stable, &stable_solves, &spheres);
-        let (case_lecture, ..) = pixel_case(&lecture, &lecture_solves, &spheres);
+        let (case, id, t, disc) = pixel_case(&m.nearest[stable], &m.solves[stable], &spheres);
+        let (case_lecture, ..) = pixel_case(&m.nearest[lecture], &m.solves[lecture], &spheres);
         let z = t * D.length().to_f64();
         PixelSpheres {
             case,
@@ -609,32 +732,17 @@ fn measure<T: Real>(
             t,
             z,
             disc,
-            err_t: [err_lec, err_st],
-            surface: [surf_lec, surf_st],
-            verdict: [verdict_lec, verdict_st],
-            in_band,
+            judged: m.judged,
+            in_band: m.in_band,
         }
     });
 
     let form_report = |k: usize| {
-        let err: Vec<f64> = pixels
-            .iter()
-            .map(|p| p.err_t[k])
-            .filter(|&x| x >= 0.0)
-            .collect();
-        let surf: Vec<f64> = pixels
-            .iter()
-            .map(|p| p.surface[k])
-            .filter(|&x| x >= 0.0)
-            .collect();
-        let count = |v: Verdict| pixels.iter().filter(|p| p.verdict[k] == v).count() as u64;
-        FormReport {
-            t_relative_error: ErrorStats::of(&err),
-            surface_distance_over_r: ErrorStats::of(&surf),
-            false_hits: count(Verdict::FalseHit),
-            false_misses: count(Verdict::FalseMiss),
-            disagreements_in_band: count(Verdict::InBand),
+        let mut tally = Tally::default();
+        for p in &pixels {
+            tally.add(&p.judged[k]);
         }
+        tally.report()
     };
     let mut case_counts = [0u64; 5];
     let mut case_counts_lecture = [0u64; 5];
@@ -650,7 +758,9 @@ fn measure<T: Real>(
         case_counts_lecture,
         tangency_band_pixels: pixels.iter().filter(|p| p.in_band).count() as u64,
         lecture: form_report(0),
-        stable: form_report(1),
+        hearn_baker: form_report(1),
+        press: form_report(2),
+        stable: form_report(3),
     };
     (report, pixels)
 }
@@ -675,13 +785,17 @@ pub fn run<T: Real>(scene: &Scene, frame: &Frame, row_done: &(dyn Fn() + Sync)) 
         .with("disc", channel(&|p| p.disc))
         .with("case", channel(&|p| p.case as i32 as f64))
         .with("id", channel(&|p| f64::from(p.id)));
+    // −1 where the quantity does not exist (a miss of either form or the reference).
+    let err_t = |k: usize| move |p: &PixelSpheres| p.judged[k].t.map_or(-1.0, |(rel, _)| rel);
+    let surface = |k: usize| move |p: &PixelSpheres| p.judged[k].surface.unwrap_or(-1.0);
+    let class = |k: usize| move |p: &PixelSpheres| f64::from(p.judged[k].verdict as i32);
     let error = ExrImage::new(w, h)
-        .with("err_t.lecture", channel(&|p| p.err_t[0]))
-        .with("err_t.stable", channel(&|p| p.err_t[1]))
-        .with("surface.lecture", channel(&|p| p.surface[0]))
-        .with("surface.stable", channel(&|p| p.surface[1]))
-        .with("class.lecture", channel(&|p| p.verdict[0] as i32 as f64))
-        .with("class.stable", channel(&|p| p.verdict[1] as i32 as f64))
+        .with("err_t.lecture", channel(&err_t(0)))
+        .with("err_t.stable", channel(&err_t(3)))
+        .with("surface.lecture", channel(&surface(0)))
+        .with("surface.stable", channel(&surface(3)))
+        .with("class.lecture", channel(&class(0)))
+        .with("class.stable", channel(&class(3)))
         .with("band", channel(&|p| f64::from(u8::from(p.in_band))));
     let numbers = json!({
         "stage": "sphere",

@@ -43,10 +43,15 @@ use serde::Serialize;
 
 use super::camera::ImagePlane;
 use super::rays::{direction_camera, direction_from_offsets, offset_u, offset_v};
+use super::slab3d;
 use super::slab3d::{BoxAt, SlabRay, box_robust, face_normal, hit_face};
-use super::sphere::{SphereAt, SphereRay, T_MIN_PRIMARY, sphere_hit, sphere_normal};
+use super::sphere::{
+    self, SphereAt, SphereRay, T_MIN_PRIMARY, sphere_hit, sphere_normal, sphere_stable,
+};
 use crate::arch::{Element, Isa};
+use crate::measure::Judged;
 use crate::output::colormap;
+use crate::precision::widen;
 use crate::precision::{Real, Vector3};
 use crate::scene::{Scene, Shading};
 
@@ -66,6 +71,18 @@ pub struct RenderScene<T: Real> {
 }
 
 impl<T: Real> RenderScene<T> {
+    /// The same scene in the reference precision, every number widened exactly (the
+    /// reference of a run sees the run's own rounded inputs).
+    pub fn widen(&self) -> RenderScene<T::Reference> {
+        RenderScene {
+            spheres: self.spheres.iter().map(SphereAt::widen).collect(),
+            boxes: self.boxes.iter().map(BoxAt::widen).collect(),
+            colors: self.colors.clone(),
+            background: self.background,
+            shading: self.shading,
+        }
+    }
+
     /// Flatten a scene.
     pub fn new(scene: &Scene) -> Self {
         let rgb = |c: DVec3| c.as_vec3().to_array();
@@ -604,6 +621,96 @@ pub fn trace_into<T: Element>(
                 })
                 .reduce(TraceCost::default, |a, b| a + b)
         }
+    }
+}
+
+/// The error of a render, measured: for a deterministic sample of pixels (every pixel
+/// when the image is small), the run's `t` and winner against the teaching loop
+/// evaluated one precision higher from the same rounded inputs (the pixel's own computed
+/// ray, the scene's rounded numbers), judged as the stages judge their forms
+/// ([`crate::measure`]). The band of a pixel is the union of its objects' bands (the
+/// sphere stage's tangency band, the slab stage's edge band).
+#[derive(Clone, Debug, Serialize)]
+pub struct RenderError {
+    /// Pixels measured.
+    pub pixels: u64,
+    /// Pixels in the image.
+    pub of: u64,
+    /// The reference precision.
+    pub reference: &'static str,
+    /// The run against the reference.
+    pub accuracy: crate::measure::FormReport,
+}
+
+/// Object tests the error sample of a render may cost: pixels × objects, at the
+/// reference precision (2²¹: about 60 ms for an `f32` run, a few seconds for an `f64` run
+/// of 10 000 objects, whose reference is double-double).
+pub const ERROR_SAMPLE_TESTS: u64 = 1 << 21;
+
+/// Pixels in the error sample: at most 4096, and at most [`ERROR_SAMPLE_TESTS`] /
+/// objects, and at least 64.
+pub fn error_sample_size(pixels: u64, objects: usize) -> u64 {
+    (ERROR_SAMPLE_TESTS / objects.max(1) as u64)
+        .clamp(64, 4096)
+        .min(pixels)
+}
+
+/// Measure the error of `hits`, traced from `scene` through `plane` ([`RenderError`]).
+pub fn measure_error<T: Real>(
+    scene: &RenderScene<T>,
+    plane: &ImagePlane<T>,
+    hits: &Hits<T>,
+) -> RenderError {
+    let (x, y) = (plane.X as u64, plane.Y as u64);
+    let n = x * y;
+    let m = error_sample_size(n, scene.colors.len());
+    let reference = scene.widen();
+    let e = plane.e;
+    let e_ref = widen::<T>(e);
+    let judged: Vec<Judged> = (0..m)
+        .into_par_iter()
+        .map(|s| {
+            let k = s * n / m;
+            let (r, i) = (k / x, k % x);
+            let D = direction_camera(plane, i as u32, (y - 1 - r) as u32);
+            let D_ref = widen::<T>(D);
+            let t_ref = closest_hit(&reference, e_ref, D_ref).map(|(t, _)| t.to_f64());
+            let t_min = T::from_f64(T_MIN_PRIMARY);
+            let spheres_in_band = scene.spheres.iter().zip(&reference.spheres).any(|(s, r)| {
+                let run = sphere_stable(e, D, s.center, s.radius, t_min);
+                let exact = sphere_stable(e_ref, D_ref, r.center, r.radius, t_min.to_reference());
+                sphere::in_band(&run, &exact)
+            });
+            let ray_ref = SlabRay::new(e_ref, D_ref);
+            let boxes_in_band = reference
+                .boxes
+                .iter()
+                .any(|b| slab3d::in_band_ref(&box_robust(&ray_ref, b.min, b.max)));
+            let hit = hits.hit(k as usize);
+            let surface = hit.map(|(t, id)| {
+                let p = e + D * t;
+                match id.checked_sub(scene.spheres.len()) {
+                    None => sphere::surface_distance::<T>(p, &reference.spheres[id]),
+                    Some(b) => slab3d::surface_distance::<T>(p, &reference.boxes[b]),
+                }
+            });
+            Judged::of::<T>(
+                hit.map(|(t, _)| t.to_f64()),
+                t_ref,
+                spheres_in_band || boxes_in_band,
+                surface,
+            )
+        })
+        .collect();
+    let mut tally = crate::measure::Tally::default();
+    for j in &judged {
+        tally.add(j);
+    }
+    RenderError {
+        pixels: m,
+        of: n,
+        reference: <T::Reference as Real>::NAME,
+        accuracy: tally.report(),
     }
 }
 
