@@ -2,8 +2,9 @@
 
 use std::path::PathBuf;
 
-use clap::Parser;
+use clap::{Args, Parser, Subcommand};
 use tracer::precision::PrecisionChoice;
+use tracer::report::ReportConfig;
 use tracer::run::Config;
 use tracer::stages::Stage;
 use tracer::stages::render::{AccelChoice, KernelChoice};
@@ -11,8 +12,64 @@ use tracer::stages::render::{AccelChoice, KernelChoice};
 /// An educational, step-by-step ray tracer: every stage of the "Ray Tracing Basics"
 /// lecture writes its diagrams and numbers next to the final image.
 #[derive(Debug, Parser)]
-#[command(name = "tracer", version, about, long_about = None)]
+#[command(
+    name = "tracer",
+    version,
+    about,
+    long_about = None,
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true
+)]
 pub struct Cli {
+    /// Work beside the stage run (without one, the stages run).
+    #[command(subcommand)]
+    pub command: Option<Command>,
+
+    /// The stage run's flags.
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+/// Work that is not a stage run.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Speed against error: every form of every stage (ray directions, sphere, slab, render
+    /// kernels) in f32 and f64 on seeded hard-case suites — report.md, report.json,
+    /// report.speed_error.svg and .png.
+    Report(ReportArgs),
+}
+
+/// `tracer report`'s flags.
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// Output directory.
+    #[arg(long, value_name = "DIR", default_value = "out")]
+    pub out: PathBuf,
+
+    /// Also measure every form on this scene's own primary rays, every pixel (TOML); its
+    /// render kernels are measured on it instead of the default scene.
+    #[arg(long, value_name = "FILE")]
+    pub scene: Option<PathBuf>,
+
+    /// Fewer cases and passes: about ten seconds instead of about a minute (for CI).
+    #[arg(long)]
+    pub quick: bool,
+}
+
+impl ReportArgs {
+    /// The settings of the report.
+    pub fn config(self) -> ReportConfig {
+        ReportConfig {
+            out: self.out,
+            scene: self.scene,
+            quick: self.quick,
+        }
+    }
+}
+
+/// The stage run's flags (the main form: `tracer [flags]`).
+#[derive(Debug, Args)]
+pub struct RunArgs {
     /// Which lecture stage to run; `all` runs every stage in order.
     #[arg(long, value_enum, default_value = "all")]
     pub stage: Stage,
@@ -58,7 +115,7 @@ pub struct Cli {
     pub accel: AccelChoice,
 }
 
-impl Cli {
+impl RunArgs {
     /// The settings of the run.
     pub fn config(self) -> Config {
         Config {

@@ -22,6 +22,7 @@ pub mod measure;
 pub mod output;
 pub mod precision;
 pub mod raster;
+pub mod report;
 pub mod run;
 pub mod scene;
 pub mod stages;

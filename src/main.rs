@@ -8,7 +8,20 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
-    let config = cli::Cli::parse().config();
+    let cli = cli::Cli::parse();
+    if let Some(cli::Command::Report(args)) = cli.command {
+        return match tracer::report::run(&args.config()) {
+            Ok((_, line)) => {
+                let _ = writeln!(std::io::stderr(), "{line}");
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                let _ = writeln!(std::io::stderr(), "{e}");
+                ExitCode::from(e.exit_code())
+            }
+        };
+    }
+    let config = cli.run.config();
     // Output goes through `write!` rather than `print!`: a closed pipe
     // (`tracer --pixel … | head -1`) must end the output quietly, not panic.
     match tracer::run::run(&config) {
