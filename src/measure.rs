@@ -141,6 +141,7 @@ pub struct Tally {
     ulps: Vec<f64>,
     surface: Vec<f64>,
     verdicts: [u64; 4],
+    misses_in_band: u64,
     hits: u64,
     cases: u64,
 }
@@ -151,6 +152,7 @@ impl Tally {
         self.cases += 1;
         self.hits += u64::from(j.hit);
         self.verdicts[j.verdict as usize] += 1;
+        self.misses_in_band += u64::from(j.verdict == Verdict::InBand && !j.hit);
         if let Some((rel, ulps)) = j.t {
             self.relative.push(rel);
             self.ulps.push(ulps);
@@ -171,6 +173,7 @@ impl Tally {
             false_hits: self.verdicts[Verdict::FalseHit as usize],
             false_misses: self.verdicts[Verdict::FalseMiss as usize],
             disagreements_in_band: self.verdicts[Verdict::InBand as usize],
+            misses_in_band: self.misses_in_band,
         }
     }
 }
@@ -196,6 +199,9 @@ pub struct FormReport {
     /// Disagreements inside the tangency band (not errors: the run's precision cannot
     /// decide there).
     pub disagreements_in_band: u64,
+    /// Of those, the cases the form misses (the reference hits): 0 for a form that is
+    /// conservative, as the robust slab test is by construction.
+    pub misses_in_band: u64,
 }
 
 #[cfg(test)]

@@ -146,7 +146,7 @@ pub enum Precision {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum PrecisionChoice {
-    /// `f32` where the scene's geometry allows it, else `f64` ([`Precision::choose`]).
+    /// `f32` where the scene's geometry allows it, else `f64`: the bound of `Precision::choose`.
     Auto,
     /// Always `f32`.
     F32,
@@ -173,16 +173,51 @@ pub struct Chosen {
 }
 
 /// `K` of [`Precision::choose`]'s bound, a multiple of the unit roundoff per unit of
-/// magnitude: measured, the worst `f32` relative `t` error of the stable sphere form and
-/// the robust slab test over the shipped scenes and the report's suites, divided by
-/// `ε·(|e| + |c| + |c − e| + R)/d`, stayed below 2 (`docs/accuracy.md`); 8 leaves a factor
-/// of 4.
+/// magnitude. Measured by `tracer report` (its `bound_ratio`, 100 000 cases per family;
+/// docs/accuracy.md): the `f32` relative `t` error of the stable sphere form and the
+/// robust slab test, divided by `ε·(|e| + |c| + |c − e| + R)/d`, has a 99th percentile of
+/// at most 1.8 in every family, so 8 leaves a factor of 4 there. The largest single
+/// ratios are 31 (the log-uniform sweep) and 7.4 (far spheres), rays within 0.1 % of
+/// grazing, where the near root's error grows as `1/√h`; there a hit is off by up to 4×
+/// the bound (a quarter pixel footprint at the 1/16 threshold). Eyes within `f32`'s
+/// rounding of a sphere's surface can take the wrong root (ratio ~4e6), but then the
+/// bound itself exceeds 1 and `f64` is chosen. Over the shipped scenes' rendered pixels
+/// the worst ratio is 2.7 (`scenes/default.toml`, `scenes/far_sphere.toml`).
 pub const AUTO_K: f64 = 8.0;
 
 /// `f32` is enough when the bound on the relative depth error is below this fraction of
 /// the pixel pitch: a depth error of `ρ·t|D|` then moves a hit point by less than a
 /// sixteenth of a pixel's footprint at that distance.
 pub const AUTO_FRACTION_OF_PITCH: f64 = 1.0 / 16.0;
+
+/// `ε·(|e| + |c| + |c − e| + R)/d` for an object of centre `c` and size `R` whose
+/// surface is `d` from the eye `e` (`ε = 2⁻²⁴`): the scale of the relative error of a hit
+/// distance in `f32`, which [`Precision::choose`] multiplies by [`AUTO_K`]. `d` is kept
+/// above `10⁻⁶ R`, so an eye on the surface gives a large finite bound, not infinity.
+pub fn f32_error_scale(e: DVec3, centre: DVec3, size: f64, d: f64) -> f64 {
+    let d = d.max(size * 1e-6).max(f64::MIN_POSITIVE);
+    f32::UNIT_ROUNDOFF * (e.length() + centre.length() + (centre - e).length() + size) / d
+}
+
+/// [`f32_error_scale`] of a sphere seen from `e`: `d = | |c − e| − R |`.
+pub fn sphere_error_scale(e: DVec3, center: DVec3, radius: f64) -> f64 {
+    f32_error_scale(e, center, radius, ((center - e).length() - radius).abs())
+}
+
+/// [`f32_error_scale`] of a box seen from `e`: its centre, its half-diagonal, and `d` the
+/// distance from the eye to the box (inside it, to the nearest face).
+pub fn box_error_scale(e: DVec3, min: DVec3, max: DVec3) -> f64 {
+    let centre = (min + max) * 0.5;
+    let half = ((max - min) * 0.5).length();
+    let outside = (min - e).max(e - max).max(DVec3::ZERO).length();
+    let inside = (e - min).min(max - e).min_element();
+    f32_error_scale(
+        e,
+        centre,
+        half,
+        if outside > 0.0 { outside } else { inside },
+    )
+}
 
 impl Precision {
     /// The precision a scene needs, from an a-priori bound on the error its geometry
@@ -204,28 +239,14 @@ impl Precision {
         let H = 2.0 * c.distance * (c.fov_y.to_radians() / 2.0).tan();
         let pitch = H / f64::from(c.resolution[1]) / c.distance;
         let e = c.eye;
-        let term = |centre: DVec3, size: f64, d: f64| {
-            let d = d.max(size * 1e-6).max(f64::MIN_POSITIVE);
-            AUTO_K
-                * f32::UNIT_ROUNDOFF
-                * (e.length() + centre.length() + (centre - e).length() + size)
-                / d
-        };
-        let spheres = scene.spheres.iter().map(|s| {
-            term(
-                s.center,
-                s.radius,
-                ((s.center - e).length() - s.radius).abs(),
-            )
-        });
-        let boxes = scene.boxes.iter().map(|b| {
-            let centre = (b.min + b.max) * 0.5;
-            let half = ((b.max - b.min) * 0.5).length();
-            // Distance from the eye to the box (0 inside: then to the nearest face).
-            let outside = (b.min - e).max(e - b.max).max(DVec3::ZERO).length();
-            let inside = (e - b.min).min(b.max - e).min_element();
-            term(centre, half, if outside > 0.0 { outside } else { inside })
-        });
+        let spheres = scene
+            .spheres
+            .iter()
+            .map(|s| AUTO_K * sphere_error_scale(e, s.center, s.radius));
+        let boxes = scene
+            .boxes
+            .iter()
+            .map(|b| AUTO_K * box_error_scale(e, b.min, b.max));
         let (worst, bound) =
             spheres
                 .chain(boxes)

@@ -191,13 +191,30 @@ impl BoxForm {
     }
 }
 
-/// The band of one box: the reference's `tnear` and `tfar` (finite) are within the
-/// reference's own rounding, `4γ₃` relative, of each other — a ray exactly through an edge
-/// or a corner, which even the reference cannot call hit or miss.
-pub fn in_band_ref<R: Real>(reference: &Slabs<R, 3>) -> bool {
-    let tie = 4.0 * R::gamma_n(3).to_f64();
-    let (tnear, tfar) = (reference.tnear.to_f64(), reference.tfar.to_f64());
-    tnear.is_finite() && tfar.is_finite() && (tnear - tfar).abs() <= tie * tfar.abs()
+/// The band of one box: the ray passes so close to an edge or a corner that the run's
+/// precision `T` cannot call hit or miss. The verdict `tnear ≤ tfar` is the set of
+/// comparisons `t1 of slab a ≤ t2 of slab b`; a slab's own pair never decides it (its
+/// entry is at most its exit, in any rounding), so the band is where the closest pair of
+/// *different* slabs in the reference, `t2_b − t1_a`, is within `4γ₃` of `T` (relative)
+/// of zero: each of `t1`, `t2` carries at most `γ₃` relative error in `T` (a subtraction
+/// and a multiplication by the rounded `1/D`), the robust form widens `tfar` by `2γ₃`,
+/// and twice that covers both. A ray through the face of a flat box — its one slab's
+/// `t1 = t2` — is thus judged, not excused.
+pub fn in_band<T: Real>(reference: &Slabs<T::Reference, 3>) -> bool {
+    let tie = 4.0 * T::gamma_n(3).to_f64();
+    let iv = reference.intervals.map(|i| (i.t1.to_f64(), i.t2.to_f64()));
+    let mut closest: Option<(f64, f64)> = None; // (t2_b − t1_a, scale)
+    for (a, &(t1, _)) in iv.iter().enumerate() {
+        for (b, &(_, t2)) in iv.iter().enumerate() {
+            if a != b && t1.is_finite() && t2.is_finite() {
+                let gap = t2 - t1;
+                if closest.is_none_or(|(g, _)| gap < g) {
+                    closest = Some((gap, t1.abs().max(t2.abs())));
+                }
+            }
+        }
+    }
+    closest.is_some_and(|(gap, scale)| gap.abs() <= tie * scale)
 }
 
 /// The distance of the point `p` (computed at the run's precision) from the surface of
@@ -217,11 +234,10 @@ pub fn surface_distance<T: Real>(p: T::V3, b: &BoxAt<T::Reference>) -> f64 {
 /// reference — the robust form one precision higher, from the same rounded inputs — as
 /// this stage and `tracer report` measure it.
 ///
-/// The *band* of a box is where even the reference cannot tell hit from miss: its
-/// `tnear` and `tfar` within its own rounding (`4γ₃` of the reference precision, relative)
-/// of each other — a ray exactly through an edge or a corner. Rays that the run's
-/// precision cannot decide but the reference can are judged: that is where the lecture
-/// form loses edge rays and where the robust form's enlarged `tfar` accepts them.
+/// Disagreements inside the band of some box ([`in_band`]: the ray within the run
+/// precision's rounding of an edge or corner) are counted apart from false hits and false
+/// misses, and the misses among them apart again: that is where the lecture form loses
+/// edge rays and where the robust form's enlarged `tfar` keeps them.
 pub fn measure_ray<T: Real>(
     boxes: &[BoxAt<T>],
     boxes_ref: &[BoxAt<T::Reference>],
@@ -232,10 +248,10 @@ pub fn measure_ray<T: Real>(
     let (e_ref, D_ref) = (widen::<T>(e), widen::<T>(D));
     let ray_ref = SlabRay::<R<T>>::new(e_ref, D_ref);
     let mut reference: Option<(f64, usize)> = None;
-    let mut in_band = false;
+    let mut band = false;
     for (k, b) in boxes_ref.iter().enumerate() {
         let s = box_robust(&ray_ref, b.min, b.max);
-        in_band |= in_band_ref(&s);
+        band |= in_band::<T>(&s);
         if let Some(t) = s.t
             && reference.is_none_or(|(best, _)| t.to_f64() < best)
         {
@@ -255,11 +271,11 @@ pub fn measure_ray<T: Real>(
         Judged::of::<T>(
             best.map(|(t, _)| t.to_f64()),
             reference.map(|(t, _)| t),
-            in_band,
+            band,
             surface,
         )
     });
-    (judged, in_band)
+    (judged, band)
 }
 
 /// The class of a pixel in `slab3d.faces.png` and the `face` channel: `0..6` a face,
@@ -314,7 +330,7 @@ pub struct Slab3dReport {
     pub lecture_misses_robust_hits: u64,
     /// The reference precision.
     pub reference: &'static str,
-    /// Pixels in the band of some box (a ray the reference itself cannot decide).
+    /// Pixels in the band of some box (a ray the run's precision cannot decide).
     pub band_pixels: u64,
     /// The lecture form against the reference.
     pub lecture: FormReport,

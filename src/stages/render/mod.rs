@@ -685,7 +685,7 @@ pub fn measure_error<T: Real>(
             let boxes_in_band = reference
                 .boxes
                 .iter()
-                .any(|b| slab3d::in_band_ref(&box_robust(&ray_ref, b.min, b.max)));
+                .any(|b| slab3d::in_band::<T>(&box_robust(&ray_ref, b.min, b.max)));
             let hit = hits.hit(k as usize);
             let surface = hit.map(|(t, id)| {
                 let p = e + D * t;
