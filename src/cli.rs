@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 use tracer::precision::PrecisionChoice;
-use tracer::report::ReportConfig;
+use tracer::report::{FormName, ReportConfig};
 use tracer::run::Config;
 use tracer::stages::Stage;
 use tracer::stages::render::{AccelChoice, KernelChoice};
@@ -42,18 +42,25 @@ pub enum Command {
 /// `tracer report`'s flags.
 #[derive(Debug, Args)]
 pub struct ReportArgs {
-    /// Output directory.
+    /// Output directory: report.md, report.json, report.speed_error.svg and .png.
     #[arg(long, value_name = "DIR", default_value = "out")]
     pub out: PathBuf,
 
-    /// Also measure every form on this scene's own primary rays, every pixel (TOML); its
-    /// render kernels are measured on it instead of the default scene.
+    /// Also measure every form on this scene's own primary rays (TOML; every pixel, up
+    /// to 2²⁰ evenly spread), measure the render kernels on it instead of the default
+    /// scene, and say which precision `--precision auto` picks for it.
     #[arg(long, value_name = "FILE")]
     pub scene: Option<PathBuf>,
 
-    /// Fewer cases and passes: about ten seconds instead of about a minute (for CI).
+    /// Fewer cases and passes, for CI: 2000 cases per family instead of 100 000, 2 timed
+    /// passes instead of 5, the render kernels at 320×240.
     #[arg(long)]
     pub quick: bool,
+
+    /// Measure only these stages or forms (comma-separated or repeated), e.g.
+    /// `--form sphere.stable,slab`; all of them without it.
+    #[arg(long, value_enum, value_name = "FORM", value_delimiter = ',')]
+    pub form: Vec<FormName>,
 }
 
 impl ReportArgs {
@@ -63,6 +70,7 @@ impl ReportArgs {
             out: self.out,
             scene: self.scene,
             quick: self.quick,
+            forms: self.form,
         }
     }
 }

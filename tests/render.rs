@@ -336,3 +336,44 @@ fn the_teaching_loop_has_no_bvh() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("auto, simd, scalar"), "{}", stderr(&o));
 }
+
+#[test]
+fn every_render_reports_its_measured_error_and_its_precision_choice() {
+    // The huge ground sphere: auto picks f64 and says why; asked for f32, the run's own
+    // error shows why (f32 gives about 1.6e-3 median relative t error there).
+    let run = |args: &[&str]| {
+        let dir = tempfile::tempdir().unwrap();
+        let scene = repo("scenes/huge_sphere.toml");
+        let mut all = vec!["--stage", "render", "--scene", scene.to_str().unwrap()];
+        all.extend_from_slice(args);
+        let o = tracer(dir.path(), &all);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let json: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.path().join("out/render.json")).unwrap())
+                .unwrap();
+        (json, stderr(&o))
+    };
+    let (auto, line) = run(&[]);
+    assert_eq!(auto["precision_choice"]["precision"], "f64");
+    assert_eq!(auto["precision_choice"]["asked"], "auto");
+    assert!(
+        auto["precision_choice"]["reason"]
+            .as_str()
+            .unwrap()
+            .contains("f64")
+    );
+    assert!(
+        line.contains("t error ≤") && line.contains("vs dd"),
+        "{line}"
+    );
+    let (f32, line) = run(&["--precision", "f32"]);
+    assert_eq!(f32["precision_choice"]["asked"], "f32");
+    let error = &f32["error"];
+    assert_eq!(error["pixels"], 4096, "{error}");
+    let t = &error["accuracy"]["t_relative_error"];
+    assert!(t["median"].as_f64().unwrap() > 1e-4, "{t}");
+    assert!(line.contains("vs f64"), "{line}");
+    // The line's bound is the JSON's maximum.
+    let max = t["max"].as_f64().unwrap();
+    assert!(line.contains(&format!("t error ≤ {max:.1e}")), "{line}");
+}

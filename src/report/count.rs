@@ -61,10 +61,11 @@ impl Ops {
     }
 }
 
-fn bump(f: impl Fn(&mut Ops)) {
+/// Count one operation of the kind `field` selects.
+fn bump(field: impl Fn(&mut Ops) -> &mut f64) {
     COUNTS.with(|c| {
         let mut ops = c.get();
-        f(&mut ops);
+        *field(&mut ops) += 1.0;
         c.set(ops);
     });
 }
@@ -82,7 +83,7 @@ pub struct Counted(pub f64);
 
 impl PartialOrd for Counted {
     fn partial_cmp(&self, o: &Counted) -> Option<std::cmp::Ordering> {
-        bump(|c| c.cmp += 1.0);
+        bump(|c| &mut c.cmp);
         self.0.partial_cmp(&o.0)
     }
 }
@@ -98,7 +99,7 @@ macro_rules! counted_op {
         impl $tr for Counted {
             type Output = Counted;
             fn $f(self, o: Counted) -> Counted {
-                bump(|c| c.$kind += 1.0);
+                bump(|c| &mut c.$kind);
                 Counted(self.0 $op o.0)
             }
         }
@@ -138,7 +139,7 @@ impl Real for Counted {
         self
     }
     fn sqrt(self) -> Self {
-        bump(|c| c.sqrt += 1.0);
+        bump(|c| &mut c.sqrt);
         Counted(self.0.sqrt())
     }
     fn abs(self) -> Self {

@@ -39,7 +39,7 @@ use crate::arch::{Element, Isa};
 use crate::error::{Error, Result};
 use crate::measure::{ErrorStats, FormReport, Tally};
 use crate::output::{self, Artifact, Metadata};
-use crate::precision::{Real, Vector3, widen};
+use crate::precision::{Real, Vector3, box_error_scale, sphere_error_scale, widen};
 use crate::scene::{CameraSpec, Scene};
 use crate::stages::camera::{ImagePlane, camera_frame};
 use crate::stages::rays::{angle_between, direction_camera, direction_lecture};
@@ -58,6 +58,100 @@ pub struct ReportConfig {
     pub scene: Option<PathBuf>,
     /// Fewer cases and passes (for CI).
     pub quick: bool,
+    /// Only these stages or forms (all when empty).
+    pub forms: Vec<FormName>,
+}
+
+/// A stage of the report (all its forms), or one form of it, as `--form` names it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum FormName {
+    /// Both ray-direction forms.
+    #[value(name = "rays")]
+    Rays,
+    /// The lecture's `D = s − e`.
+    #[value(name = "rays.lecture")]
+    RaysLecture,
+    /// The camera-space `D = −d·n + x·u + y·v`.
+    #[value(name = "rays.camera")]
+    RaysCamera,
+    /// Every sphere form.
+    #[value(name = "sphere")]
+    Sphere,
+    /// The lecture discriminant and roots.
+    #[value(name = "sphere.lecture")]
+    SphereLecture,
+    /// Hearn–Baker's discriminant `4a(R² − |l|²)`, `l = f − (f·D̂)D̂`.
+    #[value(name = "sphere.hearn_baker")]
+    SphereHearnBaker,
+    /// Press's roots `q = −½(b + sign(b)√disc)`, `t0 = c'/q`, `t1 = q/a`.
+    #[value(name = "sphere.press")]
+    SpherePress,
+    /// The stable form: Hearn–Baker's discriminant with Press's roots.
+    #[value(name = "sphere.stable")]
+    SphereStable,
+    /// Both slab forms.
+    #[value(name = "slab")]
+    Slab,
+    /// The lecture's division loop.
+    #[value(name = "slab.lecture")]
+    SlabLecture,
+    /// The robust form (reciprocal, IEEE infinities, `tfar·(1 + 2γ₃)`).
+    #[value(name = "slab.robust")]
+    SlabRobust,
+    /// Every render kernel.
+    #[value(name = "render")]
+    Render,
+    /// The teaching loop, one ray at a time.
+    #[value(name = "render.scalar")]
+    RenderScalar,
+    /// The SIMD packet kernel over every object.
+    #[value(name = "render.packet")]
+    RenderPacket,
+    /// The SIMD packet kernel with the BVH.
+    #[value(name = "render.bvh")]
+    RenderBvh,
+}
+
+impl FormName {
+    /// The name on the command line and in `report.json`: `stage`, or `stage.form` as
+    /// in [`Row::id`].
+    pub fn id(self) -> &'static str {
+        match self {
+            FormName::Rays => "rays",
+            FormName::RaysLecture => "rays.lecture",
+            FormName::RaysCamera => "rays.camera",
+            FormName::Sphere => "sphere",
+            FormName::SphereLecture => "sphere.lecture",
+            FormName::SphereHearnBaker => "sphere.hearn_baker",
+            FormName::SpherePress => "sphere.press",
+            FormName::SphereStable => "sphere.stable",
+            FormName::Slab => "slab",
+            FormName::SlabLecture => "slab.lecture",
+            FormName::SlabRobust => "slab.robust",
+            FormName::Render => "render",
+            FormName::RenderScalar => "render.scalar",
+            FormName::RenderPacket => "render.packet",
+            FormName::RenderBvh => "render.bvh",
+        }
+    }
+
+    /// Whether this name selects the row `id` (`sphere` selects `sphere.stable`).
+    pub fn selects(self, id: &str) -> bool {
+        let me = self.id();
+        id == me
+            || id
+                .strip_prefix(me)
+                .is_some_and(|rest| rest.starts_with('.'))
+    }
+}
+
+/// Whether `forms` (empty: everything) selects the row `id`, or with `id` a stage, any
+/// form of it.
+fn selected(forms: &[FormName], id: &str) -> bool {
+    forms.is_empty()
+        || forms
+            .iter()
+            .any(|f| f.selects(id) || f.id().split('.').next() == Some(id))
 }
 
 /// How far a form is from its reference.
@@ -108,7 +202,9 @@ pub struct Speed {
 /// One form at one precision on one family.
 #[derive(Clone, Debug, Serialize)]
 pub struct Row {
-    /// The form.
+    /// `stage.form`, as `--form` names it (`sphere.stable`, `render.bvh`).
+    pub id: String,
+    /// The form, as the tables print it.
     pub form: String,
     /// `f32` or `f64`.
     pub precision: &'static str,
@@ -121,6 +217,13 @@ pub struct Row {
     pub ops_per_test: Option<Ops>,
     /// For the render kernels: ray–object intersection tests per ray.
     pub tests_per_ray: Option<f64>,
+    /// For the `f32` sphere and slab rows: the measured relative `t` error of each hit
+    /// outside the band divided by the scale of `--precision auto`'s a-priori bound,
+    /// `ε·(|e| + |c| + |c − e| + R)/d` ([`crate::precision::f32_error_scale`]) — the
+    /// constant `K` the bound needs on these cases (it assumes [`AUTO_K`]).
+    ///
+    /// [`AUTO_K`]: crate::precision::AUTO_K
+    pub bound_ratio: Option<ErrorStats>,
 }
 
 /// One family of cases and every form measured on it.
@@ -140,6 +243,8 @@ pub struct Family {
     pub reference: [&'static str; 2],
     /// Every form × precision.
     pub rows: Vec<Row>,
+    /// The family is the user's scene (`--scene`), not a suite.
+    pub of_scene: bool,
 }
 
 /// The whole report.
@@ -155,8 +260,19 @@ pub struct Report {
     pub passes: usize,
     /// Threads of the render kernels (the forms run on one).
     pub threads: usize,
+    /// With `--scene`: the scene, and the precision `--precision auto` chooses for it.
+    pub scene_choice: Option<SceneChoice>,
     /// The families, stage by stage.
     pub families: Vec<Family>,
+}
+
+/// The user's scene and what `--precision auto` makes of it.
+#[derive(Clone, Debug, Serialize)]
+pub struct SceneChoice {
+    /// The scene's name (its path).
+    pub scene: String,
+    /// The choice and its reason.
+    pub chosen: crate::precision::Chosen,
 }
 
 /// The fastest of `passes` runs of `work`, in seconds.
@@ -197,16 +313,22 @@ fn sphere_rows<T: Real>(cases: &[SphereCase], passes: usize) -> Vec<Row> {
         })
         .collect();
     let mut tallies: [Tally; 4] = Default::default();
-    for (e, D, s) in &rounded {
+    let mut ratios: [Vec<f64>; 4] = Default::default();
+    for ((e, D, s), case) in rounded.iter().zip(cases) {
         let m = sphere::measure_ray(std::slice::from_ref(s), &[s.widen()], *e, *D);
-        for (tally, judged) in tallies.iter_mut().zip(&m.judged) {
+        let scale = sphere_error_scale(case.e, case.c, case.R);
+        for ((tally, judged), ratio) in tallies.iter_mut().zip(&m.judged).zip(&mut ratios) {
             tally.add(judged);
+            if let (Some((rel, _)), false) = (judged.t, m.in_band) {
+                ratio.push(rel / scale);
+            }
         }
     }
     SphereForm::ALL
         .iter()
         .zip(tallies)
-        .map(|(&form, tally)| {
+        .zip(ratios)
+        .map(|((&form, tally), ratio)| {
             let solve = form.solver::<T>();
             let t_min = T::ZERO;
             let seconds = fastest(passes, || {
@@ -221,12 +343,14 @@ fn sphere_rows<T: Real>(cases: &[SphereCase], passes: usize) -> Vec<Row> {
             });
             let counted = solve_counted(form, cases);
             Row {
+                id: format!("sphere.{}", form.name()),
                 form: form.name().to_string(),
                 precision: T::NAME,
                 accuracy: Accuracy::Hits(tally.report()),
                 speed: speed(cases.len() as u64, seconds, 1),
                 ops_per_test: Some(counted),
                 tests_per_ray: None,
+                bound_ratio: (T::NAME == "f32").then(|| ErrorStats::of(&ratio)),
             }
         })
         .collect()
@@ -260,16 +384,22 @@ fn box_rows<T: Real>(cases: &[BoxCase], passes: usize) -> Vec<Row> {
         })
         .collect();
     let mut tallies: [Tally; 2] = Default::default();
-    for (o, D, b) in &rounded {
-        let (judged, _) = slab3d::measure_ray(std::slice::from_ref(b), &[b.widen()], *o, *D);
-        for (tally, judged) in tallies.iter_mut().zip(&judged) {
+    let mut ratios: [Vec<f64>; 2] = Default::default();
+    for ((o, D, b), case) in rounded.iter().zip(cases) {
+        let (judged, in_band) = slab3d::measure_ray(std::slice::from_ref(b), &[b.widen()], *o, *D);
+        let scale = box_error_scale(case.o, case.lo, case.hi);
+        for ((tally, judged), ratio) in tallies.iter_mut().zip(&judged).zip(&mut ratios) {
             tally.add(judged);
+            if let (Some((rel, _)), false) = (judged.t, in_band) {
+                ratio.push(rel / scale);
+            }
         }
     }
     BoxForm::ALL
         .iter()
         .zip(tallies)
-        .map(|(&form, tally)| {
+        .zip(ratios)
+        .map(|((&form, tally), ratio)| {
             let seconds = fastest(passes, || {
                 rounded
                     .iter()
@@ -288,12 +418,14 @@ fn box_rows<T: Real>(cases: &[BoxCase], passes: usize) -> Vec<Row> {
             })
             .per(cases.len());
             Row {
+                id: format!("slab.{}", form.name()),
                 form: form.name().to_string(),
                 precision: T::NAME,
                 accuracy: Accuracy::Hits(tally.report()),
                 speed: speed(cases.len() as u64, seconds, 1),
                 ops_per_test: Some(ops),
                 tests_per_ray: None,
+                bound_ratio: (T::NAME == "f32").then(|| ErrorStats::of(&ratio)),
             }
         })
         .collect()
@@ -312,9 +444,12 @@ fn camera_of(c: &RayCase) -> CameraSpec {
     }
 }
 
+/// A camera's image plane, its angular pixel pitch, and the pixels to trace.
+type PlaneCase<'a, T> = (ImagePlane<T>, f64, &'a [(u32, u32)]);
+
 /// The ray forms at precision `T` on one family.
 fn ray_rows<T: Real>(cases: &[RayCase], passes: usize) -> Vec<Row> {
-    let planes: Vec<(ImagePlane<T>, f64, &[(u32, u32)])> = cases
+    let planes: Vec<PlaneCase<T>> = cases
         .iter()
         .filter_map(|c| {
             let spec = camera_of(c);
@@ -368,6 +503,7 @@ fn ray_rows<T: Real>(cases: &[RayCase], passes: usize) -> Vec<Row> {
             })
             .per(rays);
             Row {
+                id: format!("rays.{name}"),
                 form: name.to_string(),
                 precision: T::NAME,
                 accuracy: Accuracy::Angle {
@@ -376,13 +512,14 @@ fn ray_rows<T: Real>(cases: &[RayCase], passes: usize) -> Vec<Row> {
                 speed: speed(rays as u64, seconds, 1),
                 ops_per_test: Some(ops),
                 tests_per_ray: None,
+                bound_ratio: None,
             }
         })
         .collect()
 }
 
 /// The render kernels at precision `T` on `scene`.
-fn render_rows<T: Element>(scene: &Scene, passes: usize) -> Vec<Row> {
+fn render_rows<T: Element>(scene: &Scene, passes: usize, forms: &[FormName]) -> Vec<Row> {
     let c = &scene.camera;
     let Ok(frame) = camera_frame(c.eye, c.coi, c.up) else {
         return Vec::new();
@@ -391,14 +528,30 @@ fn render_rows<T: Element>(scene: &Scene, passes: usize) -> Vec<Row> {
     let rs = RenderScene::<T>::new(scene);
     let isa = Isa::fastest();
     let kernels = [
-        ("teaching loop (scalar)".to_string(), Kernel::Scalar, false),
-        (format!("packet {isa}"), Kernel::Packet(isa), false),
-        (format!("packet {isa} + BVH"), Kernel::Packet(isa), true),
+        (
+            "scalar",
+            "teaching loop (scalar)".to_string(),
+            Kernel::Scalar,
+            false,
+        ),
+        (
+            "packet",
+            format!("packet {isa}"),
+            Kernel::Packet(isa),
+            false,
+        ),
+        (
+            "bvh",
+            format!("packet {isa} + BVH"),
+            Kernel::Packet(isa),
+            true,
+        ),
     ];
     let rays = u64::from(plane.X) * u64::from(plane.Y);
     kernels
         .into_iter()
-        .map(|(name, kernel, use_bvh)| {
+        .filter(|k| selected(forms, &format!("render.{}", k.0)))
+        .map(|(id, name, kernel, use_bvh)| {
             let bvh = use_bvh.then(|| Bvh::build(&rs, plane.e));
             let mut hits = render::Hits::new(plane.X, plane.Y);
             let mut cost = render::TraceCost::default();
@@ -408,21 +561,56 @@ fn render_rows<T: Element>(scene: &Scene, passes: usize) -> Vec<Row> {
             });
             let error = render::measure_error(&rs, &plane, &hits);
             Row {
+                id: format!("render.{id}"),
                 form: name,
                 precision: T::NAME,
                 accuracy: Accuracy::Hits(error.accuracy),
                 speed: speed(rays, seconds, rayon::current_num_threads()),
                 ops_per_test: None,
                 tests_per_ray: Some(cost.tests_per_ray()),
+                bound_ratio: None,
             }
         })
         .collect()
 }
 
-/// Measure everything.
+/// Cases per family at the defaults, and with `--quick`.
+pub const CASES: usize = 100_000;
+/// Cases per family with `--quick`.
+pub const CASES_QUICK: usize = 2000;
+
+/// The render kernels' budget of teaching-loop ray–object tests per pass: the scene is
+/// traced at a size (aspect kept) with at most this many pixels × objects, and at most
+/// 2²⁰ pixels, so a huge scene or resolution keeps the report to seconds and its memory
+/// to a few tens of MB (12 B per pixel, [`render::Hits`]).
+const RENDER_TEST_BUDGET: f64 = (1u64 << 26) as f64;
+
+/// The size the render kernels are measured at: the scene's own, scaled down (aspect
+/// kept) to at most `max_pixels`.
+fn render_size([x, y]: [u32; 2], max_pixels: f64) -> [u32; 2] {
+    let scale = (f64::from(x) * f64::from(y) / max_pixels).sqrt().max(1.0);
+    let fit = |side: u32, other: u32| {
+        let side = (f64::from(side) / scale).floor().max(1.0);
+        // A side that cannot shrink below one pixel gives its share to the other.
+        let other = (f64::from(other) / scale)
+            .floor()
+            .max(1.0)
+            .min((max_pixels / side).floor().max(1.0));
+        [side as u32, other as u32]
+    };
+    if x <= y {
+        fit(x, y)
+    } else {
+        let [b, a] = fit(y, x);
+        [a, b]
+    }
+}
+
+/// Measure everything `config.forms` selects (everything when it is empty).
 pub fn build(config: &ReportConfig, scene: Option<&Scene>) -> Report {
-    let n = if config.quick { 1500 } else { 20_000 };
+    let n = if config.quick { CASES_QUICK } else { CASES };
     let passes = if config.quick { 2 } else { 5 };
+    let forms = config.forms.as_slice();
     let mut families = Vec::new();
     fn family<C>(stage: &'static str, s: &Suite<C>, rows: Vec<Row>) -> Family {
         Family {
@@ -433,71 +621,90 @@ pub fn build(config: &ReportConfig, scene: Option<&Scene>) -> Report {
             cases: s.cases.len(),
             reference: ["f64", "dd"],
             rows,
+            of_scene: false,
         }
     }
-    for s in suites::ray_suites(n) {
-        let mut rows = ray_rows::<f32>(&s.cases, passes);
-        rows.extend(ray_rows::<f64>(&s.cases, passes));
-        let mut f = family("rays", &s, rows);
-        f.cases = s.cases.iter().map(|c| c.pixels.len()).sum();
-        families.push(f);
+    if selected(forms, "rays") {
+        for s in suites::ray_suites(n) {
+            let mut rows = ray_rows::<f32>(&s.cases, passes);
+            rows.extend(ray_rows::<f64>(&s.cases, passes));
+            let mut f = family("rays", &s, rows);
+            f.cases = s.cases.iter().map(|c| c.pixels.len()).sum();
+            families.push(f);
+        }
     }
-    for s in suites::sphere_suites(n) {
-        let mut rows = sphere_rows::<f32>(&s.cases, passes);
-        rows.extend(sphere_rows::<f64>(&s.cases, passes));
-        families.push(family("sphere", &s, rows));
+    if selected(forms, "sphere") {
+        for s in suites::sphere_suites(n) {
+            let mut rows = sphere_rows::<f32>(&s.cases, passes);
+            rows.extend(sphere_rows::<f64>(&s.cases, passes));
+            families.push(family("sphere", &s, rows));
+        }
     }
-    for s in suites::box_suites(n) {
-        let mut rows = box_rows::<f32>(&s.cases, passes);
-        rows.extend(box_rows::<f64>(&s.cases, passes));
-        families.push(family("slab", &s, rows));
+    if selected(forms, "slab") {
+        for s in suites::box_suites(n) {
+            let mut rows = box_rows::<f32>(&s.cases, passes);
+            rows.extend(box_rows::<f64>(&s.cases, passes));
+            families.push(family("slab", &s, rows));
+        }
     }
     // The render kernels on a whole scene, and the forms on that scene's own rays.
-    let default = Scene::load(None).expect("the embedded scene parses");
-    let mut render_scene = scene.cloned().unwrap_or(default);
-    if config.quick {
-        let [x, y] = render_scene.camera.resolution;
-        let scale = (f64::from(x.max(y)) / 320.0).max(1.0);
-        let size = [
-            (f64::from(x) / scale).max(1.0) as u32,
-            (f64::from(y) / scale).max(1.0) as u32,
-        ];
+    if selected(forms, "render") {
+        let mut render_scene = match scene {
+            Some(s) => s.clone(),
+            None => Scene::load(None).expect("the embedded scene parses"),
+        };
+        let max_pixels = if config.quick {
+            320.0 * 240.0
+        } else {
+            (RENDER_TEST_BUDGET / render_scene.object_count().max(1) as f64)
+                .clamp(4096.0, (1u64 << 20) as f64)
+        };
+        let size = render_size(render_scene.camera.resolution, max_pixels);
         render_scene
             .set_resolution(size)
             .expect("a smaller size is valid");
+        let [x, y] = size;
+        let mut rows = render_rows::<f32>(&render_scene, passes, forms);
+        rows.extend(render_rows::<f64>(&render_scene, passes, forms));
+        families.push(Family {
+            stage: "render",
+            name: format!("render kernels: {}", render_scene.source.name),
+            description: format!(
+                "the whole closest-hit loop on every pixel of {} at {x}×{y} ({} objects); error on a sample of pixels",
+                render_scene.source.name,
+                render_scene.object_count()
+            ),
+            generator: serde_json::json!({ "scene": render_scene.source.name, "size": [x, y] }),
+            cases: x as usize * y as usize,
+            reference: ["f64", "dd"],
+            rows,
+            of_scene: scene.is_some(),
+        });
     }
-    let [x, y] = render_scene.camera.resolution;
-    let mut rows = render_rows::<f32>(&render_scene, passes);
-    rows.extend(render_rows::<f64>(&render_scene, passes));
-    families.push(Family {
-        stage: "render",
-        name: format!("render kernels: {}", render_scene.source.name),
-        description: format!(
-            "the whole closest-hit loop on every pixel of {} at {x}×{y} ({} objects); error on a sample of pixels",
-            render_scene.source.name,
-            render_scene.object_count()
-        ),
-        generator: serde_json::json!({ "scene": render_scene.source.name, "size": [x, y] }),
-        cases: x as usize * y as usize,
-        reference: ["f64", "dd"],
-        rows,
-    });
     if let Some(scene) = scene {
-        families.extend(scene_families(scene, passes));
+        families.extend(scene_families(scene, passes, forms));
     }
+    for f in &mut families {
+        f.rows.retain(|r| selected(forms, &r.id));
+    }
+    families.retain(|f| !f.rows.is_empty());
     Report {
         quick: config.quick,
         cases_per_family: n,
         seed: suites::SEED,
         passes,
         threads: rayon::current_num_threads(),
+        scene_choice: scene.map(|s| SceneChoice {
+            scene: s.source.name.clone(),
+            chosen: crate::precision::Precision::choose(s),
+        }),
         families,
     }
 }
 
 /// The forms on a user's scene: its own primary rays against its own spheres and boxes,
 /// every pixel (up to 2²⁰, evenly spread).
-fn scene_families(scene: &Scene, passes: usize) -> Vec<Family> {
+fn scene_families(scene: &Scene, passes: usize, forms: &[FormName]) -> Vec<Family> {
     let c = &scene.camera;
     let Ok(frame) = camera_frame(c.eye, c.coi, c.up) else {
         return Vec::new();
@@ -522,25 +729,33 @@ fn scene_families(scene: &Scene, passes: usize) -> Vec<Family> {
         resolution: c.resolution,
         pixels: pixels.clone(),
     };
-    let mut rows = ray_rows::<f32>(std::slice::from_ref(&ray_case), passes);
-    rows.extend(ray_rows::<f64>(std::slice::from_ref(&ray_case), passes));
-    out.push(Family {
-        stage: "rays",
-        name: format!("{name}: its rays"),
-        description: format!("the scene's own pixels ({} of {total})", pixels.len()),
-        generator: serde_json::json!({ "scene": name }),
-        cases: pixels.len(),
-        reference: ["f64", "dd"],
-        rows,
-    });
+    if selected(forms, "rays") {
+        let mut rows = ray_rows::<f32>(std::slice::from_ref(&ray_case), passes);
+        rows.extend(ray_rows::<f64>(std::slice::from_ref(&ray_case), passes));
+        out.push(Family {
+            stage: "rays",
+            name: format!("{name}: its rays"),
+            description: format!("the scene's own pixels ({} of {total})", pixels.len()),
+            generator: serde_json::json!({ "scene": name }),
+            cases: pixels.len(),
+            reference: ["f64", "dd"],
+            rows,
+            of_scene: true,
+        });
+    }
     // Every (pixel ray, object) pair of the scene, rays from the f64 camera.
     let rays: Vec<glam::DVec3> = pixels
         .iter()
         .map(|&(i, j)| direction_camera(&plane, i, j))
         .collect();
-    let cap = 1 << 20;
-    if !scene.spheres.is_empty() {
-        let cases: Vec<SphereCase> = rays
+    // At most 2²⁰ (ray, object) pairs: every object against evenly spread rays.
+    let cap = 1usize << 20;
+    let spread = |objects: usize| -> Vec<glam::DVec3> {
+        let keep = (cap / objects.max(1)).clamp(1, rays.len());
+        (0..keep).map(|k| rays[k * rays.len() / keep]).collect()
+    };
+    if !scene.spheres.is_empty() && selected(forms, "sphere") {
+        let cases: Vec<SphereCase> = spread(scene.spheres.len())
             .iter()
             .flat_map(|&D| {
                 scene.spheres.iter().map(move |s| SphereCase {
@@ -557,15 +772,19 @@ fn scene_families(scene: &Scene, passes: usize) -> Vec<Family> {
         out.push(Family {
             stage: "sphere",
             name: format!("{name}: its spheres"),
-            description: "every pixel ray of the scene against every sphere".to_string(),
+            description: format!(
+                "{} of the scene's pixel rays, evenly spread, against every sphere",
+                cases.len() / scene.spheres.len().min(cap)
+            ),
             generator: serde_json::json!({ "scene": name }),
             cases: cases.len(),
             reference: ["f64", "dd"],
             rows,
+            of_scene: true,
         });
     }
-    if !scene.boxes.is_empty() {
-        let cases: Vec<BoxCase> = rays
+    if !scene.boxes.is_empty() && selected(forms, "slab") {
+        let cases: Vec<BoxCase> = spread(scene.boxes.len())
             .iter()
             .flat_map(|&D| {
                 scene.boxes.iter().map(move |b| BoxCase {
@@ -582,11 +801,15 @@ fn scene_families(scene: &Scene, passes: usize) -> Vec<Family> {
         out.push(Family {
             stage: "slab",
             name: format!("{name}: its boxes"),
-            description: "every pixel ray of the scene against every box".to_string(),
+            description: format!(
+                "{} of the scene's pixel rays, evenly spread, against every box",
+                cases.len() / scene.boxes.len().min(cap)
+            ),
             generator: serde_json::json!({ "scene": name }),
             cases: cases.len(),
             reference: ["f64", "dd"],
             rows,
+            of_scene: true,
         });
     }
     out
@@ -603,7 +826,67 @@ fn sci(x: f64) -> String {
     }
 }
 
-/// `report.md`.
+/// One family's table (and its heading) in `report.md`.
+fn family_table(md: &mut String, f: &Family) {
+    let _ = writeln!(
+        md,
+        "### {}\n\n{} ({} cases)\n",
+        f.name, f.description, f.cases
+    );
+    let header = match f.stage {
+        "rays" => {
+            "| form | precision | error, pitches: median / p99 / max | ops | M rays/s |\n|---|---|---|---|---|"
+        }
+        "render" => {
+            "| kernel | precision | t error: median / p99 / max | false hits | false misses | band (misses) | tests/ray | Mrays/s (threads) |\n|---|---|---|---|---|---|---|---|"
+        }
+        _ => {
+            "| form | precision | t error: median / p99 / max | p99 ulps | surface p99 | false hits | false misses | band (misses) | ops | M tests/s |\n|---|---|---|---|---|---|---|---|---|---|"
+        }
+    };
+    let _ = writeln!(md, "{header}");
+    for r in &f.rows {
+        let ops = r
+            .ops_per_test
+            .map_or("—".to_string(), |o| format!("{:.0}", o.flops()));
+        let cells = match &r.accuracy {
+            Accuracy::Angle { error_pitch: e } => format!(
+                "{} / {} / {} | {ops} | {:.1}",
+                sci(e.median),
+                sci(e.p99),
+                sci(e.max),
+                r.speed.mtests_per_second
+            ),
+            Accuracy::Hits(a) => {
+                let t = &a.t_relative_error;
+                let verdicts = format!(
+                    "{} | {} | {} ({})",
+                    a.false_hits, a.false_misses, a.disagreements_in_band, a.misses_in_band
+                );
+                let errors = format!("{} / {} / {}", sci(t.median), sci(t.p99), sci(t.max));
+                if f.stage == "render" {
+                    format!(
+                        "{errors} | {verdicts} | {:.2} | {:.1} ({})",
+                        r.tests_per_ray.unwrap_or(0.0),
+                        r.speed.mtests_per_second,
+                        r.speed.threads
+                    )
+                } else {
+                    format!(
+                        "{errors} | {} | {} | {verdicts} | {ops} | {:.1}",
+                        sci(a.t_error_ulps.p99),
+                        sci(a.surface_distance.p99),
+                        r.speed.mtests_per_second
+                    )
+                }
+            }
+        };
+        let _ = writeln!(md, "| {} | {} | {cells} |", r.form, r.precision);
+    }
+    let _ = writeln!(md);
+}
+
+/// `report.md`: the user's scene first (with `--scene`), then the suites stage by stage.
 pub fn markdown(report: &Report) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "# Speed against error\n");
@@ -614,21 +897,41 @@ pub fn markdown(report: &Report) -> String {
          precision higher from the same rounded inputs (f64 for f32 rows, double-double for f64 rows). \
          `t` errors are relative (median / p99 / max) and in ulps of the row's precision (p99); \
          *surface* is the hit point's distance from the surface in units of the object's size (p99); \
-         *band* counts disagreements where the precision cannot decide (not errors). \
-         *ops* are arithmetic operations per test (+ − × ÷ √), counted in the source.\n",
+         *band* counts disagreements where the row's precision cannot decide (not errors), and in \
+         brackets the misses among them. *ops* are arithmetic operations per test (+ − × ÷ √), \
+         counted in the source.\n",
         if report.quick { " --quick" } else { "" },
         report.cases_per_family,
         report.seed,
         report.passes,
         report.threads,
     );
-    for stage in ["rays", "sphere", "slab", "render"] {
-        let families: Vec<&Family> = report
+    const STAGES: [&str; 4] = ["rays", "sphere", "slab", "render"];
+    if let Some(choice) = &report.scene_choice {
+        let _ = writeln!(md, "## Your scene: {}\n", choice.scene);
+        let _ = writeln!(
+            md,
+            "`--precision auto` chooses **{}** for it: {}.\n",
+            choice.chosen.precision.name(),
+            choice.chosen.reason
+        );
+        for stage in STAGES {
+            for f in report
+                .families
+                .iter()
+                .filter(|f| f.of_scene && f.stage == stage)
+            {
+                family_table(&mut md, f);
+            }
+        }
+    }
+    for stage in STAGES {
+        let mut families = report
             .families
             .iter()
-            .filter(|f| f.stage == stage)
-            .collect();
-        if families.is_empty() {
+            .filter(|f| !f.of_scene && f.stage == stage)
+            .peekable();
+        if families.peek().is_none() {
             continue;
         }
         let title = match stage {
@@ -639,91 +942,40 @@ pub fn markdown(report: &Report) -> String {
         };
         let _ = writeln!(md, "## {title}\n");
         for f in families {
+            family_table(&mut md, f);
+        }
+    }
+    let bound_rows: Vec<(&Family, &Row, &ErrorStats)> = report
+        .families
+        .iter()
+        .flat_map(|f| f.rows.iter().map(move |r| (f, r)))
+        .filter(|(_, r)| r.id == "sphere.stable" || r.id == "slab.robust")
+        .filter_map(|(f, r)| Some((f, r, r.bound_ratio.as_ref()?)))
+        .filter(|(_, _, b)| b.count > 0)
+        .collect();
+    if !bound_rows.is_empty() {
+        let _ = writeln!(
+            md,
+            "## The bound behind `--precision auto`\n\n\
+             For the forms the renderer uses, in `f32`: each hit's relative `t` error (outside the \
+             band) divided by `ε·(|e| + |c| + |c − e| + R)/d`, the scale of the a-priori bound \
+             that `--precision auto` multiplies by K = {}.\n\n\
+             | family | form | hits | median | p99 | max |\n|---|---|---|---|---|---|",
+            crate::precision::AUTO_K
+        );
+        for (f, r, b) in bound_rows {
             let _ = writeln!(
                 md,
-                "### {}\n\n{} ({} cases)\n",
-                f.name, f.description, f.cases
+                "| {} | {} | {} | {} | {} | {} |",
+                f.name,
+                r.form,
+                b.count,
+                sci(b.median),
+                sci(b.p99),
+                sci(b.max)
             );
-            match stage {
-                "rays" => {
-                    let _ = writeln!(
-                        md,
-                        "| form | precision | error, pitches: median / p99 / max | ops | M rays/s |"
-                    );
-                    let _ = writeln!(md, "|---|---|---|---|---|");
-                }
-                "render" => {
-                    let _ = writeln!(
-                        md,
-                        "| kernel | precision | t error: median / p99 / max | false hits | false misses | band | tests/ray | Mrays/s (threads) |"
-                    );
-                    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
-                }
-                _ => {
-                    let _ = writeln!(
-                        md,
-                        "| form | precision | t error: median / p99 / max | p99 ulps | surface p99 | false hits | false misses | band | ops | M tests/s |"
-                    );
-                    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
-                }
-            }
-            for r in &f.rows {
-                let ops = r
-                    .ops_per_test
-                    .map_or("—".to_string(), |o| format!("{:.0}", o.flops()));
-                match &r.accuracy {
-                    Accuracy::Angle { error_pitch: e } => {
-                        let _ = writeln!(
-                            md,
-                            "| {} | {} | {} / {} / {} | {ops} | {:.1} |",
-                            r.form,
-                            r.precision,
-                            sci(e.median),
-                            sci(e.p99),
-                            sci(e.max),
-                            r.speed.mtests_per_second
-                        );
-                    }
-                    Accuracy::Hits(a) => {
-                        let t = &a.t_relative_error;
-                        if stage == "render" {
-                            let _ = writeln!(
-                                md,
-                                "| {} | {} | {} / {} / {} | {} | {} | {} | {:.2} | {:.1} ({}) |",
-                                r.form,
-                                r.precision,
-                                sci(t.median),
-                                sci(t.p99),
-                                sci(t.max),
-                                a.false_hits,
-                                a.false_misses,
-                                a.disagreements_in_band,
-                                r.tests_per_ray.unwrap_or(0.0),
-                                r.speed.mtests_per_second,
-                                r.speed.threads
-                            );
-                        } else {
-                            let _ = writeln!(
-                                md,
-                                "| {} | {} | {} / {} / {} | {} | {} | {} | {} | {} | {ops} | {:.1} |",
-                                r.form,
-                                r.precision,
-                                sci(t.median),
-                                sci(t.p99),
-                                sci(t.max),
-                                sci(a.t_error_ulps.p99),
-                                sci(a.surface_distance.p99),
-                                a.false_hits,
-                                a.false_misses,
-                                a.disagreements_in_band,
-                                r.speed.mtests_per_second
-                            );
-                        }
-                    }
-                }
-            }
-            let _ = writeln!(md);
         }
+        let _ = writeln!(md);
     }
     md
 }
@@ -781,4 +1033,25 @@ pub fn run(config: &ReportConfig) -> Result<(Vec<PathBuf>, String)> {
         report.threads
     );
     Ok((written, line))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::ValueEnum as _;
+
+    #[test]
+    fn form_ids_are_the_command_line_names() {
+        for v in FormName::value_variants() {
+            assert_eq!(v.to_possible_value().unwrap().get_name(), v.id());
+        }
+    }
+
+    #[test]
+    fn render_size_keeps_the_aspect_and_the_budget() {
+        assert_eq!(render_size([640, 480], 1e9), [640, 480]);
+        let [x, y] = render_size([16384, 2048], (1u64 << 20) as f64);
+        assert!(x * y <= 1 << 20 && (f64::from(x) / f64::from(y) - 8.0).abs() < 0.01);
+        assert_eq!(render_size([1, 16384], 4096.0), [1, 4096]);
+    }
 }

@@ -14,6 +14,8 @@ const LEFT: f32 = 58.0;
 const RIGHT: f32 = 14.0;
 const TOP: f32 = 44.0;
 const BOTTOM: f32 = 40.0;
+/// Points closer than this many pixels (on both axes) share one label.
+const LABEL_MERGE: f32 = 9.0;
 /// Errors below this are drawn at it (an exact form has no place on a log axis).
 const FLOOR: f64 = 1e-18;
 
@@ -133,7 +135,10 @@ fn panel(c: &mut Canvas, f: &Family, x0: f32, y0: f32) {
     if front.len() > 1 {
         c.polyline(&front, false, palette::GREY, 1.2, Some(4.0));
     }
-    for (k, (e, s, r, form)) in points.iter().enumerate() {
+    // Points that fall within a few pixels of an earlier one share its label
+    // ("lecture, press f32"), so coincident forms do not print over each other.
+    let mut labels: Vec<(f32, f32, Rgb, Vec<&str>, &str)> = Vec::new();
+    for (e, s, r, form) in &points {
         let (x, y) = (to_x(*e), to_y(*s));
         let color = FORM_COLORS[form % FORM_COLORS.len()];
         if r.precision == "f64" {
@@ -145,15 +150,34 @@ fn panel(c: &mut Canvas, f: &Family, x0: f32, y0: f32) {
         if r.accuracy.wrong_verdicts() > 0 {
             c.circle((x, y), 8.5, palette::BAD, 1.5, None);
         }
+        let near = labels.iter_mut().find(|l| {
+            l.4 == r.precision && (l.0 - x).abs() < LABEL_MERGE && (l.1 - y).abs() < LABEL_MERGE
+        });
+        match near {
+            Some(l) => l.3.push(&r.form),
+            None => labels.push((x, y, color, vec![&r.form], r.precision)),
+        }
+    }
+    for (k, (x, y, color, forms, precision)) in labels.iter().enumerate() {
         // Labels alternate above and below to keep neighbours apart.
         let dy = if k % 2 == 0 { -9.0 } else { 17.0 };
-        let label = format!("{} {}", r.form, r.precision);
-        let align = if x > px + pw * 0.6 {
+        let label = format!("{} {precision}", forms.join(", "));
+        let align = if *x > px + pw * 0.6 {
             Align::Right
         } else {
             Align::Left
         };
         let dx = if align == Align::Right { -7.0 } else { 7.0 };
-        c.text(x + dx, y + dy, 10.0, color, align, &label);
+        c.text(x + dx, y + dy, 10.0, *color, align, &label);
+    }
+    if points.iter().all(|p| p.0 <= FLOOR) {
+        c.text(
+            px + pw / 2.0,
+            py + ph - 12.0,
+            11.0,
+            palette::GREY,
+            Align::Center,
+            "every form exact here: error 0",
+        );
     }
 }

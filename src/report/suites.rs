@@ -221,6 +221,33 @@ pub fn sphere_suites(n: usize) -> Vec<Suite<SphereCase>> {
             },
         },
         Suite {
+            name: "eye near the surface",
+            description: "the eye just outside the surface (gap 1e-6 to 1e-1 R), rays into the sphere: the near root is tiny beside b, so −b − √Δ cancels in the lecture form",
+            params: json!({ "seed": SEED, "family": 8, "R": "10^U[-1, 2]", "gap_over_R": "10^U[-6, -1]", "D": "into the inward hemisphere" }),
+            cases: {
+                let mut rng = Rng::new(8);
+                (0..n)
+                    .map(|_| {
+                        let c = rng.in_ball(DVec3::ZERO, 10.0);
+                        let R = rng.pow10(-1.0, 2.0);
+                        let out = rng.unit();
+                        let e = c + out * (R * (1.0 + rng.pow10(-6.0, -1.0)));
+                        // A direction with a negative component along the outward normal.
+                        let mut D = rng.unit();
+                        if D.dot(out) > 0.0 {
+                            D -= 2.0 * D.dot(out) * out;
+                        }
+                        SphereCase {
+                            e,
+                            D: D * rng.uniform(0.5, 2.0),
+                            c,
+                            R,
+                        }
+                    })
+                    .collect()
+            },
+        },
+        Suite {
             name: "both roots behind",
             description: "the sphere behind the eye, rays pointing away: two roots, both negative (or a miss)",
             params: json!({ "seed": SEED, "family": 6, "R": "10^U[-1, 1]", "gap_over_R": "10^U[-2, 2]" }),

@@ -1,0 +1,282 @@
+//! `tracer report`: the qualitative facts the report exists to show, asserted on the
+//! report's own data (`--quick`: 2000 cases per family), its determinism, its files, and
+//! its rejection of bad input.
+
+mod common;
+
+use common::{snapshot, stderr, tracer};
+use tracer::measure::FormReport;
+use tracer::precision::{AUTO_K, Precision, PrecisionChoice};
+use tracer::report::{self, Accuracy, Family, FormName, Report, ReportConfig, Row};
+use tracer::scene::Scene;
+
+fn quick(forms: Vec<FormName>) -> Report {
+    let config = ReportConfig {
+        out: "unused".into(),
+        scene: None,
+        quick: true,
+        forms,
+    };
+    report::build(&config, None)
+}
+
+fn hits(r: &Row) -> &FormReport {
+    match &r.accuracy {
+        Accuracy::Hits(h) => h,
+        Accuracy::Angle { .. } => panic!("{} is a ray-direction row", r.id),
+    }
+}
+
+fn family<'a>(report: &'a Report, name: &str) -> &'a Family {
+    report
+        .families
+        .iter()
+        .find(|f| f.name == name)
+        .unwrap_or_else(|| panic!("no family {name:?}"))
+}
+
+fn row<'a>(f: &'a Family, id: &str, precision: &str) -> &'a Row {
+    f.rows
+        .iter()
+        .find(|r| r.id == id && r.precision == precision)
+        .unwrap_or_else(|| panic!("no row {id} {precision} in {:?}", f.name))
+}
+
+#[test]
+fn the_lecture_sphere_form_has_false_hits_on_far_spheres_in_f32_and_the_stable_form_none() {
+    let report = quick(vec![FormName::Sphere]);
+    let far = family(&report, "far spheres");
+    let lecture = hits(row(far, "sphere.lecture", "f32"));
+    // c' = |f|² − R² loses R beyond |f| ≈ 4096 R: most of the family's rays are judged by
+    // rounding noise. Measured: about 10 % of the cases are false hits.
+    assert!(
+        lecture.false_hits > far.cases as u64 / 50,
+        "lecture f32 false hits on far spheres: {}",
+        lecture.false_hits
+    );
+    assert!(lecture.false_misses > 0);
+    // The stable form: no false verdict outside the band, in any family, at either
+    // precision.
+    for f in report.families.iter().filter(|f| f.stage == "sphere") {
+        for p in ["f32", "f64"] {
+            let s = hits(row(f, "sphere.stable", p));
+            assert_eq!(
+                (s.false_hits, s.false_misses),
+                (0, 0),
+                "stable {p} on {:?}",
+                f.name
+            );
+        }
+    }
+}
+
+#[test]
+fn the_robust_slab_form_never_misses_what_the_reference_hits() {
+    let report = quick(vec![FormName::Slab]);
+    let mut lecture_band_misses = 0;
+    for f in &report.families {
+        for p in ["f32", "f64"] {
+            let r = hits(row(f, "slab.robust", p));
+            // Not outside the band, and not inside it either: its tfar·(1 + 2γ₃) is
+            // conservative by construction.
+            assert_eq!(r.false_misses, 0, "robust {p} on {:?}", f.name);
+            assert_eq!(r.misses_in_band, 0, "robust {p} on {:?}", f.name);
+            lecture_band_misses += hits(row(f, "slab.lecture", p)).misses_in_band;
+        }
+    }
+    // The families are hard enough that the lecture loop does lose edge rays.
+    assert!(lecture_band_misses > 0);
+}
+
+#[test]
+fn the_fast_kernels_have_exactly_the_teaching_loops_error() {
+    let report = quick(vec![FormName::Render]);
+    let f = report
+        .families
+        .iter()
+        .find(|f| f.stage == "render")
+        .expect("a render family");
+    for p in ["f32", "f64"] {
+        let teaching = hits(row(f, "render.scalar", p));
+        assert!(teaching.cases > 0);
+        for id in ["render.packet", "render.bvh"] {
+            assert_eq!(hits(row(f, id, p)), teaching, "{id} {p}");
+        }
+    }
+    // And the BVH does cull: fewer tests per ray than objects.
+    let bvh = row(f, "render.bvh", "f32").tests_per_ray.unwrap();
+    let all = row(f, "render.packet", "f32").tests_per_ray.unwrap();
+    assert!(bvh < all, "{bvh} vs {all}");
+}
+
+#[test]
+fn the_lecture_ray_form_is_pixels_off_for_far_eyes_in_f32_and_the_camera_form_is_not() {
+    let report = quick(vec![FormName::Rays]);
+    let far = family(&report, "far eyes");
+    let pitch = |id: &str, p: &str| match &row(far, id, p).accuracy {
+        Accuracy::Angle { error_pitch } => *error_pitch,
+        Accuracy::Hits(_) => panic!("not a ray row"),
+    };
+    assert!(pitch("rays.lecture", "f32").p99 > 1.0);
+    assert!(pitch("rays.camera", "f32").max < 1e-3);
+    assert!(pitch("rays.lecture", "f64").max < 1e-3);
+}
+
+#[test]
+fn precision_auto_bound_covers_the_measured_f32_error_with_margin() {
+    // `AUTO_K` is justified by these ratios (docs/accuracy.md): the measured relative t
+    // error of the stable and robust forms in f32 over ε·(|e| + |c| + |c − e| + R)/d.
+    let report = quick(vec![FormName::SphereStable, FormName::SlabRobust]);
+    let mut checked = 0;
+    for f in &report.families {
+        for r in f.rows.iter().filter(|r| r.precision == "f32") {
+            let ratio = r.bound_ratio.expect("f32 rows carry the ratio");
+            assert!(
+                ratio.p99 < AUTO_K / 2.0,
+                "{} on {:?}: p99 ratio {}",
+                r.id,
+                f.name,
+                ratio.p99
+            );
+            checked += ratio.count;
+        }
+    }
+    assert!(checked > 10_000, "{checked}");
+}
+
+#[test]
+fn precision_auto_chooses_f64_where_f32_fails_and_f32_on_the_default_scene() {
+    let load = |p: &str| Scene::load(Some(&common::repo(p))).unwrap();
+    let default = Precision::choose(&Scene::load(None).unwrap());
+    assert_eq!(default.precision, Precision::F32, "{}", default.reason);
+    assert_eq!(default.asked, PrecisionChoice::Auto);
+    for scene in [
+        "scenes/huge_sphere.toml",
+        "scenes/far_eye.toml",
+        "scenes/far_sphere.toml",
+    ] {
+        let c = Precision::choose(&load(scene));
+        assert_eq!(c.precision, Precision::F64, "{scene}: {}", c.reason);
+        assert!(c.f32_bound > c.pixel_pitch / 16.0);
+    }
+    assert_eq!(
+        Precision::choose(&load("scenes/tiny.toml")).precision,
+        Precision::F32
+    );
+}
+
+/// The report without its timings.
+fn without_timings(mut v: serde_json::Value) -> serde_json::Value {
+    if let Some(families) = v["families"].as_array_mut() {
+        for f in families {
+            for r in f["rows"].as_array_mut().unwrap() {
+                r.as_object_mut().unwrap().remove("speed");
+            }
+        }
+    }
+    v
+}
+
+#[test]
+fn the_numbers_are_deterministic_apart_from_timings() {
+    let forms = vec![FormName::Sphere, FormName::Slab, FormName::RenderBvh];
+    let a = serde_json::to_value(quick(forms.clone())).unwrap();
+    let b = serde_json::to_value(quick(forms)).unwrap();
+    assert_eq!(without_timings(a), without_timings(b));
+}
+
+#[test]
+fn the_command_writes_its_four_files_and_a_scene_section() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = tracer(
+        dir.path(),
+        &[
+            "report",
+            "--quick",
+            "--out",
+            "rep",
+            "--scene",
+            common::repo("scenes/huge_sphere.toml").to_str().unwrap(),
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("tracer report"), "{}", stderr(&o));
+    let rep = dir.path().join("rep");
+    let md = std::fs::read_to_string(rep.join("report.md")).unwrap();
+    assert!(md.contains("## Your scene"), "{md}");
+    assert!(md.contains("`--precision auto` chooses **f64**"), "{md}");
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(rep.join("report.json")).unwrap()).unwrap();
+    let families = json["families"].as_array().unwrap();
+    assert!(families.iter().any(|f| f["of_scene"] == true));
+    assert_eq!(json["scene_choice"]["chosen"]["precision"], "f64");
+    // Every family's generator names its seed or its scene.
+    for f in families {
+        let g = &f["generator"];
+        assert!(g.get("seed").is_some() || g.get("scene").is_some(), "{g}");
+    }
+    // The plot: a PNG and an SVG of the same size that an SVG reader accepts.
+    let png = image::open(rep.join("report.speed_error.png")).unwrap();
+    let svg = std::fs::read(rep.join("report.speed_error.svg")).unwrap();
+    let tree = usvg::Tree::from_data(&svg, &usvg::Options::default()).expect("valid SVG");
+    assert_eq!(
+        (tree.size().width(), tree.size().height()),
+        (png.width() as f32, png.height() as f32)
+    );
+    // One marker per plotted row at least (a disc for each, a ring for each f32 row).
+    let rows: usize = families
+        .iter()
+        .map(|f| f["rows"].as_array().unwrap().len())
+        .sum();
+    let circles = String::from_utf8_lossy(&svg).matches("<circle").count();
+    assert!(circles >= rows, "{circles} circles for {rows} rows");
+}
+
+#[test]
+fn bad_input_is_rejected_with_exit_2_and_nothing_written() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("bad.toml"),
+        "[camera]\neye = [0, 0, 5]\ncoi = [0, 0, 5]\n",
+    )
+    .unwrap();
+    std::fs::write(dir.path().join("syntax.toml"), "[[sphere]\nradius = 1\n").unwrap();
+    let before = snapshot(dir.path());
+    for (args, expect) in [
+        (vec!["report", "--scene", "bad.toml"], "bad.toml"),
+        (vec!["report", "--scene", "syntax.toml"], "syntax.toml:1"),
+        (vec!["report", "--scene", "missing.toml"], "missing.toml"),
+        (vec!["report", "--form", "sphere.bogus"], "sphere.bogus"),
+        (vec!["report", "--bogus"], "--bogus"),
+        (vec!["reprot"], "reprot"),
+        (vec!["report", "--stage", "render"], "--stage"),
+    ] {
+        let o = tracer(dir.path(), &args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(expect), "{args:?}: {}", stderr(&o));
+        assert!(!dir.path().join("out").exists(), "{args:?} wrote out/");
+    }
+    assert_eq!(snapshot(dir.path()), before);
+    // An --out that is a file.
+    std::fs::write(dir.path().join("file"), "keep").unwrap();
+    let o = tracer(dir.path(), &["report", "--quick", "--out", "file"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(std::fs::read(dir.path().join("file")).unwrap(), b"keep");
+}
+
+#[test]
+fn form_names_select_their_rows() {
+    let report = quick(vec![FormName::SphereStable, FormName::RenderScalar]);
+    let ids: std::collections::BTreeSet<&str> = report
+        .families
+        .iter()
+        .flat_map(|f| f.rows.iter().map(|r| r.id.as_str()))
+        .collect();
+    assert_eq!(
+        ids.into_iter().collect::<Vec<_>>(),
+        ["render.scalar", "sphere.stable"]
+    );
+    assert!(FormName::Sphere.selects("sphere.press"));
+    assert!(!FormName::Sphere.selects("slab.lecture"));
+    assert!(!FormName::SpherePress.selects("sphere.press_other"));
+}
