@@ -52,8 +52,9 @@ pub struct ReportArgs {
     #[arg(long, value_name = "FILE")]
     pub scene: Option<PathBuf>,
 
-    /// Fewer cases and passes, for CI: 2000 cases per family instead of 100 000, 2 timed
-    /// passes instead of 5, the render kernels at 320×240.
+    /// Fewer cases and shorter timing, for CI: 2000 cases per family instead of 100 000,
+    /// 2 timed passes of at least 2 ms instead of 5 of 20 ms, the render kernels at
+    /// 320×240 or less, a user scene's rays capped at 2¹⁴ instead of 2²⁰.
     #[arg(long)]
     pub quick: bool,
 

@@ -144,12 +144,7 @@ pub fn prepare(config: &Config) -> Result<Prepared> {
     }
     let kernel = render::resolve(config.kernel, config.accel, scene.object_count())
         .map_err(|m| Error::Input(format!("error: {m}")))?;
-    if config.out.exists() && !config.out.is_dir() {
-        return Err(Error::Input(format!(
-            "error: --out {}: exists and is not a directory",
-            config.out.display()
-        )));
-    }
+    crate::output::check_out_dir(&config.out)?;
     let auto = Precision::choose(&scene);
     let precision = match config.precision {
         PrecisionChoice::Auto => auto,
@@ -436,11 +431,12 @@ fn run_render<T: Element>(
         )
     };
     let line = format!(
-        ", render {trace_seconds:.3} s = {mrays:.1} Mrays/s ({} {}×{lanes}, {accel_note}, {:.2} tests/ray) · t error ≤ {:.1e} (max over {} pixels vs {}{verdicts})",
+        ", render {trace_seconds:.3} s = {mrays:.1} Mrays/s ({} {}×{lanes}, {accel_note}, {:.2} tests/ray) · t error ≤ {:.1e}, surface ≤ {:.1e} (max over {} pixels vs {}{verdicts})",
         kernel.name(),
         kernel.isa_name(),
         cost.tests_per_ray(),
         a.t_relative_error.max,
+        a.surface_distance.max,
         error.pixels,
         error.reference,
     );

@@ -234,6 +234,37 @@ fn an_output_path_that_is_a_file_is_rejected_before_any_work() {
 }
 
 #[test]
+fn an_output_path_under_a_file_or_a_dangling_link_is_rejected_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("file"), b"keep").unwrap();
+    #[cfg(unix)]
+    std::os::unix::fs::symlink("nowhere", dir.path().join("link")).unwrap();
+    let mut cases = vec![(
+        "file/sub/out",
+        "--out file/sub/out: file exists and is not a directory",
+    )];
+    if cfg!(unix) {
+        cases.push(("link", "--out link: is a symbolic link to nothing"));
+    }
+    for (out, expect) in cases {
+        for args in [
+            vec!["--stage", "camera", "--out", out],
+            vec!["report", "--quick", "--out", out],
+        ] {
+            let before = snapshot(dir.path());
+            let o = tracer(dir.path(), &args);
+            assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+            assert!(stderr(&o).contains(expect), "{args:?}: {}", stderr(&o));
+            assert_eq!(
+                snapshot(dir.path()),
+                before,
+                "{args:?} changed the directory"
+            );
+        }
+    }
+}
+
+#[test]
 fn a_missing_scene_file_is_named() {
     let dir = tempfile::tempdir().unwrap();
     let o = tracer(dir.path(), &["--scene", "no/such.toml"]);

@@ -375,5 +375,12 @@ fn every_render_reports_its_measured_error_and_its_precision_choice() {
     assert!(line.contains("vs f64"), "{line}");
     // The line's bound is the JSON's maximum.
     let max = t["max"].as_f64().unwrap();
-    assert!(line.contains(&format!("t error ≤ {max:.1e}")), "{line}");
+    assert!(line.contains(&format!("t error ≤ {max:.1e},")), "{line}");
+    let surface = error["accuracy"]["surface_distance"]["max"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        line.contains(&format!("surface ≤ {surface:.1e} (")),
+        "{line}"
+    );
 }

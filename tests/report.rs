@@ -96,12 +96,41 @@ fn the_fast_kernels_have_exactly_the_teaching_loops_error() {
         .iter()
         .find(|f| f.stage == "render")
         .expect("a render family");
+    // Each fast kernel alone, its error measured on its own hits, not the teaching
+    // loop's.
+    let alone = |form: FormName| {
+        let r = quick(vec![form]);
+        let f = r
+            .families
+            .into_iter()
+            .find(|f| f.stage == "render")
+            .unwrap();
+        assert_eq!(f.rows.len(), 2);
+        f
+    };
+    let (packet, bvh) = (alone(FormName::RenderPacket), alone(FormName::RenderBvh));
     for p in ["f32", "f64"] {
         let teaching = hits(row(f, "render.scalar", p));
-        assert!(teaching.cases > 0);
+        assert!(teaching.cases > 0 && teaching.hits > 0);
         for id in ["render.packet", "render.bvh"] {
+            // Beside the teaching loop: bit-identical hits, hence its error.
+            assert_eq!(
+                row(f, id, p).identical_to_teaching_loop,
+                Some(true),
+                "{id} {p}"
+            );
             assert_eq!(hits(row(f, id, p)), teaching, "{id} {p}");
         }
+        assert_eq!(
+            row(&packet, "render.packet", p).identical_to_teaching_loop,
+            None
+        );
+        assert_eq!(
+            hits(row(&packet, "render.packet", p)),
+            teaching,
+            "packet {p}"
+        );
+        assert_eq!(hits(row(&bvh, "render.bvh", p)), teaching, "bvh {p}");
     }
     // And the BVH does cull: fewer tests per ray than objects.
     let bvh = row(f, "render.bvh", "f32").tests_per_ray.unwrap();
@@ -125,7 +154,8 @@ fn the_lecture_ray_form_is_pixels_off_for_far_eyes_in_f32_and_the_camera_form_is
 #[test]
 fn precision_auto_bound_covers_the_measured_f32_error_with_margin() {
     // `AUTO_K` is justified by these ratios (docs/accuracy.md): the measured relative t
-    // error of the stable and robust forms in f32 over ε·(|e| + |c| + |c − e| + R)/d.
+    // error of the stable and robust forms in f32 over ε·(|e| + |c| + |c − e| + R)/d,
+    // here on the --quick suites (2000 cases a family; at the defaults the p99 is ≤ 1.8).
     let report = quick(vec![FormName::SphereStable, FormName::SlabRobust]);
     let mut checked = 0;
     for f in &report.families {

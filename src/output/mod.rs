@@ -104,6 +104,41 @@ impl Metadata {
     }
 }
 
+/// Check before any work that `--out` can be a directory: it is one, or it does not
+/// exist yet and neither does any file in its way (an ancestor that is a file, a dangling
+/// symbolic link). The error names the path and exits 2, and nothing has been written.
+pub fn check_out_dir(out: &Path) -> Result<()> {
+    let reject = |path: &Path, why: &str| {
+        let which = if path == out {
+            String::new()
+        } else {
+            format!("{} ", path.display())
+        };
+        Err(Error::Input(format!(
+            "error: --out {}: {which}{why}",
+            out.display()
+        )))
+    };
+    if out.is_dir() {
+        return Ok(());
+    }
+    // The path itself, then each ancestor, until one exists: it must be a directory.
+    for path in out.ancestors().filter(|p| !p.as_os_str().is_empty()) {
+        match std::fs::symlink_metadata(path) {
+            Ok(_) if path.is_dir() => return Ok(()),
+            Ok(m) if m.file_type().is_symlink() => {
+                return reject(
+                    path,
+                    "is a symbolic link to nothing (or to a non-directory)",
+                );
+            }
+            Ok(_) => return reject(path, "exists and is not a directory"),
+            Err(_) => continue,
+        }
+    }
+    Ok(())
+}
+
 /// Write every artifact into `dir` (created if missing), each atomically; returns the
 /// paths written, in order, with the seconds each took to encode and write.
 pub fn write_all(

@@ -36,7 +36,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::arch::{Element, Isa};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::measure::{ErrorStats, FormReport, Tally};
 use crate::output::{self, Artifact, Metadata};
 use crate::precision::{Real, Vector3, box_error_scale, sphere_error_scale, widen};
@@ -44,7 +44,7 @@ use crate::scene::{CameraSpec, Scene};
 use crate::stages::camera::{ImagePlane, camera_frame};
 use crate::stages::rays::{angle_between, direction_camera, direction_lecture};
 use crate::stages::render::{self, Kernel, RenderScene, bvh::Bvh};
-use crate::stages::slab3d::{self, BoxAt, BoxForm};
+use crate::stages::slab3d::{self, BoxAt, BoxForm, SlabRay};
 use crate::stages::sphere::{self, SphereAt, SphereForm};
 use count::{Counted, Ops};
 use suites::{BoxCase, RayCase, SphereCase, Suite};
@@ -197,6 +197,9 @@ pub struct Speed {
     pub mtests_per_second: f64,
     /// Threads.
     pub threads: usize,
+    /// For the BVH row: the seconds of building the BVH, once per render (not in
+    /// `seconds`, which is the trace alone).
+    pub setup_seconds: Option<f64>,
 }
 
 /// One form at one precision on one family.
@@ -217,6 +220,10 @@ pub struct Row {
     pub ops_per_test: Option<Ops>,
     /// For the render kernels: ray–object intersection tests per ray.
     pub tests_per_ray: Option<f64>,
+    /// For a fast render kernel measured beside the teaching loop: whether its hits are
+    /// the teaching loop's, bit for bit (then its error is the teaching loop's, not
+    /// measured again).
+    pub identical_to_teaching_loop: Option<bool>,
     /// For the `f32` sphere and slab rows: the measured relative `t` error of each hit
     /// outside the band divided by the scale of `--precision auto`'s a-priori bound,
     /// `ε·(|e| + |c| + |c − e| + R)/d` ([`crate::precision::f32_error_scale`]) — the
@@ -258,6 +265,8 @@ pub struct Report {
     pub seed: u64,
     /// Timed passes per form (the fastest is kept).
     pub passes: usize,
+    /// The least duration of a pass: the work is repeated to fill it ([`Timing`]).
+    pub min_pass_seconds: f64,
     /// Threads of the render kernels (the forms run on one).
     pub threads: usize,
     /// With `--scene`: the scene, and the precision `--precision auto` chooses for it.
@@ -275,17 +284,39 @@ pub struct SceneChoice {
     pub chosen: crate::precision::Chosen,
 }
 
-/// The fastest of `passes` runs of `work`, in seconds.
-fn fastest(passes: usize, mut work: impl FnMut() -> f64) -> f64 {
-    let mut sink = 0.0;
-    let mut best = f64::INFINITY;
-    for _ in 0..passes.max(1) {
-        let t = Instant::now();
-        sink += work();
-        best = best.min(t.elapsed().as_secs_f64());
+/// How forms are timed: the fastest of `passes` passes, each repeating the work until
+/// it has run for at least `min_pass` seconds. A pass of one family is a millisecond or
+/// two; repeated to 20 ms it is long against the clock's resolution and a scheduler's
+/// time slice, so the fastest pass is the work's own speed.
+#[derive(Clone, Copy, Debug)]
+pub struct Timing {
+    /// Passes; the fastest is kept.
+    pub passes: usize,
+    /// The least duration of a pass, in seconds.
+    pub min_pass: f64,
+}
+
+impl Timing {
+    /// Seconds per run of `work` (which returns a value to keep the work alive).
+    fn time(self, mut work: impl FnMut() -> f64) -> f64 {
+        let mut sink = 0.0;
+        let mut best = f64::INFINITY;
+        for _ in 0..self.passes.max(1) {
+            let start = Instant::now();
+            let mut runs = 0u32;
+            loop {
+                sink += work();
+                runs += 1;
+                let elapsed = start.elapsed().as_secs_f64();
+                if elapsed >= self.min_pass {
+                    best = best.min(elapsed / f64::from(runs));
+                    break;
+                }
+            }
+        }
+        std::hint::black_box(sink);
+        best
     }
-    std::hint::black_box(sink);
-    best
 }
 
 fn speed(tests: u64, seconds: f64, threads: usize) -> Speed {
@@ -294,12 +325,35 @@ fn speed(tests: u64, seconds: f64, threads: usize) -> Speed {
         seconds,
         mtests_per_second: tests as f64 / seconds.max(1e-12) / 1e6,
         threads,
+        setup_seconds: None,
     }
 }
 
+/// A ray and a sphere at precision `T`.
+type SphereInput<T> = (<T as Real>::V3, <T as Real>::V3, SphereAt<T>);
+
+/// Seconds per pass of `solve` over `cases`. `solve` is a function item or closure, not a
+/// pointer, so each form is compiled into its own loop, as a renderer would inline it.
+fn time_sphere<T: Real>(
+    timing: Timing,
+    cases: &[SphereInput<T>],
+    solve: impl Fn(T::V3, T::V3, T::V3, T, T) -> sphere::SphereSolve<T>,
+) -> f64 {
+    timing.time(|| {
+        cases
+            .iter()
+            .map(|(e, D, s)| {
+                solve(*e, *D, s.center, s.radius, T::ZERO)
+                    .t
+                    .map_or(0.0, T::to_f64)
+            })
+            .sum()
+    })
+}
+
 /// The sphere forms at precision `T` on one family.
-fn sphere_rows<T: Real>(cases: &[SphereCase], passes: usize) -> Vec<Row> {
-    let rounded: Vec<(T::V3, T::V3, SphereAt<T>)> = cases
+fn sphere_rows<T: Real>(cases: &[SphereCase], timing: Timing, forms: &[FormName]) -> Vec<Row> {
+    let rounded: Vec<SphereInput<T>> = cases
         .iter()
         .map(|c| {
             (
@@ -328,35 +382,34 @@ fn sphere_rows<T: Real>(cases: &[SphereCase], passes: usize) -> Vec<Row> {
         .iter()
         .zip(tallies)
         .zip(ratios)
+        .filter(|((form, _), _)| selected(forms, &format!("sphere.{}", form.name())))
         .map(|((&form, tally), ratio)| {
-            let solve = form.solver::<T>();
-            let t_min = T::ZERO;
-            let seconds = fastest(passes, || {
-                rounded
-                    .iter()
-                    .map(|(e, D, s)| {
-                        solve(*e, *D, s.center, s.radius, t_min)
-                            .t
-                            .map_or(0.0, T::to_f64)
-                    })
-                    .sum()
-            });
-            let counted = solve_counted(form, cases);
+            let seconds = match form {
+                SphereForm::Lecture => time_sphere(timing, &rounded, sphere::sphere_lecture::<T>),
+                SphereForm::HearnBaker => {
+                    time_sphere(timing, &rounded, sphere::sphere_hearn_baker::<T>)
+                }
+                SphereForm::Press => time_sphere(timing, &rounded, sphere::sphere_press::<T>),
+                SphereForm::Stable => time_sphere(timing, &rounded, sphere::sphere_stable::<T>),
+            };
             Row {
                 id: format!("sphere.{}", form.name()),
                 form: form.name().to_string(),
                 precision: T::NAME,
                 accuracy: Accuracy::Hits(tally.report()),
                 speed: speed(cases.len() as u64, seconds, 1),
-                ops_per_test: Some(counted),
+                ops_per_test: Some(solve_counted(form, cases)),
                 tests_per_ray: None,
+                identical_to_teaching_loop: None,
                 bound_ratio: (T::NAME == "f32").then(|| ErrorStats::of(&ratio)),
             }
         })
         .collect()
 }
 
-/// The operations per test of a sphere form over the cases (counted in `f64`).
+/// The operations per test of a sphere form over the cases, counted on the same source
+/// run in `f64` arithmetic (a branch that goes another way in `f32` may count a few
+/// operations differently).
 fn solve_counted(form: SphereForm, cases: &[SphereCase]) -> Ops {
     let solve = form.solver::<Counted>();
     let v = <Counted as Real>::V3::from_dvec3;
@@ -368,9 +421,26 @@ fn solve_counted(form: SphereForm, cases: &[SphereCase]) -> Ops {
     .per(cases.len())
 }
 
+/// A ray and a box at precision `T`.
+type BoxInput<T> = (<T as Real>::V3, <T as Real>::V3, BoxAt<T>);
+
+/// Seconds per pass of `test` over `cases` (monomorphic, as [`time_sphere`]).
+fn time_box<T: Real>(
+    timing: Timing,
+    cases: &[BoxInput<T>],
+    test: impl Fn(T::V3, T::V3, &BoxAt<T>) -> crate::stages::slab2d::Slabs<T, 3>,
+) -> f64 {
+    timing.time(|| {
+        cases
+            .iter()
+            .map(|(o, D, b)| test(*o, *D, b).t.map_or(0.0, T::to_f64))
+            .sum()
+    })
+}
+
 /// The slab forms at precision `T` on one family.
-fn box_rows<T: Real>(cases: &[BoxCase], passes: usize) -> Vec<Row> {
-    let rounded: Vec<(T::V3, T::V3, BoxAt<T>)> = cases
+fn box_rows<T: Real>(cases: &[BoxCase], timing: Timing, forms: &[FormName]) -> Vec<Row> {
+    let rounded: Vec<BoxInput<T>> = cases
         .iter()
         .map(|c| {
             (
@@ -399,13 +469,16 @@ fn box_rows<T: Real>(cases: &[BoxCase], passes: usize) -> Vec<Row> {
         .iter()
         .zip(tallies)
         .zip(ratios)
+        .filter(|((form, _), _)| selected(forms, &format!("slab.{}", form.name())))
         .map(|((&form, tally), ratio)| {
-            let seconds = fastest(passes, || {
-                rounded
-                    .iter()
-                    .map(|(o, D, b)| form.test(*o, *D, b).t.map_or(0.0, T::to_f64))
-                    .sum()
-            });
+            let seconds = match form {
+                BoxForm::Lecture => time_box(timing, &rounded, |o, D, b: &BoxAt<T>| {
+                    slab3d::box_lecture(o, D, b.min, b.max)
+                }),
+                BoxForm::Robust => time_box(timing, &rounded, |o, D, b: &BoxAt<T>| {
+                    slab3d::box_robust(&SlabRay::new(o, D), b.min, b.max)
+                }),
+            };
             let v = <Counted as Real>::V3::from_dvec3;
             let ops = count::count(|| {
                 for c in cases {
@@ -425,6 +498,7 @@ fn box_rows<T: Real>(cases: &[BoxCase], passes: usize) -> Vec<Row> {
                 speed: speed(cases.len() as u64, seconds, 1),
                 ops_per_test: Some(ops),
                 tests_per_ray: None,
+                identical_to_teaching_loop: None,
                 bound_ratio: (T::NAME == "f32").then(|| ErrorStats::of(&ratio)),
             }
         })
@@ -447,8 +521,26 @@ fn camera_of(c: &RayCase) -> CameraSpec {
 /// A camera's image plane, its angular pixel pitch, and the pixels to trace.
 type PlaneCase<'a, T> = (ImagePlane<T>, f64, &'a [(u32, u32)]);
 
+/// Seconds per pass of the ray form `form` over every pixel of `planes` (monomorphic,
+/// as [`time_sphere`]; the whole direction is kept alive, not one component).
+fn time_rays<T: Real>(
+    timing: Timing,
+    planes: &[PlaneCase<T>],
+    form: impl Fn(&ImagePlane<T>, u32, u32) -> T::V3,
+) -> f64 {
+    timing.time(|| {
+        let mut acc = 0.0;
+        for (plane, _, pixels) in planes {
+            for &(i, j) in *pixels {
+                acc += std::hint::black_box(form(plane, i, j)).axis(0).to_f64();
+            }
+        }
+        acc
+    })
+}
+
 /// The ray forms at precision `T` on one family.
-fn ray_rows<T: Real>(cases: &[RayCase], passes: usize) -> Vec<Row> {
+fn ray_rows<T: Real>(cases: &[RayCase], timing: Timing, forms: &[FormName]) -> Vec<Row> {
     let planes: Vec<PlaneCase<T>> = cases
         .iter()
         .filter_map(|c| {
@@ -461,7 +553,7 @@ fn ray_rows<T: Real>(cases: &[RayCase], passes: usize) -> Vec<Row> {
         .collect();
     let rays: usize = planes.iter().map(|p| p.2.len()).sum();
     type Form<T> = fn(&ImagePlane<T>, u32, u32) -> <T as Real>::V3;
-    let forms: [(&str, Form<T>, Form<Counted>); 2] = [
+    let all: [(&str, Form<T>, Form<Counted>); 2] = [
         (
             "lecture",
             direction_lecture::<T>,
@@ -469,8 +561,8 @@ fn ray_rows<T: Real>(cases: &[RayCase], passes: usize) -> Vec<Row> {
         ),
         ("camera", direction_camera::<T>, direction_camera::<Counted>),
     ];
-    forms
-        .iter()
+    all.iter()
+        .filter(|f| selected(forms, &format!("rays.{}", f.0)))
         .map(|&(name, form, counted_form)| {
             let mut errors = Vec::with_capacity(rays);
             for (plane, pitch, pixels) in &planes {
@@ -481,15 +573,11 @@ fn ray_rows<T: Real>(cases: &[RayCase], passes: usize) -> Vec<Row> {
                     errors.push(angle_between::<T::Reference>(got, truth) / pitch);
                 }
             }
-            let seconds = fastest(passes, || {
-                let mut acc = 0.0;
-                for (plane, _, pixels) in &planes {
-                    for &(i, j) in *pixels {
-                        acc += form(plane, i, j).axis(0).to_f64();
-                    }
-                }
-                acc
-            });
+            let seconds = if name == "lecture" {
+                time_rays(timing, &planes, direction_lecture::<T>)
+            } else {
+                time_rays(timing, &planes, direction_camera::<T>)
+            };
             let ops = count::count(|| {
                 for c in cases {
                     let spec = camera_of(c);
@@ -512,6 +600,7 @@ fn ray_rows<T: Real>(cases: &[RayCase], passes: usize) -> Vec<Row> {
                 speed: speed(rays as u64, seconds, 1),
                 ops_per_test: Some(ops),
                 tests_per_ray: None,
+                identical_to_teaching_loop: None,
                 bound_ratio: None,
             }
         })
@@ -519,7 +608,7 @@ fn ray_rows<T: Real>(cases: &[RayCase], passes: usize) -> Vec<Row> {
 }
 
 /// The render kernels at precision `T` on `scene`.
-fn render_rows<T: Element>(scene: &Scene, passes: usize, forms: &[FormName]) -> Vec<Row> {
+fn render_rows<T: Element>(scene: &Scene, timing: Timing, forms: &[FormName]) -> Vec<Row> {
     let c = &scene.camera;
     let Ok(frame) = camera_frame(c.eye, c.coi, c.up) else {
         return Vec::new();
@@ -548,26 +637,43 @@ fn render_rows<T: Element>(scene: &Scene, passes: usize, forms: &[FormName]) -> 
         ),
     ];
     let rays = u64::from(plane.X) * u64::from(plane.Y);
+    // The teaching loop's hits and measured error: a kernel with the very same hits has
+    // the very same error, so it is not measured again (on a scene of 10⁵ objects the
+    // error sample is most of a row's time); any other kernel is measured itself.
+    let mut teaching: Option<(render::Hits<T>, render::RenderError)> = None;
     kernels
         .into_iter()
         .filter(|k| selected(forms, &format!("render.{}", k.0)))
         .map(|(id, name, kernel, use_bvh)| {
+            let build = Instant::now();
             let bvh = use_bvh.then(|| Bvh::build(&rs, plane.e));
+            let build_seconds = build.elapsed().as_secs_f64();
             let mut hits = render::Hits::new(plane.X, plane.Y);
             let mut cost = render::TraceCost::default();
-            let seconds = fastest(passes, || {
+            let seconds = timing.time(|| {
                 cost = render::trace_into(&mut hits, &rs, &plane, kernel, bvh.as_ref(), &|| ());
                 0.0
             });
-            let error = render::measure_error(&rs, &plane, &hits);
+            let (error, identical) = match &teaching {
+                Some((t_hits, t_error)) if t_hits.identical(&hits) => (t_error.clone(), Some(true)),
+                Some(_) => (render::measure_error(&rs, &plane, &hits), Some(false)),
+                None => (render::measure_error(&rs, &plane, &hits), None),
+            };
+            if kernel == Kernel::Scalar {
+                teaching = Some((hits, error.clone()));
+            }
             Row {
                 id: format!("render.{id}"),
                 form: name,
                 precision: T::NAME,
                 accuracy: Accuracy::Hits(error.accuracy),
-                speed: speed(rays, seconds, rayon::current_num_threads()),
+                speed: Speed {
+                    setup_seconds: use_bvh.then_some(build_seconds),
+                    ..speed(rays, seconds, rayon::current_num_threads())
+                },
                 ops_per_test: None,
                 tests_per_ray: Some(cost.tests_per_ray()),
+                identical_to_teaching_loop: identical,
                 bound_ratio: None,
             }
         })
@@ -584,6 +690,8 @@ pub const CASES_QUICK: usize = 2000;
 /// 2²⁰ pixels, so a huge scene or resolution keeps the report to seconds and its memory
 /// to a few tens of MB (12 B per pixel, [`render::Hits`]).
 const RENDER_TEST_BUDGET: f64 = (1u64 << 26) as f64;
+/// [`RENDER_TEST_BUDGET`] with `--quick` (and at most 320 × 240 pixels).
+const RENDER_TEST_BUDGET_QUICK: f64 = (1u64 << 22) as f64;
 
 /// The size the render kernels are measured at: the scene's own, scaled down (aspect
 /// kept) to at most `max_pixels`.
@@ -609,7 +717,17 @@ fn render_size([x, y]: [u32; 2], max_pixels: f64) -> [u32; 2] {
 /// Measure everything `config.forms` selects (everything when it is empty).
 pub fn build(config: &ReportConfig, scene: Option<&Scene>) -> Report {
     let n = if config.quick { CASES_QUICK } else { CASES };
-    let passes = if config.quick { 2 } else { 5 };
+    let timing = if config.quick {
+        Timing {
+            passes: 2,
+            min_pass: 0.002,
+        }
+    } else {
+        Timing {
+            passes: 5,
+            min_pass: 0.02,
+        }
+    };
     let forms = config.forms.as_slice();
     let mut families = Vec::new();
     fn family<C>(stage: &'static str, s: &Suite<C>, rows: Vec<Row>) -> Family {
@@ -626,8 +744,8 @@ pub fn build(config: &ReportConfig, scene: Option<&Scene>) -> Report {
     }
     if selected(forms, "rays") {
         for s in suites::ray_suites(n) {
-            let mut rows = ray_rows::<f32>(&s.cases, passes);
-            rows.extend(ray_rows::<f64>(&s.cases, passes));
+            let mut rows = ray_rows::<f32>(&s.cases, timing, forms);
+            rows.extend(ray_rows::<f64>(&s.cases, timing, forms));
             let mut f = family("rays", &s, rows);
             f.cases = s.cases.iter().map(|c| c.pixels.len()).sum();
             families.push(f);
@@ -635,15 +753,15 @@ pub fn build(config: &ReportConfig, scene: Option<&Scene>) -> Report {
     }
     if selected(forms, "sphere") {
         for s in suites::sphere_suites(n) {
-            let mut rows = sphere_rows::<f32>(&s.cases, passes);
-            rows.extend(sphere_rows::<f64>(&s.cases, passes));
+            let mut rows = sphere_rows::<f32>(&s.cases, timing, forms);
+            rows.extend(sphere_rows::<f64>(&s.cases, timing, forms));
             families.push(family("sphere", &s, rows));
         }
     }
     if selected(forms, "slab") {
         for s in suites::box_suites(n) {
-            let mut rows = box_rows::<f32>(&s.cases, passes);
-            rows.extend(box_rows::<f64>(&s.cases, passes));
+            let mut rows = box_rows::<f32>(&s.cases, timing, forms);
+            rows.extend(box_rows::<f64>(&s.cases, timing, forms));
             families.push(family("slab", &s, rows));
         }
     }
@@ -653,26 +771,27 @@ pub fn build(config: &ReportConfig, scene: Option<&Scene>) -> Report {
             Some(s) => s.clone(),
             None => Scene::load(None).expect("the embedded scene parses"),
         };
-        let max_pixels = if config.quick {
-            320.0 * 240.0
+        let (budget, most) = if config.quick {
+            (RENDER_TEST_BUDGET_QUICK, 320.0 * 240.0)
         } else {
-            (RENDER_TEST_BUDGET / render_scene.object_count().max(1) as f64)
-                .clamp(4096.0, (1u64 << 20) as f64)
+            (RENDER_TEST_BUDGET, (1u64 << 20) as f64)
         };
+        let objects = render_scene.object_count();
+        let max_pixels = (budget / objects.max(1) as f64).clamp(64.0, most);
         let size = render_size(render_scene.camera.resolution, max_pixels);
         render_scene
             .set_resolution(size)
             .expect("a smaller size is valid");
         let [x, y] = size;
-        let mut rows = render_rows::<f32>(&render_scene, passes, forms);
-        rows.extend(render_rows::<f64>(&render_scene, passes, forms));
+        let mut rows = render_rows::<f32>(&render_scene, timing, forms);
+        rows.extend(render_rows::<f64>(&render_scene, timing, forms));
+        let sample = render::error_sample_size(u64::from(x) * u64::from(y), objects);
         families.push(Family {
             stage: "render",
             name: format!("render kernels: {}", render_scene.source.name),
             description: format!(
-                "the whole closest-hit loop on every pixel of {} at {x}×{y} ({} objects); error on a sample of pixels",
+                "the whole closest-hit loop on every pixel of {} at {x}×{y} ({objects} objects; speed over every pixel, error on a sample of {sample} of them)",
                 render_scene.source.name,
-                render_scene.object_count()
             ),
             generator: serde_json::json!({ "scene": render_scene.source.name, "size": [x, y] }),
             cases: x as usize * y as usize,
@@ -682,7 +801,8 @@ pub fn build(config: &ReportConfig, scene: Option<&Scene>) -> Report {
         });
     }
     if let Some(scene) = scene {
-        families.extend(scene_families(scene, passes, forms));
+        let cap = if config.quick { 1 << 14 } else { 1 << 20 };
+        families.extend(scene_families(scene, timing, forms, cap));
     }
     for f in &mut families {
         f.rows.retain(|r| selected(forms, &r.id));
@@ -692,7 +812,8 @@ pub fn build(config: &ReportConfig, scene: Option<&Scene>) -> Report {
         quick: config.quick,
         cases_per_family: n,
         seed: suites::SEED,
-        passes,
+        passes: timing.passes,
+        min_pass_seconds: timing.min_pass,
         threads: rayon::current_num_threads(),
         scene_choice: scene.map(|s| SceneChoice {
             scene: s.source.name.clone(),
@@ -703,8 +824,8 @@ pub fn build(config: &ReportConfig, scene: Option<&Scene>) -> Report {
 }
 
 /// The forms on a user's scene: its own primary rays against its own spheres and boxes,
-/// every pixel (up to 2²⁰, evenly spread).
-fn scene_families(scene: &Scene, passes: usize, forms: &[FormName]) -> Vec<Family> {
+/// every pixel up to `cap` (evenly spread beyond), and at most `cap` (ray, object) pairs.
+fn scene_families(scene: &Scene, timing: Timing, forms: &[FormName], cap: usize) -> Vec<Family> {
     let c = &scene.camera;
     let Ok(frame) = camera_frame(c.eye, c.coi, c.up) else {
         return Vec::new();
@@ -712,7 +833,7 @@ fn scene_families(scene: &Scene, passes: usize, forms: &[FormName]) -> Vec<Famil
     let plane = ImagePlane::<f64>::new(c, &frame);
     let [x, y] = c.resolution;
     let total = u64::from(x) * u64::from(y);
-    let take = total.min(1 << 20);
+    let take = total.min(cap as u64);
     let pixels: Vec<(u32, u32)> = (0..take)
         .map(|k| {
             let p = k * total / take;
@@ -730,8 +851,12 @@ fn scene_families(scene: &Scene, passes: usize, forms: &[FormName]) -> Vec<Famil
         pixels: pixels.clone(),
     };
     if selected(forms, "rays") {
-        let mut rows = ray_rows::<f32>(std::slice::from_ref(&ray_case), passes);
-        rows.extend(ray_rows::<f64>(std::slice::from_ref(&ray_case), passes));
+        let mut rows = ray_rows::<f32>(std::slice::from_ref(&ray_case), timing, forms);
+        rows.extend(ray_rows::<f64>(
+            std::slice::from_ref(&ray_case),
+            timing,
+            forms,
+        ));
         out.push(Family {
             stage: "rays",
             name: format!("{name}: its rays"),
@@ -748,8 +873,7 @@ fn scene_families(scene: &Scene, passes: usize, forms: &[FormName]) -> Vec<Famil
         .iter()
         .map(|&(i, j)| direction_camera(&plane, i, j))
         .collect();
-    // At most 2²⁰ (ray, object) pairs: every object against evenly spread rays.
-    let cap = 1usize << 20;
+    // At most `cap` (ray, object) pairs: every object against evenly spread rays.
     let spread = |objects: usize| -> Vec<glam::DVec3> {
         let keep = (cap / objects.max(1)).clamp(1, rays.len());
         (0..keep).map(|k| rays[k * rays.len() / keep]).collect()
@@ -767,8 +891,8 @@ fn scene_families(scene: &Scene, passes: usize, forms: &[FormName]) -> Vec<Famil
             })
             .take(cap)
             .collect();
-        let mut rows = sphere_rows::<f32>(&cases, passes);
-        rows.extend(sphere_rows::<f64>(&cases, passes));
+        let mut rows = sphere_rows::<f32>(&cases, timing, forms);
+        rows.extend(sphere_rows::<f64>(&cases, timing, forms));
         out.push(Family {
             stage: "sphere",
             name: format!("{name}: its spheres"),
@@ -796,8 +920,8 @@ fn scene_families(scene: &Scene, passes: usize, forms: &[FormName]) -> Vec<Famil
             })
             .take(cap)
             .collect();
-        let mut rows = box_rows::<f32>(&cases, passes);
-        rows.extend(box_rows::<f64>(&cases, passes));
+        let mut rows = box_rows::<f32>(&cases, timing, forms);
+        rows.extend(box_rows::<f64>(&cases, timing, forms));
         out.push(Family {
             stage: "slab",
             name: format!("{name}: its boxes"),
@@ -813,6 +937,11 @@ fn scene_families(scene: &Scene, passes: usize, forms: &[FormName]) -> Vec<Famil
         });
     }
     out
+}
+
+/// Text for a Markdown table cell: a `|` would end the cell.
+fn cell(text: &str) -> String {
+    text.replace('|', "\\|")
 }
 
 /// `x` in a table: 3 significant digits, or 0.
@@ -838,7 +967,7 @@ fn family_table(md: &mut String, f: &Family) {
             "| form | precision | error, pitches: median / p99 / max | ops | M rays/s |\n|---|---|---|---|---|"
         }
         "render" => {
-            "| kernel | precision | t error: median / p99 / max | false hits | false misses | band (misses) | tests/ray | Mrays/s (threads) |\n|---|---|---|---|---|---|---|---|"
+            "| kernel | precision | t error: median / p99 / max | false hits | false misses | band (misses) | tests/ray | Mrays/s (threads) | BVH build, ms |\n|---|---|---|---|---|---|---|---|---|"
         }
         _ => {
             "| form | precision | t error: median / p99 / max | p99 ulps | surface p99 | false hits | false misses | band (misses) | ops | M tests/s |\n|---|---|---|---|---|---|---|---|---|---|"
@@ -866,10 +995,13 @@ fn family_table(md: &mut String, f: &Family) {
                 let errors = format!("{} / {} / {}", sci(t.median), sci(t.p99), sci(t.max));
                 if f.stage == "render" {
                     format!(
-                        "{errors} | {verdicts} | {:.2} | {:.1} ({})",
+                        "{errors} | {verdicts} | {:.2} | {:.1} ({}) | {}",
                         r.tests_per_ray.unwrap_or(0.0),
                         r.speed.mtests_per_second,
-                        r.speed.threads
+                        r.speed.threads,
+                        r.speed
+                            .setup_seconds
+                            .map_or("—".to_string(), |s| format!("{:.3}", s * 1e3))
                     )
                 } else {
                     format!(
@@ -881,7 +1013,7 @@ fn family_table(md: &mut String, f: &Family) {
                 }
             }
         };
-        let _ = writeln!(md, "| {} | {} | {cells} |", r.form, r.precision);
+        let _ = writeln!(md, "| {} | {} | {cells} |", cell(&r.form), r.precision);
     }
     let _ = writeln!(md);
 }
@@ -967,8 +1099,8 @@ pub fn markdown(report: &Report) -> String {
             let _ = writeln!(
                 md,
                 "| {} | {} | {} | {} | {} | {} |",
-                f.name,
-                r.form,
+                cell(&f.name),
+                cell(&r.form),
                 b.count,
                 sci(b.median),
                 sci(b.p99),
@@ -994,12 +1126,7 @@ pub fn run(config: &ReportConfig) -> Result<(Vec<PathBuf>, String)> {
         }
         None => None,
     };
-    if config.out.exists() && !config.out.is_dir() {
-        return Err(Error::Input(format!(
-            "error: --out {}: exists and is not a directory",
-            config.out.display()
-        )));
-    }
+    crate::output::check_out_dir(&config.out)?;
     let report = build(config, scene.as_ref());
     let (png, svg) = plot::speed_error(&report);
     let meta = Metadata {

@@ -3,7 +3,7 @@
 //! canvas, which writes the same drawing as PNG and as SVG.
 
 use super::{Family, Report};
-use crate::draw::{Align, Canvas, Rgb, palette};
+use crate::draw::{Align, Canvas, Rgb, palette, text_width};
 
 /// Panel size and grid.
 const PANEL_W: f32 = 380.0;
@@ -158,26 +158,48 @@ fn panel(c: &mut Canvas, f: &Family, x0: f32, y0: f32) {
             None => labels.push((x, y, color, vec![&r.form], r.precision)),
         }
     }
-    for (k, (x, y, color, forms, precision)) in labels.iter().enumerate() {
-        // Labels alternate above and below to keep neighbours apart.
-        let dy = if k % 2 == 0 { -9.0 } else { 17.0 };
+    // Each label goes to the first of a few places beside its point (above, below, then
+    // further out) where it overlaps no label placed before it and stays in the panel.
+    let mut placed: Vec<[f32; 4]> = Vec::new();
+    if points.iter().all(|p| p.0 <= FLOOR) {
+        let note = "every form exact here: error 0";
+        let (nx, ny) = (px + pw * 0.7, py + ph - 12.0);
+        let half = text_width(note, 11.0) / 2.0;
+        placed.push([nx - half, ny - 10.0, nx + half, ny + 3.0]);
+        c.text(nx, ny, 11.0, palette::GREY, Align::Center, note);
+    }
+    for (x, y, color, forms, precision) in &labels {
         let label = format!("{} {precision}", forms.join(", "));
+        let width = text_width(&label, 10.0);
         let align = if *x > px + pw * 0.6 {
             Align::Right
         } else {
             Align::Left
         };
-        let dx = if align == Align::Right { -7.0 } else { 7.0 };
-        c.text(x + dx, y + dy, 10.0, *color, align, &label);
-    }
-    if points.iter().all(|p| p.0 <= FLOOR) {
-        c.text(
-            px + pw / 2.0,
-            py + ph - 12.0,
-            11.0,
-            palette::GREY,
-            Align::Center,
-            "every form exact here: error 0",
-        );
+        let left = if align == Align::Right {
+            x - 7.0 - width
+        } else {
+            x + 7.0
+        };
+        let boxed = |baseline: f32| [left, baseline - 10.0, left + width, baseline + 3.0];
+        let overlaps = |b: &[f32; 4]| {
+            placed
+                .iter()
+                .any(|p| b[0] < p[2] && p[0] < b[2] && b[1] < p[3] && p[1] < b[3])
+        };
+        // Within the plot area, or into the top margin below the panel title.
+        let inside = |b: &[f32; 4]| b[1] >= py - 14.0 && b[3] <= py + ph;
+        let baseline = [-9.0, 17.0, -21.0, 29.0, -33.0, 41.0]
+            .iter()
+            .map(|dy| y + dy)
+            .find(|&yb| !overlaps(&boxed(yb)) && inside(&boxed(yb)))
+            .unwrap_or(y - 9.0);
+        placed.push(boxed(baseline));
+        let anchor = if align == Align::Right {
+            x - 7.0
+        } else {
+            x + 7.0
+        };
+        c.text(anchor, baseline, 10.0, *color, align, &label);
     }
 }

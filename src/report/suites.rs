@@ -222,7 +222,7 @@ pub fn sphere_suites(n: usize) -> Vec<Suite<SphereCase>> {
         },
         Suite {
             name: "eye near the surface",
-            description: "the eye just outside the surface (gap 1e-6 to 1e-1 R), rays into the sphere: the near root is tiny beside b, so −b − √Δ cancels in the lecture form",
+            description: "the eye just outside the surface (gap 1e-6 to 1e-1 R), rays into the sphere: the near root is tiny beside b, so −b − √Δ cancels in the lecture form — and c' = |f|² − R² itself cancels in every form",
             params: json!({ "seed": SEED, "family": 8, "R": "10^U[-1, 2]", "gap_over_R": "10^U[-6, -1]", "D": "into the inward hemisphere" }),
             cases: {
                 let mut rng = Rng::new(8);

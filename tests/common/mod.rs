@@ -57,7 +57,12 @@ pub fn snapshot(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
     if let Ok(entries) = std::fs::read_dir(dir) {
         for e in entries {
             let p = e.unwrap().path();
-            if p.is_dir() {
+            let kind = std::fs::symlink_metadata(&p).unwrap().file_type();
+            if kind.is_symlink() {
+                // A link is recorded by its target, dangling or not.
+                let target = std::fs::read_link(&p).unwrap();
+                out.push((p.clone(), target.into_os_string().into_encoded_bytes()));
+            } else if kind.is_dir() {
                 out.extend(snapshot(&p));
             } else {
                 out.push((p.clone(), std::fs::read(&p).unwrap()));

@@ -346,6 +346,18 @@ impl<T: Real> Hits<T> {
     pub fn hit(&self, k: usize) -> Option<(T, usize)> {
         usize::try_from(self.id[k]).ok().map(|id| (self.t[k], id))
     }
+
+    /// Whether `other` holds the same hits, bit for bit (`t` compared by its bits, so
+    /// `−0` and `+0` differ): two kernels that agree here have the same error.
+    pub fn identical(&self, other: &Hits<T>) -> bool {
+        (self.X, self.Y) == (other.X, other.Y)
+            && self.id == other.id
+            && self
+                .t
+                .iter()
+                .zip(&other.t)
+                .all(|(a, b)| a.to_f64().to_bits() == b.to_f64().to_bits())
+    }
 }
 
 /// Builds the image channels from [`Hits`]: each pixel's [`Sample`] exactly as
