@@ -13,7 +13,7 @@
 //! - [`precision`]: the `f32` / `f64` / double-double number types the math is generic
 //!   over; [`raster`]: parallel per-pixel evaluation; [`error`]: errors and exit codes.
 #![warn(missing_docs)]
-#![deny(unsafe_code)] // except in `arch`, the one audited module that needs it
+#![deny(unsafe_code)] // except in `arch` (SIMD, madvise) and `output::temporaries` (signals)
 
 pub mod arch;
 pub mod draw;

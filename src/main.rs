@@ -8,6 +8,8 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
+    // Before any thread starts (see its docs): SIGINT/SIGTERM remove the temporaries.
+    tracer::output::temporaries::install_signal_handlers();
     let cli = cli::Cli::parse();
     if let Some(cli::Command::Report(args)) = cli.command {
         return match tracer::report::run(&args.config()) {
@@ -22,17 +24,29 @@ fn main() -> ExitCode {
         };
     }
     let config = cli.run.config();
-    // Output goes through `write!` rather than `print!`: a closed pipe
-    // (`tracer --pixel … | head -1`) must end the output quietly, not panic.
     match tracer::run::run(&config) {
         Ok(summary) => {
+            let mut status = ExitCode::SUCCESS;
             if let Some(trace) = summary.trace {
+                // Through `write!` rather than `print!`, which panics on an error. A
+                // closed pipe (`tracer --pixel … | head -1`) ends the output quietly, as
+                // the reader asked; any other failure (`> /dev/full`) loses the trace and
+                // is an error.
                 let mut out = std::io::stdout().lock();
                 let newline = if trace.ends_with('\n') { "" } else { "\n" };
-                let _ = write!(out, "{trace}{newline}").and_then(|()| out.flush());
+                match write!(out, "{trace}{newline}").and_then(|()| out.flush()) {
+                    Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+                        let _ = writeln!(
+                            std::io::stderr(),
+                            "error: cannot write the --pixel trace to standard output: {e}"
+                        );
+                        status = ExitCode::from(1);
+                    }
+                    _ => {}
+                }
             }
             let _ = writeln!(std::io::stderr(), "{}", summary.line);
-            ExitCode::SUCCESS
+            status
         }
         Err(e) => {
             let _ = writeln!(std::io::stderr(), "{e}");

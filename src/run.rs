@@ -175,10 +175,13 @@ pub fn prepare(config: &Config) -> Result<Prepared> {
 pub fn run(config: &Config) -> Result<Summary> {
     let start = Instant::now();
     let prepared = prepare(config)?;
-    match prepared.precision.precision {
+    let stale = output::temporaries::remove_stale(&config.out);
+    let mut summary = match prepared.precision.precision {
         Precision::F32 => run_at::<f32>(config, &prepared, start),
         Precision::F64 => run_at::<f64>(config, &prepared, start),
-    }
+    }?;
+    summary.line.push_str(&stale.note());
+    Ok(summary)
 }
 
 fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> Result<Summary> {
@@ -278,14 +281,14 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
     let names: Vec<&str> = stages.iter().map(|s| s.name()).collect();
     let [x, y] = scene.camera.resolution;
     let line = format!(
-        "tracer: {} → {} ({} files) in {:.2} s · {x}×{y}, {} objects, {}, {} threads{render_line}",
+        "tracer: {} → {} ({}) in {:.2} s · {x}×{y}, {}, {}, {}{render_line}",
         names.join(", "),
         config.out.display(),
-        written.len(),
+        output::count(written.len(), "file", "files"),
         start.elapsed().as_secs_f64(),
-        scene.object_count(),
+        output::count(scene.object_count(), "object", "objects"),
         T::NAME,
-        rayon::current_num_threads(),
+        output::count(rayon::current_num_threads(), "thread", "threads"),
     );
     Ok(Summary {
         written,
@@ -426,18 +429,19 @@ fn run_render<T: Element>(
         String::new()
     } else {
         format!(
-            ", {} false hits, {} false misses",
-            a.false_hits, a.false_misses
+            ", {}, {}",
+            output::count(a.false_hits as usize, "false hit", "false hits"),
+            output::count(a.false_misses as usize, "false miss", "false misses")
         )
     };
     let line = format!(
-        ", render {trace_seconds:.3} s = {mrays:.1} Mrays/s ({} {}×{lanes}, {accel_note}, {:.2} tests/ray) · t error ≤ {:.1e}, surface ≤ {:.1e} (max over {} pixels vs {}{verdicts})",
+        ", render {trace_seconds:.3} s = {mrays:.1} Mrays/s ({} {}×{lanes}, {accel_note}, {:.2} tests/ray) · t error ≤ {:.1e}, surface ≤ {:.1e} (max over {} vs {}{verdicts})",
         kernel.name(),
         kernel.isa_name(),
         cost.tests_per_ray(),
         a.t_relative_error.max,
         a.surface_distance.max,
-        error.pixels,
+        output::count(error.pixels as usize, "pixel", "pixels"),
         error.reference,
     );
     Ok((files, line))

@@ -68,9 +68,21 @@ fn unknown_keys_are_rejected_with_the_allowed_ones() {
 #[test]
 fn wrong_types_are_rejected() {
     let err = rejected("[camera]\nfov_y = \"wide\"\n", &[]);
-    assert_mentions(&err, &["bad.toml:2:9", "invalid type"]);
+    assert_mentions(
+        &err,
+        &[
+            "bad.toml:2:9",
+            "camera.fov_y must be a number, found the string \"wide\"",
+        ],
+    );
     let err = rejected("[[sphere]]\ncenter = [0, 0]\nradius = 1\n", &[]);
-    assert_mentions(&err, &["bad.toml:2:10"]);
+    assert_mentions(
+        &err,
+        &[
+            "bad.toml:2:10",
+            "sphere[0].center must have 3 numbers, found 2",
+        ],
+    );
 }
 
 #[test]
@@ -153,7 +165,7 @@ fn non_finite_numbers_are_rejected() {
     assert_mentions(
         &err,
         &[
-            "bad.toml:2:7",
+            "bad.toml:2:11",
             "camera.eye[1] must be a finite number, found NaN",
         ],
     );
@@ -163,7 +175,7 @@ fn non_finite_numbers_are_rejected() {
         &["bad.toml:3:10", "sphere[0].radius must be a finite number"],
     );
     let err = rejected("background = [0, -inf, 0]\n", &[]);
-    assert_mentions(&err, &["bad.toml:1:14", "background[1]"]);
+    assert_mentions(&err, &["bad.toml:1:18", "background[1]"]);
     let err = rejected("[camera]\neye = [2e6, 0, 5]\n", &[]);
     assert_mentions(&err, &["camera.eye[0]", "accepted range"]);
 }
@@ -274,4 +286,251 @@ fn a_missing_scene_file_is_named() {
         !dir.path().join("out").exists(),
         "no output directory for a rejected run"
     );
+}
+
+#[test]
+fn every_wrong_array_length_names_its_field() {
+    // The probe's cases: extra elements were once dropped in silence.
+    for (text, expect, at) in [
+        (
+            "[[sphere]]\ncenter = [0, 0, 0, 0]\nradius = 1\n",
+            "sphere[0].center must have 3 numbers, found 4",
+            "bad.toml:2:10",
+        ),
+        (
+            "[camera]\nresolution = [640, 480, 3]\n",
+            "camera.resolution must have 2 whole numbers, found 3",
+            "bad.toml:2:14",
+        ),
+        (
+            "[slab2d]\nrect = { min = [0, 0, 0], max = [1, 1] }\n",
+            "slab2d.rect.min must have 2 numbers, found 3",
+            "bad.toml:2:16",
+        ),
+        (
+            "[[slab2d.ray]]\norigin = [0, 0, 5]\ndir = [1, 0]\n",
+            "slab2d.ray[0].origin must have 2 numbers, found 3",
+            "bad.toml:2:10",
+        ),
+        (
+            "background = [0, 0, 0, nan]\n",
+            "background must have 3 numbers, found 4",
+            "bad.toml:1:14",
+        ),
+        (
+            "[camera]\neye = [0, 0, 5, \"x\"]\n",
+            "camera.eye must have 3 numbers, found 4",
+            "bad.toml:2:7",
+        ),
+        // Too few, now with the field path too.
+        (
+            "[[box]]\nmin = [0, 0]\nmax = [1, 1, 1]\n",
+            "box[0].min must have 3 numbers, found 2",
+            "bad.toml:2:7",
+        ),
+        (
+            "[camera]\nup = []\n",
+            "camera.up must have 3 numbers, found 0",
+            "bad.toml:2:6",
+        ),
+        // Right length, wrong element.
+        (
+            "[camera]\neye = [0, \"x\", 5]\n",
+            "camera.eye[1] must be a number, found the string \"x\"",
+            "bad.toml:2:11",
+        ),
+        (
+            "[camera]\nresolution = [640.5, 480]\n",
+            "camera.resolution[0] must be a whole number of pixels, found a float",
+            "bad.toml:2:15",
+        ),
+    ] {
+        let err = rejected(text, &[]);
+        assert_mentions(&err, &[expect, at]);
+    }
+}
+
+#[test]
+fn every_error_in_a_scene_is_reported_at_once_first_in_the_file_first() {
+    let err = rejected(
+        "[camera]\nfov = 60\n[[sphere]]\ncentre = [0, 0, 0]\nradius = -1\n",
+        &[],
+    );
+    assert_mentions(
+        &err,
+        &[
+            "bad.toml:2:1: unknown field `fov` in [camera]",
+            "(did you mean `fov_y`?)",
+            "bad.toml:3:1: sphere[0] is missing field `center`",
+            "bad.toml:4:1: unknown field `centre` in sphere[0]",
+            "(did you mean `center`?)",
+            "bad.toml:5:10: sphere[0].radius must be > 0, found -1",
+            "error: bad.toml has 4 errors",
+        ],
+    );
+    let order: Vec<usize> = ["2:1:", "3:1:", "4:1:", "5:10:"]
+        .iter()
+        .map(|at| err.find(at).unwrap())
+        .collect();
+    assert!(order.is_sorted(), "{err}");
+    // Hundreds of errors: the first twenty are shown, all are counted.
+    let many: String = (0..300)
+        .map(|k| format!("[[sphere]]\ncenter = [0, 0, {k}]\nradius = -1\n"))
+        .collect();
+    let err = rejected(&many, &[]);
+    assert_eq!(err.matches("must be > 0").count(), 20, "{err}");
+    assert_mentions(
+        &err,
+        &[
+            "sphere[0].radius",
+            "error: bad.toml has 300 errors; the first 20 are shown",
+        ],
+    );
+}
+
+#[test]
+fn the_eye_coi_distance_has_an_upper_bound() {
+    let err = rejected("[camera]\neye = [0, 0, 1e6]\ncoi = [0, 0, -1e6]\n", &[]);
+    assert_mentions(
+        &err,
+        &[
+            "bad.toml:3:7",
+            "camera.coi is 2e6 from camera.eye; they may be at most 1e6 apart",
+        ],
+    );
+}
+
+#[test]
+fn invalid_utf8_is_located_by_line_and_column() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("bad.toml"),
+        b"[camera]\nfov_y = 60 # caf\xe9\n".as_slice(),
+    )
+    .unwrap();
+    let o = tracer(dir.path(), &["--scene", "bad.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_mentions(
+        &stderr(&o),
+        &[
+            "error: bad.toml:2:17: the file is not valid UTF-8: byte 0xE9 at offset 25",
+            "2 | fov_y = 60 # caf\u{fffd}",
+        ],
+    );
+}
+
+#[test]
+fn scene_files_are_read_to_a_cap_of_64_mib() {
+    let dir = tempfile::tempdir().unwrap();
+    // One byte over: refused from its size, before it is read.
+    let big = dir.path().join("big.toml");
+    let f = std::fs::File::create(&big).unwrap();
+    f.set_len(64 * 1024 * 1024 + 1).unwrap();
+    let o = tracer(dir.path(), &["--scene", "big.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_mentions(
+        &stderr(&o),
+        &[
+            "big.toml: the scene is 67108865 bytes; a scene file may be at most 67108864 bytes (64 MiB)",
+        ],
+    );
+    // A stream without end stops at the cap.
+    #[cfg(unix)]
+    {
+        let o = tracer(dir.path(), &["--scene", "/dev/zero"]);
+        assert_eq!(o.status.code(), Some(2));
+        assert_mentions(
+            &stderr(&o),
+            &["/dev/zero: the scene is more than 67108864 bytes"],
+        );
+    }
+}
+
+#[test]
+fn a_huge_label_is_refused_in_a_moment() {
+    // 10 MB once aborted in the glyph stroker; the cap refuses it at parse time.
+    let label = "x".repeat(10_000_000);
+    let start = std::time::Instant::now();
+    let err = rejected(
+        &format!("[[slab2d.ray]]\norigin = [0, 0]\ndir = [1, 0]\nlabel = \"{label}\"\n"),
+        &["--stage", "slab2d"],
+    );
+    assert_mentions(
+        &err,
+        &[
+            "bad.toml:4:9",
+            "slab2d.ray[0].label is 10000000 characters long",
+            "at most 64",
+        ],
+    );
+    // The snippet shows a window of the line, not 10 MB of it.
+    assert!(err.len() < 2000, "{} bytes of message", err.len());
+    // Not a timing test of speed, a bound on a runaway: the old path took 13.7 s at 1 MB.
+    assert!(start.elapsed().as_secs() < 30);
+    let err = rejected(
+        "[[slab2d.ray]]\norigin = [0, 0]\ndir = [1, 0]\nlabel = \"a\\u0007b\"\n",
+        &["--stage", "slab2d"],
+    );
+    assert_mentions(&err, &["contains the control character U+0007"]);
+}
+
+#[test]
+fn snippets_are_cut_and_show_control_characters() {
+    let deep = format!("a = {}{}\n", "[".repeat(100_000), "]".repeat(100_000));
+    let err = rejected(&deep, &[]);
+    assert!(
+        err.len() < 1000,
+        "{} bytes of message:\n{}",
+        err.len(),
+        &err[..500]
+    );
+    assert_mentions(&err, &["bad.toml:1:", "…"]);
+    let err = rejected("[camera]\nfov_y = \"\u{0}\"\n", &[]);
+    assert!(!err.contains('\u{0}'), "a raw NUL in {err:?}");
+    assert_mentions(&err, &["\"␀\""]);
+}
+
+#[test]
+fn write_failures_exit_1_with_an_error_prefix() {
+    #[cfg(target_os = "linux")]
+    {
+        // stdout is a full disk: the --pixel trace is lost, and that is an error.
+        let dir = tempfile::tempdir().unwrap();
+        let full = std::fs::File::create("/dev/full").unwrap();
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_tracer"))
+            .args(["--pixel", "1,1", "--json", "--stage", "camera"])
+            .current_dir(dir.path())
+            .stdout(full)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        assert_mentions(
+            &stderr(&o),
+            &["error: cannot write the --pixel trace to standard output"],
+        );
+        // A file-size limit: SIGXFSZ is ignored, so the write fails with a message, and
+        // the temporary is removed.
+        let o = std::process::Command::new("sh")
+            .args([
+                "-c",
+                &format!(
+                    "ulimit -f 200; exec {} --stage render",
+                    env!("CARGO_BIN_EXE_tracer")
+                ),
+            ])
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        assert_mentions(
+            &stderr(&o),
+            &["error: cannot write out/render", "File too large"],
+        );
+        let left: Vec<_> = std::fs::read_dir(dir.path().join("out"))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .filter(|n| n.starts_with(".tracer-"))
+            .collect();
+        assert!(left.is_empty(), "temporaries left: {left:?}");
+    }
 }

@@ -151,7 +151,7 @@ fn output_is_identical_for_one_and_two_threads() {
             .unwrap();
         assert!(o.status.success());
         assert!(
-            stderr(&o).contains(&format!("{threads} threads")),
+            stderr(&o).contains(&format!("{threads} thread")),
             "{}",
             stderr(&o)
         );

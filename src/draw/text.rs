@@ -44,22 +44,37 @@ pub fn cap_height(size: f32) -> f32 {
 }
 
 /// The outline of `text` with its baseline starting at `(x, y)` (y grows downwards, as
-/// in the image). `None` for text with no visible glyphs.
-pub fn text_path(text: &str, size: f32, x: f32, y: f32) -> Option<Path> {
+/// in the image), keeping only the glyphs that can touch the canvas `[0, width] ×
+/// [0, height]`: the cost of a label is bounded by what is visible, however long it is.
+/// `None` for text with no visible glyphs.
+pub fn text_path(text: &str, size: f32, x: f32, y: f32, width: f32, height: f32) -> Option<Path> {
     let face = face();
     let scale = size / f32::from(face.units_per_em());
+    // A glyph lies within one em above and half an em below its baseline (DejaVu's
+    // ascender is 0.93 em, its descender 0.24 em), plus the halo; a line that far off
+    // the canvas draws nothing.
+    if y + size < 0.0 || y - 1.5 * size > height {
+        return None;
+    }
     let mut builder = PathBuilder::new();
     let mut pen_x = x;
     for c in text.chars() {
+        if pen_x > width + size {
+            break;
+        }
         let id = glyph(face, c);
-        let mut outline = GlyphOutline {
-            path: &mut builder,
-            scale,
-            x: pen_x,
-            y,
-        };
-        face.outline_glyph(id, &mut outline);
-        pen_x += f32::from(face.glyph_hor_advance(id).unwrap_or(0)) * scale;
+        let advance = f32::from(face.glyph_hor_advance(id).unwrap_or(0)) * scale;
+        // Outlines stay within the advance but for a slight overhang; one em of slack.
+        if pen_x + advance + size >= 0.0 {
+            let mut outline = GlyphOutline {
+                path: &mut builder,
+                scale,
+                x: pen_x,
+                y,
+            };
+            face.outline_glyph(id, &mut outline);
+        }
+        pen_x += advance;
     }
     builder.finish()
 }
@@ -124,9 +139,26 @@ mod tests {
     fn text_has_width_and_outline() {
         assert!(text_width("u", 20.0) > 5.0);
         assert!(text_width("uv", 20.0) > text_width("u", 20.0));
-        let p = text_path("n", 20.0, 10.0, 30.0).unwrap();
+        let p = text_path("n", 20.0, 10.0, 30.0, 100.0, 100.0).unwrap();
         let b = p.bounds();
         assert!(b.left() >= 10.0 && b.bottom() <= 30.5 && b.top() < 30.0);
-        assert!(text_path(" ", 20.0, 0.0, 0.0).is_none());
+        assert!(text_path(" ", 20.0, 0.0, 0.0, 100.0, 100.0).is_none());
+    }
+
+    #[test]
+    fn glyphs_off_the_canvas_are_not_outlined() {
+        // A million characters cost no more than the few that fit.
+        let long = "W".repeat(1_000_000);
+        let p = text_path(&long, 20.0, 10.0, 30.0, 200.0, 100.0).unwrap();
+        assert!(
+            p.bounds().right() < 200.0 + 2.0 * 20.0 + 20.0,
+            "{:?}",
+            p.bounds()
+        );
+        assert!(p.len() < 2000, "{} path points", p.len());
+        // Text that starts far to the left keeps only its visible end.
+        let p = text_path(&long, 20.0, -1e6, 30.0, 200.0, 100.0);
+        assert!(p.is_none_or(|p| p.bounds().left() > -60.0));
+        assert!(text_path("n", 20.0, 10.0, 500.0, 100.0, 100.0).is_none());
     }
 }

@@ -11,7 +11,7 @@ use crate::error::{Error, Result};
 /// Replace `path` with the bytes `write` produces, atomically.
 pub fn write_atomic<F>(path: &Path, write: F) -> Result<()>
 where
-    F: FnOnce(&mut BufWriter<&mut tempfile::NamedTempFile>) -> io::Result<()>,
+    F: FnOnce(&mut BufWriter<&mut std::fs::File>) -> io::Result<()>,
 {
     let fail = |source: io::Error| Error::Output {
         path: path.to_path_buf(),
@@ -21,25 +21,23 @@ where
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    let mut builder = tempfile::Builder::new();
-    builder.prefix(".tracer-").suffix(".tmp");
-    // Temporary files are created private (0600); outputs are ordinary files.
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        builder.permissions(std::fs::Permissions::from_mode(0o644));
-    }
-    let mut tmp = builder.tempfile_in(dir).map_err(fail)?;
-    {
-        let mut w = BufWriter::new(&mut tmp);
-        write(&mut w).map_err(fail)?;
-        w.flush().map_err(fail)?;
-    }
-    tmp.as_file().sync_all().map_err(fail)?;
-    // `persist` renames within one directory, which POSIX makes atomic. On failure the
-    // temporary is dropped (deleted) and the destination is untouched.
-    tmp.persist(path).map_err(|e| fail(e.error))?;
-    Ok(())
+    let mut tmp = super::temporaries::create(dir).map_err(fail)?;
+    let tmp_path = tmp.path().to_path_buf();
+    let result = (|| {
+        {
+            // The file itself, not the NamedTempFile, whose errors would name the
+            // temporary's path rather than the output's.
+            let mut w = BufWriter::new(tmp.as_file_mut());
+            write(&mut w)?;
+            w.flush()?;
+        }
+        tmp.as_file().sync_all()?;
+        // `persist` renames within one directory, which POSIX makes atomic. On failure
+        // the temporary is dropped (deleted) and the destination is untouched.
+        tmp.persist(path).map(drop).map_err(|e| e.error)
+    })();
+    super::temporaries::forget(&tmp_path);
+    result.map_err(fail)
 }
 
 #[cfg(test)]

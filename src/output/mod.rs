@@ -8,6 +8,7 @@
 mod atomic;
 pub mod colormap;
 mod exr;
+pub mod temporaries;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -16,6 +17,12 @@ pub use self::exr::{ExrImage, ExrRows};
 pub use atomic::write_atomic;
 
 use crate::error::{Error, Result};
+
+/// `n` and the noun that agrees with it: `count(1, "object", "objects")` is
+/// `"1 object"`, `count(0, …)` is `"0 objects"` — for summary lines and figure notes.
+pub fn count(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
 
 /// One output file of a stage, not yet written.
 #[derive(Clone, Debug)]

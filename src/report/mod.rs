@@ -790,8 +790,9 @@ pub fn build(config: &ReportConfig, scene: Option<&Scene>) -> Report {
             stage: "render",
             name: format!("render kernels: {}", render_scene.source.name),
             description: format!(
-                "the whole closest-hit loop on every pixel of {} at {x}×{y} ({objects} objects; speed over every pixel, error on a sample of {sample} of them)",
+                "the whole closest-hit loop on every pixel of {} at {x}×{y} ({}; speed over every pixel, error on a sample of {sample} of them)",
                 render_scene.source.name,
+                output::count(objects, "object", "objects"),
             ),
             generator: serde_json::json!({ "scene": render_scene.source.name, "size": [x, y] }),
             cases: x as usize * y as usize,
@@ -1127,6 +1128,7 @@ pub fn run(config: &ReportConfig) -> Result<(Vec<PathBuf>, String)> {
         None => None,
     };
     crate::output::check_out_dir(&config.out)?;
+    let stale = output::temporaries::remove_stale(&config.out);
     let report = build(config, scene.as_ref());
     let (png, svg) = plot::speed_error(&report);
     let meta = Metadata {
@@ -1150,15 +1152,15 @@ pub fn run(config: &ReportConfig) -> Result<(Vec<PathBuf>, String)> {
         .map(|(p, _)| p)
         .collect();
     let line = format!(
-        "tracer report → {} ({} files) in {:.1} s · {} families, {} cases each{}, {} threads",
+        "tracer report → {} ({}) in {:.1} s · {} families, {} cases each{}, {}",
         config.out.display(),
-        written.len(),
+        output::count(written.len(), "file", "files"),
         start.elapsed().as_secs_f64(),
         report.families.len(),
         report.cases_per_family,
         if config.quick { " (--quick)" } else { "" },
-        report.threads
-    );
+        output::count(report.threads, "thread", "threads")
+    ) + &stale.note();
     Ok((written, line))
 }
 

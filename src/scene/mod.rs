@@ -6,7 +6,7 @@
 //! line and column it came from ([`Scene::error_at`]).
 
 mod parse;
-pub use parse::check_dir2;
+pub use parse::{MAX_ERRORS_SHOWN, check_dir2};
 mod source;
 
 use std::collections::HashMap;
@@ -16,7 +16,7 @@ use std::path::Path;
 use glam::DVec3;
 
 use crate::error::{Error, Result};
-pub use source::SourceText;
+pub use source::{SourceText, printable};
 
 /// The default teaching scene, embedded in the binary and shipped as
 /// `scenes/default.toml`. Used when `--scene` is not given.
@@ -49,6 +49,20 @@ pub const FOV_Y_RANGE: (f64, f64) = (1e-3, 170.0);
 /// which the resolution limits keep within `[1/16384, 16384]`.)
 pub const ASPECT_RANGE: (f64, f64) = (1e-3, 1e3);
 
+/// Largest accepted scene file: 64 MiB. The largest shipped or generated scene is a few
+/// megabytes; at about 40 bytes a sphere, the cap allows some 1.6 million objects, and
+/// bounds the memory a scene can take before any check has run (the text, plus the
+/// parsed document at about 10 bytes per byte of text: under 1 GB). Checked before
+/// reading for regular files, and by reading at most one byte more than this from
+/// anything else (`/dev/urandom`, a pipe).
+pub const MAX_SCENE_BYTES: usize = 64 << 20;
+
+/// Longest accepted string that is drawn on a diagram (a `[[slab2d.ray]]` `label`), in
+/// characters. 64 characters at the diagram's 15 px fill about 450 px, a panel's width;
+/// anything longer would not be readable there, and an unbounded string costs unbounded
+/// memory to outline.
+pub const MAX_LABEL_CHARS: usize = 64;
+
 /// Largest accepted image side, in pixels.
 pub const MAX_SIDE: u32 = 16_384;
 
@@ -75,8 +89,8 @@ pub struct Scene {
     pub shading: Shading,
     /// The `[slab2d]` table: the rectangle and rays of the 2D slab stage, if given.
     pub slab2d: Option<Slab2dSpec>,
-    /// Source span of every value, keyed by its field path (`camera.up`,
-    /// `sphere[1].radius`).
+    /// Source span of every single-valued field, keyed by its field path (`camera.up`,
+    /// `background`); per-object fields are not kept.
     locations: HashMap<String, Range<usize>>,
 }
 
@@ -200,12 +214,34 @@ pub const BOX_EDGES: [(usize, usize); 12] = [
 ];
 
 impl Scene {
-    /// Parse and validate scene text; `name` is how messages refer to it.
+    /// Parse and validate scene text; `name` is how messages refer to it. Text longer
+    /// than [`MAX_SCENE_BYTES`] is rejected as a file of that size would be.
     pub fn parse(name: &str, text: &str) -> Result<Scene> {
+        if text.len() > MAX_SCENE_BYTES {
+            return Err(source::too_large(
+                name,
+                Some(text.len() as u64),
+                MAX_SCENE_BYTES,
+            ));
+        }
         parse::parse(SourceText {
             name: name.to_string(),
             text: text.to_string(),
         })
+    }
+
+    /// Parse and validate a scene given as bytes (a file's contents): they must be UTF-8
+    /// (the error gives the line and column of the first byte that is not) and at most
+    /// [`MAX_SCENE_BYTES`] long.
+    pub fn parse_bytes(name: &str, bytes: Vec<u8>) -> Result<Scene> {
+        if bytes.len() > MAX_SCENE_BYTES {
+            return Err(source::too_large(
+                name,
+                Some(bytes.len() as u64),
+                MAX_SCENE_BYTES,
+            ));
+        }
+        parse::parse(SourceText::from_bytes(name.to_string(), bytes)?)
     }
 
     /// Load the scene at `path`, or the embedded default when `path` is `None`.
@@ -213,13 +249,9 @@ impl Scene {
         match path {
             None => Scene::parse(DEFAULT_SCENE_NAME, DEFAULT_SCENE),
             Some(path) => {
-                let text = std::fs::read_to_string(path).map_err(|e| {
-                    Error::Input(format!(
-                        "error: cannot read scene file {}: {e}",
-                        path.display()
-                    ))
-                })?;
-                Scene::parse(&path.display().to_string(), &text)
+                let name = path.display().to_string();
+                let bytes = source::read_capped(path, MAX_SCENE_BYTES)?;
+                parse::parse(SourceText::from_bytes(name, bytes)?)
             }
         }
     }

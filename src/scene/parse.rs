@@ -1,17 +1,28 @@
-//! TOML → raw spanned values (serde) → checked [`Scene`].
+//! TOML → a spanned document → a checked [`Scene`], with every error at once.
+//!
+//! The `toml` crate parses the text into a document in which every key and value keeps
+//! its byte span (`toml::de::DeTable`), recovering after a syntax error so that all of
+//! them are found in one pass. The [`Checker`] then walks that document with the scene's
+//! schema — which keys exist, which are required, how many numbers each array holds, what
+//! range each value must lie in — and records every problem with its span and its field
+//! path (`sphere[2].center[1]`) instead of stopping at the first. Walking the document by
+//! hand rather than deriving serde structs is what makes the field path and the "found 4"
+//! of a wrong array length possible: serde's fixed-size arrays silently ignore extra
+//! elements and know nothing of the path.
 
 use std::collections::HashMap;
 use std::ops::Range;
 
 use glam::DVec3;
-use serde::Deserialize;
 use toml::Spanned;
+use toml::de::{DeTable, DeValue};
 
 use super::{
-    ASPECT_RANGE, AxisBox, CameraSpec, FOV_Y_RANGE, MAX_COORDINATE, MIN_LENGTH, Ray2d, Rect2d,
-    Scene, Shading, Slab2dSpec, SourceText, Sphere, check_resolution,
+    ASPECT_RANGE, AxisBox, CameraSpec, FOV_Y_RANGE, MAX_COORDINATE, MAX_LABEL_CHARS, MIN_LENGTH,
+    Ray2d, Rect2d, Scene, Shading, Slab2dSpec, SourceText, Sphere, check_resolution,
 };
 use crate::error::{Error, Result};
+use crate::stages::camera::camera_frame;
 
 /// Default background colour (linear RGB).
 pub const DEFAULT_BACKGROUND: [f64; 3] = [0.1, 0.1, 0.15];
@@ -30,319 +41,798 @@ pub const DEFAULT_DISTANCE: f64 = 1.0;
 /// Default resolution.
 pub const DEFAULT_RESOLUTION: [u32; 2] = [640, 480];
 
-type V3 = Spanned<[f64; 3]>;
+/// At most this many errors are printed, the first ones in the file, as a compiler does;
+/// the last line says how many there were in all.
+pub const MAX_ERRORS_SHOWN: usize = 20;
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawScene {
-    background: Option<V3>,
-    shading: Option<Spanned<Shading>>,
-    camera: Option<RawCamera>,
-    #[serde(default)]
-    sphere: Vec<RawSphere>,
-    #[serde(default, rename = "box")]
-    boxes: Vec<RawBox>,
-    slab2d: Option<RawSlab2d>,
-}
+/// At most this many errors are kept while checking (the rest are only counted), so
+/// that a file of a million bad spheres costs no more memory to reject than a good one.
+const MAX_ERRORS_KEPT: usize = 1000;
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawSlab2d {
-    rect: Option<RawRect>,
-    #[serde(default)]
-    ray: Vec<RawRay2d>,
-}
+/// A value of the document, with its span.
+type Node<'i> = Spanned<DeValue<'i>>;
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawRect {
-    min: Spanned<[f64; 2]>,
-    max: Spanned<[f64; 2]>,
-}
+const TOP_KEYS: &[&str] = &["background", "shading", "camera", "sphere", "box", "slab2d"];
+const CAMERA_KEYS: &[&str] = &[
+    "eye",
+    "coi",
+    "up",
+    "fov_y",
+    "distance",
+    "resolution",
+    "aspect",
+];
+const SPHERE_KEYS: &[&str] = &["center", "radius", "color"];
+const BOX_KEYS: &[&str] = &["min", "max", "color"];
+const SLAB2D_KEYS: &[&str] = &["rect", "ray"];
+const RECT_KEYS: &[&str] = &["min", "max"];
+const RAY2D_KEYS: &[&str] = &["origin", "dir", "label"];
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawRay2d {
-    origin: Spanned<[f64; 2]>,
-    dir: Spanned<[f64; 2]>,
-    label: Option<String>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawCamera {
-    eye: Option<V3>,
-    coi: Option<V3>,
-    up: Option<V3>,
-    fov_y: Option<Spanned<f64>>,
-    distance: Option<Spanned<f64>>,
-    resolution: Option<Spanned<[u32; 2]>>,
-    aspect: Option<Spanned<f64>>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawSphere {
-    center: V3,
-    radius: Spanned<f64>,
-    color: Option<V3>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawBox {
-    min: V3,
-    max: V3,
-    color: Option<V3>,
-}
-
-/// Parse and check a scene.
+/// Parse and check a scene; on failure the error holds every problem found (up to
+/// [`MAX_ERRORS_SHOWN`] of them printed).
 pub(super) fn parse(source: SourceText) -> Result<Scene> {
-    let raw: RawScene = match toml::from_str(&source.text) {
-        Ok(raw) => raw,
-        Err(e) => {
-            let message = e.message().trim_end().to_string();
-            return Err(Error::Input(source.message_at(e.span(), &message)));
-        }
-    };
     let mut c = Checker {
         source: &source,
+        errors: Vec::new(),
+        uncounted: 0,
         locations: HashMap::new(),
     };
-
-    let background = c.color("background", raw.background, DEFAULT_BACKGROUND)?;
-    let camera = c.camera(raw.camera.unwrap_or_else(RawCamera::empty))?;
-    let mut spheres = Vec::with_capacity(raw.sphere.len());
-    for (k, s) in raw.sphere.into_iter().enumerate() {
-        let field = format!("sphere[{k}]");
-        spheres.push(Sphere {
-            center: c.point(&format!("{field}.center"), Some(s.center), [0.0; 3])?,
-            radius: c.length(&format!("{field}.radius"), s.radius)?,
-            color: c.color(&format!("{field}.color"), s.color, DEFAULT_COLOR)?,
-        });
-    }
-    let mut boxes = Vec::with_capacity(raw.boxes.len());
-    for (k, b) in raw.boxes.into_iter().enumerate() {
-        let field = format!("box[{k}]");
-        let min_span = b.min.span();
-        let min = c.point(&format!("{field}.min"), Some(b.min), [0.0; 3])?;
-        let max = c.point(&format!("{field}.max"), Some(b.max), [0.0; 3])?;
-        for axis in 0..3 {
-            if min[axis] > max[axis] {
-                return Err(c.error(
-                    Some(min_span),
-                    &format!(
-                        "{field}.min[{axis}] = {} is greater than {field}.max[{axis}] = {}: \
-                         min must be ≤ max on every axis",
-                        min[axis], max[axis]
-                    ),
-                ));
+    let parts = {
+        let (doc, syntax) = DeTable::parse_recoverable(&source.text);
+        if syntax.is_empty() {
+            Some(c.scene(doc.get_ref()))
+        } else {
+            // A document recovered after a syntax error may lack values that are in the
+            // file, so its semantic errors could be false: report the syntax alone.
+            for e in syntax {
+                c.error(e.span(), e.message().trim_end().to_string());
             }
+            None
         }
-        let color = c.color(&format!("{field}.color"), b.color, DEFAULT_COLOR)?;
-        boxes.push(AxisBox { min, max, color });
-    }
-    let slab2d = raw.slab2d.map(|t| c.slab2d(t)).transpose()?;
-    let (shading, _) = c.take("shading", raw.shading, Shading::Flat);
-    let locations = c.locations;
-    Ok(Scene {
-        source,
-        background,
-        camera,
-        spheres,
-        boxes,
-        shading,
-        slab2d,
-        locations,
-    })
-}
-
-impl RawCamera {
-    fn empty() -> RawCamera {
-        RawCamera {
-            eye: None,
-            coi: None,
-            up: None,
-            fov_y: None,
-            distance: None,
-            resolution: None,
-            aspect: None,
+    };
+    let locations = std::mem::take(&mut c.locations);
+    match parts {
+        Some(parts) if c.errors.is_empty() && c.uncounted == 0 => {
+            let Parts {
+                background,
+                shading,
+                camera,
+                spheres,
+                boxes,
+                slab2d,
+            } = parts;
+            Ok(Scene {
+                source,
+                background,
+                camera,
+                spheres,
+                boxes,
+                shading,
+                slab2d,
+                locations,
+            })
         }
+        _ => Err(c.into_error()),
     }
 }
 
-/// Checks values one by one, remembering where each came from.
-struct Checker<'a> {
-    source: &'a SourceText,
+/// The checked pieces of a scene, before it takes ownership of its source.
+struct Parts {
+    background: DVec3,
+    shading: Shading,
+    camera: CameraSpec,
+    spheres: Vec<Sphere>,
+    boxes: Vec<AxisBox>,
+    slab2d: Option<Slab2dSpec>,
+}
+
+/// Walks the document, collecting errors and remembering where each value came from.
+struct Checker<'s> {
+    source: &'s SourceText,
+    /// Errors found, with their spans, in the order found (at most [`MAX_ERRORS_KEPT`]).
+    errors: Vec<(Option<Range<usize>>, String)>,
+    /// Errors found beyond [`MAX_ERRORS_KEPT`].
+    uncounted: usize,
+    /// Spans of the single-valued fields (`camera.up`, `background`), for later checks
+    /// that point back into the file ([`Scene::error_at`]). Per-object fields are not
+    /// kept: nothing after parsing refers to them, and a large scene would pay for it.
     locations: HashMap<String, Range<usize>>,
 }
 
 impl Checker<'_> {
-    fn error(&self, span: Option<Range<usize>>, message: &str) -> Error {
-        Error::Input(self.source.message_at(span, message))
+    fn error(&mut self, span: Option<Range<usize>>, message: String) {
+        if self.errors.len() < MAX_ERRORS_KEPT {
+            self.errors.push((span, message));
+        } else {
+            self.uncounted += 1;
+        }
     }
 
-    /// Record where `field` is and return its value, or the default if absent.
-    fn take<T: Copy>(
+    /// Every error, first in the file first, as one message.
+    fn into_error(mut self) -> Error {
+        // Stable: errors at one place stay in the order they were found.
+        self.errors
+            .sort_by_key(|(span, _)| span.as_ref().map_or(usize::MAX, |s| s.start));
+        let total = self.errors.len() + self.uncounted;
+        let mut text: Vec<String> = self
+            .errors
+            .iter()
+            .take(MAX_ERRORS_SHOWN)
+            .map(|(span, m)| self.source.message_at(span.clone(), m))
+            .collect();
+        if total > 1 {
+            let shown = if total > MAX_ERRORS_SHOWN {
+                format!("; the first {MAX_ERRORS_SHOWN} are shown")
+            } else {
+                String::new()
+            };
+            text.push(format!(
+                "error: {} has {total} errors{shown}",
+                super::source::printable(&self.source.name, 200)
+            ));
+        }
+        Error::Input(text.join("\n\n"))
+    }
+
+    /// The value as a table whose keys are all in `known`; unknown keys are errors (with
+    /// a suggestion when one is close). `path` names the table (`""` for the top level).
+    fn table<'a, 'i>(
         &mut self,
-        field: &str,
-        value: Option<Spanned<T>>,
-        default: T,
-    ) -> (T, Option<Range<usize>>) {
-        match value {
-            Some(v) => {
-                self.locations.insert(field.to_string(), v.span());
-                (*v.get_ref(), Some(v.span()))
+        path: &str,
+        node: &'a Node<'i>,
+        known: &[&str],
+    ) -> Option<&'a DeTable<'i>> {
+        let DeValue::Table(t) = node.get_ref() else {
+            self.error(
+                Some(node.span()),
+                format!(
+                    "{path} must be a table ([{path}] or {{ … }}), found {}",
+                    a_type(node.get_ref())
+                ),
+            );
+            return None;
+        };
+        self.known_keys(path, t, known);
+        Some(t)
+    }
+
+    fn known_keys(&mut self, path: &str, t: &DeTable<'_>, known: &[&str]) {
+        for (key, _) in t.iter() {
+            let name = key.get_ref().as_ref();
+            if known.contains(&name) {
+                continue;
             }
-            None => (default, None),
+            let within = match path {
+                "" => String::new(),
+                p if p.ends_with(']') => format!(" in {p}"),
+                p => format!(" in [{p}]"),
+            };
+            let expected: Vec<String> = known.iter().map(|k| format!("`{k}`")).collect();
+            let hint = suggestion(name, known)
+                .map(|k| format!(" (did you mean `{k}`?)"))
+                .unwrap_or_default();
+            self.error(
+                Some(key.span()),
+                format!(
+                    "unknown field `{}`{within}, expected one of {}{hint}",
+                    super::source::printable(name, 60),
+                    expected.join(", ")
+                ),
+            );
         }
     }
 
-    /// A position or direction: finite, `|x| ≤ MAX_COORDINATE` per component.
-    fn point(&mut self, field: &str, value: Option<V3>, default: [f64; 3]) -> Result<DVec3> {
-        let (v, span) = self.take(field, value, default);
-        for (i, x) in v.iter().enumerate() {
-            if !x.is_finite() {
-                return Err(self.error(
-                    span,
-                    &format!("{field}[{i}] must be a finite number, found {x}"),
-                ));
-            }
-            if x.abs() > MAX_COORDINATE {
-                return Err(self.error(
-                    span,
-                    &format!("{field}[{i}] = {x:e} is outside the accepted range |x| ≤ {MAX_COORDINATE:e}"),
-                ));
+    /// Record where a single-valued field is, for [`Scene::error_at`].
+    fn locate(&mut self, field: &str, node: &Node<'_>) {
+        self.locations.insert(field.to_string(), node.span());
+    }
+
+    /// A number: a TOML integer or float.
+    fn number(&mut self, path: &str, node: &Node<'_>) -> Option<f64> {
+        match node.get_ref() {
+            DeValue::Float(f) => match f.as_str().parse::<f64>() {
+                Ok(x) if x.is_infinite() && !f.as_str().contains("inf") => {
+                    self.error(
+                        Some(node.span()),
+                        format!(
+                            "{path} = {} is too large for a 64-bit float",
+                            super::source::printable(f.as_str(), 40)
+                        ),
+                    );
+                    None
+                }
+                Ok(x) => Some(x),
+                Err(_) => {
+                    self.error(Some(node.span()), format!("{path} is not a valid number"));
+                    None
+                }
+            },
+            DeValue::Integer(i) => match i128::from_str_radix(i.as_str(), i.radix()) {
+                // Exact up to 2^53; any integer that rounds is far outside every range.
+                Ok(n) => Some(n as f64),
+                Err(_) => {
+                    self.error(
+                        Some(node.span()),
+                        format!("{path} = {i} is too large an integer"),
+                    );
+                    None
+                }
+            },
+            other => {
+                self.error(
+                    Some(node.span()),
+                    format!("{path} must be a number, found {}", a_type(other)),
+                );
+                None
             }
         }
-        Ok(DVec3::from_array(v))
+    }
+
+    /// An array of exactly `N` numbers.
+    fn numbers<const N: usize>(&mut self, path: &str, node: &Node<'_>) -> Option<[f64; N]> {
+        let DeValue::Array(a) = node.get_ref() else {
+            self.error(
+                Some(node.span()),
+                format!(
+                    "{path} must be an array of {N} numbers, found {}",
+                    a_type(node.get_ref())
+                ),
+            );
+            return None;
+        };
+        if a.len() != N {
+            self.error(
+                Some(node.span()),
+                format!("{path} must have {N} numbers, found {}", a.len()),
+            );
+            return None;
+        }
+        let mut v = [0.0; N];
+        let mut ok = true;
+        for (i, e) in a.iter().enumerate() {
+            match self.number(&format!("{path}[{i}]"), e) {
+                Some(x) => v[i] = x,
+                None => ok = false,
+            }
+        }
+        ok.then_some(v)
+    }
+
+    /// A position or direction: three finite numbers, `|x| ≤ MAX_COORDINATE` each.
+    fn point(&mut self, path: &str, node: &Node<'_>) -> Option<DVec3> {
+        let v = self.numbers::<3>(path, node)?;
+        self.coordinates(path, node, &v)
+            .then(|| DVec3::from_array(v))
+    }
+
+    fn coordinates(&mut self, path: &str, node: &Node<'_>, v: &[f64]) -> bool {
+        let mut ok = true;
+        for (i, &x) in v.iter().enumerate() {
+            let span = element_span(node, i);
+            if !x.is_finite() {
+                self.error(
+                    span,
+                    format!("{path}[{i}] must be a finite number, found {x}"),
+                );
+                ok = false;
+            } else if x.abs() > MAX_COORDINATE {
+                self.error(
+                    span,
+                    format!(
+                        "{path}[{i}] = {x:e} is outside the accepted range |x| ≤ {MAX_COORDINATE:e}"
+                    ),
+                );
+                ok = false;
+            }
+        }
+        ok
     }
 
     /// A linear RGB colour: finite, each channel ≥ 0 (values above 1 are allowed, HDR).
-    fn color(&mut self, field: &str, value: Option<V3>, default: [f64; 3]) -> Result<DVec3> {
-        let (v, span) = self.take(field, value, default);
-        for (i, x) in v.iter().enumerate() {
-            if !(x.is_finite() && *x >= 0.0) {
-                return Err(self.error(
-                    span,
-                    &format!("{field}[{i}] must be a finite colour value ≥ 0, found {x}"),
-                ));
+    fn color(&mut self, path: &str, node: Option<&Node<'_>>, default: [f64; 3]) -> DVec3 {
+        let Some(node) = node else {
+            return DVec3::from_array(default);
+        };
+        let Some(v) = self.numbers::<3>(path, node) else {
+            return DVec3::from_array(default);
+        };
+        for (i, &x) in v.iter().enumerate() {
+            if !(x.is_finite() && x >= 0.0) {
+                self.error(
+                    element_span(node, i),
+                    format!("{path}[{i}] must be a finite colour value ≥ 0, found {x}"),
+                );
             }
         }
-        Ok(DVec3::from_array(v))
+        DVec3::from_array(v)
     }
 
     /// A positive length in `[MIN_LENGTH, MAX_COORDINATE]`.
-    fn length(&mut self, field: &str, value: Spanned<f64>) -> Result<f64> {
-        let (x, span) = self.take(field, Some(value), 0.0);
-        self.positive(field, x, span)
-    }
-
-    fn positive(&self, field: &str, x: f64, span: Option<Range<usize>>) -> Result<f64> {
+    fn length(&mut self, path: &str, node: &Node<'_>) -> Option<f64> {
+        let x = self.number(path, node)?;
+        let span = Some(node.span());
         if !x.is_finite() {
-            return Err(self.error(span, &format!("{field} must be a finite number, found {x}")));
+            self.error(span, format!("{path} must be a finite number, found {x}"));
+            return None;
         }
         if x <= 0.0 {
-            return Err(self.error(span, &format!("{field} must be > 0, found {x}")));
+            self.error(span, format!("{path} must be > 0, found {x}"));
+            return None;
         }
         if !(MIN_LENGTH..=MAX_COORDINATE).contains(&x) {
-            return Err(self.error(
+            self.error(
                 span,
-                &format!(
-                    "{field} = {x:e} is outside the accepted range [{MIN_LENGTH:e}, {MAX_COORDINATE:e}]"
+                format!(
+                    "{path} = {x:e} is outside the accepted range [{MIN_LENGTH:e}, {MAX_COORDINATE:e}]"
                 ),
-            ));
+            );
+            return None;
         }
-        Ok(x)
+        Some(x)
     }
 
-    /// A 2D point or direction: finite, within `MAX_COORDINATE`.
-    fn point2(&mut self, field: &str, value: Spanned<[f64; 2]>) -> Result<[f64; 2]> {
-        let span = value.span();
-        let [x, y] = *value.get_ref();
-        let v = self.point(field, Some(Spanned::new(span, [x, y, 0.0])), [0.0; 3])?;
-        Ok([v.x, v.y])
+    /// A required field of an object table: present, or an error at the table.
+    fn required<'a, 'i>(
+        &mut self,
+        path: &str,
+        table: &'a DeTable<'i>,
+        at: &Node<'_>,
+        key: &str,
+        what: &str,
+    ) -> Option<&'a Node<'i>> {
+        let found = get(table, key);
+        if found.is_none() {
+            self.error(
+                Some(at.span()),
+                format!("{path} is missing field `{key}` ({what})"),
+            );
+        }
+        found
     }
 
-    fn slab2d(&mut self, raw: RawSlab2d) -> Result<Slab2dSpec> {
-        let rect = match raw.rect {
+    /// The elements of an array of tables (`[[sphere]]`), each checked against `known`.
+    fn tables<'a, 'i>(
+        &mut self,
+        path: &str,
+        node: Option<&'a Node<'i>>,
+        known: &[&str],
+    ) -> Vec<(String, &'a Node<'i>, &'a DeTable<'i>)> {
+        let Some(node) = node else {
+            return Vec::new();
+        };
+        let DeValue::Array(a) = node.get_ref() else {
+            self.error(
+                Some(node.span()),
+                format!(
+                    "{path} must be an array of tables ([[{path}]]), found {}",
+                    a_type(node.get_ref())
+                ),
+            );
+            return Vec::new();
+        };
+        let mut out = Vec::with_capacity(a.len());
+        for (k, e) in a.iter().enumerate() {
+            let field = format!("{path}[{k}]");
+            if let Some(t) = self.table(&field, e, known) {
+                out.push((field, e, t));
+            }
+        }
+        out
+    }
+
+    fn scene(&mut self, doc: &DeTable<'_>) -> Parts {
+        self.known_keys("", doc, TOP_KEYS);
+        let background = match get(doc, "background") {
+            Some(node) => {
+                self.locate("background", node);
+                self.color("background", Some(node), DEFAULT_BACKGROUND)
+            }
+            None => DVec3::from_array(DEFAULT_BACKGROUND),
+        };
+        let shading = get(doc, "shading").map_or(Shading::Flat, |node| {
+            self.locate("shading", node);
+            match node.get_ref() {
+                DeValue::String(s) if s == "flat" => Shading::Flat,
+                DeValue::String(s) if s == "facing" => Shading::Facing,
+                other => {
+                    let found = match other {
+                        DeValue::String(s) => format!("\"{}\"", super::source::printable(s, 40)),
+                        other => a_type(other),
+                    };
+                    self.error(
+                        Some(node.span()),
+                        format!("shading must be `flat` or `facing`, found {found}"),
+                    );
+                    Shading::Flat
+                }
+            }
+        });
+        let camera = self.camera(get(doc, "camera"));
+
+        let mut spheres = Vec::new();
+        for (field, node, t) in self.tables("sphere", get(doc, "sphere"), SPHERE_KEYS) {
+            let center = self
+                .required(&field, t, node, "center", "an array of 3 numbers")
+                .and_then(|v| self.point(&format!("{field}.center"), v));
+            let radius = self
+                .required(&field, t, node, "radius", "a number in [1e-6, 1e6]")
+                .and_then(|v| self.length(&format!("{field}.radius"), v));
+            let color = self.color(&format!("{field}.color"), get(t, "color"), DEFAULT_COLOR);
+            if let (Some(center), Some(radius)) = (center, radius) {
+                spheres.push(Sphere {
+                    center,
+                    radius,
+                    color,
+                });
+            }
+        }
+
+        let mut boxes = Vec::new();
+        for (field, node, t) in self.tables("box", get(doc, "box"), BOX_KEYS) {
+            let min_node = self.required(&field, t, node, "min", "an array of 3 numbers");
+            let min = min_node.and_then(|v| self.point(&format!("{field}.min"), v));
+            let max = self
+                .required(&field, t, node, "max", "an array of 3 numbers")
+                .and_then(|v| self.point(&format!("{field}.max"), v));
+            let color = self.color(&format!("{field}.color"), get(t, "color"), DEFAULT_COLOR);
+            if let (Some(min), Some(max), Some(min_node)) = (min, max, min_node)
+                && self.ordered(&field, min_node, &min.to_array(), &max.to_array())
+            {
+                boxes.push(AxisBox { min, max, color });
+            }
+        }
+
+        let slab2d = get(doc, "slab2d").and_then(|node| self.slab2d(node));
+        Parts {
+            background,
+            shading,
+            camera,
+            spheres,
+            boxes,
+            slab2d,
+        }
+    }
+
+    /// `min ≤ max` on every axis of a box or rectangle.
+    fn ordered(&mut self, field: &str, min_node: &Node<'_>, min: &[f64], max: &[f64]) -> bool {
+        let mut ok = true;
+        for axis in 0..min.len() {
+            if min[axis] > max[axis] {
+                self.error(
+                    Some(min_node.span()),
+                    format!(
+                        "{field}.min[{axis}] = {} is greater than {field}.max[{axis}] = {}: \
+                         min must be ≤ max on every axis",
+                        min[axis], max[axis]
+                    ),
+                );
+                ok = false;
+            }
+        }
+        ok
+    }
+
+    fn slab2d(&mut self, node: &Node<'_>) -> Option<Slab2dSpec> {
+        let t = self.table("slab2d", node, SLAB2D_KEYS)?;
+        let mut ok = true;
+        let rect = match get(t, "rect") {
             None => None,
             Some(r) => {
-                let min_span = r.min.span();
-                let min = self.point2("slab2d.rect.min", r.min)?;
-                let max = self.point2("slab2d.rect.max", r.max)?;
-                for axis in 0..2 {
-                    if min[axis] > max[axis] {
-                        return Err(self.error(
-                            Some(min_span),
-                            &format!(
-                                "slab2d.rect.min[{axis}] = {} is greater than slab2d.rect.max[{axis}] = {}: \
-                                 min must be ≤ max on both axes",
-                                min[axis], max[axis]
-                            ),
-                        ));
+                let path = "slab2d.rect";
+                let rt = self.table(path, r, RECT_KEYS);
+                let parts = rt.map(|rt| {
+                    (
+                        self.required(path, rt, r, "min", "an array of 2 numbers"),
+                        self.required(path, rt, r, "max", "an array of 2 numbers"),
+                    )
+                });
+                let min = parts.and_then(|(m, _)| m).and_then(|m| {
+                    self.locate("slab2d.rect.min", m);
+                    self.point2("slab2d.rect.min", m).map(|v| (v, m))
+                });
+                let max = parts
+                    .and_then(|(_, m)| m)
+                    .and_then(|m| self.point2("slab2d.rect.max", m));
+                match (min, max) {
+                    (Some((min, min_node)), Some(max))
+                        if self.ordered(path, min_node, &min, &max) =>
+                    {
+                        Some(Rect2d { min, max })
+                    }
+                    _ => {
+                        ok = false;
+                        None
                     }
                 }
-                Some(Rect2d { min, max })
             }
         };
-        let mut rays = Vec::with_capacity(raw.ray.len());
-        for (k, r) in raw.ray.into_iter().enumerate() {
-            let field = format!("slab2d.ray[{k}]");
-            let dir_span = r.dir.span();
-            let origin = self.point2(&format!("{field}.origin"), r.origin)?;
-            let dir = self.point2(&format!("{field}.dir"), r.dir)?;
-            check_dir2(dir).map_err(|m| self.error(Some(dir_span), &format!("{field}.dir {m}")))?;
-            let label = r.label.unwrap_or_else(|| format!("ray {k}"));
-            rays.push(Ray2d { label, origin, dir });
-        }
-        Ok(Slab2dSpec { rect, rays })
-    }
-
-    fn camera(&mut self, raw: RawCamera) -> Result<CameraSpec> {
-        let eye = self.point("camera.eye", raw.eye, DEFAULT_EYE)?;
-        let coi = self.point("camera.coi", raw.coi, DEFAULT_COI)?;
-        let up = self.point("camera.up", raw.up, DEFAULT_UP)?;
-
-        let (fov_y, span) = self.take("camera.fov_y", raw.fov_y, DEFAULT_FOV_Y);
-        let (lo, hi) = FOV_Y_RANGE;
-        if !(fov_y.is_finite() && (lo..=hi).contains(&fov_y)) {
-            return Err(self.error(
-                span,
-                &format!("camera.fov_y must be in [{lo}, {hi}] degrees, found {fov_y}"),
-            ));
-        }
-
-        let (distance, span) = self.take("camera.distance", raw.distance, DEFAULT_DISTANCE);
-        let distance = self.positive("camera.distance", distance, span)?;
-
-        let (resolution, span) = self.take("camera.resolution", raw.resolution, DEFAULT_RESOLUTION);
-        check_resolution(resolution).map_err(|m| self.error(span, &format!("camera.{m}")))?;
-
-        let aspect = match raw.aspect {
-            None => None,
-            Some(a) => {
-                let (a, span) = self.take("camera.aspect", Some(a), 1.0);
-                let (lo, hi) = ASPECT_RANGE;
-                if !(a.is_finite() && (lo..=hi).contains(&a)) {
-                    return Err(self.error(
-                        span,
-                        &format!("camera.aspect must be a finite ratio in [{lo}, {hi}], found {a}"),
-                    ));
+        let mut rays = Vec::new();
+        for (field, node, rt) in self.tables("slab2d.ray", get(t, "ray"), RAY2D_KEYS) {
+            let origin = self
+                .required(&field, rt, node, "origin", "an array of 2 numbers")
+                .and_then(|v| self.point2(&format!("{field}.origin"), v));
+            let dir_node = self.required(&field, rt, node, "dir", "an array of 2 numbers");
+            let dir = dir_node.and_then(|v| {
+                let dir = self.point2(&format!("{field}.dir"), v)?;
+                match check_dir2(dir) {
+                    Ok(()) => Some(dir),
+                    Err(m) => {
+                        self.error(Some(v.span()), format!("{field}.dir {m}"));
+                        None
+                    }
                 }
-                Some(a)
+            });
+            let label = match get(rt, "label") {
+                None => Some(format!("ray {}", rays.len())),
+                Some(l) => self.label(&format!("{field}.label"), l),
+            };
+            match (origin, dir, label) {
+                (Some(origin), Some(dir), Some(label)) => rays.push(Ray2d { label, origin, dir }),
+                _ => ok = false,
             }
-        };
-        Ok(CameraSpec {
-            eye,
-            coi,
-            up,
-            fov_y,
-            distance,
-            resolution,
-            aspect,
-        })
+        }
+        ok.then_some(Slab2dSpec { rect, rays })
     }
+
+    /// A string drawn on a diagram: at most [`MAX_LABEL_CHARS`] characters, none of them
+    /// control characters (which have no glyph and are not allowed in SVG text).
+    fn label(&mut self, path: &str, node: &Node<'_>) -> Option<String> {
+        let DeValue::String(s) = node.get_ref() else {
+            self.error(
+                Some(node.span()),
+                format!("{path} must be a string, found {}", a_type(node.get_ref())),
+            );
+            return None;
+        };
+        let chars = s.chars().count();
+        if chars > MAX_LABEL_CHARS {
+            self.error(
+                Some(node.span()),
+                format!(
+                    "{path} is {chars} characters long; a label is drawn on the diagram and \
+                     may have at most {MAX_LABEL_CHARS}"
+                ),
+            );
+            return None;
+        }
+        if let Some(c) = s.chars().find(|c| c.is_control()) {
+            self.error(
+                Some(node.span()),
+                format!(
+                    "{path} contains the control character U+{:04X}; labels must be printable",
+                    u32::from(c)
+                ),
+            );
+            return None;
+        }
+        Some(s.to_string())
+    }
+
+    /// A 2D point or direction: two finite numbers within `MAX_COORDINATE`.
+    fn point2(&mut self, path: &str, node: &Node<'_>) -> Option<[f64; 2]> {
+        let v = self.numbers::<2>(path, node)?;
+        self.coordinates(path, node, &v).then_some(v)
+    }
+
+    fn camera(&mut self, node: Option<&Node<'_>>) -> CameraSpec {
+        let mut spec = CameraSpec {
+            eye: DVec3::from_array(DEFAULT_EYE),
+            coi: DVec3::from_array(DEFAULT_COI),
+            up: DVec3::from_array(DEFAULT_UP),
+            fov_y: DEFAULT_FOV_Y,
+            distance: DEFAULT_DISTANCE,
+            resolution: DEFAULT_RESOLUTION,
+            aspect: None,
+        };
+        let Some(t) = node.and_then(|n| self.table("camera", n, CAMERA_KEYS)) else {
+            self.frame(&spec, true);
+            return spec;
+        };
+        let mut frame_ok = true;
+        for (key, slot) in [
+            ("eye", &mut spec.eye),
+            ("coi", &mut spec.coi),
+            ("up", &mut spec.up),
+        ] {
+            if let Some(v) = get(t, key) {
+                let field = format!("camera.{key}");
+                self.locate(&field, v);
+                match self.point(&field, v) {
+                    Some(p) => *slot = p,
+                    None => frame_ok = false,
+                }
+            }
+        }
+        if let Some(v) = get(t, "fov_y") {
+            self.locate("camera.fov_y", v);
+            if let Some(fov_y) = self.number("camera.fov_y", v) {
+                let (lo, hi) = FOV_Y_RANGE;
+                if fov_y.is_finite() && (lo..=hi).contains(&fov_y) {
+                    spec.fov_y = fov_y;
+                } else {
+                    self.error(
+                        Some(v.span()),
+                        format!("camera.fov_y must be in [{lo}, {hi}] degrees, found {fov_y}"),
+                    );
+                }
+            }
+        }
+        if let Some(v) = get(t, "distance") {
+            self.locate("camera.distance", v);
+            if let Some(d) = self.length("camera.distance", v) {
+                spec.distance = d;
+            }
+        }
+        if let Some(v) = get(t, "resolution") {
+            self.locate("camera.resolution", v);
+            if let Some(r) = self.resolution(v) {
+                spec.resolution = r;
+            }
+        }
+        if let Some(v) = get(t, "aspect") {
+            self.locate("camera.aspect", v);
+            if let Some(a) = self.number("camera.aspect", v) {
+                let (lo, hi) = ASPECT_RANGE;
+                if a.is_finite() && (lo..=hi).contains(&a) {
+                    spec.aspect = Some(a);
+                } else {
+                    self.error(
+                        Some(v.span()),
+                        format!("camera.aspect must be a finite ratio in [{lo}, {hi}], found {a}"),
+                    );
+                }
+            }
+        }
+        self.frame(&spec, frame_ok);
+        spec
+    }
+
+    /// The camera frame's own checks (`docs/camera.md`), made here so that a degenerate
+    /// camera is reported with the file's other errors. Skipped when `eye`, `coi` or `up`
+    /// was itself rejected: the frame of a default stand-in would be a false error.
+    fn frame(&mut self, spec: &CameraSpec, inputs_ok: bool) {
+        if !inputs_ok {
+            return;
+        }
+        if let Err(e) = camera_frame(spec.eye, spec.coi, spec.up) {
+            let field = e.field();
+            let span = self.locations.get(field).cloned();
+            let message = match span {
+                Some(_) => e.to_string(),
+                None => format!("{e} (`{field}` is not set in the scene: this is its default)"),
+            };
+            self.error(span, message);
+        }
+    }
+
+    /// `camera.resolution`: two whole numbers of pixels within the limits.
+    fn resolution(&mut self, node: &Node<'_>) -> Option<[u32; 2]> {
+        let path = "camera.resolution";
+        let DeValue::Array(a) = node.get_ref() else {
+            self.error(
+                Some(node.span()),
+                format!(
+                    "{path} must be an array of 2 whole numbers, found {}",
+                    a_type(node.get_ref())
+                ),
+            );
+            return None;
+        };
+        if a.len() != 2 {
+            self.error(
+                Some(node.span()),
+                format!("{path} must have 2 whole numbers, found {}", a.len()),
+            );
+            return None;
+        }
+        let mut r = [0u32; 2];
+        let mut ok = true;
+        for (i, e) in a.iter().enumerate() {
+            let side = match e.get_ref() {
+                DeValue::Integer(n) => i128::from_str_radix(n.as_str(), n.radix()).ok(),
+                _ => None,
+            };
+            match side {
+                // Larger than u32 saturates, and check_resolution names the limit.
+                Some(n) if n >= 0 => r[i] = u32::try_from(n).unwrap_or(u32::MAX),
+                Some(n) => {
+                    self.error(
+                        Some(e.span()),
+                        format!("{path}[{i}] must be at least 1, found {n}"),
+                    );
+                    ok = false;
+                }
+                None => {
+                    self.error(
+                        Some(e.span()),
+                        format!(
+                            "{path}[{i}] must be a whole number of pixels, found {}",
+                            a_type(e.get_ref())
+                        ),
+                    );
+                    ok = false;
+                }
+            }
+        }
+        if !ok {
+            return None;
+        }
+        match check_resolution(r) {
+            Ok(()) => Some(r),
+            Err(m) => {
+                self.error(Some(node.span()), format!("camera.{m}"));
+                None
+            }
+        }
+    }
+}
+
+/// The value of `key` in `table`.
+fn get<'a, 'i>(table: &'a DeTable<'i>, key: &str) -> Option<&'a Node<'i>> {
+    table
+        .iter()
+        .find(|(k, _)| k.get_ref().as_ref() == key)
+        .map(|(_, v)| v)
+}
+
+/// The span of element `i` of an array value, or of the whole value.
+fn element_span(node: &Node<'_>, i: usize) -> Option<Range<usize>> {
+    match node.get_ref() {
+        DeValue::Array(a) => a.get(i).map(|e| e.span()).or(Some(node.span())),
+        _ => Some(node.span()),
+    }
+}
+
+/// "a string", "an integer", … for messages; a string's value is shown (shortened).
+fn a_type(v: &DeValue<'_>) -> String {
+    match v {
+        DeValue::String(s) => format!("the string \"{}\"", super::source::printable(s, 40)),
+        DeValue::Integer(_) => "an integer".into(),
+        DeValue::Float(_) => "a float".into(),
+        DeValue::Boolean(b) => format!("the boolean {b}"),
+        DeValue::Datetime(_) => "a date-time".into(),
+        DeValue::Array(_) => "an array".into(),
+        DeValue::Table(_) => "a table".into(),
+    }
+}
+
+/// The known key closest to a misspelt one: a key it is a prefix of or that is a prefix
+/// of it (`fov` → `fov_y`, `spheres` → `sphere`) first, else one at most one edit away
+/// (two for names of five or more characters: `centre` → `center`, `colour` → `color`).
+fn suggestion<'k>(name: &str, known: &[&'k str]) -> Option<&'k str> {
+    let name = name.to_lowercase();
+    if name.is_empty() || name.chars().count() > 64 {
+        return None;
+    }
+    if let Some(&k) = known
+        .iter()
+        .find(|k| k.starts_with(name.as_str()) || name.starts_with(**k))
+    {
+        return Some(k);
+    }
+    let limit = if name.chars().count() >= 5 { 2 } else { 1 };
+    known
+        .iter()
+        .map(|&k| (k, edit_distance(&name, k)))
+        .filter(|&(_, d)| d <= limit)
+        .min_by_key(|&(_, d)| d)
+        .map(|(k, _)| k)
+}
+
+/// Levenshtein distance, by characters (the two-row dynamic programme).
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut row = vec![i + 1; b.len() + 1];
+        for (j, &cb) in b.iter().enumerate() {
+            row[j + 1] = (prev[j] + usize::from(ca != cb))
+                .min(prev[j + 1] + 1)
+                .min(row[j] + 1);
+        }
+        prev = row;
+    }
+    prev[b.len()]
 }
 
 /// A 2D direction must have length at least [`MIN_LENGTH`] (a zero direction would make
@@ -356,5 +846,20 @@ pub fn check_dir2(dir: [f64; 2]) -> std::result::Result<(), String> {
             "must be a direction of length at least {MIN_LENGTH:e}, found [{}, {}]",
             dir[0], dir[1]
         ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn suggestions_catch_the_usual_slips() {
+        assert_eq!(suggestion("fov", CAMERA_KEYS), Some("fov_y"));
+        assert_eq!(suggestion("spheres", TOP_KEYS), Some("sphere"));
+        assert_eq!(suggestion("centre", SPHERE_KEYS), Some("center"));
+        assert_eq!(suggestion("colour", SPHERE_KEYS), Some("color"));
+        assert_eq!(suggestion("wibble", SPHERE_KEYS), None);
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
     }
 }

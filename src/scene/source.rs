@@ -10,7 +10,16 @@
 //!   |          ^^
 //! ```
 
+use std::io::Read;
 use std::ops::Range;
+use std::path::Path;
+
+use crate::error::{Error, Result};
+
+/// The longest stretch of a source line shown under an error, in characters. A longer
+/// line is cut to a window around the caret, with `…` where it was cut, so that a
+/// 200 KB line of brackets gives a readable message, not 200 KB of it.
+pub const SNIPPET_CHARS: usize = 100;
 
 /// A scene's text and the name it is reported under (a path, or `<embedded default>`).
 #[derive(Clone, Debug)]
@@ -22,6 +31,29 @@ pub struct SourceText {
 }
 
 impl SourceText {
+    /// The text of a file read as bytes, which must be UTF-8: otherwise an error at the
+    /// line and column of the first byte that is not.
+    pub fn from_bytes(name: String, bytes: Vec<u8>) -> Result<SourceText> {
+        match String::from_utf8(bytes) {
+            Ok(text) => Ok(SourceText { name, text }),
+            Err(e) => {
+                let at = e.utf8_error().valid_up_to();
+                let byte = e.as_bytes()[at];
+                // The lossy text has the same bytes up to `at`, so the offset, line and
+                // column are those of the file; the bad byte shows as U+FFFD.
+                let text = String::from_utf8_lossy(e.as_bytes()).into_owned();
+                let source = SourceText { name, text };
+                Err(Error::Input(source.message_at(
+                    Some(at..at + 1),
+                    &format!(
+                        "the file is not valid UTF-8: byte 0x{byte:02X} at offset {at} \
+                         (a scene is UTF-8 text)"
+                    ),
+                )))
+            }
+        }
+    }
+
     /// 1-based line and column (in characters) of a byte offset.
     pub fn line_col(&self, offset: usize) -> (usize, usize) {
         let offset = offset.min(self.text.len());
@@ -33,29 +65,120 @@ impl SourceText {
     }
 
     /// The full message for an error at `span`: `error: name:line:col: message` followed
-    /// by the source line and a caret under the span.
+    /// by the source line (cut to [`SNIPPET_CHARS`] around the caret, control characters
+    /// shown as their visible symbols, `␀` for NUL) and a caret under the span.
     pub fn message_at(&self, span: Option<Range<usize>>, message: &str) -> String {
+        let name = printable(&self.name, 200);
         let Some(span) = span else {
-            return format!("error: {}: {message}", self.name);
+            return format!("error: {name}: {message}");
         };
         let (line, col) = self.line_col(span.start);
-        let line_text = self.text.lines().nth(line - 1).unwrap_or("");
-        let width = line.to_string().len();
+        let line_start = self.text
+            [..floor_char_boundary(&self.text, span.start.min(self.text.len()))]
+            .rfind('\n')
+            .map_or(0, |i| i + 1);
+        let line_text = self.text[line_start..]
+            .split('\n')
+            .next()
+            .unwrap_or("")
+            .trim_end_matches('\r');
+        let chars: Vec<char> = line_text.chars().collect();
+        let c0 = (col - 1).min(chars.len());
         // The caret covers the span, clipped to the first line of it.
-        let rest_of_line = line_text.chars().count().saturating_sub(col - 1);
         let span_chars = self
             .text
             .get(span.clone())
             .map_or(1, |s| s.chars().take_while(|&c| c != '\n').count());
-        let carets = span_chars.clamp(1, rest_of_line.max(1));
+        let carets = span_chars.clamp(1, (chars.len() - c0).max(1));
+        // The window of the line that is shown.
+        let (w0, w1) = if chars.len() <= SNIPPET_CHARS {
+            (0, chars.len())
+        } else {
+            let w0 = c0
+                .saturating_sub(SNIPPET_CHARS / 3)
+                .min(chars.len() - SNIPPET_CHARS);
+            (w0, w0 + SNIPPET_CHARS)
+        };
+        let mut shown: String = chars[w0..w1].iter().map(|&c| visible(c)).collect();
+        let mut caret_at = c0 - w0;
+        if w0 > 0 {
+            shown.insert(0, '…');
+            caret_at += 1;
+        }
+        if w1 < chars.len() {
+            shown.push('…');
+        }
+        let carets = carets.min((w1.max(c0 + 1)) - c0);
+        let width = line.to_string().len();
         format!(
-            "error: {}:{line}:{col}: {message}\n{pad} |\n{line:>width$} | {line_text}\n{pad} | {space}{caret}",
-            self.name,
+            "error: {name}:{line}:{col}: {message}\n{pad} |\n{line:>width$} | {shown}\n{pad} | {space}{caret}",
             pad = " ".repeat(width),
-            space = " ".repeat(col - 1),
+            space = " ".repeat(caret_at),
             caret = "^".repeat(carets),
         )
     }
+}
+
+/// `s` as it may be printed in a message or drawn: control characters as visible
+/// symbols (see [`visible`]), cut to `max_chars` characters with a final `…`.
+pub fn printable(s: &str, max_chars: usize) -> String {
+    let mut out: String = s.chars().take(max_chars).map(visible).collect();
+    if s.chars().nth(max_chars).is_some() {
+        out.push('…');
+    }
+    out
+}
+
+/// One character as it is shown in a message: C0 controls as the Unicode control
+/// pictures (`␀` for NUL, `␉` for a tab), DEL as `␡`, and C1 controls and the
+/// bidirectional overrides (which would reorder the terminal's text) as `�`.
+fn visible(c: char) -> char {
+    match u32::from(c) {
+        n @ 0..=0x1f => char::from_u32(0x2400 + n).unwrap_or('\u{fffd}'),
+        0x7f => '\u{2421}',
+        0x80..=0x9f | 0x200e | 0x200f | 0x202a..=0x202e | 0x2066..=0x2069 => '\u{fffd}',
+        _ => c,
+    }
+}
+
+/// Read at most `cap` bytes of the file at `path`; a larger file is an input error. A
+/// regular file's size is checked before reading; anything else (a pipe, a device) is
+/// read to one byte past the cap, so `/dev/urandom` stops at 64 MiB.
+pub fn read_capped(path: &Path, cap: usize) -> Result<Vec<u8>> {
+    let fail = |e: std::io::Error| {
+        Error::Input(format!(
+            "error: cannot read scene file {}: {e}",
+            printable(&path.display().to_string(), 200)
+        ))
+    };
+    let file = std::fs::File::open(path).map_err(fail)?;
+    let name = path.display().to_string();
+    if let Ok(m) = file.metadata()
+        && m.is_file()
+        && m.len() > cap as u64
+    {
+        return Err(too_large(&name, Some(m.len()), cap));
+    }
+    let mut bytes = Vec::new();
+    file.take(cap as u64 + 1)
+        .read_to_end(&mut bytes)
+        .map_err(fail)?;
+    if bytes.len() > cap {
+        return Err(too_large(&name, None, cap));
+    }
+    Ok(bytes)
+}
+
+/// The error for a scene over the size cap.
+/// `len` is the exact size when it is known; `None` after a read stopped one byte past
+/// the cap, which knows only that there is more.
+pub fn too_large(name: &str, len: Option<u64>, cap: usize) -> Error {
+    let size = len.map_or_else(|| format!("more than {cap}"), |n| n.to_string());
+    Error::Input(format!(
+        "error: {}: the scene is {size} bytes; a scene file may be at most {cap} bytes ({} MiB)",
+        printable(name, 200),
+        cap >> 20
+    ))
 }
 
 /// The largest char boundary at or below `i`.
@@ -92,6 +215,41 @@ mod tests {
         assert_eq!(
             m,
             "error: t.toml:2:9: camera.fov_y must be in (0, 180)\n  |\n2 | fov_y = 200\n  |         ^^^"
+        );
+    }
+
+    #[test]
+    fn long_lines_are_cut_around_the_caret() {
+        let line = format!("x = {}1{}", "[".repeat(5000), "]".repeat(5000));
+        let s = src(&line);
+        let at = line.find('1').unwrap();
+        let m = s.message_at(Some(at..at + 1), "too deep");
+        let snippet = m.lines().nth(2).unwrap();
+        assert!(snippet.chars().count() < SNIPPET_CHARS + 10, "{m}");
+        assert!(snippet.contains("[[[1]]]") && snippet.contains('…'), "{m}");
+        // The caret is under the 1.
+        let caret = m.lines().nth(3).unwrap();
+        let i = caret.find('^').unwrap();
+        assert_eq!(snippet.chars().nth(i), Some('1'), "{m}");
+    }
+
+    #[test]
+    fn control_characters_are_shown_not_printed() {
+        let s = src("label = \"a\u{0}b\u{202e}c\"\n");
+        let m = s.message_at(Some(8..9), "bad");
+        assert!(m.contains("a␀b�c") && !m.contains('\u{0}'), "{m}");
+        assert_eq!(printable("tab\there", 100), "tab␉here");
+        assert_eq!(printable("abcdef", 3), "abc…");
+    }
+
+    #[test]
+    fn invalid_utf8_is_located() {
+        let err = SourceText::from_bytes("f.toml".into(), b"a = 1\nb = \"x\xff\"\n".to_vec())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.starts_with("error: f.toml:2:7: the file is not valid UTF-8: byte 0xFF"),
+            "{err}"
         );
     }
 

@@ -27,7 +27,7 @@ use serde_json::json;
 use crate::draw::{self, Align, Canvas, Pt, View, fmt_num, fmt_vec, palette};
 use crate::output::Artifact;
 use crate::precision::{Real, Vector3, widen};
-use crate::scene::{BOX_EDGES, CameraSpec, MIN_LENGTH, Scene};
+use crate::scene::{AxisBox, BOX_EDGES, CameraSpec, MAX_COORDINATE, MIN_LENGTH, Scene, Sphere};
 
 /// Smallest accepted `sin` of the angle between `V_up` and the view direction `n`:
 /// 1e-3 (an angle of 0.0573°).
@@ -70,6 +70,14 @@ pub enum FrameError {
         /// `|N|`.
         distance: f64,
     },
+    /// `|e − COI|` above [`MAX_COORDINATE`].
+    #[error(
+        "camera.coi is {distance:e} from camera.eye; they may be at most {MAX_COORDINATE:e} apart"
+    )]
+    EyeTooFarFromCoi {
+        /// `|N|`.
+        distance: f64,
+    },
     /// `V_up` zero (or shorter than [`MIN_LENGTH`]).
     #[error("camera.up must be a non-zero vector, found [{}, {}, {}]", up.x, up.y, up.z)]
     UpZero {
@@ -95,7 +103,9 @@ impl FrameError {
     /// The scene field the error is about.
     pub fn field(&self) -> &'static str {
         match self {
-            FrameError::EyeOnCoi | FrameError::EyeTooCloseToCoi { .. } => "camera.coi",
+            FrameError::EyeOnCoi
+            | FrameError::EyeTooCloseToCoi { .. }
+            | FrameError::EyeTooFarFromCoi { .. } => "camera.coi",
             FrameError::UpZero { .. } | FrameError::UpParallel { .. } => "camera.up",
         }
     }
@@ -111,6 +121,9 @@ pub fn camera_frame(eye: DVec3, coi: DVec3, up: DVec3) -> Result<Frame, FrameErr
     let len_N = N.length();
     if len_N < MIN_LENGTH {
         return Err(FrameError::EyeTooCloseToCoi { distance: len_N });
+    }
+    if len_N > MAX_COORDINATE {
+        return Err(FrameError::EyeTooFarFromCoi { distance: len_N });
     }
     let n = N / len_N;
 
@@ -259,6 +272,67 @@ pub fn run(scene: &Scene, frame: &Frame, ray: Option<(u32, u32, DVec3)>) -> Vec<
     ]
 }
 
+/// At most this many objects are drawn in `camera.frustum.png`, the nearest to the eye:
+/// a figure of more shows nothing more, and drawing costs about 0.3 ms an object (a
+/// million-sphere scene took 410 s to draw in full).
+pub const MAX_DRAWN_OBJECTS: usize = 64;
+
+/// The spheres and boxes a figure draws, each with its object id.
+type DrawnObjects = (Vec<(usize, Sphere)>, Vec<(usize, AxisBox)>);
+
+/// The objects the frustum figure draws, with their ids: the [`MAX_DRAWN_OBJECTS`]
+/// nearest to the eye (by the distance from `e` to the sphere's surface or the box's
+/// centre; ties to the lower id), in id order.
+fn drawn_objects(scene: &Scene) -> DrawnObjects {
+    let e = scene.camera.eye;
+    let n_spheres = scene.spheres.len();
+    let mut near: Vec<(f64, usize)> = scene
+        .spheres
+        .iter()
+        .map(|s| ((s.center - e).length() - s.radius).max(0.0))
+        .chain(
+            scene
+                .boxes
+                .iter()
+                .map(|b| ((b.min + b.max) * 0.5 - e).length()),
+        )
+        .enumerate()
+        .map(|(id, d)| (d, id))
+        .collect();
+    if near.len() > MAX_DRAWN_OBJECTS {
+        near.select_nth_unstable_by(MAX_DRAWN_OBJECTS - 1, |a, b| {
+            a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))
+        });
+        near.truncate(MAX_DRAWN_OBJECTS);
+    }
+    let mut ids: Vec<usize> = near.into_iter().map(|(_, id)| id).collect();
+    ids.sort_unstable();
+    let spheres = ids
+        .iter()
+        .filter(|&&id| id < n_spheres)
+        .map(|&id| (id, scene.spheres[id]))
+        .collect();
+    let boxes = ids
+        .iter()
+        .filter(|&&id| id >= n_spheres)
+        .map(|&id| (id, scene.boxes[id - n_spheres]))
+        .collect();
+    (spheres, boxes)
+}
+
+/// The legend's line for the objects: all of them, or the nearest and how many more.
+fn objects_key(scene: &Scene, drawn: usize) -> String {
+    let all = scene.object_count();
+    if drawn < all {
+        format!(
+            "the {drawn} objects nearest the eye (outlines) … and {} more",
+            all - drawn
+        )
+    } else {
+        "scene objects (outlines)".to_string()
+    }
+}
+
 /// `camera.frustum.png`: the world seen obliquely from beside and above the camera,
 /// with a zoomed detail of the eye, the frame arrows and the image plane.
 fn frustum_diagram(
@@ -281,11 +355,12 @@ fn frustum_diagram(
     // How far to draw the frustum: a little beyond the COI or the farthest object, in
     // units of the image-plane distance (t = 1 on the image plane).
     let depth = |p: DVec3| (e - p).dot(frame.n);
+    let (spheres, boxes) = drawn_objects(scene);
     let mut far = depth(spec.coi);
-    for s in &scene.spheres {
+    for &(_, s) in &spheres {
         far = far.max(depth(s.center) + s.radius);
     }
-    for b in &scene.boxes {
+    for &(_, b) in &boxes {
         for c in b.corners() {
             far = far.max(depth(c));
         }
@@ -312,10 +387,10 @@ fn frustum_diagram(
     let mut fit: Vec<DVec3> = vec![e, spec.coi];
     fit.extend(corners);
     fit.extend(far_corners);
-    for s in &scene.spheres {
+    for &(_, s) in &spheres {
         fit.extend([right, -right, up, -up].map(|dir| s.center + dir * s.radius));
     }
-    for b in &scene.boxes {
+    for &(_, b) in &boxes {
         fit.extend(b.corners());
     }
     let view = View::fit(
@@ -325,7 +400,7 @@ fn frustum_diagram(
         (60.0, 90.0, main_w - 120.0, H_PX as f32 - 330.0),
     );
     let p = |x: DVec3| view.project(x);
-    for (k, s) in scene.spheres.iter().enumerate() {
+    for &(k, s) in &spheres {
         let center = p(s.center);
         c.circle(
             center,
@@ -343,7 +418,7 @@ fn frustum_diagram(
             &format!("sphere {k}"),
         );
     }
-    for (k, b) in scene.boxes.iter().enumerate() {
+    for &(k, b) in &boxes {
         let pts = b.corners().map(p);
         for (a, bb) in BOX_EDGES {
             c.line(pts[a], pts[bb], palette::OBJECT, 1.2);
@@ -355,7 +430,7 @@ fn frustum_diagram(
             13.0,
             palette::OBJECT,
             Align::Center,
-            &format!("box {}", scene.spheres.len() + k),
+            &format!("box {k}"),
         );
     }
     let pe = p(e);
@@ -614,7 +689,10 @@ fn frustum_diagram(
             (palette::V, "v: image up".to_string()),
             (palette::N, "n: toward the eye (the view is −n)".to_string()),
             (palette::UP, "V_up: the view-up given".to_string()),
-            (palette::OBJECT, "scene objects (outlines)".to_string()),
+            (
+                palette::OBJECT,
+                objects_key(scene, spheres.len() + boxes.len()),
+            ),
             (palette::RAY, "ray of --pixel I,J".to_string()),
         ],
     );

@@ -514,7 +514,11 @@ fn faces_image(X: u32, Y: u32, pixels: &[PixelBoxes], report: &Slab3dReport) -> 
                         "lecture vs robust disagree: {} px",
                         report.lecture_vs_robust_disagreements
                     ),
-                    format!("{} boxes, precision {}", report.boxes, report.precision),
+                    format!(
+                        "{}, precision {}",
+                        crate::output::count(report.boxes, "box", "boxes"),
+                        report.precision
+                    ),
                 ],
             );
         },

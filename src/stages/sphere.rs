@@ -855,7 +855,11 @@ fn cases_image(
             &[
                 "nearest hit sphere decides the colour;".to_string(),
                 "graze: |disc| within its rounding bound".to_string(),
-                format!("{} spheres, precision {}", report.spheres, report.precision),
+                format!(
+                    "{}, precision {}",
+                    crate::output::count(report.spheres, "sphere", "spheres"),
+                    report.precision
+                ),
             ],
         );
     })
