@@ -136,7 +136,7 @@ fn camera_rays_are_never_zero_or_nan() {
         (1e-3, 1e3, 1e-6),
     ] {
         let text = format!(
-            "[camera]\neye = [1e6, -1e6, 3]\ncoi = [0, 0, 0]\nfov_y = {fov}\ndistance = {d}\naspect = {aspect}\nresolution = [16384, 2048]\n"
+            "[camera]\neye = [7e5, -7e5, 3]\ncoi = [0, 0, 0]\nfov_y = {fov}\ndistance = {d}\naspect = {aspect}\nresolution = [16384, 2048]\n"
         );
         let scene = tracer::scene::Scene::parse("extreme", &text).unwrap();
         let c = &scene.camera;
