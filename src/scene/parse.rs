@@ -696,12 +696,26 @@ impl Checker<'_> {
         }
         if let Err(e) = camera_frame(spec.eye, spec.coi, spec.up) {
             let field = e.field();
-            let span = self.locations.get(field).cloned();
-            let message = match span {
-                Some(_) => e.to_string(),
-                None => format!("{e} (`{field}` is not set in the scene: this is its default)"),
+            let (span, message) = match self.locations.get(field) {
+                Some(span) => (span.clone(), e.to_string()),
+                // The field is a default: point at what the file did set that makes it
+                // fail (an eye straight above the COI makes the default up parallel).
+                None => {
+                    let set = ["camera.eye", "camera.coi", "camera.up"]
+                        .into_iter()
+                        .find_map(|f| self.locations.get(f).cloned());
+                    let Some(span) = set else {
+                        // Cannot happen: the default camera has a frame.
+                        self.error(None, e.to_string());
+                        return;
+                    };
+                    (
+                        span,
+                        format!("{e} (`{field}` is not set in the scene: this is its default)"),
+                    )
+                }
             };
-            self.error(span, message);
+            self.error(Some(span), message);
         }
     }
 

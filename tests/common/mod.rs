@@ -2,6 +2,8 @@
 //! directory, the way a student would.
 #![allow(dead_code)]
 
+pub mod invariants;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 

@@ -1,0 +1,295 @@
+//! The invariants that the fuzz targets (`fuzz/`, cargo-fuzz on nightly) and the
+//! property tests (`tests/fuzz_inputs.rs`, stable, in `cargo test`) check on arbitrary
+//! input. One file, included by both, so that the two can never check different things.
+#![allow(non_snake_case, dead_code)] // D is the lecture's symbol.
+
+use tracer::arch::{Element, Isa};
+use tracer::precision::Real;
+use tracer::scene::{
+    ASPECT_RANGE, FOV_Y_RANGE, MAX_COORDINATE, MAX_PIXELS, MAX_SIDE, MIN_LENGTH, Scene,
+};
+use tracer::stages::camera::{ImagePlane, camera_frame};
+use tracer::stages::rays::direction_camera;
+use tracer::stages::render::bvh::Bvh;
+use tracer::stages::render::{
+    Hits, Kernel, RenderScene, closest_hit, exr_values, render_samples, trace,
+};
+
+/// The name fuzzed scenes are reported under.
+pub const NAME: &str = "fuzz.toml";
+
+/// Longest message a rejection may print: twenty errors with their snippets (each line
+/// cut to 100 characters) come to well under this.
+const MAX_MESSAGE_BYTES: usize = 32 * 1024;
+
+/// Any bytes into the scene loader: no panic; a rejection is an input error (exit 2)
+/// in which every error names `fuzz.toml:line:col`, prints no control character raw, and
+/// is bounded in length; an accepted scene holds only values within the limits.
+/// Returns whether the scene was accepted.
+pub fn check_scene_bytes(data: &[u8]) -> bool {
+    match Scene::parse_bytes(NAME, data.to_vec()) {
+        Ok(scene) => {
+            check_scene_limits(&scene);
+            true
+        }
+        Err(e) => {
+            check_rejection(&e);
+            false
+        }
+    }
+}
+
+/// A rejection: exit status 2, every error located, nothing raw or unbounded.
+pub fn check_rejection(e: &tracer::error::Error) {
+    assert_eq!(e.exit_code(), 2, "{e}");
+    let m = e.to_string();
+    assert!(m.len() < MAX_MESSAGE_BYTES, "{} bytes of message", m.len());
+    for block in m.split("\n\n") {
+        let located = block
+            .strip_prefix("error: fuzz.toml:")
+            .and_then(|rest| rest.split_once(": "))
+            .is_some_and(|(at, _)| {
+                let mut parts = at.split(':');
+                let line = parts.next().and_then(|l| l.parse::<usize>().ok());
+                let col = parts.next().and_then(|c| c.parse::<usize>().ok());
+                line.is_some() && col.is_some() && parts.next().is_none()
+            });
+        let summary = block.starts_with("error: fuzz.toml has ");
+        assert!(located || summary, "an error without a location:\n{block}");
+    }
+    assert!(
+        !m.chars().any(|c| c.is_control() && c != '\n'),
+        "a raw control character in {m:?}"
+    );
+}
+
+/// Every value of an accepted scene is within the documented limits.
+pub fn check_scene_limits(scene: &Scene) {
+    let c = &scene.camera;
+    let coord = |x: f64| x.is_finite() && x.abs() <= MAX_COORDINATE;
+    let length = |x: f64| (MIN_LENGTH..=MAX_COORDINATE).contains(&x);
+    for v in [c.eye, c.coi, c.up] {
+        assert!(v.to_array().into_iter().all(coord), "{v:?}");
+    }
+    assert!((FOV_Y_RANGE.0..=FOV_Y_RANGE.1).contains(&c.fov_y));
+    assert!(length(c.distance));
+    let [x, y] = c.resolution;
+    assert!((1..=MAX_SIDE).contains(&x) && (1..=MAX_SIDE).contains(&y));
+    assert!(u64::from(x) * u64::from(y) <= MAX_PIXELS);
+    if let Some(a) = c.aspect {
+        assert!((ASPECT_RANGE.0..=ASPECT_RANGE.1).contains(&a));
+    }
+    camera_frame(c.eye, c.coi, c.up).expect("an accepted camera has a frame");
+    for s in &scene.spheres {
+        assert!(s.center.to_array().into_iter().all(coord) && length(s.radius));
+        assert!(
+            s.color
+                .to_array()
+                .into_iter()
+                .all(|x| x.is_finite() && x >= 0.0)
+        );
+    }
+    for b in &scene.boxes {
+        assert!(b.min.to_array().into_iter().all(coord));
+        assert!(b.max.to_array().into_iter().all(coord));
+        assert!(b.min.cmple(b.max).all());
+    }
+    let bg = scene.background.to_array();
+    assert!(bg.into_iter().all(|x| x.is_finite() && x >= 0.0));
+}
+
+/// Reads numbers and choices off the front of the fuzzer's bytes (zeros once they run
+/// out), shaped towards the cases that are hard: exact grid values and ties, a
+/// log-uniform spread over 10^±8, the limits themselves, and raw bit patterns.
+pub struct Bytes<'a>(pub &'a [u8]);
+
+impl Bytes<'_> {
+    /// The next byte, or 0.
+    pub fn byte(&mut self) -> u8 {
+        match self.0.split_first() {
+            Some((&b, rest)) => {
+                self.0 = rest;
+                b
+            }
+            None => 0,
+        }
+    }
+
+    fn bits(&mut self, n: usize) -> u64 {
+        (0..n).fold(0, |acc, _| acc << 8 | u64::from(self.byte()))
+    }
+
+    /// A number for a scene.
+    pub fn number(&mut self) -> f64 {
+        match self.byte() % 16 {
+            // A grid of quarter units: exact ties, edges, corners, tangents.
+            0..=6 => f64::from(self.byte() as i8) / 4.0,
+            // Log-uniform magnitudes over 10^[−8, 6], either sign.
+            7..=12 => {
+                let m = self.bits(2) as f64 / 65536.0 * 2.0 - 1.0;
+                let e = i32::from(self.byte() % 15) - 8;
+                m * 10f64.powi(e)
+            }
+            // The limits and their neighbours.
+            13 | 14 => {
+                let special = [
+                    0.0,
+                    -0.0,
+                    MAX_COORDINATE,
+                    -MAX_COORDINATE,
+                    MIN_LENGTH,
+                    MIN_LENGTH.next_down(),
+                    MAX_COORDINATE.next_up(),
+                    1.0,
+                    -1.0,
+                    f64::MIN_POSITIVE,
+                ];
+                special[usize::from(self.byte()) % special.len()]
+            }
+            // Anything at all (mostly out of range, which must be rejected).
+            _ => f64::from_bits(self.bits(8)),
+        }
+    }
+}
+
+/// A TOML number that reads back as exactly `x` (`NaN` and infinities as TOML spells
+/// them).
+fn toml_number(x: f64) -> String {
+    if x.is_nan() {
+        "nan".into()
+    } else if x.is_infinite() {
+        if x > 0.0 { "inf".into() } else { "-inf".into() }
+    } else {
+        format!("{x:?}")
+    }
+}
+
+fn toml_vec(v: [f64; 3]) -> String {
+    format!(
+        "[{}, {}, {}]",
+        toml_number(v[0]),
+        toml_number(v[1]),
+        toml_number(v[2])
+    )
+}
+
+/// The scene text the fuzzer's bytes describe: a camera, up to three spheres and two
+/// boxes, a tiny image (1…8 pixels a side), either shading.
+pub fn scene_text(data: &[u8]) -> String {
+    let mut b = Bytes(data);
+    let v3 = |b: &mut Bytes<'_>| [b.number(), b.number(), b.number()];
+    let eye = v3(&mut b);
+    let coi = v3(&mut b);
+    let up = v3(&mut b);
+    let fov = 1.0 + f64::from(b.byte() % 170);
+    let size = [1 + b.byte() % 8, 1 + b.byte() % 8];
+    let shading = if b.byte() % 2 == 0 { "flat" } else { "facing" };
+    let mut text = format!(
+        "shading = \"{shading}\"\n[camera]\neye = {}\ncoi = {}\nup = {}\nfov_y = {fov}\nresolution = [{}, {}]\n",
+        toml_vec(eye),
+        toml_vec(coi),
+        toml_vec(up),
+        size[0],
+        size[1]
+    );
+    for _ in 0..b.byte() % 4 {
+        let center = v3(&mut b);
+        let radius = b.number().abs();
+        text += &format!(
+            "[[sphere]]\ncenter = {}\nradius = {}\n",
+            toml_vec(center),
+            toml_number(radius)
+        );
+    }
+    for _ in 0..b.byte() % 3 {
+        let min = v3(&mut b);
+        // Extents of zero (flat boxes) are as likely as any other grid value.
+        let ext = v3(&mut b).map(f64::abs);
+        let max = [min[0] + ext[0], min[1] + ext[1], min[2] + ext[2]];
+        text += &format!(
+            "[[box]]\nmin = {}\nmax = {}\n",
+            toml_vec(min),
+            toml_vec(max)
+        );
+    }
+    text
+}
+
+/// The scene the bytes describe, through the scene checks; on an accepted one, the
+/// kernel invariants at both precisions. Returns whether the scene was accepted.
+pub fn check_kernels_on_bytes(data: &[u8]) -> bool {
+    let text = scene_text(data);
+    let scene = match Scene::parse(NAME, &text) {
+        Ok(scene) => scene,
+        Err(e) => {
+            check_rejection(&e);
+            return false;
+        }
+    };
+    check_scene_limits(&scene);
+    check_kernels::<f32>(&scene, &text);
+    check_kernels::<f64>(&scene, &text);
+    true
+}
+
+/// The teaching loop's hits: no NaN, `t ≥ 0` on every hit.
+fn teaching_loop<T: Real>(rs: &RenderScene<T>, plane: &ImagePlane<T>, text: &str) -> Hits<T> {
+    let (x, y) = (plane.X, plane.Y);
+    let mut t = Vec::new();
+    let mut id = Vec::new();
+    for r in 0..y {
+        for i in 0..x {
+            let D = direction_camera(plane, i, y - 1 - r);
+            match closest_hit(rs, plane.e, D) {
+                Some((hit, k)) => {
+                    let h = hit.to_f64();
+                    // t = 0 is a hit at the eye: an eye on a box's face (docs: slab3d).
+                    assert!(
+                        h.is_finite() && h >= 0.0,
+                        "t = {h} at ({i}, {r}) in\n{text}"
+                    );
+                    t.push(hit);
+                    id.push(k as i32);
+                }
+                None => {
+                    t.push(T::INFINITY);
+                    id.push(-1);
+                }
+            }
+        }
+    }
+    Hits { X: x, Y: y, t, id }
+}
+
+/// The packet kernel on every instruction set, with and without the BVH, is bit for
+/// bit the teaching loop; no image channel is NaN.
+fn check_kernels<T: Element>(scene: &Scene, text: &str) {
+    let c = &scene.camera;
+    let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
+    let plane = ImagePlane::<T>::new(c, &frame);
+    let rs = RenderScene::<T>::new(scene);
+    let want = teaching_loop(&rs, &plane, text);
+    let bvh = Bvh::build(&rs, plane.e);
+    for isa in Isa::available() {
+        for accel in [None, Some(&bvh)] {
+            let (got, _) = trace(&rs, &plane, Kernel::Packet(isa), accel, &|| ());
+            for k in 0..want.t.len() {
+                assert!(
+                    got.id[k] == want.id[k]
+                        && got.t[k].to_f64().to_bits() == want.t[k].to_f64().to_bits(),
+                    "{} {isa} bvh={}: pixel {k}: ({:?}, {}) against the loop's ({:?}, {})\n{text}",
+                    T::NAME,
+                    accel.is_some(),
+                    got.t[k],
+                    got.id[k],
+                    want.t[k],
+                    want.id[k]
+                );
+            }
+        }
+    }
+    for s in render_samples(&rs, &plane) {
+        let v = exr_values(&s);
+        assert!(v.iter().all(|x| !x.is_nan()), "NaN in {v:?}\n{text}");
+    }
+}

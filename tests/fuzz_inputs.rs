@@ -1,0 +1,208 @@
+//! The fuzz targets' invariants (`tests/common/invariants.rs`) on a fixed number of
+//! generated inputs, in every `cargo test`: arbitrary bytes and mutated shipped scenes
+//! into the parser, and generated scenes into the kernels. The seed is fixed, so a
+//! failure reproduces; cargo-fuzz (`fuzz/`, nightly) explores much further.
+
+mod common;
+
+use common::invariants::{check_kernels_on_bytes, check_scene_bytes};
+use common::*;
+use proptest::prelude::*;
+use proptest::strategy::ValueTree;
+use proptest::test_runner::{Config, RngSeed};
+
+fn config(cases: u32) -> Config {
+    Config {
+        cases,
+        rng_seed: RngSeed::Fixed(0x7ace_0010),
+        // Nothing is written into the source tree; the seed reproduces a failure.
+        failure_persistence: None,
+        ..Config::default()
+    }
+}
+
+/// The shipped scenes, the starting points of the mutations.
+fn shipped() -> Vec<Vec<u8>> {
+    let mut scenes: Vec<Vec<u8>> = std::fs::read_dir(repo("scenes"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .map(|p| std::fs::read(p).unwrap())
+        .collect();
+    scenes.sort();
+    scenes
+}
+
+/// Fragments a mutation may insert: the syntax, the keys, the hard numbers, bytes that
+/// are not UTF-8, NUL and other controls.
+const FRAGMENTS: &[&[u8]] = &[
+    b"[",
+    b"]",
+    b"=",
+    b"\"",
+    b",",
+    b"{",
+    b"}",
+    b"#",
+    b"\n",
+    b".",
+    b"[[sphere]]\n",
+    b"[[box]]\n",
+    b"[camera]\n",
+    b"[slab2d]\n",
+    b"[[slab2d.ray]]\n",
+    b"radius = ",
+    b"center = [0, 0, 0, 0]",
+    b"resolution = [16385, 1]",
+    b"label = \"",
+    b"nan",
+    b"-inf",
+    b"1e400",
+    b"-0",
+    b"0x7fffffffffffffff",
+    b"1e6",
+    b"1.0000000000000002e6",
+    b"\0",
+    b"\xff",
+    b"\xc3",
+    b"\xe2\x80\xae",
+    b"\r",
+    b"\t",
+    "é".as_bytes(),
+];
+
+/// One edit of a scene's bytes.
+#[derive(Clone, Debug)]
+enum Edit {
+    Delete { at: usize, len: usize },
+    Insert { at: usize, fragment: usize },
+    Replace { at: usize, byte: u8 },
+    Duplicate { at: usize, len: usize },
+}
+
+fn edit() -> impl Strategy<Value = Edit> {
+    prop_oneof![
+        (any::<usize>(), 1..40usize).prop_map(|(at, len)| Edit::Delete { at, len }),
+        (any::<usize>(), 0..FRAGMENTS.len())
+            .prop_map(|(at, fragment)| Edit::Insert { at, fragment }),
+        (any::<usize>(), any::<u8>()).prop_map(|(at, byte)| Edit::Replace { at, byte }),
+        (any::<usize>(), 1..80usize).prop_map(|(at, len)| Edit::Duplicate { at, len }),
+    ]
+}
+
+fn apply(mut text: Vec<u8>, edits: &[Edit]) -> Vec<u8> {
+    for e in edits {
+        let n = text.len().max(1);
+        match *e {
+            Edit::Delete { at, len } => {
+                let a = at % n;
+                let b = (a + len).min(text.len());
+                text.drain(a.min(text.len())..b);
+            }
+            Edit::Insert { at, fragment } => {
+                let a = (at % n).min(text.len());
+                text.splice(a..a, FRAGMENTS[fragment].iter().copied());
+            }
+            Edit::Replace { at, byte } => {
+                if !text.is_empty() {
+                    let a = at % text.len();
+                    text[a] = byte;
+                }
+            }
+            Edit::Duplicate { at, len } => {
+                let a = (at % n).min(text.len());
+                let b = (a + len).min(text.len());
+                let copy: Vec<u8> = text[a..b].to_vec();
+                text.splice(b..b, copy);
+            }
+        }
+    }
+    text
+}
+
+/// Draw `cases` values of `strategy` with the fixed seed and count how many `check`
+/// accepted: a harness whose inputs were all rejected (or all accepted) would test
+/// little, so the callers bound the share.
+fn run<S: Strategy>(cases: u32, strategy: S, check: impl Fn(S::Value) -> bool) -> f64 {
+    let mut runner = proptest::test_runner::TestRunner::new(config(cases));
+    let accepted = (0..cases)
+        .filter(|_| check(strategy.new_tree(&mut runner).unwrap().current()))
+        .count();
+    accepted as f64 / f64::from(cases)
+}
+
+#[test]
+fn arbitrary_bytes_never_panic_and_are_rejected_with_a_location() {
+    run(
+        20_000,
+        proptest::collection::vec(any::<u8>(), 0..600),
+        |data| check_scene_bytes(&data),
+    );
+}
+
+#[test]
+fn mutated_shipped_scenes_never_panic_and_are_rejected_with_a_location() {
+    let scenes = shipped();
+    let strategy = (any::<usize>(), proptest::collection::vec(edit(), 1..6));
+    let share = run(10_000, strategy, |(which, edits)| {
+        check_scene_bytes(&apply(scenes[which % scenes.len()].clone(), &edits))
+    });
+    assert!(
+        (0.05..0.95).contains(&share),
+        "{share} of the mutations accepted"
+    );
+}
+
+#[test]
+fn generated_scenes_trace_the_same_in_every_kernel() {
+    let share = run(
+        10_000,
+        proptest::collection::vec(any::<u8>(), 0..160),
+        |data| check_kernels_on_bytes(&data),
+    );
+    assert!(share > 0.2, "only {share} of the generated scenes accepted");
+}
+
+/// The same mutations through the binary: exit 0 or 2, never a panic, and a rejected
+/// run leaves the output directory exactly as it was.
+#[test]
+fn mutated_scenes_through_the_binary_exit_0_or_2() {
+    let scenes = shipped();
+    let mut runner = proptest::test_runner::TestRunner::new(config(24));
+    // Different mutations from the in-process test's: another seed.
+    runner = proptest::test_runner::TestRunner::new(Config {
+        rng_seed: RngSeed::Fixed(0xb1_0a27),
+        ..runner.config().clone()
+    });
+    let strategy = (any::<usize>(), proptest::collection::vec(edit(), 1..4));
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("camera.json"), b"an earlier file").unwrap();
+    let (mut accepted, mut rejected) = (0, 0);
+    for _ in 0..24 {
+        let (which, edits) = strategy.new_tree(&mut runner).unwrap().current();
+        let text = apply(scenes[which % scenes.len()].clone(), &edits);
+        std::fs::write(dir.path().join("m.toml"), &text).unwrap();
+        let before = snapshot(&out);
+        let o = tracer(
+            dir.path(),
+            &["--scene", "m.toml", "--stage", "camera", "--size", "8x6"],
+        );
+        let err = stderr(&o);
+        assert!(!err.contains("panicked"), "{err}");
+        match o.status.code() {
+            Some(0) => accepted += 1,
+            Some(2) => {
+                rejected += 1;
+                assert!(err.starts_with("error: m.toml:"), "{err}");
+                assert_eq!(snapshot(&out), before, "a rejected run changed --out");
+            }
+            other => panic!("exit {other:?}: {err}"),
+        }
+    }
+    assert!(
+        rejected > 0,
+        "no mutation was rejected ({accepted} accepted)"
+    );
+}
