@@ -49,12 +49,12 @@ pub const FOV_Y_RANGE: (f64, f64) = (1e-3, 170.0);
 /// which the resolution limits keep within `[1/16384, 16384]`.)
 pub const ASPECT_RANGE: (f64, f64) = (1e-3, 1e3);
 
-/// Largest accepted scene file: 64 MiB. The largest shipped or generated scene is a few
-/// megabytes; at about 40 bytes a sphere, the cap allows some 1.6 million objects, and
-/// bounds the memory a scene can take before any check has run (the text, plus the
-/// parsed document at about 10 bytes per byte of text: under 1 GB). Checked before
-/// reading for regular files, and by reading at most one byte more than this from
-/// anything else (`/dev/urandom`, a pipe).
+/// Largest accepted scene file: 64 MiB. At about 60 bytes a sphere, the cap allows
+/// about a million objects, and it bounds the memory a scene can take before any check
+/// has run: loading peaks at about 47 bytes per byte of text (measured: 2.8 GB for a
+/// 59 MB file of a million spheres, mostly the `toml` crate's spanned document), so
+/// about 3 GB at the cap. Checked before reading for regular files, and by reading at
+/// most one byte more than this from anything else (`/dev/urandom`, a pipe).
 pub const MAX_SCENE_BYTES: usize = 64 << 20;
 
 /// Longest accepted string that is drawn on a diagram (a `[[slab2d.ray]]` `label`), in

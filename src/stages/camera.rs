@@ -277,6 +277,9 @@ pub fn run(scene: &Scene, frame: &Frame, ray: Option<(u32, u32, DVec3)>) -> Vec<
 /// million-sphere scene took 410 s to draw in full).
 pub const MAX_DRAWN_OBJECTS: usize = 64;
 
+/// Objects are named in the frustum figure only when it draws at most this many.
+const MAX_LABELLED_OBJECTS: usize = 16;
+
 /// The spheres and boxes a figure draws, each with its object id.
 type DrawnObjects = (Vec<(usize, Sphere)>, Vec<(usize, AxisBox)>);
 
@@ -320,14 +323,11 @@ fn drawn_objects(scene: &Scene) -> DrawnObjects {
     (spheres, boxes)
 }
 
-/// The legend's line for the objects: all of them, or the nearest and how many more.
+/// The legend's line for the objects: all of them, or the nearest and of how many.
 fn objects_key(scene: &Scene, drawn: usize) -> String {
     let all = scene.object_count();
     if drawn < all {
-        format!(
-            "the {drawn} objects nearest the eye (outlines) … and {} more",
-            all - drawn
-        )
+        format!("the {drawn} nearest objects (of {all}; outlines)")
     } else {
         "scene objects (outlines)".to_string()
     }
@@ -400,6 +400,8 @@ fn frustum_diagram(
         (60.0, 90.0, main_w - 120.0, H_PX as f32 - 330.0),
     );
     let p = |x: DVec3| view.project(x);
+    // Names only while they can be read: a crowd of labels is a grey smudge.
+    let labelled = spheres.len() + boxes.len() <= MAX_LABELLED_OBJECTS;
     for &(k, s) in &spheres {
         let center = p(s.center);
         c.circle(
@@ -409,6 +411,9 @@ fn frustum_diagram(
             1.5,
             None,
         );
+        if !labelled {
+            continue;
+        }
         c.text_mid(
             center.0,
             center.1,
@@ -422,6 +427,9 @@ fn frustum_diagram(
         let pts = b.corners().map(p);
         for (a, bb) in BOX_EDGES {
             c.line(pts[a], pts[bb], palette::OBJECT, 1.2);
+        }
+        if !labelled {
+            continue;
         }
         let mid = p((b.min + b.max) * 0.5);
         c.text_mid(
@@ -702,6 +710,33 @@ fn frustum_diagram(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_frustum_figure_draws_the_nearest_objects_only() {
+        // 300 spheres in a row away from the eye at z = 5, then 10 boxes far behind.
+        let mut text = String::new();
+        for k in 0..300 {
+            text += &format!("[[sphere]]\ncenter = [0, 0, {}]\nradius = 0.1\n", -(k as f64));
+        }
+        for k in 0..10 {
+            let z = -1000.0 - k as f64;
+            text += &format!("[[box]]\nmin = [0, 0, {z}]\nmax = [1, 1, {}]\n", z + 0.5);
+        }
+        let scene = Scene::parse("many", &text).unwrap();
+        let (spheres, boxes) = drawn_objects(&scene);
+        let ids: Vec<usize> = spheres.iter().map(|&(k, _)| k).collect();
+        assert_eq!(ids, (0..MAX_DRAWN_OBJECTS).collect::<Vec<_>>());
+        assert!(boxes.is_empty());
+        assert_eq!(
+            objects_key(&scene, spheres.len()),
+            "the 64 nearest objects (of 310; outlines)"
+        );
+        // A small scene is drawn whole, boxes keeping their ids after the spheres.
+        let scene = Scene::load(None).unwrap();
+        let (spheres, boxes) = drawn_objects(&scene);
+        assert_eq!(spheres.len() + boxes.len(), scene.object_count());
+        assert_eq!(boxes[0].0, scene.spheres.len());
+    }
 
     #[test]
     fn hand_computed_frame() {
