@@ -183,10 +183,16 @@ impl Checker<'_> {
         known: &[&str],
     ) -> Option<&'a DeTable<'i>> {
         let DeValue::Table(t) = node.get_ref() else {
+            // An element of an array of tables is written [[name]], anything else [name].
+            let header = if path.ends_with(']') {
+                String::new()
+            } else {
+                format!(" ([{path}] or {{ … }})")
+            };
             self.error(
                 Some(node.span()),
                 format!(
-                    "{path} must be a table ([{path}] or {{ … }}), found {}",
+                    "{path} must be a table{header}, found {}",
                     a_type(node.get_ref())
                 ),
             );
