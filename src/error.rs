@@ -11,7 +11,10 @@ pub enum Error {
     #[error("{0}")]
     Input(String),
     /// Writing an output file failed; earlier good files are left as they were. Exit 1.
-    #[error("error: cannot write {}: {source}", path.display())]
+    #[error(
+        "error: cannot write {}: {source}",
+        crate::scene::printable(&path.display().to_string(), 200)
+    )]
     Output {
         /// The file that could not be written.
         path: PathBuf,

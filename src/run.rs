@@ -274,7 +274,10 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
         if config.json {
             t.to_json()
         } else {
-            t.to_text(&scene.source.name, scene.camera.resolution)
+            t.to_text(
+                &crate::scene::printable(&scene.source.name, 200),
+                scene.camera.resolution,
+            )
         }
     });
 
@@ -283,7 +286,7 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
     let line = format!(
         "tracer: {} → {} ({}) in {:.2} s · {x}×{y}, {}, {}, {}{render_line}",
         names.join(", "),
-        config.out.display(),
+        crate::scene::printable(&config.out.display().to_string(), 200),
         output::count(written.len(), "file", "files"),
         start.elapsed().as_secs_f64(),
         output::count(scene.object_count(), "object", "objects"),

@@ -482,7 +482,7 @@ fn snippets_are_cut_and_show_control_characters() {
         err.len() < 1000,
         "{} bytes of message:\n{}",
         err.len(),
-        &err[..500]
+        err.chars().take(500).collect::<String>()
     );
     assert_mentions(&err, &["bad.toml:1:", "…"]);
     let err = rejected("[camera]\nfov_y = \"\u{0}\"\n", &[]);
@@ -533,4 +533,46 @@ fn write_failures_exit_1_with_an_error_prefix() {
             .collect();
         assert!(left.is_empty(), "temporaries left: {left:?}");
     }
+}
+
+#[test]
+fn a_syntax_error_is_reported_with_the_errors_before_it() {
+    let err = rejected(
+        "[[sphere]]\ncenter = [0, 0, 0]\nradius = -1\n[[box]]\nmin = [0, 0, 0]\ncolor = [0, 0, 0] x\n",
+        &[],
+    );
+    assert_mentions(
+        &err,
+        &[
+            "bad.toml:3:10: sphere[0].radius must be > 0",
+            "bad.toml:6:19: unexpected key or value",
+            "error: bad.toml has 2 errors",
+        ],
+    );
+    // The box's `max` may be in the file past the broken line: not called missing.
+    assert!(!err.contains("missing field"), "{err}");
+}
+
+#[test]
+fn colours_stay_finite_in_f32() {
+    let err = rejected("background = [1e308, 0, 0]\n", &[]);
+    assert_mentions(
+        &err,
+        &[
+            "bad.toml:1:15",
+            "background[0] must be a colour value in [0, 1e6], found 1e308",
+        ],
+    );
+}
+
+#[test]
+fn paths_are_printed_without_raw_control_characters() {
+    let dir = tempfile::tempdir().unwrap();
+    let name = "f\u{1b}[31m";
+    std::fs::write(dir.path().join(name), b"a file in the way").unwrap();
+    let o = tracer(dir.path(), &["--stage", "camera", "--out", name]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    assert!(!err.contains('\u{1b}'), "{err:?}");
+    assert_mentions(&err, &["--out f␛[31m: exists and is not a directory"]);
 }

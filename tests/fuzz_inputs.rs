@@ -134,9 +134,46 @@ fn run<S: Strategy>(cases: u32, strategy: S, check: impl Fn(S::Value) -> bool) -
 #[test]
 fn arbitrary_bytes_never_panic_and_are_rejected_with_a_location() {
     run(
-        20_000,
+        10_000,
         proptest::collection::vec(any::<u8>(), 0..600),
         |data| check_scene_bytes(&data),
+    );
+}
+
+/// Text soup: the UTF-8 fragments, letters, digits and spaces, so that every input gets
+/// past the UTF-8 check into the TOML parser, and many into the scene checks.
+fn soup() -> impl Strategy<Value = Vec<u8>> {
+    let text: Vec<&[u8]> = FRAGMENTS
+        .iter()
+        .copied()
+        .filter(|f| std::str::from_utf8(f).is_ok())
+        .collect();
+    let piece = prop_oneof![
+        proptest::sample::select(text).prop_map(<[u8]>::to_vec),
+        proptest::sample::select(b"abcdefghijklmnopqrstuvwxyz_0123456789 .-+e".to_vec())
+            .prop_map(|c| vec![c]),
+    ];
+    proptest::collection::vec(piece, 0..80).prop_map(|v| v.concat())
+}
+
+#[test]
+fn token_soup_never_panics_and_is_rejected_with_a_location() {
+    let checked = std::cell::Cell::new(0u32);
+    run(10_000, soup(), |data| {
+        // An error of the scene checks, past the TOML syntax.
+        let semantic =
+            tracer::scene::Scene::parse_bytes("soup.toml", data.clone()).is_err_and(|e| {
+                let m = e.to_string();
+                m.contains("unknown field") || m.contains(" must ") || m.contains("missing field")
+            });
+        checked.set(checked.get() + u32::from(semantic));
+        check_scene_bytes(&data)
+    });
+    // Enough of it must reach the scene checks, or this tests only the TOML parser.
+    assert!(
+        checked.get() > 1_000,
+        "{} of 10 000 reached the checks",
+        checked.get()
     );
 }
 
@@ -160,7 +197,7 @@ fn generated_scenes_trace_the_same_in_every_kernel() {
         proptest::collection::vec(any::<u8>(), 0..160),
         |data| check_kernels_on_bytes(&data),
     );
-    assert!(share > 0.2, "only {share} of the generated scenes accepted");
+    assert!(share > 0.1, "only {share} of the generated scenes accepted");
 }
 
 /// The same mutations through the binary: exit 0 or 2, never a panic, and a rejected

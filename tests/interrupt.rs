@@ -9,7 +9,7 @@ mod common;
 use std::os::unix::process::ExitStatusExt;
 use std::path::Path;
 use std::process::{Command, Stdio};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use common::*;
 
@@ -59,11 +59,17 @@ fn interrupted_runs_leave_complete_files_and_no_temporaries() {
     let mut rng = Rng(0x5eed_0010);
     let signals = [libc::SIGINT, libc::SIGTERM, libc::SIGKILL];
     let mut interrupted = [0usize; 3];
-    for round in 0..15 {
+    // Until each signal has cut two runs short (at most 30 rounds): a run that finishes
+    // before its signal tests only that finished files decode.
+    for round in 0..30 {
+        if interrupted.iter().all(|&k| k >= 2) {
+            break;
+        }
         let which = round % 3;
         let sig = signals[which];
-        // Anywhere from the start to a little past the end of a run.
-        let delay = full.mul_f64(rng.uniform(0.02, 1.1));
+        // From 0.1 s in (the handlers are installed first thing, long before; a signal
+        // before them would meet the default action) to near the end of a run.
+        let delay = Duration::from_millis(100).max(full.mul_f64(rng.uniform(0.05, 0.9)));
         let child = Command::new(env!("CARGO_BIN_EXE_tracer"))
             .args(ARGS)
             .current_dir(dir.path())

@@ -300,12 +300,12 @@ impl Canvas {
     /// Text of `size` px with its baseline at `y`, placed by `align` around `x`, drawn
     /// over a thin white halo so that it stays legible on top of lines.
     pub fn text(&mut self, x: f32, y: f32, size: f32, color: Rgb, align: Align, s: &str) {
-        // Scene strings are checked at parse time (length, no control characters); file
+        // Scene strings are checked at parse time (length, drawable characters); file
         // names are not, and a control character has no glyph and is not allowed in SVG.
         // At most 400 characters, which bounds the SVG: scene labels have at most
         // MAX_LABEL_CHARS; only a file name can be longer, and no title shows 400.
         let shown;
-        let s = if s.chars().any(char::is_control) || s.len() > 400 {
+        let s = if !s.chars().all(crate::scene::drawable) || s.len() > 400 {
             shown = crate::scene::printable(s, 400);
             shown.as_str()
         } else {

@@ -119,11 +119,14 @@ pub fn check_out_dir(out: &Path) -> Result<()> {
         let which = if path == out {
             String::new()
         } else {
-            format!("{} ", path.display())
+            format!(
+                "{} ",
+                crate::scene::printable(&path.display().to_string(), 200)
+            )
         };
         Err(Error::Input(format!(
             "error: --out {}: {which}{why}",
-            out.display()
+            crate::scene::printable(&out.display().to_string(), 200)
         )))
     };
     if out.is_dir() {

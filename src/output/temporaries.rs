@@ -53,9 +53,11 @@ pub(super) fn create(dir: &Path) -> io::Result<NamedTempFile> {
     // waits for the registration, so no temporary can escape the cleanup.
     let mut live = LIVE.lock().unwrap_or_else(PoisonError::into_inner);
     let tmp = builder.tempfile_in(dir)?;
-    // A file system without locks (some network mounts) still gets atomic writes; only
-    // the stale-file detection falls back to the PID and the age.
-    let _ = tmp.as_file().try_lock();
+    // Blocking: a later run's `remove_stale` may hold the lock of this brand-new file for
+    // the microseconds it takes to see that its writer (this process) is alive. A file
+    // system without locks (some network mounts) still gets atomic writes; only the
+    // stale-file detection falls back to the PID and the age.
+    let _ = tmp.as_file().lock();
     live.push(tmp.path().to_path_buf());
     Ok(tmp)
 }
@@ -115,7 +117,7 @@ pub fn remove_stale(dir: &Path) -> Removed {
     for entry in entries.flatten() {
         let name = entry.file_name();
         let Some(name) = name.to_str() else { continue };
-        if !(name.starts_with(PREFIX) && name.ends_with(SUFFIX)) {
+        if !is_ours(name) {
             continue;
         }
         let path = entry.path();
@@ -150,6 +152,25 @@ pub fn remove_stale(dir: &Path) -> Removed {
         }
     }
     removed
+}
+
+/// Whether `name` is a temporary this program made: `.tracer-<pid>-XXXXXX.tmp`, or
+/// `.tracer-XXXXXX.tmp` as earlier versions named them (six random letters and digits,
+/// as `tempfile` draws them). Nothing else is ever removed, whatever its age.
+fn is_ours(name: &str) -> bool {
+    let Some(core) = name
+        .strip_prefix(PREFIX)
+        .and_then(|n| n.strip_suffix(SUFFIX))
+    else {
+        return false;
+    };
+    let random = |s: &str| s.len() == 6 && s.bytes().all(|b| b.is_ascii_alphanumeric());
+    match core.split_once('-') {
+        Some((pid, rest)) => {
+            !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()) && random(rest)
+        }
+        None => random(core),
+    }
 }
 
 /// The PID in `.tracer-<pid>-XXXXXX.tmp`.
@@ -247,6 +268,15 @@ mod tests {
     #[test]
     fn the_pid_is_read_from_the_name() {
         assert_eq!(writer_pid(".tracer-1234-aB3xYz.tmp"), Some(1234));
+        assert!(is_ours(".tracer-1234-aB3xYz.tmp") && is_ours(".tracer-aB3xYz.tmp"));
+        for name in [
+            ".tracer-notes.tmp",
+            ".tracer-12-abc.tmp",
+            ".tracer-x1-abcdef.tmp",
+            "a.tmp",
+        ] {
+            assert!(!is_ours(name), "{name}");
+        }
         assert_eq!(writer_pid(".tracer-aB3xYz.tmp"), None);
         assert_eq!(writer_pid("render.png"), None);
     }
@@ -258,6 +288,8 @@ mod tests {
         let live = create(dir.path()).unwrap();
         // A dead writer's: a PID that cannot exist (above the kernel's pid_max, 2^22).
         let dead = dir.path().join(".tracer-99999999-abcdef.tmp");
+        let users = dir.path().join(".tracer-notes.tmp");
+        std::fs::write(&users, b"not ours").unwrap();
         std::fs::write(&dead, b"left by a killed run").unwrap();
         // Not ours: kept whatever its age.
         let other = dir.path().join("notes.tmp");
@@ -270,7 +302,7 @@ mod tests {
                 bytes: 20
             }
         );
-        assert!(!dead.exists() && other.exists() && live.path().exists());
+        assert!(!dead.exists() && other.exists() && users.exists() && live.path().exists());
         forget(live.path());
     }
 }

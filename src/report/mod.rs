@@ -1153,7 +1153,7 @@ pub fn run(config: &ReportConfig) -> Result<(Vec<PathBuf>, String)> {
         .collect();
     let line = format!(
         "tracer report → {} ({}) in {:.1} s · {} families, {} cases each{}, {}",
-        config.out.display(),
+        crate::scene::printable(&config.out.display().to_string(), 200),
         output::count(written.len(), "file", "files"),
         start.elapsed().as_secs_f64(),
         report.families.len(),

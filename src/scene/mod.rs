@@ -6,7 +6,7 @@
 //! line and column it came from ([`Scene::error_at`]).
 
 mod parse;
-pub use parse::{MAX_ERRORS_SHOWN, check_dir2};
+pub use parse::{MAX_COLOR, MAX_ERRORS_SHOWN, check_dir2};
 mod source;
 
 use std::collections::HashMap;
@@ -16,7 +16,7 @@ use std::path::Path;
 use glam::DVec3;
 
 use crate::error::{Error, Result};
-pub use source::{SourceText, printable};
+pub use source::{SourceText, drawable, printable};
 
 /// The default teaching scene, embedded in the binary and shipped as
 /// `scenes/default.toml`. Used when `--scene` is not given.
@@ -51,9 +51,9 @@ pub const ASPECT_RANGE: (f64, f64) = (1e-3, 1e3);
 
 /// Largest accepted scene file: 64 MiB. At about 60 bytes a sphere, the cap allows
 /// about a million objects, and it bounds the memory a scene can take before any check
-/// has run: loading peaks at about 47 bytes per byte of text (measured: 2.8 GB for a
-/// 59 MB file of a million spheres, mostly the `toml` crate's spanned document), so
-/// about 3 GB at the cap. Checked before reading for regular files, and by reading at
+/// has run: loading peaks at 47 bytes per byte of text for a million spheres (measured:
+/// 2.8 GB for 59 MB, mostly the `toml` crate's spanned document) and at 76 for the
+/// densest document there is, an array of one-digit integers (5.05 GB at the cap). Checked before reading for regular files, and by reading at
 /// most one byte more than this from anything else (`/dev/urandom`, a pipe).
 pub const MAX_SCENE_BYTES: usize = 64 << 20;
 

@@ -18,8 +18,8 @@ use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
 use super::{
-    ASPECT_RANGE, AxisBox, CameraSpec, FOV_Y_RANGE, MAX_COORDINATE, MAX_LABEL_CHARS, MIN_LENGTH,
-    Ray2d, Rect2d, Scene, Shading, Slab2dSpec, SourceText, Sphere, check_resolution,
+    ASPECT_RANGE, AxisBox, CameraSpec, FOV_Y_RANGE, MAX_COORDINATE, MAX_LABEL_CHARS, MAX_SIDE,
+    MIN_LENGTH, Ray2d, Rect2d, Scene, Shading, Slab2dSpec, SourceText, Sphere, check_resolution,
 };
 use crate::error::{Error, Result};
 use crate::stages::camera::camera_frame;
@@ -41,12 +41,19 @@ pub const DEFAULT_DISTANCE: f64 = 1.0;
 /// Default resolution.
 pub const DEFAULT_RESOLUTION: [u32; 2] = [640, 480];
 
+/// Largest accepted colour channel: 1e6. Colours above 1 are legal (HDR), but a channel
+/// must stay finite once it is rounded to the `f32` of the images (3.4e38), through any
+/// shading factor (at most 1); 1e6 is far above any real radiance in these scenes and
+/// far below the overflow.
+pub const MAX_COLOR: f64 = 1e6;
+
 /// At most this many errors are printed, the first ones in the file, as a compiler does;
 /// the last line says how many there were in all.
 pub const MAX_ERRORS_SHOWN: usize = 20;
 
-/// At most this many errors are kept while checking (the rest are only counted), so
-/// that a file of a million bad spheres costs no more memory to reject than a good one.
+/// At most this many errors are kept while checking — the first in the file; the rest
+/// are only counted — so that a file of a million bad spheres costs no more memory to
+/// reject than a good one.
 const MAX_ERRORS_KEPT: usize = 1000;
 
 /// A value of the document, with its span.
@@ -76,19 +83,12 @@ pub(super) fn parse(source: SourceText) -> Result<Scene> {
         errors: Vec::new(),
         uncounted: 0,
         locations: HashMap::new(),
+        cutoff: usize::MAX,
     };
     let parts = {
         let (doc, syntax) = DeTable::parse_recoverable(&source.text);
-        if syntax.is_empty() {
-            Some(c.scene(doc.get_ref()))
-        } else {
-            // A document recovered after a syntax error may lack values that are in the
-            // file, so its semantic errors could be false: report the syntax alone.
-            for e in syntax {
-                c.error(e.span(), e.message().trim_end().to_string());
-            }
-            None
-        }
+        let parts = c.scene_after(doc.get_ref(), &syntax);
+        syntax.is_empty().then_some(parts)
     };
     let locations = std::mem::take(&mut c.locations);
     match parts {
@@ -133,6 +133,10 @@ struct Checker<'s> {
     errors: Vec<(Option<Range<usize>>, String)>,
     /// Errors found beyond [`MAX_ERRORS_KEPT`].
     uncounted: usize,
+    /// Errors at or after this byte offset are not reported: the first syntax error's
+    /// (`usize::MAX` when there is none). The document recovered after a syntax error
+    /// may lack values that are in the file, so only what comes before it is certain.
+    cutoff: usize,
     /// Spans of the single-valued fields (`camera.up`, `background`), for later checks
     /// that point back into the file ([`Scene::error_at`]). Per-object fields are not
     /// kept: nothing after parsing refers to them, and a large scene would pay for it.
@@ -141,18 +145,46 @@ struct Checker<'s> {
 
 impl Checker<'_> {
     fn error(&mut self, span: Option<Range<usize>>, message: String) {
-        if self.errors.len() < MAX_ERRORS_KEPT {
-            self.errors.push((span, message));
-        } else {
-            self.uncounted += 1;
+        if span.as_ref().is_some_and(|s| s.start >= self.cutoff) {
+            return;
         }
+        self.errors.push((span, message));
+        // Keep the first MAX_ERRORS_KEPT in the file (the walk is not in file order),
+        // sorting and cutting each time the list doubles: amortised O(log n) an error.
+        if self.errors.len() >= 2 * MAX_ERRORS_KEPT {
+            self.sort_errors();
+            self.uncounted += self.errors.len() - MAX_ERRORS_KEPT;
+            self.errors.truncate(MAX_ERRORS_KEPT);
+        }
+    }
+
+    /// First in the file first; stable, so errors at one place keep the order found.
+    fn sort_errors(&mut self) {
+        self.errors
+            .sort_by_key(|(span, _)| span.as_ref().map_or(usize::MAX, |s| s.start));
+    }
+
+    /// The syntax errors, then the scene's own checks on the document (with the cutoff
+    /// and the exceptions that a recovered document needs).
+    fn scene_after(&mut self, doc: &DeTable<'_>, syntax: &[toml::de::Error]) -> Parts {
+        let mut first = usize::MAX;
+        for e in syntax {
+            let span = e.span();
+            first = first.min(span.as_ref().map_or(0, |s| s.start));
+            self.error(span, e.message().trim_end().to_string());
+        }
+        self.cutoff = first;
+        self.scene(doc)
+    }
+
+    /// Whether the document is the parser's recovery after a syntax error.
+    fn recovered(&self) -> bool {
+        self.cutoff != usize::MAX
     }
 
     /// Every error, first in the file first, as one message.
     fn into_error(mut self) -> Error {
-        // Stable: errors at one place stay in the order they were found.
-        self.errors
-            .sort_by_key(|(span, _)| span.as_ref().map_or(usize::MAX, |s| s.start));
+        self.sort_errors();
         let total = self.errors.len() + self.uncounted;
         let mut text: Vec<String> = self
             .errors
@@ -334,7 +366,8 @@ impl Checker<'_> {
         ok
     }
 
-    /// A linear RGB colour: finite, each channel ≥ 0 (values above 1 are allowed, HDR).
+    /// A linear RGB colour: finite, each channel in `[0, MAX_COLOR]` (values above 1 are
+    /// allowed, HDR).
     fn color(&mut self, path: &str, node: Option<&Node<'_>>, default: [f64; 3]) -> DVec3 {
         let Some(node) = node else {
             return DVec3::from_array(default);
@@ -343,10 +376,12 @@ impl Checker<'_> {
             return DVec3::from_array(default);
         };
         for (i, &x) in v.iter().enumerate() {
-            if !(x.is_finite() && x >= 0.0) {
+            if !(x.is_finite() && (0.0..=MAX_COLOR).contains(&x)) {
                 self.error(
                     element_span(node, i),
-                    format!("{path}[{i}] must be a finite colour value ≥ 0, found {x}"),
+                    format!(
+                        "{path}[{i}] must be a colour value in [0, {MAX_COLOR:e}], found {x:e}"
+                    ),
                 );
             }
         }
@@ -387,7 +422,8 @@ impl Checker<'_> {
         what: &str,
     ) -> Option<&'a Node<'i>> {
         let found = get(table, key);
-        if found.is_none() {
+        // After a syntax error the field may be in the file but lost by the recovery.
+        if found.is_none() && !self.recovered() {
             self.error(
                 Some(at.span()),
                 format!("{path} is missing field `{key}` ({what})"),
@@ -601,7 +637,7 @@ impl Checker<'_> {
             );
             return None;
         }
-        if let Some(c) = s.chars().find(|c| c.is_control()) {
+        if let Some(c) = s.chars().find(|&c| !super::source::drawable(c)) {
             self.error(
                 Some(node.span()),
                 format!(
@@ -697,7 +733,8 @@ impl Checker<'_> {
     /// camera is reported with the file's other errors. Skipped when `eye`, `coi` or `up`
     /// was itself rejected: the frame of a default stand-in would be a false error.
     fn frame(&mut self, spec: &CameraSpec, inputs_ok: bool) {
-        if !inputs_ok {
+        // After a syntax error the camera may miss a value that is in the file.
+        if !inputs_ok || self.recovered() {
             return;
         }
         if let Err(e) = camera_frame(spec.eye, spec.coi, spec.up) {
@@ -749,12 +786,27 @@ impl Checker<'_> {
         let mut ok = true;
         for (i, e) in a.iter().enumerate() {
             let side = match e.get_ref() {
-                DeValue::Integer(n) => i128::from_str_radix(n.as_str(), n.radix()).ok(),
+                // Beyond i128, still "over the limit".
+                DeValue::Integer(n) => {
+                    Some(i128::from_str_radix(n.as_str(), n.radix()).unwrap_or(i128::MAX))
+                }
                 _ => None,
             };
             match side {
-                // Larger than u32 saturates, and check_resolution names the limit.
-                Some(n) if n >= 0 => r[i] = u32::try_from(n).unwrap_or(u32::MAX),
+                Some(n) if n >= 0 && n <= i128::from(u32::MAX) => r[i] = n as u32,
+                Some(n) if n > 0 => {
+                    self.error(
+                        Some(e.span()),
+                        format!(
+                            "{path}[{i}] = {} is over the limit of {MAX_SIDE} pixels",
+                            super::source::printable(
+                                e.get_ref().as_integer().map_or("", |n| n.as_str()),
+                                40
+                            )
+                        ),
+                    );
+                    ok = false;
+                }
                 Some(n) => {
                     self.error(
                         Some(e.span()),

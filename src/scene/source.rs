@@ -82,30 +82,35 @@ impl SourceText {
             .next()
             .unwrap_or("")
             .trim_end_matches('\r');
-        let chars: Vec<char> = line_text.chars().collect();
-        let c0 = (col - 1).min(chars.len());
+        let len = line_text.chars().count();
+        let c0 = (col - 1).min(len);
         // The caret covers the span, clipped to the first line of it.
-        let span_chars = self
-            .text
-            .get(span.clone())
-            .map_or(1, |s| s.chars().take_while(|&c| c != '\n').count());
-        let carets = span_chars.clamp(1, (chars.len() - c0).max(1));
-        // The window of the line that is shown.
-        let (w0, w1) = if chars.len() <= SNIPPET_CHARS {
-            (0, chars.len())
+        let span_chars = self.text.get(span.clone()).map_or(1, |s| {
+            s.chars().take(len + 1).take_while(|&c| c != '\n').count()
+        });
+        let carets = span_chars.clamp(1, (len - c0).max(1));
+        // The window of the line that is shown (walked, never copied whole: a scene can
+        // be one 64 MiB line).
+        let (w0, w1) = if len <= SNIPPET_CHARS {
+            (0, len)
         } else {
             let w0 = c0
                 .saturating_sub(SNIPPET_CHARS / 3)
-                .min(chars.len() - SNIPPET_CHARS);
+                .min(len - SNIPPET_CHARS);
             (w0, w0 + SNIPPET_CHARS)
         };
-        let mut shown: String = chars[w0..w1].iter().map(|&c| visible(c)).collect();
+        let mut shown: String = line_text
+            .chars()
+            .skip(w0)
+            .take(w1 - w0)
+            .map(visible)
+            .collect();
         let mut caret_at = c0 - w0;
         if w0 > 0 {
             shown.insert(0, '…');
             caret_at += 1;
         }
-        if w1 < chars.len() {
+        if w1 < len {
             shown.push('…');
         }
         let carets = carets.min((w1.max(c0 + 1)) - c0);
@@ -129,6 +134,17 @@ pub fn printable(s: &str, max_chars: usize) -> String {
     out
 }
 
+/// Whether `c` may be drawn or written into SVG text: not a control character, not a
+/// bidirectional override or mark (which reorder the text around them), not U+FFFE or
+/// U+FFFF (which XML forbids).
+pub fn drawable(c: char) -> bool {
+    !c.is_control()
+        && !matches!(
+            u32::from(c),
+            0x200e | 0x200f | 0x202a..=0x202e | 0x2066..=0x2069 | 0xfffe | 0xffff
+        )
+}
+
 /// One character as it is shown in a message: C0 controls as the Unicode control
 /// pictures (`␀` for NUL, `␉` for a tab), DEL as `␡`, and C1 controls and the
 /// bidirectional overrides (which would reorder the terminal's text) as `�`.
@@ -136,7 +152,9 @@ fn visible(c: char) -> char {
     match u32::from(c) {
         n @ 0..=0x1f => char::from_u32(0x2400 + n).unwrap_or('\u{fffd}'),
         0x7f => '\u{2421}',
-        0x80..=0x9f | 0x200e | 0x200f | 0x202a..=0x202e | 0x2066..=0x2069 => '\u{fffd}',
+        0x80..=0x9f | 0x200e | 0x200f | 0x202a..=0x202e | 0x2066..=0x2069 | 0xfffe | 0xffff => {
+            '\u{fffd}'
+        }
         _ => c,
     }
 }

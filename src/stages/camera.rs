@@ -79,15 +79,18 @@ pub enum FrameError {
         distance: f64,
     },
     /// `V_up` zero (or shorter than [`MIN_LENGTH`]).
-    #[error("camera.up must be a non-zero vector, found [{}, {}, {}]", up.x, up.y, up.z)]
+    #[error(
+        "camera.up must be a non-zero vector of length at least {MIN_LENGTH:e}, found [{:e}, {:e}, {:e}]",
+        up.x, up.y, up.z
+    )]
     UpZero {
         /// The `V_up` given.
         up: DVec3,
     },
     /// `V_up` parallel or nearly parallel to the view direction.
     #[error(
-        "camera.up is {what} the view direction (angle {angle_deg:.4}°; it must be at least \
-         {min_deg:.4}°, i.e. sin ≥ {MIN_SIN_UP_VIEW:e}), so u = V_up × n is undefined",
+        "camera.up is {what} the view direction (angle {angle_deg:.4}°, sin {sin:.6e}; it must \
+         be at least {min_deg:.4}°, i.e. sin ≥ {MIN_SIN_UP_VIEW:e}), so u = V_up × n is undefined",
         what = if *sin == 0.0 { "parallel to" } else { "nearly parallel to" },
         min_deg = MIN_SIN_UP_VIEW.asin().to_degrees()
     )]
@@ -716,7 +719,10 @@ mod tests {
         // 300 spheres in a row away from the eye at z = 5, then 10 boxes far behind.
         let mut text = String::new();
         for k in 0..300 {
-            text += &format!("[[sphere]]\ncenter = [0, 0, {}]\nradius = 0.1\n", -(k as f64));
+            text += &format!(
+                "[[sphere]]\ncenter = [0, 0, {}]\nradius = 0.1\n",
+                -(k as f64)
+            );
         }
         for k in 0..10 {
             let z = -1000.0 - k as f64;

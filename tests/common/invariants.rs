@@ -184,19 +184,38 @@ pub fn scene_text(data: &[u8]) -> String {
     let fov = 1.0 + f64::from(b.byte() % 170);
     let size = [1 + b.byte() % 8, 1 + b.byte() % 8];
     let shading = if b.byte() % 2 == 0 { "flat" } else { "facing" };
+    let background = v3(&mut b).map(f64::abs);
     let mut text = format!(
-        "shading = \"{shading}\"\n[camera]\neye = {}\ncoi = {}\nup = {}\nfov_y = {fov}\nresolution = [{}, {}]\n",
+        "shading = \"{shading}\"\nbackground = {}\n[camera]\neye = {}\ncoi = {}\nup = {}\nfov_y = {fov}\nresolution = [{}, {}]\n",
+        toml_vec(background),
         toml_vec(eye),
         toml_vec(coi),
         toml_vec(up),
         size[0],
         size[1]
     );
+    // Sometimes the image-plane distance and an explicit aspect ratio too.
+    if b.byte() % 2 == 1 {
+        text += &format!("distance = {}\n", toml_number(b.number().abs()));
+    }
+    if b.byte() % 2 == 1 {
+        text += &format!("aspect = {}\n", toml_number(b.number().abs()));
+    }
+    // Colours (HDR ones included) on some objects: with facing shading, a huge colour
+    // times a zero facing ratio must not make a NaN.
+    let color = |b: &mut Bytes<'_>| {
+        if b.byte() % 2 == 1 {
+            format!("color = {}\n", toml_vec(v3(b).map(f64::abs)))
+        } else {
+            String::new()
+        }
+    };
     for _ in 0..b.byte() % 4 {
         let center = v3(&mut b);
         let radius = b.number().abs();
+        let color = color(&mut b);
         text += &format!(
-            "[[sphere]]\ncenter = {}\nradius = {}\n",
+            "[[sphere]]\ncenter = {}\nradius = {}\n{color}",
             toml_vec(center),
             toml_number(radius)
         );
@@ -206,8 +225,9 @@ pub fn scene_text(data: &[u8]) -> String {
         // Extents of zero (flat boxes) are as likely as any other grid value.
         let ext = v3(&mut b).map(f64::abs);
         let max = [min[0] + ext[0], min[1] + ext[1], min[2] + ext[2]];
+        let color = color(&mut b);
         text += &format!(
-            "[[box]]\nmin = {}\nmax = {}\n",
+            "[[box]]\nmin = {}\nmax = {}\n{color}",
             toml_vec(min),
             toml_vec(max)
         );
