@@ -243,3 +243,28 @@ fn mutated_scenes_through_the_binary_exit_0_or_2() {
         "no mutation was rejected ({accepted} accepted)"
     );
 }
+
+/// Every input the fuzzers ever failed on (`fuzz/regressions/TARGET/`), kept so that it
+/// stays fixed: the first was a parser-recovered integer whose raw NUL bytes reached an
+/// error message.
+#[test]
+fn fuzz_findings_stay_fixed() {
+    let mut seen = 0;
+    for (target, check) in [
+        ("scene_parser", check_scene_bytes as fn(&[u8]) -> bool),
+        ("intersections", check_kernels_on_bytes),
+    ] {
+        for entry in std::fs::read_dir(repo(&format!("fuzz/regressions/{target}"))).unwrap() {
+            let path = entry.unwrap().path();
+            if path
+                .file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with('.'))
+            {
+                continue;
+            }
+            check(&std::fs::read(&path).unwrap());
+            seen += 1;
+        }
+    }
+    assert!(seen >= 1, "the regression inputs are missing");
+}

@@ -171,7 +171,20 @@ impl Checker<'_> {
         for e in syntax {
             let span = e.span();
             first = first.min(span.as_ref().map_or(0, |s| s.start));
-            self.error(span, e.message().trim_end().to_string());
+            // The parser's messages are its own words, but may quote the input.
+            let message = super::source::printable(e.message().trim_end(), 200);
+            self.error(span, message);
+        }
+        // From the start of the line of the first syntax error: a value on that line
+        // may itself be the parser's recovery (`1_␑di9` read as an integer).
+        if first != usize::MAX {
+            let text = &self.source.text;
+            let at = first.min(text.len());
+            let line_start = text
+                .get(..at)
+                .and_then(|before| before.rfind('\n'))
+                .map_or(0, |i| i + 1);
+            first = line_start;
         }
         self.cutoff = first;
         self.scene(doc)
@@ -291,7 +304,10 @@ impl Checker<'_> {
                 Err(_) => {
                     self.error(
                         Some(node.span()),
-                        format!("{path} = {i} is too large an integer"),
+                        format!(
+                            "{path} = {} is too large an integer",
+                            super::source::printable(&i.to_string(), 40)
+                        ),
                     );
                     None
                 }
