@@ -5,6 +5,7 @@
 
 pub mod canvas;
 pub mod projection;
+pub mod scale;
 mod text;
 
 pub use canvas::{Align, Canvas, Pt, Rgb, text_width};
@@ -83,13 +84,25 @@ pub fn framed_image(
 
 /// A number with four significant digits, for labels (`1.000`, `-12.35`, `1.000e5`).
 pub fn fmt_num(x: f64) -> String {
+    let decimals = |a: f64| (3 - a.log10().floor() as i32).max(0) as usize;
     if x == 0.0 {
         "0".to_string()
     } else if !x.is_finite() {
         format!("{x}")
     } else if (1e-3..1e5).contains(&x.abs()) {
-        let digits = (3 - x.abs().log10().floor() as i32).max(0) as usize;
-        format!("{x:.digits$}")
+        let digits = decimals(x.abs());
+        let s = format!("{x:.digits$}");
+        // Rounding can carry into the next decade (0.99999 → 1.0000): four significant
+        // digits of the rounded value, then.
+        let rounded: f64 = s.parse().unwrap_or(x);
+        let again = decimals(rounded.abs());
+        if again < digits && rounded.abs() < 1e5 {
+            format!("{rounded:.again$}")
+        } else if rounded.abs() >= 1e5 {
+            format!("{rounded:.3e}")
+        } else {
+            s
+        }
     } else {
         format!("{x:.3e}")
     }
@@ -124,6 +137,11 @@ mod tests {
     #[test]
     fn numbers_format_for_labels() {
         assert_eq!(fmt_num(1.0), "1.000");
+        // tan 45° in floating point once printed as 1.0000, five digits.
+        assert_eq!(fmt_num(0.9999999999999999), "1.000");
+        assert_eq!(fmt_num(-0.9999999999999999), "-1.000");
+        assert_eq!(fmt_num(99999.9), "1.000e5");
+        assert_eq!(fmt_num(0.0099996), "0.01000");
         assert_eq!(fmt_num(-12.34567), "-12.35");
         assert_eq!(fmt_num(1e5), "1.000e5");
         assert_eq!(fmt_num(0.0), "0");

@@ -26,6 +26,7 @@ use serde_json::json;
 
 use super::camera::{Frame, ImagePlane};
 use super::rays::direction_camera;
+use crate::draw::scale::Scale;
 use crate::draw::{self, Align, Canvas, Rgb, View, fmt_num, palette};
 use crate::measure::{FormReport, Judged, Tally};
 use crate::output::{Artifact, ExrImage, colormap};
@@ -868,25 +869,13 @@ fn cases_image(
 /// `sphere.depth.png`: the distance `Z` along the ray in false colour (viridis, near =
 /// dark), misses in grey, with a labelled colour bar.
 fn depth_image(X: u32, Y: u32, pixels: &[PixelSpheres]) -> image::RgbImage {
-    let hits: Vec<f64> = pixels
-        .iter()
-        .map(|p| p.z)
-        .filter(|z| z.is_finite())
-        .collect();
-    let (lo, hi) = hits
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &z| {
-            (a.min(z), b.max(z))
-        });
-    let span = if hi > lo { hi - lo } else { 1.0 };
+    // Linear, or logarithmic when Z spans two decades (a ground seen from just above it).
+    let scale = Scale::of(pixels.iter().map(|p| p.z));
     let rgb: Vec<u8> = pixels
         .iter()
-        .flat_map(|p| {
-            if p.z.is_finite() {
-                colormap::viridis((p.z - lo) / span)
-            } else {
-                [128, 128, 128]
-            }
+        .flat_map(|p| match scale {
+            Some(s) if p.z.is_finite() => colormap::viridis(s.frac(p.z)),
+            _ => [128, 128, 128],
         })
         .collect();
     let img = image::RgbImage::from_raw(X, Y, rgb).expect("one RGB triple per pixel");
@@ -895,22 +884,20 @@ fn depth_image(X: u32, Y: u32, pixels: &[PixelSpheres]) -> image::RgbImage {
         "sphere: distance Z = t·|D| to the nearest sphere",
         200,
         |c, x, y| {
-            colour_bar(c, x, y, lo, hi, !hits.is_empty());
+            colour_bar(c, x, y, scale);
         },
     )
 }
 
-/// A vertical viridis colour bar from `lo` (bottom) to `hi` (top), labelled.
-pub fn colour_bar(c: &mut Canvas, x: f32, y: f32, lo: f64, hi: f64, any: bool) {
+/// A vertical viridis colour bar for `scale` (its low end at the bottom), with round
+/// ticks; "no hits" without a scale.
+pub fn colour_bar(c: &mut Canvas, x: f32, y: f32, scale: Option<Scale>) {
     let (w, h) = (24.0, 240.0);
-    c.text(
-        x,
-        y + 12.0,
-        13.0,
-        palette::INK,
-        Align::Left,
-        "Z (world units)",
-    );
+    let title = match scale {
+        Some(s) if s.log => "Z (world units, log scale)",
+        _ => "Z (world units)",
+    };
+    c.text(x, y + 12.0, 13.0, palette::INK, Align::Left, title);
     let top = y + 26.0;
     let steps = 120;
     for k in 0..steps {
@@ -926,19 +913,12 @@ pub fn colour_bar(c: &mut Canvas, x: f32, y: f32, lo: f64, hi: f64, any: bool) {
         );
     }
     c.stroke_rect(x, top, w, h, palette::INK, 1.0);
-    if any {
-        for k in 0..=4 {
-            let frac = f64::from(k) / 4.0;
-            let yy = top + h * (1.0 - frac as f32);
+    if let Some(scale) = scale {
+        // Round values where they fall; the exact ends are in sphere.json and the EXR.
+        for (value, label) in scale.ticks(6) {
+            let yy = top + h * (1.0 - scale.frac(value) as f32);
             c.line((x + w, yy), (x + w + 5.0, yy), palette::INK, 1.0);
-            c.text_mid(
-                x + w + 8.0,
-                yy,
-                12.0,
-                palette::INK,
-                Align::Left,
-                &fmt_num(lo + (hi - lo) * frac),
-            );
+            c.text_mid(x + w + 8.0, yy, 12.0, palette::INK, Align::Left, &label);
         }
     } else {
         c.text_mid(
