@@ -230,3 +230,54 @@ proptest! {
         }
     }
 }
+
+/// The case maps paint every false hit red and every false miss white: on the far
+/// sphere in f32 the lecture form's map shows exactly the pixels sphere.json counts,
+/// and the stable form's none.
+#[test]
+fn case_maps_show_the_wrong_verdicts() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = common::repo("scenes/far_sphere.toml");
+    let o = common::tracer(
+        dir.path(),
+        &[
+            "--stage",
+            "sphere",
+            "--precision",
+            "f32",
+            "--scene",
+            scene.to_str().unwrap(),
+        ],
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("out/sphere.json")).unwrap())
+            .unwrap();
+    for (file, form) in [
+        ("sphere.cases_lecture.png", "lecture"),
+        ("sphere.cases.png", "stable"),
+    ] {
+        let img = image::open(dir.path().join("out").join(file))
+            .unwrap()
+            .to_rgb8();
+        // The 320 × 240 map is drawn 1:1 below the 44 px title line.
+        let count = |rgb: [u8; 3]| {
+            (44..44 + 240)
+                .flat_map(|y| (0..320).map(move |x| (x, y)))
+                .filter(|&(x, y)| img.get_pixel(x, y).0 == rgb)
+                .count() as u64
+        };
+        let report = &json["report"][form];
+        assert_eq!(
+            count([235, 25, 25]),
+            report["false_hits"].as_u64().unwrap(),
+            "{file}"
+        );
+        assert_eq!(
+            count([255, 255, 255]),
+            report["false_misses"].as_u64().unwrap(),
+            "{file}"
+        );
+    }
+    assert!(json["report"]["lecture"]["false_hits"].as_u64().unwrap() > 1000);
+}

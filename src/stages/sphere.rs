@@ -28,7 +28,7 @@ use super::camera::{Frame, ImagePlane};
 use super::rays::direction_camera;
 use crate::draw::scale::Scale;
 use crate::draw::{self, Align, Canvas, Rgb, View, fmt_num, palette};
-use crate::measure::{FormReport, Judged, Tally};
+use crate::measure::{FormReport, Judged, Tally, Verdict};
 use crate::output::{Artifact, ExrImage, colormap};
 use crate::precision::{Real, Vector3, widen};
 use crate::raster;
@@ -820,8 +820,15 @@ pub fn run<T: Real>(scene: &Scene, frame: &Frame, row_done: &(dyn Fn() + Sync)) 
     ]
 }
 
+/// A pixel whose form hits where the reference (one precision higher) misses, outside
+/// the tangency band.
+const FALSE_HIT: Rgb = [235, 25, 25];
+/// A pixel whose form misses where the reference hits, outside the tangency band.
+const FALSE_MISS: Rgb = [255, 255, 255];
+
 /// `sphere.cases.png` (stable form) or `sphere.cases_lecture.png`: the case map with a
-/// legend and counts.
+/// legend and counts. Pixels where the form's verdict is wrong against the reference
+/// (outside the tangency band) are painted over: a false hit red, a false miss white.
 fn cases_image(
     X: u32,
     Y: u32,
@@ -835,7 +842,23 @@ fn cases_image(
     } else {
         &report.case_counts
     };
-    let rgb: Vec<u8> = pixels.iter().flat_map(|p| case(p).color()).collect();
+    // The judged forms are [lecture, Hearn–Baker, Press, stable].
+    let form = if lecture { 0 } else { 3 };
+    let (mut false_hits, mut false_misses) = (0usize, 0usize);
+    let rgb: Vec<u8> = pixels
+        .iter()
+        .flat_map(|p| match p.judged[form].verdict {
+            Verdict::FalseHit => {
+                false_hits += 1;
+                FALSE_HIT
+            }
+            Verdict::FalseMiss => {
+                false_misses += 1;
+                FALSE_MISS
+            }
+            _ => case(p).color(),
+        })
+        .collect();
     let img = image::RgbImage::from_raw(X, Y, rgb).expect("one RGB triple per pixel");
     let title = if lecture {
         "sphere: discriminant case per pixel, lecture form b² − 4ac'"
@@ -843,10 +866,18 @@ fn cases_image(
         "sphere: discriminant case per pixel, stable form (used)"
     };
     draw::framed_image(&img, title, 330, |c, x, y| {
-        let entries: Vec<(Rgb, String)> = PixelCase::LEGEND
+        let mut entries: Vec<(Rgb, String)> = PixelCase::LEGEND
             .iter()
             .map(|(case, color, label)| (*color, format!("{label}: {}", counts[*case as usize])))
             .collect();
+        entries.push((
+            FALSE_HIT,
+            format!("false hit (the reference misses): {false_hits}"),
+        ));
+        entries.push((
+            FALSE_MISS,
+            format!("false miss (the reference hits): {false_misses}"),
+        ));
         let used = draw::legend(c, x, y, 13.0, &entries);
         c.paragraph(
             x,
