@@ -82,8 +82,23 @@ pub fn framed_image(
     c.into_rgb()
 }
 
-/// A number with four significant digits, for labels (`1.000`, `-12.35`, `1.000e5`).
+/// A number with four significant digits, for labels (`1.000`, `−12.35`, `1.000e5`),
+/// its minus signs the typographic `−` (U+2212) of `−∞` and of the formulas beside it.
 pub fn fmt_num(x: f64) -> String {
+    typographic_minus(fmt_num_ascii(x))
+}
+
+/// `-` → `−` (U+2212): in a number's text every hyphen is a minus sign.
+pub fn typographic_minus(s: String) -> String {
+    if s.contains('-') {
+        s.replace('-', "−")
+    } else {
+        s
+    }
+}
+
+/// [`fmt_num`] with ASCII hyphens.
+fn fmt_num_ascii(x: f64) -> String {
     let decimals = |a: f64| (3 - a.log10().floor() as i32).max(0) as usize;
     if x == 0.0 {
         "0".to_string()
@@ -139,10 +154,11 @@ mod tests {
         assert_eq!(fmt_num(1.0), "1.000");
         // tan 45° in floating point once printed as 1.0000, five digits.
         assert_eq!(fmt_num(0.9999999999999999), "1.000");
-        assert_eq!(fmt_num(-0.9999999999999999), "-1.000");
+        assert_eq!(fmt_num(-0.9999999999999999), "−1.000");
         assert_eq!(fmt_num(99999.9), "1.000e5");
         assert_eq!(fmt_num(0.0099996), "0.01000");
-        assert_eq!(fmt_num(-12.34567), "-12.35");
+        assert_eq!(fmt_num(-12.34567), "−12.35");
+        assert_eq!(fmt_num(-1.5e-7), "−1.500e−7");
         assert_eq!(fmt_num(1e5), "1.000e5");
         assert_eq!(fmt_num(0.0), "0");
         assert_eq!(fmt_num(f64::INFINITY), "inf");

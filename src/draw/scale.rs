@@ -2,7 +2,7 @@
 //! values span decades, with tick values that are round numbers and labels with just
 //! enough digits to tell the ticks apart.
 
-use super::fmt_num;
+use super::{fmt_num, typographic_minus};
 
 /// A value range mapped onto `[0, 1]` for a colour map.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -91,7 +91,7 @@ fn linear_ticks(lo: f64, hi: f64, max: usize) -> Vec<(f64, String)> {
             } else {
                 format!("{shown:.decimals$}")
             };
-            (v, label)
+            (v, typographic_minus(label))
         })
         .collect()
 }
@@ -127,7 +127,7 @@ fn log_ticks(lo: f64, hi: f64, max: usize) -> Vec<(f64, String)> {
             } else {
                 format!("{v:e}")
             };
-            (v, label)
+            (v, typographic_minus(label))
         })
         .collect()
 }
