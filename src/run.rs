@@ -350,9 +350,33 @@ fn run_render<T: Element>(
         channels: &render::EXR_CHANNELS,
         fill: &fill,
     };
+    // The same picture by the lecture's own forms, where the scene is small enough for a
+    // loop without a BVH: its failures (a far sphere's speckle) become visible.
+    let lecture_start = Instant::now();
+    let tests = u64::from(x) * u64::from(y) * scene.object_count() as u64;
+    let (lecture_png, lecture_json) = if tests <= render::LECTURE_RENDER_BUDGET {
+        let (img, differing) = render::lecture_render(&flat, plane, &hits);
+        (
+            Some(img),
+            serde_json::json!({ "written": true, "pixels_differing": differing }),
+        )
+    } else {
+        let reason = format!(
+            "{tests} lecture-form tests (pixels × objects) is over the budget of {} (2^26): the lecture loop has no BVH",
+            render::LECTURE_RENDER_BUDGET
+        );
+        (
+            None,
+            serde_json::json!({ "written": false, "reason": reason }),
+        )
+    };
+    let lecture_seconds = lecture_start.elapsed().as_secs_f64();
+
     let outputs_start = Instant::now();
+    let mut pngs = vec![Artifact::png("render.png", png)];
+    pngs.extend(lecture_png.map(|img| Artifact::png("render.lecture.png", img)));
     let (png_written, exr_written) = rayon::join(
-        || output::write_all(&config.out, vec![Artifact::png("render.png", png)], meta),
+        || output::write_all(&config.out, pngs, meta),
         || output::write_exr_rows(&config.out.join("render.exr"), &exr, meta),
     );
     let (png_written, exr_seconds) = (png_written?, exr_written?);
@@ -375,6 +399,7 @@ fn run_render<T: Element>(
         "threads": threads,
         "rays": rays,
         "error": error,
+        "lecture": lecture_json,
         "kernel": {
             "name": kernel.name(),
             "isa": kernel.isa_name(),
@@ -393,6 +418,7 @@ fn run_render<T: Element>(
             "trace": trace_seconds,
             "error_sample": error_seconds,
             "images": png_build_seconds,
+            "lecture_render": lecture_seconds,
             "png": png_written[0].1,
             "exr": exr_seconds,
             "outputs": outputs_seconds,
@@ -404,7 +430,8 @@ fn run_render<T: Element>(
                  every core; trace = the closest-hit loop only, writing t and the id of each pixel; \
                  error_sample = measuring the error (error: a deterministic sample of pixels against \
                  the teaching loop one precision higher, from the same rounded inputs); images = building the 8-bit sRGB buffer \
-                 from them; png, exr = encoding and atomic writing, run side by side (the EXR's ten \
+                 from them; lecture_render = render.lecture.png, every pixel by the lecture's forms \
+                 (lecture: whether it was made, and how many pixels show another object than render.png); png, exr = encoding and atomic writing, run side by side (the EXR's ten \
                  channels are computed from the hits while it is written); outputs = both, wall \
                  clock; total = the whole run up to here. cost: intersection tests and BVH nodes per \
                  ray count work, not time, and are the same on every machine. Timings are the only \

@@ -384,3 +384,69 @@ fn every_render_reports_its_measured_error_and_its_precision_choice() {
         "{line}"
     );
 }
+
+/// `render.lecture.png` is the render by the lecture's forms: on the far sphere in f32
+/// it shows another object than `render.png` in tens of thousands of pixels — exactly the
+/// pixels whose colour differs between the two files — and on the default scene in about
+/// none. A scene over the budget skips it and says why.
+#[test]
+fn the_lecture_render_shows_where_the_lecture_forms_fail() {
+    let differing = |scene: &str, precision: &str| {
+        let dir = tempfile::tempdir().unwrap();
+        let mut args = vec!["--stage", "render", "--precision", precision];
+        let path = repo(scene);
+        if !scene.is_empty() {
+            args.extend(["--scene", path.to_str().unwrap()]);
+        }
+        let o = tracer(dir.path(), &args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let out = dir.path().join("out");
+        let json: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("render.json")).unwrap()).unwrap();
+        let a = image::open(out.join("render.png")).unwrap().to_rgb8();
+        let b = image::open(out.join("render.lecture.png"))
+            .unwrap()
+            .to_rgb8();
+        let by_colour = a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count() as u64;
+        assert_eq!(json["lecture"]["written"], true);
+        (
+            json["lecture"]["pixels_differing"].as_u64().unwrap(),
+            by_colour,
+        )
+    };
+    let (far, far_colour) = differing("scenes/far_sphere.toml", "f32");
+    assert!(far > 10_000, "{far}");
+    // One sphere on the background: another object is another colour.
+    assert_eq!(far, far_colour);
+    let (near, _) = differing("", "f32");
+    assert!(near <= 16, "{near} pixels differ on the default scene");
+
+    // Over the budget (320 × 240 × 1000 > 2^26): no file, and the reason.
+    let dir = tempfile::tempdir().unwrap();
+    let spheres: String = (0..1000)
+        .map(|k| {
+            format!(
+                "[[sphere]]\ncenter = [{}, 0, -10]\nradius = 0.01\n",
+                k as f64 * 0.02
+            )
+        })
+        .collect();
+    std::fs::write(
+        dir.path().join("many.toml"),
+        format!("[camera]\nresolution = [320, 240]\n{spheres}"),
+    )
+    .unwrap();
+    let o = tracer(dir.path(), &["--stage", "render", "--scene", "many.toml"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = dir.path().join("out");
+    assert!(!out.join("render.lecture.png").exists());
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("render.json")).unwrap()).unwrap();
+    assert_eq!(json["lecture"]["written"], false);
+    assert!(
+        json["lecture"]["reason"]
+            .as_str()
+            .unwrap()
+            .contains("over the budget")
+    );
+}

@@ -46,7 +46,8 @@ use super::rays::{direction_camera, direction_from_offsets, offset_u, offset_v};
 use super::slab3d;
 use super::slab3d::{BoxAt, SlabRay, box_robust, face_normal, hit_face};
 use super::sphere::{
-    self, SphereAt, SphereRay, T_MIN_PRIMARY, sphere_hit, sphere_normal, sphere_stable,
+    self, SphereAt, SphereRay, T_MIN_PRIMARY, sphere_hit, sphere_lecture, sphere_normal,
+    sphere_stable,
 };
 use crate::arch::{Element, Isa};
 use crate::measure::Judged;
@@ -145,6 +146,73 @@ pub fn closest_hit<T: Real>(scene: &RenderScene<T>, e: T::V3, D: T::V3) -> Optio
         }
     }
     Some((best_t, best?))
+}
+
+/// The largest `pixels × objects` for which the run also makes `render.lecture.png`:
+/// 2^26 intersection tests of the lecture forms, under two seconds on one core at the
+/// teaching loop's measured 33–48 M tests a second (docs/accuracy.md). Larger scenes skip
+/// it and say so in render.json: the lecture loop has no BVH.
+pub const LECTURE_RENDER_BUDGET: u64 = 1 << 26;
+
+/// The closest hit by the forms the lecture writes on the slide, for
+/// `render.lecture.png`: the ray is `p(t) = e + t(s − e)` with `s` in world space
+/// ([`super::rays::direction_lecture`] is the caller's), spheres by
+/// `disc = b² − 4ac'` ([`sphere_lecture`]), boxes by the `tnear`/`tfar` division loop
+/// ([`slab3d::box_lecture`]). Where these forms fail (a far sphere in `f32`, a far eye)
+/// the picture shows it: speckle and blocks.
+pub fn closest_hit_lecture<T: Real>(
+    scene: &RenderScene<T>,
+    e: T::V3,
+    D: T::V3,
+) -> Option<(T, usize)> {
+    let t_min = T::from_f64(T_MIN_PRIMARY);
+    let mut best_t = T::INFINITY;
+    let mut best: Option<usize> = None;
+    for (k, s) in scene.spheres.iter().enumerate() {
+        if let Some(t) = sphere_lecture(e, D, s.center, s.radius, t_min).t
+            && t < best_t
+        {
+            best_t = t;
+            best = Some(k);
+        }
+    }
+    for (k, b) in scene.boxes.iter().enumerate() {
+        if let Some(t) = slab3d::box_lecture(e, D, b.min, b.max).t
+            && t < best_t
+        {
+            best_t = t;
+            best = Some(scene.spheres.len() + k);
+        }
+    }
+    Some((best_t, best?))
+}
+
+/// `render.lecture.png` — the render made with the lecture's forms throughout (ray
+/// `s − e`, [`closest_hit_lecture`]), encoded as `render.png` is — and the number of
+/// pixels whose object differs from the render's `hits`.
+pub fn lecture_render<T: Real>(
+    scene: &RenderScene<T>,
+    plane: &ImagePlane<T>,
+    hits: &Hits<T>,
+) -> (image::RgbImage, u64) {
+    let (x, y) = (plane.X as usize, plane.Y as usize);
+    let enc = |c: [f32; 3]| c.map(|v| colormap::linear_to_srgb8(f64::from(v)));
+    let pixels: Vec<([u8; 3], bool)> = (0..x * y)
+        .into_par_iter()
+        .with_min_len(x)
+        .map(|k| {
+            // Row 0 of the image is the top, j = Y − 1.
+            let (i, j) = ((k % x) as u32, (y - 1 - k / x) as u32);
+            let D = super::rays::direction_lecture(plane, i, j);
+            let hit = closest_hit_lecture(scene, plane.e, D);
+            let id = hit.map_or(-1, |(_, id)| id as i32);
+            (enc(shade(scene, plane.e, D, hit).rgb), id != hits.id[k])
+        })
+        .collect();
+    let differing = pixels.iter().filter(|(_, d)| *d).count() as u64;
+    let rgb: Vec<u8> = pixels.into_iter().flat_map(|(c, _)| c).collect();
+    let img = image::RgbImage::from_raw(x as u32, y as u32, rgb).expect("one RGB triple per pixel");
+    (img, differing)
 }
 
 /// The outward unit normal where `e + t·D` hits object `id`: for a sphere
