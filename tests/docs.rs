@@ -85,3 +85,51 @@ fn every_figure_shown_exists_and_every_committed_figure_is_shown() {
         );
     }
 }
+
+/// The book: docs/README.md lists the chapters in order, and each chapter ends with
+/// links to the one before and the one after.
+#[test]
+fn the_chapters_link_in_the_order_of_the_contents() {
+    let contents = std::fs::read_to_string(repo("docs/README.md")).unwrap();
+    let chapters: Vec<&str> = contents
+        .lines()
+        .filter_map(|l| {
+            let l = l.trim_start();
+            let numbered = l
+                .split_once(". [")
+                .filter(|(n, _)| n.parse::<u32>().is_ok())?;
+            let (_, rest) = numbered;
+            let link = rest.split_once("](")?.1;
+            link.split_once(')').map(|(target, _)| target)
+        })
+        .collect();
+    assert_eq!(
+        chapters[..6],
+        [
+            "camera.md",
+            "rays.md",
+            "sphere.md",
+            "slab2d.md",
+            "slab3d.md",
+            "render.md"
+        ],
+        "the lecture's order"
+    );
+    for (k, page) in chapters.iter().enumerate() {
+        let text = std::fs::read_to_string(repo(&format!("docs/{page}"))).unwrap();
+        let nav = text.trim_end().lines().last().unwrap();
+        assert!(nav.contains("[Contents](README.md)"), "{page}: {nav}");
+        if k > 0 {
+            assert!(
+                nav.contains(&format!("]({})", chapters[k - 1])),
+                "{page}: {nav}"
+            );
+        }
+        if k + 1 < chapters.len() {
+            assert!(
+                nav.contains(&format!("]({}) →", chapters[k + 1])),
+                "{page}: {nav}"
+            );
+        }
+    }
+}
