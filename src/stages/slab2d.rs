@@ -345,7 +345,8 @@ fn intervals_diagram(rect: &Rect2d, rays: &[Ray2d], results: &[Slabs<f64, 2>]) -
             fmt_num(rect.max[1])
         ));
 
-    // One world window for every panel, so the panels compare.
+    // One world window for every panel, so the panels compare — widened for a panel
+    // whose intervals end outside it (`panel_window`).
     let mut lo = rect.min;
     let mut hi = rect.max;
     for r in rays {
@@ -381,7 +382,7 @@ fn intervals_diagram(rect: &Rect2d, rays: &[Ray2d], results: &[Slabs<f64, 2>]) -
             &mut c,
             (x0, y0, PW - 20.0, PH - 20.0),
             rect,
-            &window,
+            &panel_window(&window, ray, s),
             k,
             ray,
             s,
@@ -435,6 +436,33 @@ fn intervals_diagram(rect: &Rect2d, rays: &[Ray2d], results: &[Slabs<f64, 2>]) -
 /// A light version of a colour for bands.
 fn blend(c: Rgb) -> Rgb {
     c.map(|x| ((u16::from(x) + 3 * 255) / 4) as u8)
+}
+
+/// The world window of one ray's panel: the common `window`, grown (with a margin) to
+/// hold every finite end of the ray's x- and y-intervals, so that no interval and no gap
+/// lies off its panel (`o = (0, 0)`, `D = (4, 0.5)` has its y-interval at x = 8 … 24).
+fn panel_window(window: &Rect2d, ray: &Ray2d, s: &Slabs<f64, 2>) -> Rect2d {
+    let (mut lo, mut hi) = (window.min, window.max);
+    let mut grown = false;
+    let ends = s.intervals.iter().flat_map(|iv| [iv.t1, iv.t2]);
+    for t in ends.filter(|t| t.is_finite()) {
+        for k in 0..2 {
+            let x = ray.origin[k] + t * ray.dir[k];
+            if x < lo[k] || x > hi[k] {
+                grown = true;
+            }
+            lo[k] = lo[k].min(x);
+            hi[k] = hi[k].max(x);
+        }
+    }
+    if !grown {
+        return *window;
+    }
+    let pad = 0.08 * (hi[0] - lo[0]).max(hi[1] - lo[1]);
+    Rect2d {
+        min: [lo[0] - pad, lo[1] - pad],
+        max: [hi[0] + pad, hi[1] + pad],
+    }
 }
 
 /// One ray's panel.
@@ -617,6 +645,33 @@ fn panel(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_interval_end_lies_in_its_panel() {
+        let rect = teaching_rect();
+        let mut rays: Vec<Ray2d> = teaching_rays().into_iter().map(|(r, _)| r).collect();
+        rays.push(Ray2d {
+            label: "--ray2d 0,0.5,1,-0.1".into(),
+            origin: [0.0, 0.5],
+            dir: [1.0, -0.1],
+        });
+        let common = Rect2d {
+            min: [-1.0, -1.0],
+            max: [5.0, 4.0],
+        };
+        for ray in &rays {
+            let s = solve_2d(&rect, ray);
+            let w = panel_window(&common, ray, &s);
+            for iv in s.intervals {
+                for t in [iv.t1, iv.t2].into_iter().filter(|t| t.is_finite()) {
+                    for k in 0..2 {
+                        let x = ray.origin[k] + t * ray.dir[k];
+                        assert!((w.min[k]..=w.max[k]).contains(&x), "{}: t = {t}", ray.label);
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn every_teaching_ray_gets_its_documented_verdict() {
