@@ -122,6 +122,12 @@ pub struct RunArgs {
     /// 2 objects on), or none (every ray tests every object). Same image either way.
     #[arg(long, value_enum, default_value = "auto")]
     pub accel: AccelChoice,
+
+    /// Draw every diagram K times larger (1–4), the same drawing at K times the
+    /// resolution — 2 for slides. Per-pixel data (render.png, the EXR files) keeps its size.
+    #[arg(long, value_name = "K", default_value_t = 1,
+          value_parser = clap::value_parser!(u32).range(1..=i64::from(tracer::draw::canvas::MAX_FIGURE_SCALE)))]
+    pub figure_scale: u32,
 }
 
 impl RunArgs {
@@ -138,6 +144,7 @@ impl RunArgs {
             rays2d: self.ray2d,
             kernel: self.kernel,
             accel: self.accel,
+            figure_scale: self.figure_scale,
         }
     }
 }

@@ -43,6 +43,8 @@ pub struct Config {
     pub kernel: KernelChoice,
     /// Whether the render uses a BVH (`--accel`).
     pub accel: AccelChoice,
+    /// Pixels per figure unit of every diagram (`--figure-scale`, 1–4).
+    pub figure_scale: u32,
 }
 
 impl Default for Config {
@@ -58,6 +60,7 @@ impl Default for Config {
             rays2d: Vec::new(),
             kernel: KernelChoice::Auto,
             accel: AccelChoice::Auto,
+            figure_scale: 1,
         }
     }
 }
@@ -175,6 +178,7 @@ pub fn prepare(config: &Config) -> Result<Prepared> {
 pub fn run(config: &Config) -> Result<Summary> {
     let start = Instant::now();
     let prepared = prepare(config)?;
+    crate::draw::canvas::set_figure_scale(config.figure_scale);
     let stale = output::temporaries::remove_stale(&config.out);
     let mut summary = match prepared.precision.precision {
         Precision::F32 => run_at::<f32>(config, &prepared, start),

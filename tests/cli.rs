@@ -344,3 +344,57 @@ fn sphere_case_channel_matches_the_case_map() {
         }
     }
 }
+
+/// `--figure-scale 2` draws every diagram at twice the resolution — the same drawing,
+/// not an enlargement — and leaves per-pixel data and numbers alone.
+#[test]
+fn figure_scale_doubles_the_diagrams_and_nothing_else() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |out: &str, k: &str| {
+        let o = tracer(
+            dir.path(),
+            &["--size", "64x48", "--figure-scale", k, "--out", out],
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+    };
+    run("k1", "1");
+    run("k2", "2");
+    let img = |out: &str, name: &str| {
+        image::open(dir.path().join(out).join(name))
+            .unwrap()
+            .to_rgb8()
+    };
+    for name in [
+        "camera.frustum.png",
+        "sphere.cases.png",
+        "slab2d.intervals.png",
+    ] {
+        let (a, b) = (img("k1", name), img("k2", name));
+        assert_eq!(
+            (b.width(), b.height()),
+            (2 * a.width(), 2 * a.height()),
+            "{name}"
+        );
+        // The same drawing: averaged 2×2 blocks of the large one are close to the small.
+        let mut diff = 0u64;
+        for (x, y, p) in a.enumerate_pixels() {
+            for c in 0..3 {
+                let q: u32 = (0..4)
+                    .map(|k| u32::from(b.get_pixel(2 * x + k % 2, 2 * y + k / 2)[c]))
+                    .sum();
+                diff += u64::from((q / 4).abs_diff(u32::from(p[c])));
+            }
+        }
+        let mean = diff as f64 / (3 * a.width() * a.height()) as f64;
+        assert!(mean < 6.0, "{name}: mean difference {mean} of 255");
+    }
+    for name in ["render.png", "camera.json", "sphere.json"] {
+        assert_eq!(
+            std::fs::read(dir.path().join("k1").join(name)).unwrap(),
+            std::fs::read(dir.path().join("k2").join(name)).unwrap(),
+            "{name}"
+        );
+    }
+    let o = tracer(dir.path(), &["--figure-scale", "5"]);
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -31,9 +31,33 @@ pub enum Align {
     Right,
 }
 
+/// Every figure's scale factor, set once per run (`--figure-scale`): a canvas of
+/// `w × h` figure units becomes a pixmap of `k·w × k·h` pixels, every line, glyph and
+/// enlarged image drawn `k` times as large, so a figure for a slide (`k = 2`) is the same
+/// drawing at twice the resolution, not a blurred enlargement.
+static FIGURE_SCALE: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(1);
+
+/// The largest `--figure-scale`: 4 makes the widest figure (1620 units) 6480 px wide.
+pub const MAX_FIGURE_SCALE: u32 = 4;
+
+/// Set the scale of every figure drawn from now on (clamped to `1..=MAX_FIGURE_SCALE`).
+pub fn set_figure_scale(k: u32) {
+    FIGURE_SCALE.store(
+        k.clamp(1, MAX_FIGURE_SCALE),
+        std::sync::atomic::Ordering::Relaxed,
+    );
+}
+
+/// The scale figures are drawn at.
+pub fn figure_scale() -> u32 {
+    FIGURE_SCALE.load(std::sync::atomic::Ordering::Relaxed)
+}
+
 /// A diagram being drawn.
 pub struct Canvas {
     pixmap: Pixmap,
+    /// Pixels per figure unit (the figure scale when the canvas was made).
+    k: u32,
     /// The SVG elements drawn so far.
     svg: Vec<String>,
     /// A raster image was copied in ([`Canvas::blit`]), which the SVG does not carry.
@@ -92,16 +116,24 @@ fn stroke(width: f32, dash: Option<f32>) -> Stroke {
 }
 
 impl Canvas {
-    /// A white canvas of `width × height` pixels (each clamped to at least 1).
+    /// A white canvas of `width × height` figure units (each clamped to at least 1),
+    /// drawn at the [`figure_scale`] in force: `k·width × k·height` pixels.
     pub fn new(width: u32, height: u32) -> Canvas {
-        let mut pixmap = Pixmap::new(width.max(1), height.max(1))
+        let k = figure_scale();
+        let mut pixmap = Pixmap::new(width.max(1) * k, height.max(1) * k)
             .expect("a non-zero canvas size that fits in memory");
         pixmap.fill(tiny_skia::Color::WHITE);
         Canvas {
             pixmap,
+            k,
             svg: Vec::new(),
             has_raster: false,
         }
+    }
+
+    /// Figure units to pixels.
+    fn transform(&self) -> Transform {
+        Transform::from_scale(self.k as f32, self.k as f32)
     }
 
     /// The drawing as an SVG document of the same size, or `None` if a raster image was
@@ -111,8 +143,9 @@ impl Canvas {
             return None;
         }
         let (w, h) = (self.pixmap.width(), self.pixmap.height());
+        let (vw, vh) = (w / self.k, h / self.k);
         let mut out = format!(
-            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\">\n<rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>\n"
+            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {vw} {vh}\">\n<rect width=\"{vw}\" height=\"{vh}\" fill=\"white\"/>\n"
         );
         for element in &self.svg {
             out.push_str(element);
@@ -122,14 +155,14 @@ impl Canvas {
         Some(out)
     }
 
-    /// Width in pixels.
+    /// Width in figure units.
     pub fn width(&self) -> f32 {
-        self.pixmap.width() as f32
+        (self.pixmap.width() / self.k) as f32
     }
 
-    /// Height in pixels.
+    /// Height in figure units.
     pub fn height(&self) -> f32 {
-        self.pixmap.height() as f32
+        (self.pixmap.height() / self.k) as f32
     }
 
     /// A polyline through `points` (closed back to the first if `closed`), solid or
@@ -170,7 +203,7 @@ impl Canvas {
             path,
             &paint(color, 255),
             &stroke(width, dash),
-            Transform::identity(),
+            self.transform(),
             None,
         );
     }
@@ -201,7 +234,7 @@ impl Canvas {
                 &path,
                 &paint(color, alpha),
                 FillRule::Winding,
-                Transform::identity(),
+                self.transform(),
                 None,
             );
         }
@@ -257,7 +290,7 @@ impl Canvas {
                 &path,
                 &paint(color, alpha),
                 FillRule::Winding,
-                Transform::identity(),
+                self.transform(),
                 None,
             );
         }
@@ -275,7 +308,7 @@ impl Canvas {
     pub fn fill_rect(&mut self, x: f32, y: f32, w: f32, h: f32, color: Rgb, alpha: u8) {
         if let Some(rect) = Rect::from_xywh(x, y, w.max(0.5), h.max(0.5)) {
             self.pixmap
-                .fill_rect(rect, &paint(color, alpha), Transform::identity(), None);
+                .fill_rect(rect, &paint(color, alpha), self.transform(), None);
         }
         self.svg.push(format!(
             "<rect x=\"{x:.2}\" y=\"{y:.2}\" width=\"{:.2}\" height=\"{:.2}\" fill=\"{}\" fill-opacity=\"{:.3}\"/>",
@@ -324,8 +357,7 @@ impl Canvas {
             (size * 0.18).max(2.0),
             xml_escape(s)
         ));
-        let (cw, ch) = (self.pixmap.width() as f32, self.pixmap.height() as f32);
-        let Some(path) = text::text_path(s, size, x0, y, cw, ch) else {
+        let Some(path) = text::text_path(s, size, x0, y, self.width(), self.height()) else {
             return;
         };
         let halo = Stroke {
@@ -337,14 +369,14 @@ impl Canvas {
             &path,
             &paint([255, 255, 255], 230),
             &halo,
-            Transform::identity(),
+            self.transform(),
             None,
         );
         self.pixmap.fill_path(
             &path,
             &paint(color, 255),
             FillRule::Winding,
-            Transform::identity(),
+            self.transform(),
             None,
         );
     }
@@ -374,10 +406,11 @@ impl Canvas {
     }
 
     /// Copy `img` with its top-left corner at `(x, y)`, each pixel enlarged to a
-    /// `scale × scale` block (nearest neighbour: per-pixel data stays crisp). Parts
-    /// outside the canvas are clipped.
+    /// `scale × scale` block of figure units (nearest neighbour: per-pixel data stays
+    /// crisp). Parts outside the canvas are clipped.
     pub fn blit(&mut self, x: u32, y: u32, img: &image::RgbImage, scale: u32) {
         self.has_raster = true;
+        let (x, y, scale) = (x * self.k, y * self.k, scale * self.k);
         let (w, h) = (self.pixmap.width(), self.pixmap.height());
         let data = self.pixmap.data_mut();
         for (px, py, p) in img.enumerate_pixels() {
