@@ -128,6 +128,12 @@ pub struct RunArgs {
     #[arg(long, value_name = "K", default_value_t = 1,
           value_parser = clap::value_parser!(u32).range(1..=i64::from(tracer::draw::canvas::MAX_FIGURE_SCALE)))]
     pub figure_scale: u32,
+
+    /// Write each diagram as png, svg, or png,svg. The SVG is the same drawing with its
+    /// text as <text> (DejaVu Sans), editable in Inkscape or a browser; per-pixel maps
+    /// are embedded in it as images.
+    #[arg(long, value_name = "png|svg|png,svg", default_value = "png", value_parser = parse_figures)]
+    pub figures: (bool, bool),
 }
 
 impl RunArgs {
@@ -145,8 +151,26 @@ impl RunArgs {
             kernel: self.kernel,
             accel: self.accel,
             figure_scale: self.figure_scale,
+            figures: self.figures,
         }
     }
+}
+
+fn parse_figures(s: &str) -> Result<(bool, bool), String> {
+    let (mut png, mut svg) = (false, false);
+    for part in s.split(',') {
+        match part.trim() {
+            "png" => png = true,
+            "svg" => svg = true,
+            other => {
+                return Err(format!(
+                    "`{}` is not a figure format: give png, svg or png,svg",
+                    tracer::scene::printable(other, 20)
+                ));
+            }
+        }
+    }
+    Ok((png, svg))
 }
 
 fn parse_pixel(s: &str) -> Result<(u32, u32), String> {

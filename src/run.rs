@@ -45,6 +45,8 @@ pub struct Config {
     pub accel: AccelChoice,
     /// Pixels per figure unit of every diagram (`--figure-scale`, 1–4).
     pub figure_scale: u32,
+    /// The formats diagrams are written in, (PNG, SVG) (`--figures`).
+    pub figures: (bool, bool),
 }
 
 impl Default for Config {
@@ -61,6 +63,7 @@ impl Default for Config {
             kernel: KernelChoice::Auto,
             accel: AccelChoice::Auto,
             figure_scale: 1,
+            figures: (true, false),
         }
     }
 }
@@ -179,6 +182,7 @@ pub fn run(config: &Config) -> Result<Summary> {
     let start = Instant::now();
     let prepared = prepare(config)?;
     crate::draw::canvas::set_figure_scale(config.figure_scale);
+    output::set_figure_formats(config.figures.0, config.figures.1);
     let stale = output::temporaries::remove_stale(&config.out);
     let mut summary = match prepared.precision.precision {
         Precision::F32 => run_at::<f32>(config, &prepared, start),

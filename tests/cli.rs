@@ -398,3 +398,62 @@ fn figure_scale_doubles_the_diagrams_and_nothing_else() {
     let o = tracer(dir.path(), &["--figure-scale", "5"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// `--figures png,svg` writes every diagram twice: an SVG that a real SVG library reads,
+/// the PNG's size, its labels as `<text>` and its per-pixel maps as embedded images;
+/// `--figures svg` writes the SVG alone (per-pixel outputs such as render.png stay).
+#[test]
+fn figures_as_svg_are_valid_and_match_their_png() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = tracer(
+        dir.path(),
+        &["--size", "64x48", "--figures", "png,svg", "--out", "both"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let both = dir.path().join("both");
+    let diagrams = [
+        "camera.frustum",
+        "rays.grid",
+        "sphere.cases",
+        "sphere.cases_lecture",
+        "sphere.depth",
+        "sphere.diagram",
+        "slab2d.intervals",
+        "slab3d.faces",
+        "slab3d.intervals",
+    ];
+    for name in diagrams {
+        let svg = std::fs::read(both.join(format!("{name}.svg"))).unwrap();
+        let tree = usvg::Tree::from_data(&svg, &usvg::Options::default())
+            .unwrap_or_else(|e| panic!("{name}.svg: {e}"));
+        let png = image::open(both.join(format!("{name}.png"))).unwrap();
+        assert_eq!(
+            (tree.size().width() as u32, tree.size().height() as u32),
+            (png.width(), png.height()),
+            "{name}"
+        );
+        let text = String::from_utf8(svg).unwrap();
+        assert!(
+            text.contains("<text") && text.contains("DejaVu Sans"),
+            "{name}"
+        );
+    }
+    let maps = std::fs::read_to_string(both.join("sphere.cases.svg")).unwrap();
+    assert!(
+        maps.contains("href=\"data:image/png,%89PNG"),
+        "the case map is embedded"
+    );
+
+    let o = tracer(
+        dir.path(),
+        &["--size", "64x48", "--figures", "svg", "--out", "svg"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let svg_only = dir.path().join("svg");
+    assert!(svg_only.join("camera.frustum.svg").exists());
+    assert!(!svg_only.join("camera.frustum.png").exists());
+    assert!(svg_only.join("render.png").exists());
+    let o = tracer(dir.path(), &["--figures", "pdf"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("not a figure format"), "{}", stderr(&o));
+}

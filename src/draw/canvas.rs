@@ -58,10 +58,45 @@ pub struct Canvas {
     pixmap: Pixmap,
     /// Pixels per figure unit (the figure scale when the canvas was made).
     k: u32,
+    /// Whether the drawing is recorded as SVG.
+    record: bool,
     /// The SVG elements drawn so far.
     svg: Vec<String>,
-    /// A raster image was copied in ([`Canvas::blit`]), which the SVG does not carry.
-    has_raster: bool,
+}
+
+/// Whether canvases made from now on also record their drawing as SVG (`--figures`
+/// with `svg`); off, they cost nothing for it.
+static RECORD_SVG: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Record every figure drawn from now on as SVG too (or not).
+pub fn set_svg_figures(on: bool) {
+    RECORD_SVG.store(on, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// A finished diagram: the PNG's pixels and, when recorded, the same drawing as SVG.
+#[derive(Clone, Debug)]
+pub struct Figure {
+    /// The drawing rasterised, at the figure scale.
+    pub png: image::RgbImage,
+    /// The drawing as an SVG document (per-pixel images embedded as PNG data), if the
+    /// canvas recorded it.
+    pub svg: Option<String>,
+}
+
+/// `bytes` as the data of a `data:` URL, percent-encoded (RFC 2397 allows it beside
+/// base64; every SVG reader decodes both). Unreserved characters stay, everything else
+/// becomes `%XX`: three bytes for most of a PNG's, which for the small per-pixel images
+/// of the diagrams (a few kilobytes compressed) costs less than a dependency.
+fn percent_encode(bytes: &[u8]) -> String {
+    let mut out = String::with_capacity(bytes.len() * 3);
+    for &b in bytes {
+        if b.is_ascii_alphanumeric() || b"-_.~".contains(&b) {
+            out.push(char::from(b));
+        } else {
+            out.push_str(&format!("%{b:02X}"));
+        }
+    }
+    out
 }
 
 /// `rgb(r,g,b)`.
@@ -119,6 +154,17 @@ impl Canvas {
     /// A white canvas of `width × height` figure units (each clamped to at least 1),
     /// drawn at the [`figure_scale`] in force: `k·width × k·height` pixels.
     pub fn new(width: u32, height: u32) -> Canvas {
+        let record = RECORD_SVG.load(std::sync::atomic::Ordering::Relaxed);
+        Canvas::make(width, height, record)
+    }
+
+    /// A canvas that records its drawing as SVG whatever the run asked (the report's
+    /// plot always writes both).
+    pub fn with_svg(width: u32, height: u32) -> Canvas {
+        Canvas::make(width, height, true)
+    }
+
+    fn make(width: u32, height: u32, record: bool) -> Canvas {
         let k = figure_scale();
         let mut pixmap = Pixmap::new(width.max(1) * k, height.max(1) * k)
             .expect("a non-zero canvas size that fits in memory");
@@ -126,8 +172,15 @@ impl Canvas {
         Canvas {
             pixmap,
             k,
+            record,
             svg: Vec::new(),
-            has_raster: false,
+        }
+    }
+
+    /// Record one SVG element, if the canvas records SVG (the text is only built then).
+    fn element(&mut self, element: impl FnOnce() -> String) {
+        if self.record {
+            self.svg.push(element());
         }
     }
 
@@ -136,12 +189,8 @@ impl Canvas {
         Transform::from_scale(self.k as f32, self.k as f32)
     }
 
-    /// The drawing as an SVG document of the same size, or `None` if a raster image was
-    /// copied into it (those are not carried into SVG).
-    pub fn to_svg(&self) -> Option<String> {
-        if self.has_raster {
-            return None;
-        }
+    /// The drawing as an SVG document of the same size.
+    pub fn to_svg(&self) -> String {
         let (w, h) = (self.pixmap.width(), self.pixmap.height());
         let (vw, vh) = (w / self.k, h / self.k);
         let mut out = format!(
@@ -152,7 +201,16 @@ impl Canvas {
             out.push('\n');
         }
         out.push_str("</svg>\n");
-        Some(out)
+        out
+    }
+
+    /// The finished drawing, as PNG pixels and (if recorded) as SVG.
+    pub fn into_figure(self) -> Figure {
+        let svg = self.record.then(|| self.to_svg());
+        Figure {
+            png: self.into_rgb(),
+            svg,
+        }
     }
 
     /// Width in figure units.
@@ -190,11 +248,13 @@ impl Canvas {
             self.stroke(&path, color, width, dash);
         }
         let tag = if closed { "polygon" } else { "polyline" };
-        self.svg.push(format!(
-            "<{tag} points=\"{}\" {}/>",
-            svg_points(points),
-            svg_stroke(color, width, dash)
-        ));
+        self.element(|| {
+            format!(
+                "<{tag} points=\"{}\" {}/>",
+                svg_points(points),
+                svg_stroke(color, width, dash)
+            )
+        });
     }
 
     /// Stroke `path` opaquely, solid or dashed.
@@ -238,12 +298,14 @@ impl Canvas {
                 None,
             );
         }
-        self.svg.push(format!(
-            "<polygon points=\"{}\" fill=\"{}\" fill-opacity=\"{:.3}\"/>",
-            svg_points(points),
-            svg_color(color),
-            f32::from(alpha) / 255.0
-        ));
+        self.element(|| {
+            format!(
+                "<polygon points=\"{}\" fill=\"{}\" fill-opacity=\"{:.3}\"/>",
+                svg_points(points),
+                svg_color(color),
+                f32::from(alpha) / 255.0
+            )
+        });
     }
 
     /// An arrow from `a` to `b` with a filled head at `b`.
@@ -274,13 +336,15 @@ impl Canvas {
         if let Some(path) = PathBuilder::from_circle(c.0, c.1, r.max(0.5)) {
             self.stroke(&path, color, width, dash);
         }
-        self.svg.push(format!(
-            "<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"{:.2}\" {}/>",
-            c.0,
-            c.1,
-            r.max(0.5),
-            svg_stroke(color, width, dash)
-        ));
+        self.element(|| {
+            format!(
+                "<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"{:.2}\" {}/>",
+                c.0,
+                c.1,
+                r.max(0.5),
+                svg_stroke(color, width, dash)
+            )
+        });
     }
 
     /// A filled disc with opacity `alpha`.
@@ -294,7 +358,7 @@ impl Canvas {
                 None,
             );
         }
-        self.svg.push(format!(
+        self.element(|| format!(
             "<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"{:.2}\" fill=\"{}\" fill-opacity=\"{:.3}\"/>",
             c.0,
             c.1,
@@ -310,7 +374,7 @@ impl Canvas {
             self.pixmap
                 .fill_rect(rect, &paint(color, alpha), self.transform(), None);
         }
-        self.svg.push(format!(
+        self.element(|| format!(
             "<rect x=\"{x:.2}\" y=\"{y:.2}\" width=\"{:.2}\" height=\"{:.2}\" fill=\"{}\" fill-opacity=\"{:.3}\"/>",
             w.max(0.5),
             h.max(0.5),
@@ -351,7 +415,7 @@ impl Canvas {
             Align::Right => x - w,
         };
         // In SVG: real text, anchored where the PNG's starts, with the same white halo.
-        self.svg.push(format!(
+        self.element(|| format!(
             "<text x=\"{x0:.2}\" y=\"{y:.2}\" font-family=\"DejaVu Sans, Verdana, sans-serif\" font-size=\"{size:.2}\" fill=\"{}\" stroke=\"white\" stroke-opacity=\"0.9\" stroke-width=\"{:.2}\" stroke-linejoin=\"round\" paint-order=\"stroke\">{}</text>",
             svg_color(color),
             (size * 0.18).max(2.0),
@@ -409,7 +473,26 @@ impl Canvas {
     /// `scale × scale` block of figure units (nearest neighbour: per-pixel data stays
     /// crisp). Parts outside the canvas are clipped.
     pub fn blit(&mut self, x: u32, y: u32, img: &image::RgbImage, scale: u32) {
-        self.has_raster = true;
+        // In SVG: the image itself, as PNG data, enlarged without smoothing.
+        let mut png = Vec::new();
+        if self.record {
+            use image::ImageEncoder;
+            let encoded = image::codecs::png::PngEncoder::new(&mut png).write_image(
+                img.as_raw(),
+                img.width(),
+                img.height(),
+                image::ExtendedColorType::Rgb8,
+            );
+            // Encoding into memory fails only on a zero-sized image, which draws nothing.
+            if encoded.is_ok() {
+                self.element(|| format!(
+                    "<image x=\"{x}\" y=\"{y}\" width=\"{}\" height=\"{}\" image-rendering=\"optimizeSpeed\" style=\"image-rendering:pixelated\" href=\"data:image/png,{}\"/>",
+                    img.width() * scale,
+                    img.height() * scale,
+                    percent_encode(&png)
+                ));
+            }
+        }
         let (x, y, scale) = (x * self.k, y * self.k, scale * self.k);
         let (w, h) = (self.pixmap.width(), self.pixmap.height());
         let data = self.pixmap.data_mut();
@@ -456,7 +539,7 @@ mod tests {
 
     #[test]
     fn the_svg_has_every_primitive_and_real_text() {
-        let mut c = Canvas::new(200, 100);
+        let mut c = Canvas::with_svg(200, 100);
         c.line((0.0, 0.0), (10.0, 10.0), palette::INK, 1.0);
         c.dashed((0.0, 5.0), (10.0, 5.0), palette::GREY, 1.0);
         c.arrow((0.0, 0.0), (50.0, 0.0), palette::RAY, 2.0);
@@ -464,7 +547,7 @@ mod tests {
         c.disc((30.0, 30.0), 3.0, palette::V, 128);
         c.fill_rect(1.0, 2.0, 3.0, 4.0, palette::N, 255);
         c.text(5.0, 50.0, 12.0, palette::INK, Align::Left, "t < 1 & \"x\"");
-        let svg = c.to_svg().expect("no raster");
+        let svg = c.to_svg();
         for tag in [
             "<polyline",
             "stroke-dasharray",
@@ -481,9 +564,11 @@ mod tests {
         );
         assert!(svg.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"200\""));
         c.blit(0, 0, &image::RgbImage::new(2, 2), 1);
+        let svg = c.to_svg();
         assert!(
-            c.to_svg().is_none(),
-            "a raster image is not carried into SVG"
+            svg.contains("<image x=\"0\" y=\"0\" width=\"2\" height=\"2\"")
+                && svg.contains("href=\"data:image/png,%89PNG"),
+            "a raster image is carried into SVG as PNG data"
         );
     }
 }

@@ -8,7 +8,7 @@ pub mod projection;
 pub mod scale;
 mod text;
 
-pub use canvas::{Align, Canvas, Pt, Rgb, text_width};
+pub use canvas::{Align, Canvas, Figure, Pt, Rgb, text_width};
 pub use projection::View;
 
 /// The colours every diagram uses for the same things.
@@ -70,7 +70,7 @@ pub fn framed_image(
     title: &str,
     sidebar_width: u32,
     sidebar: impl FnOnce(&mut Canvas, f32, f32),
-) -> image::RgbImage {
+) -> crate::draw::Figure {
     const TITLE: u32 = 44;
     let longest = img.width().max(img.height()).max(1);
     let scale = (480 / longest).clamp(1, 64);
@@ -79,7 +79,7 @@ pub fn framed_image(
     c.text(10.0, 28.0, 17.0, palette::INK, Align::Left, title);
     c.blit(0, TITLE, img, scale);
     sidebar(&mut c, (w + 14) as f32, TITLE as f32 + 4.0);
-    c.into_rgb()
+    c.into_figure()
 }
 
 /// A number with four significant digits, for labels (`1.000`, `−12.35`, `1.000e5`),

@@ -45,6 +45,26 @@ pub enum ArtifactData {
     Json(serde_json::Value),
     /// Text written as it is, UTF-8 (Markdown, SVG).
     Text(String),
+    /// A diagram: written as `<name>.png`, `<name>.svg` or both, as `--figures` says
+    /// ([`set_figure_formats`]).
+    Figure(crate::draw::Figure),
+}
+
+/// Which files a diagram becomes: bit 1 PNG, bit 2 SVG.
+static FIGURE_FORMATS: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(1);
+
+/// `--figures`: write diagrams as PNG, as SVG, or both (at least one). Also tells the
+/// canvases to record SVG, which costs nothing when it is not wanted.
+pub fn set_figure_formats(png: bool, svg: bool) {
+    let bits = u8::from(png || !svg) | (u8::from(svg) << 1);
+    FIGURE_FORMATS.store(bits, std::sync::atomic::Ordering::Relaxed);
+    crate::draw::canvas::set_svg_figures(svg);
+}
+
+/// The formats diagrams are written in: (PNG, SVG).
+fn figure_formats() -> (bool, bool) {
+    let bits = FIGURE_FORMATS.load(std::sync::atomic::Ordering::Relaxed);
+    (bits & 1 != 0, bits & 2 != 0)
 }
 
 impl Artifact {
@@ -60,6 +80,13 @@ impl Artifact {
         Artifact {
             name: name.to_string(),
             data: ArtifactData::Exr(image),
+        }
+    }
+    /// A diagram artifact, named by its PNG (`camera.frustum.png`).
+    pub fn figure(name: &str, figure: crate::draw::Figure) -> Artifact {
+        Artifact {
+            name: name.to_string(),
+            data: ArtifactData::Figure(figure),
         }
     }
     /// A text artifact (Markdown, SVG).
@@ -164,8 +191,28 @@ pub fn write_all(
     for artifact in artifacts {
         let path = dir.join(&artifact.name);
         let start = std::time::Instant::now();
-        write_one(&path, artifact.data, meta)?;
-        written.push((path, start.elapsed().as_secs_f64()));
+        let paths = match artifact.data {
+            ArtifactData::Figure(figure) => {
+                let (png, svg) = figure_formats();
+                let mut paths = Vec::new();
+                if png || figure.svg.is_none() {
+                    write_one(&path, ArtifactData::Png(figure.png), meta)?;
+                    paths.push(path.clone());
+                }
+                if let (true, Some(text)) = (svg, figure.svg) {
+                    let svg_path = path.with_extension("svg");
+                    write_one(&svg_path, ArtifactData::Text(text), meta)?;
+                    paths.push(svg_path);
+                }
+                paths
+            }
+            data => {
+                write_one(&path, data, meta)?;
+                vec![path]
+            }
+        };
+        let seconds = start.elapsed().as_secs_f64();
+        written.extend(paths.into_iter().map(|p| (p, seconds)));
     }
     Ok(written)
 }
@@ -203,6 +250,7 @@ fn write_one(path: &Path, data: ArtifactData, meta: &Metadata) -> Result<()> {
         }),
         ArtifactData::Exr(img) => write_atomic(path, |w| exr::write(img, meta, w)),
         ArtifactData::Text(text) => write_atomic(path, |w| w.write_all(text.as_bytes())),
+        ArtifactData::Figure(figure) => write_one(path, ArtifactData::Png(figure.png), meta),
         ArtifactData::Json(mut value) => {
             if let serde_json::Value::Object(map) = &mut value {
                 map.insert(

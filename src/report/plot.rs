@@ -27,7 +27,7 @@ pub fn speed_error(report: &Report) -> (image::RgbImage, String) {
     let families = &report.families;
     let rows = families.len().div_ceil(COLUMNS).max(1);
     let (w, h) = (PANEL_W * COLUMNS as f32, 90.0 + PANEL_H * rows as f32);
-    let mut c = Canvas::new(w as u32, h as u32);
+    let mut c = Canvas::with_svg(w as u32, h as u32);
     c.title(
         "Speed against error: every form, f32 (open) and f64 (filled)",
         "x: p99 error (relative t, or pixel pitches for ray directions), log · y: million tests per second, log · \
@@ -38,7 +38,7 @@ pub fn speed_error(report: &Report) -> (image::RgbImage, String) {
         let y0 = 70.0 + (k / COLUMNS) as f32 * PANEL_H;
         panel(&mut c, f, x0, y0);
     }
-    let svg = c.to_svg().expect("the plot has no raster images");
+    let svg = c.to_svg();
     (c.into_rgb(), svg)
 }
 

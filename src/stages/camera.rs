@@ -267,7 +267,7 @@ pub fn run(scene: &Scene, frame: &Frame, ray: Option<(u32, u32, DVec3)>) -> Vec<
         "aspect": spec.aspect_used(),
     });
     vec![
-        Artifact::png(
+        Artifact::figure(
             "camera.frustum.png",
             frustum_diagram(scene, frame, &plane, ray),
         ),
@@ -343,7 +343,7 @@ fn frustum_diagram(
     frame: &Frame,
     plane: &ImagePlane<f64>,
     ray: Option<(u32, u32, DVec3)>,
-) -> image::RgbImage {
+) -> crate::draw::Figure {
     const W_PX: u32 = 1400;
     const H_PX: u32 = 820;
     const PANEL: f32 = 380.0;
@@ -707,7 +707,7 @@ fn frustum_diagram(
             (palette::RAY, "ray of --pixel I,J".to_string()),
         ],
     );
-    c.into_rgb()
+    c.into_figure()
 }
 
 #[cfg(test)]

@@ -224,7 +224,7 @@ pub fn run<T: Real>(
         "report": report,
     });
     vec![
-        Artifact::png("rays.grid.png", grid_diagram(scene, frame, pixel)),
+        Artifact::figure("rays.grid.png", grid_diagram(scene, frame, pixel)),
         Artifact::png(
             "rays.directions.png",
             directions_image(X, Y, frame, &directions),
@@ -253,7 +253,7 @@ fn directions_image(X: u32, Y: u32, frame: &Frame, directions: &[DVec3]) -> imag
 }
 
 /// `rays.grid.png`: the image plane seen face-on from the eye.
-fn grid_diagram(scene: &Scene, frame: &Frame, pixel: Option<(u32, u32)>) -> image::RgbImage {
+fn grid_diagram(scene: &Scene, frame: &Frame, pixel: Option<(u32, u32)>) -> crate::draw::Figure {
     let spec = &scene.camera;
     let p = ImagePlane::<f64>::new(spec, frame);
     let (X, Y) = (p.X, p.Y);
@@ -487,7 +487,7 @@ fn grid_diagram(scene: &Scene, frame: &Frame, pixel: Option<(u32, u32)>) -> imag
         lines.push(format!("s({i},{j}) = {}", fmt_vec(s)));
     }
     c.paragraph(940.0, 100.0, 13.0, palette::INK, &lines);
-    c.into_rgb()
+    c.into_figure()
 }
 
 #[cfg(test)]

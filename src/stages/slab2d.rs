@@ -296,7 +296,7 @@ pub fn run(spec: Option<&Slab2dSpec>, extra: &[Ray2d]) -> Vec<Artifact> {
         "rays": entries,
     });
     vec![
-        Artifact::png(
+        Artifact::figure(
             "slab2d.intervals.png",
             intervals_diagram(&rect, &rays, &results),
         ),
@@ -326,7 +326,11 @@ const Y_COLOR: Rgb = [40, 140, 60];
 const OVERLAP: Rgb = [250, 190, 20];
 
 /// `slab2d.intervals.png`: one panel per ray.
-fn intervals_diagram(rect: &Rect2d, rays: &[Ray2d], results: &[Slabs<f64, 2>]) -> image::RgbImage {
+fn intervals_diagram(
+    rect: &Rect2d,
+    rays: &[Ray2d],
+    results: &[Slabs<f64, 2>],
+) -> crate::draw::Figure {
     const COLS: usize = 4;
     const PW: f32 = 400.0;
     const PH: f32 = 380.0;
@@ -430,7 +434,7 @@ fn intervals_diagram(rect: &Rect2d, rays: &[Ray2d], results: &[Slabs<f64, 2>]) -
         Align::Left,
         "Dx = 0: inside the x-slab for every t (−∞, ∞), or for none; origin inside: exit at tfar",
     );
-    c.into_rgb()
+    c.into_figure()
 }
 
 /// A light version of a colour for bands.

@@ -470,9 +470,9 @@ pub fn run<T: Real>(
     let (pi, pj) = pixel.unwrap_or((X / 2, Y / 2));
     let numbers = json!({ "stage": "slab3d", "report": report, "intervals_pixel": [pi, pj] });
     vec![
-        Artifact::png("slab3d.faces.png", faces_image(X, Y, &pixels, &report)),
+        Artifact::figure("slab3d.faces.png", faces_image(X, Y, &pixels, &report)),
         Artifact::exr("slab3d.depth.exr", depth),
-        Artifact::png(
+        Artifact::figure(
             "slab3d.intervals.png",
             intervals_image::<T>(scene, frame, pi, pj),
         ),
@@ -481,7 +481,12 @@ pub fn run<T: Real>(
 }
 
 /// `slab3d.faces.png`: which face set `tnear`.
-fn faces_image(X: u32, Y: u32, pixels: &[PixelBoxes], report: &Slab3dReport) -> image::RgbImage {
+fn faces_image(
+    X: u32,
+    Y: u32,
+    pixels: &[PixelBoxes],
+    report: &Slab3dReport,
+) -> crate::draw::Figure {
     let rgb: Vec<u8> = pixels.iter().flat_map(|p| FACE_COLORS[p.class]).collect();
     let img = image::RgbImage::from_raw(X, Y, rgb).expect("one RGB triple per pixel");
     draw::framed_image(
@@ -527,7 +532,7 @@ fn faces_image(X: u32, Y: u32, pixels: &[PixelBoxes], report: &Slab3dReport) -> 
 
 /// `slab3d.intervals.png`: each box's three slab intervals for one pixel on a common
 /// `t` axis, with `tnear`, `tfar` and the verdict.
-fn intervals_image<T: Real>(scene: &Scene, frame: &Frame, i: u32, j: u32) -> image::RgbImage {
+fn intervals_image<T: Real>(scene: &Scene, frame: &Frame, i: u32, j: u32) -> crate::draw::Figure {
     let plane = ImagePlane::<T>::new(&scene.camera, frame);
     let (e, D) = (plane.e, direction_camera(&plane, i, j));
     let ray = SlabRay::new(e, D);
@@ -561,7 +566,7 @@ fn intervals_image<T: Real>(scene: &Scene, frame: &Frame, i: u32, j: u32) -> ima
             Align::Left,
             "the scene has no boxes",
         );
-        return c.into_rgb();
+        return c.into_figure();
     }
     // A common t range over every finite end, and 0.
     let mut lo = 0.0f64;
@@ -681,7 +686,7 @@ fn intervals_image<T: Real>(scene: &Scene, frame: &Frame, i: u32, j: u32) -> ima
             c.text_mid(xn + 8.0, y, 12.0, palette::INK, Align::Left, &near_label);
         }
     }
-    c.into_rgb()
+    c.into_figure()
 }
 
 /// A slab result widened to `f64` for drawing and JSON.

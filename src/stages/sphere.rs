@@ -804,17 +804,17 @@ pub fn run<T: Real>(scene: &Scene, frame: &Frame, row_done: &(dyn Fn() + Sync)) 
         "report": report,
     });
     vec![
-        Artifact::png(
+        Artifact::figure(
             "sphere.cases.png",
             cases_image(X, Y, &pixels, &report, false),
         ),
-        Artifact::png(
+        Artifact::figure(
             "sphere.cases_lecture.png",
             cases_image(X, Y, &pixels, &report, true),
         ),
         Artifact::exr("sphere.depth.exr", depth),
-        Artifact::png("sphere.depth.png", depth_image(X, Y, &pixels)),
-        Artifact::png("sphere.diagram.png", diagram()),
+        Artifact::figure("sphere.depth.png", depth_image(X, Y, &pixels)),
+        Artifact::figure("sphere.diagram.png", diagram()),
         Artifact::exr("sphere.error.exr", error),
         Artifact::json("sphere.json", numbers),
     ]
@@ -835,7 +835,7 @@ fn cases_image(
     pixels: &[PixelSpheres],
     report: &SphereReport,
     lecture: bool,
-) -> image::RgbImage {
+) -> crate::draw::Figure {
     let case = |p: &PixelSpheres| if lecture { p.case_lecture } else { p.case };
     let counts = if lecture {
         &report.case_counts_lecture
@@ -899,7 +899,7 @@ fn cases_image(
 
 /// `sphere.depth.png`: the distance `Z` along the ray in false colour (viridis, near =
 /// dark), misses in grey, with a labelled colour bar.
-fn depth_image(X: u32, Y: u32, pixels: &[PixelSpheres]) -> image::RgbImage {
+fn depth_image(X: u32, Y: u32, pixels: &[PixelSpheres]) -> crate::draw::Figure {
     // Linear, or logarithmic when Z spans two decades (a ground seen from just above it).
     let scale = Scale::of(pixels.iter().map(|p| p.z));
     let rgb: Vec<u8> = pixels
@@ -974,7 +974,7 @@ pub fn colour_bar(c: &mut Canvas, x: f32, y: f32, scale: Option<Scale>) {
 
 /// `sphere.diagram.png`: the lecture's cases on a unit circle, computed by
 /// [`sphere_stable`] (every number on it is the function's output).
-fn diagram() -> image::RgbImage {
+fn diagram() -> crate::draw::Figure {
     let (w_px, h_px) = (1200u32, 760u32);
     let mut c = Canvas::new(w_px, h_px);
     c.title(
@@ -1150,7 +1150,7 @@ fn diagram() -> image::RgbImage {
             (palette::GREY, "root not kept".to_string()),
         ],
     );
-    c.into_rgb()
+    c.into_figure()
 }
 
 #[cfg(test)]
