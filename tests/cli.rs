@@ -457,3 +457,18 @@ fn figures_as_svg_are_valid_and_match_their_png() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("not a figure format"), "{}", stderr(&o));
 }
+
+/// The camera figure's key lists the ray only when one is drawn (`--pixel`).
+#[test]
+fn the_camera_key_names_the_ray_only_when_there_is_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let svg = |args: &[&str]| {
+        let mut all = vec!["--stage", "camera", "--figures", "svg"];
+        all.extend_from_slice(args);
+        let o = tracer(dir.path(), &all);
+        assert!(o.status.success(), "{}", stderr(&o));
+        std::fs::read_to_string(dir.path().join("out/camera.frustum.svg")).unwrap()
+    };
+    assert!(!svg(&[]).contains("the ray of pixel"));
+    assert!(svg(&["--pixel", "3,4"]).contains("the ray of pixel (3, 4)"));
+}

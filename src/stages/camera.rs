@@ -690,23 +690,21 @@ fn frustum_diagram(
         ),
     ];
     let y = c.paragraph(x0, 24.0, 14.0, palette::INK, &lines);
-    draw::legend(
-        &mut c,
-        x0,
-        y + 12.0,
-        13.0,
-        &[
-            (palette::U, "u: image right".to_string()),
-            (palette::V, "v: image up".to_string()),
-            (palette::N, "n: toward the eye (the view is −n)".to_string()),
-            (palette::UP, "V_up: the view-up given".to_string()),
-            (
-                palette::OBJECT,
-                objects_key(scene, spheres.len() + boxes.len()),
-            ),
-            (palette::RAY, "ray of --pixel I,J".to_string()),
-        ],
-    );
+    let mut key = vec![
+        (palette::U, "u: image right".to_string()),
+        (palette::V, "v: image up".to_string()),
+        (palette::N, "n: toward the eye (the view is −n)".to_string()),
+        (palette::UP, "V_up: the view-up given".to_string()),
+        (
+            palette::OBJECT,
+            objects_key(scene, spheres.len() + boxes.len()),
+        ),
+    ];
+    // The ray's entry only when a ray is drawn.
+    if let Some((i, j, _)) = ray {
+        key.push((palette::RAY, format!("the ray of pixel ({i}, {j})")));
+    }
+    draw::legend(&mut c, x0, y + 12.0, 13.0, &key);
     c.into_figure()
 }
 
