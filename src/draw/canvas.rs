@@ -414,6 +414,12 @@ impl Canvas {
             Align::Center => x - w / 2.0,
             Align::Right => x - w,
         };
+        // Never across the canvas edge: a label placed too near it (an eye at the edge
+        // of the view, `e (eye)` right-aligned to its left) is moved in until it fits;
+        // only a label wider than the canvas still overflows, on the right.
+        let margin = 2.0;
+        let x0 = x0.min(self.width() - w - margin).max(margin);
+        let y = y.clamp(size, (self.height() - 0.3 * size).max(size));
         // In SVG: real text, anchored where the PNG's starts, with the same white halo.
         self.element(|| format!(
             "<text x=\"{x0:.2}\" y=\"{y:.2}\" font-family=\"DejaVu Sans, Verdana, sans-serif\" font-size=\"{size:.2}\" fill=\"{}\" stroke=\"white\" stroke-opacity=\"0.9\" stroke-width=\"{:.2}\" stroke-linejoin=\"round\" paint-order=\"stroke\">{}</text>",
@@ -536,6 +542,34 @@ pub fn text_width(s: &str, size: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn labels_are_kept_inside_the_canvas() {
+        let mut c = Canvas::with_svg(200, 100);
+        c.text(5.0, 50.0, 12.0, palette::INK, Align::Right, "e (eye)");
+        c.text(195.0, 50.0, 12.0, palette::INK, Align::Left, "far right");
+        c.text(100.0, 2.0, 12.0, palette::INK, Align::Center, "top");
+        let svg = c.to_svg();
+        for (label, x, y) in [
+            ("e (eye)", 5.0, 50.0),
+            ("far right", 195.0, 50.0),
+            ("top", 100.0, 2.0),
+        ] {
+            let at = svg.find(&format!(">{label}<")).unwrap();
+            let tag = &svg[svg[..at].rfind("<text").unwrap()..at];
+            let attr = |name: &str| -> f32 {
+                let i = tag.find(&format!("{name}=\"")).unwrap() + name.len() + 2;
+                tag[i..].split('"').next().unwrap().parse().unwrap()
+            };
+            let (x0, baseline) = (attr("x"), attr("y"));
+            let w = text_width(label, 12.0);
+            assert!(
+                x0 >= 2.0 && x0 + w <= 198.01,
+                "{label}: x {x0}, width {w} (asked {x})"
+            );
+            assert!(baseline >= 12.0, "{label}: baseline {baseline} (asked {y})");
+        }
+    }
 
     #[test]
     fn the_svg_has_every_primitive_and_real_text() {
