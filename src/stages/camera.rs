@@ -466,7 +466,8 @@ fn frustum_diagram(
         );
     }
     let pcoi = p(spec.coi);
-    c.dashed(pe, pcoi, palette::INK, 1.2);
+    // N = e − COI points from the COI to the eye: an arrow, head at e.
+    c.arrow(pcoi, pe, palette::INK, 1.2);
     let mid = ((pe.0 + pcoi.0) / 2.0, (pe.1 + pcoi.1) / 2.0);
     c.text_mid(
         mid.0,
