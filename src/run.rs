@@ -294,7 +294,7 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
     let line = format!(
         "tracer: {} → {} ({}) in {:.2} s · {x}×{y}, {}, {}, {}{render_line}",
         names.join(", "),
-        crate::scene::printable(&config.out.display().to_string(), 200),
+        crate::scene::printable_path(&config.out),
         output::count(written.len(), "file", "files"),
         start.elapsed().as_secs_f64(),
         output::count(scene.object_count(), "object", "objects"),

@@ -22,9 +22,7 @@ use tracer::scene::Scene;
 use tracer::stages::camera::{ImagePlane, camera_frame};
 use tracer::stages::rays::direction_camera;
 use tracer::stages::render::bvh::Bvh;
-use tracer::stages::render::{
-    Hits, Kernel, RenderScene, Shader, TraceCost, closest_hit, exr_values, trace,
-};
+use tracer::stages::render::{Hits, Kernel, RenderScene, Shader, TraceCost, exr_values, trace};
 use tracer::stages::slab3d::{SlabRay, box_robust};
 use tracer::stages::sphere::{SphereRay, sphere_hit, sphere_stable};
 
@@ -181,27 +179,10 @@ fn hard_scene(seed: u64) -> String {
     t
 }
 
-/// The teaching loop's `(t, id)` for every pixel, in storage order.
+/// The teaching loop's `(t, id)` for every pixel, in storage order (the one loop the
+/// fuzz targets use too).
 fn reference<T: Real>(rs: &RenderScene<T>, plane: &ImagePlane<T>) -> Hits<T> {
-    let (x, y) = (plane.X, plane.Y);
-    let mut t = Vec::new();
-    let mut id = Vec::new();
-    for r in 0..y {
-        for i in 0..x {
-            let D = direction_camera(plane, i, y - 1 - r);
-            match closest_hit(rs, plane.e, D) {
-                Some((hit, k)) => {
-                    t.push(hit);
-                    id.push(k as i32);
-                }
-                None => {
-                    t.push(T::INFINITY);
-                    id.push(-1);
-                }
-            }
-        }
-    }
-    Hits { X: x, Y: y, t, id }
+    common::invariants::teaching_loop(rs, plane, "a hard scene")
 }
 
 /// How hard the pixels were: hits inside a sphere's graze band, ties between objects.

@@ -29,6 +29,15 @@ fn rejected(text: &str, expect: &str) {
     }
 }
 
+/// `[lo, hi]` is a limit: both ends accepted, one ulp beyond either rejected with a
+/// message containing `expect`.
+fn closed_range(lo: f64, hi: f64, text: impl Fn(f64) -> String, expect: &str) {
+    accepted(&text(lo));
+    accepted(&text(hi));
+    rejected(&text(lo.next_down()), expect);
+    rejected(&text(hi.next_up()), expect);
+}
+
 fn sphere(center: f64, radius: f64) -> String {
     format!(
         "[[sphere]]\ncenter = [{}, 0, 0]\nradius = {}\n",
@@ -40,27 +49,14 @@ fn sphere(center: f64, radius: f64) -> String {
 #[test]
 fn coordinates_radii_and_distances() {
     let (max, min) = (MAX_COORDINATE, MIN_LENGTH);
-    accepted(&sphere(max, 1.0));
-    accepted(&sphere(-max, 1.0));
-    rejected(&sphere(max.next_up(), 1.0), "sphere[0].center[0]");
-    rejected(&sphere((-max).next_down(), 1.0), "sphere[0].center[0]");
-    accepted(&sphere(0.0, min));
-    accepted(&sphere(0.0, max));
-    rejected(&sphere(0.0, min.next_down()), "sphere[0].radius");
-    rejected(&sphere(0.0, max.next_up()), "sphere[0].radius");
-    for (d, ok) in [
-        (min, true),
-        (min.next_down(), false),
-        (max, true),
-        (max.next_up(), false),
-    ] {
-        let text = format!("[camera]\ndistance = {}\n", n(d));
-        if ok {
-            accepted(&text)
-        } else {
-            rejected(&text, "camera.distance")
-        }
-    }
+    closed_range(-max, max, |c| sphere(c, 1.0), "sphere[0].center[0]");
+    closed_range(min, max, |r| sphere(0.0, r), "sphere[0].radius");
+    closed_range(
+        min,
+        max,
+        |d| format!("[camera]\ndistance = {}\n", n(d)),
+        "camera.distance",
+    );
 }
 
 #[test]
@@ -89,19 +85,12 @@ fn the_eye_coi_distance() {
 #[test]
 fn field_of_view_and_aspect() {
     for (field, (lo, hi)) in [("fov_y", FOV_Y_RANGE), ("aspect", ASPECT_RANGE)] {
-        for (x, ok) in [
-            (lo, true),
-            (lo.next_down(), false),
-            (hi, true),
-            (hi.next_up(), false),
-        ] {
-            let text = format!("[camera]\n{field} = {}\n", n(x));
-            if ok {
-                accepted(&text)
-            } else {
-                rejected(&text, &format!("camera.{field}"))
-            }
-        }
+        closed_range(
+            lo,
+            hi,
+            |x| format!("[camera]\n{field} = {}\n", n(x)),
+            &format!("camera.{field}"),
+        );
     }
 }
 

@@ -146,14 +146,11 @@ pub fn check_out_dir(out: &Path) -> Result<()> {
         let which = if path == out {
             String::new()
         } else {
-            format!(
-                "{} ",
-                crate::scene::printable(&path.display().to_string(), 200)
-            )
+            format!("{} ", crate::scene::printable_path(path))
         };
         Err(Error::Input(format!(
             "error: --out {}: {which}{why}",
-            crate::scene::printable(&out.display().to_string(), 200)
+            crate::scene::printable_path(out)
         )))
     };
     if out.is_dir() {

@@ -1117,16 +1117,12 @@ pub fn markdown(report: &Report) -> String {
 /// `report.speed_error.svg` and `.png`. Returns the files written and the summary line.
 pub fn run(config: &ReportConfig) -> Result<(Vec<PathBuf>, String)> {
     let start = Instant::now();
-    let scene = match &config.scene {
-        Some(path) => {
-            let scene = Scene::load(Some(path))?;
-            let c = &scene.camera;
-            camera_frame(c.eye, c.coi, c.up)
-                .map_err(|e| scene.error_at(e.field(), &e.to_string()))?;
-            Some(scene)
-        }
-        None => None,
-    };
+    // Loading checks the camera frame too, with the scene's other errors.
+    let scene = config
+        .scene
+        .as_deref()
+        .map(|path| Scene::load(Some(path)))
+        .transpose()?;
     crate::output::check_out_dir(&config.out)?;
     let stale = output::temporaries::remove_stale(&config.out);
     let report = build(config, scene.as_ref());
@@ -1153,7 +1149,7 @@ pub fn run(config: &ReportConfig) -> Result<(Vec<PathBuf>, String)> {
         .collect();
     let line = format!(
         "tracer report → {} ({}) in {:.1} s · {} families, {} cases each{}, {}",
-        crate::scene::printable(&config.out.display().to_string(), 200),
+        crate::scene::printable_path(&config.out),
         output::count(written.len(), "file", "files"),
         start.elapsed().as_secs_f64(),
         report.families.len(),

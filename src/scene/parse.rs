@@ -322,25 +322,38 @@ impl Checker<'_> {
         }
     }
 
-    /// An array of exactly `N` numbers.
-    fn numbers<const N: usize>(&mut self, path: &str, node: &Node<'_>) -> Option<[f64; N]> {
+    /// The elements of an array of exactly `n` `what`s ("numbers", "whole numbers"); an
+    /// error naming the path, the length wanted and the length found otherwise.
+    fn array<'a, 'i>(
+        &mut self,
+        path: &str,
+        node: &'a Node<'i>,
+        n: usize,
+        what: &str,
+    ) -> Option<&'a [Node<'i>]> {
         let DeValue::Array(a) = node.get_ref() else {
             self.error(
                 Some(node.span()),
                 format!(
-                    "{path} must be an array of {N} numbers, found {}",
+                    "{path} must be an array of {n} {what}, found {}",
                     a_type(node.get_ref())
                 ),
             );
             return None;
         };
-        if a.len() != N {
+        if a.len() != n {
             self.error(
                 Some(node.span()),
-                format!("{path} must have {N} numbers, found {}", a.len()),
+                format!("{path} must have {n} {what}, found {}", a.len()),
             );
             return None;
         }
+        Some(a)
+    }
+
+    /// An array of exactly `N` numbers.
+    fn numbers<const N: usize>(&mut self, path: &str, node: &Node<'_>) -> Option<[f64; N]> {
+        let a = self.array(path, node, N, "numbers")?;
         let mut v = [0.0; N];
         let mut ok = true;
         for (i, e) in a.iter().enumerate() {
@@ -781,23 +794,7 @@ impl Checker<'_> {
     /// `camera.resolution`: two whole numbers of pixels within the limits.
     fn resolution(&mut self, node: &Node<'_>) -> Option<[u32; 2]> {
         let path = "camera.resolution";
-        let DeValue::Array(a) = node.get_ref() else {
-            self.error(
-                Some(node.span()),
-                format!(
-                    "{path} must be an array of 2 whole numbers, found {}",
-                    a_type(node.get_ref())
-                ),
-            );
-            return None;
-        };
-        if a.len() != 2 {
-            self.error(
-                Some(node.span()),
-                format!("{path} must have 2 whole numbers, found {}", a.len()),
-            );
-            return None;
-        }
+        let a = self.array(path, node, 2, "whole numbers")?;
         let mut r = [0u32; 2];
         let mut ok = true;
         for (i, e) in a.iter().enumerate() {

@@ -145,6 +145,12 @@ pub fn drawable(c: char) -> bool {
         )
 }
 
+/// A path as [`printable`] shows it (at most 200 characters): how every message and
+/// summary line names a file.
+pub fn printable_path(path: &Path) -> String {
+    printable(&path.display().to_string(), 200)
+}
+
 /// One character as it is shown in a message: C0 controls as the Unicode control
 /// pictures (`␀` for NUL, `␉` for a tab), DEL as `␡`, and C1 controls and the
 /// bidirectional overrides (which would reorder the terminal's text) as `�`.
@@ -166,7 +172,7 @@ pub fn read_capped(path: &Path, cap: usize) -> Result<Vec<u8>> {
     let fail = |e: std::io::Error| {
         Error::Input(format!(
             "error: cannot read scene file {}: {e}",
-            printable(&path.display().to_string(), 200)
+            printable_path(path)
         ))
     };
     let file = std::fs::File::open(path).map_err(fail)?;

@@ -144,14 +144,7 @@ pub fn sphere_lecture<T: Real>(
     let disc = b * b - four * a * c;
     let disc_bound = T::gamma_n(12) * (b * b + four * a * (ff + R * R));
     let case = classify(disc, disc_bound);
-    // In the graze band the sign of the computed disc decides (see `sphere_stable`).
-    let roots = if case == SphereCase::Miss || disc < T::ZERO {
-        None
-    } else {
-        let root = disc.sqrt();
-        let two_a = T::TWO * a;
-        Some([(-b - root) / two_a, (-b + root) / two_a])
-    };
+    let roots = lecture_roots(case, disc, a, b);
     SphereSolve {
         a,
         b,
@@ -161,6 +154,18 @@ pub fn sphere_lecture<T: Real>(
         case,
         roots,
         t: nearest_root(roots, t_min),
+    }
+}
+
+/// The lecture's roots `(−b ∓ √disc)/2a`, or none on a miss. In the graze band the sign
+/// of the computed `disc` decides (see [`sphere_stable`]).
+fn lecture_roots<T: Real>(case: SphereCase, disc: T, a: T, b: T) -> Option<[T; 2]> {
+    if case == SphereCase::Miss || disc < T::ZERO {
+        None
+    } else {
+        let root = disc.sqrt();
+        let two_a = T::TWO * a;
+        Some([(-b - root) / two_a, (-b + root) / two_a])
     }
 }
 
@@ -299,13 +304,7 @@ pub fn sphere_hearn_baker<T: Real>(
     let four_a = T::TWO * T::TWO * a;
     let (disc, disc_bound) = (four_a * h, four_a * h_bound);
     let case = classify(h, h_bound);
-    let roots = if case == SphereCase::Miss || disc < T::ZERO {
-        None
-    } else {
-        let root = disc.sqrt();
-        let two_a = T::TWO * a;
-        Some([(-b - root) / two_a, (-b + root) / two_a])
-    };
+    let roots = lecture_roots(case, disc, a, b);
     SphereSolve {
         a,
         b,

@@ -252,8 +252,9 @@ pub fn check_kernels_on_bytes(data: &[u8]) -> bool {
     true
 }
 
-/// The teaching loop's hits: no NaN, `t ≥ 0` on every hit.
-fn teaching_loop<T: Real>(rs: &RenderScene<T>, plane: &ImagePlane<T>, text: &str) -> Hits<T> {
+/// The teaching loop's hits, row 0 at the top as [`Hits`] keeps them, checked as they
+/// come: no NaN, `t ≥ 0` on every hit (`text` names the scene in a failure).
+pub fn teaching_loop<T: Real>(rs: &RenderScene<T>, plane: &ImagePlane<T>, text: &str) -> Hits<T> {
     let (x, y) = (plane.X, plane.Y);
     let mut t = Vec::new();
     let mut id = Vec::new();
