@@ -205,7 +205,9 @@ pub struct SphereTrace<T: Real> {
     pub a: Num<T>,
     /// `b = 2·D·(e−c)`.
     pub b: Num<T>,
-    /// `c' = (e−c)·(e−c) − R²`.
+    /// `c' = (e−c)·(e−c) − R²`, the constant term of `a·t² + b·t + c' = 0` — written
+    /// `c_prime` in JSON, so that it is not read as the centre `c`.
+    #[serde(rename = "c_prime")]
     pub c: Num<T>,
     /// The stable form's discriminant `4a(R − |l|)(R + |l|)`.
     pub disc: Num<T>,

@@ -280,7 +280,11 @@ fn pixel_json_sphere_quantities_match_the_hand_computation() {
     assert_eq!(s["index"], 0);
     assert!((num(&s["a"]) - 19.0 / 18.0).abs() < 1e-6);
     assert!((num(&s["b"]) + 10.0).abs() < 1e-5);
-    assert!((num(&s["c"]) - 22.75).abs() < 1e-5);
+    assert!((num(&s["c_prime"]) - 22.75).abs() < 1e-5);
+    assert!(
+        s.get("c").is_none(),
+        "the constant term is c_prime, never a bare c"
+    );
     assert!((num(&s["disc"]) - 3.944_444).abs() < 1e-4, "{s}");
     assert!((num(&s["disc_lecture"]) - 3.944_444).abs() < 1e-4, "{s}");
     assert_eq!(s["case"], "two");

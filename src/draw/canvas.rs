@@ -12,6 +12,7 @@ use tiny_skia::{
     FillRule, LineCap, LineJoin, Paint, PathBuilder, Pixmap, Rect, Stroke, StrokeDash, Transform,
 };
 
+use super::labels::{self, Label, Layout, TextBox};
 use super::{palette, text};
 
 /// An sRGB colour, 8 bits per channel.
@@ -62,6 +63,12 @@ pub struct Canvas {
     record: bool,
     /// The SVG elements drawn so far.
     svg: Vec<String>,
+    /// What label placement must know of the drawing so far.
+    layout: Layout,
+    /// Labels to place when the drawing is finished ([`Canvas::label`]).
+    pending: Vec<Label>,
+    /// Where labels asked for now must stay (a panel), if not the whole canvas.
+    region: Option<TextBox>,
 }
 
 /// Whether canvases made from now on also record their drawing as SVG (`--figures`
@@ -174,6 +181,9 @@ impl Canvas {
             k,
             record,
             svg: Vec::new(),
+            layout: Layout::default(),
+            pending: Vec::new(),
+            region: None,
         }
     }
 
@@ -204,8 +214,10 @@ impl Canvas {
         out
     }
 
-    /// The finished drawing, as PNG pixels and (if recorded) as SVG.
-    pub fn into_figure(self) -> Figure {
+    /// The finished drawing, as PNG pixels and (if recorded) as SVG: the labels are
+    /// placed now.
+    pub fn into_figure(mut self) -> Figure {
+        self.place_labels();
         let svg = self.record.then(|| self.to_svg());
         Figure {
             png: self.into_rgb(),
@@ -246,6 +258,12 @@ impl Canvas {
         }
         if let Some(path) = pb.finish() {
             self.stroke(&path, color, width, dash);
+        }
+        self.layout
+            .segments
+            .extend(points.windows(2).map(|w| (w[0], w[1])));
+        if closed && points.len() > 2 {
+            self.layout.segments.push((points[points.len() - 1], first));
         }
         let tag = if closed { "polygon" } else { "polyline" };
         self.element(|| {
@@ -290,6 +308,17 @@ impl Canvas {
         }
         pb.close();
         if let Some(path) = pb.finish() {
+            let b = path.bounds();
+            // An opaque small shape (an arrowhead) is kept clear of labels; light fills
+            // (the image plane) may carry them.
+            if alpha == 255 && b.width() * b.height() <= SMALL_AREA {
+                self.layout.areas.push(TextBox {
+                    x0: b.left(),
+                    y0: b.top(),
+                    x1: b.right(),
+                    y1: b.bottom(),
+                });
+            }
             self.pixmap.fill_path(
                 &path,
                 &paint(color, alpha),
@@ -336,6 +365,7 @@ impl Canvas {
         if let Some(path) = PathBuilder::from_circle(c.0, c.1, r.max(0.5)) {
             self.stroke(&path, color, width, dash);
         }
+        self.layout.circles.push((c, r.max(0.5)));
         self.element(|| {
             format!(
                 "<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"{:.2}\" {}/>",
@@ -349,6 +379,15 @@ impl Canvas {
 
     /// A filled disc with opacity `alpha`.
     pub fn disc(&mut self, c: Pt, r: f32, color: Rgb, alpha: u8) {
+        // A marker (a point of the lecture) is kept clear of labels.
+        if r * r * 4.0 <= SMALL_AREA {
+            self.layout.areas.push(TextBox {
+                x0: c.0 - r,
+                y0: c.1 - r,
+                x1: c.0 + r,
+                y1: c.1 + r,
+            });
+        }
         if let Some(path) = PathBuilder::from_circle(c.0, c.1, r.max(0.5)) {
             self.pixmap.fill_path(
                 &path,
@@ -370,6 +409,16 @@ impl Canvas {
 
     /// A filled axis-aligned rectangle with opacity `alpha`.
     pub fn fill_rect(&mut self, x: f32, y: f32, w: f32, h: f32, color: Rgb, alpha: u8) {
+        // A swatch or a colour bar step is kept clear of labels; a panel's background
+        // is not.
+        if alpha == 255 && w * h <= SMALL_AREA {
+            self.layout.areas.push(TextBox {
+                x0: x,
+                y0: y,
+                x1: x + w,
+                y1: y + h,
+            });
+        }
         if let Some(rect) = Rect::from_xywh(x, y, w.max(0.5), h.max(0.5)) {
             self.pixmap
                 .fill_rect(rect, &paint(color, alpha), self.transform(), None);
@@ -419,7 +468,79 @@ impl Canvas {
         // only a label wider than the canvas still overflows, on the right.
         let margin = 2.0;
         let x0 = x0.min(self.width() - w - margin).max(margin);
-        let y = y.clamp(size, (self.height() - 0.3 * size).max(size));
+        let (ascent, descent) = text::vertical_extent(size);
+        let y = y.clamp(
+            ascent + margin,
+            (self.height() - descent - margin).max(ascent),
+        );
+        self.layout.boxes.push(TextBox::of(x0, y, size, s));
+        self.draw_text(x0, y, size, color, s);
+    }
+
+    /// A label naming the point `anchor`, placed when the drawing is finished: on its
+    /// preferred `side` (a direction, y down; `(0, 0)` for centred on the point) with
+    /// `gap` pixels of clear space, or wherever nearest that is off every text, the
+    /// canvas edge and as many lines and markers as can be; a label that had to move
+    /// gets a leader line back to its point. See [`labels`].
+    pub fn label(&mut self, anchor: Pt, side: Pt, gap: f32, size: f32, color: Rgb, s: &str) {
+        let text = if !s.chars().all(crate::scene::drawable) || s.len() > 400 {
+            crate::scene::printable(s, 400)
+        } else {
+            s.to_string()
+        };
+        let region = self.region.unwrap_or(TextBox {
+            x0: 0.0,
+            y0: 0.0,
+            x1: self.width(),
+            y1: self.height(),
+        });
+        self.pending.push(Label {
+            region,
+            anchor,
+            side,
+            gap,
+            size,
+            color,
+            text,
+        });
+    }
+
+    /// Keep labels off the rectangle `(x, y, w, h)` where they can be (a highlighted
+    /// cell whose colour is the label's own).
+    pub fn keep_clear(&mut self, x: f32, y: f32, w: f32, h: f32) {
+        self.layout.areas.push(TextBox {
+            x0: x,
+            y0: y,
+            x1: x + w,
+            y1: y + h,
+        });
+    }
+
+    /// Keep the labels asked for from now on inside the rectangle `(x, y, w, h)` (a
+    /// panel of a figure of several), or, with `None`, inside the canvas.
+    pub fn label_region(&mut self, area: Option<(f32, f32, f32, f32)>) {
+        self.region = area.map(|(x, y, w, h)| TextBox {
+            x0: x,
+            y0: y,
+            x1: x + w,
+            y1: y + h,
+        });
+    }
+
+    /// Place the pending labels, in the order asked, and draw them.
+    fn place_labels(&mut self) {
+        for label in std::mem::take(&mut self.pending) {
+            let placed = self.layout.place(&label);
+            if let Some((a, b)) = placed.leader {
+                self.polyline(&[a, b], false, palette::GREY, 0.8, None);
+            }
+            let y = labels::baseline(&placed.at, label.size);
+            self.draw_text(placed.at.x0, y, label.size, label.color, &label.text);
+        }
+    }
+
+    /// Draw `s` (already sanitised) with its baseline starting at `(x0, y)`.
+    fn draw_text(&mut self, x0: f32, y: f32, size: f32, color: Rgb, s: &str) {
         // In SVG: real text, anchored where the PNG's starts, with the same white halo.
         self.element(|| format!(
             "<text x=\"{x0:.2}\" y=\"{y:.2}\" font-family=\"DejaVu Sans, Verdana, sans-serif\" font-size=\"{size:.2}\" fill=\"{}\" stroke=\"white\" stroke-opacity=\"0.9\" stroke-width=\"{:.2}\" stroke-linejoin=\"round\" paint-order=\"stroke\">{}</text>",
@@ -479,6 +600,13 @@ impl Canvas {
     /// `scale × scale` block of figure units (nearest neighbour: per-pixel data stays
     /// crisp). Parts outside the canvas are clipped.
     pub fn blit(&mut self, x: u32, y: u32, img: &image::RgbImage, scale: u32) {
+        // Per-pixel data is never covered by a label.
+        self.layout.areas.push(TextBox {
+            x0: x as f32,
+            y0: y as f32,
+            x1: (x + img.width() * scale) as f32,
+            y1: (y + img.height() * scale) as f32,
+        });
         // In SVG: the image itself, as PNG data, enlarged without smoothing.
         let mut png = Vec::new();
         if self.record {
@@ -522,7 +650,8 @@ impl Canvas {
 
     /// The finished picture as an 8-bit RGB image (the canvas is opaque, so dropping
     /// alpha loses nothing).
-    pub fn into_rgb(self) -> image::RgbImage {
+    pub fn into_rgb(mut self) -> image::RgbImage {
+        self.place_labels();
         let (w, h) = (self.pixmap.width(), self.pixmap.height());
         let rgb: Vec<u8> = self
             .pixmap
@@ -533,6 +662,10 @@ impl Canvas {
         image::RgbImage::from_raw(w, h, rgb).expect("buffer size matches the canvas")
     }
 }
+
+/// The largest opaque shape kept clear of labels, square pixels (a 24 × 24 marker):
+/// markers, arrowheads and swatches are smaller, panels and planes larger.
+const SMALL_AREA: f32 = 24.0 * 24.0;
 
 /// Width of `s` in pixels at `size`.
 pub fn text_width(s: &str, size: f32) -> f32 {

@@ -4,11 +4,13 @@
 //! Stage modules compose their figures from these; nothing here knows about rays.
 
 pub mod canvas;
+pub mod labels;
 pub mod projection;
 pub mod scale;
 mod text;
 
 pub use canvas::{Align, Canvas, Figure, Pt, Rgb, text_width};
+pub use labels::TextBox;
 pub use projection::View;
 
 /// The colours every diagram uses for the same things.
@@ -75,7 +77,12 @@ pub fn framed_image(
     let longest = img.width().max(img.height()).max(1);
     let scale = (480 / longest).clamp(1, 64);
     let (w, h) = (img.width() * scale, img.height() * scale);
-    let mut c = Canvas::new(w + sidebar_width + 20, (h + TITLE).max(TITLE + 320));
+    // Wide enough for the title too (a 1 × 1 image is narrower than its title).
+    let title_w = text_width(title, 17.0).ceil() as u32 + 24;
+    let mut c = Canvas::new(
+        (w + sidebar_width + 20).max(title_w),
+        (h + TITLE).max(TITLE + 320),
+    );
     c.text(10.0, 28.0, 17.0, palette::INK, Align::Left, title);
     c.blit(0, TITLE, img, scale);
     sidebar(&mut c, (w + 14) as f32, TITLE as f32 + 4.0);

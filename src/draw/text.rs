@@ -36,6 +36,18 @@ pub fn text_width(text: &str, size: f32) -> f32 {
         .sum()
 }
 
+/// How far text at `size` reaches above its baseline and below it: the font's ascender
+/// and descender (DejaVu Sans: 0.928 and 0.236 em), the extent of every glyph but
+/// stacked accents.
+pub fn vertical_extent(size: f32) -> (f32, f32) {
+    let face = face();
+    let em = f32::from(face.units_per_em());
+    (
+        f32::from(face.ascender()) * size / em,
+        -f32::from(face.descender()) * size / em,
+    )
+}
+
 /// Height above the baseline of capital letters at `size` (for vertical centring).
 pub fn cap_height(size: f32) -> f32 {
     let face = face();

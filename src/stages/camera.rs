@@ -336,6 +336,28 @@ fn objects_key(scene: &Scene, drawn: usize) -> String {
     }
 }
 
+/// V_up and v count as one arrow when the angle between them is under 1° (cos 1° =
+/// 0.99985): the two arrows would be drawn within a pixel or two of each other.
+const COINCIDENT_COS: f64 = 0.99985;
+
+/// The diagram's screen axes (right, up) for the camera figure: world up (V_up) stays
+/// vertical, and the camera is seen from its right side, a little behind and above
+/// it — 60° round from straight behind, 25° up — so the frustum's four edges spread
+/// apart and it reads as a pyramid, not as a triangle seen along one edge.
+fn diagram_axes(frame: &Frame, v_up: DVec3) -> (DVec3, DVec3) {
+    let up = v_up.normalize();
+    // The camera's right, level (u is always perpendicular to V_up), and its
+    // backward direction, level: n without its V_up part (n ∥ V_up is rejected when
+    // the frame is built, so this has length).
+    let right = frame.u;
+    let back = (frame.n - up * frame.n.dot(up)).normalize_or(up.cross(right));
+    let (az, el) = (60f64.to_radians(), 25f64.to_radians());
+    let toward_viewer = (back * az.cos() + right * az.sin()) * el.cos() + up * el.sin();
+    let screen_right = up.cross(toward_viewer).normalize();
+    let screen_up = toward_viewer.cross(screen_right);
+    (screen_right, screen_up)
+}
+
 /// `camera.frustum.png`: the world seen obliquely from beside and above the camera,
 /// with a zoomed detail of the eye, the frame arrows and the image plane.
 fn frustum_diagram(
@@ -371,17 +393,7 @@ fn frustum_diagram(
     let t_far = (far * 1.1 / spec.distance).max(1.5);
     let far_corners = corners.map(|c| e + (c - e) * t_far);
 
-    // Oblique viewing direction: from the camera's right, above and behind, so that
-    // both the frustum and the image plane are seen at an angle.
-    let toward_viewer = (frame.u * 0.8 + frame.v * 0.55 + frame.n * 0.6).normalize();
-    let up_hint = if spec.up.cross(toward_viewer).length() > 1e-3 * spec.up.length() {
-        spec.up
-    } else {
-        frame.v
-    };
-    let diagram =
-        camera_frame(toward_viewer, DVec3::ZERO, up_hint).expect("up_hint is not parallel");
-    let (right, up) = (diagram.u, diagram.v);
+    let (right, up) = diagram_axes(frame, spec.up);
 
     let mut c = Canvas::new(W_PX, H_PX);
     let main_w = W_PX as f32 - PANEL;
@@ -403,46 +415,20 @@ fn frustum_diagram(
         (60.0, 90.0, main_w - 120.0, H_PX as f32 - 330.0),
     );
     let p = |x: DVec3| view.project(x);
-    // Names only while they can be read: a crowd of labels is a grey smudge.
-    let labelled = spheres.len() + boxes.len() <= MAX_LABELLED_OBJECTS;
-    for &(k, s) in &spheres {
-        let center = p(s.center);
+    for &(_, s) in &spheres {
         c.circle(
-            center,
+            p(s.center),
             s.radius as f32 * view.scale(),
             palette::OBJECT,
             1.5,
             None,
         );
-        if !labelled {
-            continue;
-        }
-        c.text_mid(
-            center.0,
-            center.1,
-            13.0,
-            palette::OBJECT,
-            Align::Center,
-            &format!("sphere {k}"),
-        );
     }
-    for &(k, b) in &boxes {
+    for &(_, b) in &boxes {
         let pts = b.corners().map(p);
         for (a, bb) in BOX_EDGES {
             c.line(pts[a], pts[bb], palette::OBJECT, 1.2);
         }
-        if !labelled {
-            continue;
-        }
-        let mid = p((b.min + b.max) * 0.5);
-        c.text_mid(
-            mid.0,
-            mid.1,
-            13.0,
-            palette::OBJECT,
-            Align::Center,
-            &format!("box {k}"),
-        );
     }
     let pe = p(e);
     for far_c in &far_corners {
@@ -456,12 +442,13 @@ fn frustum_diagram(
     if let Some((i, j, s)) = ray {
         c.line(pe, p(e + (s - e) * t_far), palette::RAY, 2.2);
         let end = p(e + (s - e) * t_far);
-        c.text_mid(
-            end.0 + 6.0,
-            end.1,
+        let (dx, dy) = (end.0 - pe.0, end.1 - pe.1);
+        c.label(
+            end,
+            (dx, dy),
+            6.0,
             14.0,
             palette::RAY,
-            Align::Left,
             &format!("ray of pixel ({i},{j})"),
         );
     }
@@ -469,39 +456,21 @@ fn frustum_diagram(
     // N = e − COI points from the COI to the eye: an arrow, head at e.
     c.arrow(pcoi, pe, palette::INK, 1.2);
     let mid = ((pe.0 + pcoi.0) / 2.0, (pe.1 + pcoi.1) / 2.0);
-    c.text_mid(
-        mid.0,
-        mid.1 - 12.0,
-        14.0,
-        palette::INK,
-        Align::Center,
-        "N = e − COI",
-    );
     c.disc(pcoi, 4.0, palette::POINT, 255);
-    c.text_mid(
-        pcoi.0 + 8.0,
-        pcoi.1 - 10.0,
-        15.0,
-        palette::INK,
-        Align::Left,
-        "COI",
-    );
     c.disc(pe, 4.5, palette::POINT, 255);
-    c.text_mid(
-        pe.0 - 10.0,
-        pe.1 - 12.0,
-        15.0,
-        palette::INK,
-        Align::Right,
-        "e (eye)",
-    );
+    // The lecture's quantities are named first, so they get the best places.
+    c.label(pe, (-1.0, -1.0), 7.0, 15.0, palette::INK, "e (eye)");
+    c.label(pcoi, (1.0, -1.0), 7.0, 15.0, palette::INK, "COI");
+    // Beside the arrow, on the side away from the frustum's middle.
+    let normal = (pcoi.1 - pe.1, pe.0 - pcoi.0);
+    c.label(mid, normal, 6.0, 14.0, palette::INK, "N = e − COI");
     let far_mid = p((far_corners[2] + far_corners[3]) * 0.5);
-    c.text(
-        far_mid.0,
-        far_mid.1 - 8.0,
+    c.label(
+        far_mid,
+        (0.0, -1.0),
+        6.0,
         13.0,
         palette::GREY,
-        Align::Center,
         "frustum (edges through the image-plane corners)",
     );
 
@@ -516,14 +485,7 @@ fn frustum_diagram(
         let len = 40.0 / view.scale();
         let tip = (origin.0 + d.0 * len, origin.1 + d.1 * len);
         c.arrow(origin, tip, color, 1.6);
-        c.text_mid(
-            tip.0 + d.0 * len * 0.35,
-            tip.1 + d.1 * len * 0.35,
-            13.0,
-            color,
-            Align::Center,
-            label,
-        );
+        c.label(tip, d, 3.0, 13.0, color, label);
     }
     c.text(
         origin.0,
@@ -553,14 +515,24 @@ fn frustum_diagram(
         palette::LIGHT,
         1.0,
     );
-    let arm = spec.distance * 0.7; // frame arrows drawn 0.7·d long
+    // Frame arrows 0.7·d long, or 0.7 of the image plane's half size when that is
+    // larger (a wide plane would dwarf them).
+    let arm = 0.7 * spec.distance.max(plane.W / 2.0).max(plane.H / 2.0);
     let up_dir = spec.up.normalize();
-    let arrows = [
+    // V_up in the plane of v and n points along v: one arrow, called out as both.
+    let v_is_up = up_dir.dot(frame.v) > COINCIDENT_COS;
+    let mut arrows = vec![
         (frame.u, palette::U, "u"),
-        (frame.v, palette::V, "v"),
+        (
+            frame.v,
+            palette::V,
+            if v_is_up { "v = V_up here" } else { "v" },
+        ),
         (frame.n, palette::N, "n"),
-        (up_dir, palette::UP, "V_up"),
     ];
+    if !v_is_up {
+        arrows.push((up_dir, palette::UP, "V_up"));
+    }
     let mut fit: Vec<DVec3> = vec![e];
     fit.extend(corners);
     fit.extend(arrows.iter().map(|(dir, _, _)| e + *dir * arm * 1.2));
@@ -586,52 +558,29 @@ fn frustum_diagram(
     let (qc, ql) = (q(plane.C), q(plane.L));
     c.dashed(qe, qc, palette::INK, 1.0);
     c.disc(qc, 3.5, palette::POINT, 255);
-    c.text_mid(qc.0 + 7.0, qc.1 - 9.0, 15.0, palette::INK, Align::Left, "C");
     c.disc(ql, 3.5, palette::POINT, 255);
-    c.text_mid(
-        ql.0 - 7.0,
-        ql.1 + 10.0,
-        15.0,
-        palette::INK,
-        Align::Right,
-        "L",
-    );
+    c.disc(qe, 4.5, palette::POINT, 255);
+    c.label(qe, (-1.0, 1.0), 7.0, 15.0, palette::INK, "e");
+    c.label(qc, (1.0, -1.0), 6.0, 15.0, palette::INK, "C");
+    c.label(ql, (-1.0, 1.0), 6.0, 15.0, palette::INK, "L");
     if let Some((i, j, s)) = ray {
         c.line(qe, q(e + (s - e) * 1.15), palette::RAY, 2.0);
         let qs = q(s);
         c.disc(qs, 3.5, palette::RAY, 255);
-        c.text_mid(
-            qs.0 + 7.0,
-            qs.1 + 10.0,
+        c.label(
+            qs,
+            (1.0, 1.0),
+            6.0,
             14.0,
             palette::RAY,
-            Align::Left,
             &format!("s({i},{j})"),
         );
     }
     for (dir, color, label) in arrows {
         let tip = q(e + dir * arm);
         c.arrow(qe, tip, color, 2.4);
-        let (dx, dy) = (tip.0 - qe.0, tip.1 - qe.1);
-        let len = (dx * dx + dy * dy).sqrt().max(1.0);
-        c.text_mid(
-            tip.0 + dx / len * 14.0,
-            tip.1 + dy / len * 14.0,
-            16.0,
-            color,
-            Align::Center,
-            label,
-        );
+        c.label(tip, (tip.0 - qe.0, tip.1 - qe.1), 4.0, 16.0, color, label);
     }
-    c.disc(qe, 4.5, palette::POINT, 255);
-    c.text_mid(
-        qe.0 - 10.0,
-        qe.1 + 14.0,
-        15.0,
-        palette::INK,
-        Align::Right,
-        "e",
-    );
     let note_x = detail_rect.0 + detail_rect.2 - 280.0;
     c.paragraph(
         note_x,
@@ -640,7 +589,7 @@ fn frustum_diagram(
         palette::INK,
         &[
             "detail: the eye and the image plane".to_string(),
-            format!("(zoomed; arrows are 0.7·d = {} long)", fmt_num(arm)),
+            format!("(zoomed; arrows are {} long)", fmt_num(arm)),
             "the image plane is W × H, at distance d".to_string(),
             "along −n; C is its centre, L its".to_string(),
             "lower-left corner".to_string(),
@@ -706,6 +655,30 @@ fn frustum_diagram(
         key.push((palette::RAY, format!("the ray of pixel ({i}, {j})")));
     }
     draw::legend(&mut c, x0, y + 12.0, 13.0, &key);
+    // Object names last, only while they can be read: a crowd of labels is a smudge.
+    if spheres.len() + boxes.len() <= MAX_LABELLED_OBJECTS {
+        for &(k, s) in &spheres {
+            c.label(
+                p(s.center),
+                (0.0, 0.0),
+                0.0,
+                13.0,
+                palette::OBJECT,
+                &format!("sphere {k}"),
+            );
+        }
+        for &(k, b) in &boxes {
+            let mid = p((b.min + b.max) * 0.5);
+            c.label(
+                mid,
+                (0.0, 0.0),
+                0.0,
+                13.0,
+                palette::OBJECT,
+                &format!("box {k}"),
+            );
+        }
+    }
     c.into_figure()
 }
 

@@ -310,6 +310,13 @@ fn grid_diagram(scene: &Scene, frame: &Frame, pixel: Option<(u32, u32)>) -> crat
             palette::RAY,
             110,
         );
+        // s(i,j) is orange too: its label goes beside the cell.
+        c.keep_clear(
+            tl.0,
+            tl.1,
+            (pitch_u * scale) as f32,
+            (pitch_v * scale) as f32,
+        );
     }
     let dot = ((pitch_u.min(pitch_v) * scale) as f32 * 0.12).clamp(1.5, 4.0);
     let cols: Vec<u32> = (0..X).step_by(k as usize).collect();
@@ -351,31 +358,53 @@ fn grid_diagram(scene: &Scene, frame: &Frame, pixel: Option<(u32, u32)>) -> crat
             &j.to_string(),
         );
     }
+    // The lecture's points first, so they get the best places: L, C, the --pixel
+    // centre, the axes' names, then the corner pixels.
+    let pl = at(0.0, 0.0);
+    let pc = at(p.W / 2.0, p.H / 2.0);
+    c.disc(pl, 5.0, palette::POINT, 255);
+    c.disc(pc, 5.0, palette::POINT, 255);
+    c.label(pl, (-1.0, 1.0), 8.0, 18.0, palette::INK, "L");
+    c.label(pc, (1.0, -1.0), 7.0, 18.0, palette::INK, "C");
+    if let Some((i, j)) = pixel {
+        let centre = at(
+            (f64::from(i) + 0.5) * pitch_u,
+            (f64::from(j) + 0.5) * pitch_v,
+        );
+        c.disc(centre, dot + 2.0, palette::RAY, 255);
+        c.label(
+            centre,
+            (1.0, -1.0),
+            6.0,
+            15.0,
+            palette::RAY,
+            &format!("s({i},{j})"),
+        );
+    }
+    let arrow = 90.0f32.min(w_px * 0.4).min(h_px * 0.4);
+    let u_tip = (pl.0 + arrow, pl.1 + 60.0);
+    c.arrow((pl.0, pl.1 + 60.0), u_tip, palette::U, 2.5);
+    c.label(u_tip, (1.0, 0.0), 6.0, 16.0, palette::U, "u");
+    let v_tip = (pl.0 - 60.0, pl.1 - arrow);
+    c.arrow((pl.0 - 60.0, pl.1), v_tip, palette::V, 2.5);
+    c.label(v_tip, (0.0, -1.0), 6.0, 16.0, palette::V, "v");
     let bottom = at(p.W / 2.0, 0.0);
-    c.text(
-        bottom.0,
-        bottom.1 + 40.0,
+    c.label(
+        bottom,
+        (0.0, 1.0),
+        26.0,
         14.0,
         palette::U,
-        Align::Center,
         &format!("i = 0 … {}  (columns, along u)", X - 1),
     );
     let left = at(0.0, p.H / 2.0);
-    c.text(
-        left.0 - 60.0,
-        left.1 - 14.0,
+    c.label(
+        (left.0 - 30.0, left.1),
+        (-1.0, 0.0),
+        4.0,
         14.0,
         palette::V,
-        Align::Center,
-        "j",
-    );
-    c.text(
-        left.0 - 60.0,
-        left.1 + 6.0,
-        12.0,
-        palette::V,
-        Align::Center,
-        &format!("0 … {}", Y - 1),
+        &format!("j = 0 … {}", Y - 1),
     );
 
     // Corner pixels by index.
@@ -384,70 +413,18 @@ fn grid_diagram(scene: &Scene, frame: &Frame, pixel: Option<(u32, u32)>) -> crat
             (f64::from(i) + 0.5) * pitch_u,
             (f64::from(j) + 0.5) * pitch_v,
         );
-        let right = i + 1 == X && X > 1;
-        let align = if right { Align::Right } else { Align::Left };
-        let dx = if right { -6.0 } else { 6.0 };
-        let dy = if j == 0 { -10.0 } else { 14.0 };
-        c.text_mid(
-            centre.0 + dx,
-            centre.1 + dy,
+        // Inside the grid, toward its middle.
+        let dx = if i + 1 == X && X > 1 { -1.0 } else { 1.0 };
+        let dy = if j == 0 { -1.0 } else { 1.0 };
+        c.label(
+            centre,
+            (dx, dy),
+            5.0,
             13.0,
             palette::INK,
-            align,
             &format!("({i},{j})"),
         );
     }
-
-    // L, C and the u, v directions.
-    let pl = at(0.0, 0.0);
-    c.disc(pl, 5.0, palette::POINT, 255);
-    c.text_mid(
-        pl.0 - 16.0,
-        pl.1 + 20.0,
-        18.0,
-        palette::INK,
-        Align::Right,
-        "L",
-    );
-    let pc = at(p.W / 2.0, p.H / 2.0);
-    c.disc(pc, 5.0, palette::POINT, 255);
-    c.text_mid(
-        pc.0 + 9.0,
-        pc.1 - 11.0,
-        18.0,
-        palette::INK,
-        Align::Left,
-        "C",
-    );
-    let arrow = 90.0f32.min(w_px * 0.4).min(h_px * 0.4);
-    c.arrow(
-        (pl.0, pl.1 + 60.0),
-        (pl.0 + arrow, pl.1 + 60.0),
-        palette::U,
-        2.5,
-    );
-    c.text_mid(
-        pl.0 + arrow + 8.0,
-        pl.1 + 60.0,
-        16.0,
-        palette::U,
-        Align::Left,
-        "u",
-    );
-    c.arrow(
-        (pl.0 - 60.0, pl.1),
-        (pl.0 - 60.0, pl.1 - arrow),
-        palette::V,
-        2.5,
-    );
-    c.text(
-        pl.0 - 60.0,
-        pl.1 - arrow - 8.0,
-        16.0,
-        palette::V,
-        Align::Center,
-        "v",
-    );
 
     // The numbers, and the --pixel centre.
     let mut lines = vec![
@@ -471,19 +448,6 @@ fn grid_diagram(scene: &Scene, frame: &Frame, pixel: Option<(u32, u32)>) -> crat
     }
     if let Some((i, j)) = pixel {
         let s = pixel_point(&p, i, j);
-        let centre = at(
-            (f64::from(i) + 0.5) * pitch_u,
-            (f64::from(j) + 0.5) * pitch_v,
-        );
-        c.disc(centre, dot + 2.0, palette::RAY, 255);
-        c.text_mid(
-            centre.0 + 8.0,
-            centre.1 - 12.0,
-            15.0,
-            palette::RAY,
-            Align::Left,
-            &format!("s({i},{j})"),
-        );
         lines.push(format!("s({i},{j}) = {}", fmt_vec(s)));
     }
     c.paragraph(940.0, 100.0, 13.0, palette::INK, &lines);

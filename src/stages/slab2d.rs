@@ -114,7 +114,7 @@ impl SlabVerdict {
                     AXES[near_axis], AXES[far_axis]
                 )
             }
-            SlabVerdict::Behind => "miss: tfar < 0, the box is behind".to_string(),
+            SlabVerdict::Behind => "miss: tfar < 0, the overlap is behind the origin".to_string(),
         }
     }
 }
@@ -484,6 +484,8 @@ fn panel(
     c.stroke_rect(x0, y0, w, h, palette::LIGHT, 1.0);
     let title = format!("{}. {}", k + 1, ray.label);
     c.text(x0 + 8.0, y0 + 20.0, 14.0, palette::INK, Align::Left, &title);
+    // This panel's labels stay in it.
+    c.label_region(Some((x0, y0, w, h)));
     let plot = (x0 + 10.0, y0 + 30.0, w - 20.0, h - 110.0);
     let corners = [
         DVec3::new(window.min[0], window.min[1], 0.0),
@@ -524,10 +526,10 @@ fn panel(
         palette::INK,
         1.6,
     );
-    c.text(bx0, wl.1 + 14.0, 11.0, X_COLOR, Align::Center, "x1");
-    c.text(bx1, wl.1 + 14.0, 11.0, X_COLOR, Align::Center, "x2");
-    c.text_mid(wl.0 - 2.0, by1, 11.0, Y_COLOR, Align::Right, "y1");
-    c.text_mid(wl.0 - 2.0, by0, 11.0, Y_COLOR, Align::Right, "y2");
+    c.label((bx0, wl.1), (0.0, 1.0), 3.0, 11.0, X_COLOR, "x1");
+    c.label((bx1, wl.1), (0.0, 1.0), 3.0, 11.0, X_COLOR, "x2");
+    c.label((wl.0, by1), (-1.0, 0.0), 3.0, 11.0, Y_COLOR, "y1");
+    c.label((wl.0, by0), (-1.0, 0.0), 3.0, 11.0, Y_COLOR, "y2");
 
     // The part of the ray's line inside the window: the window is a box too.
     let along = |t: f64| {
@@ -587,25 +589,25 @@ fn panel(
             1.6,
             Some(4.0),
         );
-        let mid = offset(((a.0 + b.0) / 2.0, (a.1 + b.1) / 2.0), 22.0);
-        c.text_mid(mid.0, mid.1, 12.0, palette::INK, Align::Center, "gap");
+        let mid = offset(((a.0 + b.0) / 2.0, (a.1 + b.1) / 2.0), 12.0);
+        c.label(mid, (-uy, ux), 4.0, 12.0, palette::INK, "gap");
     }
     // Interval ends, labelled with their t.
     for (iv, d, color, name) in [
-        (s.intervals[0], -16.0, X_COLOR, "x"),
+        (s.intervals[0], -16.0f32, X_COLOR, "x"),
         (s.intervals[1], 16.0, Y_COLOR, "y"),
     ] {
         for (t, end) in [(iv.t1, "min"), (iv.t2, "max")] {
             if t.is_finite() && t >= t_lo && t <= t_hi {
                 let q = along(t);
                 c.disc(q, 3.0, color, 255);
-                let at = offset(q, d * 1.6);
-                c.text_mid(
-                    at.0,
-                    at.1,
+                // On its interval's side of the ray.
+                c.label(
+                    q,
+                    (-uy * d.signum(), ux * d.signum()),
+                    d.abs(),
                     11.0,
                     color,
-                    Align::Center,
                     &format!("t{name}{end}={}", fmt_t(t)),
                 );
             }
@@ -615,7 +617,8 @@ fn panel(
     let o = along(0.0);
     c.disc(o, 4.5, palette::INK, 255);
     c.arrow(o, (o.0 + ux * 34.0, o.1 + uy * 34.0), palette::INK, 2.0);
-    c.text_mid(o.0 - 8.0, o.1 + 10.0, 12.0, palette::INK, Align::Right, "o");
+    c.label(o, (-1.0, 1.0), 6.0, 12.0, palette::INK, "o");
+    c.label_region(None);
 
     // Numbers and verdict under the plot.
     let fmt_iv = |iv: Interval<f64>| {

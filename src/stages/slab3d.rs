@@ -606,6 +606,8 @@ fn intervals_image<T: Real>(scene: &Scene, frame: &Frame, i: u32, j: u32) -> cra
             &format!("box {id}"),
         );
         c.text(80.0, top + 4.0, 14.0, color, Align::Left, &label);
+        // This box's labels stay in its block.
+        c.label_region(Some((0.0, top - 14.0, w, block_h)));
         // The t axis with 0 marked.
         let axis_y = top + 4.0 * row_h + 26.0;
         c.line((left, axis_y), (right, axis_y), palette::GREY, 1.0);
@@ -615,12 +617,12 @@ fn intervals_image<T: Real>(scene: &Scene, frame: &Frame, i: u32, j: u32) -> cra
             palette::GREY,
             1.0,
         );
-        c.text(
-            x_of(0.0),
-            axis_y + 16.0,
+        c.label(
+            (x_of(0.0), axis_y),
+            (0.0, 1.0),
+            4.0,
             12.0,
             palette::GREY,
-            Align::Center,
             "t = 0 (eye)",
         );
         // Each slab's interval, its ends labelled outside the bar.
@@ -637,8 +639,8 @@ fn intervals_image<T: Real>(scene: &Scene, frame: &Frame, i: u32, j: u32) -> cra
             let (x1, x2) = (x_of(iv.t1), x_of(iv.t2));
             if iv.t1 <= iv.t2 {
                 c.line((x1, y), (x2.max(x1 + 1.0), y), colors[a], 8.0);
-                c.text_mid(x1 - 8.0, y, 11.0, colors[a], Align::Right, &fmt_t(iv.t1));
-                c.text_mid(x2 + 8.0, y, 11.0, colors[a], Align::Left, &fmt_t(iv.t2));
+                c.label((x1, y), (-1.0, 0.0), 6.0, 11.0, colors[a], &fmt_t(iv.t1));
+                c.label((x2, y), (1.0, 0.0), 6.0, 11.0, colors[a], &fmt_t(iv.t2));
             } else {
                 c.text_mid(
                     left + 10.0,
@@ -670,22 +672,23 @@ fn intervals_image<T: Real>(scene: &Scene, frame: &Frame, i: u32, j: u32) -> cra
         );
         if s.tnear <= s.tfar {
             c.line((xn, y), (xf.max(xn + 1.0), y), [250, 190, 20], 8.0);
-            c.text_mid(xn - 8.0, y, 12.0, palette::INK, Align::Right, &near_label);
-            c.text_mid(xf + 8.0, y, 12.0, palette::INK, Align::Left, &far_label);
+            c.label((xn, y), (-1.0, 0.0), 6.0, 12.0, palette::INK, &near_label);
+            c.label((xf, y), (1.0, 0.0), 6.0, 12.0, palette::INK, &far_label);
         } else {
             c.polyline(&[(xf, y), (xn, y)], false, palette::BAD, 2.0, Some(5.0));
-            c.text_mid(
-                (xn + xf) / 2.0,
-                y - 12.0,
+            c.label((xf, y), (-1.0, 0.0), 6.0, 12.0, palette::INK, &far_label);
+            c.label((xn, y), (1.0, 0.0), 6.0, 12.0, palette::INK, &near_label);
+            c.label(
+                ((xn + xf) / 2.0, y),
+                (0.0, -1.0),
+                6.0,
                 12.0,
                 palette::BAD,
-                Align::Center,
                 "gap: tnear > tfar",
             );
-            c.text_mid(xf - 8.0, y, 12.0, palette::INK, Align::Right, &far_label);
-            c.text_mid(xn + 8.0, y, 12.0, palette::INK, Align::Left, &near_label);
         }
     }
+    c.label_region(None);
     c.into_figure()
 }
 

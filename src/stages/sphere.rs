@@ -974,7 +974,7 @@ pub fn colour_bar(c: &mut Canvas, x: f32, y: f32, scale: Option<Scale>) {
 /// `sphere.diagram.png`: the lecture's cases on a unit circle, computed by
 /// [`sphere_stable`] (every number on it is the function's output).
 fn diagram() -> crate::draw::Figure {
-    let (w_px, h_px) = (1200u32, 760u32);
+    let (w_px, h_px) = (1200u32, 540u32);
     let mut c = Canvas::new(w_px, h_px);
     c.title(
         "sphere: the three cases of the discriminant, and which root to keep",
@@ -1021,33 +1021,28 @@ fn diagram() -> crate::draw::Figure {
         ),
     ];
     let fit = [DVec3::new(-3.4, -1.3, 0.0), DVec3::new(3.3, 1.8, 0.0)];
-    let view = View::fit(DVec3::X, DVec3::Y, &fit, (40.0, 70.0, 720.0, 560.0));
+    let view = View::fit(DVec3::X, DVec3::Y, &fit, (40.0, 80.0, 720.0, 420.0));
     let p = |x: DVec3| view.project(x);
     let pc = p(center);
     c.disc(pc, R as f32 * view.scale(), palette::LIGHT, 255);
     c.circle(pc, R as f32 * view.scale(), palette::INK, 2.0, None);
     c.disc(pc, 3.0, palette::INK, 255);
-    c.text_mid(
-        pc.0 + 8.0,
-        pc.1 + 12.0,
-        14.0,
-        palette::INK,
-        Align::Left,
-        "c",
-    );
+    c.label(pc, (1.0, 1.0), 6.0, 14.0, palette::INK, "c");
+    // The radius drawn at 15° above the x axis, named beside its middle.
+    let (cos15, sin15) = (0.9659, 0.2588);
     c.line(
         pc,
-        p(center + DVec3::new(0.9659, 0.2588, 0.0)),
+        p(center + DVec3::new(cos15, sin15, 0.0)),
         palette::GREY,
         1.0,
     );
-    let r_label = p(DVec3::new(0.55, 0.22, 0.0));
-    c.text_mid(
-        r_label.0,
-        r_label.1,
+    let r_mid = p(center + DVec3::new(cos15, sin15, 0.0) * 0.5);
+    c.label(
+        r_mid,
+        (-sin15 as f32, -cos15 as f32),
+        4.0,
         14.0,
         palette::GREY,
-        Align::Center,
         "R",
     );
 
@@ -1065,19 +1060,20 @@ fn diagram() -> crate::draw::Figure {
         }
         c.arrow(pe, p(e + D * 0.5), color, 2.2);
         c.disc(pe, 4.0, color, 255);
-        c.text_mid(pe.0 - 8.0, pe.1, 13.0, color, Align::Right, "e");
+        c.label(pe, (-1.0, 0.0), 7.0, 13.0, color, "e");
         let sign = match solve.case {
             SphereCase::Two => "disc > 0",
             SphereCase::Graze => "disc = 0",
             SphereCase::Miss => "disc < 0",
         };
-        let align = if D.x < 0.0 { Align::Left } else { Align::Right };
-        c.text(
-            end.0,
-            end.1 - 8.0,
+        // Above the ray's far end, on the side it came from.
+        let back = if D.x < 0.0 { 1.0 } else { -1.0 };
+        c.label(
+            end,
+            (back, -1.0),
+            6.0,
             14.0,
             color,
-            align,
             &format!("{label}: {sign}"),
         );
         if let Some([t0, t1]) = solve.roots {
@@ -1098,13 +1094,13 @@ fn diagram() -> crate::draw::Figure {
                 } else {
                     format!("t{k}")
                 };
-                let dy = if k == 0 { -12.0 } else { 16.0 };
-                c.text_mid(
-                    q.0 + 6.0,
-                    q.1 + dy,
+                let side = if k == 0 { (0.5, -1.0) } else { (0.5, 1.0) };
+                c.label(
+                    q,
+                    side,
+                    6.0,
                     13.0,
                     palette::INK,
-                    Align::Left,
                     &format!("{name} = {}", fmt_num(t)),
                 );
             }
@@ -1129,7 +1125,7 @@ fn diagram() -> crate::draw::Figure {
         "(D·D) t² + 2 D·(e−c) t + (e−c)·(e−c) − R² = 0".to_string(),
         "   a t² + b t + c' = 0".to_string(),
         "disc = b² − 4 a c'".to_string(),
-        "t = (−b ∓ √disc) / 2a".to_string(),
+        "t = (−b ± √disc) / 2a".to_string(),
         String::new(),
         "keep the smallest root t > 0 (t_min = 0:".to_string(),
         "the eye is not on a surface);".to_string(),
@@ -1138,11 +1134,11 @@ fn diagram() -> crate::draw::Figure {
         String::new(),
     ];
     lines.extend(notes);
-    c.paragraph(x0, 70.0, 13.0, palette::INK, &lines);
+    let below = c.paragraph(x0, 70.0, 13.0, palette::INK, &lines);
     draw::legend(
         &mut c,
         x0,
-        640.0,
+        below + 12.0,
         13.0,
         &[
             (palette::INK, "root kept (nearest t > 0)".to_string()),

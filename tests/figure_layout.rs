@@ -1,0 +1,284 @@
+//! Structure tests of the diagrams, read from the SVG the tracer writes (`--figures
+//! svg`), over a set of scenes chosen to break layouts: every label lies inside its
+//! canvas, and no two labels overlap.
+//!
+//! A label's box is the one `tracer::draw::TextBox::of` gives — the font's full
+//! ascender-to-descender height over the advance widths — so two labels whose boxes do
+//! not overlap have glyphs that cannot touch.
+
+mod common;
+
+use common::tracer;
+use tracer::draw::TextBox;
+
+/// One `<text>` element of an SVG: its box and its text.
+struct Text {
+    at: TextBox,
+    text: String,
+}
+
+/// The value of attribute `name` in the start tag `tag`.
+fn attr(tag: &str, name: &str) -> Option<f32> {
+    let i = tag.find(&format!(" {name}=\""))? + name.len() + 3;
+    tag[i..].split('"').next()?.parse().ok()
+}
+
+/// `s` with the five XML entities the tracer writes decoded.
+fn unescape(s: &str) -> String {
+    s.replace("&lt;", "<")
+        .replace("&gt;", ">")
+        .replace("&quot;", "\"")
+        .replace("&apos;", "'")
+        .replace("&amp;", "&")
+}
+
+/// The canvas size (the viewBox) and every text of an SVG the tracer wrote.
+fn texts(svg: &str) -> ((f32, f32), Vec<Text>) {
+    let view: Vec<f32> = svg
+        .split("viewBox=\"")
+        .nth(1)
+        .and_then(|r| r.split('"').next())
+        .expect("a viewBox")
+        .split(' ')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    let mut out = Vec::new();
+    for piece in svg.split("<text").skip(1) {
+        let (tag, rest) = piece.split_once('>').unwrap();
+        let content = unescape(rest.split("</text>").next().unwrap());
+        let (x, y, size) = (
+            attr(tag, "x").unwrap(),
+            attr(tag, "y").unwrap(),
+            attr(tag, "font-size").unwrap(),
+        );
+        out.push(Text {
+            at: TextBox::of(x, y, size, &content),
+            text: content,
+        });
+    }
+    ((view[2], view[3]), out)
+}
+
+/// The layout faults of one SVG: labels off the canvas, pairs of overlapping labels.
+fn faults(name: &str, svg: &str) -> Vec<String> {
+    let ((w, h), texts) = texts(svg);
+    let mut out = Vec::new();
+    for t in &texts {
+        if !t.at.inside(w, h, 0.0) {
+            out.push(format!(
+                "{name}: {:?} crosses the edge of {w} × {h}: {:?}",
+                t.text, t.at
+            ));
+        }
+    }
+    for (i, a) in texts.iter().enumerate() {
+        for b in &texts[i + 1..] {
+            if a.at.overlaps(&b.at, 0.0) {
+                out.push(format!("{name}: {:?} overlaps {:?}", a.text, b.text));
+            }
+        }
+    }
+    out
+}
+
+/// A scene of 50 objects in a loose cloud: 30 spheres and 20 boxes.
+fn fifty_objects() -> String {
+    let mut s = String::from(
+        "[camera]\neye = [9, 6, 14]\ncoi = [0, 0, 0]\nup = [0, 1, 0]\nfov_y = 50\nresolution = [320, 240]\n",
+    );
+    for k in 0..30 {
+        let (x, z) = ((k % 6) as f64 * 1.7 - 4.0, (k / 6) as f64 * 1.9 - 4.0);
+        s += &format!(
+            "[[sphere]]\ncenter = [{x}, {}, {z}]\nradius = 0.6\ncolor = [0.8, 0.3, 0.2]\n",
+            (k % 3) as f64 * 0.5
+        );
+    }
+    for k in 0..20 {
+        let (x, z) = ((k % 5) as f64 * 2.1 - 4.5, (k / 5) as f64 * 2.3 - 3.5);
+        s += &format!(
+            "[[box]]\nmin = [{x}, -1.5, {z}]\nmax = [{}, -0.8, {}]\ncolor = [0.2, 0.6, 0.3]\n",
+            x + 0.8,
+            z + 0.8
+        );
+    }
+    s
+}
+
+/// Every diagram of every stage, on the scenes and sizes where layouts break, has its
+/// labels inside the canvas and apart.
+#[test]
+fn no_label_crosses_the_edge_or_another_label() {
+    let dir = tempfile::tempdir().unwrap();
+    let default = std::fs::read_to_string(common::repo("scenes/default.toml")).unwrap();
+    std::fs::write(
+        dir.path().join("narrow.toml"),
+        default.replace("fov_y = 40", "fov_y = 0.5"),
+    )
+    .unwrap();
+    std::fs::write(dir.path().join("fifty.toml"), fifty_objects()).unwrap();
+    let scene = |name: &str| {
+        common::repo(&format!("scenes/{name}.toml"))
+            .display()
+            .to_string()
+    };
+    let runs: Vec<(String, Vec<String>)> = vec![
+        ("default".into(), vec![]),
+        (
+            "default, --pixel 320,240".into(),
+            vec!["--pixel".into(), "320,240".into()],
+        ),
+        (
+            "tiny (eye on the z axis)".into(),
+            vec!["--scene".into(), scene("tiny")],
+        ),
+        (
+            "tiny, --pixel 2,1".into(),
+            vec![
+                "--scene".into(),
+                scene("tiny"),
+                "--pixel".into(),
+                "2,1".into(),
+            ],
+        ),
+        (
+            "far_sphere".into(),
+            vec!["--scene".into(), scene("far_sphere")],
+        ),
+        (
+            "huge_sphere".into(),
+            vec!["--scene".into(), scene("huge_sphere")],
+        ),
+        ("far_eye".into(), vec!["--scene".into(), scene("far_eye")]),
+        (
+            "default_facing".into(),
+            vec!["--scene".into(), scene("default_facing")],
+        ),
+        (
+            "fov_y = 0.5".into(),
+            vec!["--scene".into(), "narrow.toml".into()],
+        ),
+        ("1 × 1".into(), vec!["--size".into(), "1x1".into()]),
+        ("16384 × 1".into(), vec!["--size".into(), "16384x1".into()]),
+        (
+            "50 objects".into(),
+            vec!["--scene".into(), "fifty.toml".into()],
+        ),
+        (
+            "slab2d, --ray2d 0,0.5,1,-0.1".into(),
+            vec![
+                "--stage".into(),
+                "slab2d".into(),
+                "--ray2d".into(),
+                "0,0.5,1,-0.1".into(),
+            ],
+        ),
+    ];
+    let mut all = Vec::new();
+    let mut figures = 0;
+    for (k, (what, args)) in runs.iter().enumerate() {
+        let out = format!("out{k}");
+        let mut argv: Vec<&str> = args.iter().map(String::as_str).collect();
+        argv.extend(["--figures", "svg", "--out", &out]);
+        let o = tracer(dir.path(), &argv);
+        assert!(o.status.success(), "{what}: {}", common::stderr(&o));
+        let mut names: Vec<_> = std::fs::read_dir(dir.path().join(&out))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "svg"))
+            .collect();
+        names.sort();
+        assert!(!names.is_empty(), "{what}: no SVG written");
+        for path in names {
+            let svg = std::fs::read_to_string(&path).unwrap();
+            let name = format!("{what}: {}", path.file_name().unwrap().to_string_lossy());
+            all.extend(faults(&name, &svg));
+            figures += 1;
+        }
+    }
+    assert!(figures >= 60, "only {figures} figures checked");
+    assert!(
+        all.is_empty(),
+        "{} layout faults:\n{}",
+        all.len(),
+        all.join("\n")
+    );
+}
+
+/// The checker itself finds what it must: an overlap and a label off the edge.
+#[test]
+fn the_checker_sees_overlaps_and_edges() {
+    let svg = "<svg viewBox=\"0 0 100 50\">\
+        <text x=\"10.00\" y=\"20.00\" font-size=\"12.00\">abc</text>\
+        <text x=\"14.00\" y=\"24.00\" font-size=\"12.00\">def</text>\
+        <text x=\"90.00\" y=\"45.00\" font-size=\"12.00\">edge</text></svg>";
+    let f = faults("t", svg);
+    assert_eq!(f.len(), 2, "{f:?}");
+    assert!(f[0].contains("\"edge\" crosses the edge"), "{f:?}");
+    assert!(f[1].contains("\"abc\" overlaps \"def\""), "{f:?}");
+}
+
+/// The numbers a diagram prints are the stage functions' own, formatted by the one
+/// label formatter: the camera panel's H, W, C and L from `ImagePlane::new`, the rays
+/// grid's `s(2,1)` from `pixel_point`, and each slab2d panel's tnear and tfar from
+/// `slabs_lecture`. A figure that computed its own copy would drift from these.
+#[test]
+fn figure_numbers_come_from_the_stage_functions() {
+    use tracer::draw::{fmt_num, fmt_t, fmt_vec};
+    use tracer::stages::{camera, rays, slab2d};
+    let dir = tempfile::tempdir().unwrap();
+    let tiny = common::repo("scenes/tiny.toml");
+    let o = tracer(
+        dir.path(),
+        &[
+            "--scene",
+            tiny.to_str().unwrap(),
+            "--pixel",
+            "2,1",
+            "--figures",
+            "svg",
+            "--out",
+            "o",
+        ],
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let read = |name: &str| {
+        let svg = std::fs::read_to_string(dir.path().join("o").join(name)).unwrap();
+        texts(&svg)
+            .1
+            .into_iter()
+            .map(|t| t.text)
+            .collect::<Vec<_>>()
+    };
+    let has = |texts: &[String], want: &str| {
+        assert!(
+            texts.iter().any(|t| t == want),
+            "no text {want:?} among {texts:?}"
+        )
+    };
+
+    let scene = tracer::scene::Scene::load(Some(&tiny)).unwrap();
+    let c = &scene.camera;
+    let frame = camera::camera_frame(c.eye, c.coi, c.up).unwrap();
+    let plane = camera::ImagePlane::<f64>::new(c, &frame);
+    let cam = read("camera.frustum.svg");
+    has(&cam, &format!("H = 2·d·tan(θv/2) = {}", fmt_num(plane.H)));
+    has(&cam, &format!("   = {}", fmt_vec(plane.C)));
+    has(&cam, &format!("   = {}", fmt_vec(plane.L)));
+    has(&cam, "v = V_up here");
+
+    let grid = read("rays.grid.svg");
+    has(
+        &grid,
+        &format!("s(2,1) = {}", fmt_vec(rays::pixel_point(&plane, 2, 1))),
+    );
+
+    let panels = read("slab2d.intervals.svg");
+    let rect = slab2d::teaching_rect();
+    for (ray, _) in slab2d::teaching_rays() {
+        let s = slab2d::slabs_lecture(ray.origin, ray.dir, rect.min, rect.max);
+        has(
+            &panels,
+            &format!("tnear = {}   tfar = {}", fmt_t(s.tnear), fmt_t(s.tfar)),
+        );
+    }
+}
