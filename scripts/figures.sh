@@ -1,12 +1,11 @@
 #!/usr/bin/env bash
-# Regenerate every documentation figure under docs/figures/ by the very command its docs
-# page gives (each page states it; this script runs what the pages say, so the two cannot
-# drift apart).
+# Regenerate every documentation figure under docs/figures/: `tracer figures` makes the
+# stage figures by the very commands the pages print (tests/docs.rs keeps the two the
+# same), bit for bit; `tracer report` measures this machine, so its figures differ on
+# every run and are regenerated only when the report's page is updated with them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --release --quiet
-grep -ho 'cargo run --release -- [^`]*--out docs/figures/[^` ]*' docs/*.md | sort -u |
-    while read -r cmd; do
-        echo "+ $cmd" >&2
-        eval "${cmd/cargo run --release --/cargo run --release --quiet --}" >/dev/null
-    done
+cargo run --release --quiet -- figures
+if [[ "${1:-}" == "--report" ]]; then
+    cargo run --release --quiet -- report --out docs/figures/report
+fi

@@ -37,6 +37,41 @@ pub enum Command {
     /// kernels) in f32 and f64 on seeded hard-case suites — report.md, report.json,
     /// report.speed_error.svg and .png.
     Report(ReportArgs),
+    /// Make every documentation figure again, bit for bit, and nothing else: the runs the
+    /// docs' pages print, their kept files copied into --out (run it from the
+    /// repository's root, where the scenes are). With --check, write nothing and exit 1
+    /// if a committed figure differs.
+    Figures(FiguresArgs),
+}
+
+/// `tracer figures`' flags.
+#[derive(Debug, Args)]
+pub struct FiguresArgs {
+    /// The figures directory.
+    #[arg(long, value_name = "DIR", default_value = "docs/figures")]
+    pub out: PathBuf,
+
+    /// Write nothing; list the figures that differ from what the tracer makes, exit 1
+    /// if any does.
+    #[arg(long)]
+    pub check: bool,
+}
+
+/// The settings of one documentation run: its flags parsed as a command line, with
+/// `--out out`.
+pub fn doc_run_config(args: &[&str], out: &std::path::Path) -> tracer::error::Result<Config> {
+    let out = out.to_string_lossy();
+    let argv = std::iter::once("tracer")
+        .chain(args.iter().copied())
+        .chain(["--out", &out]);
+    Cli::try_parse_from(argv)
+        .map(|cli| cli.run.config())
+        .map_err(|e| {
+            tracer::error::Error::Input(format!(
+                "error: the documentation run `{}` does not parse: {e}",
+                args.join(" ")
+            ))
+        })
 }
 
 /// `tracer report`'s flags.

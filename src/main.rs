@@ -23,6 +23,22 @@ fn main() -> ExitCode {
             }
         };
     }
+    if let Some(cli::Command::Figures(args)) = cli.command {
+        return match tracer::doc_figures::regenerate(&args.out, args.check, cli::doc_run_config) {
+            Ok(summary) => {
+                let _ = writeln!(std::io::stderr(), "{}", summary.line(&args.out, args.check));
+                if args.check && !summary.changed.is_empty() {
+                    ExitCode::from(1)
+                } else {
+                    ExitCode::SUCCESS
+                }
+            }
+            Err(e) => {
+                let _ = writeln!(std::io::stderr(), "{e}");
+                ExitCode::from(e.exit_code())
+            }
+        };
+    }
     let config = cli.run.config();
     match tracer::run::run(&config) {
         Ok(summary) => {

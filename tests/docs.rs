@@ -133,3 +133,125 @@ fn the_chapters_link_in_the_order_of_the_contents() {
         }
     }
 }
+
+/// The runs of `tracer figures` are the commands the pages print, one for one: a page
+/// cannot show a command whose figure `tracer figures` does not make, and no run makes
+/// a figure that no page explains. Every figure a run keeps is shown by a page, and
+/// every figure a page shows (but the report's, a measurement) is kept by a run.
+#[test]
+fn the_figure_runs_are_the_commands_the_pages_print() {
+    let text = pages();
+    let mut printed: Vec<String> = text
+        .lines()
+        .filter_map(|l| {
+            let at = l.find("cargo run --release -- ")?;
+            let cmd = l[at..].split('`').next().unwrap();
+            let cmd = cmd.split('#').next().unwrap().trim();
+            (cmd.contains("--out docs/figures/") && !cmd.contains(" report "))
+                .then(|| cmd.to_string())
+        })
+        .collect();
+    printed.sort();
+    printed.dedup();
+    let mut runs: Vec<String> = tracer::doc_figures::RUNS
+        .iter()
+        .map(|r| r.command())
+        .collect();
+    runs.sort();
+    assert_eq!(
+        printed, runs,
+        "the pages' commands and tracer figures' runs"
+    );
+    for run in tracer::doc_figures::RUNS {
+        for name in run.keep.iter().filter(|n| n.ends_with(".png")) {
+            let path = format!("figures/{}/{name}", run.dir);
+            assert!(text.contains(&path), "{path} is kept but shown by no page");
+        }
+    }
+    for (at, _) in text.match_indices("figures/") {
+        let rest = &text[at + "figures/".len()..];
+        let Some(end) = rest.find([')', ' ', '`', ']', '\n', '"']) else {
+            continue;
+        };
+        let path = &rest[..end];
+        if !path.ends_with(".png") || path.starts_with("report/") {
+            continue;
+        }
+        let (dir, name) = path.split_once('/').unwrap();
+        assert!(
+            tracer::doc_figures::RUNS
+                .iter()
+                .any(|r| r.dir == dir && r.keep.contains(&name)),
+            "a page shows figures/{path}, which no run of tracer figures keeps"
+        );
+    }
+}
+
+/// The committed figures are what the tracer makes today, bit for bit (`tracer
+/// figures --check` from the repository's root).
+#[test]
+fn committed_figures_are_what_tracer_figures_makes() {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_tracer"))
+        .args(["figures", "--check"])
+        .current_dir(repo(""))
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "run `cargo run --release -- figures` and commit the result:\n{}",
+        common::stderr(&o)
+    );
+}
+
+/// `tracer figures --out DIR` writes the kept files and nothing else; a second run
+/// finds nothing to write; `--check` names a figure that differs, exits 1 and leaves it
+/// as it was.
+#[test]
+fn tracer_figures_writes_the_kept_files_only_and_checks() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("figs");
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_tracer"))
+            .arg("figures")
+            .args(args)
+            .arg("--out")
+            .arg(&out)
+            .current_dir(repo(""))
+            .output()
+            .unwrap()
+    };
+    let o = run(&[]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let mut written = Vec::new();
+    for sub in std::fs::read_dir(&out).unwrap() {
+        let sub = sub.unwrap().path();
+        for f in std::fs::read_dir(&sub).unwrap() {
+            let f = f.unwrap().path();
+            written.push(format!(
+                "{}/{}",
+                sub.file_name().unwrap().to_string_lossy(),
+                f.file_name().unwrap().to_string_lossy()
+            ));
+        }
+    }
+    written.sort();
+    let mut kept: Vec<String> = tracer::doc_figures::RUNS
+        .iter()
+        .flat_map(|r| r.keep.iter().map(move |k| format!("{}/{k}", r.dir)))
+        .collect();
+    kept.sort();
+    assert_eq!(written, kept);
+
+    let again = run(&[]);
+    assert!(
+        common::stderr(&again).contains("all as the tracer makes them"),
+        "{}",
+        common::stderr(&again)
+    );
+    let victim = out.join("slab2d/slab2d.intervals.png");
+    std::fs::write(&victim, b"not a figure").unwrap();
+    let check = run(&["--check"]);
+    assert_eq!(check.status.code(), Some(1), "{}", common::stderr(&check));
+    assert!(common::stderr(&check).contains("slab2d.intervals.png"));
+    assert_eq!(std::fs::read(&victim).unwrap(), b"not a figure");
+}

@@ -62,6 +62,44 @@ pub(super) fn create(dir: &Path) -> io::Result<NamedTempFile> {
     Ok(tmp)
 }
 
+/// The scratch directories this process has open ([`scratch_dir`]).
+static LIVE_DIRS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// A private directory under the system's temporary directory, removed with everything
+/// in it when dropped — and, like the temporaries, on SIGINT and SIGTERM.
+pub struct Scratch {
+    dir: tempfile::TempDir,
+}
+
+impl Scratch {
+    /// The directory's path.
+    pub fn path(&self) -> &Path {
+        self.dir.path()
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        // Unregistered first; the TempDir then removes the directory itself.
+        let mut dirs = LIVE_DIRS.lock().unwrap_or_else(PoisonError::into_inner);
+        dirs.retain(|d| d != self.dir.path());
+    }
+}
+
+/// Create a [`Scratch`] directory, registered for removal on a signal.
+pub fn scratch_dir() -> io::Result<Scratch> {
+    // Under the registry's lock, as for files: a signal waits for the registration.
+    let _live = LIVE.lock().unwrap_or_else(PoisonError::into_inner);
+    let dir = tempfile::Builder::new()
+        .prefix(&format!("{PREFIX}{}-", std::process::id()))
+        .tempdir()?;
+    LIVE_DIRS
+        .lock()
+        .unwrap_or_else(PoisonError::into_inner)
+        .push(dir.path().to_path_buf());
+    Ok(Scratch { dir })
+}
+
 /// Take `path` out of the registry (it was renamed into place or deleted).
 pub(super) fn forget(path: &Path) {
     let mut live = LIVE.lock().unwrap_or_else(PoisonError::into_inner);
@@ -77,6 +115,13 @@ fn remove_live() -> (std::sync::MutexGuard<'static, Vec<PathBuf>>, usize) {
         .iter()
         .filter(|p| std::fs::remove_file(p).is_ok())
         .count();
+    for dir in LIVE_DIRS
+        .lock()
+        .unwrap_or_else(PoisonError::into_inner)
+        .iter()
+    {
+        let _ = std::fs::remove_dir_all(dir);
+    }
     (live, removed)
 }
 
