@@ -428,7 +428,7 @@ fn figures_as_svg_are_valid_and_match_their_png() {
     ];
     for name in diagrams {
         let svg = std::fs::read(both.join(format!("{name}.svg"))).unwrap();
-        let tree = usvg::Tree::from_data(&svg, &usvg::Options::default())
+        let tree = resvg::usvg::Tree::from_data(&svg, &resvg::usvg::Options::default())
             .unwrap_or_else(|e| panic!("{name}.svg: {e}"));
         let png = image::open(both.join(format!("{name}.png"))).unwrap();
         assert_eq!(
@@ -475,4 +475,108 @@ fn the_camera_key_names_the_ray_only_when_there_is_one() {
     };
     assert!(!svg(&[]).contains("the ray of pixel"));
     assert!(svg(&["--pixel", "3,4"]).contains("the ray of pixel (3, 4)"));
+}
+
+/// The SVG of each diagram, rendered back by resvg (text in the embedded DejaVu Sans,
+/// per-pixel maps from their PNG data), looks like the PNG tiny-skia drew from the same
+/// drawing: the mean difference is small and few pixels differ visibly. Measured here
+/// (`--size 64x48`, every diagram) and printed when the test fails.
+#[test]
+fn svg_rendered_back_matches_the_png() {
+    use resvg::usvg;
+    let dir = tempfile::tempdir().unwrap();
+    let o = tracer(
+        dir.path(),
+        &[
+            "--size",
+            "64x48",
+            "--pixel",
+            "20,30",
+            "--figures",
+            "png,svg",
+            "--out",
+            "o",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut options = usvg::Options::default();
+    options
+        .fontdb_mut()
+        .load_font_data(dejavu_font_bytes().to_vec());
+    let mut report = Vec::new();
+    let mut worst = (0.0f64, 0.0f64);
+    for entry in std::fs::read_dir(dir.path().join("o")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|x| x != "svg") {
+            continue;
+        }
+        let svg = std::fs::read_to_string(&path).unwrap();
+        let png = image::open(path.with_extension("png")).unwrap().to_rgb8();
+        let (mean, share) = svg_vs_png(&svg, &png, &options);
+        worst = (worst.0.max(mean), worst.1.max(share));
+        // The control: the same SVG without its text must differ clearly more, or the
+        // comparison could not see a label go missing.
+        let no_text: String = svg
+            .lines()
+            .filter(|l| !l.starts_with("<text"))
+            .collect::<Vec<_>>()
+            .join("\n");
+        let (mean_without, _) = svg_vs_png(&no_text, &png, &options);
+        report.push(format!(
+            "{}: mean |Δ| {mean:.4}, pixels off by > 64/255: {:.3} %; without its text: mean {mean_without:.4}",
+            path.file_name().unwrap().to_string_lossy(),
+            100.0 * share
+        ));
+        assert!(mean_without > 1.5 * mean, "{}", report.last().unwrap());
+    }
+    assert!(report.len() >= 9, "{report:?}");
+    // Anti-aliasing and glyph rasterisation differ between the two renderers at edges
+    // only. Measured here: worst mean 0.0095 and 1.34 % of pixels (sphere.diagram, the
+    // most text), 0.0010–0.0052 for the rest; the same SVGs without their text differ
+    // by 2.1–10.9 times as much (0.0062–0.0204), which the control above requires
+    // (at least 1.5 times).
+    assert!(
+        worst.0 < 0.015 && worst.1 < 0.02,
+        "SVG and PNG differ:\n{}",
+        report.join("\n")
+    );
+}
+
+/// Render `svg` with resvg at the size of `png` and compare: the mean absolute
+/// difference per channel (0–1) and the share of pixels with a channel off by more than
+/// 64/255.
+fn svg_vs_png(svg: &str, png: &image::RgbImage, options: &resvg::usvg::Options<'_>) -> (f64, f64) {
+    use resvg::{tiny_skia, usvg};
+    let tree = usvg::Tree::from_str(svg, options).unwrap();
+    let mut pixmap = tiny_skia::Pixmap::new(png.width(), png.height()).unwrap();
+    let scale = png.width() as f32 / tree.size().width();
+    resvg::render(
+        &tree,
+        tiny_skia::Transform::from_scale(scale, scale),
+        &mut pixmap.as_mut(),
+    );
+    let (mut sum, mut visible) = (0u64, 0u64);
+    for (p, q) in png.pixels().zip(pixmap.pixels()) {
+        // The SVG has an opaque white background, so its pixels are opaque.
+        let c = q.demultiply();
+        let d = [
+            p[0].abs_diff(c.red()),
+            p[1].abs_diff(c.green()),
+            p[2].abs_diff(c.blue()),
+        ];
+        sum += d.iter().map(|&x| u64::from(x)).sum::<u64>();
+        if d.iter().any(|&x| x > 64) {
+            visible += 1;
+        }
+    }
+    let n = u64::from(png.width() * png.height());
+    (
+        sum as f64 / (3 * n) as f64 / 255.0,
+        visible as f64 / n as f64,
+    )
+}
+
+/// DejaVu Sans, the font the diagrams are drawn with.
+fn dejavu_font_bytes() -> &'static [u8] {
+    dejavu::sans::regular()
 }

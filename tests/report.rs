@@ -248,7 +248,8 @@ fn the_command_writes_its_four_files_and_a_scene_section() {
     // The plot: a PNG and an SVG of the same size that an SVG reader accepts.
     let png = image::open(rep.join("report.speed_error.png")).unwrap();
     let svg = std::fs::read(rep.join("report.speed_error.svg")).unwrap();
-    let tree = usvg::Tree::from_data(&svg, &usvg::Options::default()).expect("valid SVG");
+    let tree =
+        resvg::usvg::Tree::from_data(&svg, &resvg::usvg::Options::default()).expect("valid SVG");
     assert_eq!(
         (tree.size().width(), tree.size().height()),
         (png.width() as f32, png.height() as f32)
