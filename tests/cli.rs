@@ -13,7 +13,6 @@ fn default_run_writes_every_listed_file() {
     for (name, w, h) in [
         ("camera.frustum.png", None, None),
         ("rays.grid.png", None, None),
-        ("rays.directions.png", Some(640), Some(480)),
     ] {
         let img = image::open(out.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(img.width() > 0 && img.height() > 0);
@@ -31,12 +30,16 @@ fn default_run_writes_every_listed_file() {
         "sphere.depth.png",
         "sphere.diagram.png",
         "slab3d.faces.png",
+        "rays.directions.png",
     ] {
         let img = image::open(out.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(img.width() >= 640 && img.height() >= 480, "{name}");
     }
     for (name, expected) in [
-        ("rays.error.exr", vec!["err.camera", "err.lecture"]),
+        (
+            "rays.error.exr",
+            vec!["D.X", "D.Y", "D.Z", "err.camera", "err.lecture"],
+        ),
         ("sphere.depth.exr", vec!["Z", "case", "disc", "id", "t"]),
         (
             "slab3d.depth.exr",
@@ -183,8 +186,6 @@ fn size_flag_overrides_the_resolution() {
     let dir = tempfile::tempdir().unwrap();
     let o = tracer(dir.path(), &["--stage", "rays", "--size", "33x17"]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let img = image::open(dir.path().join("out/rays.directions.png")).unwrap();
-    assert_eq!((img.width(), img.height()), (33, 17));
     assert_eq!(
         exr_channels(&dir.path().join("out/rays.error.exr")).1,
         (33, 17)
@@ -192,25 +193,37 @@ fn size_flag_overrides_the_resolution() {
 }
 
 #[test]
-fn directions_image_maps_the_centre_to_straight_ahead() {
-    // Odd size: the centre pixel's direction is −n, i.e. colour (½, ½, 1) → (128, 128, 255).
+fn directions_map_the_centre_to_straight_ahead() {
+    // Odd size: the centre pixel's direction is −n. The default scene's n is
+    // (4.5, 2.5, 7.5)/|…| (N = e − COI).
     let dir = tempfile::tempdir().unwrap();
     let o = tracer(dir.path(), &["--stage", "rays", "--size", "31x21"]);
     assert!(o.status.success(), "{}", stderr(&o));
+    let exr = dir.path().join("out/rays.error.exr");
+    let [x, y, z] = ["D.X", "D.Y", "D.Z"].map(|c| exr_channel(&exr, c));
+    let n = glam::DVec3::new(4.5, 2.5, 7.5).normalize();
+    // Storage row r holds j = Y − 1 − r; the centre is (15, 10) either way.
+    let k = 10 * 31 + 15;
+    let d = glam::DVec3::new(x[k].into(), y[k].into(), z[k].into());
+    assert!((d + n).length() < 1e-6, "{d} is not −n = {}", -n);
+    for k in 0..x.len() {
+        let len = (x[k] * x[k] + y[k] * y[k] + z[k] * z[k]).sqrt();
+        assert!((len - 1.0).abs() < 1e-6, "|D̂| = {len}");
+    }
+    // The figure: per-pixel colours enlarged (31 × 21 → ×15), a title and a key beside.
     let img = image::open(dir.path().join("out/rays.directions.png"))
         .unwrap()
         .to_rgb8();
-    // Storage row r holds j = Y − 1 − r; the centre is (15, 10) either way.
-    // ½·255 = 127.5 sits on a rounding boundary, so allow either neighbour.
-    let [r, g, b] = img.get_pixel(15, 10).0;
+    assert!(img.width() > 31 * 15 && img.height() > 21 * 15);
+    // The centre pixel's block: colour (½, ½, 1) → (128, 128, 255), its storage pixel
+    // (15, 10) enlarged 15 times below the 44-unit title band; ½·255 = 127.5 sits on a
+    // rounding boundary, so either neighbour.
+    let [r, g, b] = img.get_pixel(15 * 15 + 7, 44 + 10 * 15 + 7).0;
     assert!(
         (127..=128).contains(&r) && (127..=128).contains(&g) && b == 255,
         "{:?}",
         [r, g, b]
     );
-    // Left of centre has a smaller u component → less red; top rows have more green.
-    assert!(img.get_pixel(0, 10).0[0] < 128);
-    assert!(img.get_pixel(15, 0).0[1] > 128);
 }
 
 #[test]

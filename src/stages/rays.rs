@@ -29,7 +29,7 @@ use glam::DVec3;
 use serde_json::json;
 
 use super::camera::{Frame, ImagePlane};
-use crate::draw::{Align, Canvas, fmt_num, fmt_vec, palette};
+use crate::draw::{self, Align, Canvas, fmt_num, fmt_vec, palette};
 use crate::output::{Artifact, ExrImage};
 use crate::precision::{Real, Vector3, widen};
 use crate::raster;
@@ -215,9 +215,14 @@ pub fn run<T: Real>(
 ) -> Vec<Artifact> {
     let (report, err_lecture, err_camera, directions) = measure::<T>(scene, frame, row_done);
     let [X, Y] = scene.camera.resolution;
+    // The directions as data too: world-space D/|D| of the camera-space form, float.
+    let axis = |k: usize| directions.iter().map(|d| d[k] as f32).collect::<Vec<f32>>();
     let error = ExrImage::new(X as usize, Y as usize)
         .with("err.lecture", err_lecture)
-        .with("err.camera", err_camera);
+        .with("err.camera", err_camera)
+        .with("D.X", axis(0))
+        .with("D.Y", axis(1))
+        .with("D.Z", axis(2));
     let numbers = json!({
         "stage": "rays",
         "error_unit": "angle to the reference direction, in pixel pitches (H/Y)/d",
@@ -225,9 +230,9 @@ pub fn run<T: Real>(
     });
     vec![
         Artifact::figure("rays.grid.png", grid_diagram(scene, frame, pixel)),
-        Artifact::png(
+        Artifact::figure(
             "rays.directions.png",
-            directions_image(X, Y, frame, &directions),
+            directions_figure(&directions_image(X, Y, frame, &directions)),
         ),
         Artifact::exr("rays.error.exr", error),
         Artifact::json("rays.json", numbers),
@@ -250,6 +255,41 @@ fn directions_image(X: u32, Y: u32, frame: &Frame, directions: &[DVec3]) -> imag
         })
         .collect();
     image::RgbImage::from_raw(X, Y, rgb).expect("one RGB triple per pixel")
+}
+
+/// `rays.directions.png`: [`directions_image`] framed with its title and key.
+fn directions_figure(img: &image::RgbImage) -> crate::draw::Figure {
+    draw::framed_image(
+        img,
+        "rays: each pixel's unit direction D/|D| as a colour",
+        300,
+        |c, x, y| {
+            let used = c.paragraph(
+                x,
+                y,
+                13.0,
+                palette::INK,
+                &[
+                    "R = ½(u·D/|D| + 1): redder to the right".to_string(),
+                    "G = ½(v·D/|D| + 1): greener to the top".to_string(),
+                    "B = −n·D/|D|: bluer straight ahead".to_string(),
+                    "(128, 128, 255) is −n, the view".to_string(),
+                ],
+            );
+            c.paragraph(
+                x,
+                used + 8.0,
+                12.0,
+                palette::GREY,
+                &[
+                    format!("i = 0 … {} left to right,", img.width() - 1),
+                    format!("j = 0 … {} bottom to top", img.height() - 1),
+                    "8-bit values, not a linear colour;".to_string(),
+                    "floats: rays.error.exr D.X D.Y D.Z".to_string(),
+                ],
+            );
+        },
+    )
 }
 
 /// `rays.grid.png`: the image plane seen face-on from the eye.
