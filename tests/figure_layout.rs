@@ -81,6 +81,34 @@ fn faults(name: &str, svg: &str) -> Vec<String> {
     out
 }
 
+/// The lecture quantities the camera figure must name, whatever the scene: e, COI, N,
+/// the frustum, the image plane, C, L, u, v, n and V_up (or, where V_up lies along v,
+/// the one arrow called out as both).
+fn missing_camera_labels(what: &str, svg: &str) -> Vec<String> {
+    let (_, texts) = texts(svg);
+    let has = |want: &str| texts.iter().any(|t| t.text == want);
+    let mut wanted = vec![
+        "e (eye)",
+        "COI",
+        "N = e − COI",
+        "frustum (edges through the image-plane corners)",
+        "image plane (W × H)",
+        "C",
+        "L",
+        "u",
+        "n",
+        "e",
+    ];
+    if !has("v = V_up here") {
+        wanted.extend(["v", "V_up"]);
+    }
+    wanted
+        .into_iter()
+        .filter(|w| !has(w))
+        .map(|w| format!("{what}: camera.frustum.svg does not name {w:?}"))
+        .collect()
+}
+
 /// A scene of 50 objects in a loose cloud: 30 spheres and 20 boxes.
 fn fifty_objects() -> String {
     let mut s = String::from(
@@ -105,7 +133,8 @@ fn fifty_objects() -> String {
 }
 
 /// Every diagram of every stage, on the scenes and sizes where layouts break, has its
-/// labels inside the canvas and apart.
+/// labels inside the canvas and apart; and every camera figure names every lecture
+/// quantity.
 #[test]
 fn no_label_crosses_the_edge_or_another_label() {
     let dir = tempfile::tempdir().unwrap();
@@ -190,6 +219,9 @@ fn no_label_crosses_the_edge_or_another_label() {
         assert!(!names.is_empty(), "{what}: no SVG written");
         for path in names {
             let svg = std::fs::read_to_string(&path).unwrap();
+            if path.ends_with("camera.frustum.svg") {
+                all.extend(missing_camera_labels(what, &svg));
+            }
             let name = format!("{what}: {}", path.file_name().unwrap().to_string_lossy());
             all.extend(faults(&name, &svg));
             figures += 1;

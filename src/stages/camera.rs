@@ -561,6 +561,15 @@ fn frustum_diagram(
     c.disc(ql, 3.5, palette::POINT, 255);
     c.disc(qe, 4.5, palette::POINT, 255);
     c.label(qe, (-1.0, 1.0), 7.0, 15.0, palette::INK, "e");
+    // The plane named at its upper right corner, outside it.
+    c.label(
+        q(corners[2]),
+        (1.0, -1.0),
+        5.0,
+        13.0,
+        palette::N,
+        "image plane (W × H)",
+    );
     c.label(qc, (1.0, -1.0), 6.0, 15.0, palette::INK, "C");
     c.label(ql, (-1.0, 1.0), 6.0, 15.0, palette::INK, "L");
     if let Some((i, j, s)) = ray {
