@@ -63,7 +63,8 @@ fn vec3(range: f64) -> impl Strategy<Value = DVec3> {
 proptest! {
     #![proptest_config(common::proptest_config(4000))]
 
-    /// Any accepted camera gives a frame orthonormal to 1e-12 (the promise of §3).
+    /// Any accepted camera gives a frame orthonormal to 1e-12 (what `camera_frame`
+    /// promises once it accepts the camera).
     #[test]
     fn accepted_cameras_have_orthonormal_frames(eye in vec3(1e6), coi in vec3(1e6), up in vec3(10.0)) {
         if let Ok(f) = camera_frame(eye, coi, up) {
