@@ -225,7 +225,7 @@ pub struct SphereTrace<T: Real> {
     pub disc_lecture: Num<T>,
     /// The lecture form's case.
     pub case_lecture: SphereCase,
-    /// The lecture form's roots `(−b ∓ √disc)/2a`.
+    /// The lecture form's roots `(−b ± √disc)/2a`.
     pub roots_lecture: Option<[Num<T>; 2]>,
     /// The lecture form's kept root.
     pub t_lecture: Option<Num<T>>,
@@ -439,7 +439,7 @@ impl<T: Real> PixelTrace<T> {
                         "disc = b² − 4ac'",
                         &format!("{} → {}", s.disc_lecture, s.case_lecture),
                     );
-                    row(&mut t, "roots (−b ∓ √disc)/2a", &roots(&s.roots_lecture));
+                    row(&mut t, "roots (−b ± √disc)/2a", &roots(&s.roots_lecture));
                     row(&mut t, "t (nearest root > 0)", &opt(&s.t_lecture));
                     let _ = writeln!(t, "  stable form (used)");
                     row(

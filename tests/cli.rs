@@ -272,7 +272,7 @@ fn pixel_json_sphere_quantities_match_the_hand_computation() {
     // scenes/tiny.toml, pixel (4, 3): D = (1/6, 1/6, −1) (see the test above for the
     // mapping). Sphere 0: c = 0, R = 1.5, f = e − c = (0, 0, 5).
     // a = D·D = 1/36 + 1/36 + 1 = 19/18, b = 2·D·f = −10, c' = 25 − 2.25 = 22.75,
-    // disc = 100 − 4·(19/18)·22.75 = 3.94444…, t = (10 ∓ √disc)/(19/9) = 3.79608, 5.67761.
+    // disc = 100 − 4·(19/18)·22.75 = 3.94444…, t = (10 ± √disc)/(19/9) = 3.79608, 5.67761.
     // p = e + t0·D = (0.632679, 0.632679, 1.203924), N = p/1.5.
     let dir = tempfile::tempdir().unwrap();
     let scene = repo("scenes/tiny.toml");

@@ -6,7 +6,7 @@
 //! ```text
 //! (D·D)·t² + 2·D·(e−c)·t + (e−c)·(e−c) − R² = 0      i.e.  a·t² + b·t + c' = 0
 //! disc = b² − 4·a·c'       disc < 0: miss    disc = 0: graze    disc > 0: two roots
-//! t = (−b ∓ √disc) / 2a
+//! t = (−b ± √disc) / 2a
 //! ```
 //!
 //! Keep the smallest root `t > t_min`. From inside the sphere (`c' < 0`) the smaller root
@@ -120,7 +120,7 @@ fn classify<T: Real>(value: T, bound: T) -> SphereCase {
 }
 
 /// The lecture form: `a, b, c'` from the ray, `disc = b² − 4ac'`, roots
-/// `(−b ∓ √disc)/2a`.
+/// `(−b ± √disc)/2a`.
 ///
 /// Rounding bound of `disc` (first order, γₙ = nε/(1−nε)): `a` is within `γ₃·a`, `b`
 /// within `γ₅·2|D||f|` (the rounding of `f = e − c` included), `c'` within
@@ -157,7 +157,7 @@ pub fn sphere_lecture<T: Real>(
     }
 }
 
-/// The lecture's roots `(−b ∓ √disc)/2a`, or none on a miss. In the graze band the sign
+/// The lecture's roots `(−b ± √disc)/2a`, or none on a miss. In the graze band the sign
 /// of the computed `disc` decides (see [`sphere_stable`]).
 fn lecture_roots<T: Real>(case: SphereCase, disc: T, a: T, b: T) -> Option<[T; 2]> {
     if case == SphereCase::Miss || disc < T::ZERO {
@@ -282,7 +282,7 @@ pub fn sphere_stable_ray<T: Real>(
 
 /// Hearn and Baker's discriminant with the lecture's roots (*Ray Tracing Gems* ch. 7): the
 /// first half of the stable form alone. `disc = 4a(R² − |l|²)` with the closest-approach
-/// vector `l = f − (f·D̂)D̂`, evaluated as written (not factored); roots `(−b ∓ √disc)/2a`.
+/// vector `l = f − (f·D̂)D̂`, evaluated as written (not factored); roots `(−b ± √disc)/2a`.
 /// It cures the far-sphere failure of the discriminant, not the cancellation of the near
 /// root. Its graze band is the stable form's (the same `l`, one more rounding in `R²`).
 pub fn sphere_hearn_baker<T: Real>(
@@ -1175,7 +1175,7 @@ mod tests {
         let two = sphere_stable::<f32>(Vec3::new(0.5, 0.0, -5.0), d, Vec3::ZERO, 1.0, 0.0);
         assert_eq!(two.case, SphereCase::Two);
         let [t0, t1] = two.roots.unwrap();
-        // √(1 − 0.25) = 0.8660254: t = 5 ∓ 0.8660254.
+        // √(1 − 0.25) = 0.8660254: t = 5 ± 0.8660254.
         assert!(
             (t0 - (5.0 - 0.75f32.sqrt())).abs() < 1e-6
                 && (t1 - (5.0 + 0.75f32.sqrt())).abs() < 1e-6
