@@ -3,9 +3,11 @@
 use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
+use tracer::output::colormap::PngEncoding;
 use tracer::precision::PrecisionChoice;
 use tracer::report::{FormName, ReportConfig};
 use tracer::run::Config;
+use tracer::scene::PixelAt;
 use tracer::stages::Stage;
 use tracer::stages::render::{AccelChoice, KernelChoice};
 
@@ -169,6 +171,18 @@ pub struct RunArgs {
     /// are embedded in it as images.
     #[arg(long, value_name = "png|svg|png,svg", default_value = "png", value_parser = parse_figures)]
     pub figures: (bool, bool),
+
+    /// Where in each pixel its ray passes: center, s = L + u·(i+½)·W/X + v·(j+½)·H/Y, or
+    /// corner, the lecture's literal s = L + u·i·W/X + v·j·H/Y (its lower-left corner).
+    /// Every stage, the render and the --pixel trace follow it.
+    #[arg(long, value_enum, default_value = "center")]
+    pub pixel_at: PixelAt,
+
+    /// How render.png stores linear colour in 8 bits: srgb (the sRGB curve, how a PNG is
+    /// displayed: linear 0.85 → 237) or linear (round(255·x): 0.85 → 217, what
+    /// `colour × 255` gives). The EXR files are linear floats either way.
+    #[arg(long, value_enum, default_value = "srgb")]
+    pub png_encoding: PngEncoding,
 }
 
 impl RunArgs {
@@ -187,6 +201,8 @@ impl RunArgs {
             accel: self.accel,
             figure_scale: self.figure_scale,
             figures: self.figures,
+            pixel_at: self.pixel_at,
+            png_encoding: self.png_encoding,
         }
     }
 }

@@ -43,6 +43,9 @@ fn main() -> ExitCode {
     match tracer::run::run(&config) {
         Ok(summary) => {
             let mut status = ExitCode::SUCCESS;
+            for warning in &summary.warnings {
+                let _ = writeln!(std::io::stderr(), "{warning}");
+            }
             if let Some(trace) = summary.trace {
                 // Through `write!` rather than `print!`, which panics on an error. A
                 // closed pipe (`tracer --pixel … | head -1`) ends the output quietly, as

@@ -11,10 +11,11 @@ use rayon::prelude::*;
 
 use crate::arch::Element;
 use crate::error::{Error, Result};
+use crate::output::colormap::PngEncoding;
 use crate::output::{self, Artifact, ExrRows, Metadata};
 use crate::precision::{Chosen, Precision, PrecisionChoice};
-use crate::scene::Scene;
 use crate::scene::{MAX_COORDINATE, Ray2d, check_dir2};
+use crate::scene::{PixelAt, Scene};
 use crate::stages::camera::{self, Frame, ImagePlane};
 use crate::stages::render::{Accel, AccelChoice, Kernel, KernelChoice};
 use crate::stages::{Stage, rays, render, slab2d, slab3d, sphere};
@@ -47,6 +48,10 @@ pub struct Config {
     pub figure_scale: u32,
     /// The formats diagrams are written in, (PNG, SVG) (`--figures`).
     pub figures: (bool, bool),
+    /// Where in each pixel its ray passes (`--pixel-at`).
+    pub pixel_at: PixelAt,
+    /// How render.png encodes linear colour in 8 bits (`--png-encoding`).
+    pub png_encoding: PngEncoding,
 }
 
 impl Default for Config {
@@ -64,6 +69,8 @@ impl Default for Config {
             accel: AccelChoice::Auto,
             figure_scale: 1,
             figures: (true, false),
+            pixel_at: PixelAt::Center,
+            png_encoding: PngEncoding::Srgb,
         }
     }
 }
@@ -77,6 +84,9 @@ pub struct Summary {
     pub trace: Option<String>,
     /// The one-line summary printed on stderr.
     pub line: String,
+    /// The scene's warnings (a colour above 1), each with its file, line and column;
+    /// printed on stderr before the summary.
+    pub warnings: Vec<String>,
 }
 
 /// A scene loaded, overridden and checked: everything a stage needs.
@@ -101,6 +111,7 @@ pub fn prepare(config: &Config) -> Result<Prepared> {
             .set_resolution(size)
             .map_err(|m| Error::Input(format!("error: --size: {m}")))?;
     }
+    scene.camera.pixel_at = config.pixel_at;
     let spec = &scene.camera;
     let frame = camera::camera_frame(spec.eye, spec.coi, spec.up)
         .map_err(|e| scene.error_at(e.field(), &e.to_string()))?;
@@ -305,6 +316,7 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
         written,
         trace,
         line,
+        warnings: scene.warnings.clone(),
     })
 }
 
@@ -346,7 +358,7 @@ fn run_render<T: Element>(
 
     let images_start = Instant::now();
     let shader = render::Shader::new(&flat, plane, &hits, kernel);
-    let png = shader.png();
+    let png = shader.png(config.png_encoding);
     let png_build_seconds = images_start.elapsed().as_secs_f64();
     // render.exr is never held whole: its ten channels are computed block by block from
     // the hits while it is compressed and written, beside the PNG's encoding.
@@ -363,7 +375,7 @@ fn run_render<T: Element>(
     let lecture_start = Instant::now();
     let tests = u64::from(x) * u64::from(y) * scene.object_count() as u64;
     let (lecture_png, lecture_json) = if tests <= render::LECTURE_RENDER_BUDGET {
-        let (img, differing) = render::lecture_render(&flat, plane, &hits);
+        let (img, differing) = render::lecture_render(&flat, plane, &hits, config.png_encoding);
         (
             Some(img),
             serde_json::json!({ "written": true, "pixels_differing": differing }),

@@ -15,7 +15,7 @@ use std::fmt::Write as _;
 use serde::{Serialize, Serializer};
 
 use crate::precision::{Real, Vector3};
-use crate::scene::{Scene, Shading};
+use crate::scene::{PixelAt, Scene, Shading};
 use crate::stages::camera::{Frame, ImagePlane};
 use crate::stages::slab2d::Interval;
 use crate::stages::slab3d;
@@ -114,6 +114,8 @@ pub struct PixelTrace<T: Real> {
     pub pixel: [u32; 2],
     /// `"f32"` or `"f64"`.
     pub precision: &'static str,
+    /// `"center"` or `"corner"`: where in the pixel its ray passes (`--pixel-at`).
+    pub pixel_at: &'static str,
     /// Frame and image plane.
     pub camera: CameraTrace<T>,
     /// The pixel's ray.
@@ -272,6 +274,11 @@ impl<T: Real> PixelTrace<T> {
         PixelTrace {
             pixel: [i, j],
             precision: T::NAME,
+            pixel_at: if plane.pixel_at == 0.0 {
+                PixelAt::Corner.name()
+            } else {
+                PixelAt::Center.name()
+            },
             camera,
             ray,
             objects: Vec::new(),
@@ -418,7 +425,12 @@ impl<T: Real> PixelTrace<T> {
         row(&mut t, "W = H·aspect", &c.W);
         row(&mut t, "C = e − d·n", &c.C);
         row(&mut t, "L = C − u·W/2 − v·H/2", &c.L);
-        row(&mut t, "s = L + u·(i+½)·W/X + v·(j+½)·H/Y", &r.s);
+        let at = if self.pixel_at == PixelAt::Corner.name() {
+            PixelAt::Corner
+        } else {
+            PixelAt::Center
+        };
+        row(&mut t, at.formula(), &r.s);
         row(&mut t, "e (ray origin)", &r.origin);
         row(&mut t, "s − e  (lecture direction)", &r.direction_lecture);
         row(&mut t, "D = −d·n + u·(…) + v·(…)  (used)", &r.direction);

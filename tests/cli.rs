@@ -593,3 +593,183 @@ fn svg_vs_png(svg: &str, png: &image::RgbImage, options: &resvg::usvg::Options<'
 fn dejavu_font_bytes() -> &'static [u8] {
     dejavu::sans::regular()
 }
+
+/// `--pixel-at corner` is the lecture's literal `s = L + u·i·W/X + v·j·H/Y`: on the tiny
+/// scene pixel (2, 1) goes through (−2/3, −2/3, 4) (`L = (−4/3, −1, 4)`, pitch 1/3), not
+/// the centre's (−0.5, −0.5, 4); the trace says which convention it used; and the
+/// packet kernel still renders bit for bit what the teaching loop renders.
+#[test]
+fn pixel_at_corner_is_the_lecture_formula() {
+    let dir = tempfile::tempdir().unwrap();
+    let tiny = repo("scenes/tiny.toml");
+    let tiny = tiny.to_str().unwrap();
+    let trace = |at: &str| {
+        pixel_json(
+            dir.path(),
+            &[
+                "--scene",
+                tiny,
+                "--stage",
+                "rays",
+                "--pixel",
+                "2,1",
+                "--precision",
+                "f64",
+                "--pixel-at",
+                at,
+            ],
+        )
+    };
+    let corner = trace("corner");
+    assert_eq!(corner["pixel_at"], "corner");
+    let s: Vec<f64> = corner["ray"]["s"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    for (got, want) in s.iter().zip([-2.0 / 3.0, -2.0 / 3.0, 4.0]) {
+        assert!((got - want).abs() < 1e-15, "{s:?}");
+    }
+    let center = trace("center");
+    assert_eq!(center["pixel_at"], "center");
+    let s = &center["ray"]["s"];
+    for (k, want) in [-0.5, -0.5, 4.0].into_iter().enumerate() {
+        assert!((s[k].as_f64().unwrap() - want).abs() < 1e-15, "{s}");
+    }
+    let o = tracer(
+        dir.path(),
+        &[
+            "--scene",
+            tiny,
+            "--stage",
+            "rays",
+            "--pixel",
+            "2,1",
+            "--pixel-at",
+            "corner",
+        ],
+    );
+    assert!(
+        stdout(&o).contains("s = L + u·i·W/X + v·j·H/Y"),
+        "{}",
+        stdout(&o)
+    );
+
+    for kernel in ["scalar", "simd"] {
+        let o = tracer(
+            dir.path(),
+            &[
+                "--stage",
+                "render",
+                "--pixel-at",
+                "corner",
+                "--kernel",
+                kernel,
+                "--out",
+                kernel,
+            ],
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let png = |k: &str| std::fs::read(dir.path().join(k).join("render.png")).unwrap();
+    assert_eq!(
+        png("scalar"),
+        png("simd"),
+        "kernels agree at the corner too"
+    );
+    let o = tracer(dir.path(), &["--stage", "render", "--out", "centre"]);
+    assert!(o.status.success());
+    assert_ne!(
+        png("centre"),
+        png("simd"),
+        "the corner shifts the image by half a pixel"
+    );
+}
+
+/// `--png-encoding`: linear 0.85 is 237 through the sRGB curve (the default) and 217 as
+/// `round(255 · 0.85)` with `linear`, what a student's `colour × 255` writes.
+#[test]
+fn png_encoding_srgb_or_linear() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("grey.toml"),
+        "background = [0.85, 0.85, 0.85]\n[camera]\nresolution = [4, 3]\n",
+    )
+    .unwrap();
+    for (encoding, want) in [("srgb", 237u8), ("linear", 217)] {
+        let o = tracer(
+            dir.path(),
+            &[
+                "--scene",
+                "grey.toml",
+                "--stage",
+                "render",
+                "--png-encoding",
+                encoding,
+                "--out",
+                encoding,
+            ],
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        let img = image::open(dir.path().join(encoding).join("render.png"))
+            .unwrap()
+            .to_rgb8();
+        assert!(img.pixels().all(|p| p.0 == [want; 3]), "{encoding}");
+    }
+}
+
+/// A colour above 1 is legal (HDR) but warned about, with its file, line and column;
+/// one written as 0–255 is named as such; the run still succeeds; many are counted,
+/// not all printed.
+#[test]
+fn colours_above_one_are_warned_about() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut scene = String::from(
+        "[camera]\nresolution = [4, 3]\n\n[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\ncolor = [200, 100, 50]\n",
+    );
+    scene += "\n[[sphere]]\ncenter = [2, 0, 0]\nradius = 1\ncolor = [1.5, 0.5, 0.2]\n";
+    std::fs::write(dir.path().join("c.toml"), &scene).unwrap();
+    let o = tracer(dir.path(), &["--scene", "c.toml", "--stage", "render"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("warning: c.toml:7:9: sphere[0].color = [200, 100, 50]"),
+        "{err}"
+    );
+    assert!(
+        err.contains("looks like 0–255: divided by 255 it is [0.784, 0.392, 0.196]"),
+        "{err}"
+    );
+    assert!(
+        err.contains("warning: c.toml:12:9: sphere[1].color = [1.5, 0.5, 0.2]"),
+        "{err}"
+    );
+    assert_eq!(
+        err.matches("looks like 0–255").count(),
+        1,
+        "1.5 is not 0–255: {err}"
+    );
+
+    let mut many = String::from("[camera]\nresolution = [4, 3]\n");
+    for k in 0..40 {
+        many += &format!("[[sphere]]\ncenter = [{k}, 0, 0]\nradius = 0.4\ncolor = [2, 2, 2]\n");
+    }
+    std::fs::write(dir.path().join("many.toml"), many).unwrap();
+    let o = tracer(dir.path(), &["--scene", "many.toml", "--stage", "camera"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert_eq!(
+        err.matches("warning: many.toml:").count(),
+        6,
+        "5 and the count: {err}"
+    );
+    assert!(
+        !err.contains("looks like 0–255"),
+        "[2, 2, 2] may be HDR: {err}"
+    );
+    assert!(
+        err.contains("warning: many.toml: 35 more colours above 1"),
+        "{err}"
+    );
+}

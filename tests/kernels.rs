@@ -282,7 +282,7 @@ fn check_scene<T: Element>(text: &str, seed: u64, h: &mut Hardness) {
                 );
             }
         }
-        let png = shader.png();
+        let png = shader.png(tracer::output::colormap::PngEncoding::Srgb);
         for (k, s) in samples.iter().enumerate() {
             let want = s
                 .rgb

@@ -52,6 +52,39 @@ fn start() -> &'static [u8; BUCKETS] {
     })
 }
 
+/// How `render.png` turns linear colour into 8 bits (`--png-encoding`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum PngEncoding {
+    /// The sRGB transfer function (IEC 61966-2-1), what a PNG without a colour profile
+    /// is taken to be: linear 0.85 is written 237, and the image looks as it should.
+    #[default]
+    Srgb,
+    /// `round(255·x)`, no transfer function: linear 0.85 is written 217, what a
+    /// student's `colour × 255` writes (the image looks too dark).
+    Linear,
+}
+
+impl PngEncoding {
+    /// One linear value in 8 bits: clamped to `[0, 1]`, NaN as 0.
+    pub fn encode8(self, x: f64) -> u8 {
+        match self {
+            PngEncoding::Srgb => linear_to_srgb8(x),
+            PngEncoding::Linear => {
+                let x = if x.is_nan() { 0.0 } else { x.clamp(0.0, 1.0) };
+                (x * 255.0).round() as u8
+            }
+        }
+    }
+
+    /// `srgb` or `linear`.
+    pub fn name(self) -> &'static str {
+        match self {
+            PngEncoding::Srgb => "srgb",
+            PngEncoding::Linear => "linear",
+        }
+    }
+}
+
 /// Encode a linear-light value in `[0, 1]` with the sRGB transfer function
 /// (IEC 61966-2-1) and quantise to 8 bits, rounding to nearest. Values outside `[0, 1]`
 /// are clamped; NaN becomes 0. Evaluated with the table of the 255 level edges (a coarse

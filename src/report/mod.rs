@@ -515,6 +515,7 @@ fn camera_of(c: &RayCase) -> CameraSpec {
         distance: 1.0,
         resolution: c.resolution,
         aspect: None,
+        pixel_at: crate::scene::PixelAt::Center,
     }
 }
 

@@ -92,6 +92,9 @@ pub struct Scene {
     /// Source span of every single-valued field, keyed by its field path (`camera.up`,
     /// `background`); per-object fields are not kept.
     locations: HashMap<String, Range<usize>>,
+    /// What the checks found legal but suspicious (a colour above 1), each a full
+    /// message with its file, line and column; printed before a run's summary.
+    pub warnings: Vec<String>,
 }
 
 /// The camera inputs: eye `e`, centre of interest, view-up, `θv`, `d`, `X × Y`, aspect.
@@ -111,6 +114,47 @@ pub struct CameraSpec {
     pub resolution: [u32; 2],
     /// Image aspect ratio `W/H`; `None` means `X/Y`.
     pub aspect: Option<f64>,
+    /// Where in each pixel its ray passes (`--pixel-at`; not a scene key).
+    pub pixel_at: PixelAt,
+}
+
+/// Where in its pixel a ray passes: `s = L + u·(i + a)·W/X + v·(j + a)·H/Y` with
+/// `a = ½` at the centre (the default: the image is symmetric about C, and it is what
+/// renderers do) or `a = 0` at the lower-left corner (the lecture's literal
+/// `s = L + u·i·W/X + v·j·H/Y`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum PixelAt {
+    /// Through the pixel's centre, `(i + ½, j + ½)`.
+    #[default]
+    Center,
+    /// Through its lower-left corner, `(i, j)`: the lecture's formula as written.
+    Corner,
+}
+
+impl PixelAt {
+    /// `a`: ½ or 0.
+    pub fn offset(self) -> f64 {
+        match self {
+            PixelAt::Center => 0.5,
+            PixelAt::Corner => 0.0,
+        }
+    }
+
+    /// `center` or `corner`.
+    pub fn name(self) -> &'static str {
+        match self {
+            PixelAt::Center => "center",
+            PixelAt::Corner => "corner",
+        }
+    }
+
+    /// The lecture's formula for `s` in this convention.
+    pub fn formula(self) -> &'static str {
+        match self {
+            PixelAt::Center => "s = L + u·(i+½)·W/X + v·(j+½)·H/Y",
+            PixelAt::Corner => "s = L + u·i·W/X + v·j·H/Y",
+        }
+    }
 }
 
 impl CameraSpec {

@@ -19,7 +19,8 @@ use toml::de::{DeTable, DeValue};
 
 use super::{
     ASPECT_RANGE, AxisBox, CameraSpec, FOV_Y_RANGE, MAX_COORDINATE, MAX_LABEL_CHARS, MAX_SIDE,
-    MIN_LENGTH, Ray2d, Rect2d, Scene, Shading, Slab2dSpec, SourceText, Sphere, check_resolution,
+    MIN_LENGTH, PixelAt, Ray2d, Rect2d, Scene, Shading, Slab2dSpec, SourceText, Sphere,
+    check_resolution,
 };
 use crate::error::{Error, Result};
 use crate::stages::camera::camera_frame;
@@ -84,6 +85,8 @@ pub(super) fn parse(source: SourceText) -> Result<Scene> {
         uncounted: 0,
         locations: HashMap::new(),
         cutoff: usize::MAX,
+        warnings: Vec::new(),
+        unshown_warnings: 0,
     };
     let parts = {
         let (doc, syntax) = DeTable::parse_recoverable(&source.text);
@@ -91,6 +94,18 @@ pub(super) fn parse(source: SourceText) -> Result<Scene> {
         syntax.is_empty().then_some(parts)
     };
     let locations = std::mem::take(&mut c.locations);
+    let mut warnings: Vec<String> = c
+        .warnings
+        .iter()
+        .map(|(span, m)| source.warning_at(span.clone(), m))
+        .collect();
+    if c.unshown_warnings > 0 {
+        warnings.push(format!(
+            "warning: {}: {} more colours above 1",
+            super::source::printable(&source.name, 200),
+            c.unshown_warnings
+        ));
+    }
     match parts {
         Some(parts) if c.errors.is_empty() && c.uncounted == 0 => {
             let Parts {
@@ -110,6 +125,7 @@ pub(super) fn parse(source: SourceText) -> Result<Scene> {
                 shading,
                 slab2d,
                 locations,
+                warnings,
             })
         }
         _ => Err(c.into_error()),
@@ -141,9 +157,24 @@ struct Checker<'s> {
     /// that point back into the file ([`Scene::error_at`]). Per-object fields are not
     /// kept: nothing after parsing refers to them, and a large scene would pay for it.
     locations: HashMap<String, Range<usize>>,
+    /// Warnings (a colour above 1), at most [`MAX_WARNINGS_SHOWN`], in the order found.
+    warnings: Vec<(Option<Range<usize>>, String)>,
+    /// Warnings beyond those.
+    unshown_warnings: usize,
 }
 
+/// At most this many warnings are printed; the rest are counted in one more line.
+const MAX_WARNINGS_SHOWN: usize = 5;
+
 impl Checker<'_> {
+    fn warning(&mut self, span: Option<Range<usize>>, message: String) {
+        if self.warnings.len() < MAX_WARNINGS_SHOWN {
+            self.warnings.push((span, message));
+        } else {
+            self.unshown_warnings += 1;
+        }
+    }
+
     fn error(&mut self, span: Option<Range<usize>>, message: String) {
         if span.as_ref().is_some_and(|s| s.start >= self.cutoff) {
             return;
@@ -413,6 +444,30 @@ impl Checker<'_> {
                     ),
                 );
             }
+        }
+        // Above 1 is legal (an HDR colour, clamped to 1 in render.png) but is more often
+        // a colour written as 0–255: warned, once per colour.
+        if v.iter().any(|&x| x > 1.0 && x <= MAX_COLOR) {
+            let shown: Vec<String> = v.iter().map(|x| format!("{x}")).collect();
+            // Whole numbers up to 255 with one of at least 8: an 8-bit colour nearly
+            // always has a channel that large, an HDR colour is rarely written so.
+            let eight_bit =
+                v.iter().all(|&x| x == x.round() && x <= 255.0) && v.iter().any(|&x| x >= 8.0);
+            let hint = if eight_bit {
+                format!(
+                    "; it looks like 0–255: divided by 255 it is [{}]",
+                    v.map(|x| format!("{:.3}", x / 255.0)).join(", ")
+                )
+            } else {
+                String::new()
+            };
+            self.warning(
+                Some(node.span()),
+                format!(
+                    "{path} = [{}] has a value above 1: colours are linear, 0 to 1 (above 1 is allowed, and render.png clamps it to 1){hint}",
+                    shown.join(", ")
+                ),
+            );
         }
         DVec3::from_array(v)
     }
@@ -694,6 +749,7 @@ impl Checker<'_> {
             distance: DEFAULT_DISTANCE,
             resolution: DEFAULT_RESOLUTION,
             aspect: None,
+            pixel_at: PixelAt::Center,
         };
         let Some(t) = node.and_then(|n| self.table("camera", n, CAMERA_KEYS)) else {
             self.frame(&spec, true);

@@ -68,9 +68,20 @@ impl SourceText {
     /// by the source line (cut to [`SNIPPET_CHARS`] around the caret, control characters
     /// shown as their visible symbols, `␀` for NUL) and a caret under the span.
     pub fn message_at(&self, span: Option<Range<usize>>, message: &str) -> String {
+        self.diagnostic_at("error", span, message)
+    }
+
+    /// [`SourceText::message_at`] for a warning: `warning: name:line:col: message` and
+    /// the source line.
+    pub fn warning_at(&self, span: Option<Range<usize>>, message: &str) -> String {
+        self.diagnostic_at("warning", span, message)
+    }
+
+    /// `kind: name:line:col: message`, the source line and a caret under the span.
+    fn diagnostic_at(&self, kind: &str, span: Option<Range<usize>>, message: &str) -> String {
         let name = printable(&self.name, 200);
         let Some(span) = span else {
-            return format!("error: {name}: {message}");
+            return format!("{kind}: {name}: {message}");
         };
         let (line, col) = self.line_col(span.start);
         let line_start = self.text
@@ -116,7 +127,7 @@ impl SourceText {
         let carets = carets.min((w1.max(c0 + 1)) - c0);
         let width = line.to_string().len();
         format!(
-            "error: {name}:{line}:{col}: {message}\n{pad} |\n{line:>width$} | {shown}\n{pad} | {space}{caret}",
+            "{kind}: {name}:{line}:{col}: {message}\n{pad} |\n{line:>width$} | {shown}\n{pad} | {space}{caret}",
             pad = " ".repeat(width),
             space = " ".repeat(caret_at),
             caret = "^".repeat(carets),

@@ -183,6 +183,9 @@ pub struct ImagePlane<T: Real> {
     pub C: T::V3,
     /// Lower-left corner `L = C − u·W/2 − v·H/2`.
     pub L: T::V3,
+    /// Where in its pixel a ray passes, from the pixel's lower-left corner: ½ (the
+    /// centre, the default) or 0 (the corner, the lecture's literal formula).
+    pub pixel_at: f64,
     /// Horizontal resolution `X`.
     pub X: u32,
     /// Vertical resolution `Y`.
@@ -218,6 +221,7 @@ impl<T: Real> ImagePlane<T> {
             W,
             C,
             L,
+            pixel_at: spec.pixel_at.offset(),
             X: spec.resolution[0],
             Y: spec.resolution[1],
         }
@@ -237,6 +241,7 @@ impl<T: Real> ImagePlane<T> {
             W: self.W.to_reference(),
             C: widen::<T>(self.C),
             L: widen::<T>(self.L),
+            pixel_at: self.pixel_at,
             X: self.X,
             Y: self.Y,
         }
@@ -255,7 +260,7 @@ pub fn run(scene: &Scene, frame: &Frame, ray: Option<(u32, u32, DVec3)>) -> Vec<
         "inputs": {
             "eye": spec.eye.to_array(), "coi": spec.coi.to_array(), "up": spec.up.to_array(),
             "fov_y_degrees": spec.fov_y, "distance": spec.distance,
-            "resolution": spec.resolution, "aspect": spec.aspect,
+            "resolution": spec.resolution, "aspect": spec.aspect, "pixel_at": spec.pixel_at.name(),
         },
         "N": frame.N.to_array(), "n": frame.n.to_array(),
         "U": frame.U.to_array(), "u": frame.u.to_array(), "v": frame.v.to_array(),
@@ -803,6 +808,7 @@ mod tests {
             distance: 2.0,
             resolution: [200, 100],
             aspect: None,
+            pixel_at: crate::scene::PixelAt::Center,
         };
         let f = camera_frame(spec.eye, spec.coi, spec.up).unwrap();
         let p = ImagePlane::<f64>::new(&spec, &f);

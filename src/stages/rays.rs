@@ -51,14 +51,14 @@ fn pixel_offsets<T: Real>(p: &ImagePlane<T>, i: u32, j: u32) -> (T, T) {
 /// `(i+½)·W/X`, the distance of column `i`'s centre from `L` along `u`.
 #[inline]
 fn from_left<T: Real>(p: &ImagePlane<T>, i: u32) -> T {
-    // i + ½ and X are exact at either precision (both < 2^24).
-    T::from_f64(f64::from(i) + 0.5) * p.W / T::from_f64(f64::from(p.X))
+    // i + ½ (or i + 0 at the corner) and X are exact at either precision (< 2^24).
+    T::from_f64(f64::from(i) + p.pixel_at) * p.W / T::from_f64(f64::from(p.X))
 }
 
 /// `(j+½)·H/Y`, the distance of row `j`'s centre from `L` along `v`.
 #[inline]
 fn from_bottom<T: Real>(p: &ImagePlane<T>, j: u32) -> T {
-    T::from_f64(f64::from(j) + 0.5) * p.H / T::from_f64(f64::from(p.Y))
+    T::from_f64(f64::from(j) + p.pixel_at) * p.H / T::from_f64(f64::from(p.Y))
 }
 
 /// `(i+½)·W/X − W/2`: column `i`'s centre from the centre `C` of the image plane, along
@@ -364,8 +364,8 @@ fn grid_diagram(scene: &Scene, frame: &Frame, pixel: Option<(u32, u32)>) -> crat
     for &j in &rows {
         for &i in &cols {
             let centre = at(
-                (f64::from(i) + 0.5) * pitch_u,
-                (f64::from(j) + 0.5) * pitch_v,
+                (f64::from(i) + p.pixel_at) * pitch_u,
+                (f64::from(j) + p.pixel_at) * pitch_v,
             );
             c.disc(centre, dot, palette::INK, 255);
         }
@@ -375,7 +375,7 @@ fn grid_diagram(scene: &Scene, frame: &Frame, pixel: Option<(u32, u32)>) -> crat
     let cell_px = (pitch_u * scale) as f32 * k as f32;
     let label_every = (28.0 / cell_px).ceil().max(1.0) as usize;
     for &i in cols.iter().step_by(label_every) {
-        let pt = at((f64::from(i) + 0.5) * pitch_u, 0.0);
+        let pt = at((f64::from(i) + p.pixel_at) * pitch_u, 0.0);
         c.text(
             pt.0,
             pt.1 + 18.0,
@@ -388,7 +388,7 @@ fn grid_diagram(scene: &Scene, frame: &Frame, pixel: Option<(u32, u32)>) -> crat
     let cell_py = (pitch_v * scale) as f32 * k as f32;
     let label_every = (18.0 / cell_py).ceil().max(1.0) as usize;
     for &j in rows.iter().step_by(label_every) {
-        let pt = at(0.0, (f64::from(j) + 0.5) * pitch_v);
+        let pt = at(0.0, (f64::from(j) + p.pixel_at) * pitch_v);
         c.text_mid(
             pt.0 - 8.0,
             pt.1,
@@ -408,8 +408,8 @@ fn grid_diagram(scene: &Scene, frame: &Frame, pixel: Option<(u32, u32)>) -> crat
     c.label(pc, (1.0, -1.0), 7.0, 18.0, palette::INK, "C");
     if let Some((i, j)) = pixel {
         let centre = at(
-            (f64::from(i) + 0.5) * pitch_u,
-            (f64::from(j) + 0.5) * pitch_v,
+            (f64::from(i) + p.pixel_at) * pitch_u,
+            (f64::from(j) + p.pixel_at) * pitch_v,
         );
         c.disc(centre, dot + 2.0, palette::RAY, 255);
         c.label(
@@ -450,8 +450,8 @@ fn grid_diagram(scene: &Scene, frame: &Frame, pixel: Option<(u32, u32)>) -> crat
     // Corner pixels by index.
     for (i, j) in [(0, 0), (X - 1, 0), (0, Y - 1), (X - 1, Y - 1)] {
         let centre = at(
-            (f64::from(i) + 0.5) * pitch_u,
-            (f64::from(j) + 0.5) * pitch_v,
+            (f64::from(i) + p.pixel_at) * pitch_u,
+            (f64::from(j) + p.pixel_at) * pitch_v,
         );
         // Inside the grid, toward its middle.
         let dx = if i + 1 == X && X > 1 { -1.0 } else { 1.0 };
@@ -468,7 +468,11 @@ fn grid_diagram(scene: &Scene, frame: &Frame, pixel: Option<(u32, u32)>) -> crat
 
     // The numbers, and the --pixel centre.
     let mut lines = vec![
-        "s(i,j) = L + u·(i+½)·W/X + v·(j+½)·H/Y".to_string(),
+        if p.pixel_at == 0.0 {
+            "s(i,j) = L + u·i·W/X + v·j·H/Y  (--pixel-at corner)".to_string()
+        } else {
+            "s(i,j) = L + u·(i+½)·W/X + v·(j+½)·H/Y".to_string()
+        },
         format!(
             "X × Y = {X} × {Y}    W × H = {} × {}",
             fmt_num(p.W),
@@ -514,6 +518,7 @@ mod tests {
             distance: 1.5,
             resolution: res,
             aspect: None,
+            pixel_at: crate::scene::PixelAt::Center,
         }
     }
 

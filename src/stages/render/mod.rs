@@ -194,9 +194,10 @@ pub fn lecture_render<T: Real>(
     scene: &RenderScene<T>,
     plane: &ImagePlane<T>,
     hits: &Hits<T>,
+    encoding: colormap::PngEncoding,
 ) -> (image::RgbImage, u64) {
     let (x, y) = (plane.X as usize, plane.Y as usize);
-    let enc = |c: [f32; 3]| c.map(|v| colormap::linear_to_srgb8(f64::from(v)));
+    let enc = |c: [f32; 3]| c.map(|v| encoding.encode8(f64::from(v)));
     let pixels: Vec<([u8; 3], bool)> = (0..x * y)
         .into_par_iter()
         .with_min_len(x)
@@ -535,11 +536,12 @@ impl<'a, T: Real> Shader<'a, T> {
         }
     }
 
-    /// `render.png`: linear RGB encoded with the sRGB transfer function, 8 bits, clamped
-    /// to `[0, 1]`; rows in parallel. Flat shading needs only a lookup by id.
-    pub fn png(&self) -> image::RgbImage {
+    /// `render.png`: linear RGB clamped to `[0, 1]` and encoded in 8 bits by `encoding`
+    /// (the sRGB transfer function by default); rows in parallel. Flat shading needs
+    /// only a lookup by id.
+    pub fn png(&self, encoding: colormap::PngEncoding) -> image::RgbImage {
         let (x, y) = (self.plane.X as usize, self.plane.Y as usize);
-        let enc = |c: [f32; 3]| c.map(|v| colormap::linear_to_srgb8(f64::from(v)));
+        let enc = |c: [f32; 3]| c.map(|v| encoding.encode8(f64::from(v)));
         let table: Vec<[u8; 3]> = self.scene.colors.iter().map(|&c| enc(c)).collect();
         let background = enc(self.scene.background);
         let mut rgb: Vec<[u8; 3]> = Vec::with_capacity(x * y);
