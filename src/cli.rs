@@ -117,22 +117,31 @@ impl ReportArgs {
 #[derive(Debug, Args)]
 pub struct RunArgs {
     /// Which lecture stage to run; `all` runs every stage in order.
-    #[arg(long, value_enum, default_value = "all")]
-    pub stage: Stage,
+    /// [default: all; with --pixels, no stage: only the traces are written]
+    #[arg(long, value_enum)]
+    pub stage: Option<Stage>,
 
     /// Scene file (TOML). Without it, the embedded default scene (scenes/default.toml).
     #[arg(long, value_name = "FILE")]
     pub scene: Option<PathBuf>,
 
-    /// Output directory; files are named <stage>.<what>.<ext>.
-    #[arg(long, value_name = "DIR", default_value = "out")]
-    pub out: PathBuf,
+    /// Output directory; files are named <stage>.<what>.<ext> [default: out].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
 
     /// Trace pixel I,J step by step (i = column from the left, j = row from the BOTTOM).
+    /// Repeatable: the traces follow one another; the diagrams mark the first.
     #[arg(long, value_name = "I,J", value_parser = parse_pixel)]
-    pub pixel: Option<(u32, u32)>,
+    pub pixel: Vec<(u32, u32)>,
 
-    /// Print the --pixel trace as one JSON object (for autograders).
+    /// Trace many pixels as JSON Lines, one object a line with the keys of --pixel
+    /// --json: `all`, or a FILE of `I,J` lines (or of JSON objects with a "pixel" key,
+    /// such as a student's own traces). To stdout, or to DIR/pixels.jsonl with --out DIR;
+    /// no diagrams unless --stage is given.
+    #[arg(long, value_name = "all|FILE")]
+    pub pixels: Option<String>,
+
+    /// Print the --pixel traces as JSON, one object a line (for autograders).
     #[arg(long, requires = "pixel")]
     pub json: bool,
 
@@ -189,9 +198,12 @@ impl RunArgs {
     /// The settings of the run.
     pub fn config(self) -> Config {
         Config {
-            stage: self.stage,
+            stage: self.stage.unwrap_or(Stage::All),
+            stage_given: self.stage.is_some(),
             scene: self.scene,
-            out: self.out,
+            out_given: self.out.is_some(),
+            out: self.out.unwrap_or_else(|| PathBuf::from("out")),
+            pixels: self.pixels.as_deref().map(tracer::pixels::PixelSet::parse),
             pixel: self.pixel,
             json: self.json,
             size: self.size,

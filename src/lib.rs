@@ -21,6 +21,7 @@ pub mod draw;
 pub mod error;
 pub mod measure;
 pub mod output;
+pub mod pixels;
 pub mod precision;
 pub mod raster;
 pub mod report;

@@ -13,13 +13,14 @@ use crate::arch::Element;
 use crate::error::{Error, Result};
 use crate::output::colormap::PngEncoding;
 use crate::output::{self, Artifact, ExrRows, Metadata};
+use crate::pixels::PixelSet;
 use crate::precision::{Chosen, Precision, PrecisionChoice};
 use crate::scene::{MAX_COORDINATE, Ray2d, check_dir2};
 use crate::scene::{PixelAt, Scene};
 use crate::stages::camera::{self, Frame, ImagePlane};
 use crate::stages::render::{Accel, AccelChoice, Kernel, KernelChoice};
 use crate::stages::{Stage, rays, render, slab2d, slab3d, sphere};
-use crate::trace::PixelTrace;
+use crate::trace::Tracer;
 
 /// The settings of one run, resolved from the command line.
 #[derive(Clone, Debug)]
@@ -30,8 +31,15 @@ pub struct Config {
     pub scene: Option<PathBuf>,
     /// The output directory.
     pub out: PathBuf,
-    /// The pixel to trace, `(i, j)` with `j = 0` the bottom row.
-    pub pixel: Option<(u32, u32)>,
+    /// Whether `--out` was given (a `--pixels` dump goes to stdout otherwise).
+    pub out_given: bool,
+    /// Whether `--stage` was given (a `--pixels` run writes no diagrams otherwise).
+    pub stage_given: bool,
+    /// `--pixels all|FILE`: many traces as JSON Lines.
+    pub pixels: Option<PixelSet>,
+    /// The pixels to trace (`--pixel`, repeatable), `(i, j)` with `j = 0` the bottom
+    /// row; diagrams mark the first.
+    pub pixel: Vec<(u32, u32)>,
     /// Print the trace as JSON instead of text.
     pub json: bool,
     /// Override the scene's resolution.
@@ -60,7 +68,10 @@ impl Default for Config {
             stage: Stage::All,
             scene: None,
             out: PathBuf::from("out"),
-            pixel: None,
+            out_given: false,
+            stage_given: false,
+            pixels: None,
+            pixel: Vec::new(),
             json: false,
             size: None,
             precision: PrecisionChoice::Auto,
@@ -101,6 +112,8 @@ pub struct Prepared {
     pub kernel: (Kernel, Accel),
     /// The precision of the run, resolved (and why, for `auto`).
     pub precision: Chosen,
+    /// The pixels of `--pixels`, checked (empty without it).
+    pub pixel_list: Vec<(u32, u32)>,
 }
 
 /// Load the scene, apply `--size`, build the camera frame and check `--pixel`.
@@ -116,7 +129,7 @@ pub fn prepare(config: &Config) -> Result<Prepared> {
     let frame = camera::camera_frame(spec.eye, spec.coi, spec.up)
         .map_err(|e| scene.error_at(e.field(), &e.to_string()))?;
     let stages = config.stage.expand();
-    if config.pixel.is_some() && stages == [Stage::Slab2d] {
+    if (!config.pixel.is_empty() || config.pixels.is_some()) && stages == [Stage::Slab2d] {
         return Err(Error::Input(
             "error: --pixel does not apply to --stage slab2d (its rays are not pixels); use --ray2d ox,oy,dx,dy"
                 .to_string(),
@@ -149,7 +162,7 @@ pub fn prepare(config: &Config) -> Result<Prepared> {
             dir: [dx, dy],
         });
     }
-    if let Some((i, j)) = config.pixel {
+    for &(i, j) in &config.pixel {
         let [x, y] = spec.resolution;
         if i >= x || j >= y {
             return Err(Error::Input(format!(
@@ -179,12 +192,23 @@ pub fn prepare(config: &Config) -> Result<Prepared> {
             ..auto
         },
     };
+    if config.pixels.is_some() && !config.pixel.is_empty() {
+        return Err(Error::Input(
+            "error: --pixel and --pixels do not combine: list every pixel in the --pixels file"
+                .to_string(),
+        ));
+    }
+    let pixel_list = match &config.pixels {
+        Some(set) => crate::pixels::resolve(set, scene.camera.resolution, scene.object_count())?,
+        None => Vec::new(),
+    };
     Ok(Prepared {
         scene,
         frame,
         rays2d,
         kernel,
         precision,
+        pixel_list,
     })
 }
 
@@ -194,7 +218,13 @@ pub fn run(config: &Config) -> Result<Summary> {
     let prepared = prepare(config)?;
     crate::draw::canvas::set_figure_scale(config.figure_scale);
     output::set_figure_formats(config.figures.0, config.figures.1);
-    let stale = output::temporaries::remove_stale(&config.out);
+    // A trace dump to stdout writes nothing into --out: its directory is not touched.
+    let writes_out = config.pixels.is_none() || config.stage_given || config.out_given;
+    let stale = if writes_out {
+        output::temporaries::remove_stale(&config.out)
+    } else {
+        output::temporaries::Removed::default()
+    };
     let mut summary = match prepared.precision.precision {
         Precision::F32 => run_at::<f32>(config, &prepared, start),
         Precision::F64 => run_at::<f64>(config, &prepared, start),
@@ -210,10 +240,19 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
         rays2d,
         kernel,
         precision,
+        pixel_list,
     } = prepared;
-    let stages = config.stage.expand();
+    // What the traces hold follows --stage (all without it); which stages write their
+    // files too, except in a --pixels run without --stage, which writes only traces.
+    let traced_stages = config.stage.expand();
+    let stages = if config.pixels.is_some() && !config.stage_given {
+        Vec::new()
+    } else {
+        traced_stages.clone()
+    };
     let plane = ImagePlane::<T>::new(&scene.camera, frame);
-    let pixel_ray = config.pixel.map(|(i, j)| {
+    let marked = config.pixel.first().copied();
+    let pixel_ray = marked.map(|(i, j)| {
         let s = rays::pixel_point(&ImagePlane::<f64>::new(&scene.camera, frame), i, j);
         (i, j, s)
     });
@@ -245,10 +284,10 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
         .map(|&stage| {
             let artifacts = match stage {
                 Stage::Camera => camera::run(scene, frame, pixel_ray),
-                Stage::Rays => rays::run::<T>(scene, frame, config.pixel, &row_done),
+                Stage::Rays => rays::run::<T>(scene, frame, marked, &row_done),
                 Stage::Sphere => sphere::run::<T>(scene, frame, &row_done),
                 Stage::Slab2d => slab2d::run(scene.slab2d.as_ref(), rays2d),
-                Stage::Slab3d => slab3d::run::<T>(scene, frame, config.pixel, &row_done),
+                Stage::Slab3d => slab3d::run::<T>(scene, frame, marked, &row_done),
                 Stage::Render | Stage::All => {
                     unreachable!("filtered out / never yielded by expand()")
                 }
@@ -278,35 +317,85 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
     }
     progress.finish();
 
-    let trace = config.pixel.map(|(i, j)| {
-        let mut t = PixelTrace::<T>::new(frame, &plane, i, j);
-        let render = stages.contains(&Stage::Render);
-        if render || stages.contains(&Stage::Sphere) {
-            t.add_spheres(scene, &plane);
-        }
-        if render || stages.contains(&Stage::Slab3d) {
-            t.add_boxes(scene, &plane);
-        }
-        if render {
-            t.add_render(scene, &plane);
-        }
-        if config.json {
-            t.to_json()
+    let tracer = Tracer::<T>::new(scene, frame, &plane, &traced_stages);
+    let mut traced = String::new();
+    if config.pixels.is_some() {
+        let count = if config.out_given {
+            std::fs::create_dir_all(&config.out).map_err(|source| Error::Output {
+                path: config.out.clone(),
+                source,
+            })?;
+            let path = config.out.join("pixels.jsonl");
+            output::write_atomic(&path, |w| {
+                crate::pixels::write_jsonl(&tracer, pixel_list, w).map(drop)
+            })?;
+            written.push(path.clone());
+            traced = format!(
+                "{} → {}",
+                output::count(pixel_list.len(), "trace", "traces"),
+                crate::scene::printable_path(&path)
+            );
+            pixel_list.len()
         } else {
-            t.to_text(
-                &crate::scene::printable(&scene.source.name, 200),
-                scene.camera.resolution,
-            )
+            let stdout = std::io::stdout();
+            let mut w = std::io::BufWriter::with_capacity(1 << 20, stdout.lock());
+            let result = crate::pixels::write_jsonl(&tracer, pixel_list, &mut w)
+                .and_then(|n| std::io::Write::flush(&mut w).map(|()| n));
+            match result {
+                Ok(n) => n,
+                // A closed pipe (`| head`) ends the output, as the reader asked.
+                Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => 0,
+                Err(source) => {
+                    return Err(Error::Output {
+                        path: PathBuf::from("<standard output>"),
+                        source,
+                    });
+                }
+            }
+        };
+        if !config.out_given {
+            traced = format!("{} → stdout", output::count(count, "trace", "traces"));
         }
+    }
+    // Several --pixel traces: texts one after another, JSON one object a line.
+    let trace = (!config.pixel.is_empty()).then(|| {
+        let each: Vec<String> = config
+            .pixel
+            .iter()
+            .map(|&(i, j)| {
+                let t = tracer.trace(i, j);
+                if config.json {
+                    t.to_json()
+                } else {
+                    t.to_text(
+                        &crate::scene::printable(&scene.source.name, 200),
+                        scene.camera.resolution,
+                    )
+                }
+            })
+            .collect();
+        each.join(if config.json { "\n" } else { "\n\n" })
     });
 
     let names: Vec<&str> = stages.iter().map(|s| s.name()).collect();
     let [x, y] = scene.camera.resolution;
+    let what = match (stages.is_empty(), traced.is_empty()) {
+        (true, _) => traced,
+        (false, true) => format!(
+            "{} → {} ({})",
+            names.join(", "),
+            crate::scene::printable_path(&config.out),
+            output::count(written.len(), "file", "files")
+        ),
+        (false, false) => format!(
+            "{} → {} ({}), {traced}",
+            names.join(", "),
+            crate::scene::printable_path(&config.out),
+            output::count(written.len(), "file", "files")
+        ),
+    };
     let line = format!(
-        "tracer: {} → {} ({}) in {:.2} s · {x}×{y}, {}, {}, {}{render_line}",
-        names.join(", "),
-        crate::scene::printable_path(&config.out),
-        output::count(written.len(), "file", "files"),
+        "tracer: {what} in {:.2} s · {x}×{y}, {}, {}, {}{render_line}",
         start.elapsed().as_secs_f64(),
         output::count(scene.object_count(), "object", "objects"),
         T::NAME,

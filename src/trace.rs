@@ -233,6 +233,55 @@ pub struct SphereTrace<T: Real> {
     pub t_lecture: Option<Num<T>>,
 }
 
+/// What a trace holds, by the stages of the run: the objects' tests when the sphere,
+/// slab3d or render stage runs, the final pixel with the render; built once for a run
+/// and used for every pixel it traces.
+pub struct Tracer<'a, T: Real> {
+    scene: &'a Scene,
+    frame: &'a Frame,
+    plane: &'a ImagePlane<T>,
+    spheres: bool,
+    boxes: bool,
+    /// The render's flat scene, when the render stage runs.
+    flat: Option<render::RenderScene<T>>,
+}
+
+impl<'a, T: Real> Tracer<'a, T> {
+    /// The tracer of a run of `stages`.
+    pub fn new(
+        scene: &'a Scene,
+        frame: &'a Frame,
+        plane: &'a ImagePlane<T>,
+        stages: &[crate::stages::Stage],
+    ) -> Tracer<'a, T> {
+        use crate::stages::Stage;
+        let render = stages.contains(&Stage::Render);
+        Tracer {
+            scene,
+            frame,
+            plane,
+            spheres: render || stages.contains(&Stage::Sphere),
+            boxes: render || stages.contains(&Stage::Slab3d),
+            flat: render.then(|| render::RenderScene::new(scene)),
+        }
+    }
+
+    /// The trace of pixel `(i, j)`.
+    pub fn trace(&self, i: u32, j: u32) -> PixelTrace<T> {
+        let mut t = PixelTrace::new(self.frame, self.plane, i, j);
+        if self.spheres {
+            t.add_spheres(self.scene, self.plane);
+        }
+        if self.boxes {
+            t.add_boxes(self.scene, self.plane);
+        }
+        if let Some(flat) = &self.flat {
+            t.add_render(self.scene, flat, self.plane);
+        }
+        t
+    }
+}
+
 /// The winning hit.
 #[derive(Clone, Debug, Serialize)]
 #[serde(bound(serialize = ""))]
@@ -287,10 +336,16 @@ impl<T: Real> PixelTrace<T> {
         }
     }
 
-    /// Add the render stage's result for the pixel.
-    pub fn add_render(&mut self, scene: &Scene, plane: &ImagePlane<T>) {
+    /// Add the render stage's result for the pixel (`flat` is the scene as the render
+    /// holds it, built once for every pixel traced).
+    pub fn add_render(
+        &mut self,
+        scene: &Scene,
+        flat: &render::RenderScene<T>,
+        plane: &ImagePlane<T>,
+    ) {
         let [i, j] = self.pixel;
-        let sample = render::trace_pixel(&render::RenderScene::new(scene), plane, i, j);
+        let sample = render::trace_pixel(flat, plane, i, j);
         self.render = Some(RenderTrace {
             color: sample.rgb,
             id: sample.id,

@@ -773,3 +773,171 @@ fn colours_above_one_are_warned_about() {
         "{err}"
     );
 }
+
+/// `--pixels all` writes one JSON object a line, every pixel once (`j = 0` first, `i`
+/// fastest), each exactly the object `--pixel I,J --json` prints; without --out it goes
+/// to stdout and writes no file at all.
+#[test]
+fn pixels_all_is_every_pixel_trace_as_json_lines() {
+    let dir = tempfile::tempdir().unwrap();
+    let tiny = repo("scenes/tiny.toml");
+    let tiny = tiny.to_str().unwrap();
+    let o = tracer(dir.path(), &["--scene", tiny, "--pixels", "all"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let lines: Vec<serde_json::Value> = stdout(&o)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 48);
+    assert_eq!(lines[0]["pixel"], serde_json::json!([0, 0]));
+    assert_eq!(lines[1]["pixel"], serde_json::json!([1, 0]));
+    assert_eq!(lines[8]["pixel"], serde_json::json!([0, 1]));
+    let one = pixel_json(dir.path(), &["--scene", tiny, "--pixel", "3,2"]);
+    assert_eq!(
+        lines[2 * 8 + 3],
+        one,
+        "the same keys and values as --pixel --json"
+    );
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        1,
+        "only the --pixel run's out/ is there: --pixels to stdout writes no file"
+    );
+
+    let o = tracer(
+        dir.path(),
+        &["--scene", tiny, "--pixels", "all", "--out", "d"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let names: Vec<_> = std::fs::read_dir(dir.path().join("d"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        ["pixels.jsonl"],
+        "no diagrams unless --stage is given"
+    );
+    let written = std::fs::read_to_string(dir.path().join("d/pixels.jsonl")).unwrap();
+    assert_eq!(
+        written,
+        stdout(&tracer(dir.path(), &["--scene", tiny, "--pixels", "all"]))
+    );
+
+    let o = tracer(
+        dir.path(),
+        &[
+            "--scene", tiny, "--pixels", "all", "--stage", "sphere", "--out", "s",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        dir.path().join("s/sphere.cases.png").exists(),
+        "--stage asks for the files too"
+    );
+    let first: serde_json::Value = serde_json::from_str(
+        std::fs::read_to_string(dir.path().join("s/pixels.jsonl"))
+            .unwrap()
+            .lines()
+            .next()
+            .unwrap(),
+    )
+    .unwrap();
+    assert!(
+        first["render"].is_null(),
+        "a sphere-stage trace has no render block"
+    );
+}
+
+/// `--pixels FILE` traces the pixels listed (`I,J` lines, comments, or JSON objects
+/// with a "pixel" key such as a student's own traces), in the file's order; a bad line
+/// is exit 2 naming the file, line and column.
+#[test]
+fn pixels_from_a_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let tiny = repo("scenes/tiny.toml");
+    let tiny = tiny.to_str().unwrap();
+    std::fs::write(
+        dir.path().join("list.txt"),
+        "# pixels to grade\n3,2\n  0, 5   # top left\n{\"pixel\": [7, 0], \"ray\": {}}\n\n",
+    )
+    .unwrap();
+    let o = tracer(dir.path(), &["--scene", tiny, "--pixels", "list.txt"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let pixels: Vec<serde_json::Value> = stdout(&o)
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["pixel"].clone())
+        .collect();
+    assert_eq!(
+        pixels,
+        [
+            serde_json::json!([3, 2]),
+            serde_json::json!([0, 5]),
+            serde_json::json!([7, 0])
+        ]
+    );
+
+    for (text, want) in [
+        ("3,2\n4;1\n", "list.txt:2:1: expected I,J or a JSON object"),
+        (
+            "3,2\n\n  9,0\n",
+            "list.txt:3:3: pixel (9, 0) is outside the 8 × 6 image",
+        ),
+        (
+            "{\"pix\": [1, 1]}\n",
+            "list.txt:1:1: a JSON line needs a \"pixel\": [I, J] key",
+        ),
+        (
+            "-1,2\n",
+            "list.txt:1:1: expected I,J (two whole numbers ≥ 0)",
+        ),
+    ] {
+        std::fs::write(dir.path().join("list.txt"), text).unwrap();
+        let o = tracer(dir.path(), &["--scene", tiny, "--pixels", "list.txt"]);
+        assert_eq!(o.status.code(), Some(2), "{text:?}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains(&format!("error: {want}")),
+            "{text:?}: {}",
+            stderr(&o)
+        );
+        assert!(stdout(&o).is_empty());
+    }
+    let o = tracer(dir.path(), &["--scene", tiny, "--pixels", "missing.txt"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("missing.txt"), "{}", stderr(&o));
+    // Too much work is refused before any, with the numbers.
+    let o = tracer(dir.path(), &["--pixels", "all", "--size", "8192x4096"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("over the limit of 67108864"),
+        "{}",
+        stderr(&o)
+    );
+    let o = tracer(dir.path(), &["--pixels", "all", "--pixel", "1,1"]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+/// `--pixel` is repeatable: text traces one after another, JSON one object a line.
+#[test]
+fn pixel_is_repeatable() {
+    let dir = tempfile::tempdir().unwrap();
+    let tiny = repo("scenes/tiny.toml");
+    let tiny = tiny.to_str().unwrap();
+    let args = [
+        "--scene", tiny, "--stage", "render", "--pixel", "3,2", "--pixel", "5,2",
+    ];
+    let o = tracer(dir.path(), &args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(text.contains("pixel (i, j) = (3, 2)") && text.contains("pixel (i, j) = (5, 2)"));
+    let mut json = args.to_vec();
+    json.push("--json");
+    let o = tracer(dir.path(), &json);
+    let lines: Vec<serde_json::Value> = stdout(&o)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 2);
+    assert_eq!(lines[1]["pixel"], serde_json::json!([5, 2]));
+    assert_eq!(lines[1]["hit"]["kind"], "box");
+}

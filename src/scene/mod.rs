@@ -16,7 +16,7 @@ use std::path::Path;
 use glam::DVec3;
 
 use crate::error::{Error, Result};
-pub use source::{SourceText, drawable, printable, printable_path};
+pub use source::{SourceText, drawable, printable, printable_path, read_capped};
 
 /// The default teaching scene, embedded in the binary and shipped as
 /// `scenes/default.toml`. Used when `--scene` is not given.
