@@ -173,6 +173,17 @@ pub fn regenerate(
         path: std::env::temp_dir(),
         source,
     })?;
+    // Every run checked (its flags, its scene) before anything is made: run from
+    // elsewhere than the repository's root, the scenes are missing, and nothing may be
+    // written then.
+    for (k, doc) in RUNS.iter().enumerate() {
+        let config = config_of(doc.args, &scratch.path().join(format!("{k}-{}", doc.dir)))?;
+        crate::run::prepare(&config).map_err(|e| {
+            Error::Input(format!(
+                "{e}\nerror: tracer figures runs the documentation's own commands, which read scenes/ (run it from the repository's root)"
+            ))
+        })?;
+    }
     let mut summary = FiguresSummary::default();
     for (k, doc) in RUNS.iter().enumerate() {
         let dir = scratch.path().join(format!("{k}-{}", doc.dir));

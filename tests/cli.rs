@@ -517,7 +517,7 @@ fn svg_rendered_back_matches_the_png() {
         .fontdb_mut()
         .load_font_data(dejavu_font_bytes().to_vec());
     let mut report = Vec::new();
-    let mut worst = (0.0f64, 0.0f64);
+    let mut worst = (0.0f64, 0.0f64, f64::INFINITY, 0.0f64);
     for entry in std::fs::read_dir(dir.path().join("o")).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().is_none_or(|x| x != "svg") {
@@ -525,68 +525,173 @@ fn svg_rendered_back_matches_the_png() {
         }
         let svg = std::fs::read_to_string(&path).unwrap();
         let png = image::open(path.with_extension("png")).unwrap().to_rgb8();
-        let (mean, share) = svg_vs_png(&svg, &png, &options);
-        worst = (worst.0.max(mean), worst.1.max(share));
-        // The control: the same SVG without its text must differ clearly more, or the
-        // comparison could not see a label go missing.
-        let no_text: String = svg
-            .lines()
+        let (w, h) = (png.width(), png.height());
+        let back = render_svg(&svg, w, h, &options);
+        let (mean, share) = image_difference(&png, &back);
+        // Each label's ink, SVG against PNG: kerning (resvg shapes the text, the PNG
+        // does not) moves glyphs a little but keeps their ink.
+        let k = w as f32 / svg_width(&svg);
+        let scaled = |b: &tracer::draw::TextBox| tracer::draw::TextBox {
+            x0: b.x0 * k,
+            y0: b.y0 * k,
+            x1: b.x1 * k,
+            y1: b.y1 * k,
+        };
+        let boxes = svg_text_boxes(&svg);
+        let mut ratios: Vec<f64> = boxes
+            .iter()
+            .map(|(_, b)| ink(&back, &scaled(b)) / ink(&png, &scaled(b)).max(1.0))
+            .collect();
+        ratios.sort_by(f64::total_cmp);
+        let (lo, hi) = (ratios[0], ratios[ratios.len() - 1]);
+        worst = (
+            worst.0.max(mean),
+            worst.1.max(share),
+            worst.2.min(lo),
+            worst.3.max(hi),
+        );
+        // The controls: without its text the SVG must differ clearly more; without its
+        // last label (labels are drawn last) that label's ink must be gone.
+        let lines: Vec<&str> = svg.lines().collect();
+        let no_text: String = lines
+            .iter()
             .filter(|l| !l.starts_with("<text"))
+            .copied()
             .collect::<Vec<_>>()
             .join("\n");
-        let (mean_without, _) = svg_vs_png(&no_text, &png, &options);
+        let (last, last_box) = boxes[boxes.len() - 1];
+        let one_less: String = lines
+            .iter()
+            .enumerate()
+            .filter(|&(n, _)| n != last)
+            .map(|(_, l)| *l)
+            .collect::<Vec<_>>()
+            .join("\n");
+        let (mean_without, _) = image_difference(&png, &render_svg(&no_text, w, h, &options));
+        let gone = ink(&render_svg(&one_less, w, h, &options), &scaled(&last_box))
+            / ink(&png, &scaled(&last_box)).max(1.0);
         report.push(format!(
-            "{}: mean |Δ| {mean:.4}, pixels off by > 64/255: {:.3} %; without its text: mean {mean_without:.4}",
+            "{}: mean |Δ| {mean:.4}, pixels off by > 64/255: {:.3} %, label ink SVG/PNG {lo:.2}–{hi:.2}; without its text: mean {mean_without:.4}; without its last label: its ink {gone:.2}",
             path.file_name().unwrap().to_string_lossy(),
             100.0 * share
         ));
-        assert!(mean_without > 1.5 * mean, "{}", report.last().unwrap());
+        assert!(
+            mean_without > 1.5 * mean && gone < INK_RANGE.0,
+            "{}",
+            report.last().unwrap()
+        );
     }
     assert!(report.len() >= 9, "{report:?}");
     // Anti-aliasing and glyph rasterisation differ between the two renderers at edges
     // only. Measured here: worst mean 0.0095 and 1.34 % of pixels (sphere.diagram, the
     // most text), 0.0010–0.0052 for the rest; the same SVGs without their text differ
     // by 2.1–10.9 times as much (0.0062–0.0204), which the control above requires
-    // (at least 1.5 times).
+    // (at least 1.5 times). A single label is too small for the mean: its own ink, in
+    // INK_RANGE, is checked label by label.
     assert!(
-        worst.0 < 0.015 && worst.1 < 0.02,
+        worst.0 < 0.015 && worst.1 < 0.02 && worst.2 > INK_RANGE.0 && worst.3 < INK_RANGE.1,
         "SVG and PNG differ:\n{}",
         report.join("\n")
     );
 }
 
-/// Render `svg` with resvg at the size of `png` and compare: the mean absolute
-/// difference per channel (0–1) and the share of pixels with a channel off by more than
-/// 64/255.
-fn svg_vs_png(svg: &str, png: &image::RgbImage, options: &resvg::usvg::Options<'_>) -> (f64, f64) {
+/// Render `svg` with resvg at `width × height`.
+fn render_svg(
+    svg: &str,
+    width: u32,
+    height: u32,
+    options: &resvg::usvg::Options<'_>,
+) -> image::RgbImage {
     use resvg::{tiny_skia, usvg};
     let tree = usvg::Tree::from_str(svg, options).unwrap();
-    let mut pixmap = tiny_skia::Pixmap::new(png.width(), png.height()).unwrap();
-    let scale = png.width() as f32 / tree.size().width();
+    let mut pixmap = tiny_skia::Pixmap::new(width, height).unwrap();
+    let scale = width as f32 / tree.size().width();
     resvg::render(
         &tree,
         tiny_skia::Transform::from_scale(scale, scale),
         &mut pixmap.as_mut(),
     );
+    // The SVG has an opaque white background, so its pixels are opaque.
+    image::RgbImage::from_fn(width, height, |x, y| {
+        let c = pixmap.pixel(x, y).unwrap().demultiply();
+        image::Rgb([c.red(), c.green(), c.blue()])
+    })
+}
+
+/// The mean absolute difference per channel (0–1) of two images of one size, and the
+/// share of pixels with a channel off by more than 64/255.
+fn image_difference(a: &image::RgbImage, b: &image::RgbImage) -> (f64, f64) {
     let (mut sum, mut visible) = (0u64, 0u64);
-    for (p, q) in png.pixels().zip(pixmap.pixels()) {
-        // The SVG has an opaque white background, so its pixels are opaque.
-        let c = q.demultiply();
+    for (p, q) in a.pixels().zip(b.pixels()) {
         let d = [
-            p[0].abs_diff(c.red()),
-            p[1].abs_diff(c.green()),
-            p[2].abs_diff(c.blue()),
+            p[0].abs_diff(q[0]),
+            p[1].abs_diff(q[1]),
+            p[2].abs_diff(q[2]),
         ];
         sum += d.iter().map(|&x| u64::from(x)).sum::<u64>();
         if d.iter().any(|&x| x > 64) {
             visible += 1;
         }
     }
-    let n = u64::from(png.width() * png.height());
+    let n = u64::from(a.width() * a.height());
     (
         sum as f64 / (3 * n) as f64 / 255.0,
         visible as f64 / n as f64,
     )
+}
+
+/// Ink (darkness, 0–255 a pixel) inside a text's box grown by 3 pixels.
+fn ink(img: &image::RgbImage, b: &tracer::draw::TextBox) -> f64 {
+    let (x0, y0) = ((b.x0 - 3.0).max(0.0) as u32, (b.y0 - 3.0).max(0.0) as u32);
+    let x1 = ((b.x1 + 3.0) as u32).min(img.width());
+    let y1 = ((b.y1 + 3.0) as u32).min(img.height());
+    let mut total = 0.0;
+    for y in y0..y1 {
+        for x in x0..x1 {
+            let p = img.get_pixel(x, y);
+            total += f64::from(255 - p[0].min(p[1]).min(p[2]));
+        }
+    }
+    total
+}
+
+/// The `<text>` elements of an SVG the tracer wrote: the line's index and the box.
+fn svg_text_boxes(svg: &str) -> Vec<(usize, tracer::draw::TextBox)> {
+    let attr = |tag: &str, name: &str| -> f32 {
+        let i = tag.find(&format!(" {name}=\"")).unwrap() + name.len() + 3;
+        tag[i..].split('"').next().unwrap().parse().unwrap()
+    };
+    svg.lines()
+        .enumerate()
+        .filter(|(_, l)| l.starts_with("<text"))
+        .map(|(k, l)| {
+            let (tag, rest) = l.split_once('>').unwrap();
+            let text = rest.split("</text>").next().unwrap();
+            let text = text
+                .replace("&lt;", "<")
+                .replace("&gt;", ">")
+                .replace("&quot;", "\"")
+                .replace("&apos;", "'")
+                .replace("&amp;", "&");
+            let size = attr(tag, "font-size");
+            (
+                k,
+                tracer::draw::TextBox::of(attr(tag, "x"), attr(tag, "y"), size, &text),
+            )
+        })
+        .collect()
+}
+
+/// Each label's ink in the SVG rendered back, over its ink in the PNG, stays in this
+/// range: measured 0.92–1.02 over the ten diagrams here. With its last label removed
+/// from the SVG, that label's box keeps 0.00–0.79 of its ink (0.79: slab2d's, whose box
+/// also holds a thick interval bar).
+const INK_RANGE: (f64, f64) = (0.85, 1.15);
+
+/// The `viewBox` width of an SVG the tracer wrote.
+fn svg_width(svg: &str) -> f32 {
+    let view = svg.split("viewBox=\"").nth(1).unwrap();
+    view.split(['"', ' ']).nth(2).unwrap().parse().unwrap()
 }
 
 /// DejaVu Sans, the font the diagrams are drawn with.

@@ -248,6 +248,26 @@ fn tracer_figures_writes_the_kept_files_only_and_checks() {
         "{}",
         common::stderr(&again)
     );
+    // Run from elsewhere, the runs' scenes are missing: exit 2 before anything is made.
+    let elsewhere = dir.path().join("elsewhere");
+    std::fs::create_dir(&elsewhere).unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_tracer"))
+        .args(["figures", "--out", "figs"])
+        .current_dir(&elsewhere)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", common::stderr(&o));
+    assert!(
+        common::stderr(&o).contains("repository's root"),
+        "{}",
+        common::stderr(&o)
+    );
+    assert_eq!(
+        std::fs::read_dir(&elsewhere).unwrap().count(),
+        0,
+        "nothing written"
+    );
+
     let victim = out.join("slab2d/slab2d.intervals.png");
     std::fs::write(&victim, b"not a figure").unwrap();
     let check = run(&["--check"]);

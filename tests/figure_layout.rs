@@ -96,11 +96,14 @@ fn missing_camera_labels(what: &str, svg: &str) -> Vec<String> {
         "C",
         "L",
         "u",
-        "n",
         "e",
     ];
-    if !has("v = V_up here") {
-        wanted.extend(["v", "V_up"]);
+    // V_up is its own arrow, or called out on the arrow it lies along.
+    let joined = |w: &str| has(&format!("{w} = V_up here")) || has(&format!("{w} ≈ V_up here"));
+    match (joined("v"), joined("n")) {
+        (true, false) => wanted.push("n"),
+        (false, true) => wanted.push("v"),
+        _ => wanted.extend(["v", "n", "V_up"]),
     }
     wanted
         .into_iter()
@@ -145,6 +148,26 @@ fn no_label_crosses_the_edge_or_another_label() {
     )
     .unwrap();
     std::fs::write(dir.path().join("fifty.toml"), fifty_objects()).unwrap();
+    std::fs::write(
+        dir.path().join("down.toml"),
+        "[camera]\neye = [0, 10, 0]\ncoi = [0, 0, 0]\nup = [0.0011, 1, 0]\n[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path().join("tinyfov.toml"),
+        "[camera]\neye = [0, 0, 1e6]\ncoi = [0, 0, 0]\nfov_y = 0.001\ndistance = 1e-6\n[[sphere]]\ncenter = [0, 0, 0]\nradius = 1000\n",
+    )
+    .unwrap();
+    let deep = dir.path().join(
+        "a-rather-long-directory-name-for-a-course/and-another-one-below-it-for-the-assignment",
+    );
+    std::fs::create_dir_all(&deep).unwrap();
+    let w64 = "W".repeat(64);
+    std::fs::write(
+        deep.join("long_labels.toml"),
+        format!("[slab2d]\nrect = {{ min = [1, 1], max = [4, 3] }}\n[[slab2d.ray]]\norigin = [0, 0]\ndir = [1, 0.8]\nlabel = \"{w64}\"\n[[slab2d.ray]]\norigin = [0, 2]\ndir = [1, 0]\nlabel = \"{w64}\"\n"),
+    )
+    .unwrap();
     let scene = |name: &str| {
         common::repo(&format!("scenes/{name}.toml"))
             .display()
@@ -192,6 +215,12 @@ fn no_label_crosses_the_edge_or_another_label() {
             "50 objects".into(),
             vec!["--scene".into(), "fifty.toml".into()],
         ),
+        ("V_up near n (looking down)".into(), vec!["--scene".into(), "down.toml".into()]),
+        ("far eye, fov 0.001°, d = 1e-6".into(), vec!["--scene".into(), "tinyfov.toml".into()]),
+        (
+            "long slab2d labels and a long scene path".into(),
+            vec!["--scene".into(), "a-rather-long-directory-name-for-a-course/and-another-one-below-it-for-the-assignment/long_labels.toml".into()],
+        ),
         (
             "slab2d, --ray2d 0,0.5,1,-0.1".into(),
             vec![
@@ -227,7 +256,7 @@ fn no_label_crosses_the_edge_or_another_label() {
             figures += 1;
         }
     }
-    assert!(figures >= 60, "only {figures} figures checked");
+    assert!(figures >= 70, "only {figures} figures checked");
     assert!(
         all.is_empty(),
         "{} layout faults:\n{}",

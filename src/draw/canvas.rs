@@ -446,6 +446,10 @@ impl Canvas {
     /// Text of `size` px with its baseline at `y`, placed by `align` around `x`, drawn
     /// over a thin white halo so that it stays legible on top of lines.
     pub fn text(&mut self, x: f32, y: f32, size: f32, color: Rgb, align: Align, s: &str) {
+        // A blank line (a paragraph's spacer) draws nothing, and has no element.
+        if s.trim().is_empty() {
+            return;
+        }
         // Scene strings are checked at parse time (length, drawable characters); file
         // names are not, and a control character has no glyph and is not allowed in SVG.
         // At most 400 characters, which bounds the SVG: scene labels have at most
@@ -578,10 +582,18 @@ impl Canvas {
     }
 
     /// The figure's title (20 px) and, under it, a grey subtitle (13 px) at the top left —
-    /// the same place in every diagram.
+    /// the same place in every diagram — each cut to the canvas width.
     pub fn title(&mut self, title: &str, subtitle: &str) {
-        self.text(18.0, 30.0, 20.0, palette::INK, Align::Left, title);
-        self.text(18.0, 52.0, 13.0, palette::GREY, Align::Left, subtitle);
+        self.title_within(title, subtitle, self.width() - 36.0);
+    }
+
+    /// [`Canvas::title`] with both lines cut to `width` (a figure whose right part is
+    /// a panel of its own).
+    pub fn title_within(&mut self, title: &str, subtitle: &str, width: f32) {
+        let title = fit(title, 20.0, width);
+        let subtitle = fit(subtitle, 13.0, width);
+        self.text(18.0, 30.0, 20.0, palette::INK, Align::Left, &title);
+        self.text(18.0, 52.0, 13.0, palette::GREY, Align::Left, &subtitle);
     }
 
     /// Several lines of text from a top-left corner, `size * 1.35` apart; returns the
@@ -589,8 +601,9 @@ impl Canvas {
     pub fn paragraph(&mut self, x: f32, top: f32, size: f32, color: Rgb, lines: &[String]) -> f32 {
         let step = size * 1.35;
         let mut y = top + size;
+        let room = self.width() - x - 2.0;
         for line in lines {
-            self.text(x, y, size, color, Align::Left, line);
+            self.text(x, y, size, color, Align::Left, &fit(line, size, room));
             y += step;
         }
         y - size + step * 0.25
@@ -666,6 +679,27 @@ impl Canvas {
 /// The largest opaque shape kept clear of labels, square pixels (a 24 × 24 marker):
 /// markers, arrowheads and swatches are smaller, panels and planes larger.
 const SMALL_AREA: f32 = 24.0 * 24.0;
+
+/// `s` cut with a final `…` to fit in `width` at `size` (whole, when it fits): a
+/// scene's path or a ray's label can be longer than its place.
+pub fn fit(s: &str, size: f32, width: f32) -> String {
+    if text::text_width(s, size) <= width {
+        return s.to_string();
+    }
+    let chars: Vec<char> = s.chars().collect();
+    // The longest prefix that fits with the ellipsis: widths grow with the prefix.
+    let (mut lo, mut hi) = (0, chars.len());
+    while lo < hi {
+        let mid = (lo + hi).div_ceil(2);
+        let candidate: String = chars[..mid].iter().chain(['…'].iter()).collect();
+        if text::text_width(&candidate, size) <= width {
+            lo = mid;
+        } else {
+            hi = mid - 1;
+        }
+    }
+    chars[..lo].iter().chain(['…'].iter()).collect()
+}
 
 /// Width of `s` in pixels at `size`.
 pub fn text_width(s: &str, size: f32) -> f32 {

@@ -197,8 +197,12 @@ const AREA_COST: f32 = 6.0;
 const TURN_COST: f32 = 0.15;
 /// Rings of candidates around the point; beyond them, the grid search.
 const RINGS: usize = 6;
-/// A label placed farther than this many ring steps from its gap gets a leader.
-const LEADER_AFTER: f32 = 1.2;
+/// A label placed farther than this many ring steps from its gap gets a leader: any
+/// label off the first ring, which may sit as near to another point as to its own.
+const LEADER_AFTER: f32 = 0.5;
+/// Lines closer to a label than this count as under it, pixels: text that touches a
+/// line reads as if struck through.
+const CLEARANCE: f32 = 2.0;
 /// Clear space kept between two text boxes and from the canvas edge, pixels.
 const PAD: f32 = 1.5;
 
@@ -209,15 +213,21 @@ impl Layout {
         if !b.within(region, PAD) || self.boxes.iter().any(|o| o.overlaps(b, PAD)) {
             return None;
         }
+        let near = TextBox {
+            x0: b.x0 - CLEARANCE,
+            y0: b.y0 - CLEARANCE,
+            x1: b.x1 + CLEARANCE,
+            y1: b.y1 + CLEARANCE,
+        };
         let lines = self
             .segments
             .iter()
-            .filter(|(p, q)| b.crosses(*p, *q))
+            .filter(|(p, q)| near.crosses(*p, *q))
             .count() as f32;
         let circles = self
             .circles
             .iter()
-            .filter(|(c, r)| b.on_circle(*c, *r))
+            .filter(|(c, r)| near.on_circle(*c, *r))
             .count() as f32;
         let areas = self.areas.iter().filter(|a| a.overlaps(b, 0.0)).count() as f32;
         Some((lines + circles) * LINE_COST + areas * AREA_COST)
@@ -285,8 +295,18 @@ impl Layout {
             while y < region.y1 {
                 let mut x = region.x0 + PAD + w / 2.0;
                 while x < region.x1 {
-                    let distance = ((x - ax).hypot(y - ay) - label.gap).max(0.0) / step;
-                    consider(&mut best, centred(x, y), distance, distance, self);
+                    let b = centred(x, y);
+                    // Never over its own point (that would hide what it names).
+                    let own = TextBox {
+                        x0: ax - label.gap,
+                        y0: ay - label.gap,
+                        x1: ax + label.gap,
+                        y1: ay + label.gap,
+                    };
+                    if !b.overlaps(&own, 0.0) {
+                        let distance = ((x - ax).hypot(y - ay) - label.gap).max(0.0) / step;
+                        consider(&mut best, b, distance, distance, self);
+                    }
                     x += step;
                 }
                 y += step;

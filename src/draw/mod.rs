@@ -9,7 +9,7 @@ pub mod projection;
 pub mod scale;
 mod text;
 
-pub use canvas::{Align, Canvas, Figure, Pt, Rgb, text_width};
+pub use canvas::{Align, Canvas, Figure, Pt, Rgb, fit, text_width};
 pub use labels::TextBox;
 pub use projection::View;
 

@@ -79,21 +79,31 @@ fn linear_ticks(lo: f64, hi: f64, max: usize) -> Vec<(f64, String)> {
     let step = nice_step((hi - lo) / (max - 1) as f64);
     // Decimals that show the step: 0.5 → 1, 0.25 cannot occur, 20 → 0.
     let decimals = (-step.log10().floor()).max(0.0) as usize;
+    // Scientific notation when the values are large or small, with as many mantissa
+    // digits as the step needs at that magnitude (1.0001e3, 1.0002e3, not 1.00e3 twice).
+    let big = lo.abs().max(hi.abs());
+    let scientific = !(1e-3..1e5).contains(&big);
+    let mantissa = (big.log10().floor() - step.log10().floor()).max(0.0) as usize;
     let first = (lo / step).ceil() as i64;
     let last = (hi / step).floor() as i64;
-    (first..=last)
+    let mut ticks: Vec<(f64, String)> = (first..=last)
         .map(|k| {
             let v = k as f64 * step;
             // −0 prints as 0.
             let shown = if v == 0.0 { 0.0 } else { v };
-            let label = if step >= 1e5 || (step < 1e-3 && shown != 0.0) {
-                format!("{shown:.2e}")
+            let label = if shown == 0.0 {
+                "0".to_string()
+            } else if scientific {
+                format!("{shown:.mantissa$e}")
             } else {
                 format!("{shown:.decimals$}")
             };
             (v, typographic_minus(label))
         })
-        .collect()
+        .collect();
+    // Labels that still read alike (a range at the edge of f64 resolution) are dropped.
+    ticks.dedup_by(|b, a| a.1 == b.1);
+    ticks
 }
 
 /// Powers of ten inside `[lo, hi]` (and 2× and 5× of them when there are few decades).
@@ -152,6 +162,26 @@ mod tests {
         for (v, _) in s.ticks(6) {
             assert!((s.lo..=s.hi).contains(&v));
         }
+    }
+
+    #[test]
+    fn ticks_of_large_and_small_values_read_apart() {
+        // The eye 1e6 away from a sphere's surface 1000 away: every label was "1.00e3".
+        for (lo, hi) in [
+            (1000.0001, 1000.0009),
+            (1.0001e-6, 1.0009e-6),
+            (2.5e7, 2.5003e7),
+        ] {
+            let l = labels(Scale::of([lo, hi]).unwrap(), 6);
+            assert!(l.len() >= 2, "{lo}..{hi}: {l:?}");
+            let mut d = l.clone();
+            d.dedup();
+            assert_eq!(d, l, "{lo}..{hi}: labels repeat");
+        }
+        assert_eq!(
+            labels(Scale::of([2.5e7, 2.5003e7]).unwrap(), 6),
+            ["2.5000e7", "2.5001e7", "2.5002e7", "2.5003e7"]
+        );
     }
 
     #[test]

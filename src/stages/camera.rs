@@ -444,6 +444,9 @@ fn frustum_diagram(
     let plane_pts: Vec<Pt> = corners.iter().map(|x| p(*x)).collect();
     c.fill_polygon(&plane_pts, [120, 170, 240], 110);
     c.polyline(&plane_pts, true, palette::N, 1.4, None);
+    // The main view's labels stay in it (off the numbers panel and the detail).
+    let box_y = H_PX as f32 - 230.0;
+    c.label_region(Some((0.0, 0.0, main_w, box_y)));
     if let Some((i, j, s)) = ray {
         c.line(pe, p(e + (s - e) * t_far), palette::RAY, 2.2);
         let end = p(e + (s - e) * t_far);
@@ -502,7 +505,6 @@ fn frustum_diagram(
     );
 
     // --- Detail: the eye, the frame and the image plane, zoomed in. ---
-    let box_y = H_PX as f32 - 230.0;
     let detail_rect = (20.0, box_y, main_w - 40.0, 215.0);
     c.fill_rect(
         detail_rect.0,
@@ -524,23 +526,31 @@ fn frustum_diagram(
     // larger (a wide plane would dwarf them).
     let arm = 0.7 * spec.distance.max(plane.W / 2.0).max(plane.H / 2.0);
     let up_dir = spec.up.normalize();
-    // V_up in the plane of v and n points along v: one arrow, called out as both.
-    let v_is_up = up_dir.dot(frame.v) > COINCIDENT_COS;
+    // V_up within 1° of v (V_up ⟂ n, the usual case) or of n (a camera looking nearly
+    // along V_up) would hide under that arrow: one arrow, called out as both. (u is
+    // always ⟂ V_up.)
+    let callout = |w: DVec3, name: &str| -> Option<String> {
+        let cos = up_dir.dot(w);
+        (cos > COINCIDENT_COS).then(|| {
+            let sign = if cos >= 1.0 - 1e-12 { "=" } else { "≈" };
+            format!("{name} {sign} V_up here")
+        })
+    };
+    let (v_up, n_up) = (callout(frame.v, "v"), callout(frame.n, "n"));
+    let joined = v_up.is_some() || n_up.is_some();
     let mut arrows = vec![
-        (frame.u, palette::U, "u"),
-        (
-            frame.v,
-            palette::V,
-            if v_is_up { "v = V_up here" } else { "v" },
-        ),
-        (frame.n, palette::N, "n"),
+        (frame.u, palette::U, "u".to_string()),
+        (frame.v, palette::V, v_up.unwrap_or_else(|| "v".to_string())),
+        (frame.n, palette::N, n_up.unwrap_or_else(|| "n".to_string())),
     ];
-    if !v_is_up {
-        arrows.push((up_dir, palette::UP, "V_up"));
+    if !joined {
+        arrows.push((up_dir, palette::UP, "V_up".to_string()));
     }
-    let mut fit: Vec<DVec3> = vec![e];
-    fit.extend(corners);
-    fit.extend(arrows.iter().map(|(dir, _, _)| e + *dir * arm * 1.2));
+    // Fitted and projected relative to e: a far eye (1e6) would otherwise floor the
+    // fit's extent at its coordinates' size, far above a tiny image plane's.
+    let mut fit: Vec<DVec3> = vec![DVec3::ZERO];
+    fit.extend(corners.iter().map(|c| *c - e));
+    fit.extend(arrows.iter().map(|(dir, _, _)| *dir * arm * 1.2));
     let detail = View::fit(
         right,
         up,
@@ -552,7 +562,8 @@ fn frustum_diagram(
             detail_rect.3 - 50.0,
         ),
     );
-    let q = |x: DVec3| detail.project(x);
+    let q = |x: DVec3| detail.project(x - e);
+    c.label_region(Some(detail_rect));
     let qe = q(e);
     for corner in &corners {
         c.line(qe, q(e + (*corner - e) * 1.15), palette::GREY, 1.0);
@@ -591,9 +602,9 @@ fn frustum_diagram(
         );
     }
     for (dir, color, label) in arrows {
-        let tip = q(e + dir * arm);
+        let tip = detail.project(dir * arm);
         c.arrow(qe, tip, color, 2.4);
-        c.label(tip, (tip.0 - qe.0, tip.1 - qe.1), 4.0, 16.0, color, label);
+        c.label(tip, (tip.0 - qe.0, tip.1 - qe.1), 4.0, 16.0, color, &label);
     }
     let note_x = detail_rect.0 + detail_rect.2 - 280.0;
     c.paragraph(
@@ -611,9 +622,10 @@ fn frustum_diagram(
     );
 
     // Title and the numbers panel.
-    c.title(
+    c.title_within(
         "camera: the frame (u, v, n) and the view frustum",
         &format!("scene: {}  ·  oblique orthographic view", scene.source.name),
+        main_w - 36.0,
     );
     let x0 = main_w + 14.0;
     c.fill_rect(main_w, 0.0, PANEL, H_PX as f32, [244, 245, 249], 255);
@@ -670,6 +682,7 @@ fn frustum_diagram(
     }
     draw::legend(&mut c, x0, y + 12.0, 13.0, &key);
     // Object names last, only while they can be read: a crowd of labels is a smudge.
+    c.label_region(Some((0.0, 0.0, main_w, box_y)));
     if spheres.len() + boxes.len() <= MAX_LABELLED_OBJECTS {
         for &(k, s) in &spheres {
             c.label(

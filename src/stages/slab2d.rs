@@ -482,7 +482,7 @@ fn panel(
     use glam::DVec3;
     let (x0, y0, w, h) = area;
     c.stroke_rect(x0, y0, w, h, palette::LIGHT, 1.0);
-    let title = format!("{}. {}", k + 1, ray.label);
+    let title = crate::draw::fit(&format!("{}. {}", k + 1, ray.label), 14.0, w - 16.0);
     c.text(x0 + 8.0, y0 + 20.0, 14.0, palette::INK, Align::Left, &title);
     // This panel's labels stay in it.
     c.label_region(Some((x0, y0, w, h)));
