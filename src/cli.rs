@@ -44,6 +44,67 @@ pub enum Command {
     /// repository's root, where the scenes are). With --check, write nothing and exit 1
     /// if a committed figure differs.
     Figures(FiguresArgs),
+    /// Grade against the tracer: two images (PNG, PPM P3/P6, EXR with --channel) by
+    /// mean |Δ|, RMSE, max and the share of pixels over the tolerance; or two traces
+    /// (--pixels JSON Lines, --pixel --json objects) quantity by quantity in the
+    /// lecture's order, naming the first that differs. Exit 0 within the tolerance, 1
+    /// beyond it, 2 on bad input.
+    Compare(CompareArgs),
+}
+
+/// `tracer compare`'s arguments.
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// The reference: the tracer's image or trace.
+    #[arg(value_name = "REF")]
+    pub reference: PathBuf,
+
+    /// The submission.
+    #[arg(value_name = "TEST")]
+    pub test: PathBuf,
+
+    /// EXR: compare this channel (Z, t, id, R, …) instead of R G B.
+    #[arg(long, value_name = "NAME")]
+    pub channel: Option<String>,
+
+    /// The tolerance: images, per channel in [0, 1] (default 1.5/255, one 8-bit level
+    /// and a half; EXR 1e-4); traces, relative to the value's magnitude, absolute under
+    /// 1 (default 1e-4).
+    #[arg(long, value_name = "T")]
+    pub tolerance: Option<f64>,
+
+    /// Images: match each pixel against the best of its K × K reference neighbours (K
+    /// odd, 1–15), which forgives aliasing and one-pixel shifts at edges.
+    #[arg(long, value_name = "K", default_value_t = 1)]
+    pub neighbourhood: u32,
+
+    /// Images: the share of pixels allowed over the tolerance, in [0, 1].
+    #[arg(long, value_name = "S", default_value_t = 0.0)]
+    pub max_share: f64,
+
+    /// Images: write the difference as a heat map (PNG) with its colour bar.
+    #[arg(long, value_name = "FILE")]
+    pub heatmap: Option<PathBuf>,
+
+    /// Print the result as one JSON object (for grading scripts).
+    #[arg(long)]
+    pub json: bool,
+}
+
+impl CompareArgs {
+    /// The settings of the comparison.
+    pub fn config(self) -> tracer::compare::CompareConfig {
+        tracer::compare::CompareConfig {
+            reference: self.reference,
+            test: self.test,
+            channel: self.channel,
+            tolerance: self.tolerance,
+            neighbourhood: self.neighbourhood,
+            max_share: self.max_share,
+            heatmap: self.heatmap,
+            json: self.json,
+        }
+    }
 }
 
 /// `tracer figures`' flags.

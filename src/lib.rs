@@ -16,6 +16,7 @@
 #![deny(unsafe_code)] // except in `arch` (SIMD, madvise) and `output::temporaries` (signals)
 
 pub mod arch;
+pub mod compare;
 pub mod doc_figures;
 pub mod draw;
 pub mod error;

@@ -23,6 +23,19 @@ fn main() -> ExitCode {
             }
         };
     }
+    if let Some(cli::Command::Compare(args)) = cli.command {
+        return match tracer::compare::run(&args.config()) {
+            Ok(outcome) => {
+                let mut out = std::io::stdout().lock();
+                let _ = writeln!(out, "{}", outcome.report);
+                ExitCode::from(if outcome.pass { 0 } else { 1 })
+            }
+            Err(e) => {
+                let _ = writeln!(std::io::stderr(), "{e}");
+                ExitCode::from(e.exit_code())
+            }
+        };
+    }
     if let Some(cli::Command::Figures(args)) = cli.command {
         return match tracer::doc_figures::regenerate(&args.out, args.check, cli::doc_run_config) {
             Ok(summary) => {

@@ -89,6 +89,66 @@ pub fn framed_image(
     c.into_figure()
 }
 
+/// A vertical viridis colour bar from the top-left corner `at`: `title` above, the
+/// bar (its low end at the bottom) with round ticks of `scale` — or `empty` beside it
+/// when there is no scale — and optionally a swatch below for values off the scale (a
+/// miss).
+pub fn colour_bar(
+    c: &mut Canvas,
+    at: (f32, f32),
+    title: &str,
+    scale: Option<scale::Scale>,
+    empty: &str,
+    off_scale: Option<(Rgb, &str)>,
+) {
+    let (x, y) = at;
+    let (w, h) = (24.0, 240.0);
+    c.text(x, y + 12.0, 13.0, palette::INK, Align::Left, title);
+    let top = y + 26.0;
+    let steps = 120;
+    for k in 0..steps {
+        let frac = 1.0 - (k as f64 + 0.5) / f64::from(steps);
+        let color = crate::output::colormap::viridis(frac);
+        c.fill_rect(
+            x,
+            top + h * k as f32 / steps as f32,
+            w,
+            h / steps as f32 + 0.6,
+            color,
+            255,
+        );
+    }
+    c.stroke_rect(x, top, w, h, palette::INK, 1.0);
+    if let Some(scale) = scale {
+        // Round values where they fall; the exact ends are in the numbers beside.
+        for (value, label) in scale.ticks(6) {
+            let yy = top + h * (1.0 - scale.frac(value) as f32);
+            c.line((x + w, yy), (x + w + 5.0, yy), palette::INK, 1.0);
+            c.text_mid(x + w + 8.0, yy, 12.0, palette::INK, Align::Left, &label);
+        }
+    } else {
+        c.text_mid(
+            x + w + 8.0,
+            top + h / 2.0,
+            12.0,
+            palette::INK,
+            Align::Left,
+            empty,
+        );
+    }
+    if let Some((color, label)) = off_scale {
+        c.fill_rect(x, top + h + 16.0, w, 14.0, color, 255);
+        c.text_mid(
+            x + w + 8.0,
+            top + h + 23.0,
+            12.0,
+            palette::INK,
+            Align::Left,
+            label,
+        );
+    }
+}
+
 /// A number with four significant digits, for labels (`1.000`, `−12.35`, `1.000e5`),
 /// its minus signs the typographic `−` (U+2212) of `−∞` and of the formulas beside it.
 pub fn fmt_num(x: f64) -> String {

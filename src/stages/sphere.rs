@@ -27,7 +27,7 @@ use serde_json::json;
 use super::camera::{Frame, ImagePlane};
 use super::rays::direction_camera;
 use crate::draw::scale::Scale;
-use crate::draw::{self, Align, Canvas, Rgb, View, fmt_num, palette};
+use crate::draw::{self, Canvas, Rgb, View, fmt_num, palette};
 use crate::measure::{FormReport, Judged, Tally, Verdict};
 use crate::output::{Artifact, ExrImage, colormap};
 use crate::precision::{Real, Vector3, widen};
@@ -919,55 +919,19 @@ fn depth_image(X: u32, Y: u32, pixels: &[PixelSpheres]) -> crate::draw::Figure {
     )
 }
 
-/// A vertical viridis colour bar for `scale` (its low end at the bottom), with round
-/// ticks; "no hits" without a scale.
+/// The depth map's colour bar: Z in world units, the miss swatch below.
 pub fn colour_bar(c: &mut Canvas, x: f32, y: f32, scale: Option<Scale>) {
-    let (w, h) = (24.0, 240.0);
     let title = match scale {
         Some(s) if s.log => "Z (world units, log scale)",
         _ => "Z (world units)",
     };
-    c.text(x, y + 12.0, 13.0, palette::INK, Align::Left, title);
-    let top = y + 26.0;
-    let steps = 120;
-    for k in 0..steps {
-        let frac = 1.0 - (k as f64 + 0.5) / f64::from(steps);
-        let color = colormap::viridis(frac);
-        c.fill_rect(
-            x,
-            top + h * k as f32 / steps as f32,
-            w,
-            h / steps as f32 + 0.6,
-            color,
-            255,
-        );
-    }
-    c.stroke_rect(x, top, w, h, palette::INK, 1.0);
-    if let Some(scale) = scale {
-        // Round values where they fall; the exact ends are in sphere.json and the EXR.
-        for (value, label) in scale.ticks(6) {
-            let yy = top + h * (1.0 - scale.frac(value) as f32);
-            c.line((x + w, yy), (x + w + 5.0, yy), palette::INK, 1.0);
-            c.text_mid(x + w + 8.0, yy, 12.0, palette::INK, Align::Left, &label);
-        }
-    } else {
-        c.text_mid(
-            x + w + 8.0,
-            top + h / 2.0,
-            12.0,
-            palette::INK,
-            Align::Left,
-            "no hits",
-        );
-    }
-    c.fill_rect(x, top + h + 16.0, w, 14.0, [128, 128, 128], 255);
-    c.text_mid(
-        x + w + 8.0,
-        top + h + 23.0,
-        12.0,
-        palette::INK,
-        Align::Left,
-        "miss (Z = +inf)",
+    draw::colour_bar(
+        c,
+        (x, y),
+        title,
+        scale,
+        "no hits",
+        Some(([128, 128, 128], "miss (Z = +inf)")),
     );
 }
 

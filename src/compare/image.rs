@@ -1,0 +1,469 @@
+//! Image comparison: PNG, PPM (P3 and P6, what RTIOW and the course's lab write) and
+//! EXR (one channel, or R G B), pixel by pixel, with a neighbourhood that forgives
+//! aliasing and a heat map of the difference.
+
+use std::io::Read;
+use std::path::Path;
+
+use crate::draw::{self, scale::Scale};
+use crate::error::{Error, Result};
+use crate::output::colormap;
+use crate::scene::{MAX_PIXELS, MAX_SIDE, printable_path};
+
+/// The largest image file read, bytes (a 16384 × 2048 float EXR of ten channels is
+/// 1.3 GB uncompressed; files are compressed, and 1 GiB covers every image the tracer
+/// writes at its largest size).
+pub const MAX_IMAGE_BYTES: u64 = 1 << 30;
+
+/// An image as numbers: `channels` values a pixel, row 0 the top, in `[0, 1]` for 8- and
+/// 16-bit formats and as stored for EXR.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Picture {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// The channels' names (`R G B`, or the EXR channel asked for).
+    pub channels: Vec<String>,
+    /// `width × height × channels` values, pixel by pixel.
+    pub values: Vec<f64>,
+}
+
+/// What a file holds, from its first bytes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// PNG.
+    Png,
+    /// Netpbm P3 (ASCII) or P6 (binary).
+    Ppm,
+    /// OpenEXR.
+    Exr,
+}
+
+/// The format of a file by its magic bytes, `None` when it is not an image.
+pub fn sniff(head: &[u8]) -> Option<Format> {
+    if head.starts_with(b"\x89PNG") {
+        Some(Format::Png)
+    } else if head.starts_with(b"P3") || head.starts_with(b"P6") {
+        Some(Format::Ppm)
+    } else if head.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
+        Some(Format::Exr)
+    } else {
+        None
+    }
+}
+
+fn bad(path: &Path, why: impl std::fmt::Display) -> Error {
+    Error::Input(format!("error: {}: {why}", printable_path(path)))
+}
+
+/// Check a size against the tracer's own limits before any pixel is allocated.
+fn check_size(path: &Path, width: u64, height: u64) -> Result<()> {
+    if width == 0 || height == 0 {
+        return Err(bad(path, format!("the image is {width} × {height}")));
+    }
+    if width > u64::from(MAX_SIDE) || height > u64::from(MAX_SIDE) || width * height > MAX_PIXELS {
+        return Err(bad(
+            path,
+            format!(
+                "the image is {width} × {height}, over the limits of {MAX_SIDE} pixels a side and {MAX_PIXELS} in all"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Read an image file; `channel` picks one EXR channel (all of R, G, B without it).
+pub fn read(path: &Path, channel: Option<&str>) -> Result<Picture> {
+    let len = std::fs::metadata(path)
+        .map_err(|e| bad(path, format!("cannot read it: {e}")))?
+        .len();
+    if len > MAX_IMAGE_BYTES {
+        return Err(bad(
+            path,
+            format!("{len} bytes, over the limit of {MAX_IMAGE_BYTES}"),
+        ));
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_IMAGE_BYTES + 1).read_to_end(&mut bytes))
+        .map_err(|e| bad(path, format!("cannot read it: {e}")))?;
+    match sniff(&bytes) {
+        Some(Format::Png) => {
+            if channel.is_some() {
+                return Err(bad(path, "--channel applies to EXR files; this is a PNG"));
+            }
+            read_png(path, &bytes)
+        }
+        Some(Format::Ppm) => {
+            if channel.is_some() {
+                return Err(bad(path, "--channel applies to EXR files; this is a PPM"));
+            }
+            read_ppm(path, &bytes)
+        }
+        Some(Format::Exr) => read_exr(path, &bytes, channel),
+        None => Err(bad(path, "not a PNG, PPM (P3/P6) or EXR image")),
+    }
+}
+
+fn read_png(path: &Path, bytes: &[u8]) -> Result<Picture> {
+    let reader =
+        image::ImageReader::with_format(std::io::Cursor::new(bytes), image::ImageFormat::Png);
+    let (w, h) = reader
+        .into_dimensions()
+        .map_err(|e| bad(path, format!("not a readable PNG: {e}")))?;
+    check_size(path, u64::from(w), u64::from(h))?;
+    let img = image::load_from_memory_with_format(bytes, image::ImageFormat::Png)
+        .map_err(|e| bad(path, format!("not a readable PNG: {e}")))?;
+    // 16-bit PNGs keep their precision; every PNG compares as R G B.
+    let rgb = img.to_rgb16();
+    Ok(Picture {
+        width: w,
+        height: h,
+        channels: ["R", "G", "B"].map(String::from).to_vec(),
+        values: rgb
+            .as_raw()
+            .iter()
+            .map(|&v| f64::from(v) / 65535.0)
+            .collect(),
+    })
+}
+
+/// Netpbm P3/P6: `P6 <ws> width <ws> height <ws> maxval <one ws> data`, `#` comments
+/// in the header; maxval up to 65535 (two bytes a sample, big-endian, above 255).
+fn read_ppm(path: &Path, bytes: &[u8]) -> Result<Picture> {
+    let binary = bytes.starts_with(b"P6");
+    let mut at = 2;
+    let mut fields = [0u64; 3];
+    for field in &mut fields {
+        // Whitespace and comments, then digits.
+        loop {
+            match bytes.get(at) {
+                Some(b) if b.is_ascii_whitespace() => at += 1,
+                Some(b'#') => {
+                    while bytes.get(at).is_some_and(|&b| b != b'\n') {
+                        at += 1;
+                    }
+                }
+                _ => break,
+            }
+        }
+        let start = at;
+        while bytes.get(at).is_some_and(u8::is_ascii_digit) && at - start < 12 {
+            at += 1;
+        }
+        *field = std::str::from_utf8(&bytes[start..at])
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .ok_or_else(|| bad(path, format!("a bad PPM header at byte {start}")))?;
+    }
+    let [w, h, maxval] = fields;
+    check_size(path, w, h)?;
+    if maxval == 0 || maxval > 65535 {
+        return Err(bad(
+            path,
+            format!("PPM maxval {maxval} is not in 1..=65535"),
+        ));
+    }
+    let n = (w * h * 3) as usize;
+    let scale = maxval as f64;
+    let mut values = Vec::with_capacity(n);
+    if binary {
+        // Exactly one whitespace byte ends the header.
+        at += 1;
+        let width = if maxval > 255 { 2 } else { 1 };
+        let data = bytes.get(at..at + n * width).ok_or_else(|| {
+            bad(
+                path,
+                format!(
+                    "the P6 data is {} bytes, {} expected for {w} × {h}",
+                    bytes.len().saturating_sub(at),
+                    n * width
+                ),
+            )
+        })?;
+        if width == 1 {
+            values.extend(data.iter().map(|&v| f64::from(v) / scale));
+        } else {
+            values.extend(
+                data.chunks_exact(2)
+                    .map(|p| f64::from(u16::from_be_bytes([p[0], p[1]])) / scale),
+            );
+        }
+    } else {
+        let text =
+            std::str::from_utf8(&bytes[at..]).map_err(|_| bad(path, "the P3 data is not ASCII"))?;
+        for word in text
+            .lines()
+            .map(|l| l.split('#').next().unwrap_or(""))
+            .flat_map(str::split_whitespace)
+        {
+            if values.len() == n {
+                break;
+            }
+            let v: u64 = word
+                .parse()
+                .map_err(|_| bad(path, format!("a bad P3 sample {word:?}")))?;
+            if v > maxval {
+                return Err(bad(path, format!("a P3 sample {v} over maxval {maxval}")));
+            }
+            values.push(v as f64 / scale);
+        }
+        if values.len() < n {
+            return Err(bad(
+                path,
+                format!(
+                    "the P3 data has {} samples, {n} expected for {w} × {h}",
+                    values.len()
+                ),
+            ));
+        }
+    }
+    Ok(Picture {
+        width: w as u32,
+        height: h as u32,
+        channels: ["R", "G", "B"].map(String::from).to_vec(),
+        values,
+    })
+}
+
+fn read_exr(path: &Path, bytes: &[u8], channel: Option<&str>) -> Result<Picture> {
+    use exr::prelude::*;
+    // The header first: the size is checked before the pixels are read.
+    let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false)
+        .map_err(|e| bad(path, format!("not a readable EXR: {e}")))?;
+    let header = meta
+        .headers
+        .first()
+        .ok_or_else(|| bad(path, "an EXR without a layer"))?;
+    let size = header.layer_size;
+    check_size(path, size.0 as u64, size.1 as u64)?;
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_buffered(std::io::Cursor::new(bytes))
+        .map_err(|e| bad(path, format!("not a readable EXR: {e}")))?;
+    let list = &image.layer_data.channel_data.list;
+    let names: Vec<String> = list.iter().map(|c| c.name.to_string()).collect();
+    let wanted: Vec<String> = match channel {
+        Some(c) => vec![c.to_string()],
+        None if ["R", "G", "B"].iter().all(|c| names.iter().any(|n| n == c)) => {
+            ["R", "G", "B"].map(String::from).to_vec()
+        }
+        None => {
+            return Err(bad(
+                path,
+                format!(
+                    "an EXR without R G B: name one with --channel (it has {})",
+                    names.join(", ")
+                ),
+            ));
+        }
+    };
+    let mut columns = Vec::new();
+    for w in &wanted {
+        let Some(c) = list.iter().find(|c| c.name.to_string() == *w) else {
+            return Err(bad(
+                path,
+                format!("no channel {w:?}; it has {}", names.join(", ")),
+            ));
+        };
+        columns.push(
+            c.sample_data
+                .values_as_f32()
+                .map(f64::from)
+                .collect::<Vec<f64>>(),
+        );
+    }
+    let n = size.0 * size.1;
+    let mut values = Vec::with_capacity(n * columns.len());
+    for k in 0..n {
+        values.extend(columns.iter().map(|c| c[k]));
+    }
+    Ok(Picture {
+        width: size.0 as u32,
+        height: size.1 as u32,
+        channels: wanted,
+        values,
+    })
+}
+
+/// The difference of two pictures, pixel by pixel.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ImageDiff {
+    /// Width and height.
+    pub size: [u32; 2],
+    /// The channels compared.
+    pub channels: Vec<String>,
+    /// Mean absolute difference over every pixel and channel (finite differences).
+    pub mean_abs: f64,
+    /// Root mean square difference (finite differences).
+    pub rmse: f64,
+    /// The largest difference (`inf` where one is finite and the other not).
+    pub max: f64,
+    /// Pixels whose difference, the largest over their channels, is over the tolerance.
+    pub over: u64,
+    /// `over` as a share of the pixels.
+    pub share_over: f64,
+    /// Pixels where one image is finite and the other is not (a hit against a miss in
+    /// a Z or t channel).
+    pub finite_mismatch: u64,
+    /// The tolerance.
+    pub tolerance: f64,
+    /// The neighbourhood side (1: pixel against pixel).
+    pub neighbourhood: u32,
+    /// Per pixel, the largest channel difference (row 0 the top), for the heat map.
+    #[serde(skip)]
+    pub per_pixel: Vec<f64>,
+}
+
+/// The difference of two samples: 0 when equal (both infinite the same way, or both
+/// NaN), infinite when one is finite and the other not.
+fn sample_diff(a: f64, b: f64) -> f64 {
+    if a == b || (a.is_nan() && b.is_nan()) {
+        0.0
+    } else if a.is_finite() && b.is_finite() {
+        (a - b).abs()
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Compare `test` with `reference`: each test pixel against the nearest match in the
+/// `k × k` neighbourhood of the same reference pixel (`k` odd; 1 compares pixel with
+/// pixel), as graders do to forgive a one-pixel shift at an edge.
+pub fn compare(reference: &Picture, test: &Picture, tolerance: f64, k: u32) -> Result<ImageDiff> {
+    if (reference.width, reference.height) != (test.width, test.height) {
+        return Err(Error::Input(format!(
+            "error: the images differ in size: the reference is {} × {}, the test {} × {}",
+            reference.width, reference.height, test.width, test.height
+        )));
+    }
+    if reference.channels.len() != test.channels.len() {
+        return Err(Error::Input(format!(
+            "error: the images differ in channels: the reference has {}, the test {}",
+            reference.channels.join(" "),
+            test.channels.join(" ")
+        )));
+    }
+    let (w, h, c) = (
+        reference.width as i64,
+        reference.height as i64,
+        reference.channels.len(),
+    );
+    let r = i64::from(k / 2);
+    fn px(p: &Picture, x: i64, y: i64, w: i64, c: usize) -> &[f64] {
+        let at = ((y * w + x) as usize) * c;
+        &p.values[at..at + c]
+    }
+    let mut per_pixel = Vec::with_capacity((w * h) as usize);
+    let (mut sum, mut sum2, mut count) = (0.0, 0.0, 0u64);
+    let (mut max, mut over, mut mismatch) = (0.0f64, 0u64, 0u64);
+    for y in 0..h {
+        for x in 0..w {
+            let t = px(test, x, y, w, c);
+            // The best match in the window: the smallest largest-channel difference.
+            let mut best: Option<(f64, &[f64])> = None;
+            for yy in (y - r).max(0)..=(y + r).min(h - 1) {
+                for xx in (x - r).max(0)..=(x + r).min(w - 1) {
+                    let q = px(reference, xx, yy, w, c);
+                    let d = t
+                        .iter()
+                        .zip(q)
+                        .map(|(&a, &b)| sample_diff(a, b))
+                        .fold(0.0, f64::max);
+                    if best.is_none_or(|(b, _)| d < b) {
+                        best = Some((d, q));
+                    }
+                }
+            }
+            let (d, q) = best.expect("the window holds the pixel itself");
+            for (&a, &b) in t.iter().zip(q) {
+                let s = sample_diff(a, b);
+                if s.is_finite() {
+                    sum += s;
+                    sum2 += s * s;
+                    count += 1;
+                }
+            }
+            if !d.is_finite() {
+                mismatch += 1;
+            }
+            max = max.max(d);
+            if d > tolerance {
+                over += 1;
+            }
+            per_pixel.push(d);
+        }
+    }
+    let n = (w * h) as u64;
+    let mean = if count > 0 { sum / count as f64 } else { 0.0 };
+    Ok(ImageDiff {
+        size: [reference.width, reference.height],
+        channels: reference.channels.clone(),
+        mean_abs: mean,
+        rmse: if count > 0 {
+            (sum2 / count as f64).sqrt()
+        } else {
+            0.0
+        },
+        max,
+        over,
+        share_over: over as f64 / n as f64,
+        finite_mismatch: mismatch,
+        tolerance,
+        neighbourhood: k,
+        per_pixel,
+    })
+}
+
+/// The heat map of a difference: each pixel's difference through viridis (log scale
+/// when it spans decades; white where the images are equal, red where one is finite and
+/// the other not), with its colour bar and numbers.
+pub fn heatmap(diff: &ImageDiff, title: &str) -> draw::Figure {
+    let finite = diff
+        .per_pixel
+        .iter()
+        .copied()
+        .filter(|d| d.is_finite() && *d > 0.0);
+    let scale = Scale::of(finite);
+    let img = image::RgbImage::from_fn(diff.size[0], diff.size[1], |x, y| {
+        let d = diff.per_pixel[(y * diff.size[0] + x) as usize];
+        image::Rgb(if d == 0.0 {
+            [255, 255, 255]
+        } else if !d.is_finite() {
+            [235, 25, 25]
+        } else {
+            colormap::viridis(scale.map_or(1.0, |s| s.frac(d)))
+        })
+    });
+    draw::framed_image(&img, title, 250, |c, x, y| {
+        let bar_title = match scale {
+            Some(s) if s.log => "|difference| (log scale)",
+            _ => "|difference|",
+        };
+        draw::colour_bar(
+            c,
+            (x, y),
+            bar_title,
+            scale,
+            "the images are equal",
+            Some(([235, 25, 25], "finite against not")),
+        );
+        let lines = [
+            format!("mean |Δ| {}", draw::fmt_num(diff.mean_abs)),
+            format!("RMSE {}", draw::fmt_num(diff.rmse)),
+            format!("max {}", draw::fmt_num(diff.max)),
+            format!(
+                "{} pixels over {}",
+                diff.over,
+                draw::fmt_num(diff.tolerance)
+            ),
+            "white: equal".to_string(),
+        ];
+        c.paragraph(x, y + 330.0, 12.0, draw::palette::INK, &lines);
+    })
+}

@@ -1,0 +1,295 @@
+//! `tracer compare`: images and traces graded against the tracer's own outputs, the way
+//! an instructor would — identical files give exactly zero, one changed pixel is caught,
+//! a one-pixel shift is caught and forgiven by `--neighbourhood 3`, a wrong quantity is
+//! named with its formula, bad input is exit 2.
+
+mod common;
+
+use std::path::Path;
+
+use common::{repo, stderr, stdout, tracer};
+
+/// Render the tiny or default scene into `dir/name`.
+fn render(dir: &Path, name: &str, args: &[&str]) {
+    let mut all = vec!["--stage", "render", "--out", name];
+    all.extend_from_slice(args);
+    let o = tracer(dir, &all);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+fn compare(dir: &Path, args: &[&str]) -> std::process::Output {
+    let mut all = vec!["compare"];
+    all.extend_from_slice(args);
+    tracer(dir, &all)
+}
+
+/// PPM P6 (binary) and P3 (ASCII) of an 8-bit image.
+fn write_ppm(img: &image::RgbImage, p6: &Path, p3: &Path) {
+    let (w, h) = img.dimensions();
+    let mut bin = format!("P6\n# a comment\n{w} {h}\n255\n").into_bytes();
+    bin.extend_from_slice(img.as_raw());
+    std::fs::write(p6, bin).unwrap();
+    let mut text = format!("P3\n{w} {h}\n255\n");
+    for p in img.pixels() {
+        text += &format!("{} {} {}\n", p[0], p[1], p[2]);
+    }
+    std::fs::write(p3, text).unwrap();
+}
+
+#[test]
+fn identical_images_give_exactly_zero_in_every_format() {
+    let dir = tempfile::tempdir().unwrap();
+    render(dir.path(), "a", &[]);
+    let png = dir.path().join("a/render.png");
+    let o = compare(dir.path(), &["a/render.png", "a/render.png", "--json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    assert_eq!(v["mean_abs"], 0.0);
+    assert_eq!(v["rmse"], 0.0);
+    assert_eq!(v["max"], 0.0);
+    assert_eq!(v["over"], 0);
+    assert_eq!(v["pass"], true);
+    // The same pixels as PPM, binary and ASCII, are the same image.
+    let img = image::open(&png).unwrap().to_rgb8();
+    write_ppm(&img, &dir.path().join("a.ppm"), &dir.path().join("a3.ppm"));
+    for ppm in ["a.ppm", "a3.ppm"] {
+        let o = compare(dir.path(), &["a/render.png", ppm]);
+        assert_eq!(o.status.code(), Some(0), "{ppm}: {}", stdout(&o));
+        assert!(stdout(&o).contains("mean |Δ| 0.000000"), "{}", stdout(&o));
+    }
+    // EXR channels: Z against itself.
+    let o = compare(
+        dir.path(),
+        &["a/render.exr", "a/render.exr", "--channel", "Z", "--json"],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    assert_eq!(
+        (v["max"].as_f64(), v["channels"][0].as_str()),
+        (Some(0.0), Some("Z"))
+    );
+}
+
+#[test]
+fn one_changed_pixel_is_caught_and_a_shift_forgiven_by_the_neighbourhood() {
+    let dir = tempfile::tempdir().unwrap();
+    render(dir.path(), "a", &[]);
+    let img = image::open(dir.path().join("a/render.png"))
+        .unwrap()
+        .to_rgb8();
+    let mut one = img.clone();
+    let p = one.get_pixel_mut(100, 200);
+    p.0[1] = p.0[1].wrapping_add(50);
+    one.save(dir.path().join("one.png")).unwrap();
+    let o = compare(dir.path(), &["a/render.png", "one.png"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stdout(&o));
+    assert!(stdout(&o).contains("1 of 307200 pixels"), "{}", stdout(&o));
+    assert!(
+        stdout(&o).contains("BEYOND the tolerance"),
+        "{}",
+        stdout(&o)
+    );
+    // A single changed pixel is not a shift: the neighbourhood finds no match for it
+    // unless a neighbour has its colour.
+    let o = compare(
+        dir.path(),
+        &["a/render.png", "one.png", "--max-share", "0.001"],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
+
+    // The whole image one pixel to the right.
+    let shifted = image::RgbImage::from_fn(img.width(), img.height(), |x, y| {
+        *img.get_pixel(x.saturating_sub(1), y)
+    });
+    shifted.save(dir.path().join("shifted.png")).unwrap();
+    let o = compare(dir.path(), &["a/render.png", "shifted.png"]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "a shift is caught: {}",
+        stdout(&o)
+    );
+    let o = compare(
+        dir.path(),
+        &["a/render.png", "shifted.png", "--neighbourhood", "3"],
+    );
+    assert_eq!(o.status.code(), Some(0), "and forgiven: {}", stdout(&o));
+
+    // The heat map is a PNG with the difference.
+    let o = compare(
+        dir.path(),
+        &["a/render.png", "one.png", "--heatmap", "diff.png"],
+    );
+    assert_eq!(o.status.code(), Some(1));
+    let heat = image::open(dir.path().join("diff.png")).unwrap().to_rgb8();
+    assert!(heat.width() > 640 && heat.height() > 480);
+}
+
+#[test]
+fn a_linear_png_against_the_srgb_reference_fails_by_a_measured_amount() {
+    // What happens to a student who writes colour × 255: every coloured pixel is off.
+    let dir = tempfile::tempdir().unwrap();
+    render(dir.path(), "srgb", &[]);
+    render(dir.path(), "linear", &["--png-encoding", "linear"]);
+    let o = compare(
+        dir.path(),
+        &["srgb/render.png", "linear/render.png", "--json"],
+    );
+    assert_eq!(o.status.code(), Some(1));
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    assert!(v["share_over"].as_f64().unwrap() > 0.9, "{v}");
+    assert!(v["mean_abs"].as_f64().unwrap() > 0.05, "{v}");
+}
+
+#[test]
+fn bad_input_is_exit_2_with_the_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    render(dir.path(), "a", &[]);
+    render(dir.path(), "small", &["--size", "320x240"]);
+    std::fs::write(dir.path().join("junk.png"), b"not an image").unwrap();
+    std::fs::write(dir.path().join("short.ppm"), b"P6\n4 4\n255\n\x00\x01").unwrap();
+    for (args, want) in [
+        (
+            vec!["a/render.png", "small/render.png"],
+            "the images differ in size: the reference is 640 × 480, the test 320 × 240",
+        ),
+        (
+            vec!["a/render.png", "missing.png"],
+            "missing.png: cannot read it",
+        ),
+        (
+            vec!["a/render.png", "junk.png"],
+            "junk.png: neither an image",
+        ),
+        (
+            vec!["a/render.exr", "a/render.exr", "--channel", "Q"],
+            "no channel \"Q\"; it has",
+        ),
+        (
+            vec!["a/render.png", "short.ppm"],
+            "the P6 data is 2 bytes, 48 expected",
+        ),
+        (vec!["a/render.png", "a/render.json"], "is an image and"),
+        (
+            vec!["a/render.png", "a/render.png", "--neighbourhood", "2"],
+            "must be odd",
+        ),
+        (
+            vec!["a/render.png", "a/render.png", "--tolerance", "nan"],
+            "must be a finite number",
+        ),
+    ] {
+        let o = compare(dir.path(), &args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(want), "{args:?}: {}", stderr(&o));
+        assert!(stdout(&o).is_empty());
+    }
+}
+
+/// The trace of every pixel of the tiny scene, as the reference.
+fn reference(dir: &Path, args: &[&str]) -> String {
+    let tiny = repo("scenes/tiny.toml");
+    let mut all = vec!["--scene", tiny.to_str().unwrap(), "--pixels", "all"];
+    all.extend_from_slice(args);
+    let o = tracer(dir, &all);
+    assert!(o.status.success(), "{}", stderr(&o));
+    stdout(&o)
+}
+
+#[test]
+fn traces_name_the_first_wrong_quantity_in_lecture_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let refs = reference(dir.path(), &["--precision", "f64"]);
+    std::fs::write(dir.path().join("ref.jsonl"), &refs).unwrap();
+    // The reference passes its own grading.
+    let o = compare(dir.path(), &["ref.jsonl", "ref.jsonl"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
+    assert!(
+        stdout(&o).contains("48 of 48 pixels agree"),
+        "{}",
+        stdout(&o)
+    );
+    // The f32 traces agree with the f64 reference within the default tolerance.
+    std::fs::write(dir.path().join("f32.jsonl"), reference(dir.path(), &[])).unwrap();
+    let o = compare(dir.path(), &["ref.jsonl", "f32.jsonl"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
+
+    // A student who swapped u and v: named at u, with the formula to check.
+    let mut lines: Vec<serde_json::Value> = refs
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let k = 8 + 2; // pixel (2, 1)
+    lines[k]["camera"]["u"] = serde_json::json!([0.0, 1.0, 0.0]);
+    lines[k]["camera"]["v"] = serde_json::json!([1.0, 0.0, 0.0]);
+    // Another pixel with a wrong discriminant only.
+    let m = 2 * 8 + 3; // pixel (3, 2), which hits the sphere
+    lines[m]["objects"][0]["disc"] = serde_json::json!(1.0);
+    let student: String = lines.iter().map(|l| format!("{l}\n")).collect();
+    std::fs::write(dir.path().join("student.jsonl"), student).unwrap();
+    let o = compare(dir.path(), &["ref.jsonl", "student.jsonl"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stdout(&o));
+    let out = stdout(&o);
+    assert!(out.contains("46 of 48 pixels agree"), "{out}");
+    assert!(
+        out.contains(
+            "pixel (2,1): camera.u differs: expected (1, 0, 0), got (0, 1, 0) — check u = U / |U|"
+        ),
+        "{out}"
+    );
+    assert!(
+        out.contains("pixel (3,2): objects[0].disc differs"),
+        "{out}"
+    );
+    assert!(out.contains("check disc = b² − 4ac'"), "{out}");
+    let o = compare(dir.path(), &["ref.jsonl", "student.jsonl", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    assert_eq!(v["pass"], false);
+    assert_eq!(v["differences"][0]["quantity"], "camera.u");
+}
+
+#[test]
+fn a_partial_trace_is_graded_on_what_it_carries() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("ref.jsonl"), reference(dir.path(), &[])).unwrap();
+    // A student's rays assignment: only s, for two pixels, as single objects.
+    std::fs::write(
+        dir.path().join("mine.json"),
+        "{\"pixel\": [2, 1], \"ray\": {\"s\": [-0.5, -0.5, 4.0]}}\n{\"pixel\": [0, 0], \"ray\": {\"s\": [-1.1666666, -0.8333333, 4]}}\n",
+    )
+    .unwrap();
+    let o = compare(dir.path(), &["ref.jsonl", "mine.json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
+    let out = stdout(&o);
+    assert!(
+        out.contains("2 of 2 pixels agree (2 quantities compared"),
+        "{out}"
+    );
+    assert!(
+        out.contains("not graded (the submission never gives them): "),
+        "{out}"
+    );
+    assert!(out.contains("camera.N"), "{out}");
+    // A wrong s (the lecture's corner instead of the centre) is caught.
+    std::fs::write(
+        dir.path().join("corner.json"),
+        "{\"pixel\": [2, 1], \"ray\": {\"s\": [-0.6666667, -0.6666667, 4]}}",
+    )
+    .unwrap();
+    let o = compare(dir.path(), &["ref.jsonl", "corner.json"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stdout(&o));
+    assert!(
+        stdout(&o).contains("pixel (2,1): ray.s differs"),
+        "{}",
+        stdout(&o)
+    );
+    // Bad trace lines: exit 2 with the line and column.
+    std::fs::write(
+        dir.path().join("bad.jsonl"),
+        "{\"pixel\": [0, 0]}\n{\"pixel\": [1, \n",
+    )
+    .unwrap();
+    let o = compare(dir.path(), &["ref.jsonl", "bad.jsonl"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("error: bad.jsonl:2:"), "{}", stderr(&o));
+}
