@@ -572,6 +572,7 @@ impl<T: Real> PixelTrace<T> {
             let shading = match r.shading {
                 Shading::Flat => "flat",
                 Shading::Facing => "facing: colour × |N̂·D̂|",
+                Shading::NormalZ => "normal_z: colour × |N̂_z|",
             };
             let _ = writeln!(t, "\nrender ({shading} shading)");
             row(

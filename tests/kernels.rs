@@ -81,8 +81,11 @@ fn hard_scene(seed: u64) -> String {
         size
     };
     let mut t = String::new();
-    if rng.below(2) == 0 {
-        t.push_str("shading = \"facing\"\n");
+    // Every shading, so the packet kernel's is checked against the teaching loop's.
+    match rng.below(3) {
+        0 => t.push_str("shading = \"facing\"\n"),
+        1 => t.push_str("shading = \"normal_z\"\n"),
+        _ => {}
     }
     writeln!(
         t,

@@ -178,13 +178,16 @@ pub struct Sphere {
 
 /// How the render colours a hit: the top-level `shading` key.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "snake_case")]
 pub enum Shading {
     /// The object's colour, as the lecture says (the default).
     #[default]
     Flat,
     /// The object's colour times the facing ratio `|N̂·D̂|`.
     Facing,
+    /// The object's colour times `|N̂_z|`, the absolute z of the unit normal: the
+    /// shading of the course's first lab (`|N·(0, 0, 1)|`), `shading = "normal_z"`.
+    NormalZ,
 }
 
 /// The `[slab2d]` table: a rectangle and rays for the 2D slab stage. Either may be left

@@ -560,6 +560,7 @@ impl Checker<'_> {
             match node.get_ref() {
                 DeValue::String(s) if s == "flat" => Shading::Flat,
                 DeValue::String(s) if s == "facing" => Shading::Facing,
+                DeValue::String(s) if s == "normal_z" => Shading::NormalZ,
                 other => {
                     let found = match other {
                         DeValue::String(s) => format!("\"{}\"", super::source::printable(s, 40)),
@@ -567,7 +568,7 @@ impl Checker<'_> {
                     };
                     self.error(
                         Some(node.span()),
-                        format!("shading must be `flat` or `facing`, found {found}"),
+                        format!("shading must be `flat`, `facing` or `normal_z`, found {found}"),
                     );
                     Shading::Flat
                 }

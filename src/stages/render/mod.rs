@@ -257,6 +257,10 @@ pub fn shade<T: Real>(
             let facing = (N.dot(D) / D.length()).abs().to_f64() as f32;
             base.map(|c| c * facing)
         }
+        Shading::NormalZ => {
+            let nz = N.to_array()[2].abs().to_f64() as f32;
+            base.map(|c| c * nz)
+        }
     };
     Sample {
         rgb,
@@ -552,7 +556,7 @@ impl<'a, T: Real> Shader<'a, T> {
                 Shading::Flat => {
                     usize::try_from(self.hits.id[k]).map_or(background, |id| table[id])
                 }
-                Shading::Facing => enc(self.sample(k / x, k % x).rgb),
+                Shading::Facing | Shading::NormalZ => enc(self.sample(k / x, k % x).rgb),
             },
         ));
         image::RgbImage::from_raw(x as u32, y as u32, rgb.into_flattened())
@@ -867,5 +871,21 @@ mod tests {
         assert!((s.rgb[0] - expect).abs() < 1e-6, "{s:?}");
         rs.shading = Shading::Flat;
         assert_eq!(trace_pixel(&rs, &plane, 8, 5).rgb, [1.0, 1.0, 1.0]);
+    }
+
+    #[test]
+    fn normal_z_shading_is_the_labs_abs_n_z() {
+        // A unit sphere seen along −z: the centre pixel's normal is +z (factor 1); a
+        // pixel off-centre has |N_z| < 1, whatever the ray's direction.
+        let (rs, plane) = scene(
+            "shading = \"normal_z\"\n[camera]\neye = [0, 0, 10]\nfov_y = 20\nresolution = [11, 11]\n\
+             [[sphere]]\ncenter = [0, 0, 0]\nradius = 1.5\ncolor = [0.8, 0.4, 1]\n",
+        );
+        let centre = trace_pixel(&rs, &plane, 5, 5);
+        assert_eq!(centre.rgb, [0.8, 0.4, 1.0]);
+        let off = trace_pixel(&rs, &plane, 7, 5);
+        let nz = off.normal[2].abs();
+        assert!(nz < 0.99 && nz > 0.0, "{off:?}");
+        assert_eq!(off.rgb, [0.8 * nz, 0.4 * nz, nz]);
     }
 }

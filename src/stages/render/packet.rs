@@ -566,12 +566,16 @@ fn shade_packet<L: Lanes>(
         }
         each3!(k => L::load(&n[k]))
     };
-    // shade's facing ratio: |N·D / |D||.
-    let facing = (normal[0] * D[0] + normal[1] * D[1] + normal[2] * D[2]) / len_D;
+    // shade's factor: the facing ratio |N·D / |D||, or the lab's |N_z|.
+    let factor = if scene.shading == crate::scene::Shading::NormalZ {
+        normal[2]
+    } else {
+        (normal[0] * D[0] + normal[1] * D[1] + normal[2] * D[2]) / len_D
+    };
     Shaded {
         z,
         normal,
-        facing: L::select(facing.sign_negative(), -facing, facing),
+        facing: L::select(factor.sign_negative(), -factor, factor),
     }
 }
 
@@ -618,7 +622,7 @@ fn shade_rows<L: Lanes>(job: ShadeRows<'_, '_, '_, L::Elem>) {
     let s = L::splat;
     let (zero, inf) = (s(L::Elem::ZERO), s(L::Elem::INFINITY));
     let background = render.background;
-    let facing_shading = render.shading == crate::scene::Shading::Facing;
+    let facing_shading = render.shading != crate::scene::Shading::Flat;
     let mut t_lanes = [L::Elem::INFINITY; TILE_W];
     let mut id_lanes = [-1i32; TILE_W];
     let mut buf = [0.0f32; TILE_W];
