@@ -50,6 +50,27 @@ pub enum Command {
     /// lecture's order, naming the first that differs. Exit 0 within the tolerance, 1
     /// beyond it, 2 on bad input.
     Compare(CompareArgs),
+    /// The course lab's command line: render IN (an Open Inventor .iv file, or TOML) at
+    /// XRES × YRES with the lab's shading (colour × |N_z|) and write OUT, a binary PPM
+    /// with round(255·colour) in each channel, and nothing else.
+    Rt(RtArgs),
+}
+
+/// `tracer rt`'s arguments, the lab's own.
+#[derive(Debug, Args)]
+pub struct RtArgs {
+    /// The scene (.iv or .toml).
+    #[arg(value_name = "IN")]
+    pub input: PathBuf,
+    /// The image to write (a binary PPM).
+    #[arg(value_name = "OUT")]
+    pub output: PathBuf,
+    /// Width in pixels.
+    #[arg(value_name = "XRES")]
+    pub xres: u32,
+    /// Height in pixels.
+    #[arg(value_name = "YRES")]
+    pub yres: u32,
 }
 
 /// `tracer compare`'s arguments.
@@ -253,6 +274,11 @@ pub struct RunArgs {
     /// `colour × 255` gives). The EXR files are linear floats either way.
     #[arg(long, value_enum, default_value = "srgb")]
     pub png_encoding: PngEncoding,
+
+    /// Also write render.ppm: the same 8-bit image as render.png (--png-encoding
+    /// applies), as a binary PPM (P6), the format of the course's lab.
+    #[arg(long)]
+    pub ppm: bool,
 }
 
 impl RunArgs {
@@ -276,6 +302,7 @@ impl RunArgs {
             figures: self.figures,
             pixel_at: self.pixel_at,
             png_encoding: self.png_encoding,
+            ppm: self.ppm,
         }
     }
 }

@@ -23,6 +23,20 @@ fn main() -> ExitCode {
             }
         };
     }
+    if let Some(cli::Command::Rt(args)) = cli.command {
+        return match tracer::run::rt(&args.input, &args.output, [args.xres, args.yres]) {
+            Ok(notes) => {
+                for note in notes {
+                    let _ = writeln!(std::io::stderr(), "{note}");
+                }
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                let _ = writeln!(std::io::stderr(), "{e}");
+                ExitCode::from(e.exit_code())
+            }
+        };
+    }
     if let Some(cli::Command::Compare(args)) = cli.command {
         return match tracer::compare::run(&args.config()) {
             Ok(outcome) => {

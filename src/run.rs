@@ -4,7 +4,7 @@
 //! `--pixel` — is checked before the first file is written, so a rejected run leaves the
 //! output directory exactly as it was.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -60,6 +60,8 @@ pub struct Config {
     pub pixel_at: PixelAt,
     /// How render.png encodes linear colour in 8 bits (`--png-encoding`).
     pub png_encoding: PngEncoding,
+    /// Also write render.ppm, the same 8 bits as a binary PPM (`--ppm`).
+    pub ppm: bool,
 }
 
 impl Default for Config {
@@ -82,6 +84,7 @@ impl Default for Config {
             figures: (true, false),
             pixel_at: PixelAt::Center,
             png_encoding: PngEncoding::Srgb,
+            ppm: false,
         }
     }
 }
@@ -409,6 +412,48 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
     })
 }
 
+/// `tracer rt IN OUT XRES YRES`, the course lab's command line: render the scene (an
+/// `.iv` file, or TOML) at `XRES × YRES` with the lab's shading, `colour × |N̂_z|`, and
+/// write a binary PPM to `OUT` — atomically, and nothing else. The 8 bits are
+/// `round(255·x)`, linear, as the lab's own solutions write them (`colour × 255`), so a
+/// student's PPM compares with it value for value. Returns the scene's warnings and
+/// notes (skipped nodes), for stderr.
+pub fn rt(input: &Path, output: &Path, size: [u32; 2]) -> Result<Vec<String>> {
+    let out_dir = match output.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let config = Config {
+        stage: Stage::Render,
+        scene: Some(input.to_path_buf()),
+        size: Some(size),
+        out: out_dir,
+        ..Config::default()
+    };
+    let mut prepared = prepare(&config)?;
+    prepared.scene.shading = crate::scene::Shading::NormalZ;
+    let img = match prepared.precision.precision {
+        Precision::F32 => rt_image::<f32>(&prepared),
+        Precision::F64 => rt_image::<f64>(&prepared),
+    };
+    output::write_atomic(output, |w| {
+        std::io::Write::write_all(w, &output::ppm_p6(&img))
+    })?;
+    Ok(prepared.scene.warnings.clone())
+}
+
+/// The render of `tracer rt`, encoded `round(255·x)`.
+fn rt_image<T: Element>(p: &Prepared) -> image::RgbImage {
+    let plane = ImagePlane::<T>::new(&p.scene.camera, &p.frame);
+    let flat = render::RenderScene::<T>::new(&p.scene);
+    let (kernel, accel) = p.kernel;
+    let bvh = (accel == Accel::Bvh).then(|| render::bvh::Bvh::build(&flat, plane.e));
+    let [x, y] = p.scene.camera.resolution;
+    let mut hits = render::Hits::new(x, y);
+    render::trace_into(&mut hits, &flat, &plane, kernel, bvh.as_ref(), &|| {});
+    render::Shader::new(&flat, &plane, &hits, kernel).png(PngEncoding::Linear)
+}
+
 /// The render stage: build the BVH if the run uses one, trace (with a progress bar on a
 /// terminal), write `render.png` and `render.exr` from the hits (concurrently), then
 /// `render.json` with where the time went and what the trace cost. Returns the files
@@ -482,7 +527,14 @@ fn run_render<T: Element>(
     let lecture_seconds = lecture_start.elapsed().as_secs_f64();
 
     let outputs_start = Instant::now();
-    let mut pngs = vec![Artifact::png("render.png", png)];
+    let mut pngs = Vec::new();
+    if config.ppm {
+        pngs.push(Artifact {
+            name: "render.ppm".into(),
+            data: output::ArtifactData::Ppm(png.clone()),
+        });
+    }
+    pngs.push(Artifact::png("render.png", png));
     pngs.extend(lecture_png.map(|img| Artifact::png("render.lecture.png", img)));
     let (png_written, exr_written) = rayon::join(
         || output::write_all(&config.out, pngs, meta),

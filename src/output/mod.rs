@@ -48,6 +48,15 @@ pub enum ArtifactData {
     /// A diagram: written as `<name>.png`, `<name>.svg` or both, as `--figures` says
     /// ([`set_figure_formats`]).
     Figure(crate::draw::Figure),
+    /// An 8-bit image written as a binary PPM (P6), what the course's lab writes.
+    Ppm(image::RgbImage),
+}
+
+/// `img` as a binary PPM: `P6`, width, height, 255, then the RGB bytes top row first.
+pub fn ppm_p6(img: &image::RgbImage) -> Vec<u8> {
+    let mut out = format!("P6\n{} {}\n255\n", img.width(), img.height()).into_bytes();
+    out.extend_from_slice(img.as_raw());
+    out
 }
 
 /// Which files a diagram becomes: bit 1 PNG, bit 2 SVG.
@@ -247,6 +256,7 @@ fn write_one(path: &Path, data: ArtifactData, meta: &Metadata) -> Result<()> {
         }),
         ArtifactData::Exr(img) => write_atomic(path, |w| exr::write(img, meta, w)),
         ArtifactData::Text(text) => write_atomic(path, |w| w.write_all(text.as_bytes())),
+        ArtifactData::Ppm(img) => write_atomic(path, |w| w.write_all(&ppm_p6(&img))),
         ArtifactData::Figure(figure) => write_one(path, ArtifactData::Png(figure.png), meta),
         ArtifactData::Json(mut value) => {
             if let serde_json::Value::Object(map) = &mut value {

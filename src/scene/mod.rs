@@ -5,6 +5,7 @@
 //! camera frame's degenerate cases, a `--pixel` outside the image — can point at the
 //! line and column it came from ([`Scene::error_at`]).
 
+pub mod iv;
 mod parse;
 pub use parse::{MAX_COLOR, MAX_ERRORS_SHOWN, check_dir2};
 mod source;
@@ -95,6 +96,9 @@ pub struct Scene {
     /// What the checks found legal but suspicious (a colour above 1), each a full
     /// message with its file, line and column; printed before a run's summary.
     pub warnings: Vec<String>,
+    /// For an Open Inventor scene, its camera as the file gives it (the camera stage
+    /// shows it beside the e, COI and V_up derived from it).
+    pub iv_camera: Option<iv::IvCamera>,
 }
 
 /// The camera inputs: eye `e`, centre of interest, view-up, `θv`, `d`, `X × Y`, aspect.
@@ -271,7 +275,7 @@ impl Scene {
                 MAX_SCENE_BYTES,
             ));
         }
-        parse::parse(SourceText {
+        read_source(SourceText {
             name: name.to_string(),
             text: text.to_string(),
         })
@@ -288,7 +292,7 @@ impl Scene {
                 MAX_SCENE_BYTES,
             ));
         }
-        parse::parse(SourceText::from_bytes(name.to_string(), bytes)?)
+        read_source(SourceText::from_bytes(name.to_string(), bytes)?)
     }
 
     /// Load the scene at `path`, or the embedded default when `path` is `None`.
@@ -298,7 +302,7 @@ impl Scene {
             Some(path) => {
                 let name = path.display().to_string();
                 let bytes = source::read_capped(path, MAX_SCENE_BYTES)?;
-                parse::parse(SourceText::from_bytes(name, bytes)?)
+                read_source(SourceText::from_bytes(name, bytes)?)
             }
         }
     }
@@ -325,6 +329,16 @@ impl Scene {
         check_resolution(resolution)?;
         self.camera.resolution = resolution;
         Ok(())
+    }
+}
+
+/// A scene from its text: Open Inventor when it starts `#Inventor` (the lab's `.iv`
+/// files), TOML otherwise.
+fn read_source(source: SourceText) -> Result<Scene> {
+    if source.text.starts_with("#Inventor") {
+        iv::parse(source)
+    } else {
+        parse::parse(source)
     }
 }
 

@@ -126,6 +126,7 @@ pub(super) fn parse(source: SourceText) -> Result<Scene> {
                 slab2d,
                 locations,
                 warnings,
+                iv_camera: None,
             })
         }
         _ => Err(c.into_error()),

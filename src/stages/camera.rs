@@ -270,6 +270,10 @@ pub fn run(scene: &Scene, frame: &Frame, ray: Option<(u32, u32, DVec3)>) -> Vec<
         },
         "H": plane.H, "W": plane.W, "C": plane.C.to_array(), "L": plane.L.to_array(),
         "aspect": spec.aspect_used(),
+        // An Open Inventor scene's camera as the file gives it: e = position,
+        // COI = e + focalDistance·(orientation·(0, 0, −1)), V_up = orientation·(0, 1, 0),
+        // θv = heightAngle.
+        "iv_camera": scene.iv_camera,
     });
     vec![
         Artifact::figure(
@@ -665,6 +669,33 @@ fn frustum_diagram(
             spec.resolution[0], spec.resolution[1]
         ),
     ];
+    let mut lines = lines;
+    if let Some(iv) = &scene.iv_camera {
+        let [ax, ay, az, angle] = iv.orientation;
+        lines.push(String::new());
+        lines.push(if iv.default {
+            "from the lab's default camera (the file has none):".to_string()
+        } else {
+            "from the file's PerspectiveCamera:".to_string()
+        });
+        lines.push(format!(
+            "  position {}",
+            fmt_vec(DVec3::from_array(iv.position))
+        ));
+        lines.push(format!(
+            "  orientation ({}, {}, {}) {} rad",
+            fmt_num(ax),
+            fmt_num(ay),
+            fmt_num(az),
+            fmt_num(angle)
+        ));
+        lines.push(format!(
+            "  focalDistance {}   heightAngle {} rad",
+            fmt_num(iv.focal_distance),
+            fmt_num(iv.height_angle)
+        ));
+        lines.push("  e = position, COI = e + focalDistance·view".to_string());
+    }
     let y = c.paragraph(x0, 24.0, 14.0, palette::INK, &lines);
     let mut key = vec![
         (palette::U, "u: image right".to_string()),

@@ -1,0 +1,882 @@
+//! Open Inventor 2 ASCII scenes, the course lab's `.iv` files, read into the same
+//! validated [`Scene`] the TOML reader makes.
+//!
+//! The subset is the one *The Inventor Mentor* describes and the lab uses: nodes
+//! `Name { field value … children … }`, `DEF name` and `USE name`, `Separator` (which
+//! saves and restores the transform and the material around its children) and `Group`
+//! (which does not), the transforms `Transform`, `Translation`, `Rotation`,
+//! `RotationXYZ` and `Scale` (a later transform applies first to the geometry after it),
+//! `Material` (its diffuse colour), `Sphere`, `Cube` and `PerspectiveCamera`. Every
+//! other node type is skipped, as the lab says, and named in a note.
+//!
+//! A sphere under translations, rotations and uniform scales stays a sphere (its centre
+//! and radius are transformed); under a non-uniform scale it would be an ellipsoid, and
+//! is rejected with a message saying so: the tracer has one intersection for each of
+//! its two kinds of objects, the ones the lecture teaches, and an ellipsoid would be a
+//! third. A `Cube` under translations, scales and rotations by multiples of 90° is an
+//! axis-aligned box; rotated otherwise it is rejected the same way.
+
+use std::collections::HashMap;
+use std::ops::Range;
+
+use glam::{DMat3, DMat4, DVec3};
+
+use super::{
+    AxisBox, CameraSpec, FOV_Y_RANGE, MAX_COORDINATE, MIN_LENGTH, PixelAt, Scene, Shading,
+    SourceText, Sphere,
+};
+use crate::error::{Error, Result};
+
+/// The resolution of an `.iv` scene, which has none: square, as the lab's default aspect
+/// of 1 is, until `--size` or `tracer rt` sets it.
+pub const IV_RESOLUTION: [u32; 2] = [512, 512];
+
+/// Nodes nest at most this deep (a hostile file cannot exhaust the stack).
+const MAX_DEPTH: usize = 64;
+
+/// At most this many nodes are visited, `USE`s expanded (a file of nested `USE`s can
+/// describe 2^64 spheres in a few lines).
+const MAX_VISITS: usize = 1 << 22;
+
+/// At most this many objects, as a TOML scene of the largest size could hold.
+const MAX_OBJECTS: usize = 1 << 20;
+
+/// The camera as the file gives it, for the camera stage's numbers and figure.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct IvCamera {
+    /// `position`.
+    pub position: [f64; 3],
+    /// `orientation`: axis and angle (radians).
+    pub orientation: [f64; 4],
+    /// `focalDistance`.
+    pub focal_distance: f64,
+    /// `heightAngle` (radians).
+    pub height_angle: f64,
+    /// `aspectRatio`, when the file gives it.
+    pub aspect_ratio: Option<f64>,
+    /// Whether this is the lab's default camera (the file has none).
+    pub default: bool,
+}
+
+/// A token and where it is.
+#[derive(Clone, Debug, PartialEq)]
+enum Tok {
+    Open,
+    Close,
+    LBracket,
+    RBracket,
+    Comma,
+    Word(String),
+    Str,
+}
+
+struct Lexer<'a> {
+    text: &'a str,
+    at: usize,
+}
+
+impl Lexer<'_> {
+    /// The next token and its span, `None` at the end.
+    fn next(&mut self) -> Option<(Tok, Range<usize>)> {
+        let bytes = self.text.as_bytes();
+        loop {
+            while self.at < bytes.len() && bytes[self.at].is_ascii_whitespace() {
+                self.at += 1;
+            }
+            if self.at < bytes.len() && bytes[self.at] == b'#' {
+                while self.at < bytes.len() && bytes[self.at] != b'\n' {
+                    self.at += 1;
+                }
+                continue;
+            }
+            break;
+        }
+        let start = self.at;
+        let b = *bytes.get(self.at)?;
+        let single = match b {
+            b'{' => Some(Tok::Open),
+            b'}' => Some(Tok::Close),
+            b'[' => Some(Tok::LBracket),
+            b']' => Some(Tok::RBracket),
+            b',' => Some(Tok::Comma),
+            _ => None,
+        };
+        if let Some(t) = single {
+            self.at += 1;
+            return Some((t, start..self.at));
+        }
+        if b == b'"' {
+            self.at += 1;
+            while self.at < bytes.len() && bytes[self.at] != b'"' {
+                self.at += if bytes[self.at] == b'\\' { 2 } else { 1 };
+            }
+            self.at = (self.at + 1).min(bytes.len());
+            return Some((Tok::Str, start..self.at));
+        }
+        while self.at < bytes.len()
+            && !bytes[self.at].is_ascii_whitespace()
+            && !b"{}[],\"#".contains(&bytes[self.at])
+        {
+            self.at += 1;
+        }
+        // A multi-byte character is one word: advance to its end.
+        while !self.text.is_char_boundary(self.at) {
+            self.at += 1;
+        }
+        Some((
+            Tok::Word(self.text[start..self.at].to_string()),
+            start..self.at,
+        ))
+    }
+}
+
+/// A node of the file.
+#[derive(Clone, Debug)]
+enum Node {
+    /// A node with its fields and children.
+    Full {
+        kind: String,
+        span: Range<usize>,
+        fields: Vec<Field>,
+        children: Vec<Node>,
+    },
+    /// `USE name`.
+    Use { name: String, span: Range<usize> },
+}
+
+/// A field: its name and values (numbers or words), with spans.
+#[derive(Clone, Debug)]
+struct Field {
+    name: String,
+    span: Range<usize>,
+    values: Vec<(String, Range<usize>)>,
+}
+
+/// The node types read (the rest are skipped).
+const KNOWN: &[&str] = &[
+    "Separator",
+    "Group",
+    "Transform",
+    "Translation",
+    "Rotation",
+    "RotationXYZ",
+    "Scale",
+    "Material",
+    "Sphere",
+    "Cube",
+    "PerspectiveCamera",
+];
+
+/// The fields each known node accepts, with their number of values (`0`: any).
+fn fields_of(kind: &str) -> &'static [(&'static str, usize)] {
+    match kind {
+        // Separator's caching hints are accepted and mean nothing here.
+        "Separator" => &[
+            ("renderCaching", 1),
+            ("boundingBoxCaching", 1),
+            ("renderCulling", 1),
+            ("pickCulling", 1),
+        ],
+        "Group" => &[],
+        "Transform" => &[
+            ("translation", 3),
+            ("rotation", 4),
+            ("scaleFactor", 3),
+            ("scaleOrientation", 4),
+            ("center", 3),
+        ],
+        "Translation" => &[("translation", 3)],
+        "Rotation" => &[("rotation", 4)],
+        "RotationXYZ" => &[("axis", 1), ("angle", 1)],
+        "Scale" => &[("scaleFactor", 3)],
+        // Only the diffuse colour is used (the lab's shading); the rest are read and
+        // ignored, as the lab says.
+        "Material" => &[
+            ("diffuseColor", 0),
+            ("ambientColor", 0),
+            ("specularColor", 0),
+            ("emissiveColor", 0),
+            ("shininess", 0),
+            ("transparency", 0),
+        ],
+        "Sphere" => &[("radius", 1)],
+        "Cube" => &[("width", 1), ("height", 1), ("depth", 1)],
+        "PerspectiveCamera" => &[
+            ("position", 3),
+            ("orientation", 4),
+            ("heightAngle", 1),
+            ("aspectRatio", 1),
+            ("focalDistance", 1),
+            ("nearDistance", 1),
+            ("farDistance", 1),
+            ("viewportMapping", 1),
+        ],
+        _ => &[],
+    }
+}
+
+struct Parser<'a> {
+    source: &'a SourceText,
+    lexer: Lexer<'a>,
+    peeked: Option<(Tok, Range<usize>)>,
+    /// Skipped node types and how many of each.
+    skipped: Vec<(String, usize)>,
+}
+
+impl Parser<'_> {
+    fn fail<T>(&self, span: Range<usize>, message: impl Into<String>) -> Result<T> {
+        Err(Error::Input(
+            self.source.message_at(Some(span), &message.into()),
+        ))
+    }
+
+    fn peek(&mut self) -> Option<&(Tok, Range<usize>)> {
+        if self.peeked.is_none() {
+            self.peeked = self.lexer.next();
+        }
+        self.peeked.as_ref()
+    }
+
+    fn bump(&mut self) -> Option<(Tok, Range<usize>)> {
+        self.peek();
+        self.peeked.take()
+    }
+
+    fn end(&self) -> Range<usize> {
+        let n = self.source.text.len();
+        n..n
+    }
+
+    /// The nodes up to a `}` (inside a node) or the end of the file (at the top).
+    fn nodes(&mut self, depth: usize, defs: &mut HashMap<String, Node>) -> Result<Vec<Node>> {
+        let mut out = Vec::new();
+        while let Some((tok, span)) = self.peek().cloned() {
+            match tok {
+                Tok::Close if depth > 0 => break,
+                Tok::Word(w) => {
+                    self.bump();
+                    out.push(self.node(w, span, depth, defs)?);
+                }
+                _ => return self.fail(span, "expected a node (a name followed by { … })"),
+            }
+        }
+        Ok(out)
+    }
+
+    /// One node whose first word `w` (at `span`) has been read.
+    fn node(
+        &mut self,
+        w: String,
+        span: Range<usize>,
+        depth: usize,
+        defs: &mut HashMap<String, Node>,
+    ) -> Result<Node> {
+        if depth >= MAX_DEPTH {
+            return self.fail(span, format!("nodes nest deeper than {MAX_DEPTH}"));
+        }
+        if w == "USE" {
+            return match self.bump() {
+                Some((Tok::Word(name), s)) => {
+                    if !defs.contains_key(&name) {
+                        return self
+                            .fail(s, format!("USE {name}: no node was DEF'd as {name} before"));
+                    }
+                    Ok(Node::Use { name, span: s })
+                }
+                _ => self.fail(span, "USE needs a name"),
+            };
+        }
+        if w == "DEF" {
+            let Some((Tok::Word(name), _)) = self.bump() else {
+                return self.fail(span, "DEF needs a name and a node");
+            };
+            let Some((Tok::Word(kind), kspan)) = self.bump() else {
+                return self.fail(span, format!("DEF {name} needs a node after it"));
+            };
+            let node = self.node(kind, kspan, depth, defs)?;
+            defs.insert(name, node.clone());
+            return Ok(node);
+        }
+        let Some((Tok::Open, _)) = self.bump() else {
+            return self.fail(span, format!("expected {{ after the node type {w}"));
+        };
+        if !KNOWN.contains(&w.as_str()) {
+            self.skip_body(span.clone())?;
+            match self.skipped.iter_mut().find(|(k, _)| *k == w) {
+                Some((_, n)) => *n += 1,
+                None => self.skipped.push((w.clone(), 1)),
+            }
+            return Ok(Node::Full {
+                kind: format!("skipped {w}"),
+                span,
+                fields: Vec::new(),
+                children: Vec::new(),
+            });
+        }
+        let accepted = fields_of(&w);
+        let group = w == "Separator" || w == "Group";
+        let (mut fields, mut children) = (Vec::new(), Vec::new());
+        loop {
+            let Some((tok, s)) = self.bump() else {
+                return self.fail(span, format!("{w} is not closed: a }} is missing"));
+            };
+            match tok {
+                Tok::Close => break,
+                Tok::Word(name) => {
+                    let is_node = matches!(self.peek(), Some((Tok::Open, _)))
+                        || name == "DEF"
+                        || name == "USE";
+                    if is_node {
+                        if !group {
+                            return self.fail(s, format!("{w} has no child nodes; {name} is one"));
+                        }
+                        children.push(self.node(name, s, depth + 1, defs)?);
+                        continue;
+                    }
+                    let Some(&(_, arity)) = accepted.iter().find(|(f, _)| *f == name) else {
+                        let list: Vec<&str> = accepted.iter().map(|(f, _)| *f).collect();
+                        return self.fail(
+                            s,
+                            if list.is_empty() {
+                                format!("{w} has no field {name}")
+                            } else {
+                                format!(
+                                    "{w} has no field {name}; its fields are {}",
+                                    list.join(", ")
+                                )
+                            },
+                        );
+                    };
+                    let values = self.values(arity, &s, &name)?;
+                    fields.push(Field {
+                        name,
+                        span: s,
+                        values,
+                    });
+                }
+                _ => return self.fail(s, format!("expected a field or a node inside {w}")),
+            }
+        }
+        Ok(Node::Full {
+            kind: w,
+            span,
+            fields,
+            children,
+        })
+    }
+
+    /// A field's values: `arity` words, or (`arity` 0) one value group or a bracketed
+    /// list of them.
+    fn values(
+        &mut self,
+        arity: usize,
+        span: &Range<usize>,
+        name: &str,
+    ) -> Result<Vec<(String, Range<usize>)>> {
+        let mut out = Vec::new();
+        let word = |p: &mut Self| -> Result<(String, Range<usize>)> {
+            match p.bump() {
+                Some((Tok::Word(w), s)) => Ok((w, s)),
+                Some((_, s)) => p.fail(s, format!("{name}: expected a value")),
+                None => p.fail(
+                    p.end(),
+                    format!("{name}: expected a value, found the end of the file"),
+                ),
+            }
+        };
+        if arity > 0 {
+            for _ in 0..arity {
+                out.push(word(self)?);
+            }
+            return Ok(out);
+        }
+        if matches!(self.peek(), Some((Tok::LBracket, _))) {
+            self.bump();
+            loop {
+                match self.peek().cloned() {
+                    Some((Tok::RBracket, _)) => {
+                        self.bump();
+                        break;
+                    }
+                    Some((Tok::Comma, _)) => {
+                        self.bump();
+                    }
+                    Some((Tok::Word(_), _)) => out.push(word(self)?),
+                    Some((_, s)) => return self.fail(s, format!("{name}: expected a value or ]")),
+                    None => return self.fail(span.clone(), format!("{name}: the [ is not closed")),
+                }
+            }
+        } else {
+            // One value group: as many numbers as follow.
+            while let Some((Tok::Word(w), _)) = self.peek() {
+                if w.parse::<f64>().is_err() {
+                    break;
+                }
+                out.push(word(self)?);
+            }
+        }
+        Ok(out)
+    }
+
+    /// Skip a node's body to its matching `}` (the `{` has been read).
+    fn skip_body(&mut self, span: Range<usize>) -> Result<()> {
+        let mut open = 1usize;
+        while open > 0 {
+            match self.bump() {
+                Some((Tok::Open, _)) => open += 1,
+                Some((Tok::Close, _)) => open -= 1,
+                Some(_) => {}
+                None => return self.fail(span, "this node is not closed: a } is missing"),
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The traversal state a `Separator` saves and restores.
+#[derive(Clone, Copy)]
+struct State {
+    matrix: DMat4,
+    diffuse: DVec3,
+}
+
+struct Walk<'a> {
+    source: &'a SourceText,
+    defs: &'a HashMap<String, Node>,
+    spheres: Vec<Sphere>,
+    boxes: Vec<AxisBox>,
+    camera: Option<(IvCamera, DMat4, Range<usize>)>,
+    visits: usize,
+}
+
+impl Walk<'_> {
+    fn fail<T>(&self, span: &Range<usize>, message: impl Into<String>) -> Result<T> {
+        Err(Error::Input(
+            self.source.message_at(Some(span.clone()), &message.into()),
+        ))
+    }
+
+    fn walk(&mut self, nodes: &[Node], state: &mut State, depth: usize) -> Result<()> {
+        for node in nodes {
+            self.visits += 1;
+            if self.visits > MAX_VISITS {
+                let span = match node {
+                    Node::Full { span, .. } | Node::Use { span, .. } => span,
+                };
+                return self.fail(
+                    span,
+                    format!("the file expands to more than {MAX_VISITS} nodes (USE inside USE)"),
+                );
+            }
+            match node {
+                Node::Use { name, span } => {
+                    if depth >= MAX_DEPTH {
+                        return self
+                            .fail(span, format!("USE {name} nests deeper than {MAX_DEPTH}"));
+                    }
+                    let target = self.defs[name].clone();
+                    self.walk(std::slice::from_ref(&target), state, depth + 1)?;
+                }
+                Node::Full {
+                    kind,
+                    span,
+                    fields,
+                    children,
+                } => self.full(kind, span, fields, children, state, depth)?,
+            }
+        }
+        Ok(())
+    }
+
+    /// The numbers of field `name`, or `default`.
+    fn numbers<const N: usize>(
+        &self,
+        fields: &[Field],
+        name: &str,
+        default: [f64; N],
+    ) -> Result<[f64; N]> {
+        let Some(f) = fields.iter().rev().find(|f| f.name == name) else {
+            return Ok(default);
+        };
+        let mut out = default;
+        for (k, (w, s)) in f.values.iter().take(N).enumerate() {
+            match w.parse::<f64>() {
+                Ok(x) if x.is_finite() && x.abs() <= MAX_COORDINATE => out[k] = x,
+                Ok(x) => {
+                    return self.fail(
+                        s,
+                        format!("{name} must be finite, with |x| ≤ {MAX_COORDINATE:e}, found {x}"),
+                    );
+                }
+                Err(_) => return self.fail(s, format!("{name} must be a number, found {w:?}")),
+            }
+        }
+        Ok(out)
+    }
+
+    fn field_span(fields: &[Field], name: &str) -> Option<Range<usize>> {
+        fields
+            .iter()
+            .rev()
+            .find(|f| f.name == name)
+            .map(|f| f.span.clone())
+    }
+
+    /// `axis angle` as a rotation matrix; a zero axis with a non-zero angle is an error.
+    fn rotation(&self, r: [f64; 4], span: Option<Range<usize>>) -> Result<DMat4> {
+        let axis = DVec3::new(r[0], r[1], r[2]);
+        if r[3] == 0.0 {
+            return Ok(DMat4::IDENTITY);
+        }
+        if axis.length() < 1e-12 {
+            return self.fail(
+                &span.unwrap_or(0..0),
+                "a rotation's axis must not be (0, 0, 0)",
+            );
+        }
+        Ok(DMat4::from_axis_angle(axis.normalize(), r[3]))
+    }
+
+    fn full(
+        &mut self,
+        kind: &str,
+        span: &Range<usize>,
+        fields: &[Field],
+        children: &[Node],
+        state: &mut State,
+        depth: usize,
+    ) -> Result<()> {
+        match kind {
+            "Separator" => {
+                let mut inner = *state;
+                self.walk(children, &mut inner, depth + 1)?;
+            }
+            "Group" => self.walk(children, state, depth + 1)?,
+            "Transform" => {
+                let t = self.numbers(fields, "translation", [0.0; 3])?;
+                let r = self.numbers(fields, "rotation", [0.0, 0.0, 1.0, 0.0])?;
+                let s = self.numbers(fields, "scaleFactor", [1.0; 3])?;
+                let so = self.numbers(fields, "scaleOrientation", [0.0, 0.0, 1.0, 0.0])?;
+                let c = self.numbers(fields, "center", [0.0; 3])?;
+                let (tv, cv) = (DVec3::from_array(t), DVec3::from_array(c));
+                let rm = self.rotation(r, Self::field_span(fields, "rotation"))?;
+                let som = self.rotation(so, Self::field_span(fields, "scaleOrientation"))?;
+                // T·C·R·SR·S·SR⁻¹·C⁻¹, Inventor's order.
+                let m = DMat4::from_translation(tv)
+                    * DMat4::from_translation(cv)
+                    * rm
+                    * som
+                    * DMat4::from_scale(DVec3::from_array(s))
+                    * som.inverse()
+                    * DMat4::from_translation(-cv);
+                state.matrix *= m;
+            }
+            "Translation" => {
+                let t = self.numbers(fields, "translation", [0.0; 3])?;
+                state.matrix *= DMat4::from_translation(DVec3::from_array(t));
+            }
+            "Rotation" => {
+                let r = self.numbers(fields, "rotation", [0.0, 0.0, 1.0, 0.0])?;
+                state.matrix *= self.rotation(r, Self::field_span(fields, "rotation"))?;
+            }
+            "RotationXYZ" => {
+                let axis = fields.iter().rev().find(|f| f.name == "axis");
+                let a = match axis.map(|f| f.values[0].0.as_str()) {
+                    None | Some("X") => DVec3::X,
+                    Some("Y") => DVec3::Y,
+                    Some("Z") => DVec3::Z,
+                    Some(other) => {
+                        let f = axis.expect("found above");
+                        return self.fail(
+                            &f.values[0].1,
+                            format!("RotationXYZ axis must be X, Y or Z, found {other}"),
+                        );
+                    }
+                };
+                let [angle] = self.numbers(fields, "angle", [0.0])?;
+                state.matrix *= DMat4::from_axis_angle(a, angle);
+            }
+            "Scale" => {
+                let s = self.numbers(fields, "scaleFactor", [1.0; 3])?;
+                state.matrix *= DMat4::from_scale(DVec3::from_array(s));
+            }
+            "Material" => {
+                if let Some(f) = fields.iter().rev().find(|f| f.name == "diffuseColor") {
+                    // The first colour of the list (one material for what follows).
+                    if f.values.len() < 3 {
+                        return self.fail(&f.span, "diffuseColor needs three numbers, r g b");
+                    }
+                    let mut c = [0.0; 3];
+                    for (k, (w, s)) in f.values.iter().take(3).enumerate() {
+                        match w.parse::<f64>() {
+                            Ok(x) if x.is_finite() && (0.0..=super::MAX_COLOR).contains(&x) => {
+                                c[k] = x
+                            }
+                            _ => return self.fail(
+                                s,
+                                format!(
+                                    "diffuseColor must be a colour value in [0, {:e}], found {w}",
+                                    super::MAX_COLOR
+                                ),
+                            ),
+                        }
+                    }
+                    state.diffuse = DVec3::from_array(c);
+                }
+            }
+            "Sphere" => {
+                let [r] = self.numbers(fields, "radius", [1.0])?;
+                let a = DMat3::from_mat4(state.matrix);
+                let Some(s) = uniform_scale(a) else {
+                    let lengths = [a.x_axis.length(), a.y_axis.length(), a.z_axis.length()];
+                    return self.fail(
+                        span,
+                        format!(
+                            "this Sphere is under a non-uniform scale (its axes are scaled by {:.4}, {:.4}, {:.4}): it would be an ellipsoid, and the tracer draws spheres and axis-aligned boxes only — scale it by equal factors",
+                            lengths[0], lengths[1], lengths[2]
+                        ),
+                    );
+                };
+                let center = state.matrix.transform_point3(DVec3::ZERO);
+                let radius = r * s;
+                if !(MIN_LENGTH..=MAX_COORDINATE).contains(&radius)
+                    || center.abs().max_element() > MAX_COORDINATE
+                {
+                    return self.fail(span, format!("this Sphere has radius {radius:e} at {center}: the radius must be in [{MIN_LENGTH:e}, {MAX_COORDINATE:e}] and the centre within {MAX_COORDINATE:e}"));
+                }
+                self.push_object(span)?;
+                self.spheres.push(Sphere {
+                    center,
+                    radius,
+                    color: state.diffuse,
+                });
+            }
+            "Cube" => {
+                let [w] = self.numbers(fields, "width", [2.0])?;
+                let [h] = self.numbers(fields, "height", [2.0])?;
+                let [d] = self.numbers(fields, "depth", [2.0])?;
+                let a = DMat3::from_mat4(state.matrix);
+                if !axis_aligned(a) {
+                    return self.fail(span, "this Cube is rotated (not by a multiple of 90°): it would be an oriented box, and the tracer's boxes are axis-aligned");
+                }
+                let half = DVec3::new(w, h, d) * 0.5;
+                let (p, q) = (
+                    state.matrix.transform_point3(-half),
+                    state.matrix.transform_point3(half),
+                );
+                let (min, max) = (p.min(q), p.max(q));
+                if (max - min).min_element() < MIN_LENGTH
+                    || min.abs().max(max.abs()).max_element() > MAX_COORDINATE
+                {
+                    return self.fail(span, format!("this Cube spans {min} to {max}: each side must be at least {MIN_LENGTH:e} and every corner within {MAX_COORDINATE:e}"));
+                }
+                self.push_object(span)?;
+                self.boxes.push(AxisBox {
+                    min,
+                    max,
+                    color: state.diffuse,
+                });
+            }
+            "PerspectiveCamera" => {
+                // The first camera is the one used, as in Inventor.
+                if self.camera.is_some() {
+                    return Ok(());
+                }
+                let position = self.numbers(fields, "position", [0.0, 0.0, 1.0])?;
+                let orientation = self.numbers(fields, "orientation", [0.0, 0.0, 1.0, 0.0])?;
+                let [height_angle] =
+                    self.numbers(fields, "heightAngle", [std::f64::consts::FRAC_PI_4])?;
+                let [focal_distance] = self.numbers(fields, "focalDistance", [5.0])?;
+                let aspect_ratio = match Self::field_span(fields, "aspectRatio") {
+                    Some(_) => Some(self.numbers(fields, "aspectRatio", [1.0])?[0]),
+                    None => None,
+                };
+                // Checked against the file's fields, where the message can point.
+                let fov = height_angle.to_degrees();
+                if !(FOV_Y_RANGE.0..=FOV_Y_RANGE.1).contains(&fov) {
+                    let at = Self::field_span(fields, "heightAngle").unwrap_or(span.clone());
+                    return self.fail(
+                        &at,
+                        format!(
+                            "heightAngle {height_angle} rad is {fov}°; it must be in [{}°, {}°]",
+                            FOV_Y_RANGE.0, FOV_Y_RANGE.1
+                        ),
+                    );
+                }
+                if focal_distance < MIN_LENGTH {
+                    let at = Self::field_span(fields, "focalDistance").unwrap_or(span.clone());
+                    return self.fail(&at, format!("focalDistance must be at least {MIN_LENGTH:e} (the COI is that far in front of the eye), found {focal_distance}"));
+                }
+                if let Some(a) = aspect_ratio
+                    && !(super::ASPECT_RANGE.0..=super::ASPECT_RANGE.1).contains(&a)
+                {
+                    let at = Self::field_span(fields, "aspectRatio").unwrap_or(span.clone());
+                    return self.fail(
+                        &at,
+                        format!(
+                            "aspectRatio must be in [{}, {}], found {a}",
+                            super::ASPECT_RANGE.0,
+                            super::ASPECT_RANGE.1
+                        ),
+                    );
+                }
+                self.rotation(orientation, Self::field_span(fields, "orientation"))?;
+                self.camera = Some((
+                    IvCamera {
+                        position,
+                        orientation,
+                        focal_distance,
+                        height_angle,
+                        aspect_ratio,
+                        default: false,
+                    },
+                    state.matrix,
+                    span.clone(),
+                ));
+            }
+            _ => {} // a skipped node type
+        }
+        Ok(())
+    }
+
+    fn push_object(&self, span: &Range<usize>) -> Result<()> {
+        if self.spheres.len() + self.boxes.len() >= MAX_OBJECTS {
+            return self.fail(span, format!("more than {MAX_OBJECTS} objects"));
+        }
+        Ok(())
+    }
+}
+
+/// The scale of a linear map that is a rotation times a uniform scale `s` (`AᵀA =
+/// s²·I`), or `None`. Rotations and uniform scales composed in `f64` keep `AᵀA` within
+/// about 1e-15·s² of `s²·I` each; 1e-9 relative leaves room for long chains of
+/// transforms and still rejects a scale of 1 : 1.000001.
+fn uniform_scale(a: DMat3) -> Option<f64> {
+    let g = a.transpose() * a;
+    let s2 = (g.x_axis.x + g.y_axis.y + g.z_axis.z) / 3.0;
+    if s2 <= 0.0 || !s2.is_finite() {
+        return None;
+    }
+    let off = (g - DMat3::from_diagonal(DVec3::splat(s2))).to_cols_array();
+    off.iter().all(|x| x.abs() <= 1e-9 * s2).then(|| s2.sqrt())
+}
+
+/// Whether a linear map keeps the axes on the axes (a scale times a rotation by
+/// multiples of 90°): each column has one entry, the others zero up to 1e-12 of it.
+fn axis_aligned(a: DMat3) -> bool {
+    [a.x_axis, a.y_axis, a.z_axis].iter().all(|c| {
+        let big = c.abs().max_element();
+        big > 0.0 && (c.abs().element_sum() - big) <= 1e-12 * big
+    })
+}
+
+/// Parse an `.iv` file into a checked scene.
+pub(super) fn parse(source: SourceText) -> Result<Scene> {
+    let first = source.text.lines().next().unwrap_or("");
+    if !first.starts_with("#Inventor V2") || !first.contains("ascii") {
+        return Err(Error::Input(source.message_at(
+            Some(0..first.len().max(1)),
+            "not an Open Inventor 2 ASCII file: the first line must be `#Inventor V2.0 ascii` (or V2.1)",
+        )));
+    }
+    let mut parser = Parser {
+        source: &source,
+        lexer: Lexer {
+            text: &source.text,
+            at: 0,
+        },
+        peeked: None,
+        skipped: Vec::new(),
+    };
+    let mut defs = HashMap::new();
+    let nodes = parser.nodes(0, &mut defs)?;
+    let skipped = std::mem::take(&mut parser.skipped);
+    let mut walk = Walk {
+        source: &source,
+        defs: &defs,
+        spheres: Vec::new(),
+        boxes: Vec::new(),
+        camera: None,
+        visits: 0,
+    };
+    let mut state = State {
+        matrix: DMat4::IDENTITY,
+        diffuse: DVec3::splat(0.8),
+    };
+    walk.walk(&nodes, &mut state, 0)?;
+    let (iv_camera, matrix, camera_span) = walk.camera.take().unwrap_or((
+        // The lab's default: at (0, 0, 1), looking at the origin, up +y, 45°.
+        IvCamera {
+            position: [0.0, 0.0, 1.0],
+            orientation: [0.0, 0.0, 1.0, 0.0],
+            focal_distance: 1.0,
+            height_angle: std::f64::consts::FRAC_PI_4,
+            aspect_ratio: None,
+            default: true,
+        },
+        DMat4::IDENTITY,
+        0..0,
+    ));
+    let [ax, ay, az, angle] = iv_camera.orientation;
+    let rotation = if angle == 0.0 {
+        DMat4::IDENTITY
+    } else {
+        DMat4::from_axis_angle(DVec3::new(ax, ay, az).normalize(), angle)
+    };
+    // The camera looks along its local −z with up +y, turned by its orientation, and
+    // placed by the transform above it in the file.
+    let eye = matrix.transform_point3(DVec3::from_array(iv_camera.position));
+    let view = matrix
+        .transform_vector3(rotation.transform_vector3(-DVec3::Z))
+        .normalize();
+    let up = matrix.transform_vector3(rotation.transform_vector3(DVec3::Y));
+    let coi = eye + view * iv_camera.focal_distance;
+    let camera = CameraSpec {
+        eye,
+        coi,
+        up,
+        fov_y: iv_camera.height_angle.to_degrees(),
+        distance: 1.0,
+        resolution: IV_RESOLUTION,
+        aspect: iv_camera.aspect_ratio,
+        pixel_at: PixelAt::Center,
+    };
+    if let Err(e) = crate::stages::camera::camera_frame(camera.eye, camera.coi, camera.up) {
+        let span = (!iv_camera.default).then_some(camera_span);
+        return Err(Error::Input(
+            source.message_at(span, &format!("the camera: {e}")),
+        ));
+    }
+    if eye.abs().max_element() > MAX_COORDINATE {
+        return Err(Error::Input(source.message_at(
+            Some(camera_span),
+            &format!("the camera's position {eye} is beyond {MAX_COORDINATE:e}"),
+        )));
+    }
+    let mut warnings = Vec::new();
+    if !skipped.is_empty() {
+        let list: Vec<String> = skipped.iter().map(|(k, n)| format!("{n} {k}")).collect();
+        warnings.push(format!(
+            "note: {}: skipped {} (the lab reads spheres; other nodes are ignored)",
+            super::printable(&source.name, 200),
+            list.join(", ")
+        ));
+    }
+    let (spheres, boxes) = (
+        std::mem::take(&mut walk.spheres),
+        std::mem::take(&mut walk.boxes),
+    );
+    drop(walk);
+    Ok(Scene {
+        source,
+        background: DVec3::ZERO,
+        camera,
+        spheres,
+        boxes,
+        shading: Shading::NormalZ,
+        slab2d: None,
+        locations: HashMap::new(),
+        warnings,
+        iv_camera: Some(iv_camera),
+    })
+}
