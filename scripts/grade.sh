@@ -21,9 +21,15 @@ if [[ -z "$handout" ]]; then
     exit 2
 fi
 bin=${TRACER:-$root/target/release/tracer}
-if [[ ! -x "$bin" ]]; then
+if [[ ! -x "$bin" && -z "${TRACER:-}" ]]; then
     (cd "$root" && cargo build --release --quiet)
 fi
+# Absolute: the script changes directory below.
+case $bin in
+    /*) ;;
+    */*) bin=$(cd "$(dirname "$bin")" && pwd)/$(basename "$bin") ;;
+    *) bin=$(command -v "$bin") ;;
+esac
 tracer() { "$bin" "$@"; }
 
 # The first ```sh block after a heading, its commands only.
@@ -44,14 +50,32 @@ while read -r cmd; do
     fi
 done < <(block "Make the reference")
 grade=$(block "Grade" | head -1)
+# The grading command as words, without `tracer`; a student's folder is never run as
+# shell code (its name may hold anything).
+read -ra words <<< "$grade"
 
 printf '%-16s %-6s %s\n' student result summary
 status=0
+shopt -s nullglob
 for dir in "$submissions"/*/; do
     student=$(basename "$dir")
-    cmd=${grade//submission\//$dir}
+    args=()
+    for w in "${words[@]:1}"; do
+        if [[ $w == submission/* ]]; then
+            f="$dir${w#submission/}"
+            # A PNG where the handout names a PPM, or the other way round.
+            if [[ ! -e $f ]]; then
+                for alt in "${f%.*}.png" "${f%.*}.ppm"; do
+                    if [[ -e $alt ]]; then f=$alt; break; fi
+                done
+            fi
+            args+=("$f")
+        else
+            args+=("$w")
+        fi
+    done
     set +e
-    out=$(eval "$cmd" 2>&1)
+    out=$("$bin" "${args[@]}" 2>&1)
     code=$?
     set -e
     case $code in

@@ -41,7 +41,14 @@ fn main() -> ExitCode {
         return match tracer::compare::run(&args.config()) {
             Ok(outcome) => {
                 let mut out = std::io::stdout().lock();
-                let _ = writeln!(out, "{}", outcome.report);
+                // A report that cannot be written is no verdict: exit 2, not 0 or 1.
+                if let Err(e) = writeln!(out, "{}", outcome.report).and_then(|()| out.flush()) {
+                    let _ = writeln!(
+                        std::io::stderr(),
+                        "error: cannot write the comparison to standard output: {e}"
+                    );
+                    return ExitCode::from(2);
+                }
                 ExitCode::from(if outcome.pass { 0 } else { 1 })
             }
             Err(e) => {

@@ -17,7 +17,7 @@ use rayon::prelude::*;
 use crate::error::{Error, Result};
 use crate::precision::Real;
 use crate::scene::SourceText;
-use crate::scene::read_capped;
+use crate::scene::read_capped_as;
 use crate::trace::Tracer;
 
 /// Which pixels `--pixels` traces.
@@ -83,8 +83,29 @@ pub fn resolve(set: &PixelSet, [x, y]: [u32; 2], objects: usize) -> Result<Vec<(
 /// The pixels a list file names, in its order.
 fn read_list(path: &Path, [x, y]: [u32; 2]) -> Result<Vec<(u32, u32)>> {
     let name = crate::scene::printable_path(path);
-    let bytes = read_capped(path, MAX_LIST_BYTES)?;
+    let bytes = read_capped_as(path, MAX_LIST_BYTES, "pixel list")?;
     let source = SourceText::from_bytes(name, bytes)?;
+    // A JSON array of traces, or one trace over several lines: read as `compare` reads
+    // a submission.
+    let start = source.text.trim_start();
+    let first = start.lines().next().unwrap_or("");
+    if start.starts_with('[')
+        || (start.starts_with('{') && serde_json::from_str::<serde_json::Value>(first).is_err())
+    {
+        let traces =
+            crate::compare::trace::Traces::parse(source.name.clone(), source.text.into_bytes())?;
+        let mut out = Vec::new();
+        for [i, j] in traces.pixels()? {
+            if i >= u64::from(x) || j >= u64::from(y) {
+                return Err(Error::Input(format!(
+                    "error: {}: pixel ({i}, {j}) is outside the {x} × {y} image",
+                    crate::scene::printable_path(path)
+                )));
+            }
+            out.push((i as u32, j as u32));
+        }
+        return Ok(out);
+    }
     let mut out = Vec::new();
     let mut offset = 0;
     for line in source.text.split('\n') {

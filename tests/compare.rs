@@ -148,6 +148,16 @@ fn bad_input_is_exit_2_with_the_reason() {
     render(dir.path(), "small", &["--size", "320x240"]);
     std::fs::write(dir.path().join("junk.png"), b"not an image").unwrap();
     std::fs::write(dir.path().join("short.ppm"), b"P6\n4 4\n255\n\x00\x01").unwrap();
+    std::fs::write(
+        dir.path().join("extra.ppm"),
+        b"P6\n2 1\n255\n\x01\x02\x03\x04\x05\x06garbage",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path().join("over.ppm"),
+        b"P6\n2 1\n100\n\xff\x02\x03\x04\x05\x06",
+    )
+    .unwrap();
     for (args, want) in [
         (
             vec!["a/render.png", "small/render.png"],
@@ -155,7 +165,7 @@ fn bad_input_is_exit_2_with_the_reason() {
         ),
         (
             vec!["a/render.png", "missing.png"],
-            "missing.png: cannot read it",
+            "cannot read file to compare missing.png",
         ),
         (
             vec!["a/render.png", "junk.png"],
@@ -170,6 +180,26 @@ fn bad_input_is_exit_2_with_the_reason() {
             "the P6 data is 2 bytes, 48 expected",
         ),
         (vec!["a/render.png", "a/render.json"], "is an image and"),
+        (
+            vec!["extra.ppm", "extra.ppm"],
+            "7 bytes after the P6 pixel data of 2 × 1",
+        ),
+        (
+            vec!["over.ppm", "over.ppm"],
+            "a P6 sample 255 over maxval 100",
+        ),
+        (
+            vec!["a/render.png", "a/render.png", "--heatmap", "a/render.png"],
+            "is one of the files compared",
+        ),
+        (
+            vec!["a/render.png", "a/render.png", "--heatmap", "nodir/h.png"],
+            "its directory does not exist",
+        ),
+        (
+            vec!["a/render.png", "a/render.png", "--heatmap", "a"],
+            "exists and is not a regular file",
+        ),
         (
             vec!["a/render.png", "a/render.png", "--neighbourhood", "2"],
             "must be odd",
@@ -252,17 +282,24 @@ fn traces_name_the_first_wrong_quantity_in_lecture_order() {
 fn a_partial_trace_is_graded_on_what_it_carries() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("ref.jsonl"), reference(dir.path(), &[])).unwrap();
-    // A student's rays assignment: only s, for two pixels, as single objects.
-    std::fs::write(
-        dir.path().join("mine.json"),
-        "{\"pixel\": [2, 1], \"ray\": {\"s\": [-0.5, -0.5, 4.0]}}\n{\"pixel\": [0, 0], \"ray\": {\"s\": [-1.1666666, -0.8333333, 4]}}\n",
-    )
-    .unwrap();
-    let o = compare(dir.path(), &["ref.jsonl", "mine.json"]);
+    // A student's rays assignment: only s, for every pixel.
+    let refs = std::fs::read_to_string(dir.path().join("ref.jsonl")).unwrap();
+    let only_s: String = refs
+        .lines()
+        .map(|l| {
+            let v: serde_json::Value = serde_json::from_str(l).unwrap();
+            format!(
+                "{}\n",
+                serde_json::json!({"pixel": v["pixel"], "ray": {"s": v["ray"]["s"]}})
+            )
+        })
+        .collect();
+    std::fs::write(dir.path().join("mine.jsonl"), &only_s).unwrap();
+    let o = compare(dir.path(), &["ref.jsonl", "mine.jsonl"]);
     assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
     let out = stdout(&o);
     assert!(
-        out.contains("2 of 2 pixels agree (2 quantities compared"),
+        out.contains("48 of 48 pixels agree (48 quantities compared"),
         "{out}"
     );
     assert!(
@@ -270,6 +307,53 @@ fn a_partial_trace_is_graded_on_what_it_carries() {
         "{out}"
     );
     assert!(out.contains("camera.N"), "{out}");
+    // Two pixels of 48 do not pass: the rest are missing (a pixel may be written 0.0).
+    std::fs::write(
+        dir.path().join("two.json"),
+        "{\"pixel\": [2, 1], \"ray\": {\"s\": [-0.5, -0.5, 4.0]}}\n{\"pixel\": [0.0, 0], \"ray\": {\"s\": [-1.1666666, -0.8333333, 4]}}\n",
+    )
+    .unwrap();
+    let o = compare(dir.path(), &["ref.jsonl", "two.json"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stdout(&o));
+    assert!(
+        stdout(&o).contains("46 reference pixels are not in the submission"),
+        "{}",
+        stdout(&o)
+    );
+    // A line that carries nothing graded does not count as agreeing; a hit where the
+    // reference has none (pixel (0, 0) misses everything) is named.
+    let mut lines: Vec<String> = only_s.lines().map(String::from).collect();
+    lines[1] = "{\"pixel\": [1, 0]}".to_string();
+    lines[0] = "{\"pixel\": [0, 0], \"hit\": {\"index\": 0, \"t\": 3}}".to_string();
+    std::fs::write(dir.path().join("holes.jsonl"), lines.join("\n")).unwrap();
+    let o = compare(dir.path(), &["ref.jsonl", "holes.jsonl"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stdout(&o));
+    let out = stdout(&o);
+    assert!(
+        out.contains("pixel (0,0): hit differs: expected none (null), got an object"),
+        "{out}"
+    );
+    assert!(
+        out.contains("1 submitted pixels carry none of the quantities: (1,0)"),
+        "{out}"
+    );
+    // Objects are matched by their index, not their place in the list: pixel (5, 2)
+    // hits the box, object 1, given alone.
+    let r52: serde_json::Value = refs
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .find(|v| v["pixel"] == serde_json::json!([5, 2]))
+        .unwrap();
+    let b = &r52["objects"][1];
+    assert_eq!(b["index"], 1);
+    let mut mine: Vec<String> = only_s.lines().map(String::from).collect();
+    mine[2 * 8 + 5] = serde_json::json!({"pixel": [5, 2], "objects": [
+        {"index": 1, "tnear": b["tnear"], "tfar": b["tfar"], "t": b["t"]}
+    ]})
+    .to_string();
+    std::fs::write(dir.path().join("boxes.jsonl"), mine.join("\n")).unwrap();
+    let o = compare(dir.path(), &["ref.jsonl", "boxes.jsonl"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
     // A wrong s (the lecture's corner instead of the centre) is caught.
     std::fs::write(
         dir.path().join("corner.json"),

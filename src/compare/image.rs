@@ -2,7 +2,6 @@
 //! EXR (one channel, or R G B), pixel by pixel, with a neighbourhood that forgives
 //! aliasing and a heat map of the difference.
 
-use std::io::Read;
 use std::path::Path;
 
 use crate::draw::{self, scale::Scale};
@@ -25,8 +24,9 @@ pub struct Picture {
     pub height: u32,
     /// The channels' names (`R G B`, or the EXR channel asked for).
     pub channels: Vec<String>,
-    /// `width × height × channels` values, pixel by pixel.
-    pub values: Vec<f64>,
+    /// `width × height × channels` values, pixel by pixel (`f32`: an EXR's own
+    /// precision, and more than 16 bits need; half the memory of `f64`).
+    pub values: Vec<f32>,
 }
 
 /// What a file holds, from its first bytes.
@@ -73,35 +73,23 @@ fn check_size(path: &Path, width: u64, height: u64) -> Result<()> {
     Ok(())
 }
 
-/// Read an image file; `channel` picks one EXR channel (all of R, G, B without it).
-pub fn read(path: &Path, channel: Option<&str>) -> Result<Picture> {
-    let len = std::fs::metadata(path)
-        .map_err(|e| bad(path, format!("cannot read it: {e}")))?
-        .len();
-    if len > MAX_IMAGE_BYTES {
-        return Err(bad(
-            path,
-            format!("{len} bytes, over the limit of {MAX_IMAGE_BYTES}"),
-        ));
-    }
-    let mut bytes = Vec::new();
-    std::fs::File::open(path)
-        .and_then(|f| f.take(MAX_IMAGE_BYTES + 1).read_to_end(&mut bytes))
-        .map_err(|e| bad(path, format!("cannot read it: {e}")))?;
-    match sniff(&bytes) {
+/// Decode an image file's bytes (`path` names it in messages); `channel` picks one EXR
+/// channel (all of R, G, B without it).
+pub fn decode(path: &Path, bytes: &[u8], channel: Option<&str>) -> Result<Picture> {
+    match sniff(bytes) {
         Some(Format::Png) => {
             if channel.is_some() {
                 return Err(bad(path, "--channel applies to EXR files; this is a PNG"));
             }
-            read_png(path, &bytes)
+            read_png(path, bytes)
         }
         Some(Format::Ppm) => {
             if channel.is_some() {
                 return Err(bad(path, "--channel applies to EXR files; this is a PPM"));
             }
-            read_ppm(path, &bytes)
+            read_ppm(path, bytes)
         }
-        Some(Format::Exr) => read_exr(path, &bytes, channel),
+        Some(Format::Exr) => read_exr(path, bytes, channel),
         None => Err(bad(path, "not a PNG, PPM (P3/P6) or EXR image")),
     }
 }
@@ -124,7 +112,7 @@ fn read_png(path: &Path, bytes: &[u8]) -> Result<Picture> {
         values: rgb
             .as_raw()
             .iter()
-            .map(|&v| f64::from(v) / 65535.0)
+            .map(|&v| f32::from(v) / 65535.0)
             .collect(),
     })
 }
@@ -166,7 +154,7 @@ fn read_ppm(path: &Path, bytes: &[u8]) -> Result<Picture> {
         ));
     }
     let n = (w * h * 3) as usize;
-    let scale = maxval as f64;
+    let scale = maxval as f32;
     let mut values = Vec::with_capacity(n);
     if binary {
         // Exactly one whitespace byte ends the header.
@@ -182,14 +170,32 @@ fn read_ppm(path: &Path, bytes: &[u8]) -> Result<Picture> {
                 ),
             )
         })?;
-        if width == 1 {
-            values.extend(data.iter().map(|&v| f64::from(v) / scale));
-        } else {
-            values.extend(
-                data.chunks_exact(2)
-                    .map(|p| f64::from(u16::from_be_bytes([p[0], p[1]])) / scale),
-            );
+        let extra = bytes.len() - at - n * width;
+        if extra > 0 {
+            return Err(bad(
+                path,
+                format!(
+                    "{extra} bytes after the P6 pixel data of {w} × {h} (a CRLF line end after maxval, or a second image?)"
+                ),
+            ));
         }
+        let samples: Vec<u64> = if width == 1 {
+            data.iter().map(|&v| u64::from(v)).collect()
+        } else {
+            data.chunks_exact(2)
+                .map(|p| u64::from(u16::from_be_bytes([p[0], p[1]])))
+                .collect()
+        };
+        if let Some(k) = samples.iter().position(|&v| v > maxval) {
+            return Err(bad(
+                path,
+                format!(
+                    "a P6 sample {} over maxval {maxval} (sample {k})",
+                    samples[k]
+                ),
+            ));
+        }
+        values.extend(samples.iter().map(|&v| v as f32 / scale));
     } else {
         let text =
             std::str::from_utf8(&bytes[at..]).map_err(|_| bad(path, "the P3 data is not ASCII"))?;
@@ -207,7 +213,7 @@ fn read_ppm(path: &Path, bytes: &[u8]) -> Result<Picture> {
             if v > maxval {
                 return Err(bad(path, format!("a P3 sample {v} over maxval {maxval}")));
             }
-            values.push(v as f64 / scale);
+            values.push(v as f32 / scale);
         }
         if values.len() < n {
             return Err(bad(
@@ -271,12 +277,7 @@ fn read_exr(path: &Path, bytes: &[u8], channel: Option<&str>) -> Result<Picture>
                 format!("no channel {w:?}; it has {}", names.join(", ")),
             ));
         };
-        columns.push(
-            c.sample_data
-                .values_as_f32()
-                .map(f64::from)
-                .collect::<Vec<f64>>(),
-        );
+        columns.push(c.sample_data.values_as_f32().collect::<Vec<f32>>());
     }
     let n = size.0 * size.1;
     let mut values = Vec::with_capacity(n * columns.len());
@@ -322,7 +323,8 @@ pub struct ImageDiff {
 
 /// The difference of two samples: 0 when equal (both infinite the same way, or both
 /// NaN), infinite when one is finite and the other not.
-fn sample_diff(a: f64, b: f64) -> f64 {
+fn sample_diff(a: f32, b: f32) -> f64 {
+    let (a, b) = (f64::from(a), f64::from(b));
     if a == b || (a.is_nan() && b.is_nan()) {
         0.0
     } else if a.is_finite() && b.is_finite() {
@@ -355,7 +357,7 @@ pub fn compare(reference: &Picture, test: &Picture, tolerance: f64, k: u32) -> R
         reference.channels.len(),
     );
     let r = i64::from(k / 2);
-    fn px(p: &Picture, x: i64, y: i64, w: i64, c: usize) -> &[f64] {
+    fn px(p: &Picture, x: i64, y: i64, w: i64, c: usize) -> &[f32] {
         let at = ((y * w + x) as usize) * c;
         &p.values[at..at + c]
     }
@@ -366,7 +368,7 @@ pub fn compare(reference: &Picture, test: &Picture, tolerance: f64, k: u32) -> R
         for x in 0..w {
             let t = px(test, x, y, w, c);
             // The best match in the window: the smallest largest-channel difference.
-            let mut best: Option<(f64, &[f64])> = None;
+            let mut best: Option<(f64, &[f32])> = None;
             for yy in (y - r).max(0)..=(y + r).min(h - 1) {
                 for xx in (x - r).max(0)..=(x + r).min(w - 1) {
                     let q = px(reference, xx, yy, w, c);
@@ -389,7 +391,9 @@ pub fn compare(reference: &Picture, test: &Picture, tolerance: f64, k: u32) -> R
                     count += 1;
                 }
             }
-            if !d.is_finite() {
+            // Finite against not (a hit against a miss); inf against −inf is a
+            // difference too, but not this one.
+            if t.iter().zip(q).any(|(a, b)| a.is_finite() != b.is_finite()) {
                 mismatch += 1;
             }
             max = max.max(d);

@@ -61,19 +61,15 @@ pub struct Outcome {
     pub report: String,
 }
 
+/// A file read whole, once (a pipe can be read only once), within the larger of the
+/// image and trace caps.
+fn read_input(path: &Path) -> Result<Vec<u8>> {
+    crate::scene::read_capped_as(path, MAX_TRACE_BYTES, "file to compare")
+}
+
 /// Whether a file is an image or a trace, by its first bytes.
-fn kind(path: &Path) -> Result<&'static str> {
-    use std::io::Read;
-    let mut head = [0u8; 16];
-    let n = std::fs::File::open(path)
-        .and_then(|mut f| f.read(&mut head))
-        .map_err(|e| {
-            Error::Input(format!(
-                "error: {}: cannot read it: {e}",
-                printable_path(path)
-            ))
-        })?;
-    let head = &head[..n];
+fn kind(path: &Path, bytes: &[u8]) -> Result<&'static str> {
+    let head = bytes.strip_prefix(&[0xEF, 0xBB, 0xBF][..]).unwrap_or(bytes);
     if image::sniff(head).is_some() {
         return Ok("image");
     }
@@ -115,7 +111,8 @@ pub fn run(config: &CompareConfig) -> Result<Outcome> {
             config.max_share
         )));
     }
-    let (kr, kt) = (kind(&config.reference)?, kind(&config.test)?);
+    let (rb, tb) = (read_input(&config.reference)?, read_input(&config.test)?);
+    let (kr, kt) = (kind(&config.reference, &rb)?, kind(&config.test, &tb)?);
     if kr != kt {
         return Err(Error::Input(format!(
             "error: {} is {} and {} {}: compare two images or two traces",
@@ -126,7 +123,10 @@ pub fn run(config: &CompareConfig) -> Result<Outcome> {
         )));
     }
     if kr == "image" {
-        compare_images(config)
+        if let Some(h) = &config.heatmap {
+            check_heatmap_path(h, &[&config.reference, &config.test])?;
+        }
+        compare_images(config, &rb, &tb)
     } else {
         if config.channel.is_some() || config.heatmap.is_some() || config.neighbourhood != 1 {
             return Err(Error::Input(
@@ -134,17 +134,51 @@ pub fn run(config: &CompareConfig) -> Result<Outcome> {
                     .to_string(),
             ));
         }
-        compare_traces(config)
+        compare_traces(config, rb, tb)
     }
 }
 
-fn compare_images(config: &CompareConfig) -> Result<Outcome> {
-    let reference = image::read(&config.reference, config.channel.as_deref())?;
-    let test = image::read(&config.test, config.channel.as_deref())?;
-    let exr = config.channel.is_some()
-        || std::fs::read(&config.reference)
-            .ok()
-            .is_some_and(|b| image::sniff(&b) == Some(image::Format::Exr));
+/// `--heatmap FILE` must be a new file or a regular one, and not one of the images
+/// compared (writing it would replace them, or a device).
+fn check_heatmap_path(h: &Path, inputs: &[&Path]) -> Result<()> {
+    let reject = |why: &str| {
+        Err(Error::Input(format!(
+            "error: --heatmap {}: {why}",
+            printable_path(h)
+        )))
+    };
+    match std::fs::symlink_metadata(h) {
+        Ok(m) if !m.file_type().is_file() => {
+            return reject(
+                "exists and is not a regular file (a directory, a link or a device): name a new file",
+            );
+        }
+        Ok(_) => {
+            let same = |p: &Path| matches!((std::fs::canonicalize(h), std::fs::canonicalize(p)), (Ok(a), Ok(b)) if a == b);
+            if inputs.iter().any(|p| same(p)) {
+                return reject("is one of the files compared");
+            }
+        }
+        Err(_) => {}
+    }
+    match h.parent() {
+        Some(d) if !d.as_os_str().is_empty() && !d.is_dir() => {
+            reject("its directory does not exist")
+        }
+        _ => Ok(()),
+    }
+}
+
+fn compare_images(config: &CompareConfig, rb: &[u8], tb: &[u8]) -> Result<Outcome> {
+    if rb.len() as u64 > image::MAX_IMAGE_BYTES || tb.len() as u64 > image::MAX_IMAGE_BYTES {
+        return Err(Error::Input(format!(
+            "error: an image to compare is over {} bytes",
+            image::MAX_IMAGE_BYTES
+        )));
+    }
+    let reference = image::decode(&config.reference, rb, config.channel.as_deref())?;
+    let test = image::decode(&config.test, tb, config.channel.as_deref())?;
+    let exr = image::sniff(rb) == Some(image::Format::Exr);
     let tolerance = config.tolerance.unwrap_or(if exr {
         DEFAULT_EXR_TOLERANCE
     } else {
@@ -171,7 +205,9 @@ fn compare_images(config: &CompareConfig) -> Result<Outcome> {
                 )
                 .map_err(|e| Error::Input(format!("error: cannot encode the heat map: {e}")))?;
         }
-        crate::output::write_atomic(path, |w| std::io::Write::write_all(w, &png))?;
+        // Not being able to write it is a bad argument (exit 2), not a difference (1).
+        crate::output::write_atomic(path, |w| std::io::Write::write_all(w, &png))
+            .map_err(|e| Error::Input(e.to_string()))?;
     }
     let report = if config.json {
         let mut v = serde_json::to_value(&diff).expect("numbers serialise");
@@ -240,12 +276,12 @@ fn compare_images(config: &CompareConfig) -> Result<Outcome> {
     Ok(Outcome { pass, report })
 }
 
-fn compare_traces(config: &CompareConfig) -> Result<Outcome> {
-    let reference = trace::read(&config.reference)?;
-    let test = trace::read(&config.test)?;
+fn compare_traces(config: &CompareConfig, rb: Vec<u8>, tb: Vec<u8>) -> Result<Outcome> {
+    let reference = trace::Traces::parse(printable_path(&config.reference), rb)?;
+    let test = trace::Traces::parse(printable_path(&config.test), tb)?;
     let tolerance = config.tolerance.unwrap_or(DEFAULT_TRACE_TOLERANCE);
     let diff = trace::compare(&reference, &test, tolerance)?;
-    let pass = diff.differences.is_empty() && diff.unmatched.is_empty() && diff.compared > 0;
+    let pass = diff.pass();
     let report = if config.json {
         let mut v = serde_json::to_value(&diff).expect("values serialise");
         v["kind"] = "trace".into();
@@ -271,6 +307,29 @@ fn compare_traces(config: &CompareConfig) -> Result<Outcome> {
                 trace::show(&d.expected),
                 trace::show(&d.got),
                 d.check
+            ));
+        }
+        let some = |pixels: &[[u64; 2]]| {
+            let shown: Vec<String> = pixels
+                .iter()
+                .take(5)
+                .map(|p| format!("({},{})", p[0], p[1]))
+                .collect();
+            let more = if pixels.len() > 5 { ", …" } else { "" };
+            format!("{}{more}", shown.join(", "))
+        };
+        if !diff.missing_pixels.is_empty() {
+            lines.push(format!(
+                "{} reference pixels are not in the submission: {}",
+                diff.missing_pixels.len(),
+                some(&diff.missing_pixels)
+            ));
+        }
+        if !diff.empty_pixels.is_empty() {
+            lines.push(format!(
+                "{} submitted pixels carry none of the quantities: {}",
+                diff.empty_pixels.len(),
+                some(&diff.empty_pixels)
             ));
         }
         for p in &diff.unmatched {

@@ -3,12 +3,9 @@
 //! quantity in the lecture's order, naming the first that differs and the formula to
 //! check.
 
-use std::path::Path;
-
 use serde_json::Value;
 
 use crate::error::{Error, Result};
-use crate::scene::printable_path;
 
 /// The lecture's quantities in its order: where each is in a trace object, and the
 /// formula a student should check when it differs. Per-object quantities are under
@@ -98,8 +95,12 @@ pub struct TraceDiff {
     pub agree: usize,
     /// The pixels that differ, each with its first difference.
     pub differences: Vec<Difference>,
-    /// Quantities the reference has and the submission never carries (graded: none).
+    /// Quantities the reference has and the submission never carries (not graded).
     pub missing: Vec<String>,
+    /// Reference pixels the submission does not have.
+    pub missing_pixels: Vec<[u64; 2]>,
+    /// Submission pixels that carry none of the reference's quantities.
+    pub empty_pixels: Vec<[u64; 2]>,
     /// Submission pixels the reference has no trace of.
     pub unmatched: Vec<[u64; 2]>,
     /// Quantities compared, over all pixels.
@@ -108,53 +109,136 @@ pub struct TraceDiff {
     pub tolerance: f64,
 }
 
-/// Read a trace file: JSON Lines, or one JSON object (which may span lines).
-pub fn read(path: &Path) -> Result<Vec<Value>> {
-    let bytes = crate::scene::read_capped(path, super::MAX_TRACE_BYTES)?;
-    let source = crate::scene::SourceText::from_bytes(printable_path(path), bytes)?;
-    let text = source.text.as_str();
-    // One object over several lines?
-    if let Ok(v) = serde_json::from_str::<Value>(text) {
-        return match v {
-            Value::Object(_) => Ok(vec![v]),
-            Value::Array(items) => Ok(items),
-            _ => Err(Error::Input(format!(
-                "error: {}: a trace file holds JSON objects, one a line",
-                source.name
-            ))),
-        };
+impl TraceDiff {
+    /// Every submitted pixel agrees, every reference pixel is submitted, and something
+    /// was graded.
+    pub fn pass(&self) -> bool {
+        self.differences.is_empty()
+            && self.unmatched.is_empty()
+            && self.missing_pixels.is_empty()
+            && self.empty_pixels.is_empty()
+            && self.compared > 0
     }
-    let mut out = Vec::new();
-    let mut offset = 0;
-    for line in text.split('\n') {
-        let start = offset;
-        offset += line.len() + 1;
-        if line.trim().is_empty() {
-            continue;
-        }
-        let v: Value = serde_json::from_str(line).map_err(|e| {
-            let col = e.column().saturating_sub(1).min(line.len());
-            Error::Input(source.message_at(
-                Some(start + col..start + col + 1),
-                &format!("not a JSON object: {e}"),
-            ))
-        })?;
-        if !v.is_object() {
-            return Err(Error::Input(source.message_at(
-                Some(start..start + line.len().max(1)),
-                "a trace line must be a JSON object",
-            )));
-        }
-        out.push(v);
-    }
-    Ok(out)
 }
 
-/// The pixel of a trace object.
+/// A trace file: JSON Lines (one object a line), a JSON array of objects, or one object
+/// over several lines; its objects with the line each starts on, parsed when asked for.
+pub struct Traces {
+    source: crate::scene::SourceText,
+    /// JSON Lines: each object's byte range.
+    lines: Vec<std::ops::Range<usize>>,
+    /// An array or a single object, parsed whole.
+    whole: Vec<Value>,
+}
+
+impl Traces {
+    /// Read a trace file's bytes (`name` for messages).
+    pub fn parse(name: String, bytes: Vec<u8>) -> Result<Traces> {
+        let source = crate::scene::SourceText::from_bytes(name, bytes)?;
+        let text = source.text.as_str();
+        // JSON Lines when the first non-blank line is a whole object.
+        let first = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
+        let jsonl = serde_json::from_str::<Value>(first).is_ok_and(|v| v.is_object());
+        if !jsonl {
+            let whole = match serde_json::from_str::<Value>(text) {
+                Ok(v @ Value::Object(_)) => vec![v],
+                Ok(Value::Array(items)) if items.iter().all(Value::is_object) => items,
+                Ok(_) => {
+                    return Err(Error::Input(format!(
+                        "error: {}: a trace file holds JSON objects, one a line (or an array of them)",
+                        source.name
+                    )));
+                }
+                Err(e) => {
+                    let (line, col) = (e.line(), e.column());
+                    let at = text
+                        .split_inclusive('\n')
+                        .take(line.saturating_sub(1))
+                        .map(str::len)
+                        .sum::<usize>()
+                        + col.saturating_sub(1);
+                    let at = at.min(text.len());
+                    return Err(Error::Input(
+                        source.message_at(Some(at..at + 1), &format!("not JSON: {e}")),
+                    ));
+                }
+            };
+            return Ok(Traces {
+                source,
+                lines: Vec::new(),
+                whole,
+            });
+        }
+        let mut lines = Vec::new();
+        let mut offset = 0;
+        for line in text.split('\n') {
+            let start = offset;
+            offset += line.len() + 1;
+            if !line.trim().is_empty() {
+                lines.push(start..start + line.len());
+            }
+        }
+        Ok(Traces {
+            source,
+            lines,
+            whole: Vec::new(),
+        })
+    }
+
+    /// How many objects.
+    pub fn len(&self) -> usize {
+        self.lines.len() + self.whole.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Every object's pixel, in order.
+    pub fn pixels(&self) -> Result<Vec<[u64; 2]>> {
+        (0..self.len())
+            .map(|k| self.get(k).map(|(_, p)| p))
+            .collect()
+    }
+
+    /// Object `k` and its pixel, or an error at its line.
+    fn get(&self, k: usize) -> Result<(Value, [u64; 2])> {
+        let (v, span) = if k < self.whole.len() {
+            (self.whole[k].clone(), None)
+        } else {
+            let range = &self.lines[k - self.whole.len()];
+            let line = &self.source.text[range.clone()];
+            let v: Value = serde_json::from_str(line).map_err(|e| {
+                let col = e.column().saturating_sub(1).min(line.len());
+                Error::Input(self.source.message_at(
+                    Some(range.start + col..range.start + col + 1),
+                    &format!("not a JSON object: {e}"),
+                ))
+            })?;
+            (v, Some(range.clone()))
+        };
+        let fail = |m: &str| Error::Input(self.source.message_at(span.clone(), m));
+        if !v.is_object() {
+            return Err(fail("a trace must be a JSON object"));
+        }
+        let pixel = pixel_of(&v)
+            .ok_or_else(|| fail("a trace needs \"pixel\": [I, J], two whole numbers ≥ 0"))?;
+        Ok((v, pixel))
+    }
+}
+
+/// The pixel of a trace object: two whole numbers (written `2` or `2.0`).
 fn pixel_of(v: &Value) -> Option<[u64; 2]> {
     let p = v.get("pixel")?.as_array()?;
+    let whole = |x: &Value| -> Option<u64> {
+        x.as_u64().or_else(|| {
+            let f = x.as_f64()?;
+            (f >= 0.0 && f.fract() == 0.0 && f < 4_294_967_296.0).then_some(f as u64)
+        })
+    };
     match p[..] {
-        [ref i, ref j] => Some([i.as_u64()?, j.as_u64()?]),
+        [ref i, ref j] => Some([whole(i)?, whole(j)?]),
         _ => None,
     }
 }
@@ -182,7 +266,8 @@ pub fn agrees(expected: &Value, got: &Value, tol: f64) -> bool {
 }
 
 /// Every quantity, in the lecture's order, with its path and formula, for one
-/// reference trace (its objects by index).
+/// reference trace (its objects by index). `hit` stands for itself, where it is `null`
+/// on one side only (a hit where there is none, or none where there is one).
 fn quantities(reference: &Value) -> Vec<(String, String)> {
     let mut out: Vec<(String, String)> = QUANTITIES
         .iter()
@@ -198,6 +283,10 @@ fn quantities(reference: &Value) -> Vec<(String, String)> {
             }
         }
     }
+    out.push((
+        "hit".to_string(),
+        "the nearest hit over all objects, or none".to_string(),
+    ));
     out.extend(
         HIT_QUANTITIES
             .iter()
@@ -207,32 +296,40 @@ fn quantities(reference: &Value) -> Vec<(String, String)> {
 }
 
 /// The value at a quantity's path: `objects[k].q` finds the object whose `index` is
-/// `k` (or, without indices, the k-th).
+/// `k` — by position only in a list that gives no indices.
 fn lookup<'a>(v: &'a Value, path: &str) -> Option<&'a Value> {
     if let Some(rest) = path.strip_prefix("objects[") {
         let (k, q) = rest.split_once("].")?;
         let k: u64 = k.parse().ok()?;
         let objects = v.get("objects")?.as_array()?;
-        let o = objects
-            .iter()
-            .find(|o| o.get("index").and_then(Value::as_u64) == Some(k))
-            .or_else(|| objects.get(k as usize))?;
+        let indexed = objects.iter().any(|o| o.get("index").is_some());
+        let o = if indexed {
+            objects
+                .iter()
+                .find(|o| o.get("index").and_then(Value::as_u64) == Some(k))?
+        } else {
+            objects.get(k as usize)?
+        };
         return o.get(q);
     }
     at(v, path)
 }
 
 /// Compare every submission trace with the reference trace of its pixel.
-pub fn compare(reference: &[Value], test: &[Value], tol: f64) -> Result<TraceDiff> {
-    let mut by_pixel = std::collections::HashMap::new();
-    for r in reference {
-        if let Some(p) = pixel_of(r) {
-            by_pixel.insert(p, r);
+pub fn compare(reference: &Traces, test: &Traces, tol: f64) -> Result<TraceDiff> {
+    // The reference indexed by pixel; each object parsed again when it is needed, so
+    // that a dump of every pixel costs its text and this index, not its parsed tree.
+    let mut by_pixel = std::collections::HashMap::with_capacity(reference.len());
+    let mut order = Vec::with_capacity(reference.len());
+    for k in 0..reference.len() {
+        let (_, p) = reference.get(k)?;
+        if by_pixel.insert(p, k).is_none() {
+            order.push(p);
         }
     }
     if by_pixel.is_empty() {
         return Err(Error::Input(
-            "error: the reference holds no trace with a \"pixel\": [I, J] key".to_string(),
+            "error: the reference holds no trace".to_string(),
         ));
     }
     let mut diff = TraceDiff {
@@ -240,28 +337,44 @@ pub fn compare(reference: &[Value], test: &[Value], tol: f64) -> Result<TraceDif
         ..TraceDiff::default()
     };
     let mut carried: std::collections::BTreeMap<String, bool> = Default::default();
-    for t in test {
-        let Some(p) = pixel_of(t) else {
-            return Err(Error::Input(
-                "error: a submitted trace has no \"pixel\": [I, J] key".to_string(),
-            ));
-        };
+    let mut seen = std::collections::HashSet::new();
+    for k in 0..test.len() {
+        let (t, p) = test.get(k)?;
         diff.pixels += 1;
-        let Some(r) = by_pixel.get(&p) else {
+        seen.insert(p);
+        let Some(&rk) = by_pixel.get(&p) else {
             diff.unmatched.push(p);
             continue;
         };
+        let (r, _) = reference.get(rk)?;
         let mut first = None;
-        for (path, formula) in quantities(r) {
-            let Some(expected) = lookup(r, &path) else {
+        let mut graded = 0;
+        for (path, formula) in quantities(&r) {
+            if path == "hit" {
+                // A hit where the reference has none, or none where it has one.
+                if let (Some(e), Some(g)) = (r.get("hit"), t.get("hit")) {
+                    graded += 1;
+                    if e.is_null() != g.is_null() && first.is_none() {
+                        first = Some(Difference {
+                            pixel: p,
+                            quantity: path,
+                            expected: e.clone(),
+                            got: g.clone(),
+                            check: formula,
+                        });
+                    }
+                }
+                continue;
+            }
+            let Some(expected) = lookup(&r, &path) else {
                 continue;
             };
-            let has = lookup(t, &path);
-            let key = generic(&path);
-            let seen = carried.entry(key).or_insert(false);
-            *seen |= has.is_some();
+            let has = lookup(&t, &path);
+            let seen_key = carried.entry(generic(&path)).or_insert(false);
+            *seen_key |= has.is_some();
             let Some(got) = has else { continue };
             diff.compared += 1;
+            graded += 1;
             if first.is_none() && !agrees(expected, got, tol) {
                 first = Some(Difference {
                     pixel: p,
@@ -274,9 +387,11 @@ pub fn compare(reference: &[Value], test: &[Value], tol: f64) -> Result<TraceDif
         }
         match first {
             Some(d) => diff.differences.push(d),
+            None if graded == 0 => diff.empty_pixels.push(p),
             None => diff.agree += 1,
         }
     }
+    diff.missing_pixels = order.into_iter().filter(|p| !seen.contains(p)).collect();
     diff.missing = carried
         .into_iter()
         .filter(|(_, seen)| !seen)
@@ -293,19 +408,22 @@ fn generic(path: &str) -> String {
     }
 }
 
-/// A value as a student reads it: numbers in full, vectors as `(x, y, z)`.
+/// A value as a student reads it: numbers in full, vectors as `(x, y, z)`, strings in
+/// quotes (so that the string "1" does not read as the number 1), `null` as none.
 pub fn show(v: &Value) -> String {
     match v {
         Value::Array(items) => format!(
             "({})",
             items.iter().map(show).collect::<Vec<_>>().join(", ")
         ),
-        Value::String(s) => s.clone(),
+        Value::String(s) => format!("{s:?}"),
+        Value::Null => "none (null)".to_string(),
         // Whole numbers without the trailing `.0` JSON gives floats: (1, 0, 0).
         Value::Number(n) => match n.as_f64() {
             Some(x) if x.fract() == 0.0 && x.abs() < 1e15 => format!("{}", x as i64),
             _ => n.to_string(),
         },
+        Value::Object(_) => "an object".to_string(),
         other => other.to_string(),
     }
 }
@@ -337,7 +455,8 @@ mod tests {
         let t = json!({"pixel": [2, 1],
             "camera": {"u": [0, 1, 0], "v": [1, 0, 0]},
             "objects": [{"index": 0, "disc": 2.0}]});
-        let d = compare(&[r], &[t], 1e-4).unwrap();
+        let traces = |v: &Value| Traces::parse("t".into(), format!("{v}\n").into_bytes()).unwrap();
+        let d = compare(&traces(&r), &traces(&t), 1e-4).unwrap();
         assert_eq!(d.differences.len(), 1);
         let first = &d.differences[0];
         assert_eq!(first.quantity, "camera.u");

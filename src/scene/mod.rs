@@ -17,7 +17,7 @@ use std::path::Path;
 use glam::DVec3;
 
 use crate::error::{Error, Result};
-pub use source::{SourceText, drawable, printable, printable_path, read_capped};
+pub use source::{SourceText, drawable, printable, printable_path, read_capped, read_capped_as};
 
 /// The default teaching scene, embedded in the binary and shipped as
 /// `scenes/default.toml`. Used when `--scene` is not given.

@@ -180,9 +180,15 @@ fn visible(c: char) -> char {
 /// regular file's size is checked before reading; anything else (a pipe, a device) is
 /// read to one byte past the cap, so `/dev/urandom` stops at 64 MiB.
 pub fn read_capped(path: &Path, cap: usize) -> Result<Vec<u8>> {
+    read_capped_as(path, cap, "scene file")
+}
+
+/// [`read_capped`] for a file of another kind (`what`: "pixel list", "trace", "image"),
+/// which the messages name.
+pub fn read_capped_as(path: &Path, cap: usize, what: &str) -> Result<Vec<u8>> {
     let fail = |e: std::io::Error| {
         Error::Input(format!(
-            "error: cannot read scene file {}: {e}",
+            "error: cannot read {what} {}: {e}",
             printable_path(path)
         ))
     };
@@ -192,14 +198,18 @@ pub fn read_capped(path: &Path, cap: usize) -> Result<Vec<u8>> {
         && m.is_file()
         && m.len() > cap as u64
     {
-        return Err(too_large(&name, Some(m.len()), cap));
+        return Err(too_large_as(&name, Some(m.len()), cap, what));
     }
     let mut bytes = Vec::new();
     file.take(cap as u64 + 1)
         .read_to_end(&mut bytes)
         .map_err(fail)?;
     if bytes.len() > cap {
-        return Err(too_large(&name, None, cap));
+        return Err(too_large_as(&name, None, cap, what));
+    }
+    // A UTF-8 byte-order mark (some Windows editors write one) is not part of the text.
+    if bytes.starts_with(&[0xEF, 0xBB, 0xBF]) && what != "image" {
+        bytes.drain(..3);
     }
     Ok(bytes)
 }
@@ -208,9 +218,19 @@ pub fn read_capped(path: &Path, cap: usize) -> Result<Vec<u8>> {
 /// `len` is the exact size when it is known; `None` after a read stopped one byte past
 /// the cap, which knows only that there is more.
 pub fn too_large(name: &str, len: Option<u64>, cap: usize) -> Error {
+    too_large_as(name, len, cap, "scene file")
+}
+
+/// [`too_large`] for a file of another kind.
+pub fn too_large_as(name: &str, len: Option<u64>, cap: usize, what: &str) -> Error {
     let size = len.map_or_else(|| format!("more than {cap}"), |n| n.to_string());
+    let is = if what == "scene file" {
+        format!("the scene is {size} bytes")
+    } else {
+        format!("{size} bytes")
+    };
     Error::Input(format!(
-        "error: {}: the scene is {size} bytes; a scene file may be at most {cap} bytes ({} MiB)",
+        "error: {}: {is}; a {what} may be at most {cap} bytes ({} MiB)",
         printable(name, 200),
         cap >> 20
     ))
