@@ -203,7 +203,8 @@ pub struct RunArgs {
     #[arg(long, value_enum)]
     pub stage: Option<Stage>,
 
-    /// Scene file (TOML). Without it, the embedded default scene (scenes/default.toml).
+    /// Scene file: TOML, or an Open Inventor .iv file (the course lab's). Without it,
+    /// the embedded default scene (scenes/default.toml).
     #[arg(long, value_name = "FILE")]
     pub scene: Option<PathBuf>,
 

@@ -419,6 +419,7 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
 /// student's PPM compares with it value for value. Returns the scene's warnings and
 /// notes (skipped nodes), for stderr.
 pub fn rt(input: &Path, output: &Path, size: [u32; 2]) -> Result<Vec<String>> {
+    output::check_out_file("OUT", output, &[input])?;
     let out_dir = match output.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),

@@ -190,7 +190,7 @@ fn bad_input_is_exit_2_with_the_reason() {
         ),
         (
             vec!["a/render.png", "a/render.png", "--heatmap", "a/render.png"],
-            "is one of the files compared",
+            "is one of the input files",
         ),
         (
             vec!["a/render.png", "a/render.png", "--heatmap", "nodir/h.png"],

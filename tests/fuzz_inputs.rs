@@ -268,3 +268,74 @@ fn fuzz_findings_stay_fixed() {
     }
     assert!(seen >= 1, "the regression inputs are missing");
 }
+
+/// Fragments of Open Inventor a mutation of an `.iv` scene may insert.
+const IV_FRAGMENTS: &[&[u8]] = &[
+    b"{",
+    b"}",
+    b"[",
+    b"]",
+    b",",
+    b"\"",
+    b"#",
+    b"Separator {",
+    b"Group {",
+    b"DEF A ",
+    b"USE A ",
+    b"Transform { scaleFactor 1 2 1 }",
+    b"Rotation { rotation 0 0 0 1 }",
+    b"RotationXYZ { axis W angle 1 }",
+    b"Sphere { radius 0 }",
+    b"Cube { width -1 }",
+    b"PerspectiveCamera { heightAngle 4 }",
+    b"Material { diffuseColor [ 1 2 3, 4 5 6 ] }",
+    b"nan",
+    b"1e400",
+    b"\xff",
+];
+
+/// The `.iv` reader under the same invariants: mutated shipped `.iv` scenes never
+/// panic, and every rejection names `fuzz.toml:line:col` (the loader's name for the
+/// input) and exits 2; an accepted one is within the limits.
+#[test]
+fn mutated_inventor_scenes_never_panic_and_are_rejected_with_a_location() {
+    let mut scenes: Vec<Vec<u8>> = std::fs::read_dir(repo("scenes/iv"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "iv"))
+        .map(|p| std::fs::read(p).unwrap())
+        .collect();
+    scenes.sort();
+    assert!(scenes.len() >= 7);
+    let strategy = (
+        any::<usize>(),
+        proptest::collection::vec((edit(), any::<usize>(), any::<bool>()), 1..6),
+    );
+    let share = run(10_000, strategy, |(which, edits)| {
+        let mut text = scenes[which % scenes.len()].clone();
+        for (e, fragment, iv) in edits {
+            // Half the insertions are Inventor's own tokens.
+            let e = match e {
+                Edit::Insert { at, .. } if iv => {
+                    let f = IV_FRAGMENTS[fragment % IV_FRAGMENTS.len()];
+                    let a = (at % text.len().max(1)).min(text.len());
+                    text.splice(a..a, f.iter().copied());
+                    continue;
+                }
+                other => other,
+            };
+            text = apply(text, &[e]);
+        }
+        // Keep the header (most mutations should reach the reader, not the TOML one).
+        if !text.starts_with(b"#Inventor V2.0 ascii") {
+            let mut t = b"#Inventor V2.0 ascii\n".to_vec();
+            t.extend(text);
+            text = t;
+        }
+        check_scene_bytes(&text)
+    });
+    assert!(
+        (0.05..0.95).contains(&share),
+        "{share} of the mutations accepted"
+    );
+}

@@ -124,7 +124,7 @@ pub fn run(config: &CompareConfig) -> Result<Outcome> {
     }
     if kr == "image" {
         if let Some(h) = &config.heatmap {
-            check_heatmap_path(h, &[&config.reference, &config.test])?;
+            crate::output::check_out_file("--heatmap", h, &[&config.reference, &config.test])?;
         }
         compare_images(config, &rb, &tb)
     } else {
@@ -135,37 +135,6 @@ pub fn run(config: &CompareConfig) -> Result<Outcome> {
             ));
         }
         compare_traces(config, rb, tb)
-    }
-}
-
-/// `--heatmap FILE` must be a new file or a regular one, and not one of the images
-/// compared (writing it would replace them, or a device).
-fn check_heatmap_path(h: &Path, inputs: &[&Path]) -> Result<()> {
-    let reject = |why: &str| {
-        Err(Error::Input(format!(
-            "error: --heatmap {}: {why}",
-            printable_path(h)
-        )))
-    };
-    match std::fs::symlink_metadata(h) {
-        Ok(m) if !m.file_type().is_file() => {
-            return reject(
-                "exists and is not a regular file (a directory, a link or a device): name a new file",
-            );
-        }
-        Ok(_) => {
-            let same = |p: &Path| matches!((std::fs::canonicalize(h), std::fs::canonicalize(p)), (Ok(a), Ok(b)) if a == b);
-            if inputs.iter().any(|p| same(p)) {
-                return reject("is one of the files compared");
-            }
-        }
-        Err(_) => {}
-    }
-    match h.parent() {
-        Some(d) if !d.as_os_str().is_empty() && !d.is_dir() => {
-            reject("its directory does not exist")
-        }
-        _ => Ok(()),
     }
 }
 

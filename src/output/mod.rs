@@ -182,6 +182,41 @@ pub fn check_out_dir(out: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Check before any work that `path`, an output file named on the command line (`flag`
+/// says which), may be written: it does not exist yet, or it is a regular file, and it
+/// is none of `inputs`. An atomic write renames over its target, so a device or a link
+/// there would be replaced, and an input would be lost. The error is exit 2.
+pub fn check_out_file(flag: &str, path: &Path, inputs: &[&Path]) -> Result<()> {
+    let reject = |why: &str| {
+        Err(Error::Input(format!(
+            "error: {flag} {}: {why}",
+            crate::scene::printable_path(path)
+        )))
+    };
+    if let Ok(m) = std::fs::symlink_metadata(path) {
+        if !m.file_type().is_file() {
+            return reject(
+                "exists and is not a regular file (a directory, a link or a device): name a new file",
+            );
+        }
+        let same = |p: &Path| {
+            matches!(
+                (std::fs::canonicalize(path), std::fs::canonicalize(p)),
+                (Ok(a), Ok(b)) if a == b
+            )
+        };
+        if inputs.iter().any(|p| same(p)) {
+            return reject("is one of the input files");
+        }
+    }
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() && !d.is_dir() => {
+            reject("its directory does not exist")
+        }
+        _ => Ok(()),
+    }
+}
+
 /// Write every artifact into `dir` (created if missing), each atomically; returns the
 /// paths written, in order, with the seconds each took to encode and write.
 pub fn write_all(

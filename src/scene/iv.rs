@@ -225,9 +225,9 @@ struct Parser<'a> {
 
 impl Parser<'_> {
     fn fail<T>(&self, span: Range<usize>, message: impl Into<String>) -> Result<T> {
-        Err(Error::Input(
-            self.source.message_at(Some(span), &message.into()),
-        ))
+        // Words of the file are quoted in messages: their control characters shown.
+        let message = super::printable(&message.into(), 400);
+        Err(Error::Input(self.source.message_at(Some(span), &message)))
     }
 
     fn peek(&mut self) -> Option<&(Tok, Range<usize>)> {
@@ -451,8 +451,9 @@ struct Walk<'a> {
 
 impl Walk<'_> {
     fn fail<T>(&self, span: &Range<usize>, message: impl Into<String>) -> Result<T> {
+        let message = super::printable(&message.into(), 400);
         Err(Error::Input(
-            self.source.message_at(Some(span.clone()), &message.into()),
+            self.source.message_at(Some(span.clone()), &message),
         ))
     }
 

@@ -1,0 +1,376 @@
+//! Open Inventor scenes (`.iv`, the course lab's files): the reader's semantics
+//! (Separator scoping, transform order, defaults, DEF/USE), the examples against TOML
+//! equivalents, errors with line and column, and `tracer rt`.
+
+mod common;
+
+use glam::DVec3;
+use tracer::scene::Scene;
+
+use common::{repo, stderr, tracer};
+
+fn iv(body: &str) -> tracer::error::Result<Scene> {
+    Scene::parse("t.iv", &format!("#Inventor V2.0 ascii\n{body}"))
+}
+
+fn ok(body: &str) -> Scene {
+    iv(body).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn err(body: &str) -> String {
+    let Err(e) = iv(body) else {
+        panic!("accepted: {body}");
+    };
+    assert_eq!(e.exit_code(), 2);
+    e.to_string()
+}
+
+fn close(a: DVec3, b: DVec3) -> bool {
+    (a - b).length() < 1e-12 * (1.0 + b.length())
+}
+
+#[test]
+fn a_separator_keeps_its_transform_and_material_a_group_does_not() {
+    let s = ok(
+        "Separator { Translation { translation 5 0 0 } Material { diffuseColor 1 0 0 } }\n\
+                Sphere { }\n\
+                Group { Translation { translation 0 3 0 } Material { diffuseColor 0 1 0 } }\n\
+                Sphere { }",
+    );
+    assert_eq!(s.spheres[0].center, DVec3::ZERO);
+    assert_eq!(
+        s.spheres[0].color,
+        DVec3::splat(0.8),
+        "the default diffuse colour"
+    );
+    assert_eq!(s.spheres[1].center, DVec3::new(0.0, 3.0, 0.0));
+    assert_eq!(s.spheres[1].color, DVec3::new(0.0, 1.0, 0.0));
+}
+
+#[test]
+fn a_later_transform_applies_first_to_the_geometry_after_it() {
+    // Translate then scale: the scale acts on the sphere first, then the translation.
+    let a = ok("Translation { translation 1 0 0 } Scale { scaleFactor 2 2 2 } Sphere { radius 1 }");
+    assert_eq!((a.spheres[0].center, a.spheres[0].radius), (DVec3::X, 2.0));
+    // Scale then translate: the translation is scaled too.
+    let b = ok("Scale { scaleFactor 2 2 2 } Translation { translation 1 0 0 } Sphere { radius 1 }");
+    assert_eq!(
+        (b.spheres[0].center, b.spheres[0].radius),
+        (DVec3::new(2.0, 0.0, 0.0), 2.0)
+    );
+    // Transform is T·C·R·SR·S·SR⁻¹·C⁻¹: a rotation about a centre moves the sphere
+    // around that centre (a quarter turn about z at (1, 0, 0) takes the origin to
+    // (1, −1, 0)).
+    let c = ok("Transform { rotation 0 0 1 1.5707963267948966 center 1 0 0 } Sphere { }");
+    assert!(
+        close(c.spheres[0].center, DVec3::new(1.0, -1.0, 0.0)),
+        "{:?}",
+        c.spheres[0].center
+    );
+    // RotationXYZ is the same rotation written differently.
+    let d = ok(
+        "Translation { translation 0 2 0 } RotationXYZ { axis Z angle 1.5707963267948966 } Translation { translation 1 0 0 } Sphere { }",
+    );
+    assert!(
+        close(d.spheres[0].center, DVec3::new(0.0, 3.0, 0.0)),
+        "{:?}",
+        d.spheres[0].center
+    );
+}
+
+#[test]
+fn every_node_has_its_default() {
+    let s = ok("Sphere { } Cube { }");
+    assert_eq!(
+        (s.spheres[0].center, s.spheres[0].radius),
+        (DVec3::ZERO, 1.0)
+    );
+    assert_eq!(
+        (s.boxes[0].min, s.boxes[0].max),
+        (DVec3::splat(-1.0), DVec3::splat(1.0))
+    );
+    // No camera: the lab's, at (0, 0, 1) looking at the origin, up +y, 45°.
+    let c = &s.camera;
+    assert_eq!((c.eye, c.coi, c.up), (DVec3::Z, DVec3::ZERO, DVec3::Y));
+    assert!((c.fov_y - 45.0).abs() < 1e-12);
+    assert!(s.iv_camera.as_ref().unwrap().default);
+    // PerspectiveCamera { }: Inventor's defaults, position (0, 0, 1), looking down −z,
+    // focal distance 5, height angle π/4, aspect from the image.
+    let p = ok("PerspectiveCamera { } Sphere { }");
+    let c = &p.camera;
+    assert_eq!(
+        (c.eye, c.coi, c.up),
+        (DVec3::Z, DVec3::new(0.0, 0.0, -4.0), DVec3::Y)
+    );
+    assert!((c.fov_y - 45.0).abs() < 1e-12);
+    assert_eq!(c.aspect, None, "X/Y when the file gives no aspectRatio");
+    // Only the diffuse colour of a Material is used; the other fields are read.
+    let m = ok(
+        "Material { ambientColor 1 1 1 diffuseColor [ 0.1 0.2 0.3, 1 1 1 ] shininess 0.5 } Sphere { }",
+    );
+    assert_eq!(m.spheres[0].color, DVec3::new(0.1, 0.2, 0.3));
+}
+
+#[test]
+fn the_camera_is_derived_from_the_files_fields() {
+    // A quarter turn about +y: the camera looks along −x, up stays +y.
+    let s = ok(
+        "PerspectiveCamera { position 3 1 0 orientation 0 1 0 1.5707963267948966 focalDistance 2 heightAngle 0.5 aspectRatio 1.5 } Sphere { }",
+    );
+    let c = &s.camera;
+    assert!(close(c.eye, DVec3::new(3.0, 1.0, 0.0)));
+    assert!(close(c.coi, DVec3::new(1.0, 1.0, 0.0)), "{:?}", c.coi);
+    assert!(close(c.up, DVec3::Y), "{:?}", c.up);
+    assert!((c.fov_y - 0.5f64.to_degrees()).abs() < 1e-12);
+    assert_eq!(c.aspect, Some(1.5));
+}
+
+#[test]
+fn def_and_use_reuse_a_node_under_the_current_transform() {
+    let s = Scene::load(Some(&repo("scenes/iv/defuse.iv"))).unwrap();
+    let centres: Vec<DVec3> = s.spheres.iter().map(|s| s.center).collect();
+    assert_eq!(
+        centres,
+        [
+            DVec3::ZERO,
+            DVec3::new(2.5, 0.0, 0.0),
+            DVec3::new(5.0, 0.0, 0.0),
+            DVec3::new(-2.5, 0.0, 0.0)
+        ]
+    );
+    assert_eq!(s.spheres[3].radius, 1.5);
+    assert!(
+        s.spheres
+            .iter()
+            .all(|s| s.color == DVec3::new(0.9, 0.5, 0.1))
+    );
+    assert!(
+        s.warnings[0]
+            .contains("skipped 1 DirectionalLight, 1 Info, 1 Coordinate3, 1 IndexedFaceSet"),
+        "{:?}",
+        s.warnings
+    );
+}
+
+#[test]
+fn errors_name_the_line_and_column() {
+    for (body, want) in [
+        (
+            "Sphere { radius 1 color 2 }",
+            "t.iv:2:19: Sphere has no field color; its fields are radius",
+        ),
+        (
+            "Sphere { radius x }",
+            "t.iv:2:17: radius must be a number, found \"x\"",
+        ),
+        (
+            "Separator { Sphere { }",
+            "t.iv:2:1: Separator is not closed",
+        ),
+        (
+            "USE Nothing",
+            "t.iv:2:5: USE Nothing: no node was DEF'd as Nothing before",
+        ),
+        (
+            "Scale { scaleFactor 1 2 1 }\nSphere { }",
+            "t.iv:3:1: this Sphere is under a non-uniform scale (its axes are scaled by 1.0000, 2.0000, 1.0000): it would be an ellipsoid",
+        ),
+        (
+            "Rotation { rotation 0 0 1 0.3 }\nCube { }",
+            "t.iv:3:1: this Cube is rotated (not by a multiple of 90°)",
+        ),
+        (
+            "RotationXYZ { axis W angle 1 }",
+            "t.iv:2:20: RotationXYZ axis must be X, Y or Z, found W",
+        ),
+        (
+            "PerspectiveCamera { heightAngle 4 }",
+            "t.iv:2:21: heightAngle 4 rad is",
+        ),
+        (
+            "Sphere { radius 0 }",
+            "t.iv:2:1: this Sphere has radius 0e0",
+        ),
+        (
+            "Sphere { radius 1e400 }",
+            "t.iv:2:17: radius must be finite",
+        ),
+    ] {
+        let m = err(body);
+        assert!(m.contains(&format!("error: {want}")), "{body:?}:\n{m}");
+    }
+    let m = Scene::parse("x.iv", "#VRML V2.0 utf8\nSphere { }")
+        .err()
+        .unwrap()
+        .to_string();
+    // Not starting with #Inventor, it is read as TOML (and fails as TOML).
+    assert!(m.starts_with("error: x.iv:"), "{m}");
+    let m = Scene::parse("x.iv", "#Inventor V1.0 binary\n")
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        m.contains("x.iv:1:1: not an Open Inventor 2 ASCII file"),
+        "{m}"
+    );
+    // A rotated cube by a quarter turn is still an axis-aligned box.
+    let s = ok("RotationXYZ { axis Y angle 1.5707963267948966 } Cube { width 4 height 2 depth 2 }");
+    assert!(
+        close(s.boxes[0].max, DVec3::new(1.0, 1.0, 2.0)),
+        "{:?}",
+        s.boxes[0]
+    );
+}
+
+#[test]
+fn a_nested_use_bomb_is_refused_not_expanded() {
+    // Each level uses the last one twice: 2^40 spheres in a few lines.
+    let mut body = String::from("DEF L0 Sphere { }\n");
+    for k in 1..=40 {
+        body += &format!("DEF L{k} Group {{ USE L{} USE L{} }}\n", k - 1, k - 1);
+    }
+    let m = err(&body);
+    assert!(
+        m.contains("expands to more than") || m.contains("more than 1048576 objects"),
+        "{m}"
+    );
+}
+
+/// Each example against a TOML equivalent: the same objects bit for bit where the
+/// numbers are exact in binary, and the same render.
+#[test]
+fn the_examples_match_their_toml_equivalents() {
+    let dir = tempfile::tempdir().unwrap();
+    let equivalents = [
+        (
+            "sphere3",
+            "[camera]\neye = [0, 0, 10]\ncoi = [0, 0, 0]\nup = [0, 1, 0]\nfov_y = 45\nresolution = [512, 512]\n\
+             [[sphere]]\ncenter = [-3, 0, 0]\nradius = 1\ncolor = [0.9, 0.2, 0.2]\n\
+             [[sphere]]\ncenter = [0, 0, 0]\nradius = 1.2\ncolor = [0.2, 0.8, 0.3]\n\
+             [[sphere]]\ncenter = [3, 0, 0]\nradius = 1\ncolor = [0.2, 0.3, 0.9]\n",
+        ),
+        (
+            "sphere1",
+            "[camera]\neye = [0, 0, 5]\ncoi = [0, 0, 0]\nup = [0, 1, 0]\nfov_y = 45.00001052\nresolution = [512, 512]\n\
+             [[sphere]]\ncenter = [0, 0, 0]\nradius = 1.5\ncolor = [0.9, 0.3, 0.2]\n",
+        ),
+        (
+            "defuse",
+            "[camera]\neye = [0, 0, 12]\ncoi = [0, 0, 0]\nup = [0, 1, 0]\nfov_y = 45\nresolution = [512, 512]\n\
+             [[sphere]]\ncenter = [0, 0, 0]\nradius = 1\ncolor = [0.9, 0.5, 0.1]\n\
+             [[sphere]]\ncenter = [2.5, 0, 0]\nradius = 1\ncolor = [0.9, 0.5, 0.1]\n\
+             [[sphere]]\ncenter = [5, 0, 0]\nradius = 1\ncolor = [0.9, 0.5, 0.1]\n\
+             [[sphere]]\ncenter = [-2.5, 0, 0]\nradius = 1.5\ncolor = [0.9, 0.5, 0.1]\n",
+        ),
+    ];
+    for (name, toml) in equivalents {
+        let ivs = Scene::load(Some(&repo(&format!("scenes/iv/{name}.iv")))).unwrap();
+        let tom = Scene::parse("t.toml", toml).unwrap();
+        assert_eq!(ivs.spheres, tom.spheres, "{name}");
+        assert_eq!(
+            (ivs.camera.eye, ivs.camera.up),
+            (tom.camera.eye, tom.camera.up),
+            "{name}"
+        );
+        assert!(close(ivs.camera.coi, tom.camera.coi), "{name}");
+        if name == "sphere1" {
+            // 0.785398 rad is 45.00001052°; the renders agree to the pixel anyway.
+            continue;
+        }
+        assert_eq!(ivs.camera.fov_y, tom.camera.fov_y, "{name}");
+        std::fs::write(
+            dir.path().join(format!("{name}.toml")),
+            format!("shading = \"normal_z\"\nbackground = [0, 0, 0]\n{toml}"),
+        )
+        .unwrap();
+        let render = |scene: &str, out: &str| {
+            let o = tracer(
+                dir.path(),
+                &[
+                    "--scene", scene, "--stage", "render", "--size", "96x96", "--out", out,
+                ],
+            );
+            assert!(o.status.success(), "{}", stderr(&o));
+            std::fs::read(dir.path().join(out).join("render.png")).unwrap()
+        };
+        let a = render(
+            repo(&format!("scenes/iv/{name}.iv")).to_str().unwrap(),
+            "iv",
+        );
+        let b = render(&format!("{name}.toml"), "toml");
+        assert_eq!(a, b, "{name}: render.png");
+    }
+    // The tower: scales of 0.75 compose exactly.
+    let t = Scene::load(Some(&repo("scenes/iv/tower.iv"))).unwrap();
+    let got: Vec<(f64, f64)> = t.spheres.iter().map(|s| (s.center.y, s.radius)).collect();
+    assert_eq!(
+        got,
+        [(0.0, 2.0), (3.0, 1.5), (5.25, 1.125), (6.9375, 0.84375)]
+    );
+}
+
+/// `tracer rt IN OUT X Y` writes OUT, a P6 PPM, and nothing else; its pixels are the
+/// main form's `render.ppm` with the lab's shading and `round(255·x)`.
+#[test]
+fn rt_writes_the_labs_ppm_and_nothing_else() {
+    let dir = tempfile::tempdir().unwrap();
+    let mickey = repo("scenes/iv/mickey.iv");
+    let o = tracer(
+        dir.path(),
+        &["rt", mickey.to_str().unwrap(), "m.ppm", "64", "48"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    assert_eq!(names, ["m.ppm"]);
+    let ppm = std::fs::read(dir.path().join("m.ppm")).unwrap();
+    assert!(ppm.starts_with(b"P6\n64 48\n255\n"));
+    assert_eq!(ppm.len(), b"P6\n64 48\n255\n".len() + 64 * 48 * 3);
+    let o = tracer(
+        dir.path(),
+        &[
+            "--scene",
+            mickey.to_str().unwrap(),
+            "--stage",
+            "render",
+            "--size",
+            "64x48",
+            "--png-encoding",
+            "linear",
+            "--ppm",
+            "--out",
+            "main",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read(dir.path().join("main/render.ppm")).unwrap(),
+        ppm
+    );
+    // The lab's shading: near the head's centre the normal faces the camera (|N_z|
+    // close to 1), so the pixel is nearly the diffuse colour (0.15, 0.15, 0.18) × 255 =
+    // (38.25, 38.25, 45.9), never above it.
+    let at = |x: usize, y: usize| {
+        let k = b"P6\n64 48\n255\n".len() + (y * 64 + x) * 3;
+        [ppm[k], ppm[k + 1], ppm[k + 2]]
+    };
+    let centre = at(32, 24 + 5);
+    assert!(
+        (36..=38).contains(&centre[0])
+            && (36..=38).contains(&centre[1])
+            && (43..=46).contains(&centre[2]),
+        "{centre:?}"
+    );
+    // Bad arguments: exit 2, nothing written.
+    for args in [
+        vec!["rt", mickey.to_str().unwrap(), "x.ppm", "0", "48"],
+        vec!["rt", "missing.iv", "x.ppm", "64", "48"],
+        vec!["rt", mickey.to_str().unwrap(), "/dev/null", "64", "48"],
+    ] {
+        let o = tracer(dir.path(), &args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+    }
+    assert!(!dir.path().join("x.ppm").exists());
+}
