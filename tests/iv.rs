@@ -374,3 +374,91 @@ fn rt_writes_the_labs_ppm_and_nothing_else() {
     }
     assert!(!dir.path().join("x.ppm").exists());
 }
+
+/// The other examples against TOML equivalents: `random.iv`'s translations are decimal
+/// numbers the TOML reader parses to the same doubles (objects and render bit for bit);
+/// `camera.iv`'s objects exactly; `mickey.iv`'s ears, placed by rotations, to rounding.
+#[test]
+fn random_camera_and_mickey_match_their_toml_equivalents() {
+    let dir = tempfile::tempdir().unwrap();
+    // random.iv: Separator { Translation { translation x y z } Material { diffuseColor
+    // r g b } Sphere { radius r } }, forty times, after its camera.
+    let text = std::fs::read_to_string(repo("scenes/iv/random.iv")).unwrap();
+    let numbers = |line: &str, key: &str| -> Vec<String> {
+        line.split(key)
+            .nth(1)
+            .unwrap()
+            .split_whitespace()
+            .take_while(|w| *w != "}")
+            .map(String::from)
+            .collect()
+    };
+    let mut toml = String::from(
+        "shading = \"normal_z\"\nbackground = [0, 0, 0]\n[camera]\neye = [0, 0, 20]\ncoi = [0, 0, 0]\nup = [0, 1, 0]\nfov_y = 45\nresolution = [512, 512]\n",
+    );
+    let lines: Vec<&str> = text.lines().collect();
+    for k in 0..lines.len() {
+        if lines[k].contains("Translation") {
+            let t = numbers(lines[k], "translation");
+            let c = numbers(lines[k + 1], "diffuseColor");
+            let r = numbers(lines[k + 2], "radius");
+            toml += &format!(
+                "[[sphere]]\ncenter = [{}]\nradius = {}\ncolor = [{}]\n",
+                t.join(", "),
+                r[0],
+                c.join(", ")
+            );
+        }
+    }
+    std::fs::write(dir.path().join("random.toml"), &toml).unwrap();
+    let ivs = Scene::load(Some(&repo("scenes/iv/random.iv"))).unwrap();
+    let tom = Scene::load(Some(&dir.path().join("random.toml"))).unwrap();
+    assert_eq!(ivs.spheres.len(), 40);
+    assert_eq!(ivs.spheres, tom.spheres);
+    assert_eq!(
+        (ivs.camera.eye, ivs.camera.coi, ivs.camera.up),
+        (tom.camera.eye, tom.camera.coi, tom.camera.up)
+    );
+    let render = |scene: &str, out: &str| {
+        let o = tracer(
+            dir.path(),
+            &[
+                "--scene", scene, "--stage", "render", "--size", "96x96", "--out", out,
+            ],
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        std::fs::read(dir.path().join(out).join("render.png")).unwrap()
+    };
+    assert_eq!(
+        render(repo("scenes/iv/random.iv").to_str().unwrap(), "a"),
+        render("random.toml", "b")
+    );
+
+    // camera.iv: a sphere moved to (1, −1, 0), a 1 × 3 × 1 cube at the origin.
+    let cam = Scene::load(Some(&repo("scenes/iv/camera.iv"))).unwrap();
+    let t = Scene::parse(
+        "t.toml",
+        "[[sphere]]\ncenter = [1, -1, 0]\nradius = 1.5\ncolor = [0.7, 0.7, 0.2]\n\
+         [[box]]\nmin = [-0.5, -1.5, -0.5]\nmax = [0.5, 1.5, 0.5]\ncolor = [0.7, 0.7, 0.2]\n",
+    )
+    .unwrap();
+    assert_eq!(
+        (cam.spheres.clone(), cam.boxes.clone()),
+        (t.spheres, t.boxes)
+    );
+
+    // mickey.iv: ears at (∓2.2·sin 0.7, 2.2·cos 0.7, 0).
+    let m = Scene::load(Some(&repo("scenes/iv/mickey.iv"))).unwrap();
+    let (s, c) = (0.7f64.sin() * 2.2, 0.7f64.cos() * 2.2);
+    assert!(
+        close(m.spheres[1].center, DVec3::new(-s, c, 0.0)),
+        "{:?}",
+        m.spheres[1]
+    );
+    assert!(
+        close(m.spheres[2].center, DVec3::new(s, c, 0.0)),
+        "{:?}",
+        m.spheres[2]
+    );
+    assert_eq!((m.spheres[0].radius, m.spheres[1].radius), (1.6, 0.9));
+}
