@@ -462,3 +462,55 @@ fn random_camera_and_mickey_match_their_toml_equivalents() {
     );
     assert_eq!((m.spheres[0].radius, m.spheres[1].radius), (1.6, 0.9));
 }
+
+/// What a hostile review found, each now right: `USE` means the node the name stood
+/// for at that point (not a later `DEF` of it), a `DEF` may use its own earlier
+/// meaning, chains and bombs are refused with a location, a `DEF` inside a skipped node
+/// is named in the message, zero scales are called degenerate, a quarter turn written
+/// 1.5708 keeps a cube a box, and MatrixTransform is read (Inventor's row order).
+#[test]
+fn def_use_and_transforms_on_hostile_files() {
+    let s = ok(
+        "DEF A Sphere { radius 1 }\nTranslation { translation 3 0 0 }\nUSE A\n\
+                DEF A Sphere { radius 2 }\nTranslation { translation 3 0 0 }\nUSE A",
+    );
+    let got: Vec<(f64, f64)> = s.spheres.iter().map(|s| (s.center.x, s.radius)).collect();
+    assert_eq!(got, [(0.0, 1.0), (3.0, 1.0), (3.0, 2.0), (6.0, 2.0)]);
+    let s =
+        ok("DEF A Sphere { }\nDEF A Separator { Translation { translation 0 4 0 } USE A }\nUSE A");
+    let ys: Vec<f64> = s.spheres.iter().map(|s| s.center.y).collect();
+    assert_eq!(ys, [0.0, 4.0, 4.0]);
+    let chain = format!("{}Sphere {{ }}", "DEF A ".repeat(10_000));
+    assert!(err(&chain).contains("t.iv:2:7: DEF A needs a node type after it, found DEF"));
+    let m = err("Switch { whichChild -3 DEF S Sphere { radius 2 } }\nUSE S");
+    assert!(
+        m.contains("the DEF S inside the skipped Switch does not count"),
+        "{m}"
+    );
+    assert!(err("Scale { scaleFactor 0 0 0 } Sphere { }").contains("degenerate scale"));
+    assert!(err("Scale { scaleFactor 1 0 1 } Cube { }").contains("degenerate scale"));
+    let c = ok("RotationXYZ { axis Z angle 1.5708 } Cube { width 4 height 2 depth 2 }");
+    assert!(
+        (c.boxes[0].max - DVec3::new(1.0, 2.0, 1.0))
+            .abs()
+            .max_element()
+            < 1e-4,
+        "{:?}",
+        c.boxes[0]
+    );
+    // Translation (1, 2, 3) in the last row, a scale of 2 on the diagonal.
+    let t = ok("MatrixTransform { matrix 2 0 0 0  0 2 0 0  0 0 2 0  1 2 3 1 } Sphere { }");
+    assert_eq!(
+        (t.spheres[0].center, t.spheres[0].radius),
+        (DVec3::new(1.0, 2.0, 3.0), 2.0)
+    );
+    // Many made-up node types: counted in one bounded note, in linear time.
+    let many: String = (0..50_000).map(|k| format!("N{k} {{ }}\n")).collect();
+    let s = ok(&format!("{many}Sphere {{ }}"));
+    assert!(
+        s.warnings[0].contains("and 49990 more node types"),
+        "{}",
+        &s.warnings[0][..200]
+    );
+    assert!(s.warnings[0].len() < 400);
+}

@@ -18,6 +18,7 @@
 
 use std::collections::HashMap;
 use std::ops::Range;
+use std::rc::Rc;
 
 use glam::{DMat3, DMat4, DVec3};
 
@@ -130,19 +131,28 @@ impl Lexer<'_> {
     }
 }
 
-/// A node of the file.
-#[derive(Clone, Debug)]
+/// A node of the file. Nodes are shared, never copied: a `DEF`'d node is the same
+/// node wherever it is `USE`d, so a file's memory is its own size however it nests.
+#[derive(Debug)]
 enum Node {
     /// A node with its fields and children.
     Full {
         kind: String,
         span: Range<usize>,
         fields: Vec<Field>,
-        children: Vec<Node>,
+        children: Vec<Rc<Node>>,
     },
-    /// `USE name`.
-    Use { name: String, span: Range<usize> },
+    /// `USE name`: the node that name stood for at that point of the file (a later
+    /// `DEF` of the same name does not change it).
+    Use {
+        name: String,
+        span: Range<usize>,
+        target: Rc<Node>,
+    },
 }
+
+/// The names `DEF`'d so far, and the node each stands for.
+type Defs = HashMap<String, Rc<Node>>;
 
 /// A field: its name and values (numbers or words), with spans.
 #[derive(Clone, Debug)]
@@ -161,6 +171,7 @@ const KNOWN: &[&str] = &[
     "Rotation",
     "RotationXYZ",
     "Scale",
+    "MatrixTransform",
     "Material",
     "Sphere",
     "Cube",
@@ -189,6 +200,7 @@ fn fields_of(kind: &str) -> &'static [(&'static str, usize)] {
         "Rotation" => &[("rotation", 4)],
         "RotationXYZ" => &[("axis", 1), ("angle", 1)],
         "Scale" => &[("scaleFactor", 3)],
+        "MatrixTransform" => &[("matrix", 16)],
         // Only the diffuse colour is used (the lab's shading); the rest are read and
         // ignored, as the lab says.
         "Material" => &[
@@ -219,8 +231,12 @@ struct Parser<'a> {
     source: &'a SourceText,
     lexer: Lexer<'a>,
     peeked: Option<(Tok, Range<usize>)>,
-    /// Skipped node types and how many of each.
+    /// Skipped node types and how many of each, in the order first met.
     skipped: Vec<(String, usize)>,
+    /// Where each skipped type is in `skipped`.
+    skipped_index: HashMap<String, usize>,
+    /// Names `DEF`'d inside skipped nodes, with the skipped node's type.
+    skipped_defs: HashMap<String, String>,
 }
 
 impl Parser<'_> {
@@ -248,7 +264,7 @@ impl Parser<'_> {
     }
 
     /// The nodes up to a `}` (inside a node) or the end of the file (at the top).
-    fn nodes(&mut self, depth: usize, defs: &mut HashMap<String, Node>) -> Result<Vec<Node>> {
+    fn nodes(&mut self, depth: usize, defs: &mut Defs) -> Result<Vec<Rc<Node>>> {
         let mut out = Vec::new();
         while let Some((tok, span)) = self.peek().cloned() {
             match tok {
@@ -269,20 +285,29 @@ impl Parser<'_> {
         w: String,
         span: Range<usize>,
         depth: usize,
-        defs: &mut HashMap<String, Node>,
-    ) -> Result<Node> {
+        defs: &mut Defs,
+    ) -> Result<Rc<Node>> {
         if depth >= MAX_DEPTH {
             return self.fail(span, format!("nodes nest deeper than {MAX_DEPTH}"));
         }
         if w == "USE" {
             return match self.bump() {
-                Some((Tok::Word(name), s)) => {
-                    if !defs.contains_key(&name) {
-                        return self
-                            .fail(s, format!("USE {name}: no node was DEF'd as {name} before"));
+                Some((Tok::Word(name), s)) => match defs.get(&name) {
+                    Some(target) => Ok(Rc::new(Node::Use {
+                        name,
+                        span: s,
+                        target: Rc::clone(target),
+                    })),
+                    None => {
+                        let inside = self.skipped_defs.get(&name).map_or(String::new(), |k| {
+                            format!(" (the DEF {name} inside the skipped {k} does not count)")
+                        });
+                        self.fail(
+                            s,
+                            format!("USE {name}: no node was DEF'd as {name} before{inside}"),
+                        )
                     }
-                    Ok(Node::Use { name, span: s })
-                }
+                },
                 _ => self.fail(span, "USE needs a name"),
             };
         }
@@ -293,25 +318,36 @@ impl Parser<'_> {
             let Some((Tok::Word(kind), kspan)) = self.bump() else {
                 return self.fail(span, format!("DEF {name} needs a node after it"));
             };
+            // A name names a node: `DEF A DEF B …` (which would recurse once a name) and
+            // `DEF A USE B` are not Inventor.
+            if kind == "DEF" || kind == "USE" {
+                return self.fail(
+                    kspan,
+                    format!("DEF {name} needs a node type after it, found {kind}"),
+                );
+            }
             let node = self.node(kind, kspan, depth, defs)?;
-            defs.insert(name, node.clone());
+            defs.insert(name, Rc::clone(&node));
             return Ok(node);
         }
         let Some((Tok::Open, _)) = self.bump() else {
             return self.fail(span, format!("expected {{ after the node type {w}"));
         };
         if !KNOWN.contains(&w.as_str()) {
-            self.skip_body(span.clone())?;
-            match self.skipped.iter_mut().find(|(k, _)| *k == w) {
-                Some((_, n)) => *n += 1,
-                None => self.skipped.push((w.clone(), 1)),
+            self.skip_body(span.clone(), &w)?;
+            match self.skipped_index.get(&w) {
+                Some(&k) => self.skipped[k].1 += 1,
+                None => {
+                    self.skipped_index.insert(w.clone(), self.skipped.len());
+                    self.skipped.push((w.clone(), 1));
+                }
             }
-            return Ok(Node::Full {
+            return Ok(Rc::new(Node::Full {
                 kind: format!("skipped {w}"),
                 span,
                 fields: Vec::new(),
                 children: Vec::new(),
-            });
+            }));
         }
         let accepted = fields_of(&w);
         let group = w == "Separator" || w == "Group";
@@ -357,12 +393,12 @@ impl Parser<'_> {
                 _ => return self.fail(s, format!("expected a field or a node inside {w}")),
             }
         }
-        Ok(Node::Full {
+        Ok(Rc::new(Node::Full {
             kind: w,
             span,
             fields,
             children,
-        })
+        }))
     }
 
     /// A field's values: `arity` words, or (`arity` 0) one value group or a bracketed
@@ -401,7 +437,14 @@ impl Parser<'_> {
                     Some((Tok::Comma, _)) => {
                         self.bump();
                     }
-                    Some((Tok::Word(_), _)) => out.push(word(self)?),
+                    // Only the first value group is used (one colour); the rest of a
+                    // list is read and not kept, so a long list costs no memory.
+                    Some((Tok::Word(_), _)) => {
+                        let v = word(self)?;
+                        if out.len() < 3 {
+                            out.push(v);
+                        }
+                    }
                     Some((_, s)) => return self.fail(s, format!("{name}: expected a value or ]")),
                     None => return self.fail(span.clone(), format!("{name}: the [ is not closed")),
                 }
@@ -418,16 +461,26 @@ impl Parser<'_> {
         Ok(out)
     }
 
-    /// Skip a node's body to its matching `}` (the `{` has been read).
-    fn skip_body(&mut self, span: Range<usize>) -> Result<()> {
+    /// Skip a node's body to its matching `}` (the `{` has been read), noting the names
+    /// `DEF`'d inside it (for the message of a later `USE` of one).
+    fn skip_body(&mut self, span: Range<usize>, kind: &str) -> Result<()> {
         let mut open = 1usize;
+        let mut after_def = false;
         while open > 0 {
             match self.bump() {
                 Some((Tok::Open, _)) => open += 1,
                 Some((Tok::Close, _)) => open -= 1,
+                Some((Tok::Word(w), _)) => {
+                    if after_def {
+                        self.skipped_defs.insert(w.clone(), kind.to_string());
+                    }
+                    after_def = w == "DEF";
+                    continue;
+                }
                 Some(_) => {}
                 None => return self.fail(span, "this node is not closed: a } is missing"),
             }
+            after_def = false;
         }
         Ok(())
     }
@@ -442,7 +495,7 @@ struct State {
 
 struct Walk<'a> {
     source: &'a SourceText,
-    defs: &'a HashMap<String, Node>,
+
     spheres: Vec<Sphere>,
     boxes: Vec<AxisBox>,
     camera: Option<(IvCamera, DMat4, Range<usize>)>,
@@ -457,11 +510,11 @@ impl Walk<'_> {
         ))
     }
 
-    fn walk(&mut self, nodes: &[Node], state: &mut State, depth: usize) -> Result<()> {
+    fn walk(&mut self, nodes: &[Rc<Node>], state: &mut State, depth: usize) -> Result<()> {
         for node in nodes {
             self.visits += 1;
             if self.visits > MAX_VISITS {
-                let span = match node {
+                let span = match &**node {
                     Node::Full { span, .. } | Node::Use { span, .. } => span,
                 };
                 return self.fail(
@@ -469,14 +522,13 @@ impl Walk<'_> {
                     format!("the file expands to more than {MAX_VISITS} nodes (USE inside USE)"),
                 );
             }
-            match node {
-                Node::Use { name, span } => {
+            match &**node {
+                Node::Use { name, span, target } => {
                     if depth >= MAX_DEPTH {
                         return self
                             .fail(span, format!("USE {name} nests deeper than {MAX_DEPTH}"));
                     }
-                    let target = self.defs[name].clone();
-                    self.walk(std::slice::from_ref(&target), state, depth + 1)?;
+                    self.walk(std::slice::from_ref(target), state, depth + 1)?;
                 }
                 Node::Full {
                     kind,
@@ -543,7 +595,7 @@ impl Walk<'_> {
         kind: &str,
         span: &Range<usize>,
         fields: &[Field],
-        children: &[Node],
+        children: &[Rc<Node>],
         state: &mut State,
         depth: usize,
     ) -> Result<()> {
@@ -601,6 +653,13 @@ impl Walk<'_> {
                 let s = self.numbers(fields, "scaleFactor", [1.0; 3])?;
                 state.matrix *= DMat4::from_scale(DVec3::from_array(s));
             }
+            "MatrixTransform" => {
+                // Inventor writes the matrix by rows for row vectors (p' = p·M, the
+                // translation in the last row): read as columns it is M's transpose,
+                // the matrix for column vectors.
+                let m = self.numbers(fields, "matrix", DMat4::IDENTITY.to_cols_array())?;
+                state.matrix *= DMat4::from_cols_array(&m);
+            }
             "Material" => {
                 if let Some(f) = fields.iter().rev().find(|f| f.name == "diffuseColor") {
                     // The first colour of the list (one material for what follows).
@@ -628,6 +687,12 @@ impl Walk<'_> {
             "Sphere" => {
                 let [r] = self.numbers(fields, "radius", [1.0])?;
                 let a = DMat3::from_mat4(state.matrix);
+                if degenerate(a) {
+                    return self.fail(
+                        span,
+                        "this Sphere is under a degenerate scale (a factor of 0): it has no volume",
+                    );
+                }
                 let Some(s) = uniform_scale(a) else {
                     let lengths = [a.x_axis.length(), a.y_axis.length(), a.z_axis.length()];
                     return self.fail(
@@ -657,6 +722,12 @@ impl Walk<'_> {
                 let [h] = self.numbers(fields, "height", [2.0])?;
                 let [d] = self.numbers(fields, "depth", [2.0])?;
                 let a = DMat3::from_mat4(state.matrix);
+                if degenerate(a) {
+                    return self.fail(
+                        span,
+                        "this Cube is under a degenerate scale (a factor of 0): it has no volume",
+                    );
+                }
                 if !axis_aligned(a) {
                     return self.fail(span, "this Cube is rotated (not by a multiple of 90°): it would be an oriented box, and the tracer's boxes are axis-aligned");
                 }
@@ -753,6 +824,9 @@ impl Walk<'_> {
 /// about 1e-15·s² of `s²·I` each; 1e-9 relative leaves room for long chains of
 /// transforms and still rejects a scale of 1 : 1.000001.
 fn uniform_scale(a: DMat3) -> Option<f64> {
+    if degenerate(a) {
+        return None;
+    }
     let g = a.transpose() * a;
     let s2 = (g.x_axis.x + g.y_axis.y + g.z_axis.z) / 3.0;
     if s2 <= 0.0 || !s2.is_finite() {
@@ -763,12 +837,23 @@ fn uniform_scale(a: DMat3) -> Option<f64> {
 }
 
 /// Whether a linear map keeps the axes on the axes (a scale times a rotation by
-/// multiples of 90°): each column has one entry, the others zero up to 1e-12 of it.
+/// multiples of 90°): each column has one entry, the others zero up to 1e-5 of it.
+/// Files write a quarter turn as 1.5708 (3.7e-6 off π/2), which 1e-5 accepts; the box
+/// is then the cube's axis-aligned bound, larger by that share at most.
 fn axis_aligned(a: DMat3) -> bool {
     [a.x_axis, a.y_axis, a.z_axis].iter().all(|c| {
         let big = c.abs().max_element();
-        big > 0.0 && (c.abs().element_sum() - big) <= 1e-12 * big
+        big > 0.0 && (c.abs().element_sum() - big) <= 1e-5 * big
     })
+}
+
+/// Whether a linear map flattens space (a zero scale factor): its determinant is
+/// below 1e-12 of the product of its column lengths.
+fn degenerate(a: DMat3) -> bool {
+    let lengths = a.x_axis.length() * a.y_axis.length() * a.z_axis.length();
+    // NaN (no such matrix reaches here: every number is finite) would count as flat.
+    let det = a.determinant().abs();
+    lengths == 0.0 || det.is_nan() || det <= 1e-12 * lengths
 }
 
 /// Parse an `.iv` file into a checked scene.
@@ -788,13 +873,14 @@ pub(super) fn parse(source: SourceText) -> Result<Scene> {
         },
         peeked: None,
         skipped: Vec::new(),
+        skipped_index: HashMap::new(),
+        skipped_defs: HashMap::new(),
     };
     let mut defs = HashMap::new();
     let nodes = parser.nodes(0, &mut defs)?;
     let skipped = std::mem::take(&mut parser.skipped);
     let mut walk = Walk {
         source: &source,
-        defs: &defs,
         spheres: Vec::new(),
         boxes: Vec::new(),
         camera: None,
@@ -856,7 +942,15 @@ pub(super) fn parse(source: SourceText) -> Result<Scene> {
     }
     let mut warnings = Vec::new();
     if !skipped.is_empty() {
-        let list: Vec<String> = skipped.iter().map(|(k, n)| format!("{n} {k}")).collect();
+        // At most ten types named; a file of many made-up types is counted.
+        let mut list: Vec<String> = skipped
+            .iter()
+            .take(10)
+            .map(|(k, n)| format!("{n} {}", super::printable(k, 40)))
+            .collect();
+        if skipped.len() > 10 {
+            list.push(format!("and {} more node types", skipped.len() - 10));
+        }
         warnings.push(format!(
             "note: {}: skipped {} (the lab reads spheres; other nodes are ignored)",
             super::printable(&source.name, 200),
