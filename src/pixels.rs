@@ -184,7 +184,8 @@ const CHUNK: usize = 512;
 const CHUNKS_PER_BATCH: usize = 80;
 
 /// Write the trace of every pixel of `pixels` to `out`, one JSON object a line, in
-/// order; returns how many were written. Each task serialises a chunk of pixels into
+/// order; returns how many were written. `done` counts the traces handed to `out` so
+/// far, so that a caller knows how many went out before an error (a closed pipe). Each task serialises a chunk of pixels into
 /// a buffer that is kept from batch to batch: a buffer a line would make the allocator
 /// grow its heaps on every batch (measured: 48 536 `mprotect` calls for a 640 × 480
 /// dump, which left the second core idle).
@@ -192,6 +193,7 @@ pub fn write_jsonl<T: Real>(
     tracer: &Tracer<'_, T>,
     pixels: &[(u32, u32)],
     out: &mut dyn Write,
+    done: &mut usize,
 ) -> std::io::Result<usize> {
     let mut buffers: Vec<Vec<u8>> = vec![Vec::new(); CHUNKS_PER_BATCH];
     for batch in pixels.chunks(CHUNK * CHUNKS_PER_BATCH) {
@@ -207,9 +209,9 @@ pub fn write_jsonl<T: Real>(
                     buffer.push(b'\n');
                 }
             });
-        let used = batch.len().div_ceil(CHUNK);
-        for buffer in &buffers[..used] {
+        for (buffer, chunk) in buffers.iter().zip(batch.chunks(CHUNK)) {
             out.write_all(buffer)?;
+            *done += chunk.len();
         }
     }
     Ok(pixels.len())

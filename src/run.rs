@@ -323,6 +323,7 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
     let tracer = Tracer::<T>::new(scene, frame, &plane, &traced_stages);
     let mut traced = String::new();
     if config.pixels.is_some() {
+        let mut traced_note = String::new();
         let count = if config.out_given {
             std::fs::create_dir_all(&config.out).map_err(|source| Error::Output {
                 path: config.out.clone(),
@@ -330,7 +331,7 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
             })?;
             let path = config.out.join("pixels.jsonl");
             output::write_atomic(&path, |w| {
-                crate::pixels::write_jsonl(&tracer, pixel_list, w).map(drop)
+                crate::pixels::write_jsonl(&tracer, pixel_list, w, &mut 0).map(drop)
             })?;
             written.push(path.clone());
             traced = format!(
@@ -342,12 +343,21 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
         } else {
             let stdout = std::io::stdout();
             let mut w = std::io::BufWriter::with_capacity(1 << 20, stdout.lock());
-            let result = crate::pixels::write_jsonl(&tracer, pixel_list, &mut w)
+            let mut done = 0;
+            let result = crate::pixels::write_jsonl(&tracer, pixel_list, &mut w, &mut done)
                 .and_then(|n| std::io::Write::flush(&mut w).map(|()| n));
             match result {
                 Ok(n) => n,
-                // A closed pipe (`| head`) ends the output, as the reader asked.
-                Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => 0,
+                // A closed pipe (`| head`) ends the output, as the reader asked; the
+                // count is of the traces handed out before it closed (some may still
+                // have been in the buffer).
+                Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
+                    traced_note = format!(
+                        "{} asked; stdout was closed by its reader before the end",
+                        output::count(pixel_list.len(), "trace", "traces")
+                    );
+                    done
+                }
                 Err(source) => {
                     return Err(Error::Output {
                         path: PathBuf::from("<standard output>"),
@@ -357,7 +367,11 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
             }
         };
         if !config.out_given {
-            traced = format!("{} → stdout", output::count(count, "trace", "traces"));
+            traced = if traced_note.is_empty() {
+                format!("{} → stdout", output::count(count, "trace", "traces"))
+            } else {
+                traced_note
+            };
         }
     }
     // Several --pixel traces: texts one after another, JSON one object a line.

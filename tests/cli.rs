@@ -1046,3 +1046,29 @@ fn pixel_is_repeatable() {
     assert_eq!(lines[1]["pixel"], serde_json::json!([5, 2]));
     assert_eq!(lines[1]["hit"]["kind"], "box");
 }
+
+/// `tracer --pixels all | head -c 100`: the reader closes the pipe; the run ends
+/// quietly (exit 0) and says so instead of counting traces it could not write.
+#[test]
+fn pixels_to_a_closed_pipe_end_quietly() {
+    use std::io::Read;
+    let dir = tempfile::tempdir().unwrap();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_tracer"))
+        .args(["--pixels", "all"])
+        .current_dir(dir.path())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut head = [0u8; 100];
+    child.stdout.take().unwrap().read_exact(&mut head).unwrap();
+    // The pipe's read end is closed here, as `head` closes it.
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(head.starts_with(b"{\"pixel\":[0,0]"));
+    assert!(
+        stderr(&o).contains("307200 traces asked; stdout was closed by its reader before the end"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -494,7 +494,19 @@ fn grid_diagram(scene: &Scene, frame: &Frame, pixel: Option<(u32, u32)>) -> crat
         let s = pixel_point(&p, i, j);
         lines.push(format!("s({i},{j}) = {}", fmt_vec(s)));
     }
-    c.paragraph(940.0, 100.0, 13.0, palette::INK, &lines);
+    let below = c.paragraph(940.0, 100.0, 13.0, palette::INK, &lines);
+    // The key, in the column beside the grid.
+    let mut key = vec![
+        (palette::INK, "pixel centre: where the ray goes".to_string()),
+        ([236, 242, 252], "the image plane, W × H".to_string()),
+        (palette::GREY, "pixel edges: W/X × H/Y each".to_string()),
+        (palette::U, "u: along the columns, i".to_string()),
+        (palette::V, "v: along the rows, j".to_string()),
+    ];
+    if pixel.is_some() {
+        key.push((palette::RAY, "the --pixel cell and its s(i,j)".to_string()));
+    }
+    draw::legend(&mut c, 940.0, below + 14.0, 13.0, &key);
     c.into_figure()
 }
 
