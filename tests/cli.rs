@@ -530,14 +530,17 @@ fn svg_rendered_back_matches_the_png() {
         let (mean, share) = image_difference(&png, &back);
         // Each label's ink, SVG against PNG: kerning (resvg shapes the text, the PNG
         // does not) moves glyphs a little but keeps their ink.
-        let k = w as f32 / svg_width(&svg);
+        let k = w as f32 / common::svg::view_size(&svg).0;
         let scaled = |b: &tracer::draw::TextBox| tracer::draw::TextBox {
             x0: b.x0 * k,
             y0: b.y0 * k,
             x1: b.x1 * k,
             y1: b.y1 * k,
         };
-        let boxes = svg_text_boxes(&svg);
+        let boxes: Vec<(usize, tracer::draw::TextBox)> = common::svg::texts(&svg)
+            .into_iter()
+            .map(|t| (t.line, t.at))
+            .collect();
         let mut ratios: Vec<f64> = boxes
             .iter()
             .map(|(_, b)| ink(&back, &scaled(b)) / ink(&png, &scaled(b)).max(1.0))
@@ -655,44 +658,11 @@ fn ink(img: &image::RgbImage, b: &tracer::draw::TextBox) -> f64 {
     total
 }
 
-/// The `<text>` elements of an SVG the tracer wrote: the line's index and the box.
-fn svg_text_boxes(svg: &str) -> Vec<(usize, tracer::draw::TextBox)> {
-    let attr = |tag: &str, name: &str| -> f32 {
-        let i = tag.find(&format!(" {name}=\"")).unwrap() + name.len() + 3;
-        tag[i..].split('"').next().unwrap().parse().unwrap()
-    };
-    svg.lines()
-        .enumerate()
-        .filter(|(_, l)| l.starts_with("<text"))
-        .map(|(k, l)| {
-            let (tag, rest) = l.split_once('>').unwrap();
-            let text = rest.split("</text>").next().unwrap();
-            let text = text
-                .replace("&lt;", "<")
-                .replace("&gt;", ">")
-                .replace("&quot;", "\"")
-                .replace("&apos;", "'")
-                .replace("&amp;", "&");
-            let size = attr(tag, "font-size");
-            (
-                k,
-                tracer::draw::TextBox::of(attr(tag, "x"), attr(tag, "y"), size, &text),
-            )
-        })
-        .collect()
-}
-
 /// Each label's ink in the SVG rendered back, over its ink in the PNG, stays in this
 /// range: measured 0.92–1.02 over the ten diagrams here. With its last label removed
 /// from the SVG, that label's box keeps 0.00–0.79 of its ink (0.79: slab2d's, whose box
 /// also holds a thick interval bar).
 const INK_RANGE: (f64, f64) = (0.85, 1.15);
-
-/// The `viewBox` width of an SVG the tracer wrote.
-fn svg_width(svg: &str) -> f32 {
-    let view = svg.split("viewBox=\"").nth(1).unwrap();
-    view.split(['"', ' ']).nth(2).unwrap().parse().unwrap()
-}
 
 /// DejaVu Sans, the font the diagrams are drawn with.
 fn dejavu_font_bytes() -> &'static [u8] {

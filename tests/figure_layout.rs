@@ -8,60 +8,12 @@
 
 mod common;
 
+use common::svg::{texts, view_size};
 use common::tracer;
-use tracer::draw::TextBox;
-
-/// One `<text>` element of an SVG: its box and its text.
-struct Text {
-    at: TextBox,
-    text: String,
-}
-
-/// The value of attribute `name` in the start tag `tag`.
-fn attr(tag: &str, name: &str) -> Option<f32> {
-    let i = tag.find(&format!(" {name}=\""))? + name.len() + 3;
-    tag[i..].split('"').next()?.parse().ok()
-}
-
-/// `s` with the five XML entities the tracer writes decoded.
-fn unescape(s: &str) -> String {
-    s.replace("&lt;", "<")
-        .replace("&gt;", ">")
-        .replace("&quot;", "\"")
-        .replace("&apos;", "'")
-        .replace("&amp;", "&")
-}
-
-/// The canvas size (the viewBox) and every text of an SVG the tracer wrote.
-fn texts(svg: &str) -> ((f32, f32), Vec<Text>) {
-    let view: Vec<f32> = svg
-        .split("viewBox=\"")
-        .nth(1)
-        .and_then(|r| r.split('"').next())
-        .expect("a viewBox")
-        .split(' ')
-        .map(|x| x.parse().unwrap())
-        .collect();
-    let mut out = Vec::new();
-    for piece in svg.split("<text").skip(1) {
-        let (tag, rest) = piece.split_once('>').unwrap();
-        let content = unescape(rest.split("</text>").next().unwrap());
-        let (x, y, size) = (
-            attr(tag, "x").unwrap(),
-            attr(tag, "y").unwrap(),
-            attr(tag, "font-size").unwrap(),
-        );
-        out.push(Text {
-            at: TextBox::of(x, y, size, &content),
-            text: content,
-        });
-    }
-    ((view[2], view[3]), out)
-}
 
 /// The layout faults of one SVG: labels off the canvas, pairs of overlapping labels.
 fn faults(name: &str, svg: &str) -> Vec<String> {
-    let ((w, h), texts) = texts(svg);
+    let ((w, h), texts) = (view_size(svg), texts(svg));
     let mut out = Vec::new();
     for t in &texts {
         if !t.at.inside(w, h, 0.0) {
@@ -85,7 +37,7 @@ fn faults(name: &str, svg: &str) -> Vec<String> {
 /// the frustum, the image plane, C, L, u, v, n and V_up (or, where V_up lies along v,
 /// the one arrow called out as both).
 fn missing_camera_labels(what: &str, svg: &str) -> Vec<String> {
-    let (_, texts) = texts(svg);
+    let texts = texts(svg);
     let has = |want: &str| texts.iter().any(|t| t.text == want);
     let mut wanted = vec![
         "e (eye)",
@@ -268,10 +220,11 @@ fn no_label_crosses_the_edge_or_another_label() {
 /// The checker itself finds what it must: an overlap and a label off the edge.
 #[test]
 fn the_checker_sees_overlaps_and_edges() {
-    let svg = "<svg viewBox=\"0 0 100 50\">\
-        <text x=\"10.00\" y=\"20.00\" font-size=\"12.00\">abc</text>\
-        <text x=\"14.00\" y=\"24.00\" font-size=\"12.00\">def</text>\
-        <text x=\"90.00\" y=\"45.00\" font-size=\"12.00\">edge</text></svg>";
+    // One element a line, as the tracer writes them.
+    let svg = "<svg viewBox=\"0 0 100 50\">\n\
+        <text x=\"10.00\" y=\"20.00\" font-size=\"12.00\">abc</text>\n\
+        <text x=\"14.00\" y=\"24.00\" font-size=\"12.00\">def</text>\n\
+        <text x=\"90.00\" y=\"45.00\" font-size=\"12.00\">edge</text>\n</svg>";
     let f = faults("t", svg);
     assert_eq!(f.len(), 2, "{f:?}");
     assert!(f[0].contains("\"edge\" crosses the edge"), "{f:?}");
@@ -304,11 +257,7 @@ fn figure_numbers_come_from_the_stage_functions() {
     assert!(o.status.success(), "{}", common::stderr(&o));
     let read = |name: &str| {
         let svg = std::fs::read_to_string(dir.path().join("o").join(name)).unwrap();
-        texts(&svg)
-            .1
-            .into_iter()
-            .map(|t| t.text)
-            .collect::<Vec<_>>()
+        texts(&svg).into_iter().map(|t| t.text).collect::<Vec<_>>()
     };
     let has = |texts: &[String], want: &str| {
         assert!(

@@ -25,6 +25,18 @@ fn err(body: &str) -> String {
     e.to_string()
 }
 
+/// `render.png` of `scene` at 96 × 96, rendered into `dir/out`.
+fn render_png(dir: &std::path::Path, scene: &str, out: &str) -> Vec<u8> {
+    let o = tracer(
+        dir,
+        &[
+            "--scene", scene, "--stage", "render", "--size", "96x96", "--out", out,
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::read(dir.join(out).join("render.png")).unwrap()
+}
+
 fn close(a: DVec3, b: DVec3) -> bool {
     (a - b).length() < 1e-12 * (1.0 + b.length())
 }
@@ -283,16 +295,7 @@ fn the_examples_match_their_toml_equivalents() {
             format!("shading = \"normal_z\"\nbackground = [0, 0, 0]\n{toml}"),
         )
         .unwrap();
-        let render = |scene: &str, out: &str| {
-            let o = tracer(
-                dir.path(),
-                &[
-                    "--scene", scene, "--stage", "render", "--size", "96x96", "--out", out,
-                ],
-            );
-            assert!(o.status.success(), "{}", stderr(&o));
-            std::fs::read(dir.path().join(out).join("render.png")).unwrap()
-        };
+        let render = |scene: &str, out: &str| render_png(dir.path(), scene, out);
         let a = render(
             repo(&format!("scenes/iv/{name}.iv")).to_str().unwrap(),
             "iv",
@@ -419,16 +422,7 @@ fn random_camera_and_mickey_match_their_toml_equivalents() {
         (ivs.camera.eye, ivs.camera.coi, ivs.camera.up),
         (tom.camera.eye, tom.camera.coi, tom.camera.up)
     );
-    let render = |scene: &str, out: &str| {
-        let o = tracer(
-            dir.path(),
-            &[
-                "--scene", scene, "--stage", "render", "--size", "96x96", "--out", out,
-            ],
-        );
-        assert!(o.status.success(), "{}", stderr(&o));
-        std::fs::read(dir.path().join(out).join("render.png")).unwrap()
-    };
+    let render = |scene: &str, out: &str| render_png(dir.path(), scene, out);
     assert_eq!(
         render(repo("scenes/iv/random.iv").to_str().unwrap(), "a"),
         render("random.toml", "b")

@@ -450,17 +450,8 @@ impl Canvas {
         if s.trim().is_empty() {
             return;
         }
-        // Scene strings are checked at parse time (length, drawable characters); file
-        // names are not, and a control character has no glyph and is not allowed in SVG.
-        // At most 400 characters, which bounds the SVG: scene labels have at most
-        // MAX_LABEL_CHARS; only a file name can be longer, and no title shows 400.
-        let shown;
-        let s = if !s.chars().all(crate::scene::drawable) || s.len() > 400 {
-            shown = crate::scene::printable(s, 400);
-            shown.as_str()
-        } else {
-            s
-        };
+        let shown = drawable_text(s);
+        let s = shown.as_ref();
         let w = text::text_width(s, size);
         let x0 = match align {
             Align::Left => x,
@@ -487,11 +478,7 @@ impl Canvas {
     /// canvas edge and as many lines and markers as can be; a label that had to move
     /// gets a leader line back to its point. See [`labels`].
     pub fn label(&mut self, anchor: Pt, side: Pt, gap: f32, size: f32, color: Rgb, s: &str) {
-        let text = if !s.chars().all(crate::scene::drawable) || s.len() > 400 {
-            crate::scene::printable(s, 400)
-        } else {
-            s.to_string()
-        };
+        let text = drawable_text(s).into_owned();
         let region = self.region.unwrap_or(TextBox {
             x0: 0.0,
             y0: 0.0,
@@ -673,6 +660,18 @@ impl Canvas {
             .flat_map(|p| [p[0], p[1], p[2]])
             .collect();
         image::RgbImage::from_raw(w, h, rgb).expect("buffer size matches the canvas")
+    }
+}
+
+/// `s` as it may be drawn. Scene strings are checked at parse time (length, drawable
+/// characters); file names are not, and a control character has no glyph and is not
+/// allowed in SVG. At most 400 characters, which bounds the SVG: scene labels have at
+/// most MAX_LABEL_CHARS; only a file name can be longer, and no title shows 400.
+fn drawable_text(s: &str) -> std::borrow::Cow<'_, str> {
+    if !s.chars().all(crate::scene::drawable) || s.len() > 400 {
+        std::borrow::Cow::Owned(crate::scene::printable(s, 400))
+    } else {
+        std::borrow::Cow::Borrowed(s)
     }
 }
 
