@@ -47,9 +47,14 @@ pub enum Command {
     /// Grade against the tracer: two images (PNG, PPM P3/P6, EXR with --channel) by
     /// mean |Δ|, RMSE, max and the share of pixels over the tolerance; or two traces
     /// (--pixels JSON Lines, --pixel --json objects) quantity by quantity in the
-    /// lecture's order, naming the first that differs. Exit 0 within the tolerance, 1
-    /// beyond it, 2 on bad input.
+    /// lecture's order, naming the first that differs and a known mistake that explains
+    /// the differences. Exit 0 within the tolerance, 1 beyond it, 2 on bad input.
     Compare(CompareArgs),
+    /// Grade a class: every student's submission against one reference, as tracer
+    /// compare grades it — a table (score, pass/FAIL/ERROR, the first reason) and
+    /// grades.csv and grades.json in --out. Exit 0 if every student passes, 1 if not,
+    /// 2 on bad input.
+    Grade(GradeArgs),
     /// The course lab's command line: render IN (an Open Inventor .iv file, or TOML) at
     /// XRES × YRES with the lab's shading (colour × |N_z|) and write OUT, a binary PPM
     /// with round(255·colour) in each channel, and nothing else.
@@ -73,6 +78,42 @@ pub struct RtArgs {
     pub yres: u32,
 }
 
+/// The grading rules `tracer compare` and `tracer grade` share.
+#[derive(Debug, Args)]
+pub struct GradingArgs {
+    /// The rules of assignment N (1–6, docs/assignments/): the quantities every pixel
+    /// must carry, or for the image (6) --neighbourhood 3 --max-share 0.002; the file
+    /// each student hands in.
+    #[arg(long, value_name = "N")]
+    pub assignment: Option<u32>,
+
+    /// Traces: quantities every pixel must carry, comma-separated (camera.u, ray.s,
+    /// objects.disc, hit, hit.t, render.color, …); a pixel without one fails.
+    #[arg(long, value_name = "Q,...", value_delimiter = ',')]
+    pub require: Vec<String>,
+
+    /// The tolerance, a number or a fraction: images, per channel in [0, 1] (default
+    /// 1.5/255, one 8-bit level and a half; EXR 1e-4); traces, relative to the value's
+    /// magnitude, absolute under 1 (default 1e-4).
+    #[arg(long, value_name = "T", value_parser = tracer::compare::Tolerance::parse)]
+    pub tolerance: Option<tracer::compare::Tolerance>,
+
+    /// Images: match each pixel against the best of its K × K reference neighbours (K
+    /// odd, 1–15), which forgives aliasing and one-pixel shifts at edges [default: 1,
+    /// or the assignment's].
+    #[arg(long, value_name = "K")]
+    pub neighbourhood: Option<u32>,
+
+    /// Images: the share of pixels allowed over the tolerance, in [0, 1] [default: 0,
+    /// or the assignment's].
+    #[arg(long, value_name = "S")]
+    pub max_share: Option<f64>,
+
+    /// EXR: compare this channel (Z, t, id, R, …) instead of R G B.
+    #[arg(long, value_name = "NAME")]
+    pub channel: Option<String>,
+}
+
 /// `tracer compare`'s arguments.
 #[derive(Debug, Args)]
 pub struct CompareArgs {
@@ -84,46 +125,79 @@ pub struct CompareArgs {
     #[arg(value_name = "TEST")]
     pub test: PathBuf,
 
-    /// EXR: compare this channel (Z, t, id, R, …) instead of R G B.
-    #[arg(long, value_name = "NAME")]
-    pub channel: Option<String>,
-
-    /// The tolerance: images, per channel in [0, 1] (default 1.5/255, one 8-bit level
-    /// and a half; EXR 1e-4); traces, relative to the value's magnitude, absolute under
-    /// 1 (default 1e-4).
-    #[arg(long, value_name = "T")]
-    pub tolerance: Option<f64>,
-
-    /// Images: match each pixel against the best of its K × K reference neighbours (K
-    /// odd, 1–15), which forgives aliasing and one-pixel shifts at edges.
-    #[arg(long, value_name = "K", default_value_t = 1)]
-    pub neighbourhood: u32,
-
-    /// Images: the share of pixels allowed over the tolerance, in [0, 1].
-    #[arg(long, value_name = "S", default_value_t = 0.0)]
-    pub max_share: f64,
+    /// The rules.
+    #[command(flatten)]
+    pub rules: GradingArgs,
 
     /// Images: write the difference as a heat map (PNG) with its colour bar.
     #[arg(long, value_name = "FILE")]
     pub heatmap: Option<PathBuf>,
 
-    /// Print the result as one JSON object (for grading scripts).
+    /// Print the result as one JSON object (for grading scripts); an error too.
     #[arg(long)]
     pub json: bool,
+}
+
+impl GradingArgs {
+    /// The settings of a comparison of `reference` and `test`.
+    fn config(self, reference: PathBuf, test: PathBuf) -> tracer::compare::CompareConfig {
+        tracer::compare::CompareConfig {
+            reference,
+            test,
+            channel: self.channel,
+            tolerance: self.tolerance,
+            neighbourhood: self.neighbourhood,
+            max_share: self.max_share,
+            heatmap: None,
+            json: false,
+            require: self.require,
+            assignment: self.assignment,
+        }
+    }
 }
 
 impl CompareArgs {
     /// The settings of the comparison.
     pub fn config(self) -> tracer::compare::CompareConfig {
-        tracer::compare::CompareConfig {
-            reference: self.reference,
-            test: self.test,
-            channel: self.channel,
-            tolerance: self.tolerance,
-            neighbourhood: self.neighbourhood,
-            max_share: self.max_share,
-            heatmap: self.heatmap,
-            json: self.json,
+        let mut config = self.rules.config(self.reference, self.test);
+        config.heatmap = self.heatmap;
+        config.json = self.json;
+        config
+    }
+}
+
+/// `tracer grade`'s arguments.
+#[derive(Debug, Args)]
+pub struct GradeArgs {
+    /// The reference: the tracer's image or trace, made with the handout's command.
+    #[arg(value_name = "REF")]
+    pub reference: PathBuf,
+
+    /// The class: a folder per student holding their file, or one file per student.
+    #[arg(value_name = "CLASS")]
+    pub class: PathBuf,
+
+    /// The rules.
+    #[command(flatten)]
+    pub rules: GradingArgs,
+
+    /// The file each student hands in [default: the assignment's, e.g. a3.jsonl].
+    #[arg(long, value_name = "NAME")]
+    pub file: Option<String>,
+
+    /// Where the sheet goes: grades.csv and grades.json.
+    #[arg(long, value_name = "DIR", default_value = "out")]
+    pub out: PathBuf,
+}
+
+impl GradeArgs {
+    /// The settings of the class's grading.
+    pub fn config(self) -> tracer::compare::class::ClassConfig {
+        tracer::compare::class::ClassConfig {
+            compare: self.rules.config(self.reference, PathBuf::new()),
+            class: self.class,
+            file: self.file,
+            out: self.out,
         }
     }
 }
@@ -329,10 +403,11 @@ fn parse_pixel(s: &str) -> Result<(u32, u32), String> {
     let (i, j) = s
         .split_once(',')
         .ok_or("expected I,J (two whole numbers), e.g. 3,2")?;
+    // Whole numbers as every input takes them: `2` or `2.0`.
     let num = |t: &str, name: &str| {
-        t.trim()
-            .parse::<u32>()
-            .map_err(|_| format!("{name} = `{t}` is not a whole number ≥ 0"))
+        tracer::pixels::coordinate(t)
+            .map(|n| n as u32)
+            .ok_or_else(|| format!("{name} = `{t}` is not a whole number ≥ 0"))
     };
     Ok((num(i, "I")?, num(j, "J")?))
 }

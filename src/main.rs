@@ -38,18 +38,48 @@ fn main() -> ExitCode {
         };
     }
     if let Some(cli::Command::Compare(args)) = cli.command {
+        let json = args.json;
         return match tracer::compare::run(&args.config()) {
             Ok(outcome) => {
                 let mut out = std::io::stdout().lock();
-                // A report that cannot be written is no verdict: exit 2, not 0 or 1.
-                if let Err(e) = writeln!(out, "{}", outcome.report).and_then(|()| out.flush()) {
-                    let _ = writeln!(
-                        std::io::stderr(),
-                        "error: cannot write the comparison to standard output: {e}"
-                    );
-                    return ExitCode::from(2);
+                // A closed pipe (`| head -1`) ends the report as its reader asked, and
+                // the verdict stands; any other failure (`> /dev/full`) is exit 1, a
+                // file that could not be written.
+                match writeln!(out, "{}", outcome.report(json)).and_then(|()| out.flush()) {
+                    Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+                        let _ = writeln!(
+                            std::io::stderr(),
+                            "error: cannot write the comparison to standard output: {e}"
+                        );
+                        ExitCode::from(1)
+                    }
+                    _ => ExitCode::from(if outcome.pass { 0 } else { 1 }),
                 }
-                ExitCode::from(if outcome.pass { 0 } else { 1 })
+            }
+            Err(e) => {
+                let _ = writeln!(std::io::stderr(), "{e}");
+                if json {
+                    let _ = writeln!(std::io::stdout(), "{}", tracer::compare::error_json(&e));
+                }
+                ExitCode::from(e.exit_code())
+            }
+        };
+    }
+    if let Some(cli::Command::Grade(args)) = cli.command {
+        return match tracer::compare::class::grade_class(&args.config()) {
+            Ok(sheet) => {
+                let mut out = std::io::stdout().lock();
+                let _ = writeln!(std::io::stderr(), "{}", sheet.summary());
+                match writeln!(out, "{}", sheet.table()).and_then(|()| out.flush()) {
+                    Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+                        let _ = writeln!(
+                            std::io::stderr(),
+                            "error: cannot write the score sheet to standard output: {e}"
+                        );
+                        ExitCode::from(1)
+                    }
+                    _ => ExitCode::from(if sheet.all_pass() { 0 } else { 1 }),
+                }
             }
             Err(e) => {
                 let _ = writeln!(std::io::stderr(), "{e}");

@@ -80,33 +80,83 @@ pub fn resolve(set: &PixelSet, [x, y]: [u32; 2], objects: usize) -> Result<Vec<(
     }
 }
 
+/// A pixel coordinate as written in text (`--pixel 3,2`, a list's `I,J` line): a whole
+/// number ≥ 0 below 2³², with or without a zero fraction (`2` or `2.0`) — the rule
+/// [`pixel_of`] applies to JSON, so that every input that names a pixel reads it alike.
+pub fn coordinate(text: &str) -> Option<u64> {
+    let text = text.trim();
+    let (whole, fraction) = text.split_once('.').unwrap_or((text, ""));
+    if whole.is_empty()
+        || whole.len() > 10
+        || !whole.bytes().all(|b| b.is_ascii_digit())
+        || !fraction.bytes().all(|b| b == b'0')
+    {
+        return None;
+    }
+    whole.parse::<u64>().ok().filter(|&n| n < 1 << 32)
+}
+
+/// The pixel of a JSON trace object, `"pixel": [I, J]`: two whole numbers ≥ 0 below
+/// 2³², written `2` or `2.0`.
+pub fn pixel_of(v: &serde_json::Value) -> Option<[u64; 2]> {
+    let p = v.get("pixel")?.as_array()?;
+    match p[..] {
+        [ref i, ref j] => Some([json_coordinate(i)?, json_coordinate(j)?]),
+        _ => None,
+    }
+}
+
+/// One coordinate of [`pixel_of`].
+pub fn json_coordinate(x: &serde_json::Value) -> Option<u64> {
+    if let Some(n) = x.as_u64() {
+        return (n < 1 << 32).then_some(n);
+    }
+    let f = x.as_f64()?;
+    (f >= 0.0 && f.fract() == 0.0 && f < 4_294_967_296.0).then_some(f as u64)
+}
+
 /// The pixels a list file names, in its order.
 fn read_list(path: &Path, [x, y]: [u32; 2]) -> Result<Vec<(u32, u32)>> {
     let name = crate::scene::printable_path(path);
     let bytes = read_capped_as(path, MAX_LIST_BYTES, "pixel list")?;
     let source = SourceText::from_bytes(name, bytes)?;
-    // A JSON array of traces, or one trace over several lines: read as `compare` reads
-    // a submission.
-    let start = source.text.trim_start();
-    let first = start.lines().next().unwrap_or("");
-    if start.starts_with('[')
-        || (start.starts_with('{') && serde_json::from_str::<serde_json::Value>(first).is_err())
-    {
-        let traces =
-            crate::compare::trace::Traces::parse(source.name.clone(), source.text.into_bytes())?;
-        let mut out = Vec::new();
-        for [i, j] in traces.pixels()? {
+    let outside = |i: u64, j: u64| {
+        format!(
+            "pixel ({i}, {j}) is outside the {x} × {y} image: i must be in 0..={} and j in 0..={}",
+            x - 1,
+            y - 1
+        )
+    };
+    let mut out = Vec::new();
+    // A file of JSON values (JSON Lines, an array, objects over several lines): read as
+    // `compare` reads a submission.
+    if matches!(source.text.trim_start().chars().next(), Some('{' | '[')) {
+        let mut items = crate::compare::jsonl::Items::new(
+            source.name.clone(),
+            source.text.as_bytes(),
+            MAX_LIST_BYTES,
+        );
+        while let Some(item) = items.next_item()? {
+            let value = item.parse(&source.name)?;
+            let at = item.offset..item.offset + 1;
+            let fail =
+                |message: String| Err(Error::Input(source.message_at(Some(at.clone()), &message)));
+            let Some([i, j]) = pixel_of(&value) else {
+                return fail(
+                    "a JSON value in a pixel list needs a \"pixel\": [I, J] key, two whole numbers ≥ 0"
+                        .into(),
+                );
+            };
             if i >= u64::from(x) || j >= u64::from(y) {
-                return Err(Error::Input(format!(
-                    "error: {}: pixel ({i}, {j}) is outside the {x} × {y} image",
-                    crate::scene::printable_path(path)
-                )));
+                return fail(outside(i, j));
             }
             out.push((i as u32, j as u32));
+            if out.len() as u64 > MAX_TRACED_TESTS {
+                break;
+            }
         }
         return Ok(out);
     }
-    let mut out = Vec::new();
     let mut offset = 0;
     for line in source.text.split('\n') {
         let start = offset;
@@ -121,29 +171,28 @@ fn read_list(path: &Path, [x, y]: [u32; 2]) -> Result<Vec<(u32, u32)>> {
         };
         let pixel = if trimmed.starts_with('{') {
             // A JSON object (a trace line): its "pixel" key.
-            let value: serde_json::Value = match serde_json::from_str(trimmed) {
-                Ok(v) => v,
-                Err(e) => return fail(format!("not valid JSON: {e}")),
+            let item = crate::compare::jsonl::Item {
+                text: trimmed.to_string(),
+                at: source.line_col(at),
+                offset: at,
             };
-            match value
-                .get("pixel")
-                .and_then(|p| p.as_array())
-                .map(|a| &a[..])
-            {
-                Some([i, j]) => match (i.as_u64(), j.as_u64()) {
-                    (Some(i), Some(j)) => (i, j),
-                    _ => return fail("\"pixel\" must be [I, J], two whole numbers ≥ 0".into()),
-                },
-                _ => return fail("a JSON line needs a \"pixel\": [I, J] key".into()),
+            let value = item.parse(&source.name)?;
+            match pixel_of(&value) {
+                Some([i, j]) => (i, j),
+                None => {
+                    return fail(
+                        "a JSON line needs a \"pixel\": [I, J] key, two whole numbers ≥ 0".into(),
+                    );
+                }
             }
         } else {
             let text = trimmed.split('#').next().unwrap_or("").trim();
             if text.is_empty() {
                 continue;
             }
-            match text.split(',').map(str::trim).collect::<Vec<_>>()[..] {
-                [i, j] => match (i.parse::<u64>(), j.parse::<u64>()) {
-                    (Ok(i), Ok(j)) => (i, j),
+            match text.split(',').collect::<Vec<_>>()[..] {
+                [i, j] => match (coordinate(i), coordinate(j)) {
+                    (Some(i), Some(j)) => (i, j),
                     _ => {
                         return fail(format!(
                             "expected I,J (two whole numbers ≥ 0), found {:?}",
@@ -161,11 +210,7 @@ fn read_list(path: &Path, [x, y]: [u32; 2]) -> Result<Vec<(u32, u32)>> {
         };
         let (i, j) = pixel;
         if i >= u64::from(x) || j >= u64::from(y) {
-            return fail(format!(
-                "pixel ({i}, {j}) is outside the {x} × {y} image: i must be in 0..={} and j in 0..={}",
-                x - 1,
-                y - 1
-            ));
+            return fail(outside(i, j));
         }
         // Within the image, so both fit in u32.
         out.push((i as u32, j as u32));

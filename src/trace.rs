@@ -116,6 +116,9 @@ pub struct PixelTrace<T: Real> {
     pub precision: &'static str,
     /// `"center"` or `"corner"`: where in the pixel its ray passes (`--pixel-at`).
     pub pixel_at: &'static str,
+    /// `[X, Y]`, the image's size in pixels (so that a grader knows the image a pixel
+    /// belongs to, and which row `Y − 1 − j` mirrors row `j`).
+    pub resolution: [u32; 2],
     /// Frame and image plane.
     pub camera: CameraTrace<T>,
     /// The pixel's ray.
@@ -328,6 +331,7 @@ impl<T: Real> PixelTrace<T> {
             } else {
                 PixelAt::Center.name()
             },
+            resolution: [plane.X, plane.Y],
             camera,
             ray,
             objects: Vec::new(),
@@ -353,95 +357,34 @@ impl<T: Real> PixelTrace<T> {
         });
     }
 
-    /// Offer a hit; it replaces the current one if nearer.
-    fn offer_hit(&mut self, hit: HitTrace<T>) {
-        if self.hit.as_ref().is_none_or(|h| hit.t.0 < h.t.0) {
-            self.hit = Some(hit);
-        }
-    }
-
     /// Add every box of the scene (stage `slab3d`).
     pub fn add_boxes(&mut self, scene: &Scene, plane: &ImagePlane<T>) {
         let [i, j] = self.pixel;
         let (e, D) = (plane.e, rays::direction_camera(plane, i, j));
-        let ray = slab3d::SlabRay::new(e, D);
-        let pair = |iv: Interval<T>| [Num(iv.t1), Num(iv.t2)];
         for (k, b) in scene.boxes.iter().enumerate() {
-            let b = slab3d::BoxAt::<T>::new(b);
-            let r = slab3d::box_robust(&ray, b.min, b.max);
-            let l = slab3d::box_lecture(e, D, b.min, b.max);
-            let face = slab3d::hit_face(&r, D.to_array());
-            let index = scene.spheres.len() + k;
-            self.objects.push(ObjectTrace::Box(BoxTrace {
-                kind: "box",
-                index,
-                min: Vec3Num(b.min.map(Num)),
-                max: Vec3Num(b.max.map(Num)),
-                x: pair(r.intervals[0]),
-                y: pair(r.intervals[1]),
-                z: pair(r.intervals[2]),
-                tnear: Num(r.tnear),
-                tfar: Num(r.tfar),
-                t: r.t.map(Num),
-                hit: r.verdict.is_hit(),
-                verdict: r.verdict.describe(),
-                face: face.map(|f| ["-X", "+X", "-Y", "+Y", "-Z", "+Z"][f]),
-                tnear_lecture: Num(l.tnear),
-                tfar_lecture: Num(l.tfar),
-                t_lecture: l.t.map(Num),
-                verdict_lecture: l.verdict.describe(),
-            }));
-            if let (Some(t), Some(f)) = (r.t, face) {
-                self.offer_hit(HitTrace {
-                    index,
-                    kind: "box",
-                    t: Num(t),
-                    point: Vec3Num::of(e + D * t),
-                    normal: Vec3Num::of(T::V3::from_dvec3(slab3d::face_normal(f))),
-                });
-            }
+            self.add_box(scene.spheres.len() + k, b, e, D);
         }
     }
 
+    /// Add one box, object id `index`, met by the ray `e + t·D`.
+    pub fn add_box(&mut self, index: usize, b: &crate::scene::AxisBox, e: T::V3, D: T::V3) {
+        let (object, hit) = box_trace(index, b, e, D);
+        self.objects.push(object);
+        offer_hit(&mut self.hit, hit);
+    }
+
+    /// Add one sphere, object id `index`, met by the ray `e + t·D`.
+    pub fn add_sphere(&mut self, index: usize, s: &crate::scene::Sphere, e: T::V3, D: T::V3) {
+        let (object, hit) = sphere_trace(index, s, e, D);
+        self.objects.push(object);
+        offer_hit(&mut self.hit, hit);
+    }
     /// Add every sphere of the scene (stage `sphere`).
     pub fn add_spheres(&mut self, scene: &Scene, plane: &ImagePlane<T>) {
         let [i, j] = self.pixel;
         let (e, D) = (plane.e, rays::direction_camera(plane, i, j));
-        let t_min = T::from_f64(sphere::T_MIN_PRIMARY);
-        let pair = |r: Option<[T; 2]>| r.map(|[a, b]| [Num(a), Num(b)]);
         for (index, s) in scene.spheres.iter().enumerate() {
-            let s = SphereAt::<T>::new(s);
-            let st = sphere::sphere_stable(e, D, s.center, s.radius, t_min);
-            let lec = sphere::sphere_lecture(e, D, s.center, s.radius, t_min);
-            self.objects.push(ObjectTrace::Sphere(SphereTrace {
-                kind: "sphere",
-                index,
-                center: Vec3Num::of(s.center),
-                radius: Num(s.radius),
-                a: Num(st.a),
-                b: Num(st.b),
-                c: Num(st.c),
-                disc: Num(st.disc),
-                disc_bound: Num(st.disc_bound),
-                case: st.case,
-                roots: pair(st.roots),
-                t: st.t.map(Num),
-                eye_inside: st.eye_inside(),
-                disc_lecture: Num(lec.disc),
-                case_lecture: lec.case,
-                roots_lecture: pair(lec.roots),
-                t_lecture: lec.t.map(Num),
-            }));
-            if let Some(t) = st.t {
-                let point = e + D * t;
-                self.offer_hit(HitTrace {
-                    index,
-                    kind: "sphere",
-                    t: Num(t),
-                    point: Vec3Num::of(point),
-                    normal: Vec3Num::of(sphere::sphere_normal(e, D, s.center, t)),
-                });
-            }
+            self.add_sphere(index, s, e, D);
         }
     }
 
@@ -594,6 +537,104 @@ fn roots<T: Real>(r: &Option<[Num<T>; 2]>) -> String {
 /// A value or `none`.
 fn opt<T: Real>(x: &Option<Num<T>>) -> String {
     x.map_or("none".to_string(), |x| x.to_string())
+}
+
+/// One box's part of a trace, object id `index`, met by the ray `e + t·D` (a pixel's,
+/// or any other: a grader asks what a mistaken ray would have given), and its hit.
+pub fn box_trace<T: Real>(
+    index: usize,
+    b: &crate::scene::AxisBox,
+    e: T::V3,
+    D: T::V3,
+) -> (ObjectTrace<T>, Option<HitTrace<T>>) {
+    let ray = slab3d::SlabRay::new(e, D);
+    let pair = |iv: Interval<T>| [Num(iv.t1), Num(iv.t2)];
+    let b = slab3d::BoxAt::<T>::new(b);
+    let r = slab3d::box_robust(&ray, b.min, b.max);
+    let l = slab3d::box_lecture(e, D, b.min, b.max);
+    let face = slab3d::hit_face(&r, D.to_array());
+    let object = ObjectTrace::Box(BoxTrace {
+        kind: "box",
+        index,
+        min: Vec3Num(b.min.map(Num)),
+        max: Vec3Num(b.max.map(Num)),
+        x: pair(r.intervals[0]),
+        y: pair(r.intervals[1]),
+        z: pair(r.intervals[2]),
+        tnear: Num(r.tnear),
+        tfar: Num(r.tfar),
+        t: r.t.map(Num),
+        hit: r.verdict.is_hit(),
+        verdict: r.verdict.describe(),
+        face: face.map(|f| ["-X", "+X", "-Y", "+Y", "-Z", "+Z"][f]),
+        tnear_lecture: Num(l.tnear),
+        tfar_lecture: Num(l.tfar),
+        t_lecture: l.t.map(Num),
+        verdict_lecture: l.verdict.describe(),
+    });
+    let hit = match (r.t, face) {
+        (Some(t), Some(f)) => Some(HitTrace {
+            index,
+            kind: "box",
+            t: Num(t),
+            point: Vec3Num::of(e + D * t),
+            normal: Vec3Num::of(T::V3::from_dvec3(slab3d::face_normal(f))),
+        }),
+        _ => None,
+    };
+    (object, hit)
+}
+
+/// One sphere's part of a trace, object id `index`, met by the ray `e + t·D`, and its
+/// hit.
+pub fn sphere_trace<T: Real>(
+    index: usize,
+    s: &crate::scene::Sphere,
+    e: T::V3,
+    D: T::V3,
+) -> (ObjectTrace<T>, Option<HitTrace<T>>) {
+    let t_min = T::from_f64(sphere::T_MIN_PRIMARY);
+    let pair = |r: Option<[T; 2]>| r.map(|[a, b]| [Num(a), Num(b)]);
+    let s = SphereAt::<T>::new(s);
+    let st = sphere::sphere_stable(e, D, s.center, s.radius, t_min);
+    let lec = sphere::sphere_lecture(e, D, s.center, s.radius, t_min);
+    let object = ObjectTrace::Sphere(SphereTrace {
+        kind: "sphere",
+        index,
+        center: Vec3Num::of(s.center),
+        radius: Num(s.radius),
+        a: Num(st.a),
+        b: Num(st.b),
+        c: Num(st.c),
+        disc: Num(st.disc),
+        disc_bound: Num(st.disc_bound),
+        case: st.case,
+        roots: pair(st.roots),
+        t: st.t.map(Num),
+        eye_inside: st.eye_inside(),
+        disc_lecture: Num(lec.disc),
+        case_lecture: lec.case,
+        roots_lecture: pair(lec.roots),
+        t_lecture: lec.t.map(Num),
+    });
+    let hit = st.t.map(|t| HitTrace {
+        index,
+        kind: "sphere",
+        t: Num(t),
+        point: Vec3Num::of(e + D * t),
+        normal: Vec3Num::of(sphere::sphere_normal(e, D, s.center, t)),
+    });
+    (object, hit)
+}
+
+/// Offer a hit to the nearest so far: it replaces `best` if nearer (the first of equal
+/// hits stays: spheres before boxes, in id order).
+pub fn offer_hit<T: Real>(best: &mut Option<HitTrace<T>>, hit: Option<HitTrace<T>>) {
+    if let Some(hit) = hit
+        && best.as_ref().is_none_or(|h| hit.t.0 < h.t.0)
+    {
+        *best = Some(hit);
+    }
 }
 
 #[cfg(test)]

@@ -1,14 +1,19 @@
-//! The assignments' handouts (docs/assignments/): every command they print runs; the
-//! reference passes its own grading; a wrong submission fails, with the quantity named;
-//! and scripts/grade.sh grades a class.
+//! The assignments' handouts (docs/assignments/), followed literally: every command
+//! they print runs; a student's solution written from the handout alone (tests/students/,
+//! which never uses the tracer) passes the handout's own grading command; each of the
+//! lecture's usual mistakes fails it, named; a malformed submission fails or is refused
+//! with its reason; and `tracer grade` gives a class its score sheet.
 #![cfg(unix)]
 
 mod common;
+#[path = "students/mod.rs"]
+mod students;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use common::repo;
+use students::Mistake;
 
 /// The handouts, in order.
 fn handouts() -> Vec<PathBuf> {
@@ -26,21 +31,34 @@ fn handouts() -> Vec<PathBuf> {
     out
 }
 
-/// Every command of a handout's ```sh blocks, in order (comments skipped).
-fn commands(handout: &Path) -> Vec<String> {
+/// The commands of a handout's ```sh blocks, in order (comments skipped); under
+/// `heading` only, when one is given.
+fn commands_under(handout: &Path, heading: Option<&str>) -> Vec<String> {
     let text = std::fs::read_to_string(handout).unwrap();
     let mut out = Vec::new();
-    let mut inside = false;
+    let (mut inside, mut here) = (false, heading.is_none());
     for line in text.lines() {
-        if line.starts_with("```sh") {
+        if let Some(h) = line.strip_prefix("## ") {
+            here = heading.is_none_or(|want| h == want);
+        } else if line.starts_with("```sh") {
             inside = true;
         } else if line.starts_with("```") {
             inside = false;
-        } else if inside && !line.trim().is_empty() && !line.starts_with('#') {
+        } else if inside && here && !line.trim().is_empty() && !line.starts_with('#') {
             out.push(line.trim().to_string());
         }
     }
     out
+}
+
+/// The text of a handout's section.
+fn section(handout: &Path, heading: &str) -> String {
+    let text = std::fs::read_to_string(handout).unwrap();
+    let start = text
+        .find(&format!("## {heading}\n"))
+        .unwrap_or_else(|| panic!("{} has no {heading}", handout.display()));
+    let rest = &text[start + heading.len() + 4..];
+    rest[..rest.find("\n## ").unwrap_or(rest.len())].to_string()
 }
 
 /// Run `cmd` with `sh` in `dir`, `tracer` being the binary under test.
@@ -66,88 +84,349 @@ fn workdir() -> tempfile::TempDir {
     dir
 }
 
-/// Write `reference` (a trace or a PNG) to `submission` as a student would: traces as
-/// they are, a PNG as a binary PPM.
-fn submit(reference: &Path, submission: &Path, wrong: bool) {
-    std::fs::create_dir_all(submission.parent().unwrap()).unwrap();
-    if submission.extension().is_some_and(|x| x == "ppm") {
-        let mut img = image::open(reference).unwrap().to_rgb8();
-        if wrong {
-            for y in 10..30 {
-                for x in 10..30 {
-                    img.put_pixel(x, y, image::Rgb([255, 0, 255]));
-                }
-            }
-        }
-        let (w, h) = img.dimensions();
-        let mut ppm = format!("P6\n{w} {h}\n255\n").into_bytes();
-        ppm.extend_from_slice(img.as_raw());
-        std::fs::write(submission, ppm).unwrap();
-        return;
-    }
-    let text = std::fs::read_to_string(reference).unwrap();
-    let mut lines: Vec<serde_json::Value> = text
-        .lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
-    if wrong {
-        // The pixel's point s off by a tenth (of its size, when that is over 1), in the
-        // last trace: what a wrong pitch does.
-        let last = lines.last_mut().unwrap();
-        let x = last["ray"]["s"][0].as_f64().unwrap();
-        last["ray"]["s"][0] = serde_json::json!(x + 0.1 * x.abs().max(1.0));
-    }
-    let out: String = lines.iter().map(|l| format!("{l}\n")).collect();
-    std::fs::write(submission, out).unwrap();
+/// The assignment's number, from its handout's name (`3-sphere.md`).
+fn number(handout: &Path) -> u32 {
+    handout.file_name().unwrap().to_string_lossy()[..1]
+        .parse()
+        .unwrap()
 }
 
+/// The scene a handout's reference command reads.
+fn scene_of(cmd: &str) -> String {
+    let words: Vec<&str> = cmd.split_whitespace().collect();
+    let k = words.iter().position(|w| *w == "--scene").unwrap();
+    std::fs::read_to_string(repo(words[k + 1])).unwrap()
+}
+
+/// A student's submission for assignment `n`: their own program's output.
+fn solution(n: u32, scene: &str, mistakes: &[Mistake]) -> Vec<u8> {
+    students::submission(n, scene, mistakes, n == 6)
+}
+
+/// JSON Lines, each line changed by `f` (a line `f` makes `None` is dropped).
+fn each_line(text: &[u8], f: impl Fn(serde_json::Value) -> Option<serde_json::Value>) -> Vec<u8> {
+    String::from_utf8_lossy(text)
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        .filter_map(|l| f(serde_json::from_str(l).unwrap()))
+        .map(|v| format!("{v}\n"))
+        .collect::<String>()
+        .into_bytes()
+}
+
+/// The handout's reference commands (everything before its grading), run in `dir`.
+fn make_reference(dir: &Path, handout: &Path) {
+    for cmd in commands_under(handout, Some("Make the reference")) {
+        let o = sh(dir, &cmd);
+        assert!(o.status.success(), "{cmd}\n{}", common::stderr(&o));
+    }
+}
+
+/// The lecture's usual mistakes that change what assignment `n` asks for, each with
+/// the words the grader must name it by.
+fn mistakes_of(n: u32) -> Vec<(Mistake, &'static str)> {
+    let frame = [
+        (Mistake::UvSwapped, "likely mistake: u and v are swapped"),
+        (
+            Mistake::UNotNormalised,
+            "likely mistake: u is not normalised",
+        ),
+        (Mistake::NFlipped, "likely mistake: n points the wrong way"),
+        (
+            Mistake::CrossOrder,
+            "likely mistake: the cross product is the wrong way round",
+        ),
+    ];
+    let ray = [
+        (Mistake::HalfPixel, "likely mistake: a half-pixel offset"),
+        (
+            Mistake::RowsFromTop,
+            "likely mistake: rows counted from the top: your row j is the reference's row Y−1−j",
+        ),
+    ];
+    let mut out: Vec<(Mistake, &str)> = frame.to_vec();
+    match n {
+        1 => {}
+        2 | 4 => out.extend(ray),
+        3 => {
+            out.extend(ray);
+            out.push((Mistake::LargerRoot, "likely mistake: the larger root kept"));
+        }
+        5 => {
+            out.extend(ray);
+            out.push((
+                Mistake::NoTfarCheck,
+                "likely mistake: a box behind the eye is hit: you test tnear ≤ tfar without tfar ≥ 0",
+            ));
+        }
+        // The image: some mistakes have a name, others only show as wrong pixels.
+        6 => {
+            return vec![
+                (Mistake::UvSwapped, "BEYOND the tolerance"),
+                (Mistake::UNotNormalised, "BEYOND the tolerance"),
+                (Mistake::NFlipped, "BEYOND the tolerance"),
+                (
+                    Mistake::CrossOrder,
+                    "likely mistake: the image is turned 180°",
+                ),
+                (
+                    Mistake::RowsFromTop,
+                    "likely mistake: the image is upside down",
+                ),
+                (Mistake::LargerRoot, "BEYOND the tolerance"),
+                (Mistake::NoTfarCheck, "BEYOND the tolerance"),
+            ];
+        }
+        _ => unreachable!(),
+    }
+    out
+}
+
+/// Every handout, followed literally: its reference and grading commands run as
+/// printed; an independent student solution passes; each usual mistake fails with its
+/// name; a submission missing a required key, with a misspelt key, empty, or cut short
+/// fails (or, cut short, is refused) with its reason.
 #[test]
-fn every_handout_command_runs_and_grades_right_and_wrong() {
+fn every_handout_passes_a_right_solution_and_fails_each_usual_mistake() {
     let handouts = handouts();
     assert_eq!(handouts.len(), 6, "one handout per lecture step");
     for handout in &handouts {
+        let n = number(handout);
         let name = handout.file_name().unwrap().to_string_lossy().to_string();
-        let cmds = commands(handout);
-        assert!(
-            cmds.iter().any(|c| c.starts_with("tracer compare ")),
-            "{name} has no grading command"
-        );
         let dir = workdir();
-        for cmd in &cmds {
-            let words: Vec<&str> = cmd.split_whitespace().collect();
-            if words[..2] == ["tracer", "compare"] {
-                let (reference, submission) =
-                    (dir.path().join(words[2]), dir.path().join(words[3]));
-                // The reference passes its own grading…
-                submit(&reference, &submission, false);
-                let o = sh(dir.path(), cmd);
+        std::fs::create_dir_all(dir.path().join("submission")).unwrap();
+        make_reference(dir.path(), handout);
+        let reference_cmd = commands_under(handout, Some("Make the reference"))
+            .into_iter()
+            .find(|c| c.contains("--scene"))
+            .unwrap();
+        let scene = scene_of(&reference_cmd);
+        let grade = commands_under(handout, Some("Grade"));
+        assert_eq!(grade.len(), 1, "{name}: one grading command");
+        let grade = &grade[0];
+        assert!(
+            grade.ends_with(&format!("--assignment {n}")),
+            "{name}: {grade} grades by the assignment's rules"
+        );
+        let file = grade.split_whitespace().nth(3).unwrap().to_string();
+        let run = |bytes: &[u8]| {
+            std::fs::write(dir.path().join(&file), bytes).unwrap();
+            sh(dir.path(), grade)
+        };
+        // The right solution passes.
+        let right = solution(n, &scene, &[]);
+        let o = run(&right);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{name}: a right solution fails: {grade}\n{}{}",
+            common::stdout(&o),
+            common::stderr(&o)
+        );
+        // Each usual mistake fails, named.
+        for (mistake, words) in mistakes_of(n) {
+            let o = run(&solution(n, &scene, &[mistake]));
+            let out = common::stdout(&o);
+            assert_eq!(
+                o.status.code(),
+                Some(1),
+                "{name}: {mistake:?} passes:\n{out}"
+            );
+            assert!(
+                out.contains(words),
+                "{name}: {mistake:?} is not named {words:?}:\n{out}"
+            );
+        }
+        // Mistakes that change nothing the assignment asks for pass (the camera frame
+        // has no pixel offset or row order).
+        if n == 1 {
+            for m in [Mistake::HalfPixel, Mistake::RowsFromTop] {
+                assert_eq!(run(&solution(n, &scene, &[m])).status.code(), Some(0));
+            }
+        }
+        if n == 6 {
+            continue;
+        }
+        // A required key left out of every line fails, named.
+        let key = match n {
+            1 => ("camera", "L"),
+            2 => ("ray", "direction_lecture"),
+            4 => ("objects", "y"),
+            _ => ("objects", "t"),
+        };
+        let drop_key = |mut v: serde_json::Value| {
+            match &mut v[key.0] {
+                serde_json::Value::Array(list) => {
+                    for o in list {
+                        o.as_object_mut().unwrap().remove(key.1);
+                    }
+                }
+                o => {
+                    o.as_object_mut().unwrap().remove(key.1);
+                }
+            }
+            Some(v)
+        };
+        let o = run(&each_line(&right, drop_key));
+        let out = common::stdout(&o);
+        assert_eq!(o.status.code(), Some(1), "{name}: without {key:?}:\n{out}");
+        assert!(
+            out.contains(&format!(".{} is required and missing", key.1)),
+            "{name}: {out}"
+        );
+        // A misspelt key fails with the right name suggested.
+        let (wrong, right_name) = match n {
+            1 => ("Ll", "L"),
+            2 => ("direction_lectur", "direction_lecture"),
+            3 => ("cprime", "c_prime"),
+            4 => ("Y", "y"),
+            _ => ("tfarr", "tfar"),
+        };
+        let misspelt = String::from_utf8(right.clone())
+            .unwrap()
+            .replace(&format!("\"{right_name}\":"), &format!("\"{wrong}\":"));
+        let o = run(misspelt.as_bytes());
+        let out = common::stdout(&o);
+        assert_eq!(o.status.code(), Some(1), "{name}: misspelt:\n{out}");
+        assert!(
+            out.contains(&format!("did you mean `{right_name}`?")),
+            "{name}: {out}"
+        );
+        // An empty file fails, and says so.
+        let o = run(b"");
+        assert_eq!(o.status.code(), Some(1), "{name}: empty");
+        assert!(common::stdout(&o).contains("it is empty"), "{name}");
+        // A last line cut short is refused, at its line.
+        let cut = &right[..right.len() - 20];
+        let lines = cut.iter().filter(|&&b| b == b'\n').count() + 1;
+        let o = run(cut);
+        assert_eq!(o.status.code(), Some(2), "{name}: cut short");
+        let err = common::stderr(&o);
+        assert!(
+            err.contains(&format!(
+                ":{lines}:1: the value that starts here never ends"
+            )) && err.contains("cut short"),
+            "{name}: {err}"
+        );
+    }
+}
+
+/// The bonus commands of every handout run, and a student's own bonus submission is
+/// graded by them: right where the student's arithmetic is right, wrong where the
+/// handout says the lecture's arithmetic fails.
+#[test]
+fn the_bonus_commands_grade_a_students_bonus() {
+    let dir = workdir();
+    let d = dir.path();
+    std::fs::create_dir_all(d.join("submission")).unwrap();
+    std::fs::create_dir_all(d.join("ref")).unwrap();
+    for handout in handouts() {
+        for cmd in commands_under(&handout, Some("Bonus: hard cases")) {
+            if cmd.starts_with("tracer compare") {
+                continue;
+            }
+            let o = sh(d, &cmd);
+            assert!(o.status.success(), "{cmd}\n{}", common::stderr(&o));
+        }
+    }
+    let scene = |p: &str| std::fs::read_to_string(repo(p)).unwrap();
+    let keep = |pixels: &'static [[u64; 2]], f: fn(serde_json::Value) -> serde_json::Value| {
+        move |v: serde_json::Value| {
+            let p = [v["pixel"][0].as_u64()?, v["pixel"][1].as_u64()?];
+            pixels.contains(&p).then(|| f(v))
+        }
+    };
+    let t_only = |mut v: serde_json::Value| {
+        for o in v["objects"].as_array_mut().unwrap() {
+            let keep = serde_json::json!({"index": o["index"], "t": o["t"]});
+            *o = keep;
+        }
+        v
+    };
+    // Assignment 1: the frame of an eye 1e5 away is right in doubles.
+    let a1 = solution(1, &scene("scenes/far_eye.toml"), &[]);
+    std::fs::write(d.join("submission/a1-far.json"), a1).unwrap();
+    // Assignment 2: the camera-space direction (a student's s − e in doubles is as good).
+    let a2 = each_line(
+        &solution(2, &scene("scenes/far_eye.toml"), &[]),
+        keep(
+            &[[100, 100], [101, 100]],
+            |v| serde_json::json!({"pixel": v["pixel"], "ray": {"direction": v["ray"]["direction_lecture"]}}),
+        ),
+    );
+    std::fs::write(d.join("submission/a2-far.jsonl"), a2).unwrap();
+    // Assignment 3: t of the far sphere's centre pixel, right in doubles.
+    let a3 = each_line(
+        &solution(3, &scene("scenes/far_sphere.toml"), &[]),
+        keep(&[[160, 120]], t_only),
+    );
+    std::fs::write(d.join("submission/a3-far.jsonl"), a3).unwrap();
+    // Assignment 5: the lecture's strict tnear ≤ tfar misses the corner of (2, 1).
+    let a5 = each_line(
+        &solution(5, &scene("scenes/assignments/bonus_corner.toml"), &[]),
+        keep(&[[2, 2], [2, 1]], t_only),
+    );
+    std::fs::write(d.join("submission/a5-corner.jsonl"), a5).unwrap();
+    for handout in handouts() {
+        for cmd in commands_under(&handout, Some("Bonus: hard cases")) {
+            if !cmd.starts_with("tracer compare") {
+                continue;
+            }
+            let o = sh(d, &cmd);
+            let out = common::stdout(&o);
+            if cmd.contains("a5-corner") {
+                assert_eq!(o.status.code(), Some(1), "{cmd}\n{out}");
+                assert!(
+                    out.contains("pixel (2,1): objects[0].t differs: expected 5"),
+                    "{cmd}\n{out}"
+                );
+            } else {
                 assert_eq!(
                     o.status.code(),
                     Some(0),
-                    "{name}: {cmd}\n{}{}",
-                    common::stdout(&o),
+                    "{cmd}\n{out}{}",
                     common::stderr(&o)
                 );
-                // …and a wrong submission fails, naming what is wrong.
-                submit(&reference, &submission, true);
-                let o = sh(dir.path(), cmd);
-                assert_eq!(
-                    o.status.code(),
-                    Some(1),
-                    "{name}: {cmd}\n{}",
-                    common::stdout(&o)
-                );
-                let out = common::stdout(&o);
-                assert!(
-                    out.contains("ray.s differs") || out.contains("BEYOND the tolerance"),
-                    "{name}: {out}"
-                );
-            } else {
-                let o = sh(dir.path(), cmd);
-                assert!(o.status.success(), "{name}: {cmd}\n{}", common::stderr(&o));
             }
         }
+    }
+}
+
+/// What each handout asks students to submit is what its grading requires: every
+/// required quantity of `--assignment N` is named in the handout's "What to submit",
+/// and the file it names is the one its grading command reads.
+#[test]
+fn each_handout_asks_for_what_its_grading_requires() {
+    for handout in handouts() {
+        let n = number(&handout);
+        let a = tracer::compare::assignment::assignment(n).unwrap();
+        assert_eq!(
+            handout.file_name().unwrap().to_string_lossy(),
+            a.handout,
+            "assignment {n}'s handout"
+        );
+        let submit = section(&handout, "What to submit");
+        for q in a.require {
+            let key = q.rsplit('.').next().unwrap();
+            assert!(
+                submit.contains(&format!("`{key}`")),
+                "{}: requires {q} but does not ask for `{key}`",
+                a.handout
+            );
+        }
+        assert!(
+            submit.contains(&format!("`submission/{}`", a.file)),
+            "{}: asks for another file than {}",
+            a.handout,
+            a.file
+        );
+        let reference = commands_under(&handout, Some("Make the reference"));
+        assert!(
+            reference.iter().any(|c| c.contains(a.scene)),
+            "{}: its reference is not made from {}",
+            a.handout,
+            a.scene
+        );
     }
 }
 
@@ -155,17 +434,16 @@ fn every_handout_command_runs_and_grades_right_and_wrong() {
 /// them (the eye, the scene's inputs and the tolerances may).
 #[test]
 fn handouts_do_not_print_the_answers() {
-    let dir = workdir();
-    std::fs::create_dir(dir.path().join("ref")).unwrap();
     for handout in handouts() {
+        let dir = workdir();
+        std::fs::create_dir_all(dir.path().join("submission")).unwrap();
+        make_reference(dir.path(), &handout);
         let text = std::fs::read_to_string(&handout).unwrap();
-        for cmd in commands(&handout)
-            .iter()
-            .filter(|c| c.contains("--pixels all >"))
-        {
-            assert!(sh(dir.path(), cmd).status.success());
-            let out = cmd.rsplit('>').next().unwrap().trim();
-            let first = std::fs::read_to_string(dir.path().join(out)).unwrap();
+        for cmd in commands_under(&handout, Some("Make the reference")) {
+            let Some((_, out)) = cmd.rsplit_once('>') else {
+                continue;
+            };
+            let first = std::fs::read_to_string(dir.path().join(out.trim())).unwrap();
             let v: serde_json::Value = serde_json::from_str(first.lines().next().unwrap()).unwrap();
             for key in ["n", "u", "v", "C", "L"] {
                 for x in v["camera"][key].as_array().unwrap() {
@@ -184,52 +462,130 @@ fn handouts_do_not_print_the_answers() {
     }
 }
 
+/// `tracer grade` grades a class: a right, a wrong, a broken and a missing submission,
+/// a file submitted on its own; the table, the CSV and the JSON agree.
 #[test]
-fn grade_sh_grades_a_class() {
-    let class = tempfile::tempdir().unwrap();
+fn tracer_grade_gives_a_class_its_score_sheet() {
     let dir = workdir();
+    let d = dir.path();
+    let a3 = repo("docs/assignments/3-sphere.md");
+    std::fs::create_dir_all(d.join("submission")).unwrap();
+    make_reference(d, &a3);
+    let scene = std::fs::read_to_string(repo("scenes/assignments/a3_sphere.toml")).unwrap();
+    let class = d.join("class");
+    for (who, bytes) in [
+        ("alice", Some(solution(3, &scene, &[]))),
+        ("bob", Some(solution(3, &scene, &[Mistake::RowsFromTop]))),
+        ("carol", Some(b"{\"pixel\": [0, ".to_vec())),
+        ("dave", None),
+    ] {
+        std::fs::create_dir_all(class.join(who)).unwrap();
+        if let Some(b) = bytes {
+            std::fs::write(class.join(who).join("a3.jsonl"), b).unwrap();
+        }
+    }
+    std::fs::write(class.join("dave/notes.txt"), "I ran out of time").unwrap();
+    // Erin hands in her file itself, named as her learning platform names it.
+    std::fs::write(class.join("erin.jsonl"), solution(3, &scene, &[])).unwrap();
     let o = sh(
-        dir.path(),
-        "tracer --scene scenes/assignments/a2_rays.toml --precision f64 --pixels all > ref.jsonl",
+        d,
+        "tracer grade ref/a3.jsonl class --assignment 3 --out grades",
     );
-    assert!(o.status.success());
-    submit(
-        &dir.path().join("ref.jsonl"),
-        &class.path().join("alice/a2.jsonl"),
-        false,
-    );
-    submit(
-        &dir.path().join("ref.jsonl"),
-        &class.path().join("bob/a2.jsonl"),
-        true,
-    );
-    std::fs::create_dir(class.path().join("carol")).unwrap();
-    std::fs::write(class.path().join("carol/a2.jsonl"), "{\"pixel\": [0, ").unwrap();
-    let o = Command::new("bash")
-        .arg(repo("scripts/grade.sh"))
-        .args(["2", class.path().to_str().unwrap()])
-        .env("TRACER", env!("CARGO_BIN_EXE_tracer"))
-        .output()
-        .unwrap();
     assert_eq!(o.status.code(), Some(1), "{}", common::stderr(&o));
     let table = common::stdout(&o);
     let row = |who: &str| {
         table
             .lines()
             .find(|l| l.starts_with(who))
-            .unwrap_or("")
+            .unwrap_or_else(|| panic!("no row for {who}:\n{table}"))
             .to_string()
     };
     assert!(
-        row("alice").contains("pass") && row("alice").contains("48 of 48 pixels agree"),
+        row("alice").contains("pass") && row("alice").contains("192/192"),
         "{table}"
     );
     assert!(
-        row("bob").contains("FAIL") && row("bob").contains("pixel (7,5): ray.s differs"),
+        row("erin").contains("pass") && row("erin").contains("192/192"),
         "{table}"
     );
     assert!(
-        row("carol").contains("ERROR") && row("carol").contains("a2.jsonl:1:"),
+        row("bob").contains("FAIL") && row("bob").contains("rows counted from the top"),
         "{table}"
+    );
+    assert!(
+        row("carol").contains("ERROR") && row("carol").contains("a3.jsonl:1:1:"),
+        "{table}"
+    );
+    assert!(
+        row("dave").contains("ERROR") && row("dave").contains("no submission: no a3.jsonl"),
+        "{table}"
+    );
+    assert!(
+        common::stderr(&o).contains("5 students — 2 pass, 1 FAIL, 2 ERROR"),
+        "{}",
+        common::stderr(&o)
+    );
+    // The sheet a grade book imports.
+    let csv = std::fs::read_to_string(d.join("grades/grades.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("student,result,score,total,reason,file"));
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 5, "{csv}");
+    assert!(rows[0].starts_with("alice,pass,192,192,,"), "{csv}");
+    assert!(rows[1].starts_with("bob,FAIL,"), "{csv}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("grades/grades.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        json["counts"],
+        serde_json::json!({"pass": 2, "fail": 1, "error": 2})
+    );
+    assert_eq!(json["students"][1]["student"], "bob");
+    assert_eq!(json["students"][1]["total"], 192);
+    assert!(json["students"][1]["score"].as_u64().unwrap() < 192);
+    // Every pass: exit 0.
+    let solo = d.join("solo");
+    std::fs::create_dir_all(solo.join("alice")).unwrap();
+    std::fs::write(solo.join("alice/a3.jsonl"), solution(3, &scene, &[])).unwrap();
+    let o = sh(
+        d,
+        "tracer grade ref/a3.jsonl solo --assignment 3 --out grades",
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", common::stderr(&o));
+    // The image of assignment 6: the reason is the share over and the worst pixel.
+    let a6 = repo("docs/assignments/6-render.md");
+    make_reference(d, &a6);
+    let scene6 = std::fs::read_to_string(repo("scenes/assignments/a6_render.toml")).unwrap();
+    let pics = d.join("pics");
+    std::fs::create_dir_all(pics.join("frank")).unwrap();
+    std::fs::write(
+        pics.join("frank/render.ppm"),
+        solution(6, &scene6, &[Mistake::NFlipped]),
+    )
+    .unwrap();
+    let o = sh(
+        d,
+        "tracer grade ref/a6/render.png pics --assignment 6 --out grades6",
+    );
+    let table = common::stdout(&o);
+    assert!(
+        table.contains("FAIL") && table.contains("% allowed); worst pixel (i, j) = ("),
+        "{table}"
+    );
+    // A class folder that is not there, or holds nobody: exit 2, said.
+    let o = sh(d, "tracer grade ref/a3.jsonl nobody --assignment 3");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        common::stderr(&o).contains("nobody: no such class folder"),
+        "{}",
+        common::stderr(&o)
+    );
+    std::fs::create_dir_all(d.join("empty")).unwrap();
+    let o = sh(d, "tracer grade ref/a3.jsonl empty --assignment 3");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        common::stderr(&o).contains("the class is empty"),
+        "{}",
+        common::stderr(&o)
     );
 }

@@ -960,7 +960,7 @@ fn pixels_from_a_file() {
         ),
         (
             "{\"pix\": [1, 1]}\n",
-            "list.txt:1:1: a JSON line needs a \"pixel\": [I, J] key",
+            "list.txt:1:1: a JSON value in a pixel list needs a \"pixel\": [I, J] key",
         ),
         (
             "-1,2\n",

@@ -235,7 +235,7 @@ fn traces_name_the_first_wrong_quantity_in_lecture_order() {
     let o = compare(dir.path(), &["ref.jsonl", "ref.jsonl"]);
     assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
     assert!(
-        stdout(&o).contains("48 of 48 pixels agree"),
+        stdout(&o).contains("48 of 48 pixels right"),
         "{}",
         stdout(&o)
     );
@@ -260,7 +260,7 @@ fn traces_name_the_first_wrong_quantity_in_lecture_order() {
     let o = compare(dir.path(), &["ref.jsonl", "student.jsonl"]);
     assert_eq!(o.status.code(), Some(1), "{}", stdout(&o));
     let out = stdout(&o);
-    assert!(out.contains("46 of 48 pixels agree"), "{out}");
+    assert!(out.contains("46 of 48 pixels right"), "{out}");
     assert!(
         out.contains(
             "pixel (2,1): camera.u differs: expected (1, 0, 0), got (0, 1, 0) — check u = U / |U|"
@@ -299,7 +299,7 @@ fn a_partial_trace_is_graded_on_what_it_carries() {
     assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
     let out = stdout(&o);
     assert!(
-        out.contains("48 of 48 pixels agree (48 quantities compared"),
+        out.contains("48 of 48 pixels right (48 of 48 quantities"),
         "{out}"
     );
     assert!(
@@ -334,7 +334,7 @@ fn a_partial_trace_is_graded_on_what_it_carries() {
         "{out}"
     );
     assert!(
-        out.contains("1 submitted pixels carry none of the quantities: (1,0)"),
+        out.contains("1 submitted pixels carry none of the reference's quantities: (1,0)"),
         "{out}"
     );
     // Objects are matched by their index, not their place in the list: pixel (5, 2)

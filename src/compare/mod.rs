@@ -1,6 +1,7 @@
 //! `tracer compare REF TEST`: grading against the tracer. Two images (PNG, PPM, EXR)
 //! by their pixels, or two traces (`--pixels` JSON Lines, `--pixel --json` objects) by
 //! the lecture's quantities. Exit 0 within the tolerance, 1 beyond it, 2 on bad input.
+//! `tracer grade` ([`class`]) does the same for every student of a class.
 //!
 //! FLIP (NVIDIA's perceptual difference) is not offered. The `nv-flip` crate compiles
 //! its C++ library from source with the `cc` crate: it builds here (21 s, `g++` is
@@ -8,10 +9,17 @@
 //! one — fails the build, and `cargo test --release` must work from a clean clone with
 //! nothing installed by hand. The metrics here need nothing beyond the tracer.
 
+pub mod assignment;
+pub mod class;
 pub mod image;
+pub mod jsonl;
+pub mod mistakes;
 pub mod trace;
 
+use std::io::{BufRead, Read};
 use std::path::{Path, PathBuf};
+
+use serde_json::{Value, json};
 
 use crate::error::{Error, Result};
 use crate::scene::printable_path;
@@ -31,6 +39,48 @@ pub const DEFAULT_EXR_TOLERANCE: f64 = 1e-4;
 /// the same formula differ by about 1e-7 relative, a formula that is wrong by far more.
 pub const DEFAULT_TRACE_TOLERANCE: f64 = 1e-4;
 
+/// A tolerance as written on the command line (`1.5/255`, `1e-4`) and its value.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tolerance {
+    /// The value.
+    pub value: f64,
+    /// As written.
+    pub text: String,
+}
+
+impl Tolerance {
+    /// `A` or `A/B`, a finite number ≥ 0.
+    pub fn parse(s: &str) -> std::result::Result<Tolerance, String> {
+        let s = s.trim();
+        let num = |t: &str| {
+            t.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("`{}` is not a number", crate::scene::printable(t, 30)))
+        };
+        let value = match s.split_once('/') {
+            Some((a, b)) => num(a)? / num(b)?,
+            None => num(s)?,
+        };
+        if !(value.is_finite() && value >= 0.0) {
+            return Err(format!(
+                "`{}` must be a finite number ≥ 0 (e.g. 1e-4, or 1.5/255)",
+                crate::scene::printable(s, 30)
+            ));
+        }
+        Ok(Tolerance {
+            value,
+            text: s.to_string(),
+        })
+    }
+
+    fn default_for(value: f64, text: &str) -> Tolerance {
+        Tolerance {
+            value,
+            text: text.to_string(),
+        }
+    }
+}
+
 /// The settings of a comparison.
 #[derive(Clone, Debug, Default)]
 pub struct CompareConfig {
@@ -41,284 +91,367 @@ pub struct CompareConfig {
     /// The EXR channel to compare (all of R G B without it).
     pub channel: Option<String>,
     /// The tolerance; each kind of input has its default.
-    pub tolerance: Option<f64>,
-    /// Images: the side of the neighbourhood searched for each pixel's match (odd).
-    pub neighbourhood: u32,
-    /// Images: the share of pixels allowed over the tolerance.
-    pub max_share: f64,
+    pub tolerance: Option<Tolerance>,
+    /// Images: the side of the neighbourhood searched for each pixel's match (odd;
+    /// the assignment's, else 1).
+    pub neighbourhood: Option<u32>,
+    /// Images: the share of pixels allowed over the tolerance (the assignment's, else
+    /// 0).
+    pub max_share: Option<f64>,
     /// Images: write the difference as a heat map here (PNG).
     pub heatmap: Option<PathBuf>,
     /// Print the result as one JSON object.
     pub json: bool,
+    /// Traces: quantities every pixel must carry, beyond the assignment's.
+    pub require: Vec<String>,
+    /// The assignment (1–6) whose rules apply.
+    pub assignment: Option<u32>,
 }
 
-/// The outcome: whether the submission is within the tolerance, and what to print.
+/// The rules a comparison grades by, from the flags and the assignment.
+#[derive(Clone, Debug)]
+pub struct Rules {
+    /// The assignment, if one was named.
+    pub assignment: Option<&'static assignment::Assignment>,
+    /// Images: the tolerance (its default depends on the format, so it is resolved
+    /// per file); traces use [`Rules::trace`].
+    pub tolerance: Option<Tolerance>,
+    /// Images: the neighbourhood.
+    pub neighbourhood: u32,
+    /// Images: the share allowed over.
+    pub max_share: f64,
+    /// Images: the EXR channel.
+    pub channel: Option<String>,
+    /// Traces: tolerance and required quantities.
+    pub trace: trace::TraceRules,
+}
+
+impl Rules {
+    /// Check the flags and resolve them with the assignment's.
+    pub fn of(config: &CompareConfig) -> Result<Rules> {
+        let assignment = config.assignment.map(assignment::assignment).transpose()?;
+        let neighbourhood = config
+            .neighbourhood
+            .or(assignment.map(|a| a.neighbourhood))
+            .unwrap_or(1);
+        if neighbourhood == 0 || neighbourhood.is_multiple_of(2) || neighbourhood > 15 {
+            return Err(Error::Input(format!(
+                "error: --neighbourhood {neighbourhood} must be odd, 1 to 15 (3 compares each pixel with the best of its 3 × 3 neighbours)"
+            )));
+        }
+        let max_share = config
+            .max_share
+            .or(assignment.map(|a| a.max_share))
+            .unwrap_or(0.0);
+        if !(0.0..=1.0).contains(&max_share) {
+            return Err(Error::Input(format!(
+                "error: --max-share {max_share} must be in [0, 1]"
+            )));
+        }
+        let mut required: Vec<String> = assignment
+            .map(|a| a.require.iter().map(|s| s.to_string()).collect())
+            .unwrap_or_default();
+        required.extend(config.require.iter().cloned());
+        let required = trace::check_requirements(&required)?;
+        let tolerance = config.tolerance.clone();
+        Ok(Rules {
+            assignment,
+            trace: trace::TraceRules {
+                tolerance: tolerance
+                    .as_ref()
+                    .map_or(DEFAULT_TRACE_TOLERANCE, |t| t.value),
+                tolerance_text: tolerance
+                    .as_ref()
+                    .map_or_else(|| "1e-4".to_string(), |t| t.text.clone()),
+                required,
+            },
+            tolerance,
+            neighbourhood,
+            max_share,
+            channel: config.channel.clone(),
+        })
+    }
+}
+
+/// The outcome: whether the submission is within the tolerance, its score, and what to
+/// print.
 #[derive(Clone, Debug)]
 pub struct Outcome {
     /// Within the tolerance.
     pub pass: bool,
-    /// The report (text or JSON) for stdout.
-    pub report: String,
+    /// Pixels right.
+    pub right: u64,
+    /// Pixels graded (the reference's).
+    pub total: u64,
+    /// The first reason it fails, one line (empty on a pass).
+    pub reason: String,
+    /// The report as text, for stdout.
+    pub text: String,
+    /// The report as JSON.
+    pub json: Value,
 }
 
-/// A file read whole, once (a pipe can be read only once), within the larger of the
-/// image and trace caps.
-fn read_input(path: &Path) -> Result<Vec<u8>> {
-    crate::scene::read_capped_as(path, MAX_TRACE_BYTES, "file to compare")
-}
-
-/// Whether a file is an image or a trace, by its first bytes.
-fn kind(path: &Path, bytes: &[u8]) -> Result<&'static str> {
-    let head = bytes.strip_prefix(&[0xEF, 0xBB, 0xBF][..]).unwrap_or(bytes);
-    if image::sniff(head).is_some() {
-        return Ok("image");
+impl Outcome {
+    /// The report as `--json` or text asks.
+    pub fn report(&self, json: bool) -> String {
+        if json {
+            self.json.to_string()
+        } else {
+            self.text.clone()
+        }
     }
-    let text = head
-        .iter()
-        .skip_while(|b| b.is_ascii_whitespace())
-        .copied()
-        .next();
-    match text {
-        Some(b'{') | Some(b'[') => Ok("trace"),
-        _ => Err(Error::Input(format!(
-            "error: {}: neither an image (PNG, PPM P3/P6, EXR) nor a trace (JSON)",
-            printable_path(path)
-        ))),
+}
+
+/// What a file holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// A PNG, PPM or EXR image.
+    Image,
+    /// JSON traces.
+    Trace,
+}
+
+impl Kind {
+    fn a(self) -> &'static str {
+        match self {
+            Kind::Image => "an image",
+            Kind::Trace => "a trace",
+        }
+    }
+}
+
+/// An input opened, its first bytes read to tell what it is, ready to be read from the
+/// start (a pipe can be read only once).
+pub struct Input {
+    /// The file's name in messages.
+    pub name: String,
+    /// Image or trace.
+    pub kind: Kind,
+    /// Its bytes from the first.
+    pub reader: Box<dyn BufRead + Send>,
+}
+
+impl Input {
+    /// Open `path` and tell what it holds.
+    pub fn open(path: &Path) -> Result<Input> {
+        let name = printable_path(path);
+        let fail = |e: std::io::Error| {
+            Error::Input(format!("error: cannot read file to compare {name}: {e}"))
+        };
+        let mut file = std::fs::File::open(path).map_err(fail)?;
+        if file.metadata().is_ok_and(|m| m.is_dir()) {
+            return Err(Error::Input(format!(
+                "error: {name} is a directory, not a file to compare"
+            )));
+        }
+        let mut head = Vec::with_capacity(16);
+        let mut buf = [0u8; 16];
+        while head.len() < 16 {
+            match file.read(&mut buf[..16 - head.len()]) {
+                Ok(0) => break,
+                Ok(k) => head.extend_from_slice(&buf[..k]),
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(fail(e)),
+            }
+        }
+        let body = head.strip_prefix(&[0xEF, 0xBB, 0xBF][..]).unwrap_or(&head);
+        let kind = if image::sniff(&head).is_some() {
+            Kind::Image
+        } else {
+            match body.iter().find(|b| !b.is_ascii_whitespace()) {
+                Some(b'{') | Some(b'[') | None => Kind::Trace,
+                Some(_) => {
+                    return Err(Error::Input(format!(
+                        "error: {name}: neither an image (PNG, PPM P3/P6, EXR) nor a trace (JSON)"
+                    )));
+                }
+            }
+        };
+        let reader =
+            std::io::BufReader::with_capacity(1 << 16, std::io::Cursor::new(head).chain(file));
+        Ok(Input {
+            name,
+            kind,
+            reader: Box::new(reader),
+        })
+    }
+
+    /// All of it, at most `cap` bytes.
+    pub fn bytes(self, cap: u64) -> Result<Vec<u8>> {
+        let mut bytes = Vec::new();
+        self.reader
+            .take(cap + 1)
+            .read_to_end(&mut bytes)
+            .map_err(|e| Error::Input(format!("error: cannot read {}: {e}", self.name)))?;
+        if bytes.len() as u64 > cap {
+            return Err(Error::Input(format!(
+                "error: {}: more than {cap} bytes; a file to compare may be at most {} MiB",
+                self.name,
+                cap >> 20
+            )));
+        }
+        Ok(bytes)
+    }
+}
+
+/// A reference, read once, that any number of submissions are graded against.
+pub enum Loaded {
+    /// An image, decoded, with its format.
+    Image(image::Picture, image::Format),
+    /// Traces, indexed by pixel.
+    Trace(trace::Reference),
+}
+
+/// Read the reference `path` for grading by `rules`.
+pub fn load_reference(path: &Path, rules: &Rules) -> Result<Loaded> {
+    let input = Input::open(path)?;
+    let name = input.name.clone();
+    let want = rules.assignment.map(|a| a.kind);
+    match input.kind {
+        Kind::Image => {
+            if want == Some(assignment::Submission::Trace) {
+                return Err(Error::Input(format!(
+                    "error: {name} is an image, and assignment {} grades traces",
+                    rules.assignment.map_or(0, |a| a.number)
+                )));
+            }
+            let bytes = input.bytes(image::MAX_IMAGE_BYTES)?;
+            let format = image::sniff(&bytes).expect("sniffed as an image");
+            let picture = image::decode(path, &bytes, rules.channel.as_deref())?;
+            Ok(Loaded::Image(picture, format))
+        }
+        Kind::Trace => {
+            if want == Some(assignment::Submission::Image) {
+                return Err(Error::Input(format!(
+                    "error: {name} is a trace, and assignment {} grades an image",
+                    rules.assignment.map_or(0, |a| a.number)
+                )));
+            }
+            if rules.channel.is_some() || rules.neighbourhood != 1 {
+                return Err(Error::Input(
+                    "error: --channel and --neighbourhood apply to images, not to traces"
+                        .to_string(),
+                ));
+            }
+            let bytes = input.bytes(MAX_TRACE_BYTES as u64)?;
+            let reference = trace::Reference::from_bytes(name, bytes)?;
+            trace::check_reference_has(&reference, &rules.trace.required)?;
+            Ok(Loaded::Trace(reference))
+        }
+    }
+}
+
+/// Grade the submission `test` against a loaded reference. `heatmap`: write the
+/// images' difference there.
+pub fn grade(
+    loaded: &Loaded,
+    reference_path: &Path,
+    test: &Path,
+    rules: &Rules,
+    heatmap: Option<&Path>,
+) -> Result<Outcome> {
+    let input = Input::open(test)?;
+    let reference_name = printable_path(reference_path);
+    let test_name = input.name.clone();
+    match (loaded, input.kind) {
+        (Loaded::Image(picture, format), Kind::Image) => {
+            let bytes = input.bytes(image::MAX_IMAGE_BYTES)?;
+            let submitted = image::decode(test, &bytes, rules.channel.as_deref())?;
+            let tolerance = rules.tolerance.clone().unwrap_or_else(|| {
+                if *format == image::Format::Exr {
+                    Tolerance::default_for(DEFAULT_EXR_TOLERANCE, "1e-4")
+                } else {
+                    Tolerance::default_for(DEFAULT_IMAGE_TOLERANCE, "1.5/255")
+                }
+            });
+            image::grade(
+                picture,
+                &submitted,
+                &image::ImageRules {
+                    tolerance,
+                    neighbourhood: rules.neighbourhood,
+                    max_share: rules.max_share,
+                },
+                (&reference_name, &test_name),
+                heatmap,
+            )
+        }
+        (Loaded::Trace(reference), Kind::Trace) => {
+            if heatmap.is_some() {
+                return Err(Error::Input(
+                    "error: --heatmap applies to images, not to traces".to_string(),
+                ));
+            }
+            let name = input.name.clone();
+            let diff = trace::grade(reference, &name, input.reader, &rules.trace)?;
+            let pass = diff.pass();
+            let text = diff.text(&name, &reference_name);
+            let mut v = serde_json::to_value(&diff).expect("values serialise");
+            v["kind"] = "trace".into();
+            v["reference"] = reference_name.clone().into();
+            v["test"] = name.clone().into();
+            v["pass"] = pass.into();
+            v["score"] = json!({"right": diff.right, "total": diff.reference_pixels});
+            Ok(Outcome {
+                pass,
+                right: diff.right as u64,
+                total: diff.reference_pixels as u64,
+                reason: if pass {
+                    String::new()
+                } else {
+                    diff.first_reason()
+                },
+                text,
+                json: v,
+            })
+        }
+        (loaded, kind) => {
+            let k = match loaded {
+                Loaded::Image(..) => Kind::Image,
+                Loaded::Trace(_) => Kind::Trace,
+            };
+            Err(Error::Input(format!(
+                "error: {reference_name} is {} and {test_name} {}: compare two images or two traces",
+                k.a(),
+                kind.a()
+            )))
+        }
     }
 }
 
 /// Run a comparison.
 pub fn run(config: &CompareConfig) -> Result<Outcome> {
-    if config.neighbourhood == 0
-        || config.neighbourhood.is_multiple_of(2)
-        || config.neighbourhood > 15
-    {
-        return Err(Error::Input(format!(
-            "error: --neighbourhood {} must be odd, 1 to 15 (3 compares each pixel with the best of its 3 × 3 neighbours)",
-            config.neighbourhood
-        )));
+    let rules = Rules::of(config)?;
+    if let Some(h) = &config.heatmap {
+        crate::output::check_out_file("--heatmap", h, &[&config.reference, &config.test])?;
     }
-    if let Some(t) = config.tolerance
-        && !(t.is_finite() && t >= 0.0)
-    {
-        return Err(Error::Input(format!(
-            "error: --tolerance {t} must be a finite number ≥ 0"
-        )));
-    }
-    if !(0.0..=1.0).contains(&config.max_share) {
-        return Err(Error::Input(format!(
-            "error: --max-share {} must be in [0, 1]",
-            config.max_share
-        )));
-    }
-    let (rb, tb) = (read_input(&config.reference)?, read_input(&config.test)?);
-    let (kr, kt) = (kind(&config.reference, &rb)?, kind(&config.test, &tb)?);
-    if kr != kt {
-        return Err(Error::Input(format!(
-            "error: {} is {} and {} {}: compare two images or two traces",
-            printable_path(&config.reference),
-            if kr == "image" { "an image" } else { "a trace" },
-            printable_path(&config.test),
-            if kt == "image" { "an image" } else { "a trace" },
-        )));
-    }
-    if kr == "image" {
-        if let Some(h) = &config.heatmap {
-            crate::output::check_out_file("--heatmap", h, &[&config.reference, &config.test])?;
-        }
-        compare_images(config, &rb, &tb)
-    } else {
-        if config.channel.is_some() || config.heatmap.is_some() || config.neighbourhood != 1 {
-            return Err(Error::Input(
-                "error: --channel, --heatmap and --neighbourhood apply to images, not to traces"
-                    .to_string(),
-            ));
-        }
-        compare_traces(config, rb, tb)
-    }
+    let loaded = load_reference(&config.reference, &rules)?;
+    grade(
+        &loaded,
+        &config.reference,
+        &config.test,
+        &rules,
+        config.heatmap.as_deref(),
+    )
 }
 
-fn compare_images(config: &CompareConfig, rb: &[u8], tb: &[u8]) -> Result<Outcome> {
-    if rb.len() as u64 > image::MAX_IMAGE_BYTES || tb.len() as u64 > image::MAX_IMAGE_BYTES {
-        return Err(Error::Input(format!(
-            "error: an image to compare is over {} bytes",
-            image::MAX_IMAGE_BYTES
-        )));
-    }
-    let reference = image::decode(&config.reference, rb, config.channel.as_deref())?;
-    let test = image::decode(&config.test, tb, config.channel.as_deref())?;
-    let exr = image::sniff(rb) == Some(image::Format::Exr);
-    let tolerance = config.tolerance.unwrap_or(if exr {
-        DEFAULT_EXR_TOLERANCE
-    } else {
-        DEFAULT_IMAGE_TOLERANCE
-    });
-    let diff = image::compare(&reference, &test, tolerance, config.neighbourhood)?;
-    let pass = diff.share_over <= config.max_share;
-    if let Some(path) = &config.heatmap {
-        let title = format!(
-            "compare: {} against {}",
-            printable_path(&config.test),
-            printable_path(&config.reference)
-        );
-        let figure = image::heatmap(&diff, &title);
-        let mut png = Vec::new();
-        {
-            use ::image::ImageEncoder;
-            ::image::codecs::png::PngEncoder::new(&mut png)
-                .write_image(
-                    figure.png.as_raw(),
-                    figure.png.width(),
-                    figure.png.height(),
-                    ::image::ExtendedColorType::Rgb8,
-                )
-                .map_err(|e| Error::Input(format!("error: cannot encode the heat map: {e}")))?;
-        }
-        // Not being able to write it is a bad argument (exit 2), not a difference (1).
-        crate::output::write_atomic(path, |w| std::io::Write::write_all(w, &png))
-            .map_err(|e| Error::Input(e.to_string()))?;
-    }
-    let report = if config.json {
-        let mut v = serde_json::to_value(&diff).expect("numbers serialise");
-        v["kind"] = "image".into();
-        v["reference"] = printable_path(&config.reference).into();
-        v["test"] = printable_path(&config.test).into();
-        v["max_share"] = config.max_share.into();
-        v["pass"] = pass.into();
-        // Infinite maxima as strings, as every JSON of the tracer writes them.
-        if !diff.max.is_finite() {
-            v["max"] = "inf".into();
-        }
-        v.to_string()
-    } else {
-        let [w, h] = diff.size;
-        let n = u64::from(w) * u64::from(h);
-        let mut lines = vec![
-            format!(
-                "compare: {} against {} — {w} × {h}, {}{}",
-                printable_path(&config.test),
-                printable_path(&config.reference),
-                diff.channels.join(" "),
-                if diff.neighbourhood > 1 {
-                    format!(
-                        ", each pixel against the best of its {k} × {k} neighbours",
-                        k = diff.neighbourhood
-                    )
-                } else {
-                    String::new()
-                }
-            ),
-            format!(
-                "  mean |Δ| {:.6}   RMSE {:.6}   max {}",
-                diff.mean_abs,
-                diff.rmse,
-                if diff.max.is_finite() {
-                    format!("{:.6}", diff.max)
-                } else {
-                    "inf".to_string()
-                }
-            ),
-            format!(
-                "  {} of {n} pixels ({:.4} %) over the tolerance {}",
-                diff.over,
-                100.0 * diff.share_over,
-                tolerance
-            ),
-        ];
-        if diff.finite_mismatch > 0 {
-            lines.push(format!(
-                "  {} pixels finite in one image and not in the other (a hit against a miss)",
-                diff.finite_mismatch
-            ));
-        }
-        lines.push(if pass {
-            "  within the tolerance".to_string()
-        } else {
-            format!(
-                "  BEYOND the tolerance: {:.4} % of the pixels, {:.4} % allowed (--max-share)",
-                100.0 * diff.share_over,
-                100.0 * config.max_share
-            )
-        });
-        lines.join("\n")
-    };
-    Ok(Outcome { pass, report })
+/// An error as `--json` prints it: one object, with the message and the exit status.
+pub fn error_json(e: &Error) -> String {
+    json!({"pass": false, "error": e.to_string(), "exit": e.exit_code()}).to_string()
 }
 
-fn compare_traces(config: &CompareConfig, rb: Vec<u8>, tb: Vec<u8>) -> Result<Outcome> {
-    let reference = trace::Traces::parse(printable_path(&config.reference), rb)?;
-    let test = trace::Traces::parse(printable_path(&config.test), tb)?;
-    let tolerance = config.tolerance.unwrap_or(DEFAULT_TRACE_TOLERANCE);
-    let diff = trace::compare(&reference, &test, tolerance)?;
-    let pass = diff.pass();
-    let report = if config.json {
-        let mut v = serde_json::to_value(&diff).expect("values serialise");
-        v["kind"] = "trace".into();
-        v["reference"] = printable_path(&config.reference).into();
-        v["test"] = printable_path(&config.test).into();
-        v["pass"] = pass.into();
-        v.to_string()
-    } else {
-        let mut lines = vec![format!(
-            "compare: {} against {} — {} of {} pixels agree ({} quantities compared, relative tolerance {tolerance})",
-            printable_path(&config.test),
-            printable_path(&config.reference),
-            diff.agree,
-            diff.pixels,
-            diff.compared
-        )];
-        for d in &diff.differences {
-            lines.push(format!(
-                "pixel ({},{}): {} differs: expected {}, got {} — check {}",
-                d.pixel[0],
-                d.pixel[1],
-                d.quantity,
-                trace::show(&d.expected),
-                trace::show(&d.got),
-                d.check
-            ));
-        }
-        let some = |pixels: &[[u64; 2]]| {
-            let shown: Vec<String> = pixels
-                .iter()
-                .take(5)
-                .map(|p| format!("({},{})", p[0], p[1]))
-                .collect();
-            let more = if pixels.len() > 5 { ", …" } else { "" };
-            format!("{}{more}", shown.join(", "))
-        };
-        if !diff.missing_pixels.is_empty() {
-            lines.push(format!(
-                "{} reference pixels are not in the submission: {}",
-                diff.missing_pixels.len(),
-                some(&diff.missing_pixels)
-            ));
-        }
-        if !diff.empty_pixels.is_empty() {
-            lines.push(format!(
-                "{} submitted pixels carry none of the quantities: {}",
-                diff.empty_pixels.len(),
-                some(&diff.empty_pixels)
-            ));
-        }
-        for p in &diff.unmatched {
-            lines.push(format!(
-                "pixel ({},{}): not in the reference (make it with --pixels FILE listing this pixel)",
-                p[0], p[1]
-            ));
-        }
-        if !diff.missing.is_empty() {
-            lines.push(format!(
-                "not graded (the submission never gives them): {}",
-                diff.missing.join(", ")
-            ));
-        }
-        if diff.compared == 0 {
-            lines.push(
-                "nothing to grade: no quantity of the reference is in the submission".to_string(),
-            );
-        }
-        lines.join("\n")
-    };
-    Ok(Outcome { pass, report })
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tolerances_are_kept_as_written() {
+        let t = Tolerance::parse("1.5/255").unwrap();
+        assert_eq!(t.text, "1.5/255");
+        assert!((t.value - 1.5 / 255.0).abs() < 1e-15);
+        assert_eq!(Tolerance::parse("1e-4").unwrap().value, 1e-4);
+        assert!(Tolerance::parse("-1").is_err());
+        assert!(Tolerance::parse("1/0").is_err());
+        assert!(Tolerance::parse("x").is_err());
+    }
 }

@@ -73,6 +73,17 @@ pub fn framed_image(
     sidebar_width: u32,
     sidebar: impl FnOnce(&mut Canvas, f32, f32),
 ) -> crate::draw::Figure {
+    framed_image_tall(img, title, (sidebar_width, 320), sidebar)
+}
+
+/// [`framed_image`] with a sidebar of `(width, height)`: the figure is at least as tall
+/// as the sidebar needs, whatever the image's size.
+pub fn framed_image_tall(
+    img: &image::RgbImage,
+    title: &str,
+    (sidebar_width, sidebar_height): (u32, u32),
+    sidebar: impl FnOnce(&mut Canvas, f32, f32),
+) -> crate::draw::Figure {
     const TITLE: u32 = 44;
     let longest = img.width().max(img.height()).max(1);
     let scale = (480 / longest).clamp(1, 64);
@@ -81,7 +92,7 @@ pub fn framed_image(
     let title_w = text_width(title, 17.0).ceil() as u32 + 24;
     let mut c = Canvas::new(
         (w + sidebar_width + 20).max(title_w),
-        (h + TITLE).max(TITLE + 320),
+        (h + TITLE).max(TITLE + sidebar_height),
     );
     c.text(10.0, 28.0, 17.0, palette::INK, Align::Left, title);
     c.blit(0, TITLE, img, scale);

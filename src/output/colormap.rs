@@ -1,7 +1,7 @@
 //! Colour encodings shared by every image: linear → sRGB, and the false-colour map.
 
 /// The sRGB transfer function (IEC 61966-2-1): linear `[0, 1]` → encoded `[0, 1]`.
-fn srgb_encode(x: f64) -> f64 {
+pub fn srgb_encode(x: f64) -> f64 {
     if x <= 0.003_130_8 {
         12.92 * x
     } else {
@@ -10,7 +10,7 @@ fn srgb_encode(x: f64) -> f64 {
 }
 
 /// Its inverse: encoded `[0, 1]` → linear.
-fn srgb_decode(s: f64) -> f64 {
+pub fn srgb_decode(s: f64) -> f64 {
     if s <= 0.040_45 {
         s / 12.92
     } else {

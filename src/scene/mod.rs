@@ -275,10 +275,7 @@ impl Scene {
                 MAX_SCENE_BYTES,
             ));
         }
-        read_source(SourceText {
-            name: name.to_string(),
-            text: text.to_string(),
-        })
+        read_source(SourceText::new(name.to_string(), text.to_string()))
     }
 
     /// Parse and validate a scene given as bytes (a file's contents): they must be UTF-8

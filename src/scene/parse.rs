@@ -939,43 +939,8 @@ fn a_type(v: &DeValue<'_>) -> String {
     }
 }
 
-/// The known key closest to a misspelt one: a key it is a prefix of or that is a prefix
-/// of it (`fov` → `fov_y`, `spheres` → `sphere`) first, else one at most one edit away
-/// (two for names of five or more characters: `centre` → `center`, `colour` → `color`).
 fn suggestion<'k>(name: &str, known: &[&'k str]) -> Option<&'k str> {
-    let name = name.to_lowercase();
-    if name.is_empty() || name.chars().count() > 64 {
-        return None;
-    }
-    if let Some(&k) = known
-        .iter()
-        .find(|k| k.starts_with(name.as_str()) || name.starts_with(**k))
-    {
-        return Some(k);
-    }
-    let limit = if name.chars().count() >= 5 { 2 } else { 1 };
-    known
-        .iter()
-        .map(|&k| (k, edit_distance(&name, k)))
-        .filter(|&(_, d)| d <= limit)
-        .min_by_key(|&(_, d)| d)
-        .map(|(k, _)| k)
-}
-
-/// Levenshtein distance, by characters (the two-row dynamic programme).
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut row = vec![i + 1; b.len() + 1];
-        for (j, &cb) in b.iter().enumerate() {
-            row[j + 1] = (prev[j] + usize::from(ca != cb))
-                .min(prev[j + 1] + 1)
-                .min(row[j] + 1);
-        }
-        prev = row;
-    }
-    prev[b.len()]
+    crate::suggest::closest(name, known)
 }
 
 /// A 2D direction must have length at least [`MIN_LENGTH`] (a zero direction would make
@@ -1003,6 +968,5 @@ mod tests {
         assert_eq!(suggestion("centre", SPHERE_KEYS), Some("center"));
         assert_eq!(suggestion("colour", SPHERE_KEYS), Some("color"));
         assert_eq!(suggestion("wibble", SPHERE_KEYS), None);
-        assert_eq!(edit_distance("kitten", "sitting"), 3);
     }
 }

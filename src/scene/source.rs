@@ -28,21 +28,43 @@ pub struct SourceText {
     pub name: String,
     /// The TOML text.
     pub text: String,
+    /// Where the text starts in its file, 1-based line and column: `(1, 1)` for a whole
+    /// file, later for one value of a trace file read a value at a time.
+    pub origin: (usize, usize),
 }
 
 impl SourceText {
+    /// A whole file's text.
+    pub fn new(name: String, text: String) -> SourceText {
+        SourceText {
+            name,
+            text,
+            origin: (1, 1),
+        }
+    }
+
+    /// A piece of a file that starts at `line`, `column` (1-based): its messages give
+    /// the file's own line and column.
+    pub fn piece(name: String, text: String, (line, column): (usize, usize)) -> SourceText {
+        SourceText {
+            name,
+            text,
+            origin: (line.max(1), column.max(1)),
+        }
+    }
+
     /// The text of a file read as bytes, which must be UTF-8: otherwise an error at the
     /// line and column of the first byte that is not.
     pub fn from_bytes(name: String, bytes: Vec<u8>) -> Result<SourceText> {
         match String::from_utf8(bytes) {
-            Ok(text) => Ok(SourceText { name, text }),
+            Ok(text) => Ok(SourceText::new(name, text)),
             Err(e) => {
                 let at = e.utf8_error().valid_up_to();
                 let byte = e.as_bytes()[at];
                 // The lossy text has the same bytes up to `at`, so the offset, line and
                 // column are those of the file; the bad byte shows as U+FFFD.
                 let text = String::from_utf8_lossy(e.as_bytes()).into_owned();
-                let source = SourceText { name, text };
+                let source = SourceText::new(name, text);
                 Err(Error::Input(source.message_at(
                     Some(at..at + 1),
                     &format!(
@@ -54,14 +76,20 @@ impl SourceText {
         }
     }
 
-    /// 1-based line and column (in characters) of a byte offset.
+    /// 1-based line and column (in characters) of a byte offset, in the file the text
+    /// is from.
     pub fn line_col(&self, offset: usize) -> (usize, usize) {
         let offset = offset.min(self.text.len());
         let before = &self.text[..floor_char_boundary(&self.text, offset)];
-        let line = before.matches('\n').count() + 1;
+        let newlines = before.matches('\n').count();
         let line_start = before.rfind('\n').map_or(0, |i| i + 1);
         let col = before[line_start..].chars().count() + 1;
-        (line, col)
+        let (line0, col0) = self.origin;
+        if newlines == 0 {
+            (line0, col0 + col - 1)
+        } else {
+            (line0 + newlines, col)
+        }
     }
 
     /// The full message for an error at `span`: `error: name:line:col: message` followed
@@ -94,7 +122,13 @@ impl SourceText {
             .unwrap_or("")
             .trim_end_matches('\r');
         let len = line_text.chars().count();
-        let c0 = (col - 1).min(len);
+        // The column within the shown text (a piece's first line starts at its origin).
+        let c0 = if line == self.origin.0 {
+            col - self.origin.1
+        } else {
+            col - 1
+        }
+        .min(len);
         // The caret covers the span, clipped to the first line of it.
         let span_chars = self.text.get(span.clone()).map_or(1, |s| {
             s.chars().take(len + 1).take_while(|&c| c != '\n').count()
@@ -249,10 +283,7 @@ mod tests {
     use super::*;
 
     fn src(text: &str) -> SourceText {
-        SourceText {
-            name: "t.toml".into(),
-            text: text.into(),
-        }
+        SourceText::new("t.toml".into(), text.into())
     }
 
     #[test]
@@ -306,6 +337,20 @@ mod tests {
             err.starts_with("error: f.toml:2:7: the file is not valid UTF-8: byte 0xFF"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn a_piece_reports_its_file_position() {
+        let s = SourceText::piece("f.jsonl".into(), "{\"a\": x,\n \"b\": y}".into(), (7, 5));
+        assert_eq!(s.line_col(0), (7, 5));
+        assert_eq!(s.line_col(6), (7, 11));
+        assert_eq!(s.line_col(s.text.find('y').unwrap()), (8, 7));
+        let m = s.message_at(Some(6..7), "bad");
+        assert!(m.starts_with("error: f.jsonl:7:11: bad\n"), "{m}");
+        // The caret is under the x of the piece's first line.
+        let (shown, caret) = (m.lines().nth(2).unwrap(), m.lines().nth(3).unwrap());
+        let at = caret.find('^').unwrap();
+        assert_eq!(&shown[at..at + 1], "x", "{m}");
     }
 
     #[test]

@@ -1,0 +1,401 @@
+//! The usual mistakes of the lecture's assignments, recognised from a submission's
+//! numbers: each mistake, applied to the reference's own values, predicts what a
+//! student who made it would have submitted; when the prediction matches nearly every
+//! pixel that differs, the grader names the mistake in one line.
+//!
+//! The predictions use only the reference trace's numbers and the tracer's own
+//! functions. The camera and ray mistakes rebuild the pixel's point from the reference
+//! frame: with `α = (s − C)·u` and `β = (s − C)·v` (the pixel's offsets across the image
+//! plane, `(i+½)·W/X − W/2` and `(j+½)·H/Y − H/2`), the lecture's
+//! `s = L + u·(i+½)·W/X + v·(j+½)·H/Y` is `s = C + u·α + v·β`, and a mistaken frame
+//! `C', u', v'` gives `s' = C' + u'·α + v'·β`. The objects that ray meets are tested by
+//! the same sphere and slab functions as the reference ([`crate::trace::sphere_trace`],
+//! [`crate::trace::box_trace`]), in `f64`.
+
+#![allow(non_snake_case)] // lecture symbols
+
+use glam::DVec3;
+use serde_json::{Value, json};
+
+use super::trace::{Recognised, Reference, explains};
+use crate::error::Result;
+use crate::scene::{AxisBox, Sphere};
+use crate::trace::{HitTrace, ObjectTrace, box_trace, offer_hit, sphere_trace};
+
+/// A mistake the grader recognises.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mistake {
+    /// `u` and `v` exchanged.
+    UvSwapped,
+    /// `u = U`, never divided by `|U|` (and `v = n × U` with it).
+    UNotNormalised,
+    /// `n = (COI − e)/|COI − e|`: pointing into the scene.
+    NFlipped,
+    /// `U = n × V_up`: `u` and `v` both point the other way.
+    CrossOrder,
+    /// Rays through the pixels' corners where the reference's pass through their
+    /// centres (or the other way round).
+    HalfPixel,
+    /// Rows counted from the top: row `j` is the reference's row `Y − 1 − j`.
+    RowsFromTop,
+    /// The larger root `(−b + √disc)/2a` kept instead of the smallest positive one.
+    LargerRoot,
+    /// A box hit when `tnear ≤ tfar`, without `tfar ≥ 0`: boxes behind the eye are hit.
+    NoTfarCheck,
+}
+
+impl Mistake {
+    /// Every mistake, in the order they are tried (the first that explains wins a tie).
+    pub const ALL: &'static [Mistake] = &[
+        Mistake::RowsFromTop,
+        Mistake::HalfPixel,
+        Mistake::UvSwapped,
+        Mistake::UNotNormalised,
+        Mistake::NFlipped,
+        Mistake::CrossOrder,
+        Mistake::LargerRoot,
+        Mistake::NoTfarCheck,
+    ];
+
+    /// Its short name, as `--json` gives it.
+    pub fn key(self) -> &'static str {
+        match self {
+            Mistake::UvSwapped => "uv_swapped",
+            Mistake::UNotNormalised => "u_not_normalised",
+            Mistake::NFlipped => "n_flipped",
+            Mistake::CrossOrder => "cross_order",
+            Mistake::HalfPixel => "half_pixel",
+            Mistake::RowsFromTop => "rows_from_top",
+            Mistake::LargerRoot => "larger_root",
+            Mistake::NoTfarCheck => "no_tfar_check",
+        }
+    }
+
+    /// The line a student reads (`corner`: the reference puts rays through corners;
+    /// `rows`: the image's height, when known).
+    pub fn message(self, corner: bool, rows: Option<u64>) -> String {
+        match self {
+            Mistake::UvSwapped => "u and v are swapped: your u is the reference's v and your v its u (u = U / |U| runs along the image's rows, v = n × u up its columns)".to_string(),
+            Mistake::UNotNormalised => "u is not normalised: your u is U = V_up × n itself, not U / |U| (and v = n × u inherits its length)".to_string(),
+            Mistake::NFlipped => "n points the wrong way: yours is (COI − e)/|COI − e|, into the scene; the lecture's n = (e − COI)/|e − COI| points back at the eye".to_string(),
+            Mistake::CrossOrder => "the cross product is the wrong way round: your u is n × V_up, the lecture's is V_up × n, so u and v both point the other way".to_string(),
+            Mistake::HalfPixel if corner => "a half-pixel offset: your rays pass through the pixels' centres, s = L + u·(i+½)·W/X + v·(j+½)·H/Y; the reference's (made with --pixel-at corner) through their corners".to_string(),
+            Mistake::HalfPixel => "a half-pixel offset: your rays pass through the pixels' lower-left corners, s = L + u·i·W/X + v·j·H/Y; the reference's through their centres, (i+½) and (j+½) (if your course puts s at the corner, grade against a reference made with --pixel-at corner)".to_string(),
+            Mistake::RowsFromTop => format!(
+                "rows counted from the top: your row j is the reference's row Y−1−j{} (j = 0 is the bottom row)",
+                rows.map(|y| format!(" (Y = {y})")).unwrap_or_default()
+            ),
+            Mistake::LargerRoot => "the larger root kept: your t is (−b + √disc)/2a, the far side of the sphere; keep the smallest root t > 0".to_string(),
+            Mistake::NoTfarCheck => "a box behind the eye is hit: you test tnear ≤ tfar without tfar ≥ 0 (tfar < 0 means the whole box is behind the eye: a miss)".to_string(),
+        }
+    }
+
+    /// What a student who made this mistake would have submitted for the pixel of
+    /// reference trace `r` (several variants where students go more than one way;
+    /// none where the mistake changes nothing the numbers can tell). Keys a prediction
+    /// cannot make are left out of it and are not judged.
+    pub fn predict(self, r: &Value, reference: &Reference) -> Result<Vec<Value>> {
+        Ok(match self {
+            Mistake::RowsFromTop => {
+                let (Some([_, y]), Some([i, j])) = (reference.resolution, pixel(r)) else {
+                    return Ok(Vec::new());
+                };
+                match reference.trace([i, y - 1 - j])? {
+                    Some(mut mirror) if y - 1 - j != j => {
+                        mirror["pixel"] = json!([i, j]);
+                        vec![mirror]
+                    }
+                    _ => Vec::new(),
+                }
+            }
+            Mistake::LargerRoot => {
+                let mut p = without_hit(r);
+                let mut changed = false;
+                for o in objects_mut(&mut p) {
+                    if let Some([_, t1]) = o.get("roots").and_then(pair) {
+                        o["t"] = if t1 > 0.0 { json!(t1) } else { Value::Null };
+                        changed = true;
+                    }
+                }
+                if changed { vec![p] } else { Vec::new() }
+            }
+            Mistake::NoTfarCheck => {
+                // Without the check, tnear ≤ tfar hits: at tnear, or (a student who
+                // follows the handout's inside rule) at tfar when tnear < 0.
+                let mut variants = Vec::new();
+                for at_tfar in [false, true] {
+                    let mut p = without_hit(r);
+                    let mut changed = false;
+                    for o in objects_mut(&mut p) {
+                        let (Some(tnear), Some(tfar)) = (
+                            o.get("tnear").and_then(number),
+                            o.get("tfar").and_then(number),
+                        ) else {
+                            continue;
+                        };
+                        if o.get("t").is_some_and(Value::is_null) && tnear <= tfar {
+                            let t = if at_tfar && tnear < 0.0 { tfar } else { tnear };
+                            o["t"] = json!(t);
+                            changed = true;
+                        }
+                    }
+                    if changed {
+                        variants.push(p);
+                    }
+                }
+                variants
+            }
+            Mistake::HalfPixel
+            | Mistake::UvSwapped
+            | Mistake::UNotNormalised
+            | Mistake::NFlipped
+            | Mistake::CrossOrder => {
+                let Some(f) = Frame::of(r, reference.resolution) else {
+                    return Ok(Vec::new());
+                };
+                f.mistaken(self, r).into_iter().collect()
+            }
+        })
+    }
+}
+
+/// The reference frame and pixel, as numbers.
+struct Frame {
+    N: DVec3,
+    n: DVec3,
+    U: DVec3,
+    u: DVec3,
+    v: DVec3,
+    d: f64,
+    H: f64,
+    W: f64,
+    C: DVec3,
+    e: DVec3,
+    /// `(s − C)·u` and `(s − C)·v`.
+    alpha: f64,
+    beta: f64,
+    /// The pixel pitch `W/X`, `H/Y` (when the resolution is known).
+    pitch: Option<(f64, f64)>,
+    corner: bool,
+}
+
+impl Frame {
+    fn of(r: &Value, resolution: Option<[u64; 2]>) -> Option<Frame> {
+        let c = r.get("camera")?;
+        let v3 = |v: &Value, k: &str| vector(v.get(k)?);
+        let num = |k: &str| number(c.get(k)?);
+        let (C, u, v) = (v3(c, "C")?, v3(c, "u")?, v3(c, "v")?);
+        let s = v3(r.get("ray")?, "s")?;
+        let (H, W) = (num("H")?, num("W")?);
+        Some(Frame {
+            N: v3(c, "N")?,
+            n: v3(c, "n")?,
+            U: v3(c, "U")?,
+            u,
+            v,
+            d: num("d")?,
+            H,
+            W,
+            C,
+            e: v3(r.get("ray")?, "origin")?,
+            alpha: (s - C).dot(u),
+            beta: (s - C).dot(v),
+            pitch: resolution.map(|[x, y]| (W / x as f64, H / y as f64)),
+            corner: r.get("pixel_at").and_then(Value::as_str) == Some("corner"),
+        })
+    }
+
+    /// The trace a student with `mistake` would have made: the frame they would have
+    /// built, their pixel's point and ray, and what that ray meets.
+    fn mistaken(&self, mistake: Mistake, r: &Value) -> Option<Value> {
+        let Frame {
+            N,
+            n,
+            U,
+            u,
+            v,
+            d,
+            C,
+            e,
+            ..
+        } = *self;
+        let (mut alpha, mut beta) = (self.alpha, self.beta);
+        // (N', n', U', u', v', C'); None: a key the mistake leaves open.
+        let (N2, n2, U2, u2, v2, C2) = match mistake {
+            Mistake::UvSwapped => (Some(N), n, None, v, u, C),
+            Mistake::UNotNormalised => (Some(N), n, Some(U), U, n.cross(U), C),
+            // A student may flip N (COI − e) or only n; U = V_up × n' flips with n.
+            Mistake::NFlipped => (None, -n, Some(-U), -u, v, e + d * n),
+            Mistake::CrossOrder => (Some(N), n, Some(-U), -u, -v, C),
+            Mistake::HalfPixel => {
+                let (px, py) = self.pitch?;
+                let shift = if self.corner { 0.5 } else { -0.5 };
+                alpha += shift * px;
+                beta += shift * py;
+                (Some(N), n, Some(U), u, v, C)
+            }
+            _ => return None,
+        };
+        let L2 = C2 - u2 * (self.W / 2.0) - v2 * (self.H / 2.0);
+        let s2 = C2 + u2 * alpha + v2 * beta;
+        let D2 = s2 - e;
+        let mut p = r.clone();
+        let camera = &mut p["camera"];
+        for (key, value) in [
+            ("N", N2),
+            ("n", Some(n2)),
+            ("U", U2),
+            ("u", Some(u2)),
+            ("v", Some(v2)),
+            ("C", Some(C2)),
+            ("L", Some(L2)),
+        ] {
+            match value {
+                Some(x) => camera[key] = json!(x.to_array()),
+                None => {
+                    camera.as_object_mut()?.remove(key);
+                }
+            }
+        }
+        p["ray"]["s"] = json!(s2.to_array());
+        p["ray"]["direction_lecture"] = json!(D2.to_array());
+        p["ray"]["direction"] = json!(D2.to_array());
+        // The objects the mistaken ray meets, by the tracer's own functions.
+        let mut best: Option<HitTrace<f64>> = None;
+        let mut objects = Vec::new();
+        for o in r
+            .get("objects")
+            .and_then(Value::as_array)
+            .into_iter()
+            .flatten()
+        {
+            let index = o.get("index")?.as_u64()? as usize;
+            let (object, hit): (ObjectTrace<f64>, _) =
+                match o.get("kind").and_then(Value::as_str)? {
+                    "sphere" => {
+                        let sphere = Sphere {
+                            center: vector(o.get("center")?)?,
+                            radius: number(o.get("radius")?)?,
+                            color: DVec3::ZERO,
+                        };
+                        sphere_trace(index, &sphere, e, D2)
+                    }
+                    "box" => {
+                        let b = AxisBox {
+                            min: vector(o.get("min")?)?,
+                            max: vector(o.get("max")?)?,
+                            color: DVec3::ZERO,
+                        };
+                        box_trace(index, &b, e, D2)
+                    }
+                    _ => return None,
+                };
+            objects.push(serde_json::to_value(&object).ok()?);
+            offer_hit(&mut best, hit);
+        }
+        p["objects"] = Value::Array(objects);
+        p["hit"] = serde_json::to_value(&best).ok()?;
+        p.as_object_mut()?.remove("render");
+        Some(p)
+    }
+}
+
+/// The pixel `[i, j]` of a trace.
+fn pixel(r: &Value) -> Option<[u64; 2]> {
+    super::trace::pixel_of(r)
+}
+
+use super::trace::number;
+
+fn vector(v: &Value) -> Option<DVec3> {
+    match v.as_array()?.as_slice() {
+        [x, y, z] => Some(DVec3::new(number(x)?, number(y)?, number(z)?)),
+        _ => None,
+    }
+}
+
+fn pair(v: &Value) -> Option<[f64; 2]> {
+    match v.as_array()?.as_slice() {
+        [a, b] => Some([number(a)?, number(b)?]),
+        _ => None,
+    }
+}
+
+/// A copy of `r` without what an object-level mistake cannot predict: the nearest hit
+/// and the final colour depend on every object.
+fn without_hit(r: &Value) -> Value {
+    let mut p = r.clone();
+    if let Some(map) = p.as_object_mut() {
+        map.remove("hit");
+        map.remove("render");
+    }
+    p
+}
+
+fn objects_mut(p: &mut Value) -> impl Iterator<Item = &mut Value> {
+    p.get_mut("objects")
+        .and_then(Value::as_array_mut)
+        .into_iter()
+        .flatten()
+}
+
+/// At most this many differing pixels are tried against every mistake: enough to tell
+/// (a mistake explains all of them or few), and bounded for a file of any size.
+pub const MAX_TRIED: usize = 4096;
+
+/// A mistake is named when it explains at least this share of the differing pixels
+/// tried: the predictions are the reference's own `f64` arithmetic, so a student who
+/// made exactly that mistake matches every pixel to the tolerance; 0.9 leaves room for
+/// the few rays that graze an outline, where one rounding decides hit or miss.
+pub const EXPLAINS_SHARE: f64 = 0.9;
+
+/// What the differing pixels say about each mistake.
+#[derive(Clone, Debug, Default)]
+pub struct Evidence {
+    tried: usize,
+    explained: Vec<usize>,
+    corner: bool,
+}
+
+impl Evidence {
+    /// Try every mistake on one differing pixel (reference trace `r`, submission `t`).
+    pub fn weigh(&mut self, reference: &Reference, r: &Value, t: &Value, tol: f64) -> Result<()> {
+        if self.tried >= MAX_TRIED {
+            return Ok(());
+        }
+        if self.explained.is_empty() {
+            self.explained = vec![0; Mistake::ALL.len()];
+            self.corner = r.get("pixel_at").and_then(Value::as_str) == Some("corner");
+        }
+        self.tried += 1;
+        for (k, m) in Mistake::ALL.iter().enumerate() {
+            if m.predict(r, reference)?
+                .iter()
+                .any(|p| explains(p, r, t, tol))
+            {
+                self.explained[k] += 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// The mistake that explains the most differing pixels, if it explains at least
+    /// [`EXPLAINS_SHARE`] of them.
+    pub fn verdict(&self, resolution: Option<[u64; 2]>) -> Option<Recognised> {
+        let (k, &explained) = self
+            .explained
+            .iter()
+            .enumerate()
+            .max_by_key(|&(k, &n)| (n, std::cmp::Reverse(k)))?;
+        if explained == 0 || (explained as f64) < EXPLAINS_SHARE * self.tried as f64 {
+            return None;
+        }
+        let m = Mistake::ALL[k];
+        Some(Recognised {
+            mistake: m.key(),
+            message: m.message(self.corner, resolution.map(|[_, y]| y)),
+            explained,
+            tried: self.tried,
+        })
+    }
+}

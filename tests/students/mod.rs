@@ -1,0 +1,57 @@
+//! Independent student solutions to the six assignments of `docs/assignments/`,
+//! written from the handouts only (plain `f64`, the lecture's formulas), with the
+//! classic mistakes of the lecture available as switches.
+//!
+//! The code is a student's, on purpose: index loops and nested `if`s as a first
+//! graphics course writes them, not the tracer's idioms.
+#![allow(clippy::needless_range_loop, clippy::collapsible_if)]
+
+mod a1;
+mod a2;
+mod a3;
+mod a4;
+mod a5;
+mod a6;
+mod camera;
+mod json;
+mod scene;
+mod vec3;
+
+/// A mistake a student makes (the classic ones of the lecture).
+#[allow(dead_code)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mistake {
+    /// Uses v where u belongs and u where v belongs (labels swapped after computing them correctly).
+    UvSwapped,
+    /// u = U = V_up × n, never divided by |U|; v = n × u then has |U| too.
+    UNotNormalised,
+    /// n = (COI − e)/|COI − e| (points into the scene); everything after follows from that n.
+    NFlipped,
+    /// U = n × V_up (wrong order); v = n × u follows.
+    CrossOrder,
+    /// s = L + u·i·W/X + v·j·H/Y (the pixel's corner, no +½).
+    HalfPixel,
+    /// The loop counts j from the top: pixel [i, j] carries the values of the lecture's row Y−1−j.
+    RowsFromTop,
+    /// Sphere: keeps the larger root (−b + √disc)/2a (when > 0) instead of the smallest positive one.
+    LargerRoot,
+    /// Box: hit when tnear ≤ tfar, without the tfar ≥ 0 test.
+    NoTfarCheck,
+}
+
+/// Assignment `n`'s submission for the scene text `scene` (TOML), with `mistakes` applied
+/// (empty: a correct solution). For 1–5: the JSON Lines file contents the handout asks for.
+/// For 6: the PPM file bytes (P3 ASCII when `p3` is true, else P6 binary).
+#[allow(dead_code)]
+pub fn submission(n: u32, scene: &str, mistakes: &[Mistake], p3: bool) -> Vec<u8> {
+    let scene = scene::Scene::parse(scene);
+    match n {
+        1 => a1::submission(&scene, mistakes),
+        2 => a2::submission(&scene, mistakes),
+        3 => a3::submission(&scene, mistakes),
+        4 => a4::submission(&scene, mistakes),
+        5 => a5::submission(&scene, mistakes),
+        6 => a6::submission(&scene, mistakes, p3),
+        _ => panic!("there is no assignment {n}"),
+    }
+}
