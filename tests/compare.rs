@@ -377,3 +377,201 @@ fn a_partial_trace_is_graded_on_what_it_carries() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("error: bad.jsonl:2:"), "{}", stderr(&o));
 }
+
+/// What an image comparison prints: the tolerance as written, the largest difference of
+/// each channel, the worst pixel with both values; and how a comparison ends when its
+/// output cannot be written.
+#[test]
+fn the_report_names_the_tolerance_the_channels_and_the_worst_pixel() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    render(
+        d,
+        "a",
+        &["--scene", repo("scenes/tiny.toml").to_str().unwrap()],
+    );
+    let mut img = image::open(d.join("a/render.png")).unwrap().to_rgb8();
+    let before = *img.get_pixel(3, 2);
+    img.put_pixel(3, 2, image::Rgb([before[0], 0, before[2]]));
+    write_ppm(&img, &d.join("b.ppm"), &d.join("b3.ppm"));
+    let o = compare(d, &["a/render.png", "b.ppm", "--tolerance", "2/255"]);
+    assert_eq!(o.status.code(), Some(1));
+    let out = stdout(&o);
+    assert!(
+        out.contains("1 of 48 pixels (2.0833 %) over the tolerance 2/255"),
+        "{out}"
+    );
+    assert!(
+        out.contains(&format!(
+            "max |Δ| per channel: R 0.000000   G {:.6}   B 0.000000",
+            f64::from(before[1]) / 255.0
+        )),
+        "{out}"
+    );
+    // Column 3, row 2 from the top is (i, j) = (3, 3) of a 6-row image.
+    assert!(
+        out.contains(&format!(
+            "worst pixel (i, j) = (3, 3) (column 3, row 2 from the top): expected ({}, {}, {}), got ({}, 0, {})",
+            before[0], before[1], before[2], before[0], before[2]
+        )),
+        "{out}"
+    );
+    let o = compare(d, &["a/render.png", "b.ppm", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    assert_eq!(v["tolerance_text"], "1.5/255");
+    assert_eq!(v["worst"]["pixel"], serde_json::json!([3, 3]));
+    assert_eq!(v["score"], serde_json::json!({"right": 47, "total": 48}));
+    // With --json, bad input is one JSON object too (and the message on stderr).
+    let o = compare(d, &["a/render.png", "missing.ppm", "--json"]);
+    assert_eq!(o.status.code(), Some(2));
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    assert_eq!(v["exit"], 2);
+    assert_eq!(v["pass"], false);
+    assert!(v["error"].as_str().unwrap().contains("missing.ppm"), "{v}");
+    assert!(stderr(&o).contains("missing.ppm"));
+    // A closed pipe is not an error: the verdict stands (1 here, a pixel differs).
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_tracer"))
+        .args(["compare", "a/render.png", "b.ppm"])
+        .current_dir(d)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(1));
+    // A full disk is a file that could not be written: exit 1, said.
+    if Path::new("/dev/full").exists() {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_tracer"))
+            .args(["compare", "a/render.png", "a/render.png"])
+            .current_dir(d)
+            .stdout(std::fs::File::create("/dev/full").unwrap())
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1));
+        assert!(
+            stderr(&o).contains("cannot write the comparison"),
+            "{}",
+            stderr(&o)
+        );
+    }
+}
+
+/// P3 is read exactly as strictly as P6, a header number longer than any size is an
+/// error, and a JSON error is reported at one position, the file's.
+#[test]
+fn inputs_are_read_strictly_and_located_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for (name, bytes, want) in [
+        (
+            "extra.ppm",
+            &b"P3\n1 1\n255\n1 2 3 4\n"[..],
+            "1 more words after the 3 samples",
+        ),
+        (
+            "junk.ppm",
+            b"P3\n1 1\n255\n1 2 3\nend\n",
+            "1 more words after the 3 samples",
+        ),
+        (
+            "long.ppm",
+            b"P6\n00000000001 1\n255\n\x01\x02\x03",
+            "the width at byte 3 has 11 digits",
+        ),
+        (
+            "glued.ppm",
+            b"P3\n1x1\n255\n1 2 3\n",
+            "the width at byte 3 is not a whole number",
+        ),
+        (
+            "sample.ppm",
+            b"P3\n1 1\n255\n1 2 00000000003\n",
+            "a bad P3 sample \"00000000003\"",
+        ),
+    ] {
+        std::fs::write(d.join(name), bytes).unwrap();
+        let o = compare(d, &[name, name]);
+        assert_eq!(o.status.code(), Some(2), "{name}: {}", stderr(&o));
+        assert!(stderr(&o).contains(want), "{name}: {}", stderr(&o));
+    }
+    std::fs::write(d.join("ok.ppm"), b"P3\n1 1\n255\n1 2 3\n\n").unwrap();
+    assert_eq!(compare(d, &["ok.ppm", "ok.ppm"]).status.code(), Some(0));
+    // A JSON error: the file's line and column, once, and the line shown.
+    std::fs::write(d.join("ref.jsonl"), reference(d, &[])).unwrap();
+    std::fs::write(
+        d.join("bad.jsonl"),
+        "{\"pixel\": [0, 0]}\n  {\"pixel\": [1, 0] \"ray\": {}}\n",
+    )
+    .unwrap();
+    let o = compare(d, &["ref.jsonl", "bad.jsonl"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    assert!(
+        err.starts_with("error: bad.jsonl:2:20: not JSON: expected `,` or `}`\n"),
+        "{err}"
+    );
+    assert!(!err.contains("column"), "{err}");
+}
+
+/// A pixel written `2.0` is the pixel 2 in every input that names pixels: --pixel,
+/// a --pixels list of I,J lines, JSON lines, a JSON array, and a submission.
+#[test]
+fn a_pixel_written_with_a_zero_fraction_is_read_alike_everywhere() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let tiny = repo("scenes/tiny.toml");
+    let tiny = tiny.to_str().unwrap();
+    let pixels_of = |args: &[&str]| -> Vec<serde_json::Value> {
+        let mut all = vec!["--scene", tiny];
+        all.extend_from_slice(args);
+        let o = tracer(d, &all);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        stdout(&o)
+            .lines()
+            .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["pixel"].clone())
+            .collect()
+    };
+    let want = vec![serde_json::json!([2, 1])];
+    assert_eq!(
+        pixels_of(&["--pixel", "2.0,1", "--json", "--out", "o"]),
+        want
+    );
+    for (name, text) in [
+        ("lines.txt", "2.0,1\n"),
+        ("lines.jsonl", "{\"pixel\": [2.0, 1]}\n"),
+        ("array.json", "[{\"pixel\": [2.0, 1.0]}]"),
+    ] {
+        std::fs::write(d.join(name), text).unwrap();
+        assert_eq!(pixels_of(&["--pixels", name]), want, "{name}");
+    }
+    // A submission: (2.0, 1) grades as (2, 1); 2.5 is no pixel, anywhere.
+    std::fs::write(d.join("ref.jsonl"), reference(d, &[])).unwrap();
+    let refs = std::fs::read_to_string(d.join("ref.jsonl")).unwrap();
+    let line = refs
+        .lines()
+        .find(|l| l.starts_with("{\"pixel\":[2,1]"))
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_str(line).unwrap();
+    let sub = serde_json::json!({"pixel": [2.0, 1], "ray": {"s": v["ray"]["s"]}});
+    std::fs::write(d.join("sub.jsonl"), format!("{sub}\n")).unwrap();
+    let o = compare(d, &["ref.jsonl", "sub.jsonl"]);
+    assert!(
+        stdout(&o).contains("1 of 48 pixels right"),
+        "{}",
+        stdout(&o)
+    );
+    std::fs::write(d.join("half.txt"), "2.5,1\n").unwrap();
+    let o = tracer(d, &["--scene", tiny, "--pixels", "half.txt"]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = tracer(d, &["--scene", tiny, "--pixel", "2.5,1"]);
+    assert_eq!(o.status.code(), Some(2));
+    std::fs::write(d.join("half.jsonl"), "{\"pixel\": [2.5, 1]}\n").unwrap();
+    let o = compare(d, &["ref.jsonl", "half.jsonl"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("half.jsonl:1:1: a trace needs \"pixel\": [I, J]"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -292,3 +292,80 @@ fn figure_numbers_come_from_the_stage_functions() {
         );
     }
 }
+
+/// The heat map of `tracer compare --heatmap` at the handouts' sizes (8 × 6 and
+/// 160 × 120), with one differing value and with many: no label off the canvas or on
+/// another, and the colour bar reads the right way round — its largest tick at the top,
+/// and the largest difference in the bar's top colour.
+#[test]
+fn the_heat_map_key_is_readable_at_the_handouts_sizes() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut problems = Vec::new();
+    for (scene, size) in [
+        ("scenes/tiny.toml", "8x6"),
+        ("scenes/assignments/a6_render.toml", "160x120"),
+    ] {
+        let scene = common::repo(scene);
+        let scene = scene.to_str().unwrap();
+        for (out, encoding) in [("lin", "linear"), ("srgb", "srgb")] {
+            let o = tracer(
+                d,
+                &[
+                    "--scene",
+                    scene,
+                    "--size",
+                    size,
+                    "--stage",
+                    "render",
+                    "--png-encoding",
+                    encoding,
+                    "--out",
+                    out,
+                ],
+            );
+            assert!(o.status.success());
+        }
+        // One pixel off (a single value), and every pixel off by several values.
+        let mut img = image::open(d.join("lin/render.png")).unwrap().to_rgb8();
+        img.put_pixel(1, 1, image::Rgb([255, 0, 255]));
+        img.save(d.join("one.png")).unwrap();
+        for (test, what) in [("one.png", "one"), ("srgb/render.png", "many")] {
+            let name = format!("{size} {what}");
+            let o = tracer(
+                d,
+                &["compare", "lin/render.png", test, "--heatmap", "h.svg"],
+            );
+            assert_eq!(o.status.code(), Some(1), "{name}");
+            let svg = std::fs::read_to_string(d.join("h.svg")).unwrap();
+            problems.extend(faults(&name, &svg));
+            // The bar's ticks are numbers beside the bar: the largest is the highest.
+            let ticks: Vec<(f32, f64)> = texts(&svg)
+                .iter()
+                .filter_map(|t| Some((t.at.y0, t.text.parse::<f64>().ok()?)))
+                .collect();
+            assert!(ticks.len() >= 2, "{name}: ticks {:?}", ticks);
+            let top = ticks.iter().min_by(|a, b| a.0.total_cmp(&b.0)).unwrap();
+            let largest = ticks.iter().map(|t| t.1).fold(f64::MIN, f64::max);
+            assert_eq!(
+                top.1, largest,
+                "{name}: the top tick is not the largest: {ticks:?}"
+            );
+            assert!(svg.contains("worst: (i, j) = ("), "{name}");
+            if what == "one" {
+                // The one pixel that differs is drawn in the bar's top colour (viridis 1).
+                let o = tracer(
+                    d,
+                    &["compare", "lin/render.png", test, "--heatmap", "h.png"],
+                );
+                assert_eq!(o.status.code(), Some(1));
+                let map = image::open(d.join("h.png")).unwrap().to_rgb8();
+                let (w, h) = (img.width(), img.height());
+                let k = (480 / w.max(h)).clamp(1, 64);
+                let at = map.get_pixel(k + k / 2, 44 + k + k / 2);
+                assert_eq!(at.0, tracer::output::colormap::viridis(1.0), "{name}");
+            }
+        }
+    }
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}

@@ -154,6 +154,27 @@ impl<R: BufRead> Items<R> {
         }
     }
 
+    /// Consume the next `k` bytes (already looked at), keeping the line and column.
+    fn advance(&mut self, k: usize) {
+        let Ok(buf) = self.reader.fill_buf() else {
+            return;
+        };
+        let chunk = &buf[..k.min(buf.len())];
+        match chunk.iter().rposition(|&b| b == b'\n') {
+            Some(last) => {
+                self.line += chunk.iter().filter(|&&b| b == b'\n').count();
+                self.col = 1 + chunk[last + 1..]
+                    .iter()
+                    .filter(|&&b| b & 0xC0 != 0x80)
+                    .count();
+            }
+            None => self.col += chunk.iter().filter(|&&b| b & 0xC0 != 0x80).count(),
+        }
+        let n = chunk.len();
+        self.offset += n;
+        self.reader.consume(n);
+    }
+
     /// Skip white space; the next byte after it.
     fn skip_space(&mut self) -> Result<Option<u8>> {
         while let Some(b) = self.peek()? {
@@ -174,8 +195,17 @@ impl<R: BufRead> Items<R> {
         let (mut depth, mut in_string, mut escape) = (0usize, false, false);
         let first = self.peek()?.expect("a value starts at a byte");
         let nested = matches!(first, b'{' | b'[');
+        // A buffer's worth at a time: the bytes up to the value's end are scanned, then
+        // copied and consumed together.
         loop {
-            let Some(b) = self.peek()? else {
+            let buf = loop {
+                match self.reader.fill_buf() {
+                    Ok(buf) => break buf,
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                    Err(e) => return Err(self.io(e)),
+                }
+            };
+            if buf.is_empty() {
                 if nested || in_string {
                     return Err(self.fail(
                         at,
@@ -186,12 +216,40 @@ impl<R: BufRead> Items<R> {
                     ));
                 }
                 break;
-            };
-            if !nested && !in_string && (b.is_ascii_whitespace() || matches!(b, b',' | b']')) {
-                break;
             }
-            self.bump(b);
-            bytes.push(b);
+            let (mut k, mut done) = (0, false);
+            while k < buf.len() {
+                let b = buf[k];
+                if in_string {
+                    k += 1;
+                    match b {
+                        _ if escape => escape = false,
+                        b'\\' => escape = true,
+                        b'"' => in_string = false,
+                        _ => {}
+                    }
+                    continue;
+                }
+                if !nested && (b.is_ascii_whitespace() || matches!(b, b',' | b']')) {
+                    done = true;
+                    break;
+                }
+                k += 1;
+                match b {
+                    b'"' => in_string = true,
+                    b'{' | b'[' => depth += 1,
+                    b'}' | b']' => {
+                        depth = depth.saturating_sub(1);
+                        if nested && depth == 0 {
+                            done = true;
+                            break;
+                        }
+                    }
+                    _ => {}
+                }
+            }
+            bytes.extend_from_slice(&buf[..k]);
+            self.advance(k);
             if bytes.len() > self.cap {
                 return Err(self.fail(
                     at,
@@ -201,25 +259,8 @@ impl<R: BufRead> Items<R> {
                     ),
                 ));
             }
-            if in_string {
-                match b {
-                    _ if escape => escape = false,
-                    b'\\' => escape = true,
-                    b'"' => in_string = false,
-                    _ => {}
-                }
-                continue;
-            }
-            match b {
-                b'"' => in_string = true,
-                b'{' | b'[' => depth += 1,
-                b'}' | b']' => {
-                    depth = depth.saturating_sub(1);
-                    if nested && depth == 0 {
-                        break;
-                    }
-                }
-                _ => {}
+            if done {
+                break;
             }
         }
         let mut text = String::from_utf8(bytes).map_err(|e| {

@@ -9,154 +9,27 @@
 //! size. What is kept of it is bounded: the first [`MAX_LISTED`] differences, counts,
 //! and one line number per reference pixel (for duplicates).
 
-use std::collections::{BTreeSet, HashMap};
+mod judge;
+mod reference;
+mod vocabulary;
+
+use std::collections::BTreeSet;
 use std::io::BufRead;
-use std::path::Path;
 
 use serde_json::Value;
 
 use super::jsonl::Items;
 use super::mistakes::{self, Mistake};
 use crate::error::{Error, Result};
-use crate::scene::printable_path;
 
-/// The lecture's quantities in its order: where each is in a trace object, and the
-/// formula a student should check when it differs. Per-object quantities are under
-/// `objects[k]`, matched by `index`.
-pub const QUANTITIES: &[(&str, &str)] = &[
-    ("camera.N", "N = e − COI"),
-    ("camera.n", "n = N / |N|"),
-    ("camera.U", "U = V_up × n"),
-    ("camera.u", "u = U / |U|"),
-    ("camera.v", "v = n × u"),
-    ("camera.d", "d, the image-plane distance"),
-    ("camera.H", "H = 2·d·tan(θv/2)"),
-    ("camera.W", "W = H·aspect"),
-    ("camera.C", "C = e − d·n"),
-    ("camera.L", "L = C − u·W/2 − v·H/2"),
-    ("ray.origin", "the ray starts at e"),
-    (
-        "ray.s",
-        "s = L + u·(i+½)·W/X + v·(j+½)·H/Y (or --pixel-at corner: s = L + u·i·W/X + v·j·H/Y)",
-    ),
-    ("ray.direction_lecture", "D = s − e"),
-    (
-        "ray.direction",
-        "D = −d·n + u·((i+½)·W/X − W/2) + v·((j+½)·H/Y − H/2)",
-    ),
-];
-
-/// Per-object quantities, in order, with their formulas.
-pub const OBJECT_QUANTITIES: &[(&str, &str)] = &[
-    ("a", "a = D·D"),
-    ("b", "b = 2·D·(e − c)"),
-    ("c_prime", "c' = (e − c)·(e − c) − R²"),
-    ("disc", "disc = b² − 4ac'"),
-    (
-        "case",
-        "disc < 0: miss, disc = 0: graze, disc > 0: two roots",
-    ),
-    ("roots", "t = (−b ± √disc) / 2a, smaller first"),
-    (
-        "x",
-        "the x-slab interval [t1, t2] = sorted((x1 − o.x)/D.x, (x2 − o.x)/D.x)",
-    ),
-    ("y", "the y-slab interval, as x"),
-    ("z", "the z-slab interval, as x"),
-    ("tnear", "tnear = the largest entry t1"),
-    ("tfar", "tfar = the smallest exit t2"),
-    (
-        "t",
-        "the kept t: the smallest root > 0, or tnear (tfar from inside); none when tnear > tfar or tfar < 0",
-    ),
-];
-
-/// The closing quantities: the nearest hit and the pixel's colour.
-pub const HIT_QUANTITIES: &[(&str, &str)] = &[
-    (
-        "hit.index",
-        "the nearest object over all of them (smallest t > 0)",
-    ),
-    ("hit.t", "the nearest t over all objects"),
-    ("hit.point", "p(t) = e + t·D"),
-    ("hit.normal", "the unit normal at the hit point"),
-    ("render.color", "the hit object's colour, or the background"),
-];
-
-/// The keys a trace object may have at its top level (`tracer --pixel --json`).
-pub const TOP_KEYS: &[&str] = &[
-    "pixel",
-    "precision",
-    "pixel_at",
-    "resolution",
-    "camera",
-    "ray",
-    "objects",
-    "hit",
-    "render",
-];
-/// The keys of `camera`.
-pub const CAMERA_KEYS: &[&str] = &["N", "n", "U", "u", "v", "d", "H", "W", "C", "L"];
-/// The keys of `ray`.
-pub const RAY_KEYS: &[&str] = &["origin", "s", "direction", "direction_lecture"];
-/// The keys of a sphere in `objects`.
-pub const SPHERE_KEYS: &[&str] = &[
-    "kind",
-    "index",
-    "center",
-    "radius",
-    "a",
-    "b",
-    "c_prime",
-    "disc",
-    "disc_bound",
-    "case",
-    "roots",
-    "t",
-    "eye_inside",
-    "disc_lecture",
-    "case_lecture",
-    "roots_lecture",
-    "t_lecture",
-];
-/// The keys of a box in `objects`.
-pub const BOX_KEYS: &[&str] = &[
-    "kind",
-    "index",
-    "min",
-    "max",
-    "x",
-    "y",
-    "z",
-    "tnear",
-    "tfar",
-    "t",
-    "hit",
-    "verdict",
-    "face",
-    "tnear_lecture",
-    "tfar_lecture",
-    "t_lecture",
-    "verdict_lecture",
-];
-/// The keys of `hit`.
-pub const HIT_KEYS: &[&str] = &["index", "kind", "t", "point", "normal"];
-/// The keys of `render`.
-pub const RENDER_KEYS: &[&str] = &["color", "id", "shading"];
-
-/// Names students use for the tracer's quantities, and the tracer's name for each.
-const ALIASES: &[(&str, &str)] = &[
-    ("discriminant", "disc"),
-    ("delta", "disc"),
-    ("c", "c_prime` (the constant term c'; the centre is `center"),
-    ("cprime", "c_prime"),
-    ("t0", "roots"),
-    ("t1", "roots"),
-    ("tmin", "tnear"),
-    ("tmax", "tfar"),
-    ("eye", "origin"),
-    ("colour", "color"),
-];
+pub use judge::{agrees, lookup, number, pixel_of, show};
+use judge::{generic, judge, quantities, requirement_of};
+pub use reference::{Reference, check_reference_has};
+use vocabulary::check_keys;
+pub use vocabulary::{
+    BOX_KEYS, CAMERA_KEYS, HIT_KEYS, HIT_QUANTITIES, OBJECT_QUANTITIES, QUANTITIES, RAY_KEYS,
+    RENDER_KEYS, SPHERE_KEYS, TOP_KEYS, check_requirements, requirement_names,
+};
 
 /// At most this many differing pixels are listed (all of them are counted).
 pub const MAX_LISTED: usize = 20;
@@ -226,6 +99,19 @@ fn add_problem(
     p: [u64; 2],
     line: usize,
 ) {
+    // At most MAX_LISTED kinds are kept (a hostile file may misspell every key
+    // differently); the rest are counted under one entry.
+    const MORE: &str = "…";
+    let known = problems.iter().any(|q| q.quantity == quantity);
+    let (quantity, message): (String, Box<dyn FnOnce() -> String>) =
+        if !known && problems.len() >= MAX_LISTED {
+            (
+                MORE.to_string(),
+                Box::new(|| "and more problems of other kinds, not listed".to_string()),
+            )
+        } else {
+            (quantity, Box::new(message))
+        };
     match problems.iter_mut().find(|q| q.quantity == quantity) {
         Some(q) if q.last == p => {}
         Some(q) => {
@@ -494,496 +380,6 @@ impl TraceDiff {
     }
 }
 
-/// The quantity names `--require` takes: `camera.u`, `ray.s`, `objects.disc` (every
-/// object of the reference that has a `disc`), `hit` (the hit or `null`), `hit.t`,
-/// `render.color`.
-pub fn requirement_names() -> Vec<String> {
-    QUANTITIES
-        .iter()
-        .map(|(p, _)| p.to_string())
-        .chain(
-            OBJECT_QUANTITIES
-                .iter()
-                .map(|(q, _)| format!("objects.{q}")),
-        )
-        .chain(std::iter::once("hit".to_string()))
-        .chain(HIT_QUANTITIES.iter().map(|(p, _)| p.to_string()))
-        .collect()
-}
-
-/// Check `--require`'s names; an unknown one is an error with the closest name.
-pub fn check_requirements(names: &[String]) -> Result<Vec<String>> {
-    let known = requirement_names();
-    let known_refs: Vec<&str> = known.iter().map(String::as_str).collect();
-    let mut out = Vec::new();
-    for name in names {
-        let name = name.trim();
-        if name.is_empty() {
-            continue;
-        }
-        if !known.iter().any(|k| k == name) {
-            let hint = crate::suggest::closest(name, &known_refs)
-                .map(|k| format!(" (did you mean `{k}`?)"))
-                .unwrap_or_default();
-            return Err(Error::Input(format!(
-                "error: --require: `{}` is not a quantity of a trace{hint}; the quantities are {}",
-                crate::scene::printable(name, 60),
-                known.join(", ")
-            )));
-        }
-        if !out.iter().any(|o: &String| o == name) {
-            out.push(name.to_string());
-        }
-    }
-    Ok(out)
-}
-
-pub use crate::pixels::pixel_of;
-
-/// A pixel coordinate or object index in JSON (the rule of [`pixel_of`]).
-fn whole(x: &Value) -> Option<u64> {
-    crate::pixels::json_coordinate(x)
-}
-
-/// The value at a dotted path (`camera.u`, `hit.t`).
-fn at<'a>(v: &'a Value, path: &str) -> Option<&'a Value> {
-    path.split('.').try_fold(v, |v, key| v.get(key))
-}
-
-/// Whether two values agree: numbers within `tol` relative (`|got − expected| ≤
-/// tol·max(|expected|, 1)`: relative for magnitudes over 1, absolute under), arrays
-/// element by element, `"inf"` and `null` exactly, other values equal (strings without
-/// regard to case).
-pub fn agrees(expected: &Value, got: &Value, tol: f64) -> bool {
-    match (expected, got) {
-        (Value::Number(a), Value::Number(b)) => match (a.as_f64(), b.as_f64()) {
-            (Some(a), Some(b)) => (a - b).abs() <= tol * a.abs().max(1.0),
-            _ => false,
-        },
-        (Value::Array(a), Value::Array(b)) => {
-            a.len() == b.len() && a.iter().zip(b).all(|(x, y)| agrees(x, y, tol))
-        }
-        (Value::String(a), Value::String(b)) => a.eq_ignore_ascii_case(b),
-        (a, b) => a == b,
-    }
-}
-
-/// Every quantity, in the lecture's order, with its path and formula, for one
-/// reference trace (its objects by index). `hit` stands for itself, where it is `null`
-/// on one side only (a hit where there is none, or none where there is one).
-fn quantities(reference: &Value) -> Vec<(String, &'static str)> {
-    let mut out: Vec<(String, &'static str)> = QUANTITIES
-        .iter()
-        .map(|&(p, f)| (p.to_string(), f))
-        .collect();
-    if let Some(objects) = reference.get("objects").and_then(Value::as_array) {
-        for (k, o) in objects.iter().enumerate() {
-            let index = o.get("index").and_then(Value::as_u64).unwrap_or(k as u64);
-            for &(q, f) in OBJECT_QUANTITIES {
-                if o.get(q).is_some() {
-                    out.push((format!("objects[{index}].{q}"), f));
-                }
-            }
-        }
-    }
-    out.push((
-        "hit".to_string(),
-        "the nearest hit over all objects, or none",
-    ));
-    out.extend(HIT_QUANTITIES.iter().map(|&(p, f)| (p.to_string(), f)));
-    out
-}
-
-/// The object of a trace whose `index` is `k` — by position only in a list that gives
-/// no indices.
-fn object(v: &Value, k: u64) -> Option<&Value> {
-    let objects = v.get("objects")?.as_array()?;
-    if objects.iter().any(|o| o.get("index").is_some()) {
-        objects
-            .iter()
-            .find(|o| o.get("index").and_then(whole) == Some(k))
-    } else {
-        objects.get(usize::try_from(k).ok()?)
-    }
-}
-
-/// The value at a quantity's path: `objects[k].q` finds the object whose `index` is
-/// `k`.
-pub fn lookup<'a>(v: &'a Value, path: &str) -> Option<&'a Value> {
-    if let Some(rest) = path.strip_prefix("objects[") {
-        let (k, q) = rest.split_once("].")?;
-        return object(v, k.parse().ok()?)?.get(q);
-    }
-    at(v, path)
-}
-
-/// `objects[3].disc` → `objects[].disc`: a quantity whatever the object.
-fn generic(path: &str) -> String {
-    match (path.find('['), path.find(']')) {
-        (Some(a), Some(b)) => format!("{}[]{}", &path[..a], &path[b + 1..]),
-        _ => path.to_string(),
-    }
-}
-
-/// A requirement's name for a path: `objects[3].disc` → `objects.disc`.
-fn requirement_of(path: &str) -> String {
-    match (path.find('['), path.find("].")) {
-        (Some(a), Some(b)) => format!("{}.{}", &path[..a], &path[b + 2..]),
-        _ => path.to_string(),
-    }
-}
-
-/// A value as a student reads it: numbers in full, vectors as `(x, y, z)`, strings in
-/// quotes (so that the string "1" does not read as the number 1), `null` as none.
-pub fn show(v: &Value) -> String {
-    match v {
-        Value::Array(items) => format!(
-            "({})",
-            items.iter().map(show).collect::<Vec<_>>().join(", ")
-        ),
-        Value::String(s) => format!("{:?}", crate::scene::printable(s, 60)),
-        Value::Null => "none (null)".to_string(),
-        // Whole numbers without the trailing `.0` JSON gives floats: (1, 0, 0).
-        Value::Number(n) => match n.as_f64() {
-            Some(x) if x.fract() == 0.0 && x.abs() < 1e15 => format!("{}", x as i64),
-            _ => n.to_string(),
-        },
-        Value::Object(_) => "an object".to_string(),
-        other => other.to_string(),
-    }
-}
-
-/// "did you mean" for a key a student wrote, among the keys of its place.
-fn did_you_mean(key: &str, known: &[&str]) -> String {
-    let lower = key.to_lowercase();
-    if let Some((_, to)) = ALIASES.iter().find(|(from, _)| *from == lower) {
-        let target = to.split('`').next().unwrap_or(to);
-        if known.contains(&target) {
-            return format!(" — did you mean `{to}`?");
-        }
-    }
-    crate::suggest::closest(key, known)
-        .map(|k| format!(" — did you mean `{k}`?"))
-        .unwrap_or_default()
-}
-
-/// The first thing wrong with the keys of submission trace `t` against reference
-/// trace `r`: a key the tracer never writes, an object that is not in the scene, a
-/// box's key on a sphere. Keys the tracer knows but this reference lacks go to
-/// `absent`.
-fn check_keys(r: &Value, t: &Value, absent: &mut BTreeSet<String>) -> Vec<(String, String)> {
-    let mut out = Vec::new();
-    let Some(map) = t.as_object() else {
-        return out;
-    };
-    for (key, value) in map {
-        if !TOP_KEYS.contains(&key.as_str()) {
-            out.push((
-                key.clone(),
-                format!(
-                    "`{}` is not a key of a trace{}",
-                    crate::scene::printable(key, 40),
-                    did_you_mean(key, TOP_KEYS)
-                ),
-            ));
-            continue;
-        }
-        let place: Option<&[&str]> = match key.as_str() {
-            "camera" => Some(CAMERA_KEYS),
-            "ray" => Some(RAY_KEYS),
-            "hit" => Some(HIT_KEYS),
-            "render" => Some(RENDER_KEYS),
-            _ => None,
-        };
-        if let (Some(known), Some(inner)) = (place, value.as_object()) {
-            for k in inner.keys() {
-                let path = format!("{key}.{k}");
-                if !known.contains(&k.as_str()) {
-                    out.push((
-                        path,
-                        format!(
-                            "`{key}.{}` is not a quantity of a trace{}",
-                            crate::scene::printable(k, 40),
-                            did_you_mean(k, known)
-                        ),
-                    ));
-                    continue;
-                }
-                if r.get(key).and_then(|v| v.get(k)).is_none() && !r[key.as_str()].is_null() {
-                    absent.insert(path);
-                }
-            }
-            if r.get(key).is_none() {
-                absent.insert(key.clone());
-            }
-        }
-        if key == "objects" {
-            check_objects(r, value, absent, &mut out);
-        }
-    }
-    out
-}
-
-/// [`check_keys`] for the `objects` list.
-fn check_objects(
-    r: &Value,
-    objects: &Value,
-    absent: &mut BTreeSet<String>,
-    out: &mut Vec<(String, String)>,
-) {
-    let Some(list) = objects.as_array() else {
-        out.push((
-            "objects".to_string(),
-            "`objects` must be a list, one entry an object with its `index`".to_string(),
-        ));
-        return;
-    };
-    let reference = r.get("objects").and_then(Value::as_array);
-    let count = reference.map_or(0, Vec::len);
-    let indexed = list.iter().any(|o| o.get("index").is_some());
-    for (position, o) in list.iter().enumerate() {
-        let Some(entry) = o.as_object() else {
-            out.push((
-                "objects[]".to_string(),
-                format!("objects entry {position} is not an object"),
-            ));
-            continue;
-        };
-        let index = if indexed {
-            match o.get("index").map(whole) {
-                Some(Some(k)) => k,
-                _ => {
-                    out.push((
-                        "objects[].index".to_string(),
-                        format!(
-                            "objects entry {position} needs an `index`, a whole number (the object's id: spheres first, then boxes, in file order)"
-                        ),
-                    ));
-                    continue;
-                }
-            }
-        } else {
-            position as u64
-        };
-        let Some(ro) = object(r, index) else {
-            if count == 0 {
-                absent.insert("objects[]".to_string());
-                continue;
-            }
-            out.push((
-                "objects[].index".to_string(),
-                format!(
-                    "object {index} is not in the scene: its objects are 0 … {} (spheres first, then boxes, in file order)",
-                    count - 1
-                ),
-            ));
-            continue;
-        };
-        let is_box = ro.get("kind").and_then(Value::as_str) == Some("box");
-        let (known, other, kind, other_kind) = if is_box {
-            (BOX_KEYS, SPHERE_KEYS, "box", "sphere")
-        } else {
-            (SPHERE_KEYS, BOX_KEYS, "sphere", "box")
-        };
-        for k in entry.keys() {
-            if known.contains(&k.as_str()) {
-                continue;
-            }
-            let path = format!("objects[{index}].{}", crate::scene::printable(k, 40));
-            let message = if other.contains(&k.as_str()) {
-                format!(
-                    "`{path}`: object {index} is a {kind}, which has no `{k}` (a {other_kind}'s quantity; objects are numbered spheres first, then boxes)"
-                )
-            } else {
-                format!(
-                    "`{path}` is not a quantity of a {kind}{}",
-                    did_you_mean(k, known)
-                )
-            };
-            out.push((generic(&path), message));
-        }
-        if let Some(kind_given) = o.get("kind").and_then(Value::as_str)
-            && !kind_given.eq_ignore_ascii_case(kind)
-        {
-            out.push((
-                "objects[].kind".to_string(),
-                format!(
-                    "object {index} is a {kind}, not a {}",
-                    crate::scene::printable(kind_given, 20)
-                ),
-            ));
-        }
-    }
-}
-
-/// The tracer's trace file, indexed by pixel: its text, and where each pixel's trace
-/// is in it.
-pub struct Reference {
-    name: String,
-    text: String,
-    /// Each trace's byte range and its line and column.
-    entries: Vec<(std::ops::Range<usize>, (usize, usize))>,
-    by_pixel: HashMap<[u64; 2], usize>,
-    /// The reference's pixels, in its order.
-    order: Vec<[u64; 2]>,
-    /// The largest trace, bytes.
-    largest: usize,
-    /// The image size, from the first trace (older files may lack it).
-    pub resolution: Option<[u64; 2]>,
-}
-
-/// The pixel of a trace as the tracer writes it (`{"pixel":[I,J],…`), read without
-/// parsing the rest; `None` for anything else.
-fn quick_pixel(text: &str) -> Option<[u64; 2]> {
-    let rest = text.strip_prefix("{\"pixel\":[")?;
-    let (i, rest) = rest.split_once(',')?;
-    let (j, _) = rest.split_once(']')?;
-    let digits = |s: &str| {
-        (!s.is_empty() && s.len() < 11 && s.bytes().all(|b| b.is_ascii_digit()))
-            .then(|| s.parse::<u64>().ok())
-            .flatten()
-    };
-    Some([digits(i)?, digits(j)?])
-}
-
-impl Reference {
-    /// Read and index a reference trace file.
-    pub fn read(path: &Path) -> Result<Reference> {
-        let bytes = crate::scene::read_capped_as(path, MAX_TRACE_BYTES, "trace")?;
-        Reference::from_bytes(printable_path(path), bytes)
-    }
-
-    /// Index a reference trace file's bytes (`name` in messages).
-    pub fn from_bytes(name: String, bytes: Vec<u8>) -> Result<Reference> {
-        let text = crate::scene::SourceText::from_bytes(name.clone(), bytes)?.text;
-        let mut entries = Vec::new();
-        let mut by_pixel = HashMap::new();
-        let mut order = Vec::new();
-        let mut largest = 0;
-        let mut resolution = None;
-        {
-            let mut items = Items::new(name.clone(), text.as_bytes(), MAX_TRACE_BYTES);
-            while let Some(item) = items.next_item()? {
-                let pixel = match quick_pixel(&item.text) {
-                    Some(p) if !entries.is_empty() => p,
-                    _ => {
-                        let v = item.parse(&name)?;
-                        if !v.is_object() {
-                            return Err(Error::Input(format!(
-                                "error: {name}:{}:{}: a trace must be a JSON object",
-                                item.at.0, item.at.1
-                            )));
-                        }
-                        if entries.is_empty() {
-                            resolution = v.get("resolution").and_then(|r| {
-                                let r = r.as_array()?;
-                                Some([whole(r.first()?)?, whole(r.get(1)?)?])
-                            });
-                        }
-                        pixel_of(&v).ok_or_else(|| {
-                            Error::Input(format!(
-                                "error: {name}:{}:{}: a trace needs \"pixel\": [I, J], two whole numbers ≥ 0",
-                                item.at.0, item.at.1
-                            ))
-                        })?
-                    }
-                };
-                if let Some(&first) = by_pixel.get(&pixel) {
-                    let (_, (line, _)) = &entries[first];
-                    return Err(Error::Input(format!(
-                        "error: {name}:{}: pixel ({},{}) is traced twice, first at line {line}: a reference has each pixel once",
-                        item.at.0, pixel[0], pixel[1]
-                    )));
-                }
-                by_pixel.insert(pixel, entries.len());
-                order.push(pixel);
-                largest = largest.max(item.text.len());
-                entries.push((item.offset..item.offset + item.text.len(), item.at));
-            }
-        }
-        if entries.is_empty() {
-            return Err(Error::Input(format!(
-                "error: {name}: the reference holds no trace"
-            )));
-        }
-        Ok(Reference {
-            name,
-            text,
-            entries,
-            by_pixel,
-            order,
-            largest,
-            resolution,
-        })
-    }
-
-    /// How many pixels.
-    pub fn len(&self) -> usize {
-        self.entries.len()
-    }
-
-    /// Whether it holds none (never: [`Reference::read`] refuses an empty file).
-    pub fn is_empty(&self) -> bool {
-        self.entries.is_empty()
-    }
-
-    /// The largest trace a submission may send: eight times the reference's largest
-    /// (room for indentation, more digits and every key), at least 1 MiB.
-    pub fn submission_cap(&self) -> usize {
-        (self.largest * 8).max(1 << 20)
-    }
-
-    /// The trace of pixel `p`, parsed.
-    pub fn trace(&self, p: [u64; 2]) -> Result<Option<Value>> {
-        let Some(&k) = self.by_pixel.get(&p) else {
-            return Ok(None);
-        };
-        self.entry(k).map(Some)
-    }
-
-    fn entry(&self, k: usize) -> Result<Value> {
-        let (range, at) = &self.entries[k];
-        let mut text = self.text[range.clone()].to_string();
-        if text.contains("Infinity") {
-            text = super::jsonl::quote_infinities(&text);
-        }
-        let item = super::jsonl::Item {
-            text,
-            at: *at,
-            offset: range.start,
-        };
-        item.parse(&self.name)
-    }
-
-    /// The first trace, parsed: what every trace of the file carries.
-    pub fn first(&self) -> Result<Value> {
-        self.entry(0)
-    }
-}
-
-/// Check that the reference carries every required quantity (else the reference was
-/// made for another assignment).
-pub fn check_reference_has(reference: &Reference, required: &[String]) -> Result<()> {
-    let first = reference.first()?;
-    for q in required {
-        let has = if let Some(k) = q.strip_prefix("objects.") {
-            first
-                .get("objects")
-                .and_then(Value::as_array)
-                .is_some_and(|list| list.iter().any(|o| o.get(k).is_some()))
-        } else {
-            at(&first, q).is_some()
-        };
-        if !has {
-            return Err(Error::Input(format!(
-                "error: {}: the reference has no {q} (a required quantity): was it made with another scene or --stage?",
-                reference.name
-            )));
-        }
-    }
-    Ok(())
-}
-
 /// The settings of a trace grading.
 #[derive(Clone, Debug)]
 pub struct TraceRules {
@@ -1071,7 +467,8 @@ pub fn grade<R: BufRead>(
         let mut first = None;
         let mut graded = 0;
         for (path, formula) in quantities(&r) {
-            let required = rules.required.contains(&requirement_of(&path));
+            let required =
+                !rules.required.is_empty() && rules.required.contains(&requirement_of(&path));
             if path == "hit" {
                 // A hit where the reference has none, or none where it has one.
                 match (r.get("hit"), t.get("hit")) {
@@ -1115,10 +512,8 @@ pub fn grade<R: BufRead>(
                 }
                 continue;
             };
-            let verdict = match slab_rule(&r, &path, expected) {
-                SlabRule::Number => agrees(expected, got, tol),
-                SlabRule::Empty => is_empty_interval(got),
-                SlabRule::Free => continue,
+            let Some(verdict) = judge(&r, &path, expected, got, tol) else {
+                continue;
             };
             diff.compared += 1;
             graded += 1;
@@ -1170,66 +565,6 @@ pub fn grade<R: BufRead>(
     Ok(diff)
 }
 
-/// How a box's quantity is judged.
-enum SlabRule {
-    /// As any number: within the tolerance.
-    Number,
-    /// An empty slab interval (a ray parallel to the slab, outside it): any empty
-    /// interval agrees, `["inf", "-inf"]` as well as the `[inf, inf]` that IEEE
-    /// division gives.
-    Empty,
-    /// `tnear` and `tfar` of a box with an empty interval: the box is missed whatever
-    /// they are, and their values are a convention of the arithmetic, not graded.
-    Free,
-}
-
-/// A number of a trace, with the tracer's `"inf"` and `"-inf"`.
-pub fn number(v: &Value) -> Option<f64> {
-    match v {
-        Value::Number(n) => n.as_f64(),
-        Value::String(s) if s.eq_ignore_ascii_case("inf") => Some(f64::INFINITY),
-        Value::String(s) if s.eq_ignore_ascii_case("-inf") => Some(f64::NEG_INFINITY),
-        _ => None,
-    }
-}
-
-/// Whether `[t1, t2]` holds no finite `t`: `t1 > t2`, or both ends the same infinity.
-fn is_empty_interval(v: &Value) -> bool {
-    match v.as_array().map(Vec::as_slice) {
-        Some([a, b]) => match (number(a), number(b)) {
-            (Some(a), Some(b)) => a > b || (a == b && a.is_infinite()),
-            _ => false,
-        },
-        _ => false,
-    }
-}
-
-fn slab_rule(r: &Value, path: &str, expected: &Value) -> SlabRule {
-    let Some(rest) = path.strip_prefix("objects[") else {
-        return SlabRule::Number;
-    };
-    let Some((k, q)) = rest.split_once("].") else {
-        return SlabRule::Number;
-    };
-    match q {
-        "x" | "y" | "z" if is_empty_interval(expected) => SlabRule::Empty,
-        "tnear" | "tfar" => {
-            let o = k.parse().ok().and_then(|k| object(r, k));
-            let empty = o.is_some_and(|o| {
-                ["x", "y", "z"]
-                    .iter()
-                    .any(|a| o.get(*a).is_some_and(is_empty_interval))
-            });
-            if empty {
-                SlabRule::Free
-            } else {
-                SlabRule::Number
-            }
-        }
-        _ => SlabRule::Number,
-    }
-}
-
 /// Count a required quantity missing from a pixel.
 fn add_missing(problems: &mut Vec<Problem>, path: &str, p: [u64; 2], line: usize) {
     add_problem(
@@ -1253,11 +588,15 @@ pub fn explains(predicted: &Value, r: &Value, t: &Value, tol: f64) -> bool {
         let (Some(p), Some(got)) = (lookup(predicted, &path), lookup(t, &path)) else {
             continue;
         };
-        if !agrees(p, got, tol) {
-            return false;
-        }
-        if lookup(r, &path).is_none_or(|e| !agrees(e, got, tol)) {
-            telling = true;
+        match judge(predicted, &path, p, got, tol) {
+            Some(false) => return false,
+            Some(true) => {
+                let reference = lookup(r, &path).and_then(|e| judge(r, &path, e, got, tol));
+                if reference != Some(true) {
+                    telling = true;
+                }
+            }
+            None => {}
         }
     }
     telling
@@ -1428,12 +767,5 @@ mod tests {
         let d = grade_text(&r, "\n", &[]).unwrap();
         assert!(!d.pass());
         assert!(d.text("s", "r").contains("it is empty"));
-    }
-
-    #[test]
-    fn the_reference_quick_pixel_reads_only_the_tracers_own_form() {
-        assert_eq!(quick_pixel("{\"pixel\":[12,3],\"x\":1}"), Some([12, 3]));
-        assert_eq!(quick_pixel("{\"pixel\": [12,3]}"), None);
-        assert_eq!(quick_pixel("{\"pixel\":[1.0,3]}"), None);
     }
 }

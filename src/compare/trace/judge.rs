@@ -1,0 +1,323 @@
+//! Reading a trace's values and judging them: where a quantity is, whether two values
+//! agree within the tolerance, how a value is shown to a student.
+
+use serde_json::Value;
+
+use super::vocabulary::{HIT_QUANTITIES, OBJECT_QUANTITIES, QUANTITIES};
+
+pub use crate::pixels::pixel_of;
+
+/// A pixel coordinate or object index in JSON (the rule of [`pixel_of`]).
+pub(super) fn whole(x: &Value) -> Option<u64> {
+    crate::pixels::json_coordinate(x)
+}
+
+/// The value at a dotted path (`camera.u`, `hit.t`).
+pub(super) fn at<'a>(v: &'a Value, path: &str) -> Option<&'a Value> {
+    path.split('.').try_fold(v, |v, key| v.get(key))
+}
+
+/// Whether two values agree: numbers within `tol` relative (`|got − expected| ≤
+/// tol·max(|expected|, 1)`: relative for magnitudes over 1, absolute under), arrays
+/// element by element, `"inf"` and `null` exactly, other values equal (strings without
+/// regard to case).
+pub fn agrees(expected: &Value, got: &Value, tol: f64) -> bool {
+    match (expected, got) {
+        (Value::Number(a), Value::Number(b)) => match (a.as_f64(), b.as_f64()) {
+            (Some(a), Some(b)) => (a - b).abs() <= tol * a.abs().max(1.0),
+            _ => false,
+        },
+        (Value::Array(a), Value::Array(b)) => {
+            a.len() == b.len() && a.iter().zip(b).all(|(x, y)| agrees(x, y, tol))
+        }
+        (Value::String(a), Value::String(b)) => a.eq_ignore_ascii_case(b),
+        (a, b) => a == b,
+    }
+}
+
+/// Every quantity, in the lecture's order, with its path and formula, for one
+/// reference trace (its objects by index). `hit` stands for itself, where it is `null`
+/// on one side only (a hit where there is none, or none where there is one).
+pub(super) fn quantities(reference: &Value) -> Vec<(String, &'static str)> {
+    let mut out: Vec<(String, &'static str)> = QUANTITIES
+        .iter()
+        .map(|&(p, f)| (p.to_string(), f))
+        .collect();
+    if let Some(objects) = reference.get("objects").and_then(Value::as_array) {
+        for (k, o) in objects.iter().enumerate() {
+            let index = o.get("index").and_then(Value::as_u64).unwrap_or(k as u64);
+            for &(q, f) in OBJECT_QUANTITIES {
+                if o.get(q).is_some() {
+                    out.push((format!("objects[{index}].{q}"), f));
+                }
+            }
+        }
+    }
+    out.push((
+        "hit".to_string(),
+        "the nearest hit over all objects, or none",
+    ));
+    out.extend(HIT_QUANTITIES.iter().map(|&(p, f)| (p.to_string(), f)));
+    out
+}
+
+/// The object of a trace whose `index` is `k` — by position only in a list that gives
+/// no indices.
+pub(super) fn object(v: &Value, k: u64) -> Option<&Value> {
+    let objects = v.get("objects")?.as_array()?;
+    if objects.iter().any(|o| o.get("index").is_some()) {
+        objects
+            .iter()
+            .find(|o| o.get("index").and_then(whole) == Some(k))
+    } else {
+        objects.get(usize::try_from(k).ok()?)
+    }
+}
+
+/// The value at a quantity's path: `objects[k].q` finds the object whose `index` is
+/// `k`.
+pub fn lookup<'a>(v: &'a Value, path: &str) -> Option<&'a Value> {
+    if let Some(rest) = path.strip_prefix("objects[") {
+        let (k, q) = rest.split_once("].")?;
+        return object(v, k.parse().ok()?)?.get(q);
+    }
+    at(v, path)
+}
+
+/// `objects[3].disc` → `objects[].disc`: a quantity whatever the object.
+pub(super) fn generic(path: &str) -> String {
+    match (path.find('['), path.find(']')) {
+        (Some(a), Some(b)) => format!("{}[]{}", &path[..a], &path[b + 1..]),
+        _ => path.to_string(),
+    }
+}
+
+/// A requirement's name for a path: `objects[3].disc` → `objects.disc`.
+pub(super) fn requirement_of(path: &str) -> String {
+    match (path.find('['), path.find("].")) {
+        (Some(a), Some(b)) => format!("{}.{}", &path[..a], &path[b + 2..]),
+        _ => path.to_string(),
+    }
+}
+
+/// A value as a student reads it: numbers in full, vectors as `(x, y, z)`, strings in
+/// quotes (so that the string "1" does not read as the number 1), `null` as none.
+pub fn show(v: &Value) -> String {
+    match v {
+        Value::Array(items) => format!(
+            "({})",
+            items.iter().map(show).collect::<Vec<_>>().join(", ")
+        ),
+        Value::String(s) => format!("{:?}", crate::scene::printable(s, 60)),
+        Value::Null => "none (null)".to_string(),
+        // Whole numbers without the trailing `.0` JSON gives floats: (1, 0, 0).
+        Value::Number(n) => match n.as_f64() {
+            Some(x) if x.fract() == 0.0 && x.abs() < 1e15 => format!("{}", x as i64),
+            _ => n.to_string(),
+        },
+        Value::Object(_) => "an object".to_string(),
+        other => other.to_string(),
+    }
+}
+
+/// How an object's quantity is judged.
+pub(super) enum SlabRule {
+    /// As any number: within the tolerance.
+    Number,
+    /// An empty slab interval (a ray parallel to the slab, outside it): any empty
+    /// interval agrees, `["inf", "-inf"]` as well as the `[inf, inf]` that IEEE
+    /// division gives.
+    Empty,
+    /// `tnear` and `tfar` of a box with an empty interval: the box is missed whatever
+    /// they are, and their values are a convention of the arithmetic, not graded.
+    Free,
+    /// The case of a sphere the ray grazes: within the rounding bound of its
+    /// discriminant, `graze`, `two` and `miss` all agree (the arithmetic cannot tell
+    /// them apart; the tracer's own forms disagree there, counted apart in
+    /// `sphere.json`).
+    AnyCase,
+    /// The roots and `t` of a grazed sphere: `null` (rounded to a miss), or the
+    /// reference's numbers — or, where the reference rounded to a miss, the touching
+    /// point `t = −b/2a` of the closest approach.
+    NullOrNumber(Option<f64>),
+}
+
+/// A number of a trace, with the tracer's `"inf"` and `"-inf"`.
+pub fn number(v: &Value) -> Option<f64> {
+    match v {
+        Value::Number(n) => n.as_f64(),
+        Value::String(s) if s.eq_ignore_ascii_case("inf") => Some(f64::INFINITY),
+        Value::String(s) if s.eq_ignore_ascii_case("-inf") => Some(f64::NEG_INFINITY),
+        _ => None,
+    }
+}
+
+/// Whether `[t1, t2]` holds no finite `t`: `t1 > t2`, or both ends the same infinity.
+pub(super) fn is_empty_interval(v: &Value) -> bool {
+    match v.as_array().map(Vec::as_slice) {
+        Some([a, b]) => match (number(a), number(b)) {
+            (Some(a), Some(b)) => a > b || (a == b && a.is_infinite()),
+            _ => false,
+        },
+        _ => false,
+    }
+}
+
+pub(super) fn slab_rule(r: &Value, path: &str, expected: &Value) -> SlabRule {
+    let Some(rest) = path.strip_prefix("objects[") else {
+        return SlabRule::Number;
+    };
+    let Some((k, q)) = rest.split_once("].") else {
+        return SlabRule::Number;
+    };
+    let o = k.parse().ok().and_then(|k| object(r, k));
+    let grazed = || o.is_some_and(|o| o.get("case").and_then(Value::as_str) == Some("graze"));
+    let touch = || {
+        let o = o?;
+        let (a, b) = (number(o.get("a")?)?, number(o.get("b")?)?);
+        Some(-b / (2.0 * a))
+    };
+    match q {
+        "x" | "y" | "z" if is_empty_interval(expected) => SlabRule::Empty,
+        "case" if grazed() => SlabRule::AnyCase,
+        "roots" | "t" if grazed() => SlabRule::NullOrNumber(touch()),
+        "tnear" | "tfar" => {
+            let empty = o.is_some_and(|o| {
+                ["x", "y", "z"]
+                    .iter()
+                    .any(|a| o.get(*a).is_some_and(is_empty_interval))
+            });
+            if empty {
+                SlabRule::Free
+            } else {
+                SlabRule::Number
+            }
+        }
+        _ => SlabRule::Number,
+    }
+}
+
+/// Whether the submitted value `got` of quantity `path` agrees with the reference's
+/// `expected` (of reference trace `r`): `None` where the value is not graded.
+pub(super) fn judge(
+    r: &Value,
+    path: &str,
+    expected: &Value,
+    got: &Value,
+    tol: f64,
+) -> Option<bool> {
+    match slab_rule(r, path, expected) {
+        SlabRule::Number => Some(agrees(expected, got, tol)),
+        SlabRule::Empty => Some(is_empty_interval(got)),
+        SlabRule::Free => None,
+        SlabRule::AnyCase => Some(got.as_str().is_some_and(|c| {
+            ["graze", "two", "miss"]
+                .iter()
+                .any(|k| c.eq_ignore_ascii_case(k))
+        })),
+        SlabRule::NullOrNumber(touch) => Some(
+            got.is_null()
+                || agrees(expected, got, tol)
+                || (expected.is_null() && touch.is_some_and(|t| at_touch(got, t, tol))),
+        ),
+    }
+}
+
+/// Whether `got` (a root, or a pair of them) is the touching point `t` within `tol`.
+fn at_touch(got: &Value, t: f64, tol: f64) -> bool {
+    let near = |v: &Value| number(v).is_some_and(|x| (x - t).abs() <= tol * t.abs().max(1.0));
+    match got {
+        Value::Array(items) => items.len() == 2 && items.iter().all(near),
+        v => near(v),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn an_empty_slab_interval_is_empty_however_written() {
+        let r = json!({"objects": [{"kind": "box", "index": 0,
+            "x": ["inf", "inf"], "y": [1.0, 2.0], "z": [0.5, 3.0], "tnear": "inf", "tfar": "-inf", "t": null}]});
+        let x = &r["objects"][0]["x"];
+        assert_eq!(
+            judge(&r, "objects[0].x", x, &json!(["inf", "-inf"]), 1e-4),
+            Some(true)
+        );
+        assert_eq!(
+            judge(&r, "objects[0].x", x, &json!(["-inf", "-inf"]), 1e-4),
+            Some(true)
+        );
+        assert_eq!(
+            judge(&r, "objects[0].x", x, &json!([1.0, 2.0]), 1e-4),
+            Some(false)
+        );
+        // tnear and tfar of a box missed by a parallel ray are not graded; t is.
+        assert_eq!(
+            judge(&r, "objects[0].tnear", &json!("inf"), &json!(1.0), 1e-4),
+            None
+        );
+        assert_eq!(
+            judge(&r, "objects[0].t", &json!(null), &json!(1.0), 1e-4),
+            Some(false)
+        );
+        // A finite interval is a number pair as ever.
+        let y = &r["objects"][0]["y"];
+        assert_eq!(
+            judge(&r, "objects[0].y", y, &json!([1.0, 2.0]), 1e-4),
+            Some(true)
+        );
+    }
+
+    #[test]
+    fn a_grazed_sphere_may_be_rounded_either_way() {
+        let r = json!({"objects": [{"kind": "sphere", "index": 0, "a": 1.0, "b": -10.0,
+            "case": "graze", "roots": null, "t": null},
+            {"kind": "sphere", "index": 1, "a": 1.0, "b": -10.0,
+            "case": "two", "roots": [4.0, 6.0], "t": 4.0}]});
+        for case in ["graze", "two", "miss"] {
+            assert_eq!(
+                judge(&r, "objects[0].case", &json!("graze"), &json!(case), 1e-4),
+                Some(true)
+            );
+        }
+        assert_eq!(
+            judge(&r, "objects[0].case", &json!("graze"), &json!("hit"), 1e-4),
+            Some(false)
+        );
+        // Rounded to a miss by the reference: null, or the touching point −b/2a = 5.
+        assert_eq!(
+            judge(&r, "objects[0].t", &json!(null), &json!(null), 1e-4),
+            Some(true)
+        );
+        assert_eq!(
+            judge(&r, "objects[0].t", &json!(null), &json!(5.0), 1e-4),
+            Some(true)
+        );
+        assert_eq!(
+            judge(
+                &r,
+                "objects[0].roots",
+                &json!(null),
+                &json!([5.0, 5.0]),
+                1e-4
+            ),
+            Some(true)
+        );
+        assert_eq!(
+            judge(&r, "objects[0].t", &json!(null), &json!(6.0), 1e-4),
+            Some(false)
+        );
+        // Not grazed: the case and the roots are exact.
+        assert_eq!(
+            judge(&r, "objects[1].case", &json!("two"), &json!("miss"), 1e-4),
+            Some(false)
+        );
+        assert_eq!(
+            judge(&r, "objects[1].t", &json!(4.0), &json!(null), 1e-4),
+            Some(false)
+        );
+    }
+}
