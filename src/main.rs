@@ -69,8 +69,9 @@ fn main() -> ExitCode {
         return match tracer::compare::class::grade_class(&args.config()) {
             Ok(sheet) => {
                 let mut out = std::io::stdout().lock();
+                let written = writeln!(out, "{}", sheet.table()).and_then(|()| out.flush());
                 let _ = writeln!(std::io::stderr(), "{}", sheet.summary());
-                match writeln!(out, "{}", sheet.table()).and_then(|()| out.flush()) {
+                match written {
                     Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
                         let _ = writeln!(
                             std::io::stderr(),

@@ -83,7 +83,7 @@ impl Mistake {
             Mistake::HalfPixel => "a half-pixel offset: your rays pass through the pixels' lower-left corners, s = L + u·i·W/X + v·j·H/Y; the reference's through their centres, (i+½) and (j+½) (if your course puts s at the corner, grade against a reference made with --pixel-at corner)".to_string(),
             Mistake::RowsFromTop => format!(
                 "rows counted from the top: your row j is the reference's row Y−1−j{} (j = 0 is the bottom row)",
-                rows.map(|y| format!(" (Y = {y})")).unwrap_or_default()
+                rows.map(|y| format!(", with Y = {y}")).unwrap_or_default()
             ),
             Mistake::LargerRoot => "the larger root kept: your t is (−b + √disc)/2a, the far side of the sphere; keep the smallest root t > 0".to_string(),
             Mistake::NoTfarCheck => "a box behind the eye is hit: you test tnear ≤ tfar without tfar ≥ 0 (tfar < 0 means the whole box is behind the eye: a miss)".to_string(),
