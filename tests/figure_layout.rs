@@ -369,3 +369,14 @@ fn the_heat_map_key_is_readable_at_the_handouts_sizes() {
     }
     assert!(problems.is_empty(), "{}", problems.join("\n"));
 }
+
+/// The report's plot: no label of any panel on another, or off its canvas.
+#[test]
+fn the_report_plot_labels_never_overlap() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = tracer(dir.path(), &["report", "--quick", "--out", "r"]);
+    assert!(o.status.success());
+    let svg = std::fs::read_to_string(dir.path().join("r/report.speed_error.svg")).unwrap();
+    let problems = faults("report.speed_error.svg", &svg);
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}

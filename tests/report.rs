@@ -311,3 +311,93 @@ fn form_names_select_their_rows() {
     assert!(!FormName::Sphere.selects("slab.lecture"));
     assert!(!FormName::SpherePress.selects("sphere.press_other"));
 }
+
+/// The report opens with its conclusions, one line a family: which form and precision,
+/// and why — chosen from the measured errors and counted operations, never a form that
+/// decides a case wrong.
+#[test]
+fn the_report_opens_with_what_to_use_and_why() {
+    let r = quick(Vec::new());
+    let md = report::markdown(&r);
+    let body = md
+        .strip_prefix("# Speed against error\n\n## What to use\n")
+        .unwrap_or_else(|| {
+            panic!(
+                "the report does not open with its conclusions:\n{}",
+                &md[..300]
+            )
+        });
+    let lines: Vec<&str> = body.lines().filter(|l| l.starts_with("- **")).collect();
+    assert_eq!(lines.len(), r.families.len(), "one line a family");
+    let line = |name: &str| {
+        *lines
+            .iter()
+            .find(|l| l.starts_with(&format!("- **{name}**")))
+            .unwrap_or_else(|| panic!("no conclusion for {name}"))
+    };
+    // Where the lecture's forms fail, the line says what to use instead and why.
+    let far = line("far spheres");
+    assert!(
+        far.contains("in f32**") && !far.contains("**lecture in") && far.contains("false hits"),
+        "{far}"
+    );
+    let edges = line("edges and corners");
+    assert!(
+        edges.contains("**robust in f32**") && edges.contains("edge or corner"),
+        "{edges}"
+    );
+    assert!(
+        line("huge ground spheres").contains(" in f64**"),
+        "{}",
+        line("huge ground spheres")
+    );
+    assert!(
+        line("far eyes").contains("**camera in f32**"),
+        "{}",
+        line("far eyes")
+    );
+    // The chosen row decides every case right.
+    for f in &r.families {
+        if let Some(chosen) = report::advice::choose(f) {
+            assert!(
+                report::advice::decides_right(f, chosen),
+                "{}: {}",
+                f.name,
+                chosen.id
+            );
+        }
+    }
+    // Under --quick the speeds say they are indicative.
+    assert!(
+        md.contains("**Speeds are indicative only**"),
+        "no warning under --quick"
+    );
+    assert!(md.contains("| M tests/s (indicative) |"));
+    assert!(md.contains("| M rays/s (indicative) |"));
+}
+
+/// The plot's Pareto front runs only through forms that decide every case right.
+#[test]
+fn the_pareto_front_leaves_out_forms_with_wrong_verdicts() {
+    let r = quick(Vec::new());
+    let far = family(&r, "far spheres");
+    let lecture = row(far, "sphere.lecture", "f32");
+    assert!(hits(lecture).false_hits > 0, "the case the test stands on");
+    let front = report::plot::pareto_front(far);
+    assert!(!front.is_empty());
+    assert!(
+        front.iter().all(|r| report::advice::decides_right(far, r)),
+        "{:?}",
+        front
+            .iter()
+            .map(|r| (&r.id, r.precision))
+            .collect::<Vec<_>>()
+    );
+    let edges = family(&r, "edges and corners");
+    assert!(
+        report::plot::pareto_front(edges)
+            .iter()
+            .all(|r| r.id == "slab.robust"),
+        "the lecture slab form misses edges"
+    );
+}

@@ -25,6 +25,7 @@
 //! and `.png` (error against speed, one panel per family, the Pareto front drawn).
 #![allow(non_snake_case)] // D, R are the lecture's symbols.
 
+pub mod advice;
 pub mod count;
 pub mod plot;
 pub mod suites;
@@ -958,7 +959,7 @@ fn sci(x: f64) -> String {
 }
 
 /// One family's table (and its heading) in `report.md`.
-fn family_table(md: &mut String, f: &Family) {
+fn family_table(md: &mut String, f: &Family, quick: bool) {
     let _ = writeln!(
         md,
         "### {}\n\n{} ({} cases)\n",
@@ -974,6 +975,15 @@ fn family_table(md: &mut String, f: &Family) {
         _ => {
             "| form | precision | t error: median / p99 / max | p99 ulps | surface p99 | false hits | false misses | band (misses) | ops | M tests/s |\n|---|---|---|---|---|---|---|---|---|---|"
         }
+    };
+    // Under --quick the speeds are noise: their column says so.
+    let header = if quick {
+        header
+            .replace("| M rays/s |", "| M rays/s (indicative) |")
+            .replace("| M tests/s |", "| M tests/s (indicative) |")
+            .replace("| Mrays/s (threads) |", "| Mrays/s (threads, indicative) |")
+    } else {
+        header.to_string()
     };
     let _ = writeln!(md, "{header}");
     for r in &f.rows {
@@ -1024,6 +1034,36 @@ fn family_table(md: &mut String, f: &Family) {
 pub fn markdown(report: &Report) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "# Speed against error\n");
+    // The conclusions first: one line a family, by the rule of `advice`.
+    let _ = writeln!(
+        md,
+        "## What to use\n\nFor each family, the form and precision to use: of the forms with no false \
+         hit or miss and a p99 error within budget (1/16 of a pixel pitch for ray directions, 1e-4 \
+         relative for t, the tolerance a grader allows), f32 when one is there, else f64, and of \
+         those the fewest operations (the render kernels: the fewest intersection tests a ray). \
+         Counted, not timed: the choice is the same on every machine.\n"
+    );
+    let scene_first = report
+        .families
+        .iter()
+        .filter(|f| f.of_scene)
+        .chain(report.families.iter().filter(|f| !f.of_scene));
+    for f in scene_first {
+        let _ = writeln!(md, "- {}", advice::conclusion(f));
+    }
+    let _ = writeln!(md);
+    if report.quick {
+        let _ = writeln!(
+            md,
+            "**Speeds are indicative only**: under `--quick` each form is timed in {} passes of {} ms \
+             on {} cases, too short to rank forms whose speeds are close; run `tracer report` \
+             without `--quick` to measure them.\n",
+            report.passes,
+            report.min_pass_seconds * 1e3,
+            report.cases_per_family
+        );
+    }
+    let _ = writeln!(md, "## How it was measured\n");
     let _ = writeln!(
         md,
         "Written by `tracer report{}`: {} cases per family (seed {:#x}), the fastest of {} passes; the \
@@ -1055,7 +1095,7 @@ pub fn markdown(report: &Report) -> String {
                 .iter()
                 .filter(|f| f.of_scene && f.stage == stage)
             {
-                family_table(&mut md, f);
+                family_table(&mut md, f, report.quick);
             }
         }
     }
@@ -1076,7 +1116,7 @@ pub fn markdown(report: &Report) -> String {
         };
         let _ = writeln!(md, "## {title}\n");
         for f in families {
-            family_table(&mut md, f);
+            family_table(&mut md, f, report.quick);
         }
     }
     let bound_rows: Vec<(&Family, &Row, &ErrorStats)> = report

@@ -3,7 +3,7 @@
 //! canvas, which writes the same drawing as PNG and as SVG.
 
 use super::{Family, Report};
-use crate::draw::{Align, Canvas, Rgb, palette, text_width};
+use crate::draw::{Align, Canvas, Rgb, palette};
 
 /// Panel size and grid.
 const PANEL_W: f32 = 380.0;
@@ -26,20 +26,33 @@ const FORM_COLORS: [Rgb; 4] = [palette::BAD, palette::UP, palette::RAY, palette:
 pub fn speed_error(report: &Report) -> (image::RgbImage, String) {
     let families = &report.families;
     let rows = families.len().div_ceil(COLUMNS).max(1);
-    let (w, h) = (PANEL_W * COLUMNS as f32, 90.0 + PANEL_H * rows as f32);
+    let (w, h) = (PANEL_W * COLUMNS as f32, 110.0 + PANEL_H * rows as f32);
     let mut c = Canvas::with_svg(w as u32, h as u32);
     c.title(
         "Speed against error: every form, f32 (open) and f64 (filled)",
-        "x: p99 error (relative t, or pixel pitches for ray directions), log · y: million tests per second, log · \
-         dashed: the Pareto front · red ring: false hits or misses",
+        if report.quick {
+            "x: p99 error (relative t, or pixel pitches for rays), log · y: million tests a second (indicative: --quick), log"
+        } else {
+            "x: p99 error (relative t, or pixel pitches for rays), log · y: million tests a second, log"
+        },
+    );
+    c.text(
+        18.0,
+        72.0,
+        13.0,
+        palette::GREY,
+        Align::Left,
+        "dashed: the Pareto front of the forms without a wrong verdict · red ring: false hits or misses (for boxes, misses on edges)",
     );
     for (k, f) in families.iter().enumerate() {
         let x0 = (k % COLUMNS) as f32 * PANEL_W;
-        let y0 = 70.0 + (k / COLUMNS) as f32 * PANEL_H;
+        let y0 = 90.0 + (k / COLUMNS) as f32 * PANEL_H;
         panel(&mut c, f, x0, y0);
     }
-    let svg = c.to_svg();
-    (c.into_rgb(), svg)
+    // Labels are placed once every point, line and tick is drawn.
+    let figure = c.into_figure();
+    let svg = figure.svg.expect("the plot's canvas records SVG");
+    (figure.png, svg)
 }
 
 /// Round `lo .. hi` outwards to whole decades, at least one decade wide.
@@ -53,6 +66,34 @@ fn decades(lo: f64, hi: f64) -> (f64, f64) {
         b = 1.0;
     }
     (a, b)
+}
+
+/// The Pareto front of a family: by increasing error, each row faster than every one
+/// before — of the rows that decide every case right (a form with false hits or misses
+/// is no trade-off, whatever its speed).
+pub fn pareto_front(f: &Family) -> Vec<&super::Row> {
+    let mut sorted: Vec<&super::Row> = f
+        .rows
+        .iter()
+        .filter(|r| super::advice::decides_right(f, r))
+        .collect();
+    let error = |r: &super::Row| r.accuracy.headline().max(FLOOR);
+    sorted.sort_by(|a, b| {
+        error(a).total_cmp(&error(b)).then(
+            b.speed
+                .mtests_per_second
+                .total_cmp(&a.speed.mtests_per_second),
+        )
+    });
+    let mut front = Vec::new();
+    let mut fastest = f64::NEG_INFINITY;
+    for r in sorted {
+        if r.speed.mtests_per_second > fastest {
+            fastest = r.speed.mtests_per_second;
+            front.push(r);
+        }
+    }
+    front
 }
 
 fn panel(c: &mut Canvas, f: &Family, x0: f32, y0: f32) {
@@ -121,17 +162,15 @@ fn panel(c: &mut Canvas, f: &Family, x0: f32, y0: f32) {
             &format!("1e{d}"),
         );
     }
-    // The Pareto front: by increasing error, each point faster than every one before.
-    let mut sorted: Vec<&(f64, f64, &super::Row, usize)> = points.iter().collect();
-    sorted.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.1.total_cmp(&a.1)));
-    let mut front: Vec<(f32, f32)> = Vec::new();
-    let mut fastest = f64::NEG_INFINITY;
-    for p in sorted {
-        if p.1 > fastest {
-            fastest = p.1;
-            front.push((to_x(p.0), to_y(p.1)));
-        }
-    }
+    let front: Vec<(f32, f32)> = pareto_front(f)
+        .into_iter()
+        .map(|r| {
+            (
+                to_x(r.accuracy.headline().max(FLOOR)),
+                to_y(r.speed.mtests_per_second.max(1e-6)),
+            )
+        })
+        .collect();
     if front.len() > 1 {
         c.polyline(&front, false, palette::GREY, 1.2, Some(4.0));
     }
@@ -147,7 +186,7 @@ fn panel(c: &mut Canvas, f: &Family, x0: f32, y0: f32) {
             c.disc((x, y), 5.0, [255, 255, 255], 255);
             c.circle((x, y), 5.0, color, 2.0, None);
         }
-        if r.accuracy.wrong_verdicts() > 0 {
+        if !super::advice::decides_right(f, r) {
             c.circle((x, y), 8.5, palette::BAD, 1.5, None);
         }
         let near = labels.iter_mut().find(|l| {
@@ -158,48 +197,30 @@ fn panel(c: &mut Canvas, f: &Family, x0: f32, y0: f32) {
             None => labels.push((x, y, color, vec![&r.form], r.precision)),
         }
     }
-    // Each label goes to the first of a few places beside its point (above, below, then
-    // further out) where it overlaps no label placed before it and stays in the panel.
-    let mut placed: Vec<[f32; 4]> = Vec::new();
+    // Each label goes beside its point, placed with the figure's other labels when
+    // the drawing is finished: never on another text nor outside its panel's plot
+    // area (the panel title's margin included), over as few points and lines as can
+    // be, with a leader line when it had to move away.
+    c.label_region(Some((px, py - 14.0, pw, ph + 14.0)));
     if points.iter().all(|p| p.0 <= FLOOR) {
         let note = "every form exact here: error 0";
-        let (nx, ny) = (px + pw * 0.7, py + ph - 12.0);
-        let half = text_width(note, 11.0) / 2.0;
-        placed.push([nx - half, ny - 10.0, nx + half, ny + 3.0]);
-        c.text(nx, ny, 11.0, palette::GREY, Align::Center, note);
+        c.text(
+            px + pw * 0.7,
+            py + ph - 12.0,
+            11.0,
+            palette::GREY,
+            Align::Center,
+            note,
+        );
     }
     for (x, y, color, forms, precision) in &labels {
         let label = format!("{} {precision}", forms.join(", "));
-        let width = text_width(&label, 10.0);
-        let align = if *x > px + pw * 0.6 {
-            Align::Right
+        let side = if *x > px + pw * 0.6 {
+            (-1.0, -1.0)
         } else {
-            Align::Left
+            (1.0, -1.0)
         };
-        let left = if align == Align::Right {
-            x - 7.0 - width
-        } else {
-            x + 7.0
-        };
-        let boxed = |baseline: f32| [left, baseline - 10.0, left + width, baseline + 3.0];
-        let overlaps = |b: &[f32; 4]| {
-            placed
-                .iter()
-                .any(|p| b[0] < p[2] && p[0] < b[2] && b[1] < p[3] && p[1] < b[3])
-        };
-        // Within the plot area, or into the top margin below the panel title.
-        let inside = |b: &[f32; 4]| b[1] >= py - 14.0 && b[3] <= py + ph;
-        let baseline = [-9.0, 17.0, -21.0, 29.0, -33.0, 41.0]
-            .iter()
-            .map(|dy| y + dy)
-            .find(|&yb| !overlaps(&boxed(yb)) && inside(&boxed(yb)))
-            .unwrap_or(y - 9.0);
-        placed.push(boxed(baseline));
-        let anchor = if align == Align::Right {
-            x - 7.0
-        } else {
-            x + 7.0
-        };
-        c.text(anchor, baseline, 10.0, *color, align, &label);
+        c.label((*x, *y), side, 7.0, 10.0, *color, &label);
     }
+    c.label_region(None);
 }
