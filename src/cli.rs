@@ -239,9 +239,10 @@ pub struct ReportArgs {
     #[arg(long, value_name = "DIR", default_value = "out")]
     pub out: PathBuf,
 
-    /// Also measure every form on this scene's own primary rays (TOML; every pixel, up
-    /// to 2²⁰ evenly spread), measure the render kernels on it instead of the default
-    /// scene, and say which precision `--precision auto` picks for it.
+    /// Also measure every form on this scene's own primary rays (TOML or an Open Inventor
+    /// .iv file; every pixel, up to 2²⁰ evenly spread), measure the render kernels on it
+    /// instead of the default scene, and say which precision `--precision auto` picks
+    /// for it.
     #[arg(long, value_name = "FILE")]
     pub scene: Option<PathBuf>,
 

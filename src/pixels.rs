@@ -118,6 +118,16 @@ pub fn json_coordinate(x: &serde_json::Value) -> Option<u64> {
 /// The pixels a list file names, in its order.
 fn read_list(path: &Path, [x, y]: [u32; 2]) -> Result<Vec<(u32, u32)>> {
     let name = crate::scene::printable_path(path);
+    // `--pixels al` is a slip for `all`, not a file that went missing.
+    if !path.exists()
+        && let Some(all) = path
+            .to_str()
+            .and_then(|s| crate::suggest::closest(s, &["all"]))
+    {
+        return Err(Error::Input(format!(
+            "error: --pixels {name}: no such file (did you mean `{all}`, every pixel?)"
+        )));
+    }
     let bytes = read_capped_as(path, MAX_LIST_BYTES, "pixel list")?;
     let source = SourceText::from_bytes(name, bytes)?;
     let outside = |i: u64, j: u64| {

@@ -146,7 +146,11 @@ pub enum Precision {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum PrecisionChoice {
-    /// `f32` where the scene's geometry allows it, else `f64`: the bound of `Precision::choose`.
+    /// `f32` where the scene's geometry allows it, else `f64`: the bound of
+    /// [`Precision::choose`].
+    #[value(
+        help = "f32 unless an a-priori bound on the scene's f32 depth error exceeds 1/16 of the pixel pitch, else f64"
+    )]
     Auto,
     /// Always `f32`.
     F32,

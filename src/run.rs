@@ -433,6 +433,18 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
 /// student's PPM compares with it value for value. Returns the scene's warnings and
 /// notes (skipped nodes), for stderr.
 pub fn rt(input: &Path, output: &Path, size: [u32; 2]) -> Result<Vec<String>> {
+    // The lab's arguments, named as the lab names them.
+    crate::scene::check_resolution(size)
+        .map_err(|m| Error::Input(format!("error: XRES YRES: {m}")))?;
+    if !output
+        .extension()
+        .is_some_and(|x| x.eq_ignore_ascii_case("ppm"))
+    {
+        return Err(Error::Input(format!(
+            "error: OUT {}: not a .ppm name — tracer rt writes a binary PPM (P6) and nothing else: name the file .ppm",
+            crate::scene::printable_path(output)
+        )));
+    }
     output::check_out_file("OUT", output, &[input])?;
     let out_dir = match output.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),

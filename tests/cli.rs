@@ -1042,3 +1042,40 @@ fn pixels_to_a_closed_pipe_end_quietly() {
         stderr(&o)
     );
 }
+
+/// `--help` speaks to users: no internal code item (`[`Isa::fastest`]`, `a::b`) in the
+/// help of any command, the numbers it quotes are the code's, and `report --help` says
+/// its scene may be `.iv`.
+#[test]
+fn help_names_no_code_items() {
+    let dir = tempfile::tempdir().unwrap();
+    for command in [
+        vec!["--help"],
+        vec!["report", "--help"],
+        vec!["compare", "--help"],
+        vec!["grade", "--help"],
+        vec!["figures", "--help"],
+        vec!["rt", "--help"],
+    ] {
+        let o = tracer(dir.path(), &command);
+        assert!(o.status.success(), "{command:?}");
+        let text = stdout(&o);
+        for bad in ["[`", "::", "`]"] {
+            assert!(!text.contains(bad), "{command:?} shows {bad:?}:\n{text}");
+        }
+    }
+    let help = stdout(&tracer(dir.path(), &["--help"]));
+    assert!(
+        help.contains(&format!(
+            "A BVH from {} objects on",
+            tracer::stages::render::bvh::AUTO_THRESHOLD
+        )),
+        "{help}"
+    );
+    let report = stdout(&tracer(dir.path(), &["report", "--help"]));
+    assert!(report.contains("Open Inventor .iv"), "{report}");
+    // A slip for `all` is named as one, not as a missing file.
+    let o = tracer(dir.path(), &["--pixels", "al"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("did you mean `all`"), "{}", stderr(&o));
+}

@@ -275,3 +275,152 @@ fn tracer_figures_writes_the_kept_files_only_and_checks() {
     assert!(common::stderr(&check).contains("slab2d.intervals.png"));
     assert_eq!(std::fs::read(&victim).unwrap(), b"not a figure");
 }
+
+/// Every page under `docs/` (assignments included) and the README, each with its name.
+fn each_page() -> Vec<(String, String)> {
+    let mut out = vec![(
+        "README.md".to_string(),
+        std::fs::read_to_string(repo("README.md")).unwrap(),
+    )];
+    for dir in ["docs", "docs/assignments"] {
+        let mut paths: Vec<_> = std::fs::read_dir(repo(dir))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "md"))
+            .collect();
+        paths.sort();
+        for p in paths {
+            out.push((
+                p.strip_prefix(repo("")).unwrap().display().to_string(),
+                std::fs::read_to_string(&p).unwrap(),
+            ));
+        }
+    }
+    out
+}
+
+/// A number written in words or digits.
+fn count_word(w: &str) -> Option<usize> {
+    let words = [
+        "no", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten",
+    ];
+    words
+        .iter()
+        .position(|x| *x == w.to_lowercase())
+        .or_else(|| w.parse().ok())
+}
+
+/// What the docs say about a scene is what the scene is: in every sentence that names
+/// one scene file, a size `W × H` is its resolution and "N spheres" / "N boxes" its
+/// counts; and the distances the pages quote are the scenes' (explicit list below).
+#[test]
+fn the_numbers_the_docs_quote_about_a_scene_are_the_scenes() {
+    let mut problems = Vec::new();
+    let mut checked = 0;
+    for (page, text) in each_page() {
+        // Sentences: split at a full stop followed by a space or line break, or a blank
+        // line; code blocks are commands, not claims.
+        let mut prose = String::new();
+        let mut code = false;
+        for line in text.lines() {
+            if line.starts_with("```") {
+                code = !code;
+                prose.push('\n');
+                continue;
+            }
+            if !code {
+                prose += line;
+                prose.push('\n');
+            }
+        }
+        for sentence in prose.split(". ").flat_map(|s| s.split("\n\n")) {
+            let sentence = sentence.replace('\n', " ");
+            let scenes: Vec<&str> = sentence
+                .split('`')
+                .filter(|w| w.starts_with("scenes/") && w.ends_with(".toml"))
+                .collect();
+            let mut distinct = scenes.clone();
+            distinct.sort();
+            distinct.dedup();
+            let [scene] = distinct[..] else { continue };
+            let s = tracer::scene::Scene::load(Some(&repo(scene))).unwrap();
+            let words: Vec<&str> = sentence
+                .split(|c: char| c.is_whitespace() || ",;:()".contains(c))
+                .filter(|w| !w.is_empty())
+                .collect();
+            for k in 0..words.len() {
+                // `W × H` (pixels, or an image): the scene's resolution.
+                if k + 2 < words.len() && words[k + 1] == "×" {
+                    if let (Ok(w), Ok(h)) = (words[k].parse::<u32>(), words[k + 2].parse::<u32>()) {
+                        checked += 1;
+                        if [w, h] != s.camera.resolution {
+                            problems.push(format!(
+                                "{page}: {scene} is {:?}, the page says {w} × {h}: {sentence}",
+                                s.camera.resolution
+                            ));
+                        }
+                    }
+                }
+                // "two spheres", "three boxes".
+                if k + 1 < words.len()
+                    && let Some(n) = count_word(words[k])
+                {
+                    let noun = words[k + 1].trim_end_matches('.');
+                    let actual = match noun {
+                        "sphere" | "spheres" => Some(s.spheres.len()),
+                        "box" | "boxes" => Some(s.boxes.len()),
+                        _ => None,
+                    };
+                    if let Some(actual) = actual {
+                        checked += 1;
+                        if n != actual {
+                            problems.push(format!(
+                                "{page}: {scene} has {actual} {noun}, the page says {n}: {sentence}"
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // The distances the pages quote, each against its scene.
+    let scene = |name: &str| tracer::scene::Scene::load(Some(&repo(name))).unwrap();
+    let far_eye = scene("scenes/far_eye.toml");
+    let far_sphere = scene("scenes/far_sphere.toml");
+    let huge = scene("scenes/huge_sphere.toml");
+    let eye_at = (far_eye.camera.eye.length().log10() - 5.0).abs() < 0.01;
+    let sphere_at = ((far_sphere.spheres[0].center - far_sphere.camera.eye)
+        .length()
+        .log10()
+        - 4.0)
+        .abs()
+        < 0.01;
+    let facts: [(&str, bool); 6] = [
+        ("eye 10⁵ units from the origin", eye_at),
+        ("eye 1e5 from the origin", eye_at),
+        ("sphere 10⁴ units away", sphere_at),
+        (
+            "unit sphere 1e4 away",
+            sphere_at && far_sphere.spheres[0].radius == 1.0,
+        ),
+        ("a sphere of radius 1e5", huge.spheres[0].radius == 1e5),
+        (
+            "eye 1 unit above",
+            (huge.camera.eye - huge.spheres[0].center).length() - huge.spheres[0].radius == 1.0,
+        ),
+    ];
+    let all: String = each_page()
+        .into_iter()
+        .map(|(_, t)| t.split_whitespace().collect::<Vec<_>>().join(" "))
+        .collect::<Vec<_>>()
+        .join(" ");
+    for (claim, holds) in facts {
+        assert!(all.contains(claim), "no page says {claim:?} any more");
+        checked += 1;
+        if !holds {
+            problems.push(format!("the docs say {claim:?}, the scene does not"));
+        }
+    }
+    assert!(checked >= 12, "only {checked} claims checked");
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}

@@ -366,16 +366,32 @@ fn rt_writes_the_labs_ppm_and_nothing_else() {
             && (43..=46).contains(&centre[2]),
         "{centre:?}"
     );
-    // Bad arguments: exit 2, nothing written.
-    for args in [
-        vec!["rt", mickey.to_str().unwrap(), "x.ppm", "0", "48"],
-        vec!["rt", "missing.iv", "x.ppm", "64", "48"],
-        vec!["rt", mickey.to_str().unwrap(), "/dev/null", "64", "48"],
+    // Bad arguments: exit 2 with the lab's names for them, nothing written.
+    std::fs::create_dir(dir.path().join("dir.ppm")).unwrap();
+    for (args, want) in [
+        (
+            vec!["rt", mickey.to_str().unwrap(), "x.ppm", "0", "48"],
+            "error: XRES YRES: resolution must be at least 1×1, found 0×48",
+        ),
+        (vec!["rt", "missing.iv", "x.ppm", "64", "48"], "missing.iv"),
+        (
+            vec!["rt", mickey.to_str().unwrap(), "/dev/null", "64", "48"],
+            "not a .ppm name",
+        ),
+        (
+            vec!["rt", mickey.to_str().unwrap(), "x.png", "64", "48"],
+            "error: OUT x.png: not a .ppm name — tracer rt writes a binary PPM (P6)",
+        ),
+        (
+            vec!["rt", mickey.to_str().unwrap(), "dir.ppm", "64", "48"],
+            "exists and is not a regular file",
+        ),
     ] {
         let o = tracer(dir.path(), &args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(want), "{args:?}: {}", stderr(&o));
     }
-    assert!(!dir.path().join("x.ppm").exists());
+    assert!(!dir.path().join("x.ppm").exists() && !dir.path().join("x.png").exists());
 }
 
 /// The other examples against TOML equivalents: `random.iv`'s translations are decimal

@@ -24,7 +24,7 @@ use serde_json::{Value, json};
 use crate::error::{Error, Result};
 use crate::scene::printable_path;
 
-/// The largest trace file read, bytes: a 640 × 480 dump of the default scene is 698 MB.
+/// The largest trace file read, bytes: a 640 × 480 dump of the default scene is 705 MB.
 pub const MAX_TRACE_BYTES: usize = 1 << 30;
 
 /// One 8-bit level and a half: two encoders rounding the same value one level apart

@@ -287,7 +287,11 @@ pub fn trace_pixel<T: Real>(
 /// `--kernel`: which code traces the render.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum KernelChoice {
-    /// The packet kernel on the instruction set chosen by measurement ([`Isa::fastest`]).
+    /// The packet kernel on the instruction set chosen by measurement
+    /// ([`Isa::fastest`]).
+    #[value(
+        help = "The packet kernel on the instruction set chosen by measurement (today the widest this CPU has)"
+    )]
     Auto,
     /// The packet kernel on the widest SIMD instruction set this CPU has.
     Simd,
@@ -299,6 +303,7 @@ pub enum KernelChoice {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum AccelChoice {
     /// A BVH from a measured number of objects on ([`bvh::AUTO_THRESHOLD`]).
+    #[value(help = "A BVH from 2 objects on, where it was measured to win")]
     Auto,
     /// No acceleration: every ray tests every object.
     None,
