@@ -64,6 +64,66 @@ fn missing_camera_labels(what: &str, svg: &str) -> Vec<String> {
         .collect()
 }
 
+/// The frame arrows of the camera figure's detail (the 2.4-wide shafts in u, v, n and
+/// V_up's colours): each drawn at least a third of its length. `camera.json` says the
+/// view's drawn length of each; the SVG's arrows must agree with it (one length a
+/// pixel for all of them) and none may be under a third.
+fn short_frame_arrows(what: &str, svg: &str, json: &str) -> Vec<String> {
+    let v: serde_json::Value = serde_json::from_str(json).unwrap();
+    let drawn = &v["figure_view"]["drawn_length"];
+    let colours = [
+        ("u", tracer::draw::palette::U),
+        ("v", tracer::draw::palette::V),
+        ("n", tracer::draw::palette::N),
+        ("V_up", tracer::draw::palette::UP),
+    ];
+    let mut out = Vec::new();
+    let mut per_unit = Vec::new();
+    for (name, [r, g, b]) in colours {
+        let ratio = drawn[name].as_f64().unwrap();
+        if ratio < 1.0 / 3.0 {
+            out.push(format!(
+                "{what}: the {name} arrow is drawn {ratio:.2} of its length"
+            ));
+        }
+        let stroke = format!("stroke=\"rgb({r},{g},{b})\" stroke-width=\"2.40\"");
+        let Some(line) = svg
+            .lines()
+            .find(|l| l.starts_with("<polyline") && l.contains(&stroke))
+        else {
+            continue; // V_up drawn as one arrow with v or n
+        };
+        let points: Vec<f32> = line
+            .split("points=\"")
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap()
+            .split([' ', ','])
+            .map(|x| x.parse().unwrap())
+            .collect();
+        let shaft = (points[2] - points[0]).hypot(points[3] - points[1]);
+        // Canvas::arrow: a head of 8 + 2.5·width (at most 0.6 of the arrow) past the shaft.
+        let length = if shaft >= 14.0 * (1.0 / 0.6 - 1.0) {
+            shaft + 14.0
+        } else {
+            shaft / 0.4
+        };
+        per_unit.push((name, f64::from(length) / ratio));
+    }
+    if let (Some(lo), Some(hi)) = (
+        per_unit.iter().map(|p| p.1).reduce(f64::min),
+        per_unit.iter().map(|p| p.1).reduce(f64::max),
+    ) && hi > lo * 1.03
+    {
+        out.push(format!(
+            "{what}: the arrows drawn are not the lengths camera.json gives: {per_unit:?}"
+        ));
+    }
+    out
+}
+
 /// A scene of 50 objects in a loose cloud: 30 spheres and 20 boxes.
 fn fifty_objects() -> String {
     let mut s = String::from(
@@ -136,6 +196,15 @@ fn no_label_crosses_the_edge_or_another_label() {
             vec!["--scene".into(), scene("tiny")],
         ),
         (
+            "tiny, --pixel 3,2 (the book's worked example)".into(),
+            vec![
+                "--scene".into(),
+                scene("tiny"),
+                "--pixel".into(),
+                "3,2".into(),
+            ],
+        ),
+        (
             "tiny, --pixel 2,1".into(),
             vec![
                 "--scene".into(),
@@ -202,6 +271,8 @@ fn no_label_crosses_the_edge_or_another_label() {
             let svg = std::fs::read_to_string(&path).unwrap();
             if path.ends_with("camera.frustum.svg") {
                 all.extend(missing_camera_labels(what, &svg));
+                let json = std::fs::read_to_string(path.with_file_name("camera.json")).unwrap();
+                all.extend(short_frame_arrows(what, &svg, &json));
             }
             let name = format!("{what}: {}", path.file_name().unwrap().to_string_lossy());
             all.extend(faults(&name, &svg));
@@ -379,4 +450,28 @@ fn the_report_plot_labels_never_overlap() {
     let svg = std::fs::read_to_string(dir.path().join("r/report.speed_error.svg")).unwrap();
     let problems = faults("report.speed_error.svg", &svg);
     assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
+
+/// The arrow check finds what it must: an arrow drawn under a third of its length, and
+/// a drawing that does not match the lengths camera.json gives.
+#[test]
+fn the_arrow_check_sees_short_and_mismatched_arrows() {
+    let u = tracer::draw::palette::U;
+    let v = tracer::draw::palette::V;
+    let svg = format!(
+        "<polyline points=\"100.00,100.00 136.00,100.00\" fill=\"none\" stroke=\"rgb({},{},{})\" stroke-width=\"2.40\"/>\n\
+         <polyline points=\"100.00,100.00 100.00,64.00\" fill=\"none\" stroke=\"rgb({},{},{})\" stroke-width=\"2.40\"/>\n",
+        u[0], u[1], u[2], v[0], v[1], v[2]
+    );
+    let json = |du: f64, dv: f64| {
+        format!(
+            "{{\"figure_view\": {{\"drawn_length\": {{\"u\": {du}, \"v\": {dv}, \"n\": 0.9, \"V_up\": 0.9}}}}}}"
+        )
+    };
+    assert!(short_frame_arrows("ok", &svg, &json(0.8, 0.8)).is_empty());
+    assert_eq!(short_frame_arrows("short", &svg, &json(0.2, 0.2)).len(), 2);
+    assert_eq!(
+        short_frame_arrows("mismatch", &svg, &json(0.8, 0.4)).len(),
+        1
+    );
 }

@@ -255,6 +255,8 @@ pub fn run(scene: &Scene, frame: &Frame, ray: Option<(u32, u32, DVec3)>) -> Vec<
     let spec = &scene.camera;
     let plane = ImagePlane::<f64>::new(spec, frame);
     let errors = orthonormality_errors(frame);
+    let (figure, view) = frustum_diagram(scene, frame, &plane, ray);
+    let [du, dv, dn, dup] = view.drawn;
     let numbers = json!({
         "stage": "camera",
         "inputs": {
@@ -274,12 +276,15 @@ pub fn run(scene: &Scene, frame: &Frame, ray: Option<(u32, u32, DVec3)>) -> Vec<
         // COI = e + focalDistance·(orientation·(0, 0, −1)), V_up = orientation·(0, 1, 0),
         // θv = heightAngle.
         "iv_camera": scene.iv_camera,
+        // How camera.frustum.png looks at the camera: its view direction, and each frame
+        // arrow's drawn length as a share of its own (never under a third).
+        "figure_view": {
+            "azimuth_degrees": view.angles.0, "elevation_degrees": view.angles.1,
+            "drawn_length": {"u": du, "v": dv, "n": dn, "V_up": dup},
+        },
     });
     vec![
-        Artifact::figure(
-            "camera.frustum.png",
-            frustum_diagram(scene, frame, &plane, ray),
-        ),
+        Artifact::figure("camera.frustum.png", figure),
         Artifact::json("camera.json", numbers),
     ]
 }
@@ -349,22 +354,120 @@ fn objects_key(scene: &Scene, drawn: usize) -> String {
 /// 0.99985): the two arrows would be drawn within a pixel or two of each other.
 const COINCIDENT_COS: f64 = 0.99985;
 
-/// The diagram's screen axes (right, up) for the camera figure: world up (V_up) stays
-/// vertical, and the camera is seen from its right side, a little behind and above
-/// it — 60° round from straight behind, 25° up — so the frustum's four edges spread
-/// apart and it reads as a pyramid, not as a triangle seen along one edge.
-fn diagram_axes(frame: &Frame, v_up: DVec3) -> (DVec3, DVec3) {
+/// The view directions the camera figure may take, in order of preference: azimuth
+/// round from straight behind the camera (towards its right) and elevation above level,
+/// in degrees. The first, 45° round and 35° up, is the isometric view of the camera's
+/// frame (u, v and n drawn at the same 82 % of their length); the second the view the
+/// figure had before it chose per scene.
+const VIEWS: [(f64, f64); 8] = [
+    (45.0, 35.0),
+    (60.0, 25.0),
+    (35.0, 30.0),
+    (55.0, 30.0),
+    (30.0, 40.0),
+    (45.0, 20.0),
+    (25.0, 25.0),
+    (65.0, 40.0),
+];
+
+/// A view reads well when its frame arrows are drawn at least half their length and the
+/// points the detail names are this many pixels apart: room for a 15-pixel label
+/// beside each.
+const READABLE_APART: f64 = 24.0;
+
+/// No frame arrow is drawn shorter than this share of its length: below a third, an
+/// arrow seen nearly end-on reads as a stub.
+pub const MIN_DRAWN_LENGTH: f64 = 1.0 / 3.0;
+
+/// The diagram's screen axes (right, up) for the camera figure seen `az` round from
+/// straight behind the camera and `el` up: world up (V_up) stays vertical, and the
+/// camera is seen from its right side, behind and above it, so the frustum's four edges
+/// spread apart and it reads as a pyramid, not as a triangle seen along one edge.
+fn diagram_axes(frame: &Frame, v_up: DVec3, (az, el): (f64, f64)) -> (DVec3, DVec3) {
     let up = v_up.normalize();
     // The camera's right, level (u is always perpendicular to V_up), and its
     // backward direction, level: n without its V_up part (n ∥ V_up is rejected when
     // the frame is built, so this has length).
     let right = frame.u;
     let back = (frame.n - up * frame.n.dot(up)).normalize_or(up.cross(right));
-    let (az, el) = (60f64.to_radians(), 25f64.to_radians());
+    let (az, el) = (az.to_radians(), el.to_radians());
     let toward_viewer = (back * az.cos() + right * az.sin()) * el.cos() + up * el.sin();
     let screen_right = up.cross(toward_viewer).normalize();
     let screen_up = toward_viewer.cross(screen_right);
     (screen_right, screen_up)
+}
+
+/// The view the camera figure takes, and what it does to the frame arrows.
+#[derive(Clone, Copy, Debug)]
+struct ChosenView {
+    /// Azimuth and elevation, degrees ([`VIEWS`]).
+    angles: (f64, f64),
+    /// Screen right and up.
+    axes: (DVec3, DVec3),
+    /// The drawn length of each frame arrow (u, v, n, V_up) as a share of its length.
+    drawn: [f64; 4],
+}
+
+/// Choose the view for this camera: the first of [`VIEWS`] that reads well (every
+/// frame arrow drawn at least half its length, the detail's named points — `named`,
+/// with the detail fitted to `fit` in `rect` — [`READABLE_APART`] pixels apart, and
+/// from the arrows' `tips`, whose labels point away from the eye); when
+/// none does, of those that draw every arrow at least [`MIN_DRAWN_LENGTH`] long, the one
+/// that keeps the named points furthest apart (up to 40 pixels), the arrows' shortest
+/// drawn length breaking near ties.
+fn choose_view(
+    frame: &Frame,
+    v_up: DVec3,
+    fit: &[DVec3],
+    (named, tips): (&[DVec3], &[DVec3]),
+    rect: (f32, f32, f32, f32),
+) -> ChosenView {
+    let dirs = [frame.u, frame.v, frame.n, v_up.normalize()];
+    let mut best: Option<(f64, ChosenView)> = None;
+    for angles in VIEWS {
+        let axes = diagram_axes(frame, v_up, angles);
+        let drawn = dirs.map(|w| w.dot(axes.0).hypot(w.dot(axes.1)));
+        let shortest = drawn.iter().copied().fold(f64::INFINITY, f64::min);
+        if shortest < MIN_DRAWN_LENGTH {
+            continue;
+        }
+        let view = View::fit(axes.0, axes.1, fit, rect);
+        // Pairs closer in space than a twentieth of the detail's size (C and L of a
+        // tiny image plane) are one spot in every view, and do not count.
+        let extent = fit.iter().map(|p| p.length()).fold(0.0, f64::max);
+        let mut apart = f64::INFINITY;
+        for (k, a) in named.iter().enumerate() {
+            for b in named[k + 1..].iter().chain(tips) {
+                if (*a - *b).length() < 0.05 * extent {
+                    continue;
+                }
+                let (pa, pb) = (view.project(*a), view.project(*b));
+                apart = apart.min(f64::from((pa.0 - pb.0).hypot(pa.1 - pb.1)));
+            }
+        }
+        let chosen = ChosenView {
+            angles,
+            axes,
+            drawn,
+        };
+        if shortest >= 0.5 && apart >= READABLE_APART {
+            return chosen;
+        }
+        let score = apart.min(40.0) + 10.0 * shortest;
+        if best.as_ref().is_none_or(|(s, _)| score > *s + 1e-9) {
+            best = Some((score, chosen));
+        }
+    }
+    best.map(|(_, v)| v).unwrap_or_else(|| {
+        // Every view draws some arrow short (never seen: u ⟂ V_up and n is kept off
+        // V_up by 0.0573°); the isometric view is the least bad.
+        let axes = diagram_axes(frame, v_up, VIEWS[0]);
+        ChosenView {
+            angles: VIEWS[0],
+            axes,
+            drawn: dirs.map(|w| w.dot(axes.0).hypot(w.dot(axes.1))),
+        }
+    })
 }
 
 /// `camera.frustum.png`: the world seen obliquely from beside and above the camera,
@@ -374,7 +477,7 @@ fn frustum_diagram(
     frame: &Frame,
     plane: &ImagePlane<f64>,
     ray: Option<(u32, u32, DVec3)>,
-) -> crate::draw::Figure {
+) -> (crate::draw::Figure, ChosenView) {
     const W_PX: u32 = 1400;
     const H_PX: u32 = 820;
     const PANEL: f32 = 380.0;
@@ -402,10 +505,59 @@ fn frustum_diagram(
     let t_far = (far * 1.1 / spec.distance).max(1.5);
     let far_corners = corners.map(|c| e + (c - e) * t_far);
 
-    let (right, up) = diagram_axes(frame, spec.up);
-
     let mut c = Canvas::new(W_PX, H_PX);
     let main_w = W_PX as f32 - PANEL;
+    let box_y = H_PX as f32 - 230.0;
+    let detail_rect = (20.0, box_y, main_w - 40.0, 215.0);
+    let detail_fit_rect = (
+        detail_rect.0 + 40.0,
+        detail_rect.1 + 30.0,
+        detail_rect.2 - 330.0,
+        detail_rect.3 - 50.0,
+    );
+    // Frame arrows 0.7·d long, or 0.7 of the image plane's half size when that is
+    // larger (a wide plane would dwarf them).
+    let arm = 0.7 * spec.distance.max(plane.W / 2.0).max(plane.H / 2.0);
+    let up_dir = spec.up.normalize();
+    // V_up within 1° of v (V_up ⟂ n, the usual case) or of n (a camera looking nearly
+    // along V_up) would hide under that arrow: one arrow, called out as both. (u is
+    // always ⟂ V_up.)
+    let callout = |w: DVec3, name: &str| -> Option<String> {
+        let cos = up_dir.dot(w);
+        (cos > COINCIDENT_COS).then(|| {
+            let sign = if cos >= 1.0 - 1e-12 { "=" } else { "≈" };
+            format!("{name} {sign} V_up here")
+        })
+    };
+    let (v_up, n_up) = (callout(frame.v, "v"), callout(frame.n, "n"));
+    let joined = v_up.is_some() || n_up.is_some();
+    let mut arrows = vec![
+        (frame.u, palette::U, "u".to_string()),
+        (frame.v, palette::V, v_up.unwrap_or_else(|| "v".to_string())),
+        (frame.n, palette::N, n_up.unwrap_or_else(|| "n".to_string())),
+    ];
+    if !joined {
+        arrows.push((up_dir, palette::UP, "V_up".to_string()));
+    }
+    // The detail's points relative to e: a far eye (1e6) would otherwise floor the
+    // fit's extent at its coordinates' size, far above a tiny image plane's.
+    let mut detail_fit: Vec<DVec3> = vec![DVec3::ZERO];
+    detail_fit.extend(corners.iter().map(|c| *c - e));
+    detail_fit.extend(arrows.iter().map(|(dir, _, _)| *dir * arm * 1.2));
+    // The points the detail names: e, C, L, the pixel's s; and the arrows' tips.
+    let mut named: Vec<DVec3> = vec![DVec3::ZERO, plane.C - e, plane.L - e];
+    if let Some((_, _, s)) = ray {
+        named.push(s - e);
+    }
+    let tips: Vec<DVec3> = arrows.iter().map(|(dir, _, _)| *dir * arm).collect();
+    let chosen = choose_view(
+        frame,
+        spec.up,
+        &detail_fit,
+        (&named, &tips),
+        detail_fit_rect,
+    );
+    let (right, up) = chosen.axes;
 
     // --- Main view: the whole frustum and scene. ---
     let mut fit: Vec<DVec3> = vec![e, spec.coi];
@@ -449,7 +601,6 @@ fn frustum_diagram(
     c.fill_polygon(&plane_pts, [120, 170, 240], 110);
     c.polyline(&plane_pts, true, palette::N, 1.4, None);
     // The main view's labels stay in it (off the numbers panel and the detail).
-    let box_y = H_PX as f32 - 230.0;
     c.label_region(Some((0.0, 0.0, main_w, box_y)));
     if let Some((i, j, s)) = ray {
         c.line(pe, p(e + (s - e) * t_far), palette::RAY, 2.2);
@@ -509,7 +660,6 @@ fn frustum_diagram(
     );
 
     // --- Detail: the eye, the frame and the image plane, zoomed in. ---
-    let detail_rect = (20.0, box_y, main_w - 40.0, 215.0);
     c.fill_rect(
         detail_rect.0,
         detail_rect.1,
@@ -526,46 +676,7 @@ fn frustum_diagram(
         palette::LIGHT,
         1.0,
     );
-    // Frame arrows 0.7·d long, or 0.7 of the image plane's half size when that is
-    // larger (a wide plane would dwarf them).
-    let arm = 0.7 * spec.distance.max(plane.W / 2.0).max(plane.H / 2.0);
-    let up_dir = spec.up.normalize();
-    // V_up within 1° of v (V_up ⟂ n, the usual case) or of n (a camera looking nearly
-    // along V_up) would hide under that arrow: one arrow, called out as both. (u is
-    // always ⟂ V_up.)
-    let callout = |w: DVec3, name: &str| -> Option<String> {
-        let cos = up_dir.dot(w);
-        (cos > COINCIDENT_COS).then(|| {
-            let sign = if cos >= 1.0 - 1e-12 { "=" } else { "≈" };
-            format!("{name} {sign} V_up here")
-        })
-    };
-    let (v_up, n_up) = (callout(frame.v, "v"), callout(frame.n, "n"));
-    let joined = v_up.is_some() || n_up.is_some();
-    let mut arrows = vec![
-        (frame.u, palette::U, "u".to_string()),
-        (frame.v, palette::V, v_up.unwrap_or_else(|| "v".to_string())),
-        (frame.n, palette::N, n_up.unwrap_or_else(|| "n".to_string())),
-    ];
-    if !joined {
-        arrows.push((up_dir, palette::UP, "V_up".to_string()));
-    }
-    // Fitted and projected relative to e: a far eye (1e6) would otherwise floor the
-    // fit's extent at its coordinates' size, far above a tiny image plane's.
-    let mut fit: Vec<DVec3> = vec![DVec3::ZERO];
-    fit.extend(corners.iter().map(|c| *c - e));
-    fit.extend(arrows.iter().map(|(dir, _, _)| *dir * arm * 1.2));
-    let detail = View::fit(
-        right,
-        up,
-        &fit,
-        (
-            detail_rect.0 + 40.0,
-            detail_rect.1 + 30.0,
-            detail_rect.2 - 330.0,
-            detail_rect.3 - 50.0,
-        ),
-    );
+    let detail = View::fit(right, up, &detail_fit, detail_fit_rect);
     let q = |x: DVec3| detail.project(x - e);
     c.label_region(Some(detail_rect));
     let qe = q(e);
@@ -628,7 +739,10 @@ fn frustum_diagram(
     // Title and the numbers panel.
     c.title_within(
         "camera: the frame (u, v, n) and the view frustum",
-        &format!("scene: {}  ·  oblique orthographic view", scene.source.name),
+        &format!(
+            "scene: {}  ·  orthographic view {}° round from behind the camera, {}° up",
+            scene.source.name, chosen.angles.0, chosen.angles.1
+        ),
         main_w - 36.0,
     );
     let x0 = main_w + 14.0;
@@ -737,7 +851,7 @@ fn frustum_diagram(
             );
         }
     }
-    c.into_figure()
+    (c.into_figure(), chosen)
 }
 
 #[cfg(test)]
