@@ -350,15 +350,16 @@ fn the_numbers_the_docs_quote_about_a_scene_are_the_scenes() {
                 .collect();
             for k in 0..words.len() {
                 // `W × H` (pixels, or an image): the scene's resolution.
-                if k + 2 < words.len() && words[k + 1] == "×" {
-                    if let (Ok(w), Ok(h)) = (words[k].parse::<u32>(), words[k + 2].parse::<u32>()) {
-                        checked += 1;
-                        if [w, h] != s.camera.resolution {
-                            problems.push(format!(
-                                "{page}: {scene} is {:?}, the page says {w} × {h}: {sentence}",
-                                s.camera.resolution
-                            ));
-                        }
+                if k + 2 < words.len()
+                    && words[k + 1] == "×"
+                    && let (Ok(w), Ok(h)) = (words[k].parse::<u32>(), words[k + 2].parse::<u32>())
+                {
+                    checked += 1;
+                    if [w, h] != s.camera.resolution {
+                        problems.push(format!(
+                            "{page}: {scene} is {:?}, the page says {w} × {h}: {sentence}",
+                            s.camera.resolution
+                        ));
                     }
                 }
                 // "two spheres", "three boxes".

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::invariants::{check_kernels_on_bytes, check_scene_bytes};
+use common::invariants::{check_compare_bytes, check_kernels_on_bytes, check_scene_bytes};
 use common::*;
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;
@@ -337,5 +337,127 @@ fn mutated_inventor_scenes_never_panic_and_are_rejected_with_a_location() {
     assert!(
         (0.05..0.95).contains(&share),
         "{share} of the mutations accepted"
+    );
+}
+
+/// The reference and a student's submission, mutated, into `tracer compare`: the tiny
+/// scene's traces (every stage) and the assignments' own, each submission edited by the
+/// scene mutations (deleted, inserted and duplicated bytes, JSON syntax, NaN, controls,
+/// bytes that are not UTF-8), graded with no rules and with each assignment's. It never
+/// panics; what it refuses it refuses with the file's name.
+#[test]
+fn mutated_traces_into_compare_never_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let make = |args: &[&str]| {
+        let o = tracer(dir.path(), args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        o.stdout
+    };
+    let tiny = repo("scenes/tiny.toml");
+    let a3 = repo("scenes/assignments/a3_sphere.toml");
+    let references = [
+        (
+            make(&["--scene", tiny.to_str().unwrap(), "--pixels", "all"]),
+            None,
+        ),
+        (
+            make(&[
+                "--scene",
+                a3.to_str().unwrap(),
+                "--precision",
+                "f64",
+                "--pixels",
+                "all",
+            ]),
+            Some(3),
+        ),
+    ];
+    let mut verdicts = 0;
+    let mut runs = 0;
+    for (reference, assignment) in &references {
+        let strategy = proptest::collection::vec(edit(), 1..6);
+        let mut runner = proptest::test_runner::TestRunner::new(config(150));
+        for _ in 0..150 {
+            let edits = strategy.new_tree(&mut runner).unwrap().current();
+            let submission = apply(reference.clone(), &edits);
+            for rules in [None, *assignment] {
+                runs += 1;
+                if check_compare_bytes(reference, &submission, rules) {
+                    verdicts += 1;
+                }
+            }
+            // A mutated reference, too: refused or graded, never a panic.
+            let mutated = apply(reference.clone(), &edits[..1]);
+            check_compare_bytes(&mutated, reference, None);
+        }
+    }
+    // Edits by line and by value, which keep the JSON whole: a line dropped, doubled
+    // or moved, a digit changed, a key renamed, a value nulled — graded, not refused.
+    let mut graded = 0;
+    for (reference, assignment) in &references {
+        let lines: Vec<&[u8]> = reference
+            .split(|&b| b == b'\n')
+            .filter(|l| !l.is_empty())
+            .collect();
+        let mut rng = Rng(0x7ace_0018);
+        for _ in 0..200 {
+            let mut sub: Vec<Vec<u8>> = lines.iter().map(|l| l.to_vec()).collect();
+            for _ in 0..1 + rng.below(3) {
+                let k = rng.below(sub.len() as u64) as usize;
+                match rng.below(6) {
+                    0 => {
+                        sub.remove(k);
+                    }
+                    1 => {
+                        let l = sub[k].clone();
+                        sub.push(l);
+                    }
+                    2 => {
+                        let j = rng.below(sub.len() as u64) as usize;
+                        sub.swap(k, j);
+                    }
+                    3 => {
+                        let digits: Vec<usize> = (0..sub[k].len())
+                            .filter(|&i| sub[k][i].is_ascii_digit())
+                            .collect();
+                        if !digits.is_empty() {
+                            let i = digits[rng.below(digits.len() as u64) as usize];
+                            sub[k][i] = b'0' + rng.below(10) as u8;
+                        }
+                    }
+                    4 => {
+                        let text = String::from_utf8_lossy(&sub[k]).replacen(
+                            "\"disc\"",
+                            "\"discriminant\"",
+                            1,
+                        );
+                        sub[k] = text.into_bytes();
+                    }
+                    _ => {
+                        let text = String::from_utf8_lossy(&sub[k]).replacen(
+                            "\"t\":",
+                            "\"t\":null,\"x_\":",
+                            1,
+                        );
+                        sub[k] = text.into_bytes();
+                    }
+                }
+            }
+            let submission = sub.join(&b'\n');
+            for rules in [None, *assignment] {
+                if check_compare_bytes(reference, &submission, rules) {
+                    graded += 1;
+                }
+            }
+        }
+    }
+    // Both paths are exercised: byte soup is mostly refused, line edits mostly graded.
+    assert!(
+        runs > verdicts && verdicts > 0,
+        "{verdicts} verdicts of {runs}"
+    );
+    assert!(
+        graded > 500,
+        "{graded} of 800 line-edited submissions graded"
     );
 }

@@ -235,19 +235,26 @@ impl Input {
     /// Open `path` and tell what it holds.
     pub fn open(path: &Path) -> Result<Input> {
         let name = printable_path(path);
-        let fail = |e: std::io::Error| {
-            Error::Input(format!("error: cannot read file to compare {name}: {e}"))
-        };
-        let mut file = std::fs::File::open(path).map_err(fail)?;
+        let file = std::fs::File::open(path)
+            .map_err(|e| Error::Input(format!("error: cannot read file to compare {name}: {e}")))?;
         if file.metadata().is_ok_and(|m| m.is_dir()) {
             return Err(Error::Input(format!(
                 "error: {name} is a directory, not a file to compare"
             )));
         }
+        Input::new(name, file)
+    }
+
+    /// Read the first bytes of `source` (named `name` in messages) and tell what it
+    /// holds.
+    pub fn new(name: String, mut source: impl Read + Send + 'static) -> Result<Input> {
+        let fail = |e: std::io::Error| {
+            Error::Input(format!("error: cannot read file to compare {name}: {e}"))
+        };
         let mut head = Vec::with_capacity(16);
         let mut buf = [0u8; 16];
         while head.len() < 16 {
-            match file.read(&mut buf[..16 - head.len()]) {
+            match source.read(&mut buf[..16 - head.len()]) {
                 Ok(0) => break,
                 Ok(k) => head.extend_from_slice(&buf[..k]),
                 Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
@@ -268,7 +275,7 @@ impl Input {
             }
         };
         let reader =
-            std::io::BufReader::with_capacity(1 << 16, std::io::Cursor::new(head).chain(file));
+            std::io::BufReader::with_capacity(1 << 16, std::io::Cursor::new(head).chain(source));
         Ok(Input {
             name,
             kind,
@@ -304,7 +311,11 @@ pub enum Loaded {
 
 /// Read the reference `path` for grading by `rules`.
 pub fn load_reference(path: &Path, rules: &Rules) -> Result<Loaded> {
-    let input = Input::open(path)?;
+    load_reference_from(Input::open(path)?, rules)
+}
+
+/// [`load_reference`] from an opened input.
+pub fn load_reference_from(input: Input, rules: &Rules) -> Result<Loaded> {
     let name = input.name.clone();
     let want = rules.assignment.map(|a| a.kind);
     match input.kind {
@@ -317,7 +328,7 @@ pub fn load_reference(path: &Path, rules: &Rules) -> Result<Loaded> {
             }
             let bytes = input.bytes(image::MAX_IMAGE_BYTES)?;
             let format = image::sniff(&bytes).expect("sniffed as an image");
-            let picture = image::decode(path, &bytes, rules.channel.as_deref())?;
+            let picture = image::decode(Path::new(&name), &bytes, rules.channel.as_deref())?;
             Ok(Loaded::Image(picture, format))
         }
         Kind::Trace => {
@@ -350,13 +361,30 @@ pub fn grade(
     rules: &Rules,
     heatmap: Option<&Path>,
 ) -> Result<Outcome> {
-    let input = Input::open(test)?;
-    let reference_name = printable_path(reference_path);
+    grade_input(
+        loaded,
+        &printable_path(reference_path),
+        Input::open(test)?,
+        rules,
+        heatmap,
+    )
+}
+
+/// [`grade`] of an opened submission; `reference_name` names the reference in the
+/// report.
+pub fn grade_input(
+    loaded: &Loaded,
+    reference_name: &str,
+    input: Input,
+    rules: &Rules,
+    heatmap: Option<&Path>,
+) -> Result<Outcome> {
+    let reference_name = reference_name.to_string();
     let test_name = input.name.clone();
     match (loaded, input.kind) {
         (Loaded::Image(picture, format), Kind::Image) => {
             let bytes = input.bytes(image::MAX_IMAGE_BYTES)?;
-            let submitted = image::decode(test, &bytes, rules.channel.as_deref())?;
+            let submitted = image::decode(Path::new(&test_name), &bytes, rules.channel.as_deref())?;
             let tolerance = rules.tolerance.clone().unwrap_or_else(|| {
                 if *format == image::Format::Exr {
                     Tolerance::default_for(DEFAULT_EXR_TOLERANCE, "1e-4")

@@ -314,3 +314,59 @@ fn check_kernels<T: Element>(scene: &Scene, text: &str) {
         assert!(v.iter().all(|x| !x.is_nan()), "NaN in {v:?}\n{text}");
     }
 }
+
+/// Any reference and submission into `tracer compare`, in memory (`assignment` picks
+/// no rules or one assignment's): no panic; bad input is an input error (exit 2) that
+/// starts with `error: ` and names a file, prints no control character raw and is
+/// bounded in length; a verdict scores at most its total, and a pass is every pixel
+/// right. Returns whether a verdict was reached.
+pub fn check_compare_bytes(reference: &[u8], submission: &[u8], assignment: Option<u32>) -> bool {
+    use tracer::compare::{CompareConfig, Input, Rules, grade_input, load_reference_from};
+    let rules = Rules::of(&CompareConfig {
+        assignment,
+        ..CompareConfig::default()
+    })
+    .expect("the rules of every assignment are valid");
+    let rejected = |e: tracer::error::Error| {
+        assert_eq!(e.exit_code(), 2, "{e}");
+        let m = e.to_string();
+        assert!(m.starts_with("error: "), "{m}");
+        assert!(
+            m.contains("ref.jsonl") || m.contains("sub.jsonl") || m.contains("assignment"),
+            "no file named: {m}"
+        );
+        assert!(m.len() < MAX_MESSAGE_BYTES, "{} bytes of message", m.len());
+        assert!(
+            !m.chars().any(|c| c.is_control() && c != '\n'),
+            "a raw control character in {m:?}"
+        );
+        false
+    };
+    let input = |name: &str, bytes: &[u8]| {
+        Input::new(name.to_string(), std::io::Cursor::new(bytes.to_vec()))
+    };
+    let loaded = match input("ref.jsonl", reference).and_then(|i| load_reference_from(i, &rules)) {
+        Ok(l) => l,
+        Err(e) => return rejected(e),
+    };
+    match input("sub.jsonl", submission)
+        .and_then(|i| grade_input(&loaded, "ref.jsonl", i, &rules, None))
+    {
+        Ok(o) => {
+            assert!(o.right <= o.total, "{} of {}", o.right, o.total);
+            if o.pass {
+                assert_eq!(o.right, o.total, "a pass with pixels wrong:\n{}", o.text);
+                assert!(o.reason.is_empty());
+            } else {
+                assert!(
+                    !o.reason.is_empty(),
+                    "a failure without a reason:\n{}",
+                    o.text
+                );
+            }
+            assert!(o.json.get("pass").is_some());
+            true
+        }
+        Err(e) => rejected(e),
+    }
+}

@@ -410,11 +410,7 @@ pub fn grade<R: BufRead>(
     };
     // The line each reference pixel was submitted on (0: not yet).
     let mut seen = vec![0usize; reference.len()];
-    // Each reference quantity (generic), in the lecture's order, and whether the
-    // submission ever carries it.
-    let mut carried: Vec<(String, bool)> = Vec::new();
-    let mut absent = BTreeSet::new();
-    let mut problems: Vec<Problem> = Vec::new();
+    let mut tally = Tally::default();
     let mut evidence = mistakes::Evidence::default();
     let mut items = Items::new(name.to_string(), reader, reference.submission_cap());
     let mut read_bytes = 0usize;
@@ -459,82 +455,11 @@ pub fn grade<R: BufRead>(
         }
         seen[rk] = line;
         let r = reference.entry(rk)?;
-        let mut wrong = false;
-        for (quantity, message) in check_keys(&r, &t, &mut absent) {
-            wrong = true;
-            add_problem(&mut problems, quantity, || message, p, line);
-        }
-        let mut first = None;
-        let mut graded = 0;
-        for (path, formula) in quantities(&r) {
-            let required =
-                !rules.required.is_empty() && rules.required.contains(&requirement_of(&path));
-            if path == "hit" {
-                // A hit where the reference has none, or none where it has one.
-                match (r.get("hit"), t.get("hit")) {
-                    (Some(e), Some(g)) => {
-                        graded += 1;
-                        diff.compared += 1;
-                        if e.is_null() == g.is_null() {
-                            diff.agreed += 1;
-                        } else if first.is_none() {
-                            first = Some(Difference {
-                                pixel: p,
-                                line,
-                                quantity: path,
-                                expected: e.clone(),
-                                got: g.clone(),
-                                check: formula.to_string(),
-                            });
-                        }
-                    }
-                    (Some(_), None) if required => {
-                        wrong = true;
-                        add_missing(&mut problems, "hit", p, line);
-                    }
-                    _ => {}
-                }
-                continue;
-            }
-            let Some(expected) = lookup(&r, &path) else {
-                continue;
-            };
-            let has = lookup(&t, &path);
-            let g = generic(&path);
-            match carried.iter_mut().find(|(q, _)| *q == g) {
-                Some((_, seen)) => *seen |= has.is_some(),
-                None => carried.push((g, has.is_some())),
-            }
-            let Some(got) = has else {
-                if required {
-                    wrong = true;
-                    add_missing(&mut problems, &path, p, line);
-                }
-                continue;
-            };
-            let Some(verdict) = judge(&r, &path, expected, got, tol) else {
-                continue;
-            };
-            diff.compared += 1;
-            graded += 1;
-            if verdict {
-                diff.agreed += 1;
-            } else if first.is_none() {
-                let hint = if expected.is_null() && !got.is_null() {
-                    " (write null when there is none)"
-                } else {
-                    ""
-                };
-                first = Some(Difference {
-                    pixel: p,
-                    line,
-                    quantity: path.clone(),
-                    expected: expected.clone(),
-                    got: got.clone(),
-                    check: format!("{formula}{hint}"),
-                });
-            }
-        }
+        let PixelVerdict {
+            first,
+            graded,
+            wrong,
+        } = grade_pixel(&r, &t, (p, line), rules, &mut tally);
         match first {
             Some(d) => {
                 diff.differ += 1;
@@ -553,16 +478,134 @@ pub fn grade<R: BufRead>(
             diff.missing_pixels.add(reference.order[k], 0);
         }
     }
-    diff.problems = problems;
+    diff.compared = tally.compared;
+    diff.agreed = tally.agreed;
+    diff.problems = tally.problems;
     // Required quantities left out are failures, listed as problems, not here.
-    diff.not_graded = carried
+    diff.not_graded = tally
+        .carried
         .into_iter()
         .filter(|(q, seen)| !seen && !rules.required.contains(&q.replace("[]", "")))
         .map(|(k, _)| k)
         .collect();
-    diff.not_in_reference = absent.into_iter().collect();
+    diff.not_in_reference = tally.absent.into_iter().collect();
     diff.mistake = evidence.verdict(diff.resolution);
     Ok(diff)
+}
+
+/// What the pixels graded so far add up to, beyond their verdicts.
+#[derive(Default)]
+struct Tally {
+    /// Each reference quantity (generic), in the lecture's order, and whether the
+    /// submission ever carries it.
+    carried: Vec<(String, bool)>,
+    /// Quantities the submission carries that the reference lacks.
+    absent: BTreeSet<String>,
+    /// What is wrong with what the submission carries, one entry a kind.
+    problems: Vec<Problem>,
+    /// Quantities compared, and of them within the tolerance.
+    compared: usize,
+    agreed: usize,
+}
+
+/// One pixel's verdict.
+struct PixelVerdict {
+    /// The first quantity that differs, in the lecture's order.
+    first: Option<Difference>,
+    /// Quantities graded.
+    graded: usize,
+    /// A key the tracer does not know, or a required quantity left out.
+    wrong: bool,
+}
+
+/// Grade submission trace `t` of pixel `p` (on `line`) against reference trace `r`:
+/// its keys, then every quantity in the lecture's order.
+fn grade_pixel(
+    r: &Value,
+    t: &Value,
+    (p, line): ([u64; 2], usize),
+    rules: &TraceRules,
+    tally: &mut Tally,
+) -> PixelVerdict {
+    let mut wrong = false;
+    for (quantity, message) in check_keys(r, t, &mut tally.absent) {
+        wrong = true;
+        add_problem(&mut tally.problems, quantity, || message, p, line);
+    }
+    let mut first = None;
+    let mut graded = 0;
+    let mut differs = |path: String, expected: &Value, got: &Value, check: String| {
+        if first.is_none() {
+            first = Some(Difference {
+                pixel: p,
+                line,
+                quantity: path,
+                expected: expected.clone(),
+                got: got.clone(),
+                check,
+            });
+        }
+    };
+    for (path, formula) in quantities(r) {
+        let required =
+            !rules.required.is_empty() && rules.required.contains(&requirement_of(&path));
+        if path == "hit" {
+            // A hit where the reference has none, or none where it has one.
+            match (r.get("hit"), t.get("hit")) {
+                (Some(e), Some(g)) => {
+                    graded += 1;
+                    tally.compared += 1;
+                    if e.is_null() == g.is_null() {
+                        tally.agreed += 1;
+                    } else {
+                        differs(path, e, g, formula.to_string());
+                    }
+                }
+                (Some(_), None) if required => {
+                    wrong = true;
+                    add_missing(&mut tally.problems, "hit", p, line);
+                }
+                _ => {}
+            }
+            continue;
+        }
+        let Some(expected) = lookup(r, &path) else {
+            continue;
+        };
+        let has = lookup(t, &path);
+        let g = generic(&path);
+        match tally.carried.iter_mut().find(|(q, _)| *q == g) {
+            Some((_, seen)) => *seen |= has.is_some(),
+            None => tally.carried.push((g, has.is_some())),
+        }
+        let Some(got) = has else {
+            if required {
+                wrong = true;
+                add_missing(&mut tally.problems, &path, p, line);
+            }
+            continue;
+        };
+        let Some(verdict) = judge(r, &path, expected, got, rules.tolerance) else {
+            continue;
+        };
+        tally.compared += 1;
+        graded += 1;
+        if verdict {
+            tally.agreed += 1;
+        } else {
+            let hint = if expected.is_null() && !got.is_null() {
+                " (write null when there is none)"
+            } else {
+                ""
+            };
+            differs(path, expected, got, format!("{formula}{hint}"));
+        }
+    }
+    PixelVerdict {
+        first,
+        graded,
+        wrong,
+    }
 }
 
 /// Count a required quantity missing from a pixel.
