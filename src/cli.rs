@@ -406,9 +406,10 @@ fn parse_pixel(s: &str) -> Result<(u32, u32), String> {
         .ok_or("expected I,J (two whole numbers), e.g. 3,2")?;
     // Whole numbers as every input takes them: `2` or `2.0`.
     let num = |t: &str, name: &str| {
-        tracer::pixels::coordinate(t)
-            .map(|n| n as u32)
-            .ok_or_else(|| format!("{name} = `{t}` is not a whole number ≥ 0"))
+        let n = tracer::pixels::coordinate(t)
+            .ok_or_else(|| format!("{name} = `{t}` is not a whole number ≥ 0"))?;
+        u32::try_from(n)
+            .map_err(|_| format!("{name} = {t} is outside every image (at most 16384 a side)"))
     };
     Ok((num(i, "I")?, num(j, "J")?))
 }

@@ -10,7 +10,32 @@ use clap::Parser;
 fn main() -> ExitCode {
     // Before any thread starts (see its docs): SIGINT/SIGTERM remove the temporaries.
     tracer::output::temporaries::install_signal_handlers();
-    let cli = cli::Cli::parse();
+    let cli = match cli::Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // `tracer compare … --json` promises one JSON object whatever goes wrong,
+            // a bad flag included; help and version print as ever.
+            let args: Vec<String> = std::env::args().collect();
+            let usage = !matches!(
+                e.kind(),
+                clap::error::ErrorKind::DisplayHelp
+                    | clap::error::ErrorKind::DisplayVersion
+                    | clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+            );
+            if usage && args.iter().any(|a| a == "compare") && args.iter().any(|a| a == "--json") {
+                let message = e.render().to_string();
+                let _ = write!(std::io::stderr(), "{message}");
+                let first = message.lines().next().unwrap_or("error: bad arguments");
+                let _ = writeln!(
+                    std::io::stdout(),
+                    "{}",
+                    tracer::compare::error_json(&tracer::error::Error::Input(first.to_string()))
+                );
+                return ExitCode::from(2);
+            }
+            e.exit()
+        }
+    };
     if let Some(cli::Command::Report(args)) = cli.command {
         return match tracer::report::run(&args.config()) {
             Ok((_, line)) => {

@@ -81,23 +81,24 @@ pub fn resolve(set: &PixelSet, [x, y]: [u32; 2], objects: usize) -> Result<Vec<(
 }
 
 /// A pixel coordinate as written in text (`--pixel 3,2`, a list's `I,J` line): a whole
-/// number ≥ 0 below 2³², with or without a zero fraction (`2` or `2.0`) — the rule
-/// [`pixel_of`] applies to JSON, so that every input that names a pixel reads it alike.
+/// number ≥ 0, with or without a zero fraction (`2` or `2.0`) — the rule [`pixel_of`]
+/// applies to JSON, so that every input that names a pixel reads it alike. (Whether it
+/// is inside the image is the caller's check, with the image's size in the message.)
 pub fn coordinate(text: &str) -> Option<u64> {
     let text = text.trim();
     let (whole, fraction) = text.split_once('.').unwrap_or((text, ""));
     if whole.is_empty()
-        || whole.len() > 10
         || !whole.bytes().all(|b| b.is_ascii_digit())
         || !fraction.bytes().all(|b| b == b'0')
     {
         return None;
     }
-    whole.parse::<u64>().ok().filter(|&n| n < 1 << 32)
+    // Beyond u64 is beyond every image: u64::MAX stands for it.
+    Some(whole.parse::<u64>().unwrap_or(u64::MAX))
 }
 
-/// The pixel of a JSON trace object, `"pixel": [I, J]`: two whole numbers ≥ 0 below
-/// 2³², written `2` or `2.0`.
+/// The pixel of a JSON trace object, `"pixel": [I, J]`: two whole numbers ≥ 0, written
+/// `2` or `2.0`.
 pub fn pixel_of(v: &serde_json::Value) -> Option<[u64; 2]> {
     let p = v.get("pixel")?.as_array()?;
     match p[..] {
@@ -109,10 +110,11 @@ pub fn pixel_of(v: &serde_json::Value) -> Option<[u64; 2]> {
 /// One coordinate of [`pixel_of`].
 pub fn json_coordinate(x: &serde_json::Value) -> Option<u64> {
     if let Some(n) = x.as_u64() {
-        return (n < 1 << 32).then_some(n);
+        return Some(n);
     }
     let f = x.as_f64()?;
-    (f >= 0.0 && f.fract() == 0.0 && f < 4_294_967_296.0).then_some(f as u64)
+    // A whole float at or beyond 2⁶⁴ saturates: beyond every image all the same.
+    (f >= 0.0 && f.fract() == 0.0 && f.is_finite()).then_some(f as u64)
 }
 
 /// The pixels a list file names, in its order.

@@ -223,6 +223,17 @@ fn every_handout_passes_a_right_solution_and_fails_each_usual_mistake() {
             common::stdout(&o),
             common::stderr(&o)
         );
+        // A student who computes in `float` passes too, as the handouts say.
+        if n <= 5 {
+            let o = run(&students::float::submission(n, &scene));
+            assert_eq!(
+                o.status.code(),
+                Some(0),
+                "{name}: a right solution in float fails: {grade}\n{}{}",
+                common::stdout(&o),
+                common::stderr(&o)
+            );
+        }
         // Each usual mistake fails, named.
         for (mistake, words) in mistakes_of(n) {
             let o = run(&solution(n, &scene, &[mistake]));
@@ -588,4 +599,102 @@ fn tracer_grade_gives_a_class_its_score_sheet() {
         "{}",
         common::stderr(&o)
     );
+}
+
+/// A class folder as it comes off a learning platform or an archive, and an instructor's
+/// slips: a link to the reference or out of the class, macOS's `__MACOSX`, a pipe, a
+/// stray `bob.txt`, `a3.jsonl.txt`, the file one folder down, a folder and a file of one
+/// name; `--out` inside the class or over the reference; no requirement for traces.
+#[test]
+fn tracer_grade_holds_on_odd_class_folders() {
+    let dir = workdir();
+    let d = dir.path();
+    std::fs::create_dir_all(d.join("submission")).unwrap();
+    make_reference(d, &repo("docs/assignments/3-sphere.md"));
+    let scene = std::fs::read_to_string(repo("scenes/assignments/a3_sphere.toml")).unwrap();
+    let right = solution(3, &scene, &[]);
+    let class = d.join("class");
+    let put = |rel: &str, bytes: &[u8]| {
+        let p = class.join(rel);
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(p, bytes).unwrap();
+    };
+    put("alice/a3.jsonl", &right);
+    put("gina/a3.jsonl.txt", &right);
+    put("frank/submission/a3.jsonl", &right);
+    put("hal.jsonl", &right);
+    put("hal/a3.jsonl", &right);
+    put("bob.txt", &right);
+    put("__MACOSX/alice/._a3.jsonl", b"\x00\x05\x16\x07");
+    std::fs::create_dir_all(class.join("eve")).unwrap();
+    std::os::unix::fs::symlink(d.join("ref/a3.jsonl"), class.join("eve/a3.jsonl")).unwrap();
+    std::fs::create_dir_all(class.join("mallory")).unwrap();
+    std::fs::write(d.join("elsewhere.jsonl"), &right).unwrap();
+    std::os::unix::fs::symlink(d.join("elsewhere.jsonl"), class.join("mallory/a3.jsonl")).unwrap();
+    let fifo = class.join("pipe.jsonl");
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let o = sh(
+        d,
+        "tracer grade ref/a3.jsonl class --assignment 3 --out grades",
+    );
+    let (table, err) = (common::stdout(&o), common::stderr(&o));
+    let row = |who: &str| {
+        table
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(who))
+            .unwrap_or_else(|| panic!("no row for {who}:\n{table}\n{err}"))
+            .to_string()
+    };
+    for who in ["alice", "gina", "frank", "hal", "hal.jsonl"] {
+        assert!(row(who).contains("pass"), "{who}:\n{table}");
+    }
+    assert!(
+        row("eve").contains("ERROR") && row("eve").contains("the reference itself"),
+        "{table}"
+    );
+    assert!(
+        row("mallory").contains("ERROR")
+            && row("mallory").contains("a link out of the student's folder"),
+        "{table}"
+    );
+    assert!(!table.contains("__MACOSX"), "{table}");
+    assert!(
+        err.contains("not graded: 2 in the class folder are")
+            && err.contains("bob.txt")
+            && err.contains("pipe.jsonl"),
+        "{err}"
+    );
+    assert!(
+        err.contains("7 students — 5 pass, 0 FAIL, 2 ERROR"),
+        "{err}"
+    );
+    // The instructor's slips: refused before any work.
+    for (cmd, want) in [
+        (
+            "tracer grade ref/a3.jsonl class --assignment 3 --out class/sheet",
+            "inside the class folder",
+        ),
+        (
+            "cp ref/a3.jsonl grades/grades.json && tracer grade grades/grades.json class --assignment 3 --out grades",
+            "is one of the input files",
+        ),
+        (
+            "tracer grade ref/a3.jsonl class --file a3.jsonl",
+            "needs what every submission must carry",
+        ),
+    ] {
+        let o = sh(d, cmd);
+        assert_eq!(o.status.code(), Some(2), "{cmd}: {}", common::stderr(&o));
+        assert!(
+            common::stderr(&o).contains(want),
+            "{cmd}: {}",
+            common::stderr(&o)
+        );
+    }
 }

@@ -467,12 +467,12 @@ fn inputs_are_read_strictly_and_located_once() {
         (
             "extra.ppm",
             &b"P3\n1 1\n255\n1 2 3 4\n"[..],
-            "1 more words after the 3 samples",
+            "1 more word after the 3 samples",
         ),
         (
             "junk.ppm",
             b"P3\n1 1\n255\n1 2 3\nend\n",
-            "1 more words after the 3 samples",
+            "1 more word after the 3 samples",
         ),
         (
             "long.ppm",
@@ -574,4 +574,181 @@ fn a_pixel_written_with_a_zero_fraction_is_read_alike_everywhere() {
         "{}",
         stderr(&o)
     );
+}
+
+/// What a hostile or careless submission does, each answered: a key or an object given
+/// twice, NaN, UTF-16, comments, other spellings of infinity, a number written as a
+/// string, a pixel far outside the image, a bad flag under --json, --require where it
+/// cannot apply, and no mistake named from a pixel or two.
+#[test]
+fn careless_and_hostile_submissions_are_answered() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("ref.jsonl"), reference(d, &["--precision", "f64"])).unwrap();
+    let refs = std::fs::read_to_string(d.join("ref.jsonl")).unwrap();
+    let traces: Vec<serde_json::Value> = refs
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    // Every pixel with only the sphere's (object 0's) t: a valid base to spoil.
+    let base: Vec<serde_json::Value> = traces
+        .iter()
+        .map(|v| serde_json::json!({"pixel": v["pixel"], "objects": [{"index": 0, "t": v["objects"][0]["t"]}]}))
+        .collect();
+    let write = |name: &str, lines: &[String]| {
+        std::fs::write(d.join(name), lines.join("\n") + "\n").unwrap();
+    };
+    let text: Vec<String> = base.iter().map(|v| v.to_string()).collect();
+    write("base.jsonl", &text);
+    assert_eq!(
+        compare(d, &["ref.jsonl", "base.jsonl"]).status.code(),
+        Some(0)
+    );
+    // A key given twice in one object: refused at the second.
+    let mut twice = text.clone();
+    twice[3] = twice[3].replacen("\"t\":", "\"t\": 999.0, \"t\":", 1);
+    write("twice.jsonl", &twice);
+    let o = compare(d, &["ref.jsonl", "twice.jsonl"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("twice.jsonl:4:")
+            && stderr(&o).contains("the key \"t\" is given twice"),
+        "{}",
+        stderr(&o)
+    );
+    // An object given twice in one pixel: a failure, named.
+    let mut dup = base.clone();
+    let first = dup[5]["objects"][0].clone();
+    dup[5]["objects"].as_array_mut().unwrap().push(first);
+    write(
+        "dup.jsonl",
+        &dup.iter().map(|v| v.to_string()).collect::<Vec<_>>(),
+    );
+    let o = compare(d, &["ref.jsonl", "dup.jsonl"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stdout(&o).contains("object 0 is given twice in one pixel"),
+        "{}",
+        stdout(&o)
+    );
+    // Python's NaN is graded as a wrong value, not refused as unreadable.
+    let k = traces
+        .iter()
+        .position(|v| v["objects"][0]["t"].is_number())
+        .unwrap();
+    let mut nan = text.clone();
+    nan[k] = format!(
+        "{{\"pixel\": {}, \"objects\": [{{\"index\": 0, \"t\": NaN}}]}}",
+        base[k]["pixel"]
+    );
+    write("nan.jsonl", &nan);
+    let o = compare(d, &["ref.jsonl", "nan.jsonl"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("objects[0].t differs") && stdout(&o).contains("got \"nan\""),
+        "{}",
+        stdout(&o)
+    );
+    // UTF-16 (PowerShell's `>`): said so.
+    let utf16: Vec<u8> = std::iter::once([0xFFu8, 0xFE])
+        .chain(refs.encode_utf16().map(u16::to_le_bytes))
+        .flatten()
+        .collect();
+    std::fs::write(d.join("u16.jsonl"), utf16).unwrap();
+    let o = compare(d, &["ref.jsonl", "u16.jsonl"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("UTF-16 text") && stderr(&o).contains("save it as UTF-8"),
+        "{}",
+        stderr(&o)
+    );
+    // A comment line, and infinity spelt as students spell it.
+    let mut commented = vec!["# my assignment, by a student".to_string()];
+    commented.extend(text.iter().cloned());
+    write("commented.jsonl", &commented);
+    assert_eq!(
+        compare(d, &["ref.jsonl", "commented.jsonl"]).status.code(),
+        Some(0)
+    );
+    let box_x: Vec<String> = traces
+        .iter()
+        .map(|v| {
+            let x = v["objects"][1]["x"]
+                .to_string()
+                .replace("\"inf\"", "\"Infinity\"")
+                .replace("\"-inf\"", "\"-INF\"");
+            format!(
+                "{{\"pixel\": {}, \"objects\": [{{\"index\": 1, \"x\": {x}}}]}}",
+                v["pixel"]
+            )
+        })
+        .collect();
+    write("inf.jsonl", &box_x);
+    let o = compare(d, &["ref.jsonl", "inf.jsonl"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
+    // A number written as a string: the hint says so.
+    let mut quoted = base.clone();
+    let t = quoted[k]["objects"][0]["t"].to_string();
+    quoted[k]["objects"][0]["t"] = serde_json::json!(t);
+    write(
+        "quoted.jsonl",
+        &quoted.iter().map(|v| v.to_string()).collect::<Vec<_>>(),
+    );
+    let o = compare(d, &["ref.jsonl", "quoted.jsonl"]);
+    assert!(
+        stdout(&o).contains("(a number written as a string: drop the quotes)"),
+        "{}",
+        stdout(&o)
+    );
+    // A pixel far beyond the image is outside it, not "no pixel".
+    let mut far = text.clone();
+    far.push("{\"pixel\": [4294967296, 0], \"objects\": []}".to_string());
+    write("far.jsonl", &far);
+    let o = compare(d, &["ref.jsonl", "far.jsonl"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stdout(&o).contains("pixel (4294967296,0) (line 49) is outside the 8 × 6 image"),
+        "{}",
+        stdout(&o)
+    );
+    // A bad flag under --json: one JSON object on stdout.
+    let o = compare(
+        d,
+        &["ref.jsonl", "base.jsonl", "--json", "--tolerance", "lots"],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    assert_eq!(v["exit"], 2);
+    // --require on images, or with nothing in it: refused.
+    render(
+        d,
+        "a",
+        &["--scene", repo("scenes/tiny.toml").to_str().unwrap()],
+    );
+    let o = compare(d, &["a/render.png", "a/render.png", "--require", "ray.s"]);
+    assert!(
+        stderr(&o).contains("--require applies to traces"),
+        "{}",
+        stderr(&o)
+    );
+    let o = compare(d, &["ref.jsonl", "base.jsonl", "--require", ""]);
+    assert!(
+        stderr(&o).contains("--require needs at least one quantity"),
+        "{}",
+        stderr(&o)
+    );
+    // One differing pixel names no mistake (it could be any).
+    let mut one = base.clone();
+    let j = traces
+        .iter()
+        .position(|v| v["objects"][0]["t"].is_number())
+        .unwrap();
+    one[j]["objects"][0]["t"] = traces[j]["objects"][0]["roots"][1].clone();
+    write(
+        "one.jsonl",
+        &one.iter().map(|v| v.to_string()).collect::<Vec<_>>(),
+    );
+    let o = compare(d, &["ref.jsonl", "one.jsonl"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(!stdout(&o).contains("likely mistake"), "{}", stdout(&o));
 }

@@ -56,6 +56,10 @@ pub struct Sheet {
     /// The files written.
     #[serde(skip)]
     pub written: Vec<PathBuf>,
+    /// Entries of the class folder that are neither a folder nor a submission's file
+    /// (`bob.txt`, a pipe), named so that nobody is left off unseen.
+    #[serde(skip)]
+    pub skipped: Vec<String>,
 }
 
 impl Sheet {
@@ -96,9 +100,25 @@ impl Sheet {
     /// One line: how many passed, failed, could not be graded.
     pub fn summary(&self) -> String {
         let count = |k: &str| self.rows.iter().filter(|r| r.result == k).count();
+        let skipped = if self.skipped.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "\nnot graded: {} in the class folder {} neither a student's folder nor a {} file: {}",
+                self.skipped.len(),
+                if self.skipped.len() == 1 { "is" } else { "are" },
+                "submission's",
+                self.skipped.join(", ")
+            )
+        };
         format!(
-            "grade: {} students — {} pass, {} FAIL, {} ERROR{}",
+            "grade: {} {} — {} pass, {} FAIL, {} ERROR{}{skipped}",
             self.rows.len(),
+            if self.rows.len() == 1 {
+                "student"
+            } else {
+                "students"
+            },
             count("pass"),
             count("FAIL"),
             count("ERROR"),
@@ -134,53 +154,115 @@ fn extensions(kind: Submission) -> &'static [&'static str] {
     }
 }
 
-/// The students of a class folder, by name.
-fn students(class: &Path, kind: Submission) -> Result<Vec<Student>> {
+/// Folders an archive tool leaves beside the students' (macOS's zip, a version
+/// control's), never a student.
+const NOT_STUDENTS: &[&str] = &["__MACOSX", "__pycache__", "CVS"];
+
+/// The students of a class folder, by name, and the entries that are neither (named in
+/// a note): a student is a folder, or a regular file with a submission's extension.
+fn students(class: &Path, kind: Submission) -> Result<(Vec<Student>, Vec<String>)> {
     let name = printable_path(class);
     let entries = std::fs::read_dir(class).map_err(|e| {
         Error::Input(format!(
             "error: {name}: cannot read the class folder: {e} (give the folder that holds a folder, or a file, a student)"
         ))
     })?;
-    let mut out = Vec::new();
+    let (mut folders, mut files, mut skipped) = (Vec::new(), Vec::new(), Vec::new());
     for entry in entries {
         let entry = entry.map_err(|e| Error::Input(format!("error: {name}: {e}")))?;
         let path = entry.path();
         let file_name = entry.file_name().to_string_lossy().to_string();
-        if file_name.starts_with('.') {
+        if file_name.starts_with('.') || NOT_STUDENTS.contains(&file_name.as_str()) {
             continue;
         }
+        let has_extension = path
+            .extension()
+            .and_then(|x| x.to_str())
+            .is_some_and(|x| extensions(kind).contains(&x.to_ascii_lowercase().as_str()));
         if path.is_dir() {
-            out.push(Student {
+            folders.push(Student {
                 name: file_name,
                 path,
                 folder: true,
             });
-        } else if path
-            .extension()
-            .and_then(|x| x.to_str())
-            .is_some_and(|x| extensions(kind).contains(&x.to_ascii_lowercase().as_str()))
-        {
-            let stem = path
-                .file_stem()
-                .map_or(file_name.clone(), |s| s.to_string_lossy().to_string());
-            out.push(Student {
-                name: stem,
-                path,
-                folder: false,
-            });
+        } else if path.is_file() && has_extension {
+            files.push((file_name, path));
+        } else {
+            // A pipe or a device is never read (it could block for ever).
+            skipped.push(crate::scene::printable(&file_name, 60));
         }
     }
+    let mut out = folders;
+    for (file_name, path) in files {
+        let stem = path
+            .file_stem()
+            .map_or(file_name.clone(), |s| s.to_string_lossy().to_string());
+        // A file named like a folder beside it keeps its whole name: two rows, told
+        // apart.
+        let name = if out.iter().any(|s| s.folder && s.name == stem) {
+            file_name
+        } else {
+            stem
+        };
+        out.push(Student {
+            name,
+            path,
+            folder: false,
+        });
+    }
     out.sort_by(|a, b| a.name.cmp(&b.name));
-    Ok(out)
+    skipped.sort();
+    Ok((out, skipped))
+}
+
+/// The names of a folder's entries, for a message (at most ten).
+fn listing(folder: &Path) -> String {
+    let mut names: Vec<String> = std::fs::read_dir(folder)
+        .map(|entries| {
+            entries
+                .filter_map(|e| e.ok())
+                .map(|e| {
+                    let n = crate::scene::printable(&e.file_name().to_string_lossy(), 40);
+                    if e.path().is_dir() {
+                        format!("{n}/")
+                    } else {
+                        n
+                    }
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    names.sort();
+    if names.is_empty() {
+        return "the folder is empty".to_string();
+    }
+    let more = names.len().saturating_sub(10);
+    names.truncate(10);
+    format!(
+        "it holds {}{}",
+        names.join(", "),
+        if more > 0 {
+            format!(" and {more} more")
+        } else {
+            String::new()
+        }
+    )
 }
 
 /// The file a student's folder hands in: the one named, a PNG where a PPM is named (or
-/// the other way round), or the folder's only file of the right kind.
+/// the other way round), the named file one folder down, or the folder's only file of
+/// the right kind (or named as asked with one more extension: `a3.jsonl.txt`, as an
+/// editor that hides extensions saves it).
 fn submission(folder: &Path, file: &str, kind: Submission) -> std::result::Result<PathBuf, String> {
     let named = folder.join(file);
     if named.is_file() {
         return Ok(named);
+    }
+    if named.is_dir() {
+        return Err(format!(
+            "{file} is a folder, not a file ({})",
+            listing(folder)
+        ));
     }
     if kind == Submission::Image {
         for alt in ["png", "ppm"] {
@@ -190,44 +272,69 @@ fn submission(folder: &Path, file: &str, kind: Submission) -> std::result::Resul
             }
         }
     }
-    let mut candidates: Vec<PathBuf> = std::fs::read_dir(folder)
+    let entries: Vec<PathBuf> = std::fs::read_dir(folder)
         .map_err(|e| format!("cannot read the folder: {e}"))?
         .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
+    let pick =
+        |mut found: Vec<PathBuf>, what: &str| -> Option<std::result::Result<PathBuf, String>> {
+            found.sort();
+            match found.len() {
+                0 => None,
+                1 => Some(Ok(found.remove(0))),
+                n => Some(Err(format!(
+                    "no {file}, and {n} {what} that could be it: {}",
+                    found
+                        .iter()
+                        .map(|p| p.strip_prefix(folder).unwrap_or(p).display().to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))),
+            }
+        };
+    let below: Vec<PathBuf> = entries
+        .iter()
+        .filter(|p| p.is_dir())
+        .map(|d| d.join(file))
+        .filter(|p| p.is_file())
+        .collect();
+    if let Some(found) = pick(below, "files in folders below") {
+        return found;
+    }
+    let right_kind: Vec<PathBuf> = entries
+        .iter()
         .filter(|p| {
             p.is_file()
-                && p.extension()
+                && (p
+                    .extension()
                     .and_then(|x| x.to_str())
                     .is_some_and(|x| extensions(kind).contains(&x.to_ascii_lowercase().as_str()))
+                    || p.file_name()
+                        .and_then(|n| n.to_str())
+                        .is_some_and(|n| n.starts_with(&format!("{file}."))))
         })
+        .cloned()
         .collect();
-    candidates.sort();
-    match candidates.len() {
-        1 => Ok(candidates.remove(0)),
-        0 => Err(format!("no submission: no {file} in the folder")),
-        _ => Err(format!(
-            "no {file}, and {} files that could be it: {}",
-            candidates.len(),
-            candidates
-                .iter()
-                .map(|p| p
-                    .file_name()
-                    .map_or(String::new(), |n| n.to_string_lossy().to_string()))
-                .collect::<Vec<_>>()
-                .join(", ")
-        )),
+    if let Some(found) = pick(right_kind, "files") {
+        return found;
     }
+    Err(format!(
+        "no submission: no {file} in the folder ({})",
+        listing(folder)
+    ))
 }
 
-/// A field of the CSV: quoted when it holds a comma, a quote or a line break (RFC
-/// 4180), and kept from being read as a formula by a spreadsheet (a leading `=`, `+`,
-/// `-` or `@` gets a `'`).
+/// A field of the CSV: quoted when it holds a comma, a semicolon (the separator of
+/// spreadsheets set for it), a quote, a tab or a line break (RFC 4180), and kept from
+/// being read as a formula by a spreadsheet (a leading `=`, `+`, `-`, `@`, tab or
+/// carriage return gets a `'`, as OWASP advises).
 fn csv_field(s: &str) -> String {
-    let s = if s.starts_with(['=', '+', '-', '@']) {
+    let s = if s.starts_with(['=', '+', '-', '@', '\t', '\r']) {
         format!("'{s}")
     } else {
         s.to_string()
     };
-    if s.contains([',', '"', '\n', '\r']) {
+    if s.contains([',', ';', '"', '\t', '\n', '\r']) {
         format!("\"{}\"", s.replace('"', "\"\""))
     } else {
         s
@@ -245,6 +352,36 @@ pub fn grade_class(config: &ClassConfig) -> Result<Sheet> {
         )));
     }
     crate::output::check_out_dir(&config.out)?;
+    // The sheet never lands among the submissions (a second run would grade it as a
+    // student) nor over the reference.
+    let class_dir = std::fs::canonicalize(&config.class).map_err(|e| {
+        Error::Input(format!(
+            "error: {}: cannot read the class folder: {e}",
+            printable_path(&config.class)
+        ))
+    })?;
+    let out_dir = std::path::absolute(&config.out).unwrap_or_else(|_| config.out.clone());
+    let out_dir = out_dir
+        .ancestors()
+        .find_map(|a| {
+            std::fs::canonicalize(a)
+                .ok()
+                .map(|c| c.join(out_dir.strip_prefix(a).unwrap_or(Path::new(""))))
+        })
+        .unwrap_or(out_dir);
+    if out_dir.starts_with(&class_dir) {
+        return Err(Error::Input(format!(
+            "error: --out {}: inside the class folder {}: the sheet would be graded as a student's file next time; write it elsewhere",
+            printable_path(&config.out),
+            printable_path(&config.class)
+        )));
+    }
+    if config.out.is_dir() {
+        for name in ["grades.csv", "grades.json"] {
+            crate::output::check_out_file("--out", &config.out.join(name), &[reference])?;
+        }
+    }
+    let reference_file = std::fs::canonicalize(reference).ok();
     let file = match (&config.file, rules.assignment) {
         (Some(f), _) => f.clone(),
         (None, Some(a)) => a.file.to_string(),
@@ -260,7 +397,15 @@ pub fn grade_class(config: &ClassConfig) -> Result<Sheet> {
         Loaded::Image(p, _) => (Submission::Image, u64::from(p.width) * u64::from(p.height)),
         Loaded::Trace(r) => (Submission::Trace, r.len() as u64),
     };
-    let students = students(&config.class, kind)?;
+    // A trace submission is graded on what it carries: without a list of what it must
+    // carry, a student who hands in one right quantity would pass.
+    if kind == Submission::Trace && rules.trace.required.is_empty() {
+        return Err(Error::Input(
+            "error: tracer grade needs what every submission must carry: --assignment N, or --require Q,... (without them, a student who hands in one right quantity passes)"
+                .to_string(),
+        ));
+    }
+    let (students, skipped) = students(&config.class, kind)?;
     if students.is_empty() {
         return Err(Error::Input(format!(
             "error: {}: the class is empty — no student folders in it (and no {} files)",
@@ -289,6 +434,31 @@ pub fn grade_class(config: &ClassConfig) -> Result<Sheet> {
                 Err(reason) => return error(reason, None),
             };
             let shown = printable_path(&path);
+            // A link out of the student's own folder (or the class's) is not their work,
+            // least of all one to the reference.
+            let real = std::fs::canonicalize(&path).ok();
+            if real.is_some() && real == reference_file {
+                return error(
+                    "the submission is the reference itself (a link to it)".to_string(),
+                    Some(shown),
+                );
+            }
+            let home = if s.folder {
+                std::fs::canonicalize(&s.path).ok()
+            } else {
+                Some(class_dir.clone())
+            };
+            if let (Some(real), Some(home)) = (&real, &home)
+                && !real.starts_with(home)
+            {
+                return error(
+                    format!(
+                        "the submission is a link out of the student's folder, to {}",
+                        printable_path(real)
+                    ),
+                    Some(shown),
+                );
+            }
             match super::grade(&loaded, reference, &path, &rules, None) {
                 Ok(o) => Row {
                     student: s.name.clone(),
@@ -312,6 +482,7 @@ pub fn grade_class(config: &ClassConfig) -> Result<Sheet> {
     let mut sheet = Sheet {
         rows,
         written: Vec::new(),
+        skipped,
     };
     std::fs::create_dir_all(&config.out).map_err(|source| Error::Output {
         path: config.out.clone(),
@@ -358,5 +529,7 @@ mod tests {
         assert_eq!(csv_field("a, b"), "\"a, b\"");
         assert_eq!(csv_field("say \"hi\""), "\"say \"\"hi\"\"\"");
         assert_eq!(csv_field("=HYPERLINK(1)"), "'=HYPERLINK(1)");
+        assert_eq!(csv_field("semi;=1+1"), "\"semi;=1+1\"");
+        assert_eq!(csv_field("\t=1+1"), "\"'\t=1+1\"");
     }
 }

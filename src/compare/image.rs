@@ -212,7 +212,8 @@ fn read_ppm(path: &Path, bytes: &[u8]) -> Result<Picture> {
             return Err(bad(
                 path,
                 format!(
-                    "{extra} bytes after the P6 pixel data of {w} × {h} (a CRLF line end after maxval, or a second image?)"
+                    "{extra} {} after the P6 pixel data of {w} × {h} (a CRLF line end after maxval, or a second image?)",
+                    if extra == 1 { "byte" } else { "bytes" }
                 ),
             ));
         }
@@ -236,12 +237,17 @@ fn read_ppm(path: &Path, bytes: &[u8]) -> Result<Picture> {
     } else {
         let text =
             std::str::from_utf8(&bytes[at..]).map_err(|_| bad(path, "the P3 data is not ASCII"))?;
+        if let Some(k) = text.find('#') {
+            return Err(bad(
+                path,
+                format!(
+                    "a comment in the P3 data at byte {}: comments belong in the header, before maxval",
+                    at + k
+                ),
+            ));
+        }
         let mut extra = 0usize;
-        for word in text
-            .lines()
-            .map(|l| l.split('#').next().unwrap_or(""))
-            .flat_map(str::split_whitespace)
-        {
+        for word in text.split_ascii_whitespace() {
             if values.len() == n {
                 extra += 1;
                 continue;
@@ -284,7 +290,8 @@ fn read_ppm(path: &Path, bytes: &[u8]) -> Result<Picture> {
             return Err(bad(
                 path,
                 format!(
-                    "{extra} more words after the {n} samples of the P3 data of {w} × {h} (a second image, or a size that is too small?)"
+                    "{extra} more {} after the {n} samples of the P3 data of {w} × {h} (a second image, or a size that is too small?)",
+                    if extra == 1 { "word" } else { "words" }
                 ),
             ));
         }
@@ -737,6 +744,17 @@ pub fn grade(
     ];
     if let Some(l) = &worst_line {
         lines.push(format!("  {l}"));
+    }
+    // The neighbourhood forgives what it matches: say what pixel against pixel finds,
+    // so that a submission whose every pixel moved shows it.
+    if rules.neighbourhood > 1 {
+        let strict = compare(reference, test, tolerance, 1)?;
+        lines.push(format!(
+            "  pixel against pixel (no neighbourhood): {} of {n} pixels ({:.4} %) over, mean |Δ| {}",
+            strict.over,
+            100.0 * strict.share_over,
+            num(strict.mean_abs)
+        ));
     }
     if diff.finite_mismatch > 0 {
         lines.push(format!(

@@ -13,7 +13,8 @@
 //!
 //! Python's `json.dumps` writes an infinite float as the bare word `Infinity`, which is
 //! not JSON; outside strings it is read as the string `"inf"` that the tracer writes
-//! (and `-Infinity` as `"-inf"`), so that a student's Python submission reads as written.
+//! (and `-Infinity` as `"-inf"`, `NaN` as `"nan"`), so that a student's Python
+//! submission reads as written.
 
 use std::io::BufRead;
 
@@ -35,7 +36,7 @@ impl Item {
     /// The value parsed, or the parser's error at the file's line and column, with the
     /// line shown (`name` is the file's name in messages).
     pub fn parse(&self, name: &str) -> Result<serde_json::Value> {
-        serde_json::from_str(&self.text).map_err(|e| {
+        strict_value(&self.text).map_err(|e| {
             let source = SourceText::piece(name.to_string(), self.text.clone(), self.at);
             // serde_json counts lines and byte columns within the value, 1-based; its
             // message ends in "at line L column C", which the file position replaces.
@@ -62,6 +63,75 @@ impl Item {
             ))
         })
     }
+}
+
+/// JSON text as a value, refusing a key given twice in one object (`serde_json` keeps
+/// the last silently: a submission with two values for one quantity would be graded
+/// on whichever came last). The error is serde_json's, at the second key.
+fn strict_value(text: &str) -> serde_json::Result<serde_json::Value> {
+    use serde::Deserializer as _;
+    use serde::de::{self, DeserializeSeed, MapAccess, SeqAccess, Visitor};
+    use serde_json::{Map, Value};
+
+    struct Strict;
+    impl<'de> DeserializeSeed<'de> for Strict {
+        type Value = Value;
+        fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<Value, D::Error> {
+            d.deserialize_any(Strict)
+        }
+    }
+    impl<'de> Visitor<'de> for Strict {
+        type Value = Value;
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("a JSON value")
+        }
+        fn visit_bool<E>(self, v: bool) -> Result<Value, E> {
+            Ok(Value::Bool(v))
+        }
+        fn visit_i64<E>(self, v: i64) -> Result<Value, E> {
+            Ok(Value::from(v))
+        }
+        fn visit_u64<E>(self, v: u64) -> Result<Value, E> {
+            Ok(Value::from(v))
+        }
+        fn visit_f64<E>(self, v: f64) -> Result<Value, E> {
+            Ok(Value::from(v))
+        }
+        fn visit_str<E>(self, v: &str) -> Result<Value, E> {
+            Ok(Value::String(v.to_string()))
+        }
+        fn visit_string<E>(self, v: String) -> Result<Value, E> {
+            Ok(Value::String(v))
+        }
+        fn visit_unit<E>(self) -> Result<Value, E> {
+            Ok(Value::Null)
+        }
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Value, A::Error> {
+            let mut items = Vec::new();
+            while let Some(item) = seq.next_element_seed(Strict)? {
+                items.push(item);
+            }
+            Ok(Value::Array(items))
+        }
+        fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Value, A::Error> {
+            let mut out = Map::new();
+            while let Some(key) = map.next_key::<String>()? {
+                if out.contains_key(&key) {
+                    return Err(de::Error::custom(format!(
+                        "the key {:?} is given twice in one object: give each quantity once",
+                        crate::scene::printable(&key, 40)
+                    )));
+                }
+                let value = map.next_value_seed(Strict)?;
+                out.insert(key, value);
+            }
+            Ok(Value::Object(out))
+        }
+    }
+    let mut de = serde_json::Deserializer::from_str(text);
+    let value = (&mut de).deserialize_any(Strict)?;
+    de.end()?;
+    Ok(value)
 }
 
 fn floor_boundary(s: &str, mut i: usize) -> usize {
@@ -175,10 +245,18 @@ impl<R: BufRead> Items<R> {
         self.reader.consume(n);
     }
 
-    /// Skip white space; the next byte after it.
+    /// Skip white space and `#` comments (to the end of their line: JSON has no `#`,
+    /// so a comment between values is unambiguous); the next byte after them.
     fn skip_space(&mut self) -> Result<Option<u8>> {
+        let mut comment = false;
         while let Some(b) = self.peek()? {
-            if matches!(b, b' ' | b'\t' | b'\n' | b'\r') {
+            if comment {
+                comment = b != b'\n';
+                self.bump(b);
+            } else if matches!(b, b' ' | b'\t' | b'\n' | b'\r') {
+                self.bump(b);
+            } else if b == b'#' {
+                comment = true;
                 self.bump(b);
             } else {
                 return Ok(Some(b));
@@ -269,7 +347,7 @@ impl<R: BufRead> Items<R> {
             let (line, col) = SourceText::piece(String::new(), piece, at).line_col(valid);
             self.fail((line, col), "not UTF-8 text (a trace file is UTF-8 JSON)")
         })?;
-        if text.contains("Infinity") {
+        if text.contains("Infinity") || text.contains("NaN") {
             text = quote_infinities(&text);
         }
         Ok(Item { text, at, offset })
@@ -373,7 +451,9 @@ impl<R: BufRead> Items<R> {
 }
 
 /// `Infinity` and `-Infinity` outside strings as the strings `"inf"` and `"-inf"`,
-/// padded with spaces to the same length, so that every later column stays where it was.
+/// padded with spaces to the same length, so that every later column stays where it
+/// was; and `NaN` (Python's `json.dumps` of `0/0`) as the string `"nan"`, so that it is
+/// graded — a wrong value, named at its pixel — not refused as unreadable.
 pub fn quote_infinities(text: &str) -> String {
     let bytes = text.as_bytes();
     let mut out = Vec::with_capacity(bytes.len());
@@ -396,6 +476,11 @@ pub fn quote_infinities(text: &str) -> String {
         } else if bytes[k..].starts_with(b"Infinity") {
             out.extend_from_slice(b"\"inf\"   ");
             k += 8;
+            continue;
+        } else if bytes[k..].starts_with(b"NaN") {
+            // Two columns longer: a later error on this line is two columns off.
+            out.extend_from_slice(b"\"nan\"");
+            k += 3;
             continue;
         }
         out.push(b);
@@ -431,6 +516,8 @@ mod tests {
         assert!(items("").unwrap().is_empty());
         assert!(items("[]").unwrap().is_empty());
         assert_eq!(items("\u{feff}{}").unwrap()[0].1, (1, 1));
+        let v = items("# my traces\n{\"a\": \"#1\"} # done\n# end").unwrap();
+        assert_eq!(v, vec![("{\"a\": \"#1\"}".to_string(), (2, 1))]);
     }
 
     #[test]
@@ -488,6 +575,26 @@ mod tests {
     }
 
     #[test]
+    fn a_key_given_twice_is_refused_at_the_second() {
+        let item = |text: &str| Item {
+            text: text.into(),
+            at: (3, 1),
+            offset: 0,
+        };
+        let e = item("{\"t\": 1, \"x\": {\"t\": 2, \"t\": 3}}")
+            .parse("s")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("s:3:") && e.contains("the key \"t\" is given twice"),
+            "{e}"
+        );
+        assert!(item("{\"t\": 1, \"x\": {\"t\": 2}}").parse("s").is_ok());
+        let e = item("{\"a\": 1} x").parse("s").unwrap_err().to_string();
+        assert!(e.contains("trailing characters"), "{e}");
+    }
+
+    #[test]
     fn python_infinities_read_as_the_tracers_strings() {
         let v = items("{\"x\": [-Infinity, Infinity], \"s\": \"Infinity\"}").unwrap();
         let item = Item {
@@ -498,14 +605,15 @@ mod tests {
         let value = item.parse("t").unwrap();
         assert_eq!(value["x"], serde_json::json!(["-inf", "inf"]));
         assert_eq!(value["s"], "Infinity");
-        let e = Item {
-            text: "{\"x\": NaN}".into(),
+        let v = items("{\"x\": NaN, \"s\": \"NaN\"}").unwrap();
+        let value = Item {
+            text: v[0].0.clone(),
             at: (1, 1),
             offset: 0,
         }
         .parse("t")
-        .unwrap_err()
-        .to_string();
-        assert!(e.contains("1:7:") && e.contains("NaN is not"), "{e}");
+        .unwrap();
+        assert_eq!(value["x"], "nan");
+        assert_eq!(value["s"], "NaN");
     }
 }

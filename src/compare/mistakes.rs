@@ -349,11 +349,19 @@ pub const MAX_TRIED: usize = 4096;
 /// the few rays that graze an outline, where one rounding decides hit or miss.
 pub const EXPLAINS_SHARE: f64 = 0.9;
 
+/// A mistake is named only when at least this many of the submission's differing
+/// quantities are the mistake's prediction: one or two (a `t` in a bonus of two pixels)
+/// match some mistake by chance; a frame built with u and v swapped shows three in one
+/// pixel (u, v, L).
+pub const MIN_TELLING: usize = 3;
+
 /// What the differing pixels say about each mistake.
 #[derive(Clone, Debug, Default)]
 pub struct Evidence {
     tried: usize,
     explained: Vec<usize>,
+    /// Per mistake, the differing quantities its predictions matched.
+    telling: Vec<usize>,
     corner: bool,
 }
 
@@ -365,15 +373,20 @@ impl Evidence {
         }
         if self.explained.is_empty() {
             self.explained = vec![0; Mistake::ALL.len()];
+            self.telling = vec![0; Mistake::ALL.len()];
             self.corner = r.get("pixel_at").and_then(Value::as_str) == Some("corner");
         }
         self.tried += 1;
         for (k, m) in Mistake::ALL.iter().enumerate() {
-            if m.predict(r, reference)?
+            let telling = m
+                .predict(r, reference)?
                 .iter()
-                .any(|p| explains(p, r, t, tol))
-            {
+                .map(|p| explains(p, r, t, tol))
+                .max()
+                .unwrap_or(0);
+            if telling > 0 {
                 self.explained[k] += 1;
+                self.telling[k] += telling;
             }
         }
         Ok(())
@@ -387,7 +400,8 @@ impl Evidence {
             .iter()
             .enumerate()
             .max_by_key(|&(k, &n)| (n, std::cmp::Reverse(k)))?;
-        if explained == 0 || (explained as f64) < EXPLAINS_SHARE * self.tried as f64 {
+        if self.telling[k] < MIN_TELLING || (explained as f64) < EXPLAINS_SHARE * self.tried as f64
+        {
             return None;
         }
         let m = Mistake::ALL[k];

@@ -152,6 +152,12 @@ impl Rules {
             .map(|a| a.require.iter().map(|s| s.to_string()).collect())
             .unwrap_or_default();
         required.extend(config.require.iter().cloned());
+        if !config.require.is_empty() && config.require.iter().all(|q| q.trim().is_empty()) {
+            return Err(Error::Input(
+                "error: --require needs at least one quantity, e.g. --require ray.s,ray.direction_lecture"
+                    .to_string(),
+            ));
+        }
         let required = trace::check_requirements(&required)?;
         let tolerance = config.tolerance.clone();
         Ok(Rules {
@@ -262,11 +268,16 @@ impl Input {
             }
         }
         let body = head.strip_prefix(&[0xEF, 0xBB, 0xBF][..]).unwrap_or(&head);
+        if head.starts_with(&[0xFF, 0xFE]) || head.starts_with(&[0xFE, 0xFF]) {
+            return Err(Error::Input(format!(
+                "error: {name}: UTF-16 text (what Windows PowerShell's `>` writes): save it as UTF-8 (in PowerShell, `| Out-File -Encoding utf8`)"
+            )));
+        }
         let kind = if image::sniff(&head).is_some() {
             Kind::Image
         } else {
             match body.iter().find(|b| !b.is_ascii_whitespace()) {
-                Some(b'{') | Some(b'[') | None => Kind::Trace,
+                Some(b'{') | Some(b'[') | Some(b'#') | None => Kind::Trace,
                 Some(_) => {
                     return Err(Error::Input(format!(
                         "error: {name}: neither an image (PNG, PPM P3/P6, EXR) nor a trace (JSON)"
@@ -324,6 +335,11 @@ pub fn load_reference_from(input: Input, rules: &Rules) -> Result<Loaded> {
                 return Err(Error::Input(format!(
                     "error: {name} is an image, and assignment {} grades traces",
                     rules.assignment.map_or(0, |a| a.number)
+                )));
+            }
+            if !rules.trace.required.is_empty() {
+                return Err(Error::Input(format!(
+                    "error: {name} is an image: --require applies to traces"
                 )));
             }
             let bytes = input.bytes(image::MAX_IMAGE_BYTES)?;

@@ -197,15 +197,23 @@ pub fn printable_path(path: &Path) -> String {
 }
 
 /// One character as it is shown in a message: C0 controls as the Unicode control
-/// pictures (`␀` for NUL, `␉` for a tab), DEL as `␡`, and C1 controls and the
-/// bidirectional overrides (which would reorder the terminal's text) as `�`.
+/// pictures (`␀` for NUL, `␉` for a tab), DEL as `␡`, and C1 controls, the
+/// bidirectional overrides (which would reorder the terminal's text) and the zero-width
+/// characters (which hide in it) as `�`.
 fn visible(c: char) -> char {
     match u32::from(c) {
         n @ 0..=0x1f => char::from_u32(0x2400 + n).unwrap_or('\u{fffd}'),
         0x7f => '\u{2421}',
-        0x80..=0x9f | 0x200e | 0x200f | 0x202a..=0x202e | 0x2066..=0x2069 | 0xfffe | 0xffff => {
-            '\u{fffd}'
-        }
+        // C1 controls, bidirectional marks and overrides, and the zero-width characters
+        // (a key `c_prime` followed by U+200B would read as `c_prime`).
+        0x80..=0x9f
+        | 0x200b..=0x200f
+        | 0x2060
+        | 0xfeff
+        | 0x202a..=0x202e
+        | 0x2066..=0x2069
+        | 0xfffe
+        | 0xffff => '\u{fffd}',
         _ => c,
     }
 }

@@ -13,6 +13,7 @@ mod a4;
 mod a5;
 mod a6;
 mod camera;
+pub mod float;
 mod json;
 mod scene;
 mod vec3;

@@ -30,7 +30,10 @@ pub fn agrees(expected: &Value, got: &Value, tol: f64) -> bool {
         (Value::Array(a), Value::Array(b)) => {
             a.len() == b.len() && a.iter().zip(b).all(|(x, y)| agrees(x, y, tol))
         }
-        (Value::String(a), Value::String(b)) => a.eq_ignore_ascii_case(b),
+        (Value::String(a), Value::String(b)) => match (infinity(a), infinity(b)) {
+            (Some(x), Some(y)) => x == y,
+            _ => a.eq_ignore_ascii_case(b),
+        },
         (a, b) => a == b,
     }
 }
@@ -131,6 +134,18 @@ pub(super) enum SlabRule {
     /// `tnear` and `tfar` of a box with an empty interval: the box is missed whatever
     /// they are, and their values are a convention of the arithmetic, not graded.
     Free,
+    /// A slab quantity of an axis the ray nearly parallels, within the tolerance times
+    /// `|D|/|D_axis|`: `t = (x1 − o.x)/D.x` carries the relative error of `D.x`, and a
+    /// direction right to the tolerance (`|ΔD| ≤ tol·|D|`) moves `D.x` by up to
+    /// `tol·|D|/|D.x|` of itself — a student's `float` `s − e` of a pixel whose ray
+    /// runs almost along a slab is off by 2.6e-4 on assignment 4's scene.
+    Scaled(f64),
+    /// An interval of an axis so nearly parallel to the ray that the tolerance,
+    /// scaled as above, exceeds the value (`tol·|D|/|D_axis| ≥ 1`): only its ends'
+    /// signs are graded (a student's exact `D.x = 0`, giving `[-inf, inf]`, against
+    /// the reference's `[−1.8e16, 1.8e16]`), and an empty interval agrees with one
+    /// that lies wholly on one side.
+    Signs,
     /// The case of a sphere the ray grazes: within the rounding bound of its
     /// discriminant, `graze`, `two` and `miss` all agree (the arithmetic cannot tell
     /// them apart; the tracer's own forms disagree there, counted apart in
@@ -142,14 +157,24 @@ pub(super) enum SlabRule {
     NullOrNumber(Option<f64>),
 }
 
-/// A number of a trace, with the tracer's `"inf"` and `"-inf"`.
+/// A number of a trace, with the tracer's `"inf"` and `"-inf"` (and the other ways
+/// students spell them: `"Infinity"`, `"+inf"`, in any case).
 pub fn number(v: &Value) -> Option<f64> {
     match v {
         Value::Number(n) => n.as_f64(),
-        Value::String(s) if s.eq_ignore_ascii_case("inf") => Some(f64::INFINITY),
-        Value::String(s) if s.eq_ignore_ascii_case("-inf") => Some(f64::NEG_INFINITY),
+        Value::String(s) => infinity(s),
         _ => None,
     }
+}
+
+/// `±inf` or `±infinity`, in any case, as the infinity it names.
+fn infinity(s: &str) -> Option<f64> {
+    let lower = s.trim().to_ascii_lowercase();
+    let (sign, rest) = match lower.strip_prefix('-') {
+        Some(rest) => (-1.0, rest),
+        None => (1.0, lower.strip_prefix('+').unwrap_or(&lower)),
+    };
+    matches!(rest, "inf" | "infinity").then_some(sign * f64::INFINITY)
 }
 
 /// Whether `[t1, t2]` holds no finite `t`: `t1 > t2`, or both ends the same infinity.
@@ -163,7 +188,16 @@ pub(super) fn is_empty_interval(v: &Value) -> bool {
     }
 }
 
-pub(super) fn slab_rule(r: &Value, path: &str, expected: &Value) -> SlabRule {
+/// `|D|/|D_axis|` for each axis of the reference's ray (`inf` where `D_axis = 0`).
+fn conditioning(r: &Value) -> Option<[f64; 3]> {
+    let d = r.get("ray")?.get("direction")?.as_array()?;
+    let d: Vec<f64> = d.iter().map(number).collect::<Option<_>>()?;
+    let [x, y, z] = d[..] else { return None };
+    let len = (x * x + y * y + z * z).sqrt();
+    Some([x, y, z].map(|c| len / c.abs()))
+}
+
+pub(super) fn slab_rule(r: &Value, path: &str, expected: &Value, tol: f64) -> SlabRule {
     let Some(rest) = path.strip_prefix("objects[") else {
         return SlabRule::Number;
     };
@@ -177,24 +211,82 @@ pub(super) fn slab_rule(r: &Value, path: &str, expected: &Value) -> SlabRule {
         let (a, b) = (number(o.get("a")?)?, number(o.get("b")?)?);
         Some(-b / (2.0 * a))
     };
+    const AXES: [&str; 3] = ["x", "y", "z"];
+    let factor = conditioning(r).unwrap_or([1.0; 3]);
+    // Whether an axis's factor leaves the tolerance no meaning (see `Signs`).
+    let undetermined = |a: usize| tol * factor[a] >= 1.0;
     match q {
         "x" | "y" | "z" if is_empty_interval(expected) => SlabRule::Empty,
+        "x" | "y" | "z" => {
+            let a = AXES.iter().position(|n| *n == q).expect("an axis");
+            SlabRule::Scaled(factor[a].max(1.0)).or_signs(undetermined(a))
+        }
         "case" if grazed() => SlabRule::AnyCase,
         "roots" | "t" if grazed() => SlabRule::NullOrNumber(touch()),
-        "tnear" | "tfar" => {
-            let empty = o.is_some_and(|o| {
-                ["x", "y", "z"]
-                    .iter()
-                    .any(|a| o.get(*a).is_some_and(is_empty_interval))
-            });
-            if empty {
-                SlabRule::Free
-            } else {
-                SlabRule::Number
+        "tnear" | "tfar" | "t"
+            if o.is_some_and(|o| o.get("kind").and_then(Value::as_str) == Some("box")) =>
+        {
+            let o = o.expect("a box");
+            let empty = AXES
+                .iter()
+                .any(|a| o.get(*a).is_some_and(is_empty_interval));
+            if empty && q != "t" {
+                return SlabRule::Free;
+            }
+            // The axis the value came from: the interval whose entry (tnear) or exit
+            // (tfar) it is; `t` is the one or the other.
+            let value = number(expected);
+            let from = |end: usize| {
+                AXES.iter().position(|a| {
+                    o.get(*a)
+                        .and_then(|iv| iv.get(end))
+                        .and_then(number)
+                        .is_some_and(|x| Some(x) == value)
+                })
+            };
+            let axis = match q {
+                "tnear" => from(0),
+                "tfar" => from(1),
+                _ => from(0).or_else(|| from(1)),
+            };
+            match axis {
+                Some(a) if undetermined(a) => {
+                    if q == "t" {
+                        SlabRule::Number
+                    } else {
+                        SlabRule::Free
+                    }
+                }
+                Some(a) => SlabRule::Scaled(factor[a].max(1.0)),
+                None => SlabRule::Number,
             }
         }
         _ => SlabRule::Number,
     }
+}
+
+impl SlabRule {
+    /// `Signs` instead of this rule where the axis is undetermined.
+    fn or_signs(self, undetermined: bool) -> SlabRule {
+        if undetermined { SlabRule::Signs } else { self }
+    }
+}
+
+/// Whether interval `got` has the signs of interval `expected` end by end (infinities
+/// by theirs), or is empty while `expected` lies wholly on one side of 0.
+fn same_signs(expected: &Value, got: &Value) -> bool {
+    let pair = |v: &Value| -> Option<[f64; 2]> {
+        match v.as_array()?.as_slice() {
+            [a, b] => Some([number(a)?, number(b)?]),
+            _ => None,
+        }
+    };
+    let (Some(e), Some(g)) = (pair(expected), pair(got)) else {
+        return false;
+    };
+    let one_side = e[0].signum() == e[1].signum();
+    (e[0].signum() == g[0].signum() && e[1].signum() == g[1].signum())
+        || (one_side && is_empty_interval(got))
 }
 
 /// Whether the submitted value `got` of quantity `path` agrees with the reference's
@@ -206,8 +298,10 @@ pub(super) fn judge(
     got: &Value,
     tol: f64,
 ) -> Option<bool> {
-    match slab_rule(r, path, expected) {
+    match slab_rule(r, path, expected, tol) {
         SlabRule::Number => Some(agrees(expected, got, tol)),
+        SlabRule::Scaled(k) => Some(agrees(expected, got, tol * k)),
+        SlabRule::Signs => Some(same_signs(expected, got)),
         SlabRule::Empty => Some(is_empty_interval(got)),
         SlabRule::Free => None,
         SlabRule::AnyCase => Some(got.as_str().is_some_and(|c| {
@@ -268,6 +362,67 @@ mod tests {
         assert_eq!(
             judge(&r, "objects[0].y", y, &json!([1.0, 2.0]), 1e-4),
             Some(true)
+        );
+    }
+
+    #[test]
+    fn a_slab_the_ray_nearly_parallels_is_graded_by_its_conditioning() {
+        // D.x is 1/1000 of |D|: an x end may be off by tol·1000 relative; y and z by tol.
+        let r = json!({"ray": {"direction": [0.001, 0.6, -0.8]},
+            "objects": [{"kind": "box", "index": 0, "x": [4675.0, 7347.0], "y": [1.0, 2.0],
+            "z": [0.5, 8000.0], "tnear": 4675.0, "tfar": 2.0, "t": null}]});
+        let x = &r["objects"][0]["x"];
+        assert_eq!(
+            judge(&r, "objects[0].x", x, &json!([4676.2, 7349.0]), 1e-4),
+            Some(true)
+        );
+        assert_eq!(
+            judge(&r, "objects[0].x", x, &json!([5200.0, 7349.0]), 1e-4),
+            Some(false)
+        );
+        let y = &r["objects"][0]["y"];
+        assert_eq!(
+            judge(&r, "objects[0].y", y, &json!([1.001, 2.0]), 1e-4),
+            Some(false)
+        );
+        // tnear came from x: its tolerance is x's.
+        assert_eq!(
+            judge(&r, "objects[0].tnear", &json!(4675.0), &json!(4676.2), 1e-4),
+            Some(true)
+        );
+        assert_eq!(
+            judge(&r, "objects[0].tfar", &json!(2.0), &json!(2.001), 1e-4),
+            Some(false)
+        );
+        // So nearly parallel that the tolerance means nothing: the ends' signs only, and
+        // an empty interval for one wholly on one side.
+        let r = json!({"ray": {"direction": [5.55e-17, 0.6, -0.8]},
+            "objects": [{"kind": "box", "index": 0, "x": [-1.8e16, 1.8e16], "y": [1.0, 2.0],
+            "z": [0.5, 8.0], "tnear": 1.0, "tfar": 2.0, "t": 1.0},
+            {"kind": "box", "index": 1, "x": [1.0e16, 3.0e16], "y": [1.0, 2.0],
+            "z": [0.5, 8.0], "tnear": 1.0e16, "tfar": 2.0, "t": null}]});
+        let x = &r["objects"][0]["x"];
+        assert_eq!(
+            judge(&r, "objects[0].x", x, &json!(["-inf", "inf"]), 1e-4),
+            Some(true)
+        );
+        assert_eq!(
+            judge(&r, "objects[0].x", x, &json!([1.0, 2.0]), 1e-4),
+            Some(false)
+        );
+        let x1 = &r["objects"][1]["x"];
+        assert_eq!(
+            judge(&r, "objects[1].x", x1, &json!(["inf", "-inf"]), 1e-4),
+            Some(true)
+        );
+        assert_eq!(
+            judge(&r, "objects[1].x", x1, &json!(["-inf", "inf"]), 1e-4),
+            Some(false)
+        );
+        // Its tnear, from that axis, is not graded.
+        assert_eq!(
+            judge(&r, "objects[1].tnear", &json!(1.0e16), &json!("inf"), 1e-4),
+            None
         );
     }
 

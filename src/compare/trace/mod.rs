@@ -593,8 +593,13 @@ fn grade_pixel(
         if verdict {
             tally.agreed += 1;
         } else {
+            let number_as_text = got
+                .as_str()
+                .is_some_and(|g| g.trim().parse::<f64>().is_ok());
             let hint = if expected.is_null() && !got.is_null() {
                 " (write null when there is none)"
+            } else if number_as_text && !expected.is_string() {
+                " (a number written as a string: drop the quotes)"
             } else {
                 ""
             };
@@ -619,11 +624,12 @@ fn add_missing(problems: &mut Vec<Problem>, path: &str, p: [u64; 2], line: usize
     );
 }
 
-/// Whether `mistake`'s prediction explains the submission `t` where it differs from
-/// the reference `r`: every quantity the submission carries that the prediction holds
-/// agrees with it, and one of them is not the reference's.
-pub fn explains(predicted: &Value, r: &Value, t: &Value, tol: f64) -> bool {
-    let mut telling = false;
+/// How well a mistake's prediction explains the submission `t` where it differs from
+/// the reference `r`: 0 unless every quantity the submission carries that the
+/// prediction holds agrees with it; else how many of them are not the reference's (the
+/// telling ones).
+pub fn explains(predicted: &Value, r: &Value, t: &Value, tol: f64) -> usize {
+    let mut telling = 0;
     for (path, _) in quantities(r) {
         if path == "hit" {
             continue;
@@ -632,11 +638,11 @@ pub fn explains(predicted: &Value, r: &Value, t: &Value, tol: f64) -> bool {
             continue;
         };
         match judge(predicted, &path, p, got, tol) {
-            Some(false) => return false,
+            Some(false) => return 0,
             Some(true) => {
                 let reference = lookup(r, &path).and_then(|e| judge(r, &path, e, got, tol));
                 if reference != Some(true) {
-                    telling = true;
+                    telling += 1;
                 }
             }
             None => {}

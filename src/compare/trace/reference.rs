@@ -141,7 +141,7 @@ impl Reference {
     pub(super) fn entry(&self, k: usize) -> Result<Value> {
         let (range, at) = &self.entries[k];
         let mut text = self.text[range.clone()].to_string();
-        if text.contains("Infinity") {
+        if text.contains("Infinity") || text.contains("NaN") {
             text = crate::compare::jsonl::quote_infinities(&text);
         }
         let item = crate::compare::jsonl::Item {

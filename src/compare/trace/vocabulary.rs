@@ -284,6 +284,7 @@ fn check_objects(
     let reference = r.get("objects").and_then(Value::as_array);
     let count = reference.map_or(0, Vec::len);
     let indexed = list.iter().any(|o| o.get("index").is_some());
+    let mut given = std::collections::HashSet::new();
     for (position, o) in list.iter().enumerate() {
         let Some(entry) = o.as_object() else {
             out.push((
@@ -308,6 +309,13 @@ fn check_objects(
         } else {
             position as u64
         };
+        if !given.insert(index) {
+            out.push((
+                "objects[].index".to_string(),
+                format!("object {index} is given twice in one pixel: give each object once"),
+            ));
+            continue;
+        }
         let Some(ro) = object(r, index) else {
             if count == 0 {
                 absent.insert("objects[]".to_string());
