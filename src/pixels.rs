@@ -187,6 +187,7 @@ fn read_list(path: &Path, [x, y]: [u32; 2]) -> Result<Vec<(u32, u32)>> {
                 text: trimmed.to_string(),
                 at: source.line_col(at),
                 offset: at,
+                len: trimmed.len(),
             };
             let value = item.parse(&source.name)?;
             match pixel_of(&value) {

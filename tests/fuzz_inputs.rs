@@ -5,7 +5,9 @@
 
 mod common;
 
-use common::invariants::{check_compare_bytes, check_kernels_on_bytes, check_scene_bytes};
+use common::invariants::{
+    check_compare_bytes, check_compare_input, check_kernels_on_bytes, check_scene_bytes,
+};
 use common::*;
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;
@@ -253,6 +255,7 @@ fn fuzz_findings_stay_fixed() {
     for (target, check) in [
         ("scene_parser", check_scene_bytes as fn(&[u8]) -> bool),
         ("intersections", check_kernels_on_bytes),
+        ("compare_inputs", check_compare_input),
     ] {
         for entry in std::fs::read_dir(repo(&format!("fuzz/regressions/{target}"))).unwrap() {
             let path = entry.unwrap().path();

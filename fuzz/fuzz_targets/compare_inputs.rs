@@ -10,17 +10,5 @@ use libfuzzer_sys::fuzz_target;
 mod invariants;
 
 fuzz_target!(|data: &[u8]| {
-    let Some((&rules, rest)) = data.split_first() else {
-        return;
-    };
-    let Some((len, rest)) = rest.split_first_chunk::<4>() else {
-        return;
-    };
-    let len = (u32::from_le_bytes(*len) as usize).min(rest.len());
-    let (reference, submission) = rest.split_at(len);
-    let assignment = match rules % 7 {
-        0 => None,
-        n => Some(u32::from(n)),
-    };
-    invariants::check_compare_bytes(reference, submission, assignment);
+    let _verdict = invariants::check_compare_input(data);
 });

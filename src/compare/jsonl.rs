@@ -30,6 +30,8 @@ pub struct Item {
     pub at: (usize, usize),
     /// The byte offset of its first character in the file.
     pub offset: usize,
+    /// Its length in the file, bytes (its `text` may be longer: a `NaN` is rewritten).
+    pub len: usize,
 }
 
 impl Item {
@@ -341,6 +343,7 @@ impl<R: BufRead> Items<R> {
                 break;
             }
         }
+        let len = bytes.len();
         let mut text = String::from_utf8(bytes).map_err(|e| {
             let valid = e.utf8_error().valid_up_to();
             let piece = String::from_utf8_lossy(&e.as_bytes()[..valid]).into_owned();
@@ -350,7 +353,12 @@ impl<R: BufRead> Items<R> {
         if text.contains("Infinity") || text.contains("NaN") {
             text = quote_infinities(&text);
         }
-        Ok(Item { text, at, offset })
+        Ok(Item {
+            text,
+            at,
+            offset,
+            len,
+        })
     }
 
     /// The next value, or `None` at the end of the file.
@@ -580,6 +588,7 @@ mod tests {
             text: text.into(),
             at: (3, 1),
             offset: 0,
+            len: text.len(),
         };
         let e = item("{\"t\": 1, \"x\": {\"t\": 2, \"t\": 3}}")
             .parse("s")
@@ -598,6 +607,7 @@ mod tests {
     fn python_infinities_read_as_the_tracers_strings() {
         let v = items("{\"x\": [-Infinity, Infinity], \"s\": \"Infinity\"}").unwrap();
         let item = Item {
+            len: v[0].0.len(),
             text: v[0].0.clone(),
             at: (1, 1),
             offset: 0,
@@ -607,6 +617,7 @@ mod tests {
         assert_eq!(value["s"], "Infinity");
         let v = items("{\"x\": NaN, \"s\": \"NaN\"}").unwrap();
         let value = Item {
+            len: v[0].0.len(),
             text: v[0].0.clone(),
             at: (1, 1),
             offset: 0,

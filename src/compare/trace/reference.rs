@@ -94,7 +94,7 @@ impl Reference {
                 by_pixel.insert(pixel, entries.len());
                 order.push(pixel);
                 largest = largest.max(item.text.len());
-                entries.push((item.offset..item.offset + item.text.len(), item.at));
+                entries.push((item.offset..item.offset + item.len, item.at));
             }
         }
         if entries.is_empty() {
@@ -148,6 +148,7 @@ impl Reference {
             text,
             at: *at,
             offset: range.start,
+            len: range.len(),
         };
         item.parse(&self.name)
     }
