@@ -49,6 +49,18 @@ pub const RUNS: &[DocRun] = &[
         keep: &["camera.frustum.png", "camera.json"],
     },
     DocRun {
+        dir: "camera-tiny",
+        args: &[
+            "--stage",
+            "camera",
+            "--scene",
+            "scenes/tiny.toml",
+            "--pixel",
+            "3,2",
+        ],
+        keep: &["camera.frustum.png"],
+    },
+    DocRun {
         dir: "rays-tiny",
         args: &[
             "--stage",
