@@ -752,3 +752,23 @@ fn careless_and_hostile_submissions_are_answered() {
     assert_eq!(o.status.code(), Some(1));
     assert!(!stdout(&o).contains("likely mistake"), "{}", stdout(&o));
 }
+
+/// A submitted image far larger than the reference needs is refused before it is read
+/// whole: memory stays with the reference's size.
+#[test]
+fn an_oversized_image_submission_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    render(
+        d,
+        "a",
+        &["--scene", repo("scenes/tiny.toml").to_str().unwrap()],
+    );
+    // A P3 of the right 8 × 6 header, padded with 2 MB of spaces.
+    let mut text = String::from("P3\n8 6\n255\n");
+    text += &" ".repeat(2 << 20);
+    std::fs::write(d.join("big.ppm"), text).unwrap();
+    let o = compare(d, &["a/render.png", "big.ppm"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("big.ppm: more than"), "{}", stderr(&o));
+}

@@ -399,7 +399,12 @@ pub fn grade_input(
     let test_name = input.name.clone();
     match (loaded, input.kind) {
         (Loaded::Image(picture, format), Kind::Image) => {
-            let bytes = input.bytes(image::MAX_IMAGE_BYTES)?;
+            // A submission of the reference's size needs at most a few bytes a sample
+            // (P3's "255 " is 4, an EXR's ten float channels 14 a sample); 32 and a MiB
+            // more bound what a hostile file can make the grader hold.
+            let samples = u64::from(picture.width) * u64::from(picture.height) * 3;
+            let cap = (32 * samples + (1 << 20)).min(image::MAX_IMAGE_BYTES);
+            let bytes = input.bytes(cap)?;
             let submitted = image::decode(Path::new(&test_name), &bytes, rules.channel.as_deref())?;
             let tolerance = rules.tolerance.clone().unwrap_or_else(|| {
                 if *format == image::Format::Exr {
