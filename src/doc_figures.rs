@@ -181,6 +181,10 @@ pub fn regenerate(
     check: bool,
     config_of: impl Fn(&[&str], &Path) -> Result<Config>,
 ) -> Result<FiguresSummary> {
+    // --out is checked as every run's is, before anything is made (exit 2).
+    crate::output::check_out_dir(out)?;
+    // Scratch directories of runs that were killed (SIGKILL leaves no chance to clean).
+    crate::output::temporaries::remove_stale_scratch(&std::env::temp_dir());
     let scratch = crate::output::temporaries::scratch_dir().map_err(|source| Error::Output {
         path: std::env::temp_dir(),
         source,

@@ -136,23 +136,15 @@ fn main() -> ExitCode {
             for warning in &summary.warnings {
                 let _ = writeln!(std::io::stderr(), "{warning}");
             }
-            if let Some(trace) = summary.trace {
-                // Through `write!` rather than `print!`, which panics on an error. A
-                // closed pipe (`tracer --pixel … | head -1`) ends the output quietly, as
-                // the reader asked; any other failure (`> /dev/full`) loses the trace and
-                // is an error.
-                let mut out = std::io::stdout().lock();
-                let newline = if trace.ends_with('\n') { "" } else { "\n" };
-                match write!(out, "{trace}{newline}").and_then(|()| out.flush()) {
-                    Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-                        let _ = writeln!(
-                            std::io::stderr(),
-                            "error: cannot write the --pixel trace to standard output: {e}"
-                        );
-                        status = ExitCode::from(1);
-                    }
-                    _ => {}
-                }
+            // The --pixel traces went to stdout as they were computed; a closed pipe
+            // (`tracer --pixel … | head -1`) ended them quietly, as the reader asked, and
+            // any other failure (`> /dev/full`) lost them and is an error.
+            if let Some(e) = &summary.trace_error {
+                let _ = writeln!(
+                    std::io::stderr(),
+                    "error: cannot write the --pixel trace to standard output: {e}"
+                );
+                status = ExitCode::from(1);
             }
             let _ = writeln!(std::io::stderr(), "{}", summary.line);
             status

@@ -4,6 +4,7 @@
 //! `--pixel` — is checked before the first file is written, so a rejected run leaves the
 //! output directory exactly as it was.
 
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -94,8 +95,10 @@ impl Default for Config {
 pub struct Summary {
     /// Files written, in order.
     pub written: Vec<PathBuf>,
-    /// The `--pixel` trace (text or JSON), if one was asked for; printed on stdout.
-    pub trace: Option<String>,
+    /// Writing the `--pixel` traces to stdout failed (a closed pipe ends them quietly
+    /// and is not this): each trace is written as it is computed, so ten traces of a
+    /// large scene never sit in memory together.
+    pub trace_error: Option<String>,
     /// The one-line summary printed on stderr.
     pub line: String,
     /// The scene's warnings (a colour above 1), each with its file, line and column;
@@ -178,6 +181,21 @@ pub fn prepare(config: &Config) -> Result<Prepared> {
     let kernel = render::resolve(config.kernel, config.accel, scene.object_count())
         .map_err(|m| Error::Input(format!("error: {m}")))?;
     crate::output::check_out_dir(&config.out)?;
+    // The files a run writes are `<stage>.<what>.<ext>` and `pixels.jsonl`.
+    let mut inputs: Vec<(&str, &Path)> = Vec::new();
+    if let Some(scene) = &config.scene {
+        inputs.push(("--scene", scene));
+    }
+    if let Some(PixelSet::File(list)) = &config.pixels {
+        inputs.push(("--pixels", list));
+    }
+    let stage_prefixes: Vec<String> = Stage::All
+        .expand()
+        .iter()
+        .map(|s| format!("{}.", s.name()))
+        .collect();
+    let prefixes: Vec<&str> = stage_prefixes.iter().map(String::as_str).collect();
+    crate::output::check_inputs_kept(&config.out, &inputs, &prefixes, &["pixels.jsonl"])?;
     let auto = Precision::choose(&scene);
     let precision = match config.precision {
         PrecisionChoice::Auto => auto,
@@ -374,25 +392,37 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
             };
         }
     }
-    // Several --pixel traces: texts one after another, JSON one object a line.
-    let trace = (!config.pixel.is_empty()).then(|| {
-        let each: Vec<String> = config
-            .pixel
-            .iter()
-            .map(|&(i, j)| {
-                let t = tracer.trace(i, j);
-                if config.json {
-                    t.to_json()
-                } else {
-                    t.to_text(
-                        &crate::scene::printable(&scene.source.name, 200),
-                        scene.camera.resolution,
-                    )
+    // Several --pixel traces: texts one after another, JSON one object a line, each
+    // written as soon as it is computed. A closed pipe (`| head -1`) ends them quietly,
+    // as the reader asked; any other failure is the run's error (exit 1).
+    let mut trace_error = None;
+    if !config.pixel.is_empty() {
+        let stdout = std::io::stdout();
+        let mut out = std::io::BufWriter::new(stdout.lock());
+        let scene_name = crate::scene::printable(&scene.source.name, 200);
+        for (k, &(i, j)) in config.pixel.iter().enumerate() {
+            let t = tracer.trace(i, j);
+            let written = if config.json {
+                serde_json::to_writer(&mut out, &t)
+                    .map_err(std::io::Error::from)
+                    .and_then(|()| writeln!(out))
+            } else {
+                let sep = if k == 0 { "" } else { "\n" };
+                write!(
+                    out,
+                    "{sep}{}",
+                    t.to_text(&scene_name, scene.camera.resolution)
+                )
+            }
+            .and_then(|()| out.flush());
+            if let Err(e) = written {
+                if e.kind() != std::io::ErrorKind::BrokenPipe {
+                    trace_error = Some(e.to_string());
                 }
-            })
-            .collect();
-        each.join(if config.json { "\n" } else { "\n\n" })
-    });
+                break;
+            }
+        }
+    }
 
     let names: Vec<&str> = stages.iter().map(|s| s.name()).collect();
     let [x, y] = scene.camera.resolution;
@@ -420,7 +450,7 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
     );
     Ok(Summary {
         written,
-        trace,
+        trace_error,
         line,
         warnings: scene.warnings.clone(),
     })

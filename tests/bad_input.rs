@@ -576,3 +576,63 @@ fn paths_are_printed_without_raw_control_characters() {
     assert!(!err.contains('\u{1b}'), "{err:?}");
     assert_mentions(&err, &["--out f␛[31m: exists and is not a directory"]);
 }
+
+/// No run writes over one of its own inputs: a pixel list named `pixels.jsonl` in the
+/// `--out` it would write, a scene named like an output (`render.json`), a report's
+/// scene named `report.md`. Each is exit 2 naming the file, and nothing changes.
+#[test]
+fn a_run_never_writes_over_its_own_inputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::create_dir(d.join("d")).unwrap();
+    let tiny = std::fs::read_to_string(repo("scenes/tiny.toml")).unwrap();
+    std::fs::write(d.join("d/render.json"), &tiny).unwrap();
+    std::fs::write(d.join("d/report.md"), &tiny).unwrap();
+    std::fs::write(d.join("d/pixels.jsonl"), "{\"pixel\": [1, 1]}\n").unwrap();
+    let before = snapshot(&d.join("d"));
+    let tiny_path = repo("scenes/tiny.toml");
+    let tiny_path = tiny_path.to_str().unwrap();
+    for (args, want) in [
+        (
+            vec![
+                "--scene",
+                tiny_path,
+                "--pixels",
+                "d/pixels.jsonl",
+                "--out",
+                "d",
+            ],
+            "error: --pixels d/pixels.jsonl: the run writes its files into",
+        ),
+        (
+            vec!["--scene", "d/render.json", "--out", "d"],
+            "error: --scene d/render.json: the run writes its files into",
+        ),
+        (
+            vec!["report", "--quick", "--scene", "d/report.md", "--out", "d"],
+            "error: --scene d/report.md: the run writes its files into",
+        ),
+    ] {
+        let o = tracer(d, &args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(want), "{args:?}: {}", stderr(&o));
+        assert_eq!(
+            snapshot(&d.join("d")),
+            before,
+            "{args:?} changed the directory"
+        );
+    }
+    // Elsewhere, the same inputs are read as ever.
+    let o = tracer(
+        d,
+        &[
+            "--scene",
+            "d/render.json",
+            "--stage",
+            "camera",
+            "--out",
+            "o",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+}

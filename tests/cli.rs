@@ -1079,3 +1079,45 @@ fn help_names_no_code_items() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("did you mean `all`"), "{}", stderr(&o));
 }
+
+/// `tracer figures` checks `--out` up front, as a run does (exit 2, not 1), and removes
+/// the scratch directory a killed `figures` left (its lock free, its process gone),
+/// never one whose owner still runs.
+#[test]
+fn figures_checks_its_out_and_cleans_killed_scratch() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("file"), "not a directory").unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_tracer"))
+        .args(["figures", "--out", d.join("file").to_str().unwrap()])
+        .current_dir(repo(""))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("exists and is not a directory"),
+        "{}",
+        stderr(&o)
+    );
+    // A killed run's scratch (a PID no process has) and a live one's (this test's own
+    // PID, its lock held).
+    let tmp = d.join("tmp");
+    let stale = tmp.join(".tracer-999999999-AbC123");
+    std::fs::create_dir_all(&stale).unwrap();
+    std::fs::write(stale.join(".lock"), "").unwrap();
+    std::fs::write(stale.join("0-camera.png"), "half a figure").unwrap();
+    let live = tmp.join(format!(".tracer-{}-XyZ789", std::process::id()));
+    std::fs::create_dir_all(&live).unwrap();
+    let held = std::fs::File::create(live.join(".lock")).unwrap();
+    held.lock().unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_tracer"))
+        .args(["figures", "--check"])
+        .current_dir(repo(""))
+        .env("TMPDIR", &tmp)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stale.exists(), "the killed run's scratch is still there");
+    assert!(live.exists(), "a live run's scratch was removed");
+    drop(held);
+}

@@ -524,3 +524,34 @@ fn def_use_and_transforms_on_hostile_files() {
     );
     assert!(s.warnings[0].len() < 400);
 }
+
+/// A Transform of 60 000 repeated fields (1.8 MB), USEd a quarter of a million times:
+/// its fields are read once, when parsed, so each visit costs the few numbers it uses,
+/// not its text (each visit looked for `rotation`, `scaleFactor`, … through all 60 000
+/// fields, and such a file took over 240 s). The last field of a name is the one that
+/// counts, as in Inventor.
+#[test]
+fn a_node_used_many_times_costs_its_numbers_not_its_text() {
+    // Each definition in a Separator of its own: it is walked (a top-level node is part
+    // of the scene) but moves nothing after it.
+    let mut body = String::from("Separator { DEF T Transform {");
+    for k in 0..60_000 {
+        body += &format!(" translation {} 0 0", k % 7);
+    }
+    body += " translation 0.5 0 0 } }\n";
+    // Each level uses the one below it four times: 4^9 visits of T at the bottom,
+    // under the visit cap of 2^22 nodes with everything above them.
+    body += "Separator { DEF G0 Group { USE T } }\n";
+    for k in 1..=9 {
+        body += &format!(
+            "Separator {{ DEF G{k} Group {{ USE G{p} USE G{p} USE G{p} USE G{p} }} }}\n",
+            p = k - 1
+        );
+    }
+    body += "Separator { USE T Sphere { radius 0.25 } }\n";
+    assert!(body.len() > 1_000_000);
+    let scene = ok(&body);
+    assert_eq!(scene.spheres.len(), 1);
+    // The first USE T moves the sphere by the last translation, 0.5, not by any other.
+    assert_eq!(scene.spheres[0].center.x, 0.5);
+}

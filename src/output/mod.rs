@@ -182,6 +182,38 @@ pub fn check_out_dir(out: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Check before any work that no input lies where a run writes its files: in the
+/// directory `out`, under one of the names a run gives its files — names starting with
+/// one of `prefixes` (`render.`, `camera.`, …) or equal to one of `names`
+/// (`pixels.jsonl`). Each input is named with its flag (`--scene d/render.json`). A run
+/// that went ahead would replace it with its own output: exit 2, nothing written.
+pub fn check_inputs_kept(
+    out: &Path,
+    inputs: &[(&str, &Path)],
+    prefixes: &[&str],
+    names: &[&str],
+) -> Result<()> {
+    let Ok(out) = std::fs::canonicalize(out) else {
+        // No directory yet: nothing in it to replace.
+        return Ok(());
+    };
+    for (flag, input) in inputs {
+        let (Ok(file), Some(name)) = (std::fs::canonicalize(input), input.file_name()) else {
+            continue;
+        };
+        let name = name.to_string_lossy();
+        let written = prefixes.iter().any(|p| name.starts_with(p)) || names.contains(&&*name);
+        if written && file.parent() == Some(out.as_path()) {
+            return Err(Error::Input(format!(
+                "error: {flag} {}: the run writes its files into {} and would replace this one with its own {name}: move the file, or choose another --out",
+                crate::scene::printable_path(input),
+                crate::scene::printable_path(&out)
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// Check before any work that `path`, an output file named on the command line (`flag`
 /// says which), may be written: it does not exist yet, or it is a regular file, and it
 /// is none of `inputs`. An atomic write renames over its target, so a device or a link

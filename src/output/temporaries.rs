@@ -66,10 +66,18 @@ pub(super) fn create(dir: &Path) -> io::Result<NamedTempFile> {
 static LIVE_DIRS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 
 /// A private directory under the system's temporary directory, removed with everything
-/// in it when dropped — and, like the temporaries, on SIGINT and SIGTERM.
+/// in it when dropped — and, like the temporaries, on SIGINT and SIGTERM. Its owner
+/// holds a lock on the file [`SCRATCH_LOCK`] in it, which the kernel releases when the
+/// process ends in any way, so that a later run removes a killed run's directory
+/// ([`remove_stale_scratch`]).
 pub struct Scratch {
     dir: tempfile::TempDir,
+    /// Held for the directory's life.
+    _lock: File,
 }
+
+/// The file in a [`Scratch`] directory its owner keeps locked.
+pub const SCRATCH_LOCK: &str = ".lock";
 
 impl Scratch {
     /// The directory's path.
@@ -93,11 +101,64 @@ pub fn scratch_dir() -> io::Result<Scratch> {
     let dir = tempfile::Builder::new()
         .prefix(&format!("{PREFIX}{}-", std::process::id()))
         .tempdir()?;
+    let lock = File::create(dir.path().join(SCRATCH_LOCK))?;
+    // A file system without locks still works; only age then tells a stale directory.
+    let _ = lock.lock();
     LIVE_DIRS
         .lock()
         .unwrap_or_else(PoisonError::into_inner)
         .push(dir.path().to_path_buf());
-    Ok(Scratch { dir })
+    Ok(Scratch { dir, _lock: lock })
+}
+
+/// Remove the scratch directories under `parent` (the system's temporary directory)
+/// that killed runs left: named `.tracer-<pid>-XXXXXX`, their lock free, their owner
+/// dead (or a minute old: a reused PID). A directory whose owner still runs is never
+/// touched; nothing else is ever removed. Returns how many were removed.
+pub fn remove_stale_scratch(parent: &Path) -> usize {
+    let Ok(entries) = std::fs::read_dir(parent) else {
+        return 0;
+    };
+    let mut removed = 0;
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(name) = name.to_str() else { continue };
+        let Some(core) = name.strip_prefix(PREFIX) else {
+            continue;
+        };
+        let ours = core.split_once('-').is_some_and(|(pid, rest)| {
+            !pid.is_empty()
+                && pid.bytes().all(|b| b.is_ascii_digit())
+                && rest.len() == 6
+                && rest.bytes().all(|b| b.is_ascii_alphanumeric())
+        });
+        let path = entry.path();
+        let Ok(meta) = std::fs::symlink_metadata(&path) else {
+            continue;
+        };
+        if !ours || !meta.is_dir() {
+            continue;
+        }
+        let Ok(lock) = File::open(path.join(SCRATCH_LOCK)) else {
+            continue;
+        };
+        match lock.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => continue,
+            Err(std::fs::TryLockError::Error(_)) => {}
+        }
+        let old = meta
+            .modified()
+            .ok()
+            .and_then(|m| SystemTime::now().duration_since(m).ok())
+            .is_some_and(|age| age >= UNLOCKED_GRACE);
+        if (old || writer_pid(name).is_some_and(|pid| !process_alive(pid)))
+            && std::fs::remove_dir_all(&path).is_ok()
+        {
+            removed += 1;
+        }
+    }
+    removed
 }
 
 /// Take `path` out of the registry (it was renamed into place or deleted).

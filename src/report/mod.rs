@@ -1165,6 +1165,9 @@ pub fn run(config: &ReportConfig) -> Result<(Vec<PathBuf>, String)> {
         .map(|path| Scene::load(Some(path)))
         .transpose()?;
     crate::output::check_out_dir(&config.out)?;
+    if let Some(scene) = &config.scene {
+        crate::output::check_inputs_kept(&config.out, &[("--scene", scene)], &["report."], &[])?;
+    }
     let stale = output::temporaries::remove_stale(&config.out);
     let report = build(config, scene.as_ref());
     let (png, svg) = plot::speed_error(&report);

@@ -393,10 +393,29 @@ impl Parser<'_> {
                 _ => return self.fail(s, format!("expected a field or a node inside {w}")),
             }
         }
+        // What a walk reads of the fields, and nothing more: the last of each name (as
+        // Inventor takes it), and only the values used — so that a node USEd a million
+        // times costs its few numbers each time, not its whole text (a 1.8 MB node of
+        // repeated fields, rescanned on every visit, took over 240 s).
+        let mut kept: Vec<Field> = Vec::new();
+        for mut f in fields.into_iter().rev() {
+            if kept.iter().any(|k| k.name == f.name) {
+                continue;
+            }
+            let used = match accepted.iter().find(|(n, _)| *n == f.name) {
+                // A list's first colour is the one used (and its length is checked).
+                Some((_, 0)) => 3,
+                Some(&(_, arity)) => arity,
+                None => 0,
+            };
+            f.values.truncate(used);
+            kept.push(f);
+        }
+        kept.reverse();
         Ok(Rc::new(Node::Full {
             kind: w,
             span,
-            fields,
+            fields: kept,
             children,
         }))
     }
