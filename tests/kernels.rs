@@ -433,3 +433,61 @@ fn many_spheres_through_the_bvh_equal_brute_force() {
     check_scene::<f32>(&text, 0, &mut h);
     check_scene::<f64>(&text, 0, &mut h);
 }
+
+/// Tests per ray of the packet kernel through the BVH, for `text` in `f32`.
+fn bvh_tests_per_ray(text: &str) -> f64 {
+    let scene = Scene::parse("wall", text).unwrap();
+    let c = &scene.camera;
+    let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
+    let plane = ImagePlane::<f32>::new(c, &frame);
+    let rs = RenderScene::<f32>::new(&scene);
+    let bvh = Bvh::build(&rs, plane.e);
+    let (_, cost) = trace(
+        &rs,
+        &plane,
+        Kernel::Packet(Isa::widest()),
+        Some(&bvh),
+        &|| (),
+    );
+    cost.intersection_tests as f64 / cost.rays as f64
+}
+
+#[test]
+fn packets_stop_at_the_nearest_wall_and_ties_still_go_to_the_lowest_id() {
+    // 400 spheres behind a wall that fills the view. The wall has the highest id, so in
+    // id order it would be tested last; nearest first, the packets test it (and the two
+    // small boxes on its face) and stop.
+    let mut rng = Rng(77);
+    let mut text = String::from("[camera]\neye = [0, 0, 10]\nfov_y = 40\nresolution = [48, 32]\n");
+    for _ in 0..400 {
+        let c = [
+            rng.uniform(-3.0, 3.0),
+            rng.uniform(-2.0, 2.0),
+            rng.uniform(-12.0, -2.0),
+        ];
+        writeln!(text, "[[sphere]]\ncenter = {}\nradius = 0.4", vec_toml(c)).unwrap();
+    }
+    // Two small boxes whose front faces lie on the wall's (z = 0): where a ray meets the
+    // shared plane, the wall and a box tie in t and the lower id (the box) must win, though
+    // the wall, nearer by its bound, comes first in the tile's list.
+    text.push_str("[[box]]\nmin = [-2, -1.5, -1]\nmax = [0.5, 0.25, 0]\n");
+    text.push_str("[[box]]\nmin = [0.75, 0.5, -0.5]\nmax = [2.5, 1.75, 0]\n");
+    text.push_str("[[box]]\nmin = [-50, -50, -1]\nmax = [50, 50, 0]\n");
+    let mut h = Hardness::default();
+    check_scene::<f32>(&text, 0, &mut h);
+    check_scene::<f64>(&text, 0, &mut h);
+    assert!(h.ties > 100, "the boxes tie with the wall: {h:?}");
+    let tests = bvh_tests_per_ray(&text);
+    eprintln!("tests per ray behind the wall: {tests}");
+    // The wall, and where the small boxes are in the tile, those too; without the early
+    // exit each ray would also test every sphere in its tile's frustum (over 20).
+    assert!(
+        tests < 3.5,
+        "{tests} tests per ray: the packets did not stop at the wall"
+    );
+    // The same spheres without the wall: the packets test what their frustums hold.
+    let open = text.replace("[[box]]\nmin = [-50, -50, -1]\nmax = [50, 50, 0]\n", "");
+    let open_tests = bvh_tests_per_ray(&open);
+    eprintln!("tests per ray without it: {open_tests}");
+    assert!(open_tests > 4.0 * tests, "{open_tests} vs {tests}");
+}

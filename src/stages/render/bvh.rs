@@ -13,7 +13,9 @@
 //! through `e` ([`Frustum`]). The BVH is walked once per tile: a node whose box lies
 //! entirely outside one of the planes is skipped with everything below it; at a leaf each
 //! object's own bound is tested the same way. What survives is the tile's list of
-//! candidates, and the tile's packets test only those, in id order.
+//! candidates, sorted by the least `t` at which a ray of the tile can reach each
+//! ([`TileView::t_min`]); the tile's packets test them nearest first and stop at the first
+//! that none of their lanes could take (`packet::trace_packet`).
 //!
 //! **No missed hit.** Culling only removes objects that no ray of the tile can hit, so the
 //! packets return exactly what the teaching loop returns over all objects. Why:
@@ -171,8 +173,8 @@ impl Frustum {
 /// One object as the BVH sees it.
 #[derive(Clone, Copy, Debug)]
 struct Bound {
-    /// Index among the spheres, or among the boxes.
-    index: u32,
+    /// The object id: the sphere's index, or the number of spheres plus the box's.
+    id: u32,
     /// A sphere (else a box).
     sphere: bool,
     lo: [f64; 3],
@@ -202,15 +204,76 @@ pub struct Bvh {
     objects: Vec<Bound>,
 }
 
-/// What a tile's rays must test: sphere and box indices, ascending.
+/// An object a tile's rays must test: its id, and a lower bound of the `t` at which any
+/// of them can hit it ([`TileView::t_min`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Candidate {
+    /// No ray of the tile hits the object at a smaller `t`.
+    pub t_min: f64,
+    /// The object id (spheres first, then boxes).
+    pub id: u32,
+}
+
+/// What a tile's rays must test, nearest first: by [`Candidate::t_min`], then id.
 #[derive(Clone, Debug, Default)]
 pub struct Candidates {
-    /// Spheres (indices into the scene's spheres).
-    pub spheres: Vec<u32>,
-    /// Boxes (indices into the scene's boxes).
-    pub boxes: Vec<u32>,
+    /// The candidates, ascending.
+    pub list: Vec<Candidate>,
     /// The traversal stack, kept between tiles to avoid allocating.
     stack: Vec<u32>,
+}
+
+/// What the BVH's visit of a tile knows of the tile's rays `e + t·D`.
+#[derive(Clone, Copy, Debug)]
+pub struct TileView {
+    /// The pyramid of the tile's rays.
+    pub frustum: Frustum,
+    /// An upper bound of `|D|` over the tile's computed directions.
+    pub d_max: f64,
+}
+
+/// `1 − 2⁻⁴⁸`: a distance computed in `f64` by a few roundings (differences, squares, a
+/// sum, a square root, a division: under ten units of `2⁻⁵³` in all), times this, is below
+/// the exact value.
+const ROUND_DOWN: f64 = 1.0 - 1.0 / (1u64 << 48) as f64;
+
+impl TileView {
+    /// A lower bound of the `t` at which a ray of the tile can hit an object inside the
+    /// box `[lo, hi]` with the given margin: the distance from the eye to the box grown by
+    /// the margin, over [`TileView::d_max`].
+    ///
+    /// **Why it is a lower bound.** A hit of object `o` at the computed `t_o` puts the
+    /// point `Q = e + t_o·D` of the computed ray within `δ′` of `o`. For a box, `tnear`
+    /// carries `γ₃` of `t|D|` (point 1 of the module docs). For a sphere, the stable form
+    /// keeps a root only where its `h = R² − |l|²` is at least `−δh`, and a root of
+    /// `a(t − t_c)² = h` puts `Q` at `√(|l|² + h) ≤ √(R² + δh) ≤ R + δh/2R` from the
+    /// centre, where `δh/2R ≤ 16ε(|f| + 2R)` for the bound `δh` of `sphere_stable`; the
+    /// roundings of `b`, `q` and `t` add a few `ε` of `t|D|`. Either way `δ′` is a few
+    /// tens of `ε(|c − e| + R)`, below the margin ([`MARGIN_ULPS`] units), so
+    /// `t_o·|D| = |Q − e|` is at least the distance to the grown box, and `|D| ≤ d_max`.
+    /// (The margin experiment of `tests/kernels.rs` measures the same: margins of 4 units
+    /// lose no hit.)
+    #[inline]
+    pub fn t_min(&self, lo: [f64; 3], hi: [f64; 3], margin: f64) -> f64 {
+        let e = self.frustum.e;
+        let mut d2 = 0.0;
+        for k in 0..3 {
+            // The eye's difference first: exact to half an ulp of the difference, however
+            // far from the origin the scene is.
+            let gap = ((lo[k] - e[k]) - margin)
+                .max((e[k] - hi[k]) - margin)
+                .max(0.0);
+            d2 += gap * gap;
+        }
+        d2.sqrt() / self.d_max * ROUND_DOWN
+    }
+
+    /// [`TileView::t_min`] for an object inside the ball `|x − c| ≤ r`.
+    #[inline]
+    pub fn t_min_ball(&self, c: [f64; 3], r: f64, margin: f64) -> f64 {
+        let to_c = sub(c, self.frustum.e);
+        ((dot(to_c, to_c).sqrt() - r - margin).max(0.0) / self.d_max) * ROUND_DOWN
+    }
 }
 
 /// Summary of a built BVH, for `render.json`.
@@ -242,7 +305,7 @@ impl Bvh {
             let c = s.center.to_dvec3().to_array();
             let r = s.radius.to_f64();
             Bound {
-                index: k as u32,
+                id: k as u32,
                 sphere: true,
                 // Rounded outwards: `c ± R` to nearest could fall half an ulp of |c| inside
                 // the sphere, which far from the origin (|c| ≫ |c − e|) the margin, scaled
@@ -255,13 +318,14 @@ impl Bvh {
                 margin: margin(c, r),
             }
         });
+        let first_box = scene.spheres.len();
         let boxes = scene.boxes.iter().enumerate().map(|(k, b)| {
             let lo = b.min.map(|x| x.to_f64());
             let hi = b.max.map(|x| x.to_f64());
             let centre = std::array::from_fn(|i| 0.5 * (lo[i] + hi[i]));
             let radius = 0.5 * dot(sub(hi, lo), sub(hi, lo)).sqrt();
             Bound {
-                index: k as u32,
+                id: (first_box + k) as u32,
                 sphere: false,
                 lo,
                 hi,
@@ -301,14 +365,14 @@ impl Bvh {
         }
     }
 
-    /// The objects a ray inside `frustum` may hit, ascending, into `out`; the nodes and
-    /// objects tested are counted in `cost`.
-    pub fn cull(&self, frustum: &Frustum, out: &mut Candidates, cost: &mut TraceCost) {
-        out.spheres.clear();
-        out.boxes.clear();
+    /// The objects a ray of the tile `view` may hit, nearest first, into `out`; the nodes
+    /// and objects tested are counted in `cost`.
+    pub fn cull(&self, view: &TileView, out: &mut Candidates, cost: &mut TraceCost) {
+        out.list.clear();
         if self.nodes.is_empty() {
             return;
         }
+        let frustum = &view.frustum;
         let stack = &mut out.stack;
         stack.clear();
         stack.push(0);
@@ -322,23 +386,29 @@ impl Bvh {
                 let first = node.first as usize;
                 for o in &self.objects[first..first + node.count as usize] {
                     cost.frustum_object_tests += 1;
-                    let outside = frustum.excludes_box(o.lo, o.hi, o.margin)
-                        || (o.sphere && frustum.excludes_ball(o.centre, o.radius, o.margin));
-                    if !outside {
-                        if o.sphere {
-                            out.spheres.push(o.index);
-                        } else {
-                            out.boxes.push(o.index);
+                    // A sphere's ball is the tighter bound (the box holds the ball): its
+                    // box's corner farthest along a plane's normal lies `r·|n|₁ ≥ r`
+                    // beyond the centre, and the box is no farther than the ball.
+                    let t_min = if o.sphere {
+                        if frustum.excludes_ball(o.centre, o.radius, o.margin) {
+                            continue;
                         }
-                    }
+                        view.t_min_ball(o.centre, o.radius, o.margin)
+                    } else {
+                        if frustum.excludes_box(o.lo, o.hi, o.margin) {
+                            continue;
+                        }
+                        view.t_min(o.lo, o.hi, o.margin)
+                    };
+                    out.list.push(Candidate { t_min, id: o.id });
                 }
             } else {
                 stack.push(node.first);
                 stack.push(k + 1);
             }
         }
-        out.spheres.sort_unstable();
-        out.boxes.sort_unstable();
+        out.list
+            .sort_unstable_by(|a, b| a.t_min.total_cmp(&b.t_min).then(a.id.cmp(&b.id)));
     }
 }
 
@@ -552,12 +622,8 @@ mod tests {
                         for a in 0..3 {
                             assert!(o.lo[a] >= n.lo[a] && o.hi[a] <= n.hi[a]);
                         }
-                        let id = if o.sphere {
-                            o.index as usize
-                        } else {
-                            ns + o.index as usize
-                        };
-                        seen[id] += 1;
+                        assert_eq!(o.sphere, (o.id as usize) < ns);
+                        seen[o.id as usize] += 1;
                     }
                 } else {
                     walk(b, k + 1, n.lo, n.hi, seen, ns);

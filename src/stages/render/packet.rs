@@ -17,15 +17,17 @@
 //!    far-miss shortcut holds for every lane of the packet is skipped, as the scalar code
 //!    skips it ray by ray.
 //! 3. **Tiles.** The image is cut into [`TILE_W`] × [`TILE_H`] tiles; with a BVH each tile
-//!    gets the list of objects its rays can possibly hit ([`super::bvh`]), and its packets
-//!    test only those. Candidates are kept in id order and a hit replaces the best only
-//!    when strictly nearer, so ties go to the lowest id, as in the teaching loop.
+//!    gets the list of objects its rays can possibly hit ([`super::bvh`]), nearest first,
+//!    and its packets test only those, each stopping where all its lanes have a hit nearer
+//!    than the next candidate can be ([`trace_packet`]). A hit replaces the best when
+//!    nearer, or equally near with a lower id, so ties go to the lowest id, as in the
+//!    teaching loop, whatever the order ([`keep_nearest`]).
 //!
 //! A miss is `t = +∞` in a lane. The teaching loop's `Some(t)` with `t < t_best` and
 //! the lane's `t < best` agree: a lane with no root carries `+∞`, which is never `< best`.
 #![allow(non_snake_case)] // D, R, A, B are the lecture's symbols.
 
-use super::bvh::{Bvh, Candidates, Frustum};
+use super::bvh::{Bvh, Candidate, Candidates, Frustum, TileView};
 use super::{Hits, RenderScene, TraceCost, hit_normal};
 use crate::arch::{LaneJob, Lanes, Mask};
 use crate::precision::{Real, Vector3};
@@ -115,10 +117,8 @@ pub struct PacketScene<T: Real> {
     pub spheres: Vec<SphereConst<T>>,
     /// Per box, object id = number of spheres + index.
     pub boxes: Vec<BoxConst<T>>,
-    /// `0 .. spheres.len()`: the candidate list when every object is tested.
-    all_spheres: Vec<u32>,
-    /// `0 .. boxes.len()`.
-    all_boxes: Vec<u32>,
+    /// Every object, in id order: the candidate list when there is no BVH.
+    all: Vec<Candidate>,
     /// `−d·n`.
     nd: [T; 3],
     /// `u`.
@@ -144,6 +144,14 @@ pub struct PacketScene<T: Real> {
     planes_u: Vec<[[f64; 3]; 2]>,
     /// Per row of tiles (storage order), its two frustum planes of constant `B`.
     planes_v: Vec<[[f64; 3]; 2]>,
+    /// `−d·n`, `u`, `v` in `f64` (the run's numbers, converted exactly).
+    frame64: [[f64; 3]; 3],
+    /// Per column of tiles, the least and greatest `A` of its columns.
+    tile_a: Vec<(f64, f64)>,
+    /// Per row of tiles (storage order), the least and greatest `B` of its rows.
+    tile_b: Vec<(f64, f64)>,
+    /// `γ₃` of the run's precision, in `f64`.
+    gamma3: f64,
 }
 
 impl<T: Real> PacketScene<T> {
@@ -163,10 +171,27 @@ impl<T: Real> PacketScene<T> {
             .map(|r| offset_v(plane, (Y - 1 - r) as u32))
             .collect();
         let a_by_col: Vec<T> = (0..X).map(|i| offset_u(plane, i as u32)).collect();
+        let tile_a = tile_ranges(&a_by_col, TILE_W);
+        let tile_b = tile_ranges(&b_by_row, TILE_H);
+        let [nd, u, v] = frame;
+        let objects = scene.spheres.len() + scene.boxes.len();
         PacketScene {
             e64: wide(e),
-            planes_u: tile_planes(&a_by_col, X, TILE_W, frame, false),
-            planes_v: tile_planes(&b_by_row, Y, TILE_H, frame, true),
+            planes_u: tile_a
+                .iter()
+                .map(|&a| Frustum::planes_u(nd, u, v, a))
+                .collect(),
+            planes_v: tile_b
+                .iter()
+                .map(|&b| Frustum::planes_v(nd, u, v, b))
+                .collect(),
+            frame64: frame,
+            tile_a,
+            tile_b,
+            gamma3: T::gamma_n(3).to_f64(),
+            all: (0..objects as u32)
+                .map(|id| Candidate { t_min: 0.0, id })
+                .collect(),
             spheres: scene
                 .spheres
                 .iter()
@@ -180,8 +205,6 @@ impl<T: Real> PacketScene<T> {
                     hi_o: std::array::from_fn(|k| b.max[k] - eo[k]),
                 })
                 .collect(),
-            all_spheres: (0..scene.spheres.len() as u32).collect(),
-            all_boxes: (0..scene.boxes.len() as u32).collect(),
             nd: (-(plane.n * plane.d)).to_array(),
             u: plane.u.to_array(),
             v: plane.v.to_array(),
@@ -204,80 +227,126 @@ impl<T: Real> PacketScene<T> {
             self.planes_v[row0 / TILE_H],
         )
     }
+
+    /// What the BVH's visit of that tile needs to know of its rays ([`TileView`]).
+    ///
+    /// `|D|` is bounded at the tile's corners: the exact `|−d·n + u·A + v·B|` is convex
+    /// in `(A, B)`, so greatest at a corner, and the kernel's computed `D` (two products
+    /// and two sums a component) is within `γ₃(|d·n| + |A||u| + |B||v|)` of it, also
+    /// greatest at a corner; the sum, evaluated in `f64`, is raised by `2⁻⁴⁸` to cover
+    /// its own roundings.
+    pub fn tile_view(&self, x0: usize, row0: usize) -> TileView {
+        let [nd, u, v] = self.frame64;
+        let norm = |a: [f64; 3]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+        let (a, b) = (self.tile_a[x0 / TILE_W], self.tile_b[row0 / TILE_H]);
+        let mut d_max: f64 = 0.0;
+        for A in [a.0, a.1] {
+            for B in [b.0, b.1] {
+                let D: [f64; 3] = std::array::from_fn(|k| nd[k] + u[k] * A + v[k] * B);
+                let slack = self.gamma3 * (norm(nd) + A.abs() * norm(u) + B.abs() * norm(v));
+                d_max = d_max.max(norm(D) + slack);
+            }
+        }
+        TileView {
+            frustum: self.tile_frustum(x0, row0),
+            d_max: d_max * (1.0 + 1.0 / (1u64 << 48) as f64),
+        }
+    }
 }
 
-/// The planes bounding the offsets of each tile's columns (`v = false`: the `u` offsets
-/// of `col_a` over `0 .. n` in steps of `TILE_W`) or rows.
-fn tile_planes<T: Real>(
-    offsets: &[T],
-    n: usize,
-    step: usize,
-    frame: [[f64; 3]; 3],
-    v: bool,
-) -> Vec<[[f64; 3]; 2]> {
-    let [nd, u, w] = frame;
-    (0..n)
-        .step_by(step)
-        .map(|first| {
-            let (lo, hi) = offsets[first..(first + step).min(n)]
-                .iter()
+/// The least and greatest of each run of `step` offsets (a tile's columns or rows).
+fn tile_ranges<T: Real>(offsets: &[T], step: usize) -> Vec<(f64, f64)> {
+    offsets
+        .chunks(step)
+        .map(|tile| {
+            tile.iter()
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
                     (lo.min(x.to_f64()), hi.max(x.to_f64()))
-                });
-            if v {
-                Frustum::planes_v(nd, u, w, (lo, hi))
-            } else {
-                Frustum::planes_u(nd, u, w, (lo, hi))
-            }
+                })
         })
         .collect()
 }
 
 /// Closest hits of one packet: the rays `e + t·D` with `D = −d·n + u·A + v·B` (lane `k`
-/// has offsets `A[k]`, `B[k]`), against the candidate spheres and boxes (indices into
-/// [`PacketScene::spheres`] and [`PacketScene::boxes`], ascending). Returns each lane's
-/// `t` (`+∞` on a miss) and object id ([`Lanes::splat_id`] bits, `u32::MAX` on a miss).
+/// has offsets `A[k]`, `B[k]`), against `candidates` (nearest first, [`Candidates`]).
+/// Returns each lane's `t` (`+∞` on a miss), object id ([`Lanes::splat_id`] bits,
+/// `u32::MAX` on a miss), and the number of candidates tested.
+///
+/// **Early exit.** Once every lane has a hit nearer than a candidate's `t_min`, that
+/// candidate, and every one after it, can only give hits farther than the lane's best,
+/// which [`keep_nearest`] would not keep: the walk stops there. The result is what the
+/// whole list gives, so the same as testing every object.
 #[inline(always)]
 pub fn trace_packet<L: Lanes>(
     ps: &PacketScene<L::Elem>,
     A: L,
     B: L,
-    spheres: &[u32],
-    boxes: &[u32],
-) -> (L, L) {
+    candidates: &[Candidate],
+) -> (L, L, usize) {
     let s = L::splat;
     let (zero, inf) = (s(L::Elem::ZERO), s(L::Elem::INFINITY));
     // The ray, camera-space form: D = −d·n + u·A + v·B (stage rays).
     let D: [L; 3] = each3!(k => s(ps.nd[k]) + s(ps.u[k]) * A + s(ps.v[k]) * B);
+    // SphereRay::new: a = D·D, D̂ = D·(1/√a).
+    let a = D[0] * D[0] + D[1] * D[1] + D[2] * D[2];
+    let inv_len = s(L::Elem::ONE) / a.sqrt();
+    let D_hat = each3!(k => D[k] * inv_len);
+    // SlabRay::new: 1/D per axis (±∞ for D = ±0); the near plane by the sign of 1/D.
+    // Three divisions a packet, only where there are boxes to test.
+    let inv = if ps.boxes.is_empty() {
+        D
+    } else {
+        each3!(k => s(L::Elem::ONE) / D[k])
+    };
+    let flip = each3!(k => inv[k].sign_negative());
+    let first_box = ps.spheres.len() as u32;
     let mut best = inf;
     let mut best_id = L::splat_id(MISS);
+    let mut tested = 0;
+    for c in candidates {
+        // `t_min` rounded down to the lanes' precision: `t_min·(1 − 2u)` rounded to
+        // nearest is at most `t_min·(1 − 2u)(1 + u) < t_min` (`u` the unit roundoff).
+        let t_min = s(L::Elem::from_f64(
+            c.t_min * (1.0 - 2.0 * L::Elem::UNIT_ROUNDOFF),
+        ));
+        if !t_min.le(best).any() {
+            break;
+        }
+        tested += 1;
+        let t = if c.id < first_box {
+            sphere_lanes(&ps.spheres[c.id as usize], ps.gamma16, D, a, D_hat)
+        } else {
+            let b = &ps.boxes[(c.id - first_box) as usize];
+            box_lanes(b, ps.widen_far, inv, flip, zero, inf)
+        };
+        keep_nearest(t, c.id, &mut best, &mut best_id);
+    }
+    (best, best_id, tested)
+}
 
-    if !spheres.is_empty() {
-        // SphereRay::new: a = D·D, D̂ = D·(1/√a).
-        let a = D[0] * D[0] + D[1] * D[1] + D[2] * D[2];
-        let inv_len = s(L::Elem::ONE) / a.sqrt();
-        let D_hat = each3!(k => D[k] * inv_len);
-        for &k in spheres {
-            let t = sphere_lanes(&ps.spheres[k as usize], ps.gamma16, D, a, D_hat);
-            // Keep the nearest: strictly nearer only, so a tie keeps the lower id.
-            let nearer = t.lt(best);
-            best = L::select(nearer, t, best);
-            best_id = L::select(nearer, L::splat_id(k), best_id);
+/// Keep, lane by lane, the nearer of the best so far and object `id`'s `t`: nearer by
+/// `t`, and at an equal `t` the lower id — the teaching loop's winner, whatever order the
+/// objects come in (it tests them in id order and keeps a strictly nearer one, so of equal
+/// `t`s the first, the lowest id, stays).
+#[inline(always)]
+fn keep_nearest<L: Lanes>(t: L, id: u32, best: &mut L, best_id: &mut L) {
+    let mut take = t.lt(*best);
+    // Equal finite t: rare (a face two boxes share), settled lane by lane by the ids.
+    let tie = t.eq(*best) & t.lt(L::splat(L::Elem::INFINITY));
+    if tie.any() {
+        let (mut ids, mut ties) = ([0u32; TILE_W], [L::Elem::ZERO; TILE_W]);
+        best_id.store_ids(&mut ids);
+        L::select(tie, L::splat(L::Elem::ONE), L::splat(L::Elem::ZERO)).store(&mut ties);
+        let mut lower = [L::Elem::ZERO; TILE_W];
+        for lane in 0..L::WIDTH {
+            if ties[lane] == L::Elem::ONE && id < ids[lane] {
+                lower[lane] = L::Elem::ONE;
+            }
         }
+        take = take | L::load(&lower).gt(L::splat(L::Elem::HALF));
     }
-    if !boxes.is_empty() {
-        // SlabRay::new: 1/D per axis (±∞ for D = ±0); the near plane by the sign of 1/D.
-        let inv = each3!(k => s(L::Elem::ONE) / D[k]);
-        let flip = each3!(k => inv[k].sign_negative());
-        let first_box = ps.spheres.len() as u32;
-        for &k in boxes {
-            let t = box_lanes(&ps.boxes[k as usize], ps.widen_far, inv, flip, zero, inf);
-            let nearer = t.lt(best);
-            best = L::select(nearer, t, best);
-            best_id = L::select(nearer, L::splat_id(first_box + k), best_id);
-        }
-    }
-    (best, best_id)
+    *best = L::select(take, t, *best);
+    *best_id = L::select(take, L::splat_id(id), *best_id);
 }
 
 /// [`crate::stages::sphere::sphere_hit`] on every lane: the nearest root `t > 0` of the
@@ -446,22 +515,21 @@ fn trace_band<L: Lanes>(band: Band<'_, L::Elem>) -> TraceCost {
     let mut id_lanes = [0u32; TILE_W];
     for x0 in (0..x).step_by(TILE_W) {
         let cols = TILE_W.min(x - x0);
-        let (spheres, boxes): (&[u32], &[u32]) = match bvh {
-            None => (&ps.all_spheres, &ps.all_boxes),
+        let list: &[Candidate] = match bvh {
+            None => &ps.all,
             Some(bvh) => {
-                let frustum = ps.tile_frustum(x0, row0);
-                bvh.cull(&frustum, &mut candidates, &mut cost);
-                (&candidates.spheres, &candidates.boxes)
+                bvh.cull(&ps.tile_view(x0, row0), &mut candidates, &mut cost);
+                &candidates.list
             }
         };
-        cost.intersection_tests += (cols * rows * (spheres.len() + boxes.len())) as u64;
         for r in 0..rows {
             let B = L::splat(ps.row_b[ps.Y - 1 - (row0 + r)]);
             let line = r * x + x0;
             for c in (0..cols).step_by(L::WIDTH) {
                 let A = L::load(&ps.col_a[x0 + c..]);
-                let (t, id) = trace_packet(ps, A, B, spheres, boxes);
+                let (t, id, tested) = trace_packet(ps, A, B, list);
                 let n = L::WIDTH.min(cols - c);
+                cost.intersection_tests += (tested * n) as u64;
                 t.store(&mut t_lanes);
                 id.store_ids(&mut id_lanes);
                 t_out[line + c..line + c + n].copy_from_slice(&t_lanes[..n]);
