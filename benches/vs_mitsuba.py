@@ -76,6 +76,36 @@ def random_spheres(n, radius, size):
     return "\n".join(lines) + "\n"
 
 
+def constant_density(n, size):
+    """TOML text of n objects, spheres and boxes alternating, at one density whatever n:
+    in a block whose side grows as n^(1/3) (seed 2027), seen whole from in front, so
+    that a ray meets about as many objects before its hit in every scene."""
+    rng = Rng(2027)
+    side = 4.0 * n ** (1.0 / 3.0)
+    lines = [
+        "[camera]",
+        f"eye = [{0.1 * side!r}, {0.35 * side!r}, {1.6 * side!r}]",
+        "coi = [0, 0, 0]",
+        "fov_y = 45",
+        f"resolution = [{size[0]}, {size[1]}]",
+    ]
+    for k in range(n):
+        c = [rng.uniform(-side / 2, side / 2) for _ in range(3)]
+        col = [rng.uniform(0.1, 1.0) for _ in range(3)]
+        if k % 2 == 0:
+            r = rng.uniform(0.3, 0.9)
+            lines += ["[[sphere]]", f"center = [{c[0]!r}, {c[1]!r}, {c[2]!r}]", f"radius = {r!r}"]
+        else:
+            h = [rng.uniform(0.2, 0.8) for _ in range(3)]
+            lines += [
+                "[[box]]",
+                f"min = [{c[0] - h[0]!r}, {c[1] - h[1]!r}, {c[2] - h[2]!r}]",
+                f"max = [{c[0] + h[0]!r}, {c[1] + h[1]!r}, {c[2] + h[2]!r}]",
+            ]
+        lines.append(f"color = [{col[0]!r}, {col[1]!r}, {col[2]!r}]")
+    return "\n".join(lines) + "\n"
+
+
 def load_scene(path):
     """The scene as a dict, with the tracer's defaults filled in."""
     with open(path, "rb") as f:
@@ -85,8 +115,31 @@ def load_scene(path):
     return cam, s.get("sphere", []), s.get("box", [])
 
 
-def mitsuba_scene(mi, path, size):
-    """The tracer scene as a Mitsuba scene dictionary."""
+def box_mesh(mi, boxes):
+    """Every box as one triangle mesh: 8 vertices and 12 triangles a box."""
+    positions, faces = [], []
+    quads = [(0, 2, 6, 4), (1, 5, 7, 3), (0, 4, 5, 1), (2, 3, 7, 6), (0, 1, 3, 2), (4, 6, 7, 5)]
+    for b in boxes:
+        lo, hi = b["min"], b["max"]
+        first = len(positions) // 3
+        for k in range(8):
+            positions += [float(hi[a] if (k >> a) & 1 else lo[a]) for a in range(3)]
+        for q in quads:
+            faces += [first + q[0], first + q[1], first + q[2], first + q[0], first + q[2], first + q[3]]
+    mesh = mi.Mesh("boxes", len(positions) // 3, len(faces) // 3)
+    params = mi.traverse(mesh)
+    params["vertex_positions"] = mi.Float(positions)
+    params["faces"] = mi.UInt32(faces)
+    params.update()
+    return mesh
+
+
+def mitsuba_scene(mi, path, size, grouped):
+    """The tracer scene as a Mitsuba scene dictionary. `grouped` (Mitsuba at its
+    strongest): every sphere in one `ellipsoids` shape (extent 1: the ellipsoid itself,
+    not a Gaussian's support) and every box in one triangle mesh, so that the scene holds
+    two shapes whatever its size; otherwise a `sphere` and a `cube` plugin per object,
+    Mitsuba's slow path (a virtual call per shape)."""
     cam, spheres, boxes = load_scene(path)
     T = mi.ScalarTransform4f
     d = {
@@ -110,6 +163,20 @@ def mitsuba_scene(mi, path, size):
             "sampler": {"type": "stratified", "sample_count": 1, "jitter": False},
         },
     }
+    if grouped:
+        if spheres:
+            data = []
+            for s in spheres:
+                r = float(s["radius"])
+                data += [float(x) for x in s["center"]] + [r, r, r, 1.0, 0.0, 0.0, 0.0]
+            d["spheres"] = {
+                "type": "ellipsoids",
+                "extent": 1.0,
+                "data": mi.TensorXf(data, shape=(len(spheres), 10)),
+            }
+        if boxes:
+            d["boxes"] = box_mesh(mi, boxes)
+        return mi.load_dict(d)
     for k, s in enumerate(spheres):
         d[f"sphere{k}"] = {"type": "sphere", "center": s["center"], "radius": float(s["radius"])}
     for k, b in enumerate(boxes):
@@ -154,12 +221,30 @@ def time_tracer(binary, scene, size, out, repeat, extra):
     return best_mrays, best_wall, numbers
 
 
+def cpu_name():
+    """The CPU's model name and its widest SIMD, as /proc/cpuinfo says."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            text = f.read()
+    except OSError:
+        return "unknown"
+    name = next((l.split(":", 1)[1].strip() for l in text.splitlines() if l.startswith("model name")), "?")
+    flags = next((l.split(":", 1)[1].split() for l in text.splitlines() if l.startswith("flags")), [])
+    isa = "AVX-512" if "avx512f" in flags else "AVX2" if "avx2" in flags else "SSE2"
+    return f"{name}, {isa}"
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--repeat", type=int, default=5, help="timed Mitsuba render calls (best is kept)")
     p.add_argument("--runs", type=int, default=10, help="timed tracer runs (best is kept)")
     p.add_argument("--binary", default=os.path.join(ROOT, "target", "release", "tracer"))
     p.add_argument("--quick", action="store_true", help="only the default scene")
+    p.add_argument(
+        "--per-shape",
+        action="store_true",
+        help="Mitsuba with a plugin per object (its slow path) instead of one ellipsoids shape and one mesh",
+    )
     p.add_argument("tracer_args", nargs="*", help="extra tracer flags, e.g. -- --kernel scalar")
     a = p.parse_args()
     try:
@@ -184,17 +269,24 @@ def main():
                 with open(path, "w") as f:
                     f.write(random_spheres(n, radius, [1920, 1080]))
                 scenes.append((f"{n} random spheres", path, [1920, 1080]))
+            for n in [1_000, 100_000]:
+                path = os.path.join(tmp, f"dense_{n}.toml")
+                with open(path, "w") as f:
+                    f.write(constant_density(n, [1920, 1080]))
+                scenes.append((f"{n} objects, constant density", path, [1920, 1080]))
         rows = []
         out = os.path.join(tmp, "out")
         for name, path, size in scenes:
             rays = size[0] * size[1]
-            mt = time_mitsuba(mi, dr, mitsuba_scene(mi, path, size), a.repeat)
+            mt = time_mitsuba(mi, dr, mitsuba_scene(mi, path, size, not a.per_shape), a.repeat)
             mrays, wall, j = time_tracer(a.binary, path, size, out, a.runs, a.tracer_args)
             m_mrays = rays / mt / 1e6
             rows.append((name, size, mrays, m_mrays, wall, mt, j))
         print(
             f"threads: tracer {rows[0][6]['threads']}, Mitsuba {dr.thread_count()} · "
-            f"best of {a.runs} tracer runs and {a.repeat} Mitsuba render calls (after a warm-up)"
+            f"best of {a.runs} tracer runs and {a.repeat} Mitsuba render calls (after a warm-up) · "
+            f"Mitsuba {'a plugin per object' if a.per_shape else 'grouped: one ellipsoids shape, one mesh'} · "
+            f"CPU: {cpu_name()}"
         )
         print()
         print("| scene | size | tracer trace Mrays/s | kernel | BVH | tests/ray | nodes/ray | Mitsuba 3 llvm Mrays/s | ratio |")
