@@ -420,30 +420,46 @@ fn invalid_utf8_is_located_by_line_and_column() {
 }
 
 #[test]
-fn scene_files_are_read_to_a_cap_of_64_mib() {
+fn scene_files_are_read_to_their_caps() {
     let dir = tempfile::tempdir().unwrap();
-    // One byte over: refused from its size, before it is read.
+    // One byte over the file cap (1 GiB): refused from its size, before it is read.
     let big = dir.path().join("big.toml");
     let f = std::fs::File::create(&big).unwrap();
-    f.set_len(64 * 1024 * 1024 + 1).unwrap();
+    f.set_len((1 << 30) + 1).unwrap();
     let o = tracer(dir.path(), &["--scene", "big.toml"]);
     assert_eq!(o.status.code(), Some(2));
     assert_mentions(
         &stderr(&o),
         &[
-            "big.toml: the scene is 67108865 bytes; a scene file may be at most 67108864 bytes (64 MiB)",
+            "big.toml: the scene is 1073741825 bytes; a scene file may be at most 1073741824 bytes (1024 MiB)",
         ],
     );
-    // A stream without end stops at the cap.
+    // A line is read to 64 MiB at most: a file of zeros, and a stream without end.
+    f.set_len(64 * 1024 * 1024 + 1).unwrap();
+    let o = tracer(dir.path(), &["--scene", "big.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_mentions(
+        &stderr(&o),
+        &["big.toml:1: line 1 is longer than 67108864 bytes (64 MiB)"],
+    );
     #[cfg(unix)]
     {
         let o = tracer(dir.path(), &["--scene", "/dev/zero"]);
         assert_eq!(o.status.code(), Some(2));
         assert_mentions(
             &stderr(&o),
-            &["/dev/zero: the scene is more than 67108864 bytes"],
+            &["/dev/zero:1: line 1 is longer than 67108864 bytes"],
         );
     }
+    // What the toml crate holds, the text besides the object tables, is capped at 64 MiB.
+    let comments = "# a comment line of the scene\n".repeat((64 << 20) / 30 + 1);
+    std::fs::write(&big, format!("[camera]\n{comments}")).unwrap();
+    let o = tracer(dir.path(), &["--scene", "big.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_mentions(
+        &stderr(&o),
+        &["the scene's text other than its [[sphere]] and [[box]] tables is over 64 MiB"],
+    );
 }
 
 #[test]

@@ -163,7 +163,8 @@ fn slab2d_directions_and_labels() {
 #[test]
 fn scene_file_size() {
     let dir = tempfile::tempdir().unwrap();
-    // A valid scene padded with a comment to exactly the cap, then one byte more.
+    // A valid scene padded with a comment to exactly the cap of text outside object
+    // tables, then one byte more.
     let head = "# padding: ";
     let at_cap = format!("{head}{}\n", "x".repeat(MAX_SCENE_BYTES - head.len() - 1));
     assert_eq!(at_cap.len(), MAX_SCENE_BYTES);
@@ -173,7 +174,12 @@ fn scene_file_size() {
     let over = format!("{at_cap}\n");
     std::fs::write(&path, &over).unwrap();
     let e = Scene::load(Some(&path)).unwrap_err().to_string();
-    assert!(e.contains("the scene is 67108865 bytes"), "{e}");
+    // Object tables may make a file up to 1 GiB (tests/bad_input.rs); the rest of its
+    // text is held whole by the `toml` crate and stops here.
+    assert!(
+        e.contains("big.toml:2: the scene's text other than its [[sphere]] and [[box]] tables is over 64 MiB"),
+        "{e}"
+    );
     // The same cap for text given directly.
     assert!(Scene::parse("big.toml", &over).is_err());
 }

@@ -9,6 +9,8 @@ pub mod iv;
 mod parse;
 pub use parse::{MAX_COLOR, MAX_ERRORS_SHOWN, check_dir2};
 mod source;
+mod stream;
+pub use stream::{MAX_OBJECTS, MAX_SCENE_FILE_BYTES};
 
 use std::collections::HashMap;
 use std::ops::Range;
@@ -50,12 +52,16 @@ pub const FOV_Y_RANGE: (f64, f64) = (1e-3, 170.0);
 /// which the resolution limits keep within `[1/16384, 16384]`.)
 pub const ASPECT_RANGE: (f64, f64) = (1e-3, 1e3);
 
-/// Largest accepted scene file: 64 MiB. At about 60 bytes a sphere, the cap allows
-/// about a million objects, and it bounds the memory a scene can take before any check
-/// has run: loading peaks at 47 bytes per byte of text for a million spheres (measured:
-/// 2.8 GB for 59 MB, mostly the `toml` crate's spanned document) and at 76 for the
-/// densest document there is, an array of one-digit integers (5.05 GB at the cap). Checked before reading for regular files, and by reading at
-/// most one byte more than this from anything else (`/dev/urandom`, a pipe).
+/// Most scene text the `toml` crate is given at once: 64 MiB. That is a whole `.iv` file,
+/// the text of a TOML scene other than its `[[sphere]]` and `[[box]]` tables (which are
+/// read a line at a time, up to [`MAX_SCENE_FILE_BYTES`]), a TOML scene that must be read
+/// as one document (one with a multi-line string), one line, and a string given to
+/// [`Scene::parse`]. It bounds the memory a scene can take before any check has run: the
+/// crate's spanned document peaks at 47 bytes per byte of text for a million spheres
+/// (measured: 2.8 GB for 59 MB) and at 76 for the densest document there is, an array of
+/// one-digit integers (5.05 GB at the cap). Checked before reading for regular files, and
+/// by reading at most one byte more than this from anything else (`/dev/urandom`, a
+/// pipe).
 pub const MAX_SCENE_BYTES: usize = 64 << 20;
 
 /// Longest accepted string that is drawn on a diagram (a `[[slab2d.ray]]` `label`), in
@@ -298,8 +304,35 @@ impl Scene {
             None => Scene::parse(DEFAULT_SCENE_NAME, DEFAULT_SCENE),
             Some(path) => {
                 let name = path.display().to_string();
-                let bytes = source::read_capped(path, MAX_SCENE_BYTES)?;
-                read_source(SourceText::from_bytes(name, bytes)?)
+                let whole = || -> Result<SourceText> {
+                    let bytes = source::read_capped(path, MAX_SCENE_BYTES)?;
+                    SourceText::from_bytes(name.clone(), bytes)
+                };
+                let fail = |e: std::io::Error| {
+                    Error::Input(format!(
+                        "error: cannot read scene file {}: {e}",
+                        source::printable_path(path)
+                    ))
+                };
+                let file = std::fs::File::open(path).map_err(fail)?;
+                if let Ok(m) = file.metadata()
+                    && m.is_file()
+                    && m.len() > MAX_SCENE_FILE_BYTES
+                {
+                    return Err(source::too_large(
+                        &name,
+                        Some(m.len()),
+                        MAX_SCENE_FILE_BYTES as usize,
+                    ));
+                }
+                let mut input = std::io::BufReader::with_capacity(1 << 20, file);
+                let start = std::io::BufRead::fill_buf(&mut input).map_err(fail)?;
+                let start = start.strip_prefix(&[0xEF, 0xBB, 0xBF]).unwrap_or(start);
+                if start.starts_with(b"#Inventor") {
+                    // Open Inventor is read whole, as its nodes refer to each other.
+                    return iv::parse(whole()?);
+                }
+                stream::read(&name, input, &mut || whole())
             }
         }
     }
@@ -335,7 +368,9 @@ fn read_source(source: SourceText) -> Result<Scene> {
     if source.text.starts_with("#Inventor") {
         iv::parse(source)
     } else {
-        parse::parse(source)
+        stream::read(&source.name, source.text.as_bytes(), &mut || {
+            Ok(source.clone())
+        })
     }
 }
 

@@ -76,71 +76,213 @@ const SLAB2D_KEYS: &[&str] = &["rect", "ray"];
 const RECT_KEYS: &[&str] = &["min", "max"];
 const RAY2D_KEYS: &[&str] = &["origin", "dir", "label"];
 
-/// Parse and check a scene; on failure the error holds every problem found (up to
-/// [`MAX_ERRORS_SHOWN`] of them printed).
+/// Parse and check a scene held whole; on failure the error holds every problem found
+/// (up to [`MAX_ERRORS_SHOWN`] of them printed).
 pub(super) fn parse(source: SourceText) -> Result<Scene> {
+    let checked = check(&source, [0, 0], false);
+    let mut report = Report::default();
+    let parts = report.take(checked);
+    report.finish(source, parts)
+}
+
+/// A message rendered with its file, line and column (`error: scene.toml:7:10: …` and
+/// the line), and the line and column it points at, by which messages are sorted.
+#[derive(Clone, Debug)]
+pub(super) struct Diagnostic {
+    /// `(line, column)`; `(usize::MAX, 0)` for a message about no place in the file.
+    pub(super) at: (usize, usize),
+    /// The whole message.
+    pub(super) text: String,
+}
+
+/// What checking one document (a whole scene, or the part of one that is not object
+/// tables, or one object table) found.
+pub(super) struct Checked {
+    /// The values, unless the document had a syntax error.
+    parts: Option<Parts>,
+    errors: Vec<Diagnostic>,
+    uncounted: usize,
+    warnings: Vec<Diagnostic>,
+    unshown_warnings: usize,
+}
+
+/// Check `source` as a TOML document. `base` is the index of its first `[[sphere]]` and
+/// first `[[box]]` in the whole scene (for the field paths of messages, `sphere[k]`);
+/// `objects_only` checks a document of object tables alone.
+pub(super) fn check(source: &SourceText, base: [usize; 2], objects_only: bool) -> Checked {
     let mut c = Checker {
-        source: &source,
+        source,
         errors: Vec::new(),
         uncounted: 0,
         locations: HashMap::new(),
         cutoff: usize::MAX,
         warnings: Vec::new(),
         unshown_warnings: 0,
+        base,
     };
     let parts = {
         let (doc, syntax) = DeTable::parse_recoverable(&source.text);
-        let parts = c.scene_after(doc.get_ref(), &syntax);
+        let parts = c.scene_after(doc.get_ref(), &syntax, objects_only);
         syntax.is_empty().then_some(parts)
     };
-    let locations = std::mem::take(&mut c.locations);
-    let mut warnings: Vec<String> = c
-        .warnings
-        .iter()
-        .map(|(span, m)| source.warning_at(span.clone(), m))
-        .collect();
-    if c.unshown_warnings > 0 {
-        warnings.push(format!(
-            "warning: {}: {} more colours above 1",
-            super::source::printable(&source.name, 200),
-            c.unshown_warnings
-        ));
-    }
-    match parts {
-        Some(parts) if c.errors.is_empty() && c.uncounted == 0 => {
-            let Parts {
-                background,
-                shading,
-                camera,
-                spheres,
-                boxes,
-                slab2d,
-            } = parts;
-            Ok(Scene {
-                source,
-                background,
-                camera,
-                spheres,
-                boxes,
-                shading,
-                slab2d,
-                locations,
-                warnings,
-                iv_camera: None,
+    let parts = parts.map(|mut p| {
+        p.locations = std::mem::take(&mut c.locations);
+        p
+    });
+    c.sort_errors();
+    let at = |span: &Option<Range<usize>>| {
+        span.as_ref()
+            .map_or((usize::MAX, 0), |s| source.line_col(s.start))
+    };
+    Checked {
+        parts,
+        errors: c
+            .errors
+            .iter()
+            .map(|(span, m)| Diagnostic {
+                at: at(span),
+                text: source.message_at(span.clone(), m),
             })
+            .collect(),
+        uncounted: c.uncounted,
+        warnings: c
+            .warnings
+            .iter()
+            .map(|(span, m)| Diagnostic {
+                at: at(span),
+                text: source.warning_at(span.clone(), m),
+            })
+            .collect(),
+        unshown_warnings: c.unshown_warnings,
+    }
+}
+
+/// The errors and warnings of a scene, gathered from the documents it was checked as,
+/// the first [`MAX_ERRORS_KEPT`] errors and [`MAX_WARNINGS_SHOWN`] warnings in the file
+/// kept and the rest counted.
+#[derive(Default)]
+pub(super) struct Report {
+    errors: Vec<Diagnostic>,
+    uncounted: usize,
+    warnings: Vec<Diagnostic>,
+    unshown_warnings: usize,
+}
+
+impl Report {
+    /// Take one document's messages; its values, if it had no syntax error.
+    pub(super) fn take(&mut self, checked: Checked) -> Option<Parts> {
+        self.errors.extend(checked.errors);
+        self.uncounted += checked.uncounted;
+        self.warnings.extend(checked.warnings);
+        self.unshown_warnings += checked.unshown_warnings;
+        self.trim();
+        checked.parts
+    }
+
+    /// A warning found outside the checker (the object tables read line by line).
+    pub(super) fn warn(&mut self, at: (usize, usize), text: impl FnOnce() -> String) {
+        if self.warnings.len() >= MAX_WARNINGS_SHOWN && self.warnings.iter().all(|d| d.at < at) {
+            // After every one kept: not shown, and not worth rendering.
+            self.unshown_warnings += 1;
+            return;
         }
-        _ => Err(c.into_error()),
+        self.warnings.push(Diagnostic { at, text: text() });
+        self.trim();
+    }
+
+    /// Whether any error was found.
+    pub(super) fn failed(&self) -> bool {
+        !self.errors.is_empty() || self.uncounted > 0
+    }
+
+    /// Keep the first in the file, sorting and cutting each time the list doubles.
+    fn trim(&mut self) {
+        if self.errors.len() >= 2 * MAX_ERRORS_KEPT {
+            self.errors.sort_by_key(|d| d.at);
+            self.uncounted += self.errors.len() - MAX_ERRORS_KEPT;
+            self.errors.truncate(MAX_ERRORS_KEPT);
+        }
+        if self.warnings.len() > MAX_WARNINGS_SHOWN {
+            self.warnings.sort_by_key(|d| d.at);
+            self.unshown_warnings += self.warnings.len() - MAX_WARNINGS_SHOWN;
+            self.warnings.truncate(MAX_WARNINGS_SHOWN);
+        }
+    }
+
+    /// The scene of `parts` (`source` is kept for later messages), or every error found
+    /// as one message, first in the file first.
+    pub(super) fn finish(mut self, source: SourceText, parts: Option<Parts>) -> Result<Scene> {
+        self.errors.sort_by_key(|d| d.at);
+        self.warnings.sort_by_key(|d| d.at);
+        let name = super::source::printable(&source.name, 200);
+        match parts {
+            Some(parts) if !self.failed() => {
+                let mut warnings: Vec<String> = self.warnings.into_iter().map(|d| d.text).collect();
+                if self.unshown_warnings > 0 {
+                    warnings.push(format!(
+                        "warning: {name}: {} more colours above 1",
+                        self.unshown_warnings
+                    ));
+                }
+                let Parts {
+                    background,
+                    shading,
+                    camera,
+                    spheres,
+                    boxes,
+                    slab2d,
+                    locations,
+                    ..
+                } = parts;
+                Ok(Scene {
+                    source,
+                    background,
+                    camera,
+                    spheres,
+                    boxes,
+                    shading,
+                    slab2d,
+                    locations,
+                    warnings,
+                    iv_camera: None,
+                })
+            }
+            _ => {
+                let total = self.errors.len() + self.uncounted;
+                let mut text: Vec<String> = self
+                    .errors
+                    .into_iter()
+                    .take(MAX_ERRORS_SHOWN)
+                    .map(|d| d.text)
+                    .collect();
+                if total > 1 {
+                    let shown = if total > MAX_ERRORS_SHOWN {
+                        format!("; the first {MAX_ERRORS_SHOWN} are shown")
+                    } else {
+                        String::new()
+                    };
+                    text.push(format!("error: {name} has {total} errors{shown}"));
+                }
+                Err(Error::Input(text.join("\n\n")))
+            }
+        }
     }
 }
 
 /// The checked pieces of a scene, before it takes ownership of its source.
-struct Parts {
+pub(super) struct Parts {
     background: DVec3,
     shading: Shading,
     camera: CameraSpec,
-    spheres: Vec<Sphere>,
-    boxes: Vec<AxisBox>,
+    /// The spheres, in file order.
+    pub(super) spheres: Vec<Sphere>,
+    /// The boxes, in file order.
+    pub(super) boxes: Vec<AxisBox>,
     slab2d: Option<Slab2dSpec>,
+    /// Where the single-valued fields are ([`Checker::locations`]).
+    locations: HashMap<String, Range<usize>>,
+    /// The document has a top-level `sphere` or `box` key, in any form.
+    pub(super) has_objects: bool,
 }
 
 /// Walks the document, collecting errors and remembering where each value came from.
@@ -158,10 +300,13 @@ struct Checker<'s> {
     /// that point back into the file ([`Scene::error_at`]). Per-object fields are not
     /// kept: nothing after parsing refers to them, and a large scene would pay for it.
     locations: HashMap<String, Range<usize>>,
-    /// Warnings (a colour above 1), at most [`MAX_WARNINGS_SHOWN`], in the order found.
+    /// Warnings (a colour above 1), fewer than twice [`MAX_WARNINGS_SHOWN`], the first in
+    /// the file.
     warnings: Vec<(Option<Range<usize>>, String)>,
     /// Warnings beyond those.
     unshown_warnings: usize,
+    /// The scene index of the document's first sphere and first box.
+    base: [usize; 2],
 }
 
 /// At most this many warnings are printed; the rest are counted in one more line.
@@ -169,10 +314,14 @@ const MAX_WARNINGS_SHOWN: usize = 5;
 
 impl Checker<'_> {
     fn warning(&mut self, span: Option<Range<usize>>, message: String) {
-        if self.warnings.len() < MAX_WARNINGS_SHOWN {
-            self.warnings.push((span, message));
-        } else {
-            self.unshown_warnings += 1;
+        self.warnings.push((span, message));
+        // The first in the file are shown (the walk takes spheres before boxes): sort and
+        // cut each time the list doubles; [`Report`] makes the last cut.
+        if self.warnings.len() >= 2 * MAX_WARNINGS_SHOWN {
+            self.warnings
+                .sort_by_key(|(span, _)| span.as_ref().map_or(usize::MAX, |s| s.start));
+            self.unshown_warnings += self.warnings.len() - MAX_WARNINGS_SHOWN;
+            self.warnings.truncate(MAX_WARNINGS_SHOWN);
         }
     }
 
@@ -198,7 +347,12 @@ impl Checker<'_> {
 
     /// The syntax errors, then the scene's own checks on the document (with the cutoff
     /// and the exceptions that a recovered document needs).
-    fn scene_after(&mut self, doc: &DeTable<'_>, syntax: &[toml::de::Error]) -> Parts {
+    fn scene_after(
+        &mut self,
+        doc: &DeTable<'_>,
+        syntax: &[toml::de::Error],
+        objects_only: bool,
+    ) -> Parts {
         let mut first = usize::MAX;
         for e in syntax {
             let span = e.span();
@@ -219,36 +373,26 @@ impl Checker<'_> {
             first = line_start;
         }
         self.cutoff = first;
+        if objects_only {
+            self.known_keys("", doc, &["sphere", "box"]);
+            let (spheres, boxes) = self.objects(doc);
+            return Parts {
+                background: DVec3::from_array(DEFAULT_BACKGROUND),
+                shading: Shading::Flat,
+                camera: default_camera(),
+                spheres,
+                boxes,
+                slab2d: None,
+                locations: HashMap::new(),
+                has_objects: true,
+            };
+        }
         self.scene(doc)
     }
 
     /// Whether the document is the parser's recovery after a syntax error.
     fn recovered(&self) -> bool {
         self.cutoff != usize::MAX
-    }
-
-    /// Every error, first in the file first, as one message.
-    fn into_error(mut self) -> Error {
-        self.sort_errors();
-        let total = self.errors.len() + self.uncounted;
-        let mut text: Vec<String> = self
-            .errors
-            .iter()
-            .take(MAX_ERRORS_SHOWN)
-            .map(|(span, m)| self.source.message_at(span.clone(), m))
-            .collect();
-        if total > 1 {
-            let shown = if total > MAX_ERRORS_SHOWN {
-                format!("; the first {MAX_ERRORS_SHOWN} are shown")
-            } else {
-                String::new()
-            };
-            text.push(format!(
-                "error: {} has {total} errors{shown}",
-                super::source::printable(&self.source.name, 200)
-            ));
-        }
-        Error::Input(text.join("\n\n"))
     }
 
     /// The value as a table whose keys are all in `known`; unknown keys are errors (with
@@ -437,7 +581,7 @@ impl Checker<'_> {
             return DVec3::from_array(default);
         };
         for (i, &x) in v.iter().enumerate() {
-            if !(x.is_finite() && (0.0..=MAX_COLOR).contains(&x)) {
+            if !color_ok(x) {
                 self.error(
                     element_span(node, i),
                     format!(
@@ -446,29 +590,8 @@ impl Checker<'_> {
                 );
             }
         }
-        // Above 1 is legal (an HDR colour, clamped to 1 in render.png) but is more often
-        // a colour written as 0–255: warned, once per colour.
-        if v.iter().any(|&x| x > 1.0 && x <= MAX_COLOR) {
-            let shown: Vec<String> = v.iter().map(|x| format!("{x}")).collect();
-            // Whole numbers up to 255 with one of at least 8: an 8-bit colour nearly
-            // always has a channel that large, an HDR colour is rarely written so.
-            let eight_bit =
-                v.iter().all(|&x| x == x.round() && x <= 255.0) && v.iter().any(|&x| x >= 8.0);
-            let hint = if eight_bit {
-                format!(
-                    "; it looks like 0–255: divided by 255 it is [{}]",
-                    v.map(|x| format!("{:.3}", x / 255.0)).join(", ")
-                )
-            } else {
-                String::new()
-            };
-            self.warning(
-                Some(node.span()),
-                format!(
-                    "{path} = [{}] has a value above 1: colours are linear, 0 to 1 (above 1 is allowed, and render.png clamps it to 1){hint}",
-                    shown.join(", ")
-                ),
-            );
+        if let Some(message) = color_warning(path, v) {
+            self.warning(Some(node.span()), message);
         }
         DVec3::from_array(v)
     }
@@ -523,6 +646,7 @@ impl Checker<'_> {
         path: &str,
         node: Option<&'a Node<'i>>,
         known: &[&str],
+        base: usize,
     ) -> Vec<(String, &'a Node<'i>, &'a DeTable<'i>)> {
         let Some(node) = node else {
             return Vec::new();
@@ -539,7 +663,7 @@ impl Checker<'_> {
         };
         let mut out = Vec::with_capacity(a.len());
         for (k, e) in a.iter().enumerate() {
-            let field = format!("{path}[{k}]");
+            let field = format!("{path}[{}]", base + k);
             if let Some(t) = self.table(&field, e, known) {
                 out.push((field, e, t));
             }
@@ -577,8 +701,25 @@ impl Checker<'_> {
         });
         let camera = self.camera(get(doc, "camera"));
 
+        let (spheres, boxes) = self.objects(doc);
+        let slab2d = get(doc, "slab2d").and_then(|node| self.slab2d(node));
+        Parts {
+            background,
+            shading,
+            camera,
+            spheres,
+            boxes,
+            slab2d,
+            locations: HashMap::new(),
+            has_objects: get(doc, "sphere").is_some() || get(doc, "box").is_some(),
+        }
+    }
+
+    /// The `[[sphere]]` and `[[box]]` tables of `doc`.
+    fn objects(&mut self, doc: &DeTable<'_>) -> (Vec<Sphere>, Vec<AxisBox>) {
         let mut spheres = Vec::new();
-        for (field, node, t) in self.tables("sphere", get(doc, "sphere"), SPHERE_KEYS) {
+        for (field, node, t) in self.tables("sphere", get(doc, "sphere"), SPHERE_KEYS, self.base[0])
+        {
             let center = self
                 .required(&field, t, node, "center", "an array of 3 numbers")
                 .and_then(|v| self.point(&format!("{field}.center"), v));
@@ -596,7 +737,7 @@ impl Checker<'_> {
         }
 
         let mut boxes = Vec::new();
-        for (field, node, t) in self.tables("box", get(doc, "box"), BOX_KEYS) {
+        for (field, node, t) in self.tables("box", get(doc, "box"), BOX_KEYS, self.base[1]) {
             let min_node = self.required(&field, t, node, "min", "an array of 3 numbers");
             let min = min_node.and_then(|v| self.point(&format!("{field}.min"), v));
             let max = self
@@ -609,16 +750,7 @@ impl Checker<'_> {
                 boxes.push(AxisBox { min, max, color });
             }
         }
-
-        let slab2d = get(doc, "slab2d").and_then(|node| self.slab2d(node));
-        Parts {
-            background,
-            shading,
-            camera,
-            spheres,
-            boxes,
-            slab2d,
-        }
+        (spheres, boxes)
     }
 
     /// `min ≤ max` on every axis of a box or rectangle.
@@ -675,7 +807,7 @@ impl Checker<'_> {
             }
         };
         let mut rays = Vec::new();
-        for (field, node, rt) in self.tables("slab2d.ray", get(t, "ray"), RAY2D_KEYS) {
+        for (field, node, rt) in self.tables("slab2d.ray", get(t, "ray"), RAY2D_KEYS, 0) {
             let origin = self
                 .required(&field, rt, node, "origin", "an array of 2 numbers")
                 .and_then(|v| self.point2(&format!("{field}.origin"), v));
@@ -743,16 +875,7 @@ impl Checker<'_> {
     }
 
     fn camera(&mut self, node: Option<&Node<'_>>) -> CameraSpec {
-        let mut spec = CameraSpec {
-            eye: DVec3::from_array(DEFAULT_EYE),
-            coi: DVec3::from_array(DEFAULT_COI),
-            up: DVec3::from_array(DEFAULT_UP),
-            fov_y: DEFAULT_FOV_Y,
-            distance: DEFAULT_DISTANCE,
-            resolution: DEFAULT_RESOLUTION,
-            aspect: None,
-            pixel_at: PixelAt::Center,
-        };
+        let mut spec = default_camera();
         let Some(t) = node.and_then(|n| self.table("camera", n, CAMERA_KEYS)) else {
             self.frame(&spec, true);
             return spec;
@@ -907,6 +1030,60 @@ impl Checker<'_> {
                 None
             }
         }
+    }
+}
+
+/// A coordinate the scene accepts: finite, `|x| ≤ MAX_COORDINATE`.
+pub(super) fn coordinate_ok(x: f64) -> bool {
+    x.is_finite() && x.abs() <= MAX_COORDINATE
+}
+
+/// A length the scene accepts (a radius): in `[MIN_LENGTH, MAX_COORDINATE]`.
+pub(super) fn length_ok(x: f64) -> bool {
+    (MIN_LENGTH..=MAX_COORDINATE).contains(&x)
+}
+
+/// A colour channel the scene accepts: in `[0, MAX_COLOR]`.
+pub(super) fn color_ok(x: f64) -> bool {
+    (0.0..=MAX_COLOR).contains(&x)
+}
+
+/// The warning for the accepted colour `v` at `path`, if it draws one: a value above 1
+/// is legal (an HDR colour, clamped to 1 in render.png) but is more often a colour written
+/// as 0–255, so it is warned, once per colour.
+pub(super) fn color_warning(path: &str, v: [f64; 3]) -> Option<String> {
+    if !v.iter().any(|&x| x > 1.0 && x <= MAX_COLOR) {
+        return None;
+    }
+    let shown: Vec<String> = v.iter().map(|x| format!("{x}")).collect();
+    // Whole numbers up to 255 with one of at least 8: an 8-bit colour nearly always has a
+    // channel that large, an HDR colour is rarely written so.
+    let eight_bit = v.iter().all(|&x| x == x.round() && x <= 255.0) && v.iter().any(|&x| x >= 8.0);
+    let hint = if eight_bit {
+        format!(
+            "; it looks like 0–255: divided by 255 it is [{}]",
+            v.map(|x| format!("{:.3}", x / 255.0)).join(", ")
+        )
+    } else {
+        String::new()
+    };
+    Some(format!(
+        "{path} = [{}] has a value above 1: colours are linear, 0 to 1 (above 1 is allowed, and render.png clamps it to 1){hint}",
+        shown.join(", ")
+    ))
+}
+
+/// The camera of a scene that sets none of its fields.
+fn default_camera() -> CameraSpec {
+    CameraSpec {
+        eye: DVec3::from_array(DEFAULT_EYE),
+        coi: DVec3::from_array(DEFAULT_COI),
+        up: DVec3::from_array(DEFAULT_UP),
+        fov_y: DEFAULT_FOV_Y,
+        distance: DEFAULT_DISTANCE,
+        resolution: DEFAULT_RESOLUTION,
+        aspect: None,
+        pixel_at: PixelAt::Center,
     }
 }
 

@@ -31,6 +31,11 @@ pub struct SourceText {
     /// Where the text starts in its file, 1-based line and column: `(1, 1)` for a whole
     /// file, later for one value of a trace file read a value at a time.
     pub origin: (usize, usize),
+    /// For a text that is some of a file's lines (a scene without its object tables),
+    /// where each run of consecutive lines starts: `(byte offset in the text, line in the
+    /// file)`, ascending, the first at offset 0. Empty: the text is the file's lines from
+    /// `origin` on.
+    pub line_map: Vec<(usize, usize)>,
 }
 
 impl SourceText {
@@ -40,6 +45,7 @@ impl SourceText {
             name,
             text,
             origin: (1, 1),
+            line_map: Vec::new(),
         }
     }
 
@@ -50,6 +56,7 @@ impl SourceText {
             name,
             text,
             origin: (line.max(1), column.max(1)),
+            line_map: Vec::new(),
         }
     }
 
@@ -84,6 +91,14 @@ impl SourceText {
         let newlines = before.matches('\n').count();
         let line_start = before.rfind('\n').map_or(0, |i| i + 1);
         let col = before[line_start..].chars().count() + 1;
+        if !self.line_map.is_empty() {
+            let run = self
+                .line_map
+                .partition_point(|&(start, _)| start <= before.len())
+                - 1;
+            let (start, line) = self.line_map[run];
+            return (line + before[start..].matches('\n').count(), col);
+        }
         let (line0, col0) = self.origin;
         if newlines == 0 {
             (line0, col0 + col - 1)
