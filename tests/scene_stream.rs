@@ -373,3 +373,63 @@ fn a_file_is_read_as_its_text_is() {
         );
     }
 }
+
+/// A scene of a few MB is read by several threads (the tables in batches of 1 MiB, put
+/// back in file order): the same objects, messages and warnings as one document.
+#[test]
+fn a_large_scene_read_in_parallel_is_read_as_one_document() {
+    // With mistakes: the first 20 errors, their count, byte for byte.
+    let tables = read(&scene(7, 30_000, Form::Tables, false, false));
+    let whole = read(&scene(7, 30_000, Form::Whole, false, false));
+    let e = tables.as_ref().unwrap_err();
+    assert!(e.contains("errors; the first 20 are shown"), "{e}");
+    assert_eq!(tables, whole);
+    // Without: every object, bit for bit, and the first five warnings.
+    let mut rng = Rng(11);
+    let mut text = String::from("[camera]\neye = [0, 0, 90]\n");
+    let mut inline = String::from("sphere = [\n");
+    for k in 0..40_000 {
+        let c = [0; 3].map(|_| 100.0 * rng.unit() - 50.0);
+        let r = 0.01 + rng.unit();
+        let color = if k % 7000 == 3 { 2.0 } else { rng.unit() };
+        let (c, r) = if k % 2 == 0 {
+            (
+                format!("[{:?}, {:?}, {:?}]", c[0], c[1], c[2]),
+                format!("{r:?}"),
+            )
+        } else {
+            (
+                format!("[{:e}, {:.5}, {}]", c[0], c[1], c[2] as i64),
+                format!("{r:e}"),
+            )
+        };
+        writeln!(
+            text,
+            "[[sphere]]\ncenter = {c}\nradius = {r}\ncolor = [{color}, 0, 0]"
+        )
+        .unwrap();
+        writeln!(
+            inline,
+            "{{ center = {c}, radius = {r}, color = [{color}, 0, 0] }},"
+        )
+        .unwrap();
+    }
+    inline.push_str("]\n[camera]\neye = [0, 0, 90]\n");
+    assert!(text.len() > 4 << 20, "{}", text.len());
+    let tables = read(&text).unwrap();
+    let inline = read(&inline).unwrap();
+    assert_eq!((&tables.0, &tables.1), (&inline.0, &inline.1));
+    assert_eq!(tables.0.len(), 40_000);
+    assert_eq!(tables.2.len(), 6, "{:?}", tables.2);
+    assert!(tables.2[0].contains("sphere[3].color"), "{}", tables.2[0]);
+    assert!(
+        tables.2[4].contains("sphere[28003].color"),
+        "{}",
+        tables.2[4]
+    );
+    assert!(
+        tables.2[5].contains("1 more colours above 1"),
+        "{}",
+        tables.2[5]
+    );
+}

@@ -315,13 +315,17 @@ impl Scene {
                     ))
                 };
                 let file = std::fs::File::open(path).map_err(fail)?;
-                if let Ok(m) = file.metadata()
-                    && m.is_file()
-                    && m.len() > MAX_SCENE_FILE_BYTES
+                let len = file
+                    .metadata()
+                    .ok()
+                    .filter(|m| m.is_file())
+                    .map(|m| m.len());
+                if let Some(len) = len
+                    && len > MAX_SCENE_FILE_BYTES
                 {
                     return Err(source::too_large(
                         &name,
-                        Some(m.len()),
+                        Some(len),
                         MAX_SCENE_FILE_BYTES as usize,
                     ));
                 }
@@ -332,7 +336,7 @@ impl Scene {
                     // Open Inventor is read whole, as its nodes refer to each other.
                     return iv::parse(whole()?);
                 }
-                stream::read(&name, input, &mut || whole())
+                stream::read(&name, input, len, &mut || whole())
             }
         }
     }
@@ -368,7 +372,8 @@ fn read_source(source: SourceText) -> Result<Scene> {
     if source.text.starts_with("#Inventor") {
         iv::parse(source)
     } else {
-        stream::read(&source.name, source.text.as_bytes(), &mut || {
+        let len = Some(source.text.len() as u64);
+        stream::read(&source.name, source.text.as_bytes(), len, &mut || {
             Ok(source.clone())
         })
     }

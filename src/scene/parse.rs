@@ -179,6 +179,15 @@ impl Report {
         checked.parts
     }
 
+    /// Take the messages of another part of the scene.
+    pub(super) fn merge(&mut self, other: Report) {
+        self.errors.extend(other.errors);
+        self.uncounted += other.uncounted;
+        self.warnings.extend(other.warnings);
+        self.unshown_warnings += other.unshown_warnings;
+        self.trim();
+    }
+
     /// A warning found outside the checker (the object tables read line by line).
     pub(super) fn warn(&mut self, at: (usize, usize), text: impl FnOnce() -> String) {
         if self.warnings.len() >= MAX_WARNINGS_SHOWN && self.warnings.iter().all(|d| d.at < at) {

@@ -19,7 +19,13 @@
 //! other lines are kept, with the file's line where each run of them starts
 //! ([`SourceText::line_map`], so messages give the file's lines and columns), and are
 //! checked as one document at the end; that is the scene's [`SourceText`] for later
-//! messages. Only when that document also defines `sphere` or
+//! messages.
+//!
+//! **Threads.** One thread splits the lines, follows TOML's brackets and strings, and
+//! gathers the object tables' text into batches of [`BATCH_BYTES`]; the others read the
+//! batches (the numbers are most of the work), and so does that thread whenever they are
+//! behind. Each batch's objects and messages are put back in file order, so the scene is
+//! the same whatever the threads. Input under [`PARALLEL_BYTES`] is read on one thread. Only when that document also defines `sphere` or
 //! `box` itself (`sphere = [{ … }]`, `[[ sphere ]]` with spaces) or the file has a
 //! multi-line string is the whole file read as one document, as it always was.
 //!
@@ -32,7 +38,10 @@
 //! `tests/scene_stream.rs` reads random scenes both ways and compares every object bit
 //! for bit.
 
+use std::collections::BTreeMap;
 use std::io::{BufRead, Read};
+use std::ops::Range;
+use std::sync::{Mutex, mpsc};
 
 use super::parse::{self, Report, color_ok, color_warning, coordinate_ok, length_ok};
 use super::{AxisBox, MAX_SCENE_BYTES, Scene, SourceText, Sphere, source};
@@ -230,28 +239,36 @@ fn simple_line(line: &str) -> Option<Option<(&str, Field)>> {
     let after_key = body[key_len..].trim_start_matches([' ', '\t']);
     let value_text = after_key.strip_prefix('=')?.trim_start_matches([' ', '\t']);
     let start = line.len() - value_text.len();
-    let (field, used) = if let Some(inner) = value_text.strip_prefix('[') {
-        let close = inner.find(']')?;
+    let (field, used) = if value_text.starts_with('[') {
+        // `[a, b, c]`: each number ends at a space, tab, `,` or `]`.
+        let b = value_text.as_bytes();
         let mut value = [0.0; 3];
-        let mut n = 0;
-        for part in inner[..close].split(',') {
-            if n == 3 {
+        let mut i = 1;
+        for (n, x) in value.iter_mut().enumerate() {
+            while i < b.len() && matches!(b[i], b' ' | b'\t') {
+                i += 1;
+            }
+            let from = i;
+            while i < b.len() && !matches!(b[i], b' ' | b'\t' | b',' | b']') {
+                i += 1;
+            }
+            *x = number(&value_text[from..i])?;
+            while i < b.len() && matches!(b[i], b' ' | b'\t') {
+                i += 1;
+            }
+            let close = if n == 2 { b']' } else { b',' };
+            if b.get(i) != Some(&close) {
                 return None;
             }
-            value[n] = number(part.trim_matches([' ', '\t']))?;
-            n += 1;
+            i += 1;
         }
-        if n != 3 {
-            return None;
-        }
-        let used = 1 + close + 1;
         (
             Field {
                 value,
                 len: 3,
-                span: (start, start + used),
+                span: (start, start + i),
             },
-            used,
+            i,
         )
     } else {
         let used = value_text
@@ -270,49 +287,171 @@ fn simple_line(line: &str) -> Option<Option<(&str, Field)>> {
     ends_cleanly(&value_text[used..]).then_some(Some((key, field)))
 }
 
-/// An object table being read: its kind, its index among the tables of its kind, its first
-/// line's number, and its lines.
-struct Table {
+/// Bytes of object-table text handed to a worker at once: 1 MiB, about 5 000 tables, so
+/// that handing a batch over costs nothing beside reading it, and the few batches in
+/// flight hold a few MiB.
+const BATCH_BYTES: usize = 1 << 20;
+
+/// Input shorter than this is read on the calling thread alone: two batches, below which
+/// starting a worker costs more than it saves.
+const PARALLEL_BYTES: u64 = 2 * BATCH_BYTES as u64;
+
+/// An object table as the reader hands it over: which table, its first line in the file,
+/// and the byte range of its text (header line first, each line ending in `\n`) in its
+/// batch's text.
+struct TableAt {
     kind: Kind,
+    /// Its index among the tables of its kind, for the field paths of messages.
     index: usize,
     first_line: usize,
-    text: String,
-    /// Byte offset in `text` of each line after the header.
-    lines: Vec<usize>,
-    /// Every line so far is in the simple form, each key known and given once.
-    simple: bool,
-    /// The fields read so far (by [`Kind::keys`] slot), with their line's index in
-    /// `lines`.
-    fields: [Option<(Field, usize)>; 3],
+    text: Range<usize>,
 }
 
-impl Table {
-    /// Take one line after the header: read it if the table is still simple; whether the
-    /// lexer must follow it (a simple line leaves the lexer's state as it was: no
-    /// strings, brackets balanced, the comment ignored).
-    fn push(&mut self, line: &str) -> bool {
-        let k = self.lines.len();
-        self.lines.push(self.text.len());
-        self.text.push_str(line);
-        self.text.push('\n');
-        if !self.simple {
-            return true;
+/// Object tables handed to a worker at once, in file order.
+#[derive(Default)]
+struct Batch {
+    /// Its place among the batches: results are put together in this order.
+    seq: usize,
+    text: String,
+    tables: Vec<TableAt>,
+}
+
+/// What one batch read to: its objects in file order, and their messages.
+struct Done {
+    seq: usize,
+    spheres: Vec<Sphere>,
+    boxes: Vec<AxisBox>,
+    report: Report,
+}
+
+/// Read the tables of one batch: directly if they can be, else each checked alone.
+fn read_batch(name: &str, batch: Batch) -> Done {
+    let mut done = Done {
+        seq: batch.seq,
+        spheres: Vec::new(),
+        boxes: Vec::new(),
+        report: Report::default(),
+    };
+    for t in &batch.tables {
+        let text = &batch.text[t.text.clone()];
+        if direct(name, t, text, &mut done) {
+            continue;
         }
+        let alone = SourceText::piece(name.to_string(), text.to_string(), (t.first_line, 1));
+        let base = match t.kind {
+            Kind::Sphere => [t.index, 0],
+            Kind::Box => [0, t.index],
+        };
+        if let Some(parts) = done.report.take(parse::check(&alone, base, true)) {
+            done.spheres.extend(parts.spheres);
+            done.boxes.extend(parts.boxes);
+        }
+    }
+    done
+}
+
+/// Read the table `t`, of text `text`, directly, if every line is in the simple form,
+/// each key known and given once, the required ones present and every value in range;
+/// otherwise add nothing and say so.
+fn direct(name: &str, t: &TableAt, text: &str, done: &mut Done) -> bool {
+    // The field of each of the kind's keys, with its line (index after the header).
+    let mut fields: [Option<(Field, usize, &str)>; 3] = [None; 3];
+    for (k, line) in text.split('\n').skip(1).enumerate() {
         match simple_line(line) {
-            None => {
-                self.simple = false;
-                true
-            }
-            Some(None) => false,
+            None => return false,
+            Some(None) => {}
             Some(Some((key, field))) => {
-                match self.kind.keys().iter().position(|&name| name == key) {
-                    Some(slot) if self.fields[slot].is_none() => {
-                        self.fields[slot] = Some((field, k))
-                    }
-                    _ => self.simple = false,
+                match t.kind.keys().iter().position(|&known| known == key) {
+                    Some(slot) if fields[slot].is_none() => fields[slot] = Some((field, k, line)),
+                    _ => return false,
                 }
-                false
             }
+        }
+    }
+    let array = |f: Option<(Field, usize, &str)>| f.map(|f| f.0).filter(|f| f.len == 3);
+    let point_ok = |v: [f64; 3]| v.iter().all(|&x| coordinate_ok(x));
+    let color = match fields[2] {
+        None => parse::DEFAULT_COLOR,
+        Some((f, ..)) if f.len == 3 && f.value.iter().all(|&x| color_ok(x)) => f.value,
+        Some(_) => return false,
+    };
+    match t.kind {
+        Kind::Sphere => {
+            let (Some(center), Some((radius, ..))) = (array(fields[0]), fields[1]) else {
+                return false;
+            };
+            if radius.len != 1 || !length_ok(radius.value[0]) || !point_ok(center.value) {
+                return false;
+            }
+            done.spheres.push(Sphere {
+                center: center.value.into(),
+                radius: radius.value[0],
+                color: color.into(),
+            });
+        }
+        Kind::Box => {
+            let (Some(min), Some(max)) = (array(fields[0]), array(fields[1])) else {
+                return false;
+            };
+            if !point_ok(min.value)
+                || !point_ok(max.value)
+                || (0..3).any(|a| min.value[a] > max.value[a])
+            {
+                return false;
+            }
+            done.boxes.push(AxisBox {
+                min: min.value.into(),
+                max: max.value.into(),
+                color: color.into(),
+            });
+        }
+    }
+    if let Some((f, k, line)) = fields[2]
+        && f.value.iter().any(|&x| x > 1.0)
+    {
+        let path = format!("{}[{}].color", t.kind.name(), t.index);
+        if let Some(message) = color_warning(&path, f.value) {
+            let at = (t.first_line + k + 1, line[..f.span.0].chars().count() + 1);
+            done.report.warn(at, || {
+                SourceText::piece(name.to_string(), line.to_string(), (at.0, 1))
+                    .warning_at(Some(f.span.0..f.span.1), &message)
+            });
+        }
+    }
+    true
+}
+
+/// Where batches go: read on this thread, or handed to workers.
+enum Workers {
+    Inline,
+    Threads {
+        /// Dropped when the input ends, which stops the workers.
+        send: Option<mpsc::SyncSender<Batch>>,
+        done: mpsc::Receiver<Done>,
+    },
+}
+
+/// The batches' results, put together in file order as they come.
+#[derive(Default)]
+struct Gathered {
+    /// Results that came before an earlier batch's, by `seq`.
+    waiting: BTreeMap<usize, Done>,
+    /// The `seq` of the next batch to put in place.
+    next: usize,
+    spheres: Vec<Sphere>,
+    boxes: Vec<AxisBox>,
+    report: Report,
+}
+
+impl Gathered {
+    /// Take one batch's result, and every waiting one that now follows in order.
+    fn take(&mut self, done: Done) {
+        self.waiting.insert(done.seq, done);
+        while let Some(done) = self.waiting.remove(&self.next) {
+            self.spheres.extend(done.spheres);
+            self.boxes.extend(done.boxes);
+            self.report.merge(done.report);
+            self.next += 1;
         }
     }
 }
@@ -320,270 +459,306 @@ impl Table {
 /// The scene being read.
 struct Reader<'n> {
     name: &'n str,
+    lexer: Lexer,
     /// The lines that are not object tables.
     rest: String,
     /// The file's line of each run of `rest`'s lines ([`SourceText::line_map`]).
     line_map: Vec<(usize, usize)>,
     /// The file's line of the last line in `rest` (0 before the first).
     rest_lines: usize,
-    spheres: Vec<Sphere>,
-    boxes: Vec<AxisBox>,
-    /// Object tables seen, `[spheres, boxes]` (read or not).
+    /// The object table being read, its text in `batch`.
+    table: Option<TableAt>,
+    /// Object tables seen, `[spheres, boxes]`.
     tables: [usize; 2],
-    report: Report,
+    batch: Batch,
+    workers: Workers,
+    gathered: Gathered,
 }
 
 impl Reader<'_> {
-    /// Read one finished object table, directly if it can be, else checked alone.
-    fn finish(&mut self, table: &Table) -> Result<()> {
-        if !self.direct(table) {
-            if table.text.len() > MAX_SCENE_BYTES {
+    /// Take one line (without its `\n`), the file's line `line_no`.
+    fn line(&mut self, line_no: usize, content: &str) -> Result<()> {
+        let header =
+            self.lexer.at_top() && content.trim_start_matches([' ', '\t']).starts_with('[');
+        if header {
+            self.end_table();
+            if let Some(kind) = Kind::of_header(content) {
+                if self.tables[0] + self.tables[1] >= MAX_OBJECTS {
+                    return Err(Error::Input(format!(
+                        "error: {}:{line_no}: more than {MAX_OBJECTS} objects; a scene may have at most {MAX_OBJECTS} spheres and boxes",
+                        source::printable(self.name, 200)
+                    )));
+                }
+                let start = self.batch.text.len();
+                self.table = Some(TableAt {
+                    kind,
+                    index: self.tables[kind as usize],
+                    first_line: line_no,
+                    text: start..start,
+                });
+                self.tables[kind as usize] += 1;
+                self.batch.text.push_str(content);
+                self.batch.text.push('\n');
+                // The header leaves the lexer as it was.
+                return Ok(());
+            }
+        }
+        if let Some(t) = &self.table {
+            self.batch.text.push_str(content);
+            self.batch.text.push('\n');
+            if self.batch.text.len() - t.text.start > MAX_SCENE_BYTES {
                 return Err(Error::Input(format!(
                     "error: {}:{}: this [[{}]] table is over {} MiB; an object table is a few lines",
                     source::printable(self.name, 200),
-                    table.first_line,
-                    table.kind.name(),
+                    t.first_line,
+                    t.kind.name(),
                     MAX_SCENE_BYTES >> 20
                 )));
             }
-            let alone = SourceText::piece(
-                self.name.to_string(),
-                table.text.clone(),
-                (table.first_line, 1),
-            );
-            let base = match table.kind {
-                Kind::Sphere => [table.index, 0],
-                Kind::Box => [0, table.index],
-            };
-            if let Some(parts) = self.report.take(parse::check(&alone, base, true)) {
-                self.spheres.extend(parts.spheres);
-                self.boxes.extend(parts.boxes);
+        } else {
+            // A line after lines left out starts a run of the map.
+            if self.rest_lines + 1 != line_no {
+                self.line_map.push((self.rest.len(), line_no));
+            }
+            self.rest_lines = line_no;
+            self.rest.push_str(content);
+            self.rest.push('\n');
+            if self.rest.len() > MAX_SCENE_BYTES {
+                return Err(Error::Input(format!(
+                    "error: {}:{line_no}: the scene's text other than its [[sphere]] and [[box]] tables is over {} MiB",
+                    source::printable(self.name, 200),
+                    MAX_SCENE_BYTES >> 20
+                )));
             }
         }
+        self.lexer.scan(content);
         Ok(())
     }
 
-    /// Read `table` directly, if every line is in the simple form and every value in
-    /// range; otherwise add nothing and say so.
-    fn direct(&mut self, table: &Table) -> bool {
-        if !table.simple {
-            return false;
-        }
-        let fields = table.fields;
-        let array = |f: Option<(Field, usize)>| f.filter(|(f, _)| f.len == 3);
-        let point_ok = |v: [f64; 3]| v.iter().all(|&x| coordinate_ok(x));
-        let color = match fields[2] {
-            None => Some(super::parse::DEFAULT_COLOR),
-            Some((f, _)) if f.len == 3 && f.value.iter().all(|&x| color_ok(x)) => Some(f.value),
-            Some(_) => None,
-        };
-        let Some(color) = color else {
-            return false;
-        };
-        match table.kind {
-            Kind::Sphere => {
-                let (Some((center, _)), Some((radius, _))) = (array(fields[0]), fields[1]) else {
-                    return false;
-                };
-                if radius.len != 1 || !length_ok(radius.value[0]) || !point_ok(center.value) {
-                    return false;
-                }
-                self.spheres.push(Sphere {
-                    center: center.value.into(),
-                    radius: radius.value[0],
-                    color: color.into(),
-                });
-            }
-            Kind::Box => {
-                let (Some((min, _)), Some((max, _))) = (array(fields[0]), array(fields[1])) else {
-                    return false;
-                };
-                if !point_ok(min.value)
-                    || !point_ok(max.value)
-                    || (0..3).any(|a| min.value[a] > max.value[a])
-                {
-                    return false;
-                }
-                self.boxes.push(AxisBox {
-                    min: min.value.into(),
-                    max: max.value.into(),
-                    color: color.into(),
-                });
+    /// The table being read ends: put it in the batch, and hand the batch over if full.
+    fn end_table(&mut self) {
+        if let Some(mut t) = self.table.take() {
+            t.text.end = self.batch.text.len();
+            self.batch.tables.push(t);
+            if self.batch.text.len() >= BATCH_BYTES {
+                self.hand_over();
             }
         }
-        if let Some((f, k)) = fields[2]
-            && f.value.iter().any(|&x| x > 1.0)
-        {
-            let path = format!("{}[{}].color", table.kind.name(), table.index);
-            if let Some(message) = color_warning(&path, f.value) {
-                let (start, end) = (table.lines[k], table.lines.get(k + 1).copied());
-                let line = table.text[start..end.unwrap_or(table.text.len())]
-                    .trim_end_matches('\n')
-                    .to_string();
-                let at = (
-                    table.first_line + k + 1,
-                    line[..f.span.0].chars().count() + 1,
-                );
-                let name = self.name;
-                self.report.warn(at, || {
-                    SourceText::piece(name.to_string(), line, (at.0, 1))
-                        .warning_at(Some(f.span.0..f.span.1), &message)
-                });
-            }
-        }
-        true
     }
-}
 
-/// Read the TOML scene `input` (named `name` in messages). `whole` gives the whole text,
-/// for the rare scene that must be read as one document (module docs).
-pub(super) fn read(
-    name: &str,
-    mut input: impl BufRead,
-    whole: &mut dyn FnMut() -> Result<SourceText>,
-) -> Result<Scene> {
-    let mut r = Reader {
-        name,
-        rest: String::new(),
-        line_map: Vec::new(),
-        rest_lines: 0,
-        spheres: Vec::new(),
-        boxes: Vec::new(),
-        tables: [0, 0],
-        report: Report::default(),
-    };
-    let mut lexer = Lexer::default();
-    let mut table: Option<Table> = None;
-    let mut buf = Vec::new();
-    let (mut line_no, mut offset) = (0usize, 0u64);
-    loop {
-        buf.clear();
-        // A line is read to at most one byte past the cap (`/dev/zero` has no newline).
-        let n = (&mut input)
-            .take(MAX_SCENE_BYTES as u64 + 1)
-            .read_until(b'\n', &mut buf)
-            .map_err(|e| {
-                Error::Input(format!(
-                    "error: cannot read scene file {}: {e}",
-                    source::printable(name, 200)
-                ))
-            })?;
-        if n == 0 {
-            break;
+    /// Hand the batch over, and put in place the results that have come.
+    fn hand_over(&mut self) {
+        let seq = self.batch.seq;
+        let batch = std::mem::replace(
+            &mut self.batch,
+            Batch {
+                seq: seq + 1,
+                ..Batch::default()
+            },
+        );
+        match &mut self.workers {
+            Workers::Inline => self.gathered.take(read_batch(self.name, batch)),
+            Workers::Threads { send, done } => {
+                // When the workers are behind, this thread reads the batch itself rather
+                // than wait. A send fails otherwise only when no worker is left, which a
+                // worker's panic would cause; the scope then passes the panic on.
+                if let Some(send) = send
+                    && let Err(mpsc::TrySendError::Full(batch)) = send.try_send(batch)
+                {
+                    self.gathered.take(read_batch(self.name, batch));
+                }
+                while let Ok(d) = done.try_recv() {
+                    self.gathered.take(d);
+                }
+            }
         }
-        line_no += 1;
-        if n > MAX_SCENE_BYTES {
-            return Err(Error::Input(format!(
-                "error: {}:{line_no}: line {line_no} is longer than {MAX_SCENE_BYTES} bytes ({} MiB); a scene's lines are short",
-                source::printable(name, 200),
-                MAX_SCENE_BYTES >> 20
-            )));
+    }
+
+    /// The input has ended: hand over the last batch and wait for every result.
+    fn finish(&mut self) {
+        self.end_table();
+        if !self.batch.tables.is_empty() {
+            self.hand_over();
         }
-        let mut bytes = &buf[..];
-        if line_no == 1 && bytes.starts_with(&[0xEF, 0xBB, 0xBF]) {
+        if let Workers::Threads { send, done } = &mut self.workers {
+            send.take();
+            for d in done.iter() {
+                self.gathered.take(d);
+            }
+        }
+    }
+
+    /// Take a block of whole lines (the last may lack its `\n` at the end of the input);
+    /// the lines read so far and their bytes are counted in `line_no` and `offset`.
+    fn block(&mut self, bytes: &[u8], line_no: &mut usize, offset: &mut u64) -> Result<()> {
+        let mut bytes = bytes;
+        if *line_no == 0 && bytes.starts_with(&[0xEF, 0xBB, 0xBF]) {
             // A UTF-8 byte-order mark (some Windows editors write one) is not text.
             bytes = &bytes[3..];
         }
-        let line = match std::str::from_utf8(bytes) {
-            Ok(line) => line,
-            Err(e) => return Err(not_utf8(name, bytes, e, line_no, offset)),
+        let (text, bad) = match std::str::from_utf8(bytes) {
+            Ok(text) => (text, None),
+            Err(e) => {
+                // The lines before the bad one are read, then the bad one is the error.
+                let at = e.valid_up_to();
+                let start = bytes[..at]
+                    .iter()
+                    .rposition(|&b| b == b'\n')
+                    .map_or(0, |i| i + 1);
+                let text = std::str::from_utf8(&bytes[..start]).unwrap_or_default();
+                (text, Some((start, e)))
+            }
         };
-        offset += bytes.len() as u64;
-        if offset > MAX_SCENE_FILE_BYTES {
-            return Err(source::too_large(name, None, MAX_SCENE_FILE_BYTES as usize));
+        for line in text.split_inclusive('\n') {
+            *line_no += 1;
+            if line.len() > MAX_SCENE_BYTES {
+                return Err(long_line(self.name, *line_no));
+            }
+            *offset += line.len() as u64;
+            if *offset > MAX_SCENE_FILE_BYTES {
+                return Err(source::too_large(
+                    self.name,
+                    None,
+                    MAX_SCENE_FILE_BYTES as usize,
+                ));
+            }
+            self.line(*line_no, line.strip_suffix('\n').unwrap_or(line))?;
         }
-        let content = line.strip_suffix('\n').unwrap_or(line);
-        let header = lexer.at_top() && content.trim_start_matches([' ', '\t']).starts_with('[');
-        if header {
-            if let Some(t) = table.take() {
-                r.finish(&t)?;
-            }
-            if let Some(kind) = Kind::of_header(content) {
-                let k = kind as usize;
-                if r.tables[0] + r.tables[1] >= MAX_OBJECTS {
-                    return Err(Error::Input(format!(
-                        "error: {}:{line_no}: more than {MAX_OBJECTS} objects; a scene may have at most {MAX_OBJECTS} spheres and boxes",
-                        source::printable(name, 200)
-                    )));
-                }
-                let mut t = table_buffer(&mut table, kind, r.tables[k], line_no);
-                r.tables[k] += 1;
-                t.text.push_str(content);
-                t.text.push('\n');
-                table = Some(t);
-                // The header leaves the lexer as it was.
-                continue;
-            }
-        }
-        match &mut table {
-            Some(t) => {
-                if t.push(content) {
-                    lexer.scan(content);
-                }
-                continue;
-            }
-            None => {
-                // A line after lines left out starts a run of the map.
-                if r.rest_lines + 1 != line_no {
-                    r.line_map.push((r.rest.len(), line_no));
-                }
-                r.rest_lines = line_no;
-                r.rest.push_str(content);
-                r.rest.push('\n');
-                if r.rest.len() > MAX_SCENE_BYTES {
-                    return Err(Error::Input(format!(
-                        "error: {}:{line_no}: the scene's text other than its [[sphere]] and [[box]] tables is over {} MiB",
-                        source::printable(name, 200),
-                        MAX_SCENE_BYTES >> 20
-                    )));
-                }
+        match bad {
+            None => Ok(()),
+            Some((start, e)) => {
+                let rest = &bytes[start..];
+                let end = rest
+                    .iter()
+                    .position(|&b| b == b'\n')
+                    .map_or(rest.len(), |i| i + 1);
+                let e = std::str::from_utf8(&rest[..end]).err().unwrap_or(e);
+                Err(not_utf8(self.name, &rest[..end], e, *line_no + 1, *offset))
             }
         }
-        lexer.scan(content);
     }
-    if let Some(t) = table.take() {
-        r.finish(&t)?;
-    }
-    let objects_read = r.tables[0] + r.tables[1] > 0;
-    let mut rest = SourceText::new(name.to_string(), std::mem::take(&mut r.rest));
-    if !r.line_map.is_empty() {
-        if r.line_map[0].0 != 0 {
-            r.line_map.insert(0, (0, 1));
+}
+
+/// The error for a line longer than [`MAX_SCENE_BYTES`].
+fn long_line(name: &str, line_no: usize) -> Error {
+    Error::Input(format!(
+        "error: {}:{line_no}: line {line_no} is longer than {MAX_SCENE_BYTES} bytes ({} MiB); a scene's lines are short",
+        source::printable(name, 200),
+        MAX_SCENE_BYTES >> 20
+    ))
+}
+
+/// Read the TOML scene `input` (named `name` in messages), of `len` bytes if known.
+/// `whole` gives the whole text, for the rare scene that must be read as one document
+/// (module docs).
+pub(super) fn read(
+    name: &str,
+    input: impl BufRead,
+    len: Option<u64>,
+    whole: &mut dyn FnMut() -> Result<SourceText>,
+) -> Result<Scene> {
+    let parallel = len.is_none_or(|n| n >= PARALLEL_BYTES);
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut reader = if parallel && threads > 1 {
+        // The reader's thread splits the lines and finds the tables; the others read them.
+        let workers = (threads - 1).min(7);
+        let (send, batches) = mpsc::sync_channel::<Batch>(2 * workers);
+        let (done_send, done) = mpsc::channel::<Done>();
+        let batches = Mutex::new(batches);
+        std::thread::scope(|scope| {
+            for _ in 0..workers {
+                let done_send = done_send.clone();
+                let batches = &batches;
+                scope.spawn(move || {
+                    while let Some(batch) = batches.lock().ok().and_then(|b| b.recv().ok()) {
+                        if done_send.send(read_batch(name, batch)).is_err() {
+                            break;
+                        }
+                    }
+                });
+            }
+            drop(done_send);
+            let workers = Workers::Threads {
+                send: Some(send),
+                done,
+            };
+            read_lines(name, input, workers)
+        })?
+    } else {
+        read_lines(name, input, Workers::Inline)?
+    };
+    let objects_read = reader.tables[0] + reader.tables[1] > 0;
+    let mut rest = SourceText::new(name.to_string(), std::mem::take(&mut reader.rest));
+    if !reader.line_map.is_empty() {
+        if reader.line_map[0].0 != 0 {
+            reader.line_map.insert(0, (0, 1));
         }
-        rest.line_map = std::mem::take(&mut r.line_map);
+        rest.line_map = std::mem::take(&mut reader.line_map);
     }
-    let checked = parse::check(&rest, [0, 0], false);
-    let mut report = std::mem::take(&mut r.report);
-    let parts = report.take(checked);
-    if lexer.multiline || (objects_read && parts.as_ref().is_some_and(|p| p.has_objects)) {
+    let mut g = std::mem::take(&mut reader.gathered);
+    let parts = g.report.take(parse::check(&rest, [0, 0], false));
+    if reader.lexer.multiline || (objects_read && parts.as_ref().is_some_and(|p| p.has_objects)) {
         return parse::parse(whole()?);
     }
     let parts = parts.map(|mut p| {
         if objects_read {
-            p.spheres = std::mem::take(&mut r.spheres);
-            p.boxes = std::mem::take(&mut r.boxes);
+            p.spheres = std::mem::take(&mut g.spheres);
+            p.boxes = std::mem::take(&mut g.boxes);
         }
         p
     });
-    report.finish(rest, parts)
+    g.report.finish(rest, parts)
 }
 
-/// A fresh table, reusing the buffers of the last one.
-fn table_buffer(last: &mut Option<Table>, kind: Kind, index: usize, first_line: usize) -> Table {
-    let (mut text, mut lines) = last
-        .take()
-        .map_or((String::new(), Vec::new()), |t| (t.text, t.lines));
-    text.clear();
-    lines.clear();
-    Table {
-        kind,
-        index,
-        first_line,
-        text,
-        lines,
-        simple: true,
-        fields: [None; 3],
+/// Split `input` into lines and take each: the reader when the input has ended.
+fn read_lines<'n>(name: &'n str, mut input: impl BufRead, workers: Workers) -> Result<Reader<'n>> {
+    let mut r = Reader {
+        name,
+        lexer: Lexer::default(),
+        rest: String::new(),
+        line_map: Vec::new(),
+        rest_lines: 0,
+        table: None,
+        tables: [0, 0],
+        batch: Batch::default(),
+        workers,
+        gathered: Gathered::default(),
+    };
+    let fail = |e: std::io::Error| {
+        Error::Input(format!(
+            "error: cannot read scene file {}: {e}",
+            source::printable(name, 200)
+        ))
+    };
+    let mut long = Vec::new();
+    let (mut line_no, mut offset) = (0usize, 0u64);
+    loop {
+        let buffered = input.fill_buf().map_err(fail)?;
+        if buffered.is_empty() {
+            break;
+        }
+        match buffered.iter().rposition(|&b| b == b'\n') {
+            Some(last) => {
+                r.block(&buffered[..=last], &mut line_no, &mut offset)?;
+                input.consume(last + 1);
+            }
+            None => {
+                // A line that does not end in the buffer: read it alone, to at most one
+                // byte past the cap (`/dev/zero` has no newline).
+                long.clear();
+                (&mut input)
+                    .take(MAX_SCENE_BYTES as u64 + 1)
+                    .read_until(b'\n', &mut long)
+                    .map_err(fail)?;
+                if long.len() > MAX_SCENE_BYTES {
+                    return Err(long_line(name, line_no + 1));
+                }
+                r.block(&long, &mut line_no, &mut offset)?;
+            }
+        }
     }
+    r.finish();
+    Ok(r)
 }
 
 /// The error for a line that is not UTF-8: its line and column, the byte, and its offset
