@@ -355,6 +355,12 @@ pub struct RunArgs {
     /// applies), as a binary PPM (P6), the format of the course's lab.
     #[arg(long)]
     pub ppm: bool,
+
+    /// The most memory the run may use, e.g. 8G, 1.5GiB, 512M (powers of 1024). The run
+    /// estimates what it needs before any work and refuses (exit 2) beyond this; without
+    /// it, beyond what the machine has available.
+    #[arg(long, value_name = "SIZE", value_parser = tracer::memory::parse_size)]
+    pub memory: Option<u64>,
 }
 
 impl RunArgs {
@@ -379,6 +385,7 @@ impl RunArgs {
             pixel_at: self.pixel_at,
             png_encoding: self.png_encoding,
             ppm: self.ppm,
+            memory: self.memory,
         }
     }
 }

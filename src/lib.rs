@@ -21,6 +21,7 @@ pub mod doc_figures;
 pub mod draw;
 pub mod error;
 pub mod measure;
+pub mod memory;
 pub mod output;
 pub mod pixels;
 pub mod precision;

@@ -8,8 +8,6 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use rayon::prelude::*;
-
 use crate::arch::Element;
 use crate::error::{Error, Result};
 use crate::output::colormap::PngEncoding;
@@ -63,6 +61,9 @@ pub struct Config {
     pub png_encoding: PngEncoding,
     /// Also write render.ppm, the same 8 bits as a binary PPM (`--ppm`).
     pub ppm: bool,
+    /// The most memory the run may use, in bytes (`--memory`); without it, what the
+    /// machine has available ([`crate::memory::available`]).
+    pub memory: Option<u64>,
 }
 
 impl Default for Config {
@@ -86,6 +87,7 @@ impl Default for Config {
             pixel_at: PixelAt::Center,
             png_encoding: PngEncoding::Srgb,
             ppm: false,
+            memory: None,
         }
     }
 }
@@ -120,6 +122,8 @@ pub struct Prepared {
     pub precision: Chosen,
     /// The pixels of `--pixels`, checked (empty without it).
     pub pixel_list: Vec<(u32, u32)>,
+    /// What the run is estimated to need ([`crate::memory::need`]).
+    pub need: crate::memory::Need,
 }
 
 /// Load the scene, apply `--size`, build the camera frame and check `--pixel`.
@@ -223,6 +227,7 @@ pub fn prepare(config: &Config) -> Result<Prepared> {
         Some(set) => crate::pixels::resolve(set, scene.camera.resolution, scene.object_count())?,
         None => Vec::new(),
     };
+    let need = check_memory(config, &scene, &precision)?;
     Ok(Prepared {
         scene,
         frame,
@@ -230,7 +235,66 @@ pub fn prepare(config: &Config) -> Result<Prepared> {
         kernel,
         precision,
         pixel_list,
+        need,
     })
+}
+
+/// Estimate what the run needs and refuse it (exit 2) if that is more than `--memory`,
+/// or without it, than the machine has available.
+fn check_memory(config: &Config, scene: &Scene, precision: &Chosen) -> Result<crate::memory::Need> {
+    use crate::memory::{self, human};
+    let writes_stages = config.pixels.is_none() || config.stage_given;
+    let stages = if writes_stages {
+        config.stage.expand()
+    } else {
+        Vec::new()
+    };
+    let [x, y] = scene.camera.resolution;
+    let objects = scene.object_count() as u64;
+    let threads = rayon::current_num_threads() as u64;
+    let wide = precision.precision == Precision::F64;
+    let need = memory::need(&stages, u64::from(x) * u64::from(y), objects, threads, wide);
+    let (limit, whence) = match config.memory {
+        Some(m) => (m, "--memory".to_string()),
+        None => match memory::available() {
+            Some((m, whence)) => (m, format!("what this machine has available ({whence})")),
+            None => return Ok(need),
+        },
+    };
+    if need.bytes <= limit {
+        return Ok(need);
+    }
+    let what = match need.stage {
+        Some(stage) => {
+            let c = memory::cost(stage);
+            format!(
+                "its {} stage: {} bytes a pixel, {} an object",
+                stage.name(),
+                c.per_pixel[usize::from(wide)],
+                c.per_object + c.per_object_thread[usize::from(wide)] * threads
+            )
+        }
+        None => "the scene".to_string(),
+    };
+    let render = memory::need(
+        &[Stage::Render],
+        u64::from(x) * u64::from(y),
+        objects,
+        threads,
+        wide,
+    );
+    let hint = if need.stage != Some(Stage::Render) && render.bytes <= limit {
+        format!(" --stage render alone needs {};", human(render.bytes))
+    } else {
+        String::new()
+    };
+    Err(Error::Input(format!(
+        "error: --stage {} at {x} × {y} with {} needs about {} ({what}), more than the {} that {whence} allows;{hint} give a smaller --size, or --memory SIZE to allow more",
+        config.stage.name(),
+        output::count(scene.object_count(), "object", "objects"),
+        human(need.bytes),
+        human(limit),
+    )))
 }
 
 /// Run the configured stages and write their files.
@@ -262,6 +326,7 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
         kernel,
         precision,
         pixel_list,
+        need,
     } = prepared;
     // What the traces hold follows --stage (all without it); which stages write their
     // files too, except in a --pixels run without --stage, which writes only traces.
@@ -295,12 +360,13 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
     let progress = Progress::new(passes.count() as u64 * u64::from(scene.camera.resolution[1]));
     let row_done = || progress.row_done();
 
-    // The diagnostic stages are independent of each other: compute them concurrently
-    // (their results do not depend on the schedule) and write each one's files as soon as
-    // it is done, so that only one stage's images are held at a time per thread. The
-    // render runs alone afterwards, so that its timing is its own.
+    // The diagnostic stages run one after another, each on every thread, and each writes
+    // its files before the next starts: the run's memory peaks at its largest stage, not
+    // at their sum (run concurrently, rayon's work stealing starts several at once), and
+    // costs no time (measured at 2048 × 2048, --stage all: 7.77 s concurrently). The
+    // render runs last, so that its timing is its own.
     let diagnostic: Vec<Result<Vec<PathBuf>>> = stages
-        .par_iter()
+        .iter()
         .filter(|&&stage| stage != Stage::Render)
         .map(|&stage| {
             let artifacts = match stage {
@@ -441,8 +507,15 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
             output::count(written.len(), "file", "files")
         ),
     };
+    let memory = crate::memory::peak().map_or(String::new(), |peak| {
+        format!(
+            " · peak memory {} (estimate {})",
+            crate::memory::human(peak),
+            crate::memory::human(need.bytes)
+        )
+    });
     let line = format!(
-        "tracer: {what} in {:.2} s · {x}×{y}, {}, {}, {}{render_line}",
+        "tracer: {what} in {:.2} s · {x}×{y}, {}, {}, {}{render_line}{memory}",
         start.elapsed().as_secs_f64(),
         output::count(scene.object_count(), "object", "objects"),
         T::NAME,

@@ -1,0 +1,226 @@
+//! What a run needs in memory, estimated before any work starts, and what it may use.
+//!
+//! A stage's peak is `BASE + per pixel · X·Y + per object · N + per object and thread ·
+//! N · threads`. The stages run one after another and each lets go of its data once its
+//! files are written, so a run needs its largest stage's peak. The coefficients are
+//! measured ([`cost`]; `scripts/memory.sh` measures them again) and rounded up by about
+//! a tenth, so the estimate is an upper bound of what was measured; `tests/memory.rs`
+//! checks that real runs stay under it, and not far under.
+//!
+//! Before any work, a run compares its estimate with what it may use: `--memory`, or
+//! else what the machine has available (Linux: `MemAvailable` in `/proc/meminfo`, or
+//! the cgroup's `memory.max` less its `memory.current` when that is smaller). A run that
+//! would need more is refused with exit 2, instead of aborting on an allocation midway.
+
+use crate::stages::Stage;
+
+/// What every run holds whatever its size: the program, its fonts, the figures' canvases
+/// (measured: 14.6 MB for `--stage camera` and 17.8 MB for `--stage slab2d` at any
+/// size), rounded up.
+pub const BASE: u64 = 24 << 20;
+
+/// The memory one stage takes, by precision: `[f32, f64]`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Cost {
+    /// Bytes a pixel.
+    pub per_pixel: [u64; 2],
+    /// Bytes an object, the loaded scene included.
+    pub per_object: u64,
+    /// Bytes an object on each thread (a stage that solves every object for each ray
+    /// keeps each thread's solves).
+    pub per_object_thread: [u64; 2],
+}
+
+/// The measured cost of `stage` (peak resident memory by `/usr/bin/time -v`, on the
+/// default scene at 1024² and 2048² for the per-pixel slope, and on 10 000 and 100 000
+/// objects at 32 × 32 on one and two threads for the per-object ones; Intel Xeon, 2
+/// threads), rounded up; measured figures in brackets:
+///
+/// | stage | B/pixel f32 | f64 | B/object | B/object/thread f32 | f64 |
+/// |---|---|---|---|---|---|
+/// | camera, slab2d | 0 | 0 | 96 (85) | 0 | 0 |
+/// | rays | 96 (88) | 124 (112) | 96 (90) | 0 | 0 |
+/// | sphere | 320 (290) | 320 (290) | 96 (85) | 100 (91) | 224 (205) |
+/// | slab3d | 208 (187) | 208 (187) | 112 (99) | 0 | 0 |
+/// | render | 20 (18) | 24 (22) | 560 (520) | 0 | 64 (60) |
+pub fn cost(stage: Stage) -> Cost {
+    let c = |per_pixel, per_object, per_object_thread| Cost {
+        per_pixel,
+        per_object,
+        per_object_thread,
+    };
+    match stage {
+        Stage::Camera | Stage::Slab2d | Stage::All => c([0, 0], 96, [0, 0]),
+        Stage::Rays => c([96, 124], 96, [0, 0]),
+        Stage::Sphere => c([320, 320], 96, [100, 224]),
+        Stage::Slab3d => c([208, 208], 112, [0, 0]),
+        Stage::Render => c([20, 24], 560, [0, 64]),
+    }
+}
+
+/// A run's estimate: the bytes its largest stage needs, and which stage that is (`None`
+/// for a run of traces only).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Need {
+    /// Bytes.
+    pub bytes: u64,
+    /// The stage that needs them.
+    pub stage: Option<Stage>,
+}
+
+/// What running `stages` at `pixels` pixels on a scene of `objects` objects with
+/// `threads` threads needs, in `f64` if `wide`.
+pub fn need(stages: &[Stage], pixels: u64, objects: u64, threads: u64, wide: bool) -> Need {
+    let p = usize::from(wide);
+    let of = |stage: Stage| {
+        let c = cost(stage);
+        BASE.saturating_add(c.per_pixel[p].saturating_mul(pixels))
+            .saturating_add(c.per_object.saturating_mul(objects))
+            .saturating_add(
+                c.per_object_thread[p]
+                    .saturating_mul(objects)
+                    .saturating_mul(threads),
+            )
+    };
+    let traces = Need {
+        bytes: of(Stage::Camera),
+        stage: None,
+    };
+    stages
+        .iter()
+        .map(|&s| Need {
+            bytes: of(s),
+            stage: Some(s),
+        })
+        .fold(traces, |a, b| if b.bytes > a.bytes { b } else { a })
+}
+
+/// What the machine has available, in bytes, and where that figure comes from; `None`
+/// where it cannot be read (not Linux).
+pub fn available() -> Option<(u64, &'static str)> {
+    let meminfo = std::fs::read_to_string("/proc/meminfo").ok();
+    let mem = meminfo
+        .as_deref()
+        .and_then(|m| kib_field(m, "MemAvailable:"));
+    let read = |p: &str| {
+        std::fs::read_to_string(p)
+            .ok()
+            .and_then(|s| s.trim().parse::<u64>().ok())
+    };
+    // cgroup v2: `max` (no limit) does not parse and is skipped.
+    let cgroup = read("/sys/fs/cgroup/memory.max")
+        .map(|max| max.saturating_sub(read("/sys/fs/cgroup/memory.current").unwrap_or(0)));
+    match (mem, cgroup) {
+        (Some(m), Some(c)) if c < m => Some((c, "its cgroup's memory.max less memory.current")),
+        (Some(m), _) => Some((m, "MemAvailable in /proc/meminfo")),
+        (None, Some(c)) => Some((c, "its cgroup's memory.max less memory.current")),
+        (None, None) => None,
+    }
+}
+
+/// The peak resident memory of this process so far (`VmHWM`), where it can be read.
+pub fn peak() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    kib_field(&status, "VmHWM:")
+}
+
+/// A `Name:   1234 kB` line of a `/proc` file, in bytes.
+fn kib_field(text: &str, name: &str) -> Option<u64> {
+    let line = text.lines().find(|l| l.starts_with(name))?;
+    let kib: u64 = line[name.len()..]
+        .trim()
+        .trim_end_matches("kB")
+        .trim()
+        .parse()
+        .ok()?;
+    Some(kib.saturating_mul(1024))
+}
+
+/// A size as `--memory` takes it: a whole or decimal number with an optional unit, `K`,
+/// `M`, `G` or `T` (powers of 1024, as `ulimit` and container limits count), with or
+/// without `iB` or `B`: `8G`, `1.5GiB`, `512M`, `1000000000`.
+pub fn parse_size(s: &str) -> Result<u64, String> {
+    let t = s.trim();
+    let digits = t
+        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .unwrap_or(t.len());
+    let (number, unit) = t.split_at(digits);
+    let x: f64 = number
+        .parse()
+        .map_err(|_| format!("`{s}` is not a size: give e.g. 8G, 1.5GiB or 512M"))?;
+    let shift = match unit.trim().to_ascii_lowercase().as_str() {
+        "" | "b" => 0,
+        "k" | "kb" | "kib" => 10,
+        "m" | "mb" | "mib" => 20,
+        "g" | "gb" | "gib" => 30,
+        "t" | "tb" | "tib" => 40,
+        _ => return Err(format!("`{s}` has an unknown unit: use K, M, G or T")),
+    };
+    let bytes = x * (1u64 << shift) as f64;
+    // At least 1 MiB (a run needs more than BASE anyway), at most 2⁶³ bytes.
+    if !(bytes >= f64::from(1 << 20) && bytes < 9.2e18) {
+        return Err(format!("`{s}` is not a size from 1M to 8E bytes"));
+    }
+    Ok(bytes as u64)
+}
+
+/// Bytes for people: `1.21 GB`, `84.3 MB` (powers of 1000, three digits).
+pub fn human(bytes: u64) -> String {
+    let b = bytes as f64;
+    let (x, unit) = if b >= 1e12 {
+        (b / 1e12, "TB")
+    } else if b >= 1e9 {
+        (b / 1e9, "GB")
+    } else if b >= 1e6 {
+        (b / 1e6, "MB")
+    } else {
+        (b / 1e3, "kB")
+    };
+    if x >= 100.0 {
+        format!("{x:.0} {unit}")
+    } else if x >= 10.0 {
+        format!("{x:.1} {unit}")
+    } else {
+        format!("{x:.2} {unit}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_are_read_in_powers_of_1024() {
+        assert_eq!(parse_size("8G"), Ok(8 << 30));
+        assert_eq!(parse_size("1.5GiB"), Ok(3 << 29));
+        assert_eq!(parse_size("512 MB"), Ok(512 << 20));
+        assert_eq!(parse_size("2000000"), Ok(2_000_000));
+        for bad in ["", "G", "-1G", "1X", "1.2.3G", "100", "1e30", "nan"] {
+            assert!(parse_size(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn the_largest_stage_sets_the_need() {
+        let all = Stage::All.expand();
+        let n = need(&all, 1 << 20, 5, 2, false);
+        assert_eq!(n.stage, Some(Stage::Sphere));
+        assert_eq!(n.bytes, BASE + 320 * (1 << 20) + 96 * 5 + 100 * 5 * 2);
+        // Many objects and few pixels: the render's BVH, or the sphere stage's solves.
+        let n = need(&[Stage::Render], 1024, 1_000_000, 2, false);
+        assert_eq!(n.bytes, BASE + 20 * 1024 + 560 * 1_000_000);
+        assert_eq!(need(&[], 1 << 30, 5, 2, true).stage, None);
+        assert_eq!(need(&all, u64::MAX, u64::MAX, 64, true).bytes, u64::MAX);
+    }
+
+    #[test]
+    fn proc_fields_are_read_in_bytes() {
+        assert_eq!(
+            kib_field("VmPeak:\t 10 kB\nVmHWM:\t  2048 kB\n", "VmHWM:"),
+            Some(2 << 20)
+        );
+        assert_eq!(kib_field("VmPeak: 10 kB\n", "VmHWM:"), None);
+        assert_eq!(human(1_210_000_000), "1.21 GB");
+        assert_eq!(human(84_300_000), "84.3 MB");
+    }
+}
