@@ -617,7 +617,7 @@ fn run_render<T: Element>(
     // The run's own error, beside its speed: a deterministic sample of pixels against the
     // teaching loop one precision higher.
     let error_start = Instant::now();
-    let error = render::measure_error(&flat, plane, &hits);
+    let error = render::measure_error(&flat, plane, &hits, bvh.as_ref());
     let error_seconds = error_start.elapsed().as_secs_f64();
 
     let images_start = Instant::now();

@@ -243,9 +243,45 @@ fn a_nested_use_bomb_is_refused_not_expanded() {
     }
     let m = err(&body);
     assert!(
-        m.contains("expands to more than") || m.contains("more than 1048576 objects"),
+        m.contains("expands to more than 16777216 nodes")
+            || m.contains("more than 4194304 objects"),
         "{m}"
     );
+}
+
+#[test]
+fn a_large_expansion_is_read_whole_with_every_object_in_place() {
+    // 2^18 spheres from 19 lines: each level uses the last one twice, moved.
+    let mut body = String::from(
+        "DEF L0 Separator { Sphere { radius 0.4 } }
+",
+    );
+    for k in 1..=18 {
+        let step = f64::from(1u32 << (k / 3)) * 2.0;
+        let t = match k % 3 {
+            0 => format!("{step} 0 0"),
+            1 => format!("0 {step} 0"),
+            _ => format!("0 0 {step}"),
+        };
+        body += &format!(
+            "DEF L{k} Separator {{ USE L{} Translation {{ translation {t} }} USE L{} }}\n",
+            k - 1,
+            k - 1
+        );
+    }
+    let s = ok(&body);
+    // Each DEF is also drawn where it stands: 2^0 + 2^1 + … + 2^18 spheres.
+    assert_eq!(s.spheres.len(), (1 << 19) - 1);
+    // The last level's 2^18 in places of their own (the translations compose), the
+    // earlier levels' at some of the same places.
+    let mut centres: Vec<[u64; 3]> = s
+        .spheres
+        .iter()
+        .map(|s| s.center.to_array().map(f64::to_bits))
+        .collect();
+    centres.sort_unstable();
+    centres.dedup();
+    assert_eq!(centres.len(), 1 << 18);
 }
 
 /// Each example against a TOML equivalent: the same objects bit for bit where the

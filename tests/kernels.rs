@@ -22,7 +22,9 @@ use tracer::scene::Scene;
 use tracer::stages::camera::{ImagePlane, camera_frame};
 use tracer::stages::rays::direction_camera;
 use tracer::stages::render::bvh::Bvh;
-use tracer::stages::render::{Hits, Kernel, RenderScene, Shader, TraceCost, exr_values, trace};
+use tracer::stages::render::{
+    Hits, Kernel, RenderScene, Shader, TraceCost, exr_values, measure_error, trace,
+};
 use tracer::stages::slab3d::{SlabRay, box_robust};
 use tracer::stages::sphere::{SphereRay, sphere_hit, sphere_stable};
 
@@ -196,6 +198,9 @@ struct Hardness {
     graze_hits: u64,
     ties: u64,
     culled: u64,
+    /// Sampled pixels where the run and its reference disagree inside a band (where the
+    /// error sample's culling must keep the objects just outside their bounds).
+    sampled_in_band: u64,
 }
 
 fn hardness<T: Real>(rs: &RenderScene<T>, plane: &ImagePlane<T>, h: &mut Hardness) {
@@ -300,6 +305,17 @@ fn check_scene<T: Element>(text: &str, seed: u64, h: &mut Hardness) {
     // The scalar kernel is the reference loop itself.
     let (scalar, _) = trace(&rs, &plane, Kernel::Scalar, None, &|| ());
     assert_eq!(scalar.id, want.id, "seed {seed}");
+    // The error sample, judged through the BVH's line query, as against every object.
+    let all = serde_json::to_string(&measure_error(&rs, &plane, &want, None)).unwrap();
+    let culled = measure_error(&rs, &plane, &want, Some(&bvh));
+    assert_eq!(
+        serde_json::to_string(&culled).unwrap(),
+        all,
+        "seed {seed}, {}\n{text}",
+        T::NAME
+    );
+    let a = &culled.accuracy;
+    h.sampled_in_band += a.disagreements_in_band;
 }
 
 #[test]
@@ -318,6 +334,10 @@ fn packet_kernel_equals_the_teaching_loop_bit_for_bit() {
         assert!(h.graze_hits > 0, "no hit in a graze band: {h:?}");
         assert!(h.ties > 100, "too few ties: {h:?}");
         assert!(h.culled > 0, "the BVH culled nothing: {h:?}");
+        assert!(
+            h.sampled_in_band > 0,
+            "no sampled disagreement in a band: {h:?}"
+        );
     }
 }
 
@@ -350,6 +370,31 @@ fn without_its_margin_the_bvh_would_miss_grazing_hits() {
         .sum();
     eprintln!("pixels lost with margin 0: {lost}");
     assert!(lost > 0);
+}
+
+/// Whether the error sample through a BVH of margin `ulps` differs from the sample
+/// against every object.
+fn error_sample_differs<T: Element>(text: &str, ulps: f64) -> bool {
+    let scene = Scene::parse("hard", text).unwrap();
+    let c = &scene.camera;
+    let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
+    let plane = ImagePlane::<T>::new(c, &frame);
+    let rs = RenderScene::<T>::new(&scene);
+    let want = reference(&rs, &plane);
+    let bvh = Bvh::build_with_margin(&rs, plane.e, ulps);
+    let culled = measure_error(&rs, &plane, &want, Some(&bvh));
+    culled.accuracy != measure_error(&rs, &plane, &want, None).accuracy
+}
+
+#[test]
+fn without_its_margin_the_error_sample_would_lose_band_cases() {
+    // The comparison in check_scene can fail: with no margin the band's objects just
+    // outside their bounds are left out, and disagreements in the band become errors.
+    let differ = (0..400)
+        .filter(|&seed| error_sample_differs::<f32>(&hard_scene(seed), 0.0))
+        .count();
+    eprintln!("scenes whose error sample differs with margin 0: {differ}");
+    assert!(differ > 0);
 }
 
 /// A review found this: in `f64`, a tiny sphere 6e5 from the origin and 10 from the eye,

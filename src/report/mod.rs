@@ -658,8 +658,14 @@ fn render_rows<T: Element>(scene: &Scene, timing: Timing, forms: &[FormName]) ->
             });
             let (error, identical) = match &teaching {
                 Some((t_hits, t_error)) if t_hits.identical(&hits) => (t_error.clone(), Some(true)),
-                Some(_) => (render::measure_error(&rs, &plane, &hits), Some(false)),
-                None => (render::measure_error(&rs, &plane, &hits), None),
+                Some(_) => (
+                    render::measure_error(&rs, &plane, &hits, bvh.as_ref()),
+                    Some(false),
+                ),
+                None => (
+                    render::measure_error(&rs, &plane, &hits, bvh.as_ref()),
+                    None,
+                ),
             };
             if kernel == Kernel::Scalar {
                 teaching = Some((hits, error.clone()));

@@ -35,12 +35,14 @@ pub const IV_RESOLUTION: [u32; 2] = [512, 512];
 /// Nodes nest at most this deep (a hostile file cannot exhaust the stack).
 const MAX_DEPTH: usize = 64;
 
-/// At most this many nodes are visited, `USE`s expanded (a file of nested `USE`s can
-/// describe 2^64 spheres in a few lines).
-const MAX_VISITS: usize = 1 << 22;
+/// At most this many nodes are visited, `USE`s expanded: 2²⁴ = 16 777 216, four for
+/// each of [`MAX_OBJECTS`] objects (a `Separator` holding a `Translation`, a `Material`
+/// and a `Sphere`). A file of nested `USE`s can describe 2⁶⁴ spheres in a few lines; a
+/// visit costs about 60 ns, so the cap is about a second of walking.
+pub const MAX_VISITS: usize = 1 << 24;
 
-/// At most this many objects, as a TOML scene of the largest size could hold.
-const MAX_OBJECTS: usize = 1 << 20;
+/// At most this many objects, as many as a TOML scene may have (its tables written out).
+pub const MAX_OBJECTS: usize = super::MAX_OBJECTS;
 
 /// The camera as the file gives it, for the camera stage's numbers and figure.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]

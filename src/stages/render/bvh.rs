@@ -412,6 +412,61 @@ impl Bvh {
     }
 }
 
+impl Bvh {
+    /// Every object whose bound, grown by its margin, meets the whole line `e + t·D`
+    /// (every `t`, behind the eye too), into `out` in id order: the objects the error
+    /// sample must judge a ray against ([`super::measure_error`], which derives why the
+    /// margin covers them). `stack` is scratch space.
+    pub fn along_line(&self, e: [f64; 3], D: [f64; 3], out: &mut Vec<u32>, stack: &mut Vec<u32>) {
+        out.clear();
+        if self.nodes.is_empty() {
+            return;
+        }
+        stack.clear();
+        stack.push(0);
+        while let Some(k) = stack.pop() {
+            let node = self.nodes[k as usize];
+            if !line_meets_box(e, D, node.lo, node.hi, node.margin) {
+                continue;
+            }
+            if node.count > 0 {
+                let first = node.first as usize;
+                let leaf = &self.objects[first..first + node.count as usize];
+                out.extend(
+                    leaf.iter()
+                        .filter(|o| line_meets_box(e, D, o.lo, o.hi, o.margin))
+                        .map(|o| o.id),
+                );
+            } else {
+                stack.push(node.first);
+                stack.push(k + 1);
+            }
+        }
+        out.sort_unstable();
+    }
+}
+
+/// Whether the line `e + t·D`, for any `t`, meets the box `[lo − m, hi + m]`: the slab
+/// test on the whole line, relative to `e`. Its `f64` roundings (a difference and a
+/// division per bound) move each `t` by at most `2·2⁻⁵³` of itself, so `tnear` is
+/// allowed to pass `tfar` by `2⁻⁴⁸` of their size: a line grazing the grown box is kept.
+fn line_meets_box(e: [f64; 3], D: [f64; 3], lo: [f64; 3], hi: [f64; 3], m: f64) -> bool {
+    let (mut tnear, mut tfar) = (f64::NEG_INFINITY, f64::INFINITY);
+    for a in 0..3 {
+        let (l, h) = (lo[a] - m - e[a], hi[a] + m - e[a]);
+        if D[a] == 0.0 {
+            if l > 0.0 || h < 0.0 {
+                return false;
+            }
+            continue;
+        }
+        let (t1, t2) = (l / D[a], h / D[a]);
+        tnear = tnear.max(t1.min(t2));
+        tfar = tfar.min(t1.max(t2));
+    }
+    tnear <= tfar + 2f64.powi(-48) * tnear.abs().max(tfar.abs())
+}
+
 /// The union of the objects' boxes.
 fn bounds_of(objects: &[Bound]) -> ([f64; 3], [f64; 3]) {
     objects.iter().fold(

@@ -122,11 +122,31 @@ pub struct Sample {
 /// The nearest hit along `e + t·D`: `(t, object id)` — the lecture's loop.
 #[inline]
 pub fn closest_hit<T: Real>(scene: &RenderScene<T>, e: T::V3, D: T::V3) -> Option<(T, usize)> {
+    closest_hit_among(
+        scene,
+        e,
+        D,
+        scene.spheres.iter().enumerate(),
+        scene.boxes.iter().enumerate(),
+    )
+}
+
+/// [`closest_hit`] over some of the objects, each given with its index among the
+/// spheres or among the boxes, in ascending order (ties go to the lower id, as over all
+/// of them).
+#[inline]
+pub fn closest_hit_among<'s, T: Real + 's>(
+    scene: &RenderScene<T>,
+    e: T::V3,
+    D: T::V3,
+    spheres: impl Iterator<Item = (usize, &'s SphereAt<T>)>,
+    boxes: impl Iterator<Item = (usize, &'s BoxAt<T>)>,
+) -> Option<(T, usize)> {
     let t_min = T::from_f64(T_MIN_PRIMARY);
     let mut best_t = T::INFINITY;
     let mut best: Option<usize> = None;
     let sphere_ray = SphereRay::new(e, D);
-    for (k, s) in scene.spheres.iter().enumerate() {
+    for (k, s) in spheres {
         if let Some(t) = sphere_hit(&sphere_ray, s.center, s.radius, t_min)
             && t < best_t
         {
@@ -136,7 +156,7 @@ pub fn closest_hit<T: Real>(scene: &RenderScene<T>, e: T::V3, D: T::V3) -> Optio
     }
     if !scene.boxes.is_empty() {
         let ray = SlabRay::new(e, D);
-        for (k, b) in scene.boxes.iter().enumerate() {
+        for (k, b) in boxes {
             if let Some(t) = box_robust(&ray, b.min, b.max).t
                 && t < best_t
             {
@@ -747,10 +767,35 @@ pub fn error_sample_size(pixels: u64, objects: usize) -> u64 {
 }
 
 /// Measure the error of `hits`, traced from `scene` through `plane` ([`RenderError`]).
+///
+/// With `bvh` (the render's), each sampled ray is judged only against the objects whose
+/// bound, grown by its margin, meets the ray's whole line ([`bvh::Bvh::along_line`]),
+/// and the result is the same as against every object (`tests/kernels.rs` compares
+/// them). Why no object that matters is left out, for a sphere of centre `c` and radius
+/// `R` whose centre is `x` from the line, `f = e − c`, `ε` the run's unit roundoff:
+///
+/// - *the reference hits it* only if its computed `h = R² − x² ≥ 0` or nearly: then
+///   `x ≤ R` plus a few of the reference's roundings;
+/// - *it is in the tangency band* ([`sphere::in_band`]) when `|h_ref| ≤ 2δh` with
+///   `δh = γ₁₆(R + x)(|f| + R + x)`. For `x > R` that is `(x − R)(x + R) ≤ 2γ₁₆(R + x)
+///   (|f| + R + x)`, so `x − R ≤ 2γ₁₆(|f| + 2R + (x − R))`, and with `γ₁₆ ≈ 16ε`,
+///   `x − R ≤ 33ε(|f| + 2R) ≤ 66ε(|f| + R)`, the roundings of `δh` and the reference's
+///   own error included.
+///
+/// For a box of centre `c` and half-diagonal `R`: the band ([`slab3d::in_band`]) is
+/// `|tfar − tnear| ≤ 4γ₃·max(|tnear|, |tfar|)`, and both ends are points within
+/// `|tfar − tnear|·|D|` of the box, at most `|c − e| + R` plus that from the eye, so the
+/// line passes within `4γ₃(|c − e| + R)(1 + 13ε) ≤ 13ε(|c − e| + R)` of it. A slab the
+/// line is parallel to (`1/D` infinite) is left out of that test, so for such a ray every
+/// box is judged.
+///
+/// The BVH's margins are [`bvh::MARGIN_ULPS`]` = 256` units of `ε(|c − e| + R)`, more
+/// than the 66 and 13 needed.
 pub fn measure_error<T: Real>(
     scene: &RenderScene<T>,
     plane: &ImagePlane<T>,
     hits: &Hits<T>,
+    bvh: Option<&bvh::Bvh>,
 ) -> RenderError {
     let (x, y) = (plane.X as u64, plane.Y as u64);
     let n = x * y;
@@ -758,40 +803,78 @@ pub fn measure_error<T: Real>(
     let reference = scene.widen();
     let e = plane.e;
     let e_ref = widen::<T>(e);
+    let spheres = scene.spheres.len();
     let judged: Vec<Judged> = (0..m)
         .into_par_iter()
-        .map(|s| {
-            let k = s * n / m;
-            let (r, i) = (k / x, k % x);
-            let D = direction_camera(plane, i as u32, (y - 1 - r) as u32);
-            let D_ref = widen::<T>(D);
-            let t_ref = closest_hit(&reference, e_ref, D_ref).map(|(t, _)| t.to_f64());
-            let t_min = T::from_f64(T_MIN_PRIMARY);
-            let spheres_in_band = scene.spheres.iter().zip(&reference.spheres).any(|(s, r)| {
-                let run = sphere_stable(e, D, s.center, s.radius, t_min);
-                let exact = sphere_stable(e_ref, D_ref, r.center, r.radius, t_min.to_reference());
-                sphere::in_band(&run, &exact)
-            });
-            let ray_ref = SlabRay::new(e_ref, D_ref);
-            let boxes_in_band = reference
-                .boxes
-                .iter()
-                .any(|b| slab3d::in_band::<T>(&box_robust(&ray_ref, b.min, b.max)));
-            let hit = hits.hit(k as usize);
-            let surface = hit.map(|(t, id)| {
-                let p = e + D * t;
-                match id.checked_sub(scene.spheres.len()) {
-                    None => sphere::surface_distance::<T>(p, &reference.spheres[id]),
-                    Some(b) => slab3d::surface_distance::<T>(p, &reference.boxes[b]),
+        .map_init(
+            || (Vec::new(), Vec::new()),
+            |(ids, stack), s| {
+                let k = s * n / m;
+                let (r, i) = (k / x, k % x);
+                let D = direction_camera(plane, i as u32, (y - 1 - r) as u32);
+                let D_ref = widen::<T>(D);
+                let ray_ref: SlabRay<T::Reference> = SlabRay::new(e_ref, D_ref);
+                let (sphere_ids, box_ids): (&[u32], &[u32]) = match bvh {
+                    Some(bvh) => {
+                        let (e64, D64) = (e.to_dvec3().to_array(), D.to_dvec3().to_array());
+                        bvh.along_line(e64, D64, ids, stack);
+                        ids.split_at(ids.partition_point(|&id| (id as usize) < spheres))
+                    }
+                    None => (&[], &[]),
+                };
+                let parallel = ray_ref
+                    .inv
+                    .iter()
+                    .any(|x: &T::Reference| !x.to_f64().is_finite());
+                let some_spheres = || sphere_ids.iter().map(|&id| id as usize);
+                let some_boxes = || box_ids.iter().map(|&id| id as usize - spheres);
+                let t_ref = match bvh {
+                    Some(_) => closest_hit_among(
+                        &reference,
+                        e_ref,
+                        D_ref,
+                        some_spheres().map(|k| (k, &reference.spheres[k])),
+                        some_boxes().map(|k| (k, &reference.boxes[k])),
+                    ),
+                    None => closest_hit(&reference, e_ref, D_ref),
                 }
-            });
-            Judged::of::<T>(
-                hit.map(|(t, _)| t.to_f64()),
-                t_ref,
-                spheres_in_band || boxes_in_band,
-                surface,
-            )
-        })
+                .map(|(t, _)| t.to_f64());
+                let t_min = T::from_f64(T_MIN_PRIMARY);
+                let sphere_in_band = |k: usize| {
+                    let (s, r) = (&scene.spheres[k], &reference.spheres[k]);
+                    let run = sphere_stable(e, D, s.center, s.radius, t_min);
+                    let exact =
+                        sphere_stable(e_ref, D_ref, r.center, r.radius, t_min.to_reference());
+                    sphere::in_band(&run, &exact)
+                };
+                let box_in_band = |k: usize| {
+                    let b = &reference.boxes[k];
+                    slab3d::in_band::<T>(&box_robust(&ray_ref, b.min, b.max))
+                };
+                let spheres_in_band = match bvh {
+                    Some(_) => some_spheres().any(sphere_in_band),
+                    None => (0..spheres).any(sphere_in_band),
+                };
+                let boxes_in_band = match bvh {
+                    Some(_) if !parallel => some_boxes().any(box_in_band),
+                    _ => (0..scene.boxes.len()).any(box_in_band),
+                };
+                let hit = hits.hit(k as usize);
+                let surface = hit.map(|(t, id)| {
+                    let p = e + D * t;
+                    match id.checked_sub(spheres) {
+                        None => sphere::surface_distance::<T>(p, &reference.spheres[id]),
+                        Some(b) => slab3d::surface_distance::<T>(p, &reference.boxes[b]),
+                    }
+                });
+                Judged::of::<T>(
+                    hit.map(|(t, _)| t.to_f64()),
+                    t_ref,
+                    spheres_in_band || boxes_in_band,
+                    surface,
+                )
+            },
+        )
         .collect();
     let mut tally = crate::measure::Tally::default();
     for j in &judged {
