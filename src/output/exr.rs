@@ -18,6 +18,11 @@
 //! | RLE (`exr`) | 47.3 MB | 0.16 | |
 //! | ZIP, deflate level 4 (`exr`) | 6.5 MB | 0.22 | |
 //! | ZIP, deflate level 1 (here) | 7.3 MB | 0.07 | zlib-rs, reused buffers |
+//! | ZIP, libdeflate level 1 (`libdeflater`) | 6.6 MB | 0.15–0.18 | against 0.08–0.11 for zlib-rs in the same session |
+//!
+//! (The libdeflate row: `render.json`'s `seconds.exr` of six runs each of `tracer --stage
+//! render --size 1920x1080`, on 2 threads of an Intel Xeon; libdeflate's level 1 is a
+//! greedy parser that compresses a tenth better, zlib-rs's a faster single-probe one.)
 //!
 //! A fresh page of file or memory costs about as much here as compressing it, so the
 //! smallest fast encoding wins: ZIP at level 1 is 6.5× smaller than RLE and more than
