@@ -634,25 +634,30 @@ fn run_render<T: Element>(
         channels: &render::EXR_CHANNELS,
         fill: &fill,
     };
-    // The same picture by the lecture's own forms, where the scene is small enough for a
-    // loop without a BVH: its failures (a far sphere's speckle) become visible.
+    // The same picture by the lecture's own forms, through the BVH with the lecture
+    // forms' margin: its failures (a far sphere's speckle) become visible.
     let lecture_start = Instant::now();
-    let tests = u64::from(x) * u64::from(y) * scene.object_count() as u64;
-    let (lecture_png, lecture_json) = if tests <= render::LECTURE_RENDER_BUDGET {
-        let (img, differing) = render::lecture_render(&flat, plane, &hits, config.png_encoding);
-        (
+    let lecture = render::lecture_render(&flat, plane, &hits, config.png_encoding, bvh.as_ref());
+    let (lecture_png, lecture_json) = match lecture {
+        Ok((img, differing)) => (
             Some(img),
             serde_json::json!({ "written": true, "pixels_differing": differing }),
-        )
-    } else {
-        let reason = format!(
-            "{tests} lecture-form tests (pixels × objects) is over the budget of {} (2^26): the lecture loop has no BVH",
-            render::LECTURE_RENDER_BUDGET
-        );
-        (
-            None,
-            serde_json::json!({ "written": false, "reason": reason }),
-        )
+        ),
+        Err(tests) => {
+            let reason = format!(
+                "{tests} lecture-form tests (each tile's candidates times its pixels{}) is over the budget of {} (2^26)",
+                if bvh.is_some() {
+                    ""
+                } else {
+                    "; without a BVH, every object"
+                },
+                render::LECTURE_RENDER_BUDGET
+            );
+            (
+                None,
+                serde_json::json!({ "written": false, "reason": reason }),
+            )
+        }
     };
     let lecture_seconds = lecture_start.elapsed().as_secs_f64();
 

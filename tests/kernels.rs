@@ -23,7 +23,7 @@ use tracer::stages::camera::{ImagePlane, camera_frame};
 use tracer::stages::rays::direction_camera;
 use tracer::stages::render::bvh::Bvh;
 use tracer::stages::render::{
-    Hits, Kernel, RenderScene, Shader, TraceCost, exr_values, measure_error, trace,
+    Hits, Kernel, RenderScene, Shader, TraceCost, exr_values, lecture_render, measure_error, trace,
 };
 use tracer::stages::slab3d::{SlabRay, box_robust};
 use tracer::stages::sphere::{SphereRay, sphere_hit, sphere_stable};
@@ -305,6 +305,15 @@ fn check_scene<T: Element>(text: &str, seed: u64, h: &mut Hardness) {
     // The scalar kernel is the reference loop itself.
     let (scalar, _) = trace(&rs, &plane, Kernel::Scalar, None, &|| ());
     assert_eq!(scalar.id, want.id, "seed {seed}");
+    // render.lecture.png through the BVH with the lecture forms' margin, as without.
+    let srgb = tracer::output::colormap::PngEncoding::Srgb;
+    let lecture =
+        |bvh| lecture_render(&rs, &plane, &want, srgb, bvh).map(|(img, d)| (img.into_raw(), d));
+    assert!(
+        lecture(Some(&bvh)) == lecture(None),
+        "seed {seed}, {}: lecture render\n{text}",
+        T::NAME
+    );
     // The error sample, judged through the BVH's line query, as against every object.
     let all = serde_json::to_string(&measure_error(&rs, &plane, &want, None)).unwrap();
     let culled = measure_error(&rs, &plane, &want, Some(&bvh));
@@ -395,6 +404,63 @@ fn without_its_margin_the_error_sample_would_lose_band_cases() {
         .count();
     eprintln!("scenes whose error sample differs with margin 0: {differ}");
     assert!(differ > 0);
+}
+
+#[test]
+fn without_its_margin_the_lecture_render_would_lose_false_hits() {
+    // The lecture render's comparison in check_scene can fail: with no margin the BVH
+    // drops objects the lecture's discriminant calls hit from farther than the stable
+    // forms would (far spheres in f32).
+    let srgb = tracer::output::colormap::PngEncoding::Srgb;
+    let differ = (0..400)
+        .filter(|&seed| {
+            let scene = Scene::parse("hard", &hard_scene(seed)).unwrap();
+            let c = &scene.camera;
+            let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
+            let plane = ImagePlane::<f32>::new(c, &frame);
+            let rs = RenderScene::<f32>::new(&scene);
+            let want = reference(&rs, &plane);
+            let bvh = Bvh::build_with_margin(&rs, plane.e, 0.0);
+            let lecture =
+                |bvh| lecture_render(&rs, &plane, &want, srgb, bvh).map(|(img, _)| img.into_raw());
+            lecture(Some(&bvh)) != lecture(None)
+        })
+        .count();
+    eprintln!("scenes whose lecture render differs with margin 0: {differ}");
+    assert!(differ > 0);
+}
+
+#[test]
+fn the_lecture_render_needs_the_lecture_forms_margin_on_far_scenes() {
+    // Where the lecture forms fail in f32 (a unit sphere 1e4 away, an eye 1e5 from the
+    // origin), their hits stray beyond the stable forms' margin: the render through a BVH
+    // with only that margin differs from the loop over every object, with the lecture
+    // forms' margin it does not.
+    use tracer::stages::render::bvh::MARGIN_ULPS;
+    use tracer::stages::render::lecture_margin_ulps;
+    let srgb = tracer::output::colormap::PngEncoding::Srgb;
+    let mut short = 0;
+    for name in ["scenes/far_sphere.toml", "scenes/far_eye.toml"] {
+        let scene = Scene::load(Some(&common::repo(name))).unwrap();
+        let c = &scene.camera;
+        let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
+        let plane = ImagePlane::<f32>::new(c, &frame);
+        let rs = RenderScene::<f32>::new(&scene);
+        let want = reference(&rs, &plane);
+        let lecture =
+            |bvh| lecture_render(&rs, &plane, &want, srgb, bvh).map(|(img, _)| img.into_raw());
+        let all = lecture(None);
+        let full = Bvh::build(&rs, plane.e);
+        assert!(lecture(Some(&full)) == all, "{name}");
+        // Grown to the lecture margin, this is the stable forms' margin.
+        let stable_only = MARGIN_ULPS * MARGIN_ULPS / lecture_margin_ulps::<f32>();
+        let bvh = Bvh::build_with_margin(&rs, plane.e, stable_only);
+        short += usize::from(lecture(Some(&bvh)) != all);
+    }
+    assert!(
+        short > 0,
+        "the stable margin was enough everywhere: the test shows nothing"
+    );
 }
 
 /// A review found this: in `f64`, a tiny sphere 6e5 from the origin and 10 from the eye,

@@ -421,7 +421,11 @@ fn the_lecture_render_shows_where_the_lecture_forms_fail() {
     let (near, _) = differing("", "f32");
     assert!(near <= 16, "{near} pixels differ on the default scene");
 
-    // Over the budget (320 × 240 × 1000 > 2^26): no file, and the reason.
+    // 1000 small spheres at 320 × 240: 7.7e7 pixels × objects, over the budget of 2^26
+    // for the loop over every object, but each tile's rays test only the few its frustum
+    // holds, so the picture is made; when every tile sees every sphere (1000 large ones
+    // one behind the other, each filling the 10° view) it is over the budget: no file,
+    // and the reason.
     let dir = tempfile::tempdir().unwrap();
     let spheres: String = (0..1000)
         .map(|k| {
@@ -439,6 +443,26 @@ fn the_lecture_render_shows_where_the_lecture_forms_fail() {
     let o = tracer(dir.path(), &["--stage", "render", "--scene", "many.toml"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = dir.path().join("out");
+    assert!(out.join("render.lecture.png").exists());
+    let big: String = (0..1000)
+        .map(|k| {
+            format!(
+                "[[sphere]]\ncenter = [0, 0, {}]\nradius = 1000\n",
+                -2000.0 - k as f64
+            )
+        })
+        .collect();
+    std::fs::write(
+        dir.path().join("many.toml"),
+        format!("[camera]\nfov_y = 10\nresolution = [320, 240]\n{big}"),
+    )
+    .unwrap();
+    let o = tracer(
+        dir.path(),
+        &["--stage", "render", "--scene", "many.toml", "--out", "big"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = dir.path().join("big");
     assert!(!out.join("render.lecture.png").exists());
     let json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("render.json")).unwrap()).unwrap();

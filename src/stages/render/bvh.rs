@@ -152,6 +152,36 @@ impl Frustum {
         }
     }
 
+    /// The frustum of any directions from the eye `e`: each `D` written as a multiple of
+    /// `nd + u·A + v·B` in the run's frame (`nd = −d·n`, `u`, `v`), and the pyramid of
+    /// their least and greatest `A` and `B` ([`Frustum::new`]). For rays that are not
+    /// the camera form's (the lecture's `s − e`), whose `A`, `B` are not given. `None`
+    /// when a direction does not point ahead of the eye. The frame in `f64` is the run's,
+    /// orthonormal to a few of its roundings, so `A` and `B` are those of `D` to a few
+    /// units of the run's precision: within the margins of the tests.
+    pub fn of_directions(
+        e: [f64; 3],
+        [nd, u, v]: [[f64; 3]; 3],
+        dirs: impl Iterator<Item = [f64; 3]>,
+    ) -> Option<Frustum> {
+        let d2 = dot(nd, nd);
+        let (mut a, mut b) = (
+            (f64::INFINITY, f64::NEG_INFINITY),
+            (f64::INFINITY, f64::NEG_INFINITY),
+        );
+        for D in dirs {
+            // D = w·(nd + u·A + v·B) with w = D·nd/|nd|².
+            let w = dot(D, nd) / d2;
+            if w.is_nan() || w <= 0.0 {
+                return None;
+            }
+            let (A, B) = (dot(D, u) / w, dot(D, v) / w);
+            a = (a.0.min(A), a.1.max(A));
+            b = (b.0.min(B), b.1.max(B));
+        }
+        Some(Frustum::new(e, nd, u, v, a, b))
+    }
+
     /// The box `[lo, hi]` lies outside one plane by more than `margin`.
     #[inline]
     fn excludes_box(&self, lo: [f64; 3], hi: [f64; 3], margin: f64) -> bool {
@@ -368,6 +398,19 @@ impl Bvh {
     /// The objects a ray of the tile `view` may hit, nearest first, into `out`; the nodes
     /// and objects tested are counted in `cost`.
     pub fn cull(&self, view: &TileView, out: &mut Candidates, cost: &mut TraceCost) {
+        self.cull_grown(view, 1.0, out, cost);
+    }
+
+    /// [`Bvh::cull`] with every margin `grow` times larger: for forms whose hits stray
+    /// farther from the objects than the stable forms' (the lecture's discriminant,
+    /// [`super::LECTURE_MARGIN_ULPS`]).
+    pub fn cull_grown(
+        &self,
+        view: &TileView,
+        grow: f64,
+        out: &mut Candidates,
+        cost: &mut TraceCost,
+    ) {
         out.list.clear();
         if self.nodes.is_empty() {
             return;
@@ -379,7 +422,7 @@ impl Bvh {
         while let Some(k) = stack.pop() {
             let node = self.nodes[k as usize];
             cost.bvh_nodes_visited += 1;
-            if frustum.excludes_box(node.lo, node.hi, node.margin) {
+            if frustum.excludes_box(node.lo, node.hi, grow * node.margin) {
                 continue;
             }
             if node.count > 0 {
@@ -389,16 +432,17 @@ impl Bvh {
                     // A sphere's ball is the tighter bound (the box holds the ball): its
                     // box's corner farthest along a plane's normal lies `r·|n|₁ ≥ r`
                     // beyond the centre, and the box is no farther than the ball.
+                    let margin = grow * o.margin;
                     let t_min = if o.sphere {
-                        if frustum.excludes_ball(o.centre, o.radius, o.margin) {
+                        if frustum.excludes_ball(o.centre, o.radius, margin) {
                             continue;
                         }
-                        view.t_min_ball(o.centre, o.radius, o.margin)
+                        view.t_min_ball(o.centre, o.radius, margin)
                     } else {
-                        if frustum.excludes_box(o.lo, o.hi, o.margin) {
+                        if frustum.excludes_box(o.lo, o.hi, margin) {
                             continue;
                         }
-                        view.t_min(o.lo, o.hi, o.margin)
+                        view.t_min(o.lo, o.hi, margin)
                     };
                     out.list.push(Candidate { t_min, id: o.id });
                 }

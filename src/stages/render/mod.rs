@@ -168,12 +168,6 @@ pub fn closest_hit_among<'s, T: Real + 's>(
     Some((best_t, best?))
 }
 
-/// The largest `pixels × objects` for which the run also makes `render.lecture.png`:
-/// 2^26 intersection tests of the lecture forms, under two seconds on one core at the
-/// teaching loop's measured 33–48 M tests a second (docs/accuracy.md). Larger scenes skip
-/// it and say so in render.json: the lecture loop has no BVH.
-pub const LECTURE_RENDER_BUDGET: u64 = 1 << 26;
-
 /// The closest hit by the forms the lecture writes on the slide, for
 /// `render.lecture.png`: the ray is `p(t) = e + t(s − e)` with `s` in world space
 /// ([`super::rays::direction_lecture`] is the caller's), spheres by
@@ -185,55 +179,182 @@ pub fn closest_hit_lecture<T: Real>(
     e: T::V3,
     D: T::V3,
 ) -> Option<(T, usize)> {
+    closest_hit_lecture_among(scene, e, D, 0..scene.spheres.len() + scene.boxes.len())
+}
+
+/// [`closest_hit_lecture`] over the objects `ids` (ascending; spheres' ids come first).
+#[inline]
+pub fn closest_hit_lecture_among<T: Real>(
+    scene: &RenderScene<T>,
+    e: T::V3,
+    D: T::V3,
+    ids: impl Iterator<Item = usize>,
+) -> Option<(T, usize)> {
     let t_min = T::from_f64(T_MIN_PRIMARY);
     let mut best_t = T::INFINITY;
     let mut best: Option<usize> = None;
-    for (k, s) in scene.spheres.iter().enumerate() {
-        if let Some(t) = sphere_lecture(e, D, s.center, s.radius, t_min).t
+    let spheres = scene.spheres.len();
+    for id in ids {
+        let t = match id.checked_sub(spheres) {
+            None => {
+                let s = &scene.spheres[id];
+                sphere_lecture(e, D, s.center, s.radius, t_min).t
+            }
+            Some(k) => {
+                let b = &scene.boxes[k];
+                slab3d::box_lecture(e, D, b.min, b.max).t
+            }
+        };
+        if let Some(t) = t
             && t < best_t
         {
             best_t = t;
-            best = Some(k);
-        }
-    }
-    for (k, b) in scene.boxes.iter().enumerate() {
-        if let Some(t) = slab3d::box_lecture(e, D, b.min, b.max).t
-            && t < best_t
-        {
-            best_t = t;
-            best = Some(scene.spheres.len() + k);
+            best = Some(id);
         }
     }
     Some((best_t, best?))
 }
 
+/// How much farther than the stable forms' a lecture form's hit may lie from its object,
+/// as a margin of the BVH: [`bvh::MARGIN_ULPS`] plus `8/√ε` units of `ε(|c − e| + R)`.
+///
+/// The lecture discriminant `disc = b² − 4ac` is computed within `γ₁₂(b² + 4a(|f|² +
+/// R²))` of its exact value for the computed `f = e − c` ([`sphere_lecture`]'s own
+/// band), and `b² ≤ 4a|f|²`. A hit needs the computed `disc ≥ 0`, so with `x` the
+/// distance of the line from the centre, `4a(R² − x²) ≥ −4aγ₁₂(2|f|² + R²)`: `x² ≤ R² +
+/// γ₁₂(2|f|² + R²)`, `x − R ≤ √(2γ₁₂)(|f| + R) ≈ 4.9√ε(|f| + R)`, and the rounding of
+/// `f` adds `2ε|f|`. That is `4.9/√ε + 2` units (20 000 in `f32`); `8/√ε` leaves a
+/// half again. A false hit of the lecture form is near tangency, where its root is near
+/// the closest approach; behind the eye its roots stay negative (`disc ≤ b²` when `ac >
+/// 0`). The lecture's slab loop is within the stable forms' margin: each `t` carries
+/// two roundings, so its hits lie within `4ε·t|D|` of the box.
+pub fn lecture_margin_ulps<T: Real>() -> f64 {
+    bvh::MARGIN_ULPS + 8.0 / T::UNIT_ROUNDOFF.sqrt()
+}
+
+/// Lecture-form tests `render.lecture.png` may cost: `2²⁶`, under two seconds on one
+/// core at the teaching loop's measured 33–48 M tests a second (docs/accuracy.md). With
+/// a BVH the tests are each tile's candidates times its pixels; without one, pixels
+/// times objects. A render over it skips the picture and says so in render.json.
+pub const LECTURE_RENDER_BUDGET: u64 = 1 << 26;
+
 /// `render.lecture.png` — the render made with the lecture's forms throughout (ray
 /// `s − e`, [`closest_hit_lecture`]), encoded as `render.png` is — and the number of
-/// pixels whose object differs from the render's `hits`.
+/// pixels whose object differs from the render's `hits`; or, when it would cost more than
+/// [`LECTURE_RENDER_BUDGET`] tests, that number of tests.
+///
+/// With `bvh`, each 16 × 8 tile's lecture rays are gathered into a frustum
+/// ([`bvh::Frustum::of_directions`]: the lecture's rays stray from the camera form's,
+/// far from the origin by much more than the margins) and culled with the lecture
+/// forms' margin ([`lecture_margin_ulps`]); each pixel then runs the lecture loop over
+/// its tile's candidates in id order, which is the loop over every object
+/// (`tests/kernels.rs` compares them).
 pub fn lecture_render<T: Real>(
     scene: &RenderScene<T>,
     plane: &ImagePlane<T>,
     hits: &Hits<T>,
     encoding: colormap::PngEncoding,
-) -> (image::RgbImage, u64) {
+    bvh: Option<&bvh::Bvh>,
+) -> Result<(image::RgbImage, u64), u64> {
+    use packet::{TILE_H, TILE_W};
     let (x, y) = (plane.X as usize, plane.Y as usize);
+    let objects = scene.spheres.len() + scene.boxes.len();
     let enc = |c: [f32; 3]| c.map(|v| encoding.encode8(f64::from(v)));
-    let pixels: Vec<([u8; 3], bool)> = (0..x * y)
-        .into_par_iter()
-        .with_min_len(x)
-        .map(|k| {
-            // Row 0 of the image is the top, j = Y − 1.
-            let (i, j) = ((k % x) as u32, (y - 1 - k / x) as u32);
-            let D = super::rays::direction_lecture(plane, i, j);
-            let hit = closest_hit_lecture(scene, plane.e, D);
-            let id = hit.map_or(-1, |(_, id)| id as i32);
-            (enc(shade(scene, plane.e, D, hit).rgb), id != hits.id[k])
+    let ray = |k: usize| {
+        // Row 0 of the image is the top, j = Y − 1.
+        let (i, j) = ((k % x) as u32, (y - 1 - k / x) as u32);
+        super::rays::direction_lecture(plane, i, j)
+    };
+    let e64 = plane.e.to_dvec3().to_array();
+    let frame = [
+        (-(plane.n * plane.d)).to_dvec3().to_array(),
+        plane.u.to_dvec3().to_array(),
+        plane.v.to_dvec3().to_array(),
+    ];
+    let grow = lecture_margin_ulps::<T>() / bvh::MARGIN_ULPS;
+    let tiles_x = x.div_ceil(TILE_W);
+    // The pixels of tile `tx` in band `band` (rows `band·TILE_H ..`), storage order.
+    let tile_pixels = |band: usize, tx: usize| {
+        let (x0, row0) = (tx * TILE_W, band * TILE_H);
+        (row0..(row0 + TILE_H).min(y))
+            .flat_map(move |r| (x0..(x0 + TILE_W).min(x)).map(move |i| r * x + i))
+    };
+    // The tile's candidates, in id order, into `ids` (false: every object).
+    let candidates = |band: usize, tx: usize, out: &mut bvh::Candidates, ids: &mut Vec<u32>| {
+        let Some(bvh) = bvh else {
+            return false;
+        };
+        let dirs = tile_pixels(band, tx).map(|k| ray(k).to_dvec3().to_array());
+        let Some(frustum) = bvh::Frustum::of_directions(e64, frame, dirs.clone()) else {
+            return false;
+        };
+        let d_max = dirs.map(|d| dot3(d, d).sqrt()).fold(0.0, f64::max);
+        let view = bvh::TileView {
+            frustum,
+            d_max: d_max * (1.0 + 2f64.powi(-48)),
+        };
+        bvh.cull_grown(&view, grow, out, &mut TraceCost::default());
+        ids.clear();
+        ids.extend(out.list.iter().map(|c| c.id));
+        ids.sort_unstable();
+        true
+    };
+    let bands = y.div_ceil(TILE_H);
+    let scratch = || (bvh::Candidates::default(), Vec::new());
+    // Counted first only when the tests could be over the budget.
+    if (x * y) as u64 * objects as u64 > LECTURE_RENDER_BUDGET {
+        let tests: u64 = (0..bands * tiles_x)
+            .into_par_iter()
+            .map_init(scratch, |(out, ids), t| {
+                let (band, tx) = (t / tiles_x, t % tiles_x);
+                let n = if candidates(band, tx, out, ids) {
+                    ids.len()
+                } else {
+                    objects
+                };
+                (tile_pixels(band, tx).count() * n) as u64
+            })
+            .sum();
+        if tests > LECTURE_RENDER_BUDGET {
+            return Err(tests);
+        }
+    }
+    let mut rgb = vec![0u8; 3 * x * y];
+    let differing: u64 = rgb
+        .par_chunks_mut(3 * x * TILE_H)
+        .enumerate()
+        .map_init(scratch, |(out, ids), (band, rows)| {
+            let mut differing = 0;
+            for tx in 0..tiles_x {
+                let culled = candidates(band, tx, out, ids);
+                for k in tile_pixels(band, tx) {
+                    let D = ray(k);
+                    let hit = if culled {
+                        closest_hit_lecture_among(
+                            scene,
+                            plane.e,
+                            D,
+                            ids.iter().map(|&id| id as usize),
+                        )
+                    } else {
+                        closest_hit_lecture(scene, plane.e, D)
+                    };
+                    let id = hit.map_or(-1, |(_, id)| id as i32);
+                    let at = 3 * (k - band * TILE_H * x);
+                    rows[at..at + 3].copy_from_slice(&enc(shade(scene, plane.e, D, hit).rgb));
+                    differing += u64::from(id != hits.id[k]);
+                }
+            }
+            differing
         })
-        .collect();
-    let differing = pixels.iter().filter(|(_, d)| *d).count() as u64;
-    let rgb: Vec<u8> = pixels.into_iter().flat_map(|(c, _)| c).collect();
+        .sum();
     let img = image::RgbImage::from_raw(x as u32, y as u32, rgb).expect("one RGB triple per pixel");
-    (img, differing)
+    Ok((img, differing))
+}
+
+/// `a·b` of two `f64` triples.
+fn dot3(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 /// The outward unit normal where `e + t·D` hits object `id`: for a sphere
