@@ -162,6 +162,20 @@ impl Tally {
         }
     }
 
+    /// Add the cases of `later`, which come after these (the order of the cases is kept:
+    /// the mean is summed in it).
+    pub fn merge(&mut self, later: Tally) {
+        self.relative.extend(later.relative);
+        self.ulps.extend(later.ulps);
+        self.surface.extend(later.surface);
+        for (v, w) in self.verdicts.iter_mut().zip(later.verdicts) {
+            *v += w;
+        }
+        self.misses_in_band += later.misses_in_band;
+        self.hits += later.hits;
+        self.cases += later.cases;
+    }
+
     /// The summary.
     pub fn report(&self) -> FormReport {
         FormReport {

@@ -40,8 +40,8 @@ pub struct Cost {
 /// |---|---|---|---|---|---|
 /// | camera, slab2d | 0 | 0 | 96 (85) | 0 | 0 |
 /// | rays | 96 (88) | 124 (112) | 96 (90) | 0 | 0 |
-/// | sphere | 320 (290) | 320 (290) | 96 (85) | 100 (91) | 224 (205) |
-/// | slab3d | 208 (187) | 208 (187) | 112 (99) | 0 | 0 |
+/// | sphere | 130 (118) | 130 (115) | 96 (85) | 100 (91) | 224 (205) |
+/// | slab3d | 100 (89) | 108 (97) | 112 (99) | 0 | 0 |
 /// | render | 20 (18) | 24 (22) | 560 (520) | 0 | 64 (60) |
 pub fn cost(stage: Stage) -> Cost {
     let c = |per_pixel, per_object, per_object_thread| Cost {
@@ -52,8 +52,8 @@ pub fn cost(stage: Stage) -> Cost {
     match stage {
         Stage::Camera | Stage::Slab2d | Stage::All => c([0, 0], 96, [0, 0]),
         Stage::Rays => c([96, 124], 96, [0, 0]),
-        Stage::Sphere => c([320, 320], 96, [100, 224]),
-        Stage::Slab3d => c([208, 208], 112, [0, 0]),
+        Stage::Sphere => c([130, 130], 96, [100, 224]),
+        Stage::Slab3d => c([100, 108], 112, [0, 0]),
         Stage::Render => c([20, 24], 560, [0, 64]),
     }
 }
@@ -86,14 +86,30 @@ pub fn need(stages: &[Stage], pixels: u64, objects: u64, threads: u64, wide: boo
         bytes: of(Stage::Camera),
         stage: None,
     };
-    stages
+    let largest = stages
         .iter()
         .map(|&s| Need {
             bytes: of(s),
             stage: Some(s),
         })
-        .fold(traces, |a, b| if b.bytes > a.bytes { b } else { a })
+        .fold(traces, |a, b| if b.bytes > a.bytes { b } else { a });
+    // What the stages before and after it leave behind: memory they free is not all
+    // given back to the system (the allocator keeps some of its heap), measured 7–13 %
+    // of their peaks (`--stage all` at 2048 × 2048: 544 MB against 492 MB for the sphere
+    // stage alone; at 2048 × 1536, 439 against 373); a sixth of the others' is counted.
+    let others: u64 = stages
+        .iter()
+        .map(|&s| of(s) - BASE)
+        .fold(0u64, u64::saturating_add)
+        .saturating_sub(largest.bytes.saturating_sub(BASE));
+    Need {
+        bytes: largest.bytes.saturating_add(others / RETAINED_SHARE),
+        ..largest
+    }
 }
+
+/// One in this many bytes of the other stages' peaks is counted as kept ([`need`]).
+const RETAINED_SHARE: u64 = 6;
 
 /// What the machine has available, in bytes, and where that figure comes from; `None`
 /// where it cannot be read (not Linux).
@@ -205,7 +221,12 @@ mod tests {
         let all = Stage::All.expand();
         let n = need(&all, 1 << 20, 5, 2, false);
         assert_eq!(n.stage, Some(Stage::Sphere));
-        assert_eq!(n.bytes, BASE + 320 * (1 << 20) + 96 * 5 + 100 * 5 * 2);
+        let sphere = 130 * (1 << 20) + 96 * 5 + 100 * 5 * 2;
+        // camera, slab2d: 96 an object; rays 96 a pixel and an object; slab3d 100 and
+        // 112; render 20 and 560.
+        let others =
+            2 * 96 * 5 + (96 << 20) + 96 * 5 + (100 << 20) + 112 * 5 + (20 << 20) + 560 * 5;
+        assert_eq!(n.bytes, BASE + sphere + others / 6);
         // Many objects and few pixels: the render's BVH, or the sphere stage's solves.
         let n = need(&[Stage::Render], 1024, 1_000_000, 2, false);
         assert_eq!(n.bytes, BASE + 20 * 1024 + 560 * 1_000_000);

@@ -43,7 +43,7 @@ fn every_stage_stays_under_its_estimate_and_near_it() {
                     "--stage",
                     stage,
                     "--size",
-                    "1536x1024",
+                    "2048x1536",
                     "--precision",
                     precision,
                 ],
@@ -54,10 +54,12 @@ fn every_stage_stays_under_its_estimate_and_near_it() {
                 peak <= estimate,
                 "--stage {stage} {precision}: peak {peak:e} over the estimate {estimate:e}"
             );
-            // Not far under: the per-pixel cost is most of it at 1.5 Mpixel, and the
-            // coefficients are the measured ones rounded up by about a tenth. The render's
-            // is measured at up to 2048², where its fixed buffers still count.
-            let slack = if stage == "render" { 2.5 } else { 1.3 };
+            // Not far under: the coefficients are the slopes measured from 1024² to 2048²
+            // rounded up by about a tenth, but a peak is a step function of the size (a
+            // vector doubles its capacity when it fills), so between the measured sizes
+            // it can lie well under the line (slab3d in f64 here: 226 MB against 365
+            // estimated). The render's fixed buffers count for more.
+            let slack = if stage == "render" { 2.5 } else { 1.7 };
             assert!(
                 estimate <= slack * peak + 8e6,
                 "--stage {stage} {precision}: estimate {estimate:e} far above the peak {peak:e}"
@@ -101,7 +103,7 @@ fn a_run_that_would_need_more_than_memory_allows_is_refused_before_any_work() {
     let need = memory::need(&Stage::All.expand(), 16384 * 2048, 5, 1, false);
     assert!(
         e.contains("error: --stage all at 16384 × 2048 with 5 objects needs about")
-            && e.contains("its sphere stage: 320 bytes a pixel")
+            && e.contains("its sphere stage: 130 bytes a pixel")
             && e.contains("more than the 2.15 GB that --memory allows")
             && e.contains("--stage render alone needs"),
         "{e}"

@@ -164,6 +164,41 @@ fn output_is_identical_for_one_and_two_threads() {
     assert!(exr1 == exr2, "render.exr differs between 1 and 2 threads");
 }
 
+/// The diagnostic stages judge rows in parallel and put their tallies together in row
+/// order: every file but the timings is the same for any thread count.
+#[test]
+fn every_stage_writes_the_same_files_on_one_and_three_threads() {
+    let run = |threads: &str| {
+        let dir = tempfile::tempdir().unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_tracer"))
+            .args([
+                "--scene",
+                &repo("scenes/far_eye.toml").display().to_string(),
+            ])
+            .args(["--size", "97x61", "--precision", "f32"])
+            .env("RAYON_NUM_THREADS", threads)
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir.path().join("out"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            // render.json holds the run's timings.
+            .filter(|p| !p.ends_with("render.json"))
+            .map(|p| (p.display().to_string(), std::fs::read(&p).unwrap()))
+            .map(|(p, b)| (p.rsplit('/').next().unwrap().to_string(), b))
+            .collect();
+        files.sort();
+        files
+    };
+    let (one, three) = (run("1"), run("3"));
+    assert!(one.len() >= 20, "{}", one.len());
+    for ((name, a), (_, b)) in one.iter().zip(&three) {
+        assert!(a == b, "{name} differs between 1 and 3 threads");
+    }
+}
+
 #[test]
 fn no_nan_in_any_channel_of_any_shipped_scene() {
     let mut scenes: Vec<_> = std::fs::read_dir(repo("scenes"))

@@ -47,8 +47,8 @@ use crate::draw::{self, Align, Canvas, Rgb, fmt_num, fmt_t, palette};
 use crate::measure::{FormReport, Judged, Tally};
 use crate::output::{Artifact, ExrImage};
 use crate::precision::{Real, Vector3, widen};
-use crate::raster;
 use crate::scene::{AxisBox, Scene};
+use rayon::prelude::*;
 
 /// A ray prepared for slab tests: origin and inverse direction `1/D` (±∞ for ±0).
 #[derive(Clone, Copy, Debug)]
@@ -295,20 +295,37 @@ const FACE_COLORS: [Rgb; 8] = [
     [40, 40, 48],
 ];
 
-/// Per-pixel results.
+/// Per-pixel results, as the stage's files need them (32 bytes: each value the `f32` its
+/// `f64` rounds to; both forms' judgements go straight into their tallies).
+#[derive(Clone, Copy, Debug)]
 struct PixelBoxes {
-    class: usize,
-    face: f64,
+    z: f32,
+    t: f32,
+    tnear: f32,
+    tfar: f32,
+    face: f32,
     id: i32,
-    t: f64,
-    z: f64,
-    tnear: f64,
-    tfar: f64,
+    class: u8,
     lecture_hit: bool,
     robust_hit: bool,
-    /// Both forms judged against the reference, and the band.
-    judged: [Judged; 2],
     in_band: bool,
+}
+
+impl Default for PixelBoxes {
+    fn default() -> PixelBoxes {
+        PixelBoxes {
+            z: f32::INFINITY,
+            t: f32::INFINITY,
+            tnear: f32::INFINITY,
+            tfar: f32::NEG_INFINITY,
+            face: -1.0,
+            id: -1,
+            class: MISS as u8,
+            lecture_hit: false,
+            robust_hit: false,
+            in_band: false,
+        }
+    }
 }
 
 /// What the stage measured.
@@ -348,69 +365,36 @@ fn measure<T: Real>(
     let boxes: Vec<BoxAt<T>> = scene.boxes.iter().map(BoxAt::new).collect();
     let boxes_ref: Vec<BoxAt<T::Reference>> = boxes.iter().map(BoxAt::widen).collect();
     let first_id = scene.spheres.len() as i32;
-    let pixels = raster::map_pixels(plane.X, plane.Y, row_done, |i, j| {
-        let e = plane.e;
-        let D = direction_camera(&plane, i, j);
-        let (judged, in_band) = measure_ray(&boxes, &boxes_ref, e, D);
-        let ray = SlabRay::new(e, D);
-        let mut best: Option<(usize, T, Slabs<T, 3>)> = None;
-        let mut lecture_hit = false;
-        let mut first = None;
-        for (k, b) in boxes.iter().enumerate() {
-            let s = box_robust(&ray, b.min, b.max);
-            first.get_or_insert(s);
-            lecture_hit |= box_lecture(e, D, b.min, b.max).verdict.is_hit();
-            if let Some(t) = s.t
-                && best.is_none_or(|(_, bt, _)| t < bt)
-            {
-                best = Some((k, t, s));
+    // Rows in parallel, each written in place and judged into its own tallies, put
+    // together in row order (the same bits whatever the thread count).
+    let (w, h) = (plane.X as usize, plane.Y as usize);
+    let mut pixels = vec![PixelBoxes::default(); w * h];
+    let empty = || -> [Tally; 2] { Default::default() };
+    let tallies = pixels
+        .par_chunks_mut(w.max(1))
+        .enumerate()
+        .map(|(r, row)| {
+            let mut tally = empty();
+            // Row 0 of the image is the top, j = Y − 1.
+            let j = (h - 1 - r) as u32;
+            for (i, px) in row.iter_mut().enumerate() {
+                *px = measure_pixel(
+                    &plane, &boxes, &boxes_ref, first_id, i as u32, j, &mut tally,
+                );
             }
-        }
-        let shown = best.map(|(_, _, s)| s).or(first);
-        let (tnear, tfar) = shown.map_or((f64::INFINITY, f64::NEG_INFINITY), |s| {
-            (s.tnear.to_f64(), s.tfar.to_f64())
+            row_done();
+            tally
+        })
+        .reduce(empty, |mut before, after| {
+            for (b, a) in before.iter_mut().zip(after) {
+                b.merge(a);
+            }
+            before
         });
-        match best {
-            Some((k, t, s)) => {
-                let face = hit_face(&s, D.to_array()).unwrap_or(0);
-                let class = if s.verdict == SlabVerdict::Inside {
-                    INSIDE
-                } else {
-                    face
-                };
-                PixelBoxes {
-                    class,
-                    face: face as f64,
-                    id: first_id + k as i32,
-                    t: t.to_f64(),
-                    z: t.to_f64() * D.length().to_f64(),
-                    tnear,
-                    tfar,
-                    lecture_hit,
-                    robust_hit: true,
-                    judged,
-                    in_band,
-                }
-            }
-            None => PixelBoxes {
-                class: MISS,
-                face: -1.0,
-                id: -1,
-                t: f64::INFINITY,
-                z: f64::INFINITY,
-                tnear,
-                tfar,
-                lecture_hit,
-                robust_hit: false,
-                judged,
-                in_band,
-            },
-        }
-    });
     let mut face_counts = [0u64; 6];
     let (mut inside, mut misses, mut disagree, mut lecture_only_misses) = (0, 0, 0, 0);
     for p in &pixels {
-        match p.class {
+        match p.class as usize {
             MISS => misses += 1,
             INSIDE => inside += 1,
             f => face_counts[f] += 1,
@@ -420,13 +404,7 @@ fn measure<T: Real>(
             lecture_only_misses += u64::from(p.robust_hit);
         }
     }
-    let form_report = |k: usize| {
-        let mut tally = Tally::default();
-        for p in &pixels {
-            tally.add(&p.judged[k]);
-        }
-        tally.report()
-    };
+    let form_report = |k: usize| tallies[k].report();
     let report = Slab3dReport {
         precision: T::NAME,
         boxes: boxes.len(),
@@ -441,6 +419,73 @@ fn measure<T: Real>(
         robust: form_report(1),
     };
     (report, pixels)
+}
+
+/// One pixel of the stage: the nearest box by the robust form, whether the lecture form
+/// hits any, and both forms judged against the reference into `tally`.
+fn measure_pixel<T: Real>(
+    plane: &ImagePlane<T>,
+    boxes: &[BoxAt<T>],
+    boxes_ref: &[BoxAt<T::Reference>],
+    first_id: i32,
+    i: u32,
+    j: u32,
+    tally: &mut [Tally; 2],
+) -> PixelBoxes {
+    let e = plane.e;
+    let D = direction_camera(plane, i, j);
+    let (judged, in_band) = measure_ray(boxes, boxes_ref, e, D);
+    for (t, judged) in tally.iter_mut().zip(&judged) {
+        t.add(judged);
+    }
+    let ray = SlabRay::new(e, D);
+    let mut best: Option<(usize, T, Slabs<T, 3>)> = None;
+    let mut lecture_hit = false;
+    let mut first = None;
+    for (k, b) in boxes.iter().enumerate() {
+        let s = box_robust(&ray, b.min, b.max);
+        first.get_or_insert(s);
+        lecture_hit |= box_lecture(e, D, b.min, b.max).verdict.is_hit();
+        if let Some(t) = s.t
+            && best.is_none_or(|(_, bt, _)| t < bt)
+        {
+            best = Some((k, t, s));
+        }
+    }
+    let shown = best.map(|(_, _, s)| s).or(first);
+    let (tnear, tfar) = shown.map_or((f64::INFINITY, f64::NEG_INFINITY), |s| {
+        (s.tnear.to_f64(), s.tfar.to_f64())
+    });
+    let (tnear, tfar) = (tnear as f32, tfar as f32);
+    match best {
+        Some((k, t, s)) => {
+            let face = hit_face(&s, D.to_array()).unwrap_or(0);
+            let class = if s.verdict == SlabVerdict::Inside {
+                INSIDE
+            } else {
+                face
+            };
+            PixelBoxes {
+                z: (t.to_f64() * D.length().to_f64()) as f32,
+                t: t.to_f64() as f32,
+                tnear,
+                tfar,
+                face: face as f32,
+                id: first_id + k as i32,
+                class: class as u8,
+                lecture_hit,
+                robust_hit: true,
+                in_band,
+            }
+        }
+        None => PixelBoxes {
+            tnear,
+            tfar,
+            lecture_hit,
+            in_band,
+            ..PixelBoxes::default()
+        },
+    }
 }
 
 /// The report alone, for tests.
@@ -458,15 +503,14 @@ pub fn run<T: Real>(
 ) -> Vec<Artifact> {
     let (report, pixels) = measure::<T>(scene, frame, row_done);
     let [X, Y] = scene.camera.resolution;
-    let channel =
-        |f: &dyn Fn(&PixelBoxes) -> f64| pixels.iter().map(|p| f(p) as f32).collect::<Vec<f32>>();
+    let channel = |f: &dyn Fn(&PixelBoxes) -> f32| pixels.iter().map(f).collect::<Vec<f32>>();
     let depth = ExrImage::new(X as usize, Y as usize)
         .with("Z", channel(&|p| p.z))
         .with("t", channel(&|p| p.t))
         .with("tnear", channel(&|p| p.tnear))
         .with("tfar", channel(&|p| p.tfar))
         .with("face", channel(&|p| p.face))
-        .with("id", channel(&|p| f64::from(p.id)));
+        .with("id", channel(&|p| p.id as f32));
     let (pi, pj) = pixel.unwrap_or((X / 2, Y / 2));
     let numbers = json!({ "stage": "slab3d", "report": report, "intervals_pixel": [pi, pj] });
     vec![
@@ -487,7 +531,10 @@ fn faces_image(
     pixels: &[PixelBoxes],
     report: &Slab3dReport,
 ) -> crate::draw::Figure {
-    let rgb: Vec<u8> = pixels.iter().flat_map(|p| FACE_COLORS[p.class]).collect();
+    let rgb: Vec<u8> = pixels
+        .iter()
+        .flat_map(|p| FACE_COLORS[p.class as usize])
+        .collect();
     let img = image::RgbImage::from_raw(X, Y, rgb).expect("one RGB triple per pixel");
     draw::framed_image(
         &img,

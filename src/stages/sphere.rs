@@ -31,8 +31,8 @@ use crate::draw::{self, Canvas, Rgb, View, fmt_num, palette};
 use crate::measure::{FormReport, Judged, Tally, Verdict};
 use crate::output::{Artifact, ExrImage, colormap};
 use crate::precision::{Real, Vector3, widen};
-use crate::raster;
 use crate::scene::{Scene, Sphere};
+use rayon::prelude::*;
 
 /// `t_min` for primary rays: 0.
 ///
@@ -663,17 +663,40 @@ fn pixel_case<T: Real>(
     }
 }
 
-/// Per-pixel results of the stage.
+/// Per-pixel results of the stage, as its files need them (48 bytes; the judgements of
+/// all four forms go straight into their tallies). `[lecture, stable]` where there are two.
+#[derive(Clone, Copy, Debug)]
 struct PixelSpheres {
+    /// `Z = t·|D|`, for the depth map.
+    z: f64,
+    t: f32,
+    disc: f32,
+    id: i32,
+    /// Relative error of `t` against the reference, −1 where it does not exist.
+    err_t: [f32; 2],
+    /// Distance of the hit point from the surface, −1 on a miss.
+    surface: [f32; 2],
+    verdict: [Verdict; 2],
     case: PixelCase,
     case_lecture: PixelCase,
-    id: i32,
-    t: f64,
-    z: f64,
-    disc: f64,
-    /// Per form (in [`SphereForm::ALL`] order), the judgement against the reference.
-    judged: [Judged; 4],
     in_band: bool,
+}
+
+impl Default for PixelSpheres {
+    fn default() -> PixelSpheres {
+        PixelSpheres {
+            z: 0.0,
+            t: 0.0,
+            disc: 0.0,
+            id: -1,
+            err_t: [-1.0; 2],
+            surface: [-1.0; 2],
+            verdict: [Verdict::Agree; 2],
+            case: PixelCase::Miss,
+            case_lecture: PixelCase::Miss,
+            in_band: false,
+        }
+    }
 }
 
 /// What the stage measured, for `sphere.json` and the tests.
@@ -717,33 +740,55 @@ fn measure<T: Real>(
     let spheres_ref: Vec<SphereAt<R<T>>> = spheres.iter().map(SphereAt::widen).collect();
     let (lecture, stable) = (0, 3);
 
-    let pixels = raster::map_pixels(plane.X, plane.Y, row_done, |i, j| {
-        let D = direction_camera(&plane, i, j);
-        let m = measure_ray(&spheres, &spheres_ref, plane.e, D);
-        // The case map, depth and disc come from the stable form (the renderer's); the
-        // lecture form gets a case map of its own for comparison.
-        let (case, id, t, disc) = pixel_case(&m.nearest[stable], &m.solves[stable], &spheres);
-        let (case_lecture, ..) = pixel_case(&m.nearest[lecture], &m.solves[lecture], &spheres);
-        let z = t * D.length().to_f64();
-        PixelSpheres {
-            case,
-            case_lecture,
-            id,
-            t,
-            z,
-            disc,
-            judged: m.judged,
-            in_band: m.in_band,
-        }
-    });
-
-    let form_report = |k: usize| {
-        let mut tally = Tally::default();
-        for p in &pixels {
-            tally.add(&p.judged[k]);
-        }
-        tally.report()
-    };
+    // Rows in parallel, each written in place and judged into its own tallies; the
+    // tallies are put together in row order, so every statistic is the same bits
+    // whatever the thread count (the mean is summed in pixel order).
+    let (w, h) = (plane.X as usize, plane.Y as usize);
+    let mut pixels = vec![PixelSpheres::default(); w * h];
+    let empty = || -> [Tally; 4] { Default::default() };
+    let tallies = pixels
+        .par_chunks_mut(w.max(1))
+        .enumerate()
+        .map(|(r, row)| {
+            let mut tally = empty();
+            // Row 0 of the image is the top, j = Y − 1.
+            let j = (h - 1 - r) as u32;
+            for (i, px) in row.iter_mut().enumerate() {
+                let D = direction_camera(&plane, i as u32, j);
+                let m = measure_ray(&spheres, &spheres_ref, plane.e, D);
+                for (t, judged) in tally.iter_mut().zip(&m.judged) {
+                    t.add(judged);
+                }
+                // The case map, depth and disc come from the stable form (the renderer's);
+                // the lecture form gets a case map of its own for comparison.
+                let (case, id, t, disc) =
+                    pixel_case(&m.nearest[stable], &m.solves[stable], &spheres);
+                let (case_lecture, ..) =
+                    pixel_case(&m.nearest[lecture], &m.solves[lecture], &spheres);
+                let judged = [m.judged[lecture], m.judged[stable]];
+                *px = PixelSpheres {
+                    z: t * D.length().to_f64(),
+                    t: t as f32,
+                    disc: disc as f32,
+                    id,
+                    err_t: judged.map(|j| j.t.map_or(-1.0, |(rel, _)| rel) as f32),
+                    surface: judged.map(|j| j.surface.unwrap_or(-1.0) as f32),
+                    verdict: judged.map(|j| j.verdict),
+                    case,
+                    case_lecture,
+                    in_band: m.in_band,
+                };
+            }
+            row_done();
+            tally
+        })
+        .reduce(empty, |mut before, after| {
+            for (b, a) in before.iter_mut().zip(after) {
+                b.merge(a);
+            }
+            before
+        });
+    let form_report = |k: usize| tallies[k].report();
     let mut case_counts = [0u64; 5];
     let mut case_counts_lecture = [0u64; 5];
     for p in &pixels {
@@ -777,26 +822,27 @@ pub fn run<T: Real>(scene: &Scene, frame: &Frame, row_done: &(dyn Fn() + Sync)) 
     let (report, pixels) = measure::<T>(scene, frame, row_done);
     let [X, Y] = scene.camera.resolution;
     let (w, h) = (X as usize, Y as usize);
-    let channel =
-        |f: &dyn Fn(&PixelSpheres) -> f64| pixels.iter().map(|p| f(p) as f32).collect::<Vec<f32>>();
+    let channel = |f: &dyn Fn(&PixelSpheres) -> f32| pixels.iter().map(f).collect::<Vec<f32>>();
+    // Each value is the one the f64 of the measurement rounds to.
     let depth = ExrImage::new(w, h)
-        .with("Z", channel(&|p| p.z))
+        .with("Z", channel(&|p| p.z as f32))
         .with("t", channel(&|p| p.t))
         .with("disc", channel(&|p| p.disc))
-        .with("case", channel(&|p| p.case as i32 as f64))
-        .with("id", channel(&|p| f64::from(p.id)));
-    // −1 where the quantity does not exist (a miss of either form or the reference).
-    let err_t = |k: usize| move |p: &PixelSpheres| p.judged[k].t.map_or(-1.0, |(rel, _)| rel);
-    let surface = |k: usize| move |p: &PixelSpheres| p.judged[k].surface.unwrap_or(-1.0);
-    let class = |k: usize| move |p: &PixelSpheres| f64::from(p.judged[k].verdict as i32);
+        .with("case", channel(&|p| p.case as i32 as f32))
+        .with("id", channel(&|p| p.id as f32));
+    // −1 where the quantity does not exist (a miss of either form or the reference);
+    // index 0 is the lecture form, 1 the stable one.
+    let err_t = |k: usize| move |p: &PixelSpheres| p.err_t[k];
+    let surface = |k: usize| move |p: &PixelSpheres| p.surface[k];
+    let class = |k: usize| move |p: &PixelSpheres| p.verdict[k] as i32 as f32;
     let error = ExrImage::new(w, h)
         .with("err_t.lecture", channel(&err_t(0)))
-        .with("err_t.stable", channel(&err_t(3)))
+        .with("err_t.stable", channel(&err_t(1)))
         .with("surface.lecture", channel(&surface(0)))
-        .with("surface.stable", channel(&surface(3)))
+        .with("surface.stable", channel(&surface(1)))
         .with("class.lecture", channel(&class(0)))
-        .with("class.stable", channel(&class(3)))
-        .with("band", channel(&|p| f64::from(u8::from(p.in_band))));
+        .with("class.stable", channel(&class(1)))
+        .with("band", channel(&|p| f32::from(u8::from(p.in_band))));
     let numbers = json!({
         "stage": "sphere",
         "t_min": T_MIN_PRIMARY,
@@ -841,12 +887,12 @@ fn cases_image(
     } else {
         &report.case_counts
     };
-    // The judged forms are [lecture, Hearn–Baker, Press, stable].
-    let form = if lecture { 0 } else { 3 };
+    // The pixels keep the verdicts of [lecture, stable].
+    let form = if lecture { 0 } else { 1 };
     let (mut false_hits, mut false_misses) = (0usize, 0usize);
     let rgb: Vec<u8> = pixels
         .iter()
-        .flat_map(|p| match p.judged[form].verdict {
+        .flat_map(|p| match p.verdict[form] {
             Verdict::FalseHit => {
                 false_hits += 1;
                 FALSE_HIT
