@@ -192,6 +192,45 @@ impl Tally {
     }
 }
 
+/// `f(i, j, tallies)` for every pixel of an `X × Y` image, in storage order (row 0 is the
+/// top, `j = Y − 1`), each pixel judging its `K` forms into `tallies`: rows in parallel,
+/// each written in place with tallies of its own, which are then put together in row
+/// order ([`Tally::merge`]), so every statistic is the same bits whatever the thread
+/// count (the mean is summed in pixel order). `row_done` is called after each row.
+pub fn judge_pixels<P, const K: usize>(
+    x: u32,
+    y: u32,
+    row_done: &(dyn Fn() + Sync),
+    f: impl Fn(u32, u32, &mut [Tally; K]) -> P + Sync,
+) -> (Vec<P>, [Tally; K])
+where
+    P: Clone + Default + Send,
+{
+    use rayon::prelude::*;
+    let (w, h) = (x as usize, y as usize);
+    let mut pixels = vec![P::default(); w * h];
+    let empty = || std::array::from_fn(|_| Tally::default());
+    let tallies = pixels
+        .par_chunks_mut(w.max(1))
+        .enumerate()
+        .map(|(r, row)| {
+            let mut tallies = empty();
+            let j = (h - 1 - r) as u32;
+            for (i, px) in row.iter_mut().enumerate() {
+                *px = f(i as u32, j, &mut tallies);
+            }
+            row_done();
+            tallies
+        })
+        .reduce(empty, |mut before, after| {
+            for (b, a) in before.iter_mut().zip(after) {
+                b.merge(a);
+            }
+            before
+        });
+    (pixels, tallies)
+}
+
 /// Accuracy of one form over a set of cases.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FormReport {

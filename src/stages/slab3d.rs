@@ -44,11 +44,10 @@ use super::slab2d::{
     AXES, Interval, SlabVerdict, Slabs, interval_json, number_json, slabs_lecture, verdict_label,
 };
 use crate::draw::{self, Align, Canvas, Rgb, fmt_num, fmt_t, palette};
-use crate::measure::{FormReport, Judged, Tally};
+use crate::measure::{FormReport, Judged, Tally, judge_pixels};
 use crate::output::{Artifact, ExrImage};
 use crate::precision::{Real, Vector3, widen};
 use crate::scene::{AxisBox, Scene};
-use rayon::prelude::*;
 
 /// A ray prepared for slab tests: origin and inverse direction `1/D` (±∞ for ±0).
 #[derive(Clone, Copy, Debug)]
@@ -365,32 +364,14 @@ fn measure<T: Real>(
     let boxes: Vec<BoxAt<T>> = scene.boxes.iter().map(BoxAt::new).collect();
     let boxes_ref: Vec<BoxAt<T::Reference>> = boxes.iter().map(BoxAt::widen).collect();
     let first_id = scene.spheres.len() as i32;
-    // Rows in parallel, each written in place and judged into its own tallies, put
-    // together in row order (the same bits whatever the thread count).
-    let (w, h) = (plane.X as usize, plane.Y as usize);
-    let mut pixels = vec![PixelBoxes::default(); w * h];
-    let empty = || -> [Tally; 2] { Default::default() };
-    let tallies = pixels
-        .par_chunks_mut(w.max(1))
-        .enumerate()
-        .map(|(r, row)| {
-            let mut tally = empty();
-            // Row 0 of the image is the top, j = Y − 1.
-            let j = (h - 1 - r) as u32;
-            for (i, px) in row.iter_mut().enumerate() {
-                *px = measure_pixel(
-                    &plane, &boxes, &boxes_ref, first_id, i as u32, j, &mut tally,
-                );
-            }
-            row_done();
-            tally
-        })
-        .reduce(empty, |mut before, after| {
-            for (b, a) in before.iter_mut().zip(after) {
-                b.merge(a);
-            }
-            before
-        });
+    let (pixels, tallies) = judge_pixels(
+        plane.X,
+        plane.Y,
+        row_done,
+        |i, j, tally: &mut [Tally; 2]| {
+            measure_pixel(&plane, &boxes, &boxes_ref, first_id, i, j, tally)
+        },
+    );
     let mut face_counts = [0u64; 6];
     let (mut inside, mut misses, mut disagree, mut lecture_only_misses) = (0, 0, 0, 0);
     for p in &pixels {

@@ -28,11 +28,10 @@ use super::camera::{Frame, ImagePlane};
 use super::rays::direction_camera;
 use crate::draw::scale::Scale;
 use crate::draw::{self, Canvas, Rgb, View, fmt_num, palette};
-use crate::measure::{FormReport, Judged, Tally, Verdict};
+use crate::measure::{FormReport, Judged, Tally, Verdict, judge_pixels};
 use crate::output::{Artifact, ExrImage, colormap};
 use crate::precision::{Real, Vector3, widen};
 use crate::scene::{Scene, Sphere};
-use rayon::prelude::*;
 
 /// `t_min` for primary rays: 0.
 ///
@@ -740,54 +739,35 @@ fn measure<T: Real>(
     let spheres_ref: Vec<SphereAt<R<T>>> = spheres.iter().map(SphereAt::widen).collect();
     let (lecture, stable) = (0, 3);
 
-    // Rows in parallel, each written in place and judged into its own tallies; the
-    // tallies are put together in row order, so every statistic is the same bits
-    // whatever the thread count (the mean is summed in pixel order).
-    let (w, h) = (plane.X as usize, plane.Y as usize);
-    let mut pixels = vec![PixelSpheres::default(); w * h];
-    let empty = || -> [Tally; 4] { Default::default() };
-    let tallies = pixels
-        .par_chunks_mut(w.max(1))
-        .enumerate()
-        .map(|(r, row)| {
-            let mut tally = empty();
-            // Row 0 of the image is the top, j = Y − 1.
-            let j = (h - 1 - r) as u32;
-            for (i, px) in row.iter_mut().enumerate() {
-                let D = direction_camera(&plane, i as u32, j);
-                let m = measure_ray(&spheres, &spheres_ref, plane.e, D);
-                for (t, judged) in tally.iter_mut().zip(&m.judged) {
-                    t.add(judged);
-                }
-                // The case map, depth and disc come from the stable form (the renderer's);
-                // the lecture form gets a case map of its own for comparison.
-                let (case, id, t, disc) =
-                    pixel_case(&m.nearest[stable], &m.solves[stable], &spheres);
-                let (case_lecture, ..) =
-                    pixel_case(&m.nearest[lecture], &m.solves[lecture], &spheres);
-                let judged = [m.judged[lecture], m.judged[stable]];
-                *px = PixelSpheres {
-                    z: t * D.length().to_f64(),
-                    t: t as f32,
-                    disc: disc as f32,
-                    id,
-                    err_t: judged.map(|j| j.t.map_or(-1.0, |(rel, _)| rel) as f32),
-                    surface: judged.map(|j| j.surface.unwrap_or(-1.0) as f32),
-                    verdict: judged.map(|j| j.verdict),
-                    case,
-                    case_lecture,
-                    in_band: m.in_band,
-                };
+    let (pixels, tallies) = judge_pixels(
+        plane.X,
+        plane.Y,
+        row_done,
+        |i, j, tally: &mut [Tally; 4]| {
+            let D = direction_camera(&plane, i, j);
+            let m = measure_ray(&spheres, &spheres_ref, plane.e, D);
+            for (t, judged) in tally.iter_mut().zip(&m.judged) {
+                t.add(judged);
             }
-            row_done();
-            tally
-        })
-        .reduce(empty, |mut before, after| {
-            for (b, a) in before.iter_mut().zip(after) {
-                b.merge(a);
+            // The case map, depth and disc come from the stable form (the renderer's); the
+            // lecture form gets a case map of its own for comparison.
+            let (case, id, t, disc) = pixel_case(&m.nearest[stable], &m.solves[stable], &spheres);
+            let (case_lecture, ..) = pixel_case(&m.nearest[lecture], &m.solves[lecture], &spheres);
+            let judged = [m.judged[lecture], m.judged[stable]];
+            PixelSpheres {
+                z: t * D.length().to_f64(),
+                t: t as f32,
+                disc: disc as f32,
+                id,
+                err_t: judged.map(|j| j.t.map_or(-1.0, |(rel, _)| rel) as f32),
+                surface: judged.map(|j| j.surface.unwrap_or(-1.0) as f32),
+                verdict: judged.map(|j| j.verdict),
+                case,
+                case_lecture,
+                in_band: m.in_band,
             }
-            before
-        });
+        },
+    );
     let form_report = |k: usize| tallies[k].report();
     let mut case_counts = [0u64; 5];
     let mut case_counts_lecture = [0u64; 5];
