@@ -203,6 +203,17 @@ struct Hardness {
     sampled_in_band: u64,
 }
 
+/// A scene ready to trace in `T`: its flat objects, image plane, and the teaching loop's
+/// hits.
+fn prepared<T: Real>(scene: &Scene) -> (RenderScene<T>, ImagePlane<T>, Hits<T>) {
+    let c = &scene.camera;
+    let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
+    let plane = ImagePlane::<T>::new(c, &frame);
+    let rs = RenderScene::<T>::new(scene);
+    let want = reference(&rs, &plane);
+    (rs, plane, want)
+}
+
 fn hardness<T: Real>(rs: &RenderScene<T>, plane: &ImagePlane<T>, h: &mut Hardness) {
     for j in 0..plane.Y {
         for i in 0..plane.X {
@@ -237,11 +248,7 @@ fn hardness<T: Real>(rs: &RenderScene<T>, plane: &ImagePlane<T>, h: &mut Hardnes
 
 fn check_scene<T: Element>(text: &str, seed: u64, h: &mut Hardness) {
     let scene = Scene::parse("hard", text).unwrap_or_else(|e| panic!("seed {seed}: {e}\n{text}"));
-    let c = &scene.camera;
-    let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
-    let plane = ImagePlane::<T>::new(c, &frame);
-    let rs = RenderScene::<T>::new(&scene);
-    let want = reference(&rs, &plane);
+    let (rs, plane, want) = prepared::<T>(&scene);
     hardness(&rs, &plane, h);
     let bvh = Bvh::build(&rs, plane.e);
     for isa in Isa::available() {
@@ -353,11 +360,7 @@ fn packet_kernel_equals_the_teaching_loop_bit_for_bit() {
 /// How many pixels the BVH gets wrong with a margin of `ulps` units.
 fn misses_with_margin<T: Element>(text: &str, ulps: f64) -> usize {
     let scene = Scene::parse("hard", text).unwrap();
-    let c = &scene.camera;
-    let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
-    let plane = ImagePlane::<T>::new(c, &frame);
-    let rs = RenderScene::<T>::new(&scene);
-    let want = reference(&rs, &plane);
+    let (rs, plane, want) = prepared::<T>(&scene);
     let bvh = Bvh::build_with_margin(&rs, plane.e, ulps);
     let (got, _) = trace(
         &rs,
@@ -385,11 +388,7 @@ fn without_its_margin_the_bvh_would_miss_grazing_hits() {
 /// against every object.
 fn error_sample_differs<T: Element>(text: &str, ulps: f64) -> bool {
     let scene = Scene::parse("hard", text).unwrap();
-    let c = &scene.camera;
-    let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
-    let plane = ImagePlane::<T>::new(c, &frame);
-    let rs = RenderScene::<T>::new(&scene);
-    let want = reference(&rs, &plane);
+    let (rs, plane, want) = prepared::<T>(&scene);
     let bvh = Bvh::build_with_margin(&rs, plane.e, ulps);
     let culled = measure_error(&rs, &plane, &want, Some(&bvh));
     culled.accuracy != measure_error(&rs, &plane, &want, None).accuracy
@@ -415,11 +414,7 @@ fn without_its_margin_the_lecture_render_would_lose_false_hits() {
     let differ = (0..400)
         .filter(|&seed| {
             let scene = Scene::parse("hard", &hard_scene(seed)).unwrap();
-            let c = &scene.camera;
-            let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
-            let plane = ImagePlane::<f32>::new(c, &frame);
-            let rs = RenderScene::<f32>::new(&scene);
-            let want = reference(&rs, &plane);
+            let (rs, plane, want) = prepared::<f32>(&scene);
             let bvh = Bvh::build_with_margin(&rs, plane.e, 0.0);
             let lecture =
                 |bvh| lecture_render(&rs, &plane, &want, srgb, bvh).map(|(img, _)| img.into_raw());
@@ -442,11 +437,7 @@ fn the_lecture_render_needs_the_lecture_forms_margin_on_far_scenes() {
     let mut short = 0;
     for name in ["scenes/far_sphere.toml", "scenes/far_eye.toml"] {
         let scene = Scene::load(Some(&common::repo(name))).unwrap();
-        let c = &scene.camera;
-        let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
-        let plane = ImagePlane::<f32>::new(c, &frame);
-        let rs = RenderScene::<f32>::new(&scene);
-        let want = reference(&rs, &plane);
+        let (rs, plane, want) = prepared::<f32>(&scene);
         let lecture =
             |bvh| lecture_render(&rs, &plane, &want, srgb, bvh).map(|(img, _)| img.into_raw());
         let all = lecture(None);
@@ -484,11 +475,7 @@ fn regression_far_from_the_origin_bounds_round_outwards() {
 fn the_default_scene_is_the_same_on_every_kernel_and_thread_count() {
     let mut scene = Scene::load(None).unwrap();
     scene.set_resolution([97, 61]).unwrap();
-    let c = &scene.camera;
-    let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
-    let plane = ImagePlane::<f32>::new(c, &frame);
-    let rs = RenderScene::<f32>::new(&scene);
-    let want = reference(&rs, &plane);
+    let (rs, plane, want) = prepared::<f32>(&scene);
     let bvh = Bvh::build(&rs, plane.e);
     for threads in [1, 2, 3] {
         let pool = rayon::ThreadPoolBuilder::new()

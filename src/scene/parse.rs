@@ -130,29 +130,24 @@ pub(super) fn check(source: &SourceText, base: [usize; 2], objects_only: bool) -
         p
     });
     c.sort_errors();
-    let at = |span: &Option<Range<usize>>| {
-        span.as_ref()
-            .map_or((usize::MAX, 0), |s| source.line_col(s.start))
-    };
+    // Each message rendered with its line, by `render` (an error's or a warning's form).
+    let diagnostics =
+        |list: &[(Option<Range<usize>>, String)],
+         render: &dyn Fn(Option<Range<usize>>, &str) -> String| {
+            list.iter()
+                .map(|(span, m)| Diagnostic {
+                    at: span
+                        .as_ref()
+                        .map_or((usize::MAX, 0), |s| source.line_col(s.start)),
+                    text: render(span.clone(), m),
+                })
+                .collect()
+        };
     Checked {
         parts,
-        errors: c
-            .errors
-            .iter()
-            .map(|(span, m)| Diagnostic {
-                at: at(span),
-                text: source.message_at(span.clone(), m),
-            })
-            .collect(),
+        errors: diagnostics(&c.errors, &|span, m| source.message_at(span, m)),
         uncounted: c.uncounted,
-        warnings: c
-            .warnings
-            .iter()
-            .map(|(span, m)| Diagnostic {
-                at: at(span),
-                text: source.warning_at(span.clone(), m),
-            })
-            .collect(),
+        warnings: diagnostics(&c.warnings, &|span, m| source.warning_at(span, m)),
         unshown_warnings: c.unshown_warnings,
     }
 }

@@ -279,16 +279,22 @@ pub fn lecture_render<T: Real>(
         (row0..(row0 + TILE_H).min(y))
             .flat_map(move |r| (x0..(x0 + TILE_W).min(x)).map(move |i| r * x + i))
     };
-    // The tile's candidates, in id order, into `ids` (false: every object).
-    let candidates = |band: usize, tx: usize, out: &mut bvh::Candidates, ids: &mut Vec<u32>| {
+    // The lecture rays of tile `tx` in band `band`, into `dirs`, each computed once.
+    let tile_rays = |band: usize, tx: usize, dirs: &mut Vec<T::V3>| {
+        dirs.clear();
+        dirs.extend(tile_pixels(band, tx).map(ray));
+    };
+    // The candidates of the tile of rays `dirs`, in id order, into `ids` (false: every
+    // object).
+    let candidates = |dirs: &[T::V3], out: &mut bvh::Candidates, ids: &mut Vec<u32>| {
         let Some(bvh) = bvh else {
             return false;
         };
-        let dirs = tile_pixels(band, tx).map(|k| ray(k).to_dvec3().to_array());
-        let Some(frustum) = bvh::Frustum::of_directions(e64, frame, dirs.clone()) else {
+        let dirs64 = dirs.iter().map(|D| D.to_dvec3().to_array());
+        let Some(frustum) = bvh::Frustum::of_directions(e64, frame, dirs64.clone()) else {
             return false;
         };
-        let d_max = dirs.map(|d| dot3(d, d).sqrt()).fold(0.0, f64::max);
+        let d_max = dirs64.map(|d| dot3(d, d).sqrt()).fold(0.0, f64::max);
         let view = bvh::TileView {
             frustum,
             d_max: d_max * (1.0 + 2f64.powi(-48)),
@@ -300,19 +306,19 @@ pub fn lecture_render<T: Real>(
         true
     };
     let bands = y.div_ceil(TILE_H);
-    let scratch = || (bvh::Candidates::default(), Vec::new());
+    let scratch = || (bvh::Candidates::default(), Vec::new(), Vec::new());
     // Counted first only when the tests could be over the budget.
     if (x * y) as u64 * objects as u64 > LECTURE_RENDER_BUDGET {
         let tests: u64 = (0..bands * tiles_x)
             .into_par_iter()
-            .map_init(scratch, |(out, ids), t| {
-                let (band, tx) = (t / tiles_x, t % tiles_x);
-                let n = if candidates(band, tx, out, ids) {
+            .map_init(scratch, |(out, ids, dirs), t| {
+                tile_rays(t / tiles_x, t % tiles_x, dirs);
+                let n = if candidates(dirs, out, ids) {
                     ids.len()
                 } else {
                     objects
                 };
-                (tile_pixels(band, tx).count() * n) as u64
+                (dirs.len() * n) as u64
             })
             .sum();
         if tests > LECTURE_RENDER_BUDGET {
@@ -323,12 +329,12 @@ pub fn lecture_render<T: Real>(
     let differing: u64 = rgb
         .par_chunks_mut(3 * x * TILE_H)
         .enumerate()
-        .map_init(scratch, |(out, ids), (band, rows)| {
+        .map_init(scratch, |(out, ids, dirs), (band, rows)| {
             let mut differing = 0;
             for tx in 0..tiles_x {
-                let culled = candidates(band, tx, out, ids);
-                for k in tile_pixels(band, tx) {
-                    let D = ray(k);
+                tile_rays(band, tx, dirs);
+                let culled = candidates(dirs, out, ids);
+                for (k, &D) in tile_pixels(band, tx).zip(dirs.iter()) {
                     let hit = if culled {
                         closest_hit_lecture_among(
                             scene,
