@@ -532,8 +532,8 @@ fn many_spheres_through_the_bvh_equal_brute_force() {
     check_scene::<f64>(&text, 0, &mut h);
 }
 
-/// Tests per ray of the packet kernel through the BVH, for `text` in `f32`.
-fn bvh_tests_per_ray(text: &str) -> f64 {
+/// Tests and BVH nodes per ray of the packet kernel through the BVH, for `text` in `f32`.
+fn bvh_cost_per_ray(text: &str) -> (f64, f64) {
     let scene = Scene::parse("wall", text).unwrap();
     let c = &scene.camera;
     let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
@@ -547,7 +547,63 @@ fn bvh_tests_per_ray(text: &str) -> f64 {
         Some(&bvh),
         &|| (),
     );
-    cost.intersection_tests as f64 / cost.rays as f64
+    (cost.tests_per_ray(), cost.nodes_per_ray())
+}
+
+/// Tests per ray of the packet kernel through the BVH, for `text` in `f32`.
+fn bvh_tests_per_ray(text: &str) -> f64 {
+    bvh_cost_per_ray(text).0
+}
+
+/// A block of touching spheres `layers` deep behind a face that fills the view, jittered,
+/// with a few boxes among them.
+fn opaque_block(layers: usize) -> String {
+    let mut rng = Rng(2028 + layers as u64);
+    let mut text = String::from("[camera]\neye = [0, 0, 9]\nfov_y = 40\nresolution = [64, 48]\n");
+    for z in 0..layers {
+        for y in 0..10 {
+            for x in 0..12 {
+                let c = [
+                    x as f64 - 5.5 + rng.uniform(-0.2, 0.2),
+                    y as f64 - 4.5 + rng.uniform(-0.2, 0.2),
+                    -(z as f64) + rng.uniform(-0.2, 0.2),
+                ];
+                if (x + y + z) % 7 == 0 {
+                    let lo = add(c, [-0.45; 3], 1.0);
+                    let hi = add(c, [0.45; 3], 1.0);
+                    writeln!(
+                        text,
+                        "[[box]]\nmin = {}\nmax = {}",
+                        vec_toml(lo),
+                        vec_toml(hi)
+                    )
+                    .unwrap();
+                } else {
+                    let r = rng.uniform(0.5, 0.7);
+                    writeln!(text, "[[sphere]]\ncenter = {}\nradius = {r:?}", vec_toml(c)).unwrap();
+                }
+            }
+        }
+    }
+    text
+}
+
+#[test]
+fn the_walk_stops_at_the_front_of_an_opaque_block() {
+    // Every ray hits the block's first layers. Walked front to back, a tile stops once all
+    // its rays have hit, so the layers behind cost nothing: four times as deep must cost
+    // about the same. (Culling by the frustum alone visits every layer in the tile's
+    // pyramid: measured with the tracer before the walk, nodes per ray grew from 1.05 to
+    // 2.82 from 8 to 32 layers; walked, 0.74 and 0.74, and tests per ray 18.8 and 17.9.)
+    let (shallow, deep) = (opaque_block(8), opaque_block(32));
+    let mut h = Hardness::default();
+    check_scene::<f32>(&deep, 0, &mut h);
+    check_scene::<f64>(&deep, 0, &mut h);
+    assert_eq!(h.hits, h.pixels, "every ray hits the block: {h:?}");
+    let ((t8, n8), (t32, n32)) = (bvh_cost_per_ray(&shallow), bvh_cost_per_ray(&deep));
+    eprintln!("8 layers: {t8} tests, {n8} nodes per ray; 32 layers: {t32}, {n32}");
+    assert!(n32 < 1.5 * n8, "nodes per ray grew from {n8} to {n32}");
+    assert!(t32 < 1.5 * t8, "tests per ray grew from {t8} to {t32}");
 }
 
 #[test]

@@ -232,6 +232,27 @@ pub fn scene_text(data: &[u8]) -> String {
             toml_vec(max)
         );
     }
+    // Sometimes a crowd: up to 15 more spheres in rows one behind the other along the
+    // view, so that a tile's BVH walk hands its candidates over in several chunks and culls
+    // by the hits it has (`Bvh::walk`). Read last, so that every shorter input, the
+    // regression inputs included, still means the scene it meant.
+    let crowd = b.byte() % 16;
+    if crowd > 0 {
+        let (step, radius) = (b.number(), b.number().abs());
+        for k in 0..crowd {
+            let across = f64::from(k % 4) - 1.5;
+            let c = [
+                eye[0] + (coi[0] - eye[0]) * (1.0 + f64::from(k / 4) * step) + across * radius,
+                eye[1] + (coi[1] - eye[1]) * (1.0 + f64::from(k / 4) * step),
+                eye[2] + (coi[2] - eye[2]) * (1.0 + f64::from(k / 4) * step),
+            ];
+            text += &format!(
+                "[[sphere]]\ncenter = {}\nradius = {}\n",
+                toml_vec(c),
+                toml_number(radius)
+            );
+        }
+    }
     text
 }
 

@@ -10,13 +10,19 @@
 //!
 //! **Traversal.** Primary rays all start at the eye. The rays of one tile of pixels lie in
 //! a pyramid with its apex at the eye — the tile's *frustum*, bounded by four planes
-//! through `e` ([`Frustum`]). The BVH is walked once per tile: a node whose box lies
-//! entirely outside one of the planes is skipped with everything below it; at a leaf each
-//! object's own bound is tested the same way. What survives is the tile's list of
-//! candidates, sorted by the least `t` at which a ray of the tile can reach each
-//! ([`TileView::t_min`]); the tile's packets test them nearest first and stop at the first
-//! that none of their lanes could take (`packet::trace_packet`).
-//!
+//! through `e` ([`Frustum`]). The BVH is walked once per tile, front to back
+//! ([`Bvh::walk`]): the nearer child first (along the tile's central ray), a node whose
+//! box lies entirely outside one of the planes skipped with everything below it, and at a
+//! leaf each object's own bound tested the same way. The objects that survive are handed
+//! to the tile's packets a chunk at a time, each chunk sorted by the least `t` at which a
+//! ray of the tile can reach each object ([`TileView::t_min`]); the packets test them
+//! nearest first and stop at the first that none of their lanes could take
+//! (`packet::trace_packet`). After each chunk the walk knows the farthest best hit of the
+//! tile's rays, and from then on skips every node and object that no ray of the tile can
+//! reach before it: once a tile's rays have all hit something, the objects behind are
+//! never visited. (A tile with one ray that passes between the objects keeps walking to
+//! the back of the scene: only its nodes and objects in the frustum are visited then.)
+
 //! **No missed hit.** Culling only removes objects that no ray of the tile can hit, so the
 //! packets return exactly what the teaching loop returns over all objects. Why:
 //!
@@ -225,6 +231,10 @@ struct Node {
     margin: f64,
     first: u32,
     count: u32,
+    /// An inner node: the axis along which its children's centres are farthest apart
+    /// (0, 1, 2), plus 4 when the first child's centre is the lower along it; for walking
+    /// the nearer child first.
+    order: u32,
 }
 
 /// The hierarchy.
@@ -260,6 +270,9 @@ pub struct TileView {
     pub frustum: Frustum,
     /// An upper bound of `|D|` over the tile's computed directions.
     pub d_max: f64,
+    /// Whether the tile's central ray goes up each axis, for walking nearer nodes first
+    /// ([`Bvh::walk`]; the order changes the speed only, never the result).
+    pub ahead: [bool; 3],
 }
 
 /// `1 − 2⁻⁴⁸`: a distance computed in `f64` by a few roundings (differences, squares, a
@@ -395,15 +408,11 @@ impl Bvh {
         }
     }
 
-    /// The objects a ray of the tile `view` may hit, nearest first, into `out`; the nodes
-    /// and objects tested are counted in `cost`.
-    pub fn cull(&self, view: &TileView, out: &mut Candidates, cost: &mut TraceCost) {
-        self.cull_grown(view, 1.0, out, cost);
-    }
-
-    /// [`Bvh::cull`] with every margin `grow` times larger: for forms whose hits stray
-    /// farther from the objects than the stable forms' (the lecture's discriminant,
-    /// [`super::LECTURE_MARGIN_ULPS`]).
+    /// Every object a ray of the tile `view` may hit, nearest first, into `out`, with
+    /// every margin `grow` times larger: for forms whose hits stray farther from the
+    /// objects than the stable forms' (the lecture's discriminant,
+    /// [`super::lecture_margin_ulps`]). The nodes and objects tested are counted in
+    /// `cost`.
     pub fn cull_grown(
         &self,
         view: &TileView,
@@ -453,6 +462,109 @@ impl Bvh {
         }
         out.list
             .sort_unstable_by(|a, b| a.t_min.total_cmp(&b.t_min).then(a.id.cmp(&b.id)));
+    }
+}
+
+/// What a front-to-back walk of the BVH ([`Bvh::walk`]) hands its candidates to: the
+/// packets of a tile.
+pub trait TileTester {
+    /// Test the tile's rays against `chunk` (nearest first, as [`Candidates`]), each ray
+    /// keeping its best hit so far, and return the greatest best `t` over the tile's rays
+    /// (`+∞` while one of them has no hit): no object that can only be hit farther than
+    /// that can change any ray's hit. With `last`, the walk is over (it always ends with
+    /// such a call, the chunk empty or not): the rays' hits are final, and the result is
+    /// not used.
+    fn test(&mut self, chunk: &[Candidate], last: bool) -> f64;
+}
+
+/// Candidates a front-to-back walk gathers before the tile's packets test them: the
+/// granularity at which the walk learns how far the tile's rays still reach. Each test of
+/// a chunk costs every packet its ray set-up again, so it must not be tiny either.
+/// Measured (`render.json`'s trace, 1920×1080, best of 5, against 16 in the same run):
+/// 8 is 1.15× as fast on the opaque scenes of 100 000 and 10⁶ objects of
+/// `docs/performance.md`, within the noise (0.86–1.04×) on the default scene and the
+/// others; 64 is 0.42× on the opaque 100 000, where the walk learns too late that the
+/// tile's rays have stopped.
+pub const CHUNK: usize = 8;
+
+impl Bvh {
+    /// Walk the nodes that the tile `view`'s rays may reach, nearest first (children in
+    /// the order of the tile's central ray), handing the objects its frustum keeps to
+    /// `tester` a [`CHUNK`] at a time, and skip every node and object that no ray of the
+    /// tile can reach before the farthest best hit `tester` has reported so far (their
+    /// [`TileView::t_min`] is above it). The nodes and objects tested are counted in
+    /// `cost`; `out` is scratch space.
+    ///
+    /// The rays end with what testing every object gives: an object is skipped only when
+    /// the tile's frustum excludes it (as in [`Bvh::cull_grown`]), or when every ray of the tile
+    /// already has a hit nearer than any hit of that object can be (`t_min` bounds them
+    /// from below, and an equal `t` is not skipped, since a lower id wins it).
+    #[inline(always)]
+    pub fn walk<C: TileTester>(
+        &self,
+        view: &TileView,
+        out: &mut Candidates,
+        tester: &mut C,
+        cost: &mut TraceCost,
+    ) {
+        let Candidates { list: chunk, stack } = out;
+        chunk.clear();
+        stack.clear();
+        if !self.nodes.is_empty() {
+            stack.push(0);
+        }
+        let frustum = &view.frustum;
+        let nearest_first =
+            |a: &Candidate, b: &Candidate| a.t_min.total_cmp(&b.t_min).then(a.id.cmp(&b.id));
+        let mut limit = f64::INFINITY;
+        while let Some(k) = stack.pop() {
+            let node = self.nodes[k as usize];
+            cost.bvh_nodes_visited += 1;
+            if frustum.excludes_box(node.lo, node.hi, node.margin)
+                || (limit < f64::INFINITY && view.t_min(node.lo, node.hi, node.margin) > limit)
+            {
+                continue;
+            }
+            if node.count > 0 {
+                let first = node.first as usize;
+                for o in &self.objects[first..first + node.count as usize] {
+                    cost.frustum_object_tests += 1;
+                    // A sphere's ball is the tighter bound (as in cull_grown).
+                    let t_min = if o.sphere {
+                        if frustum.excludes_ball(o.centre, o.radius, o.margin) {
+                            continue;
+                        }
+                        view.t_min_ball(o.centre, o.radius, o.margin)
+                    } else {
+                        if frustum.excludes_box(o.lo, o.hi, o.margin) {
+                            continue;
+                        }
+                        view.t_min(o.lo, o.hi, o.margin)
+                    };
+                    if t_min <= limit {
+                        chunk.push(Candidate { t_min, id: o.id });
+                    }
+                }
+                if chunk.len() >= CHUNK {
+                    chunk.sort_unstable_by(nearest_first);
+                    limit = tester.test(chunk, false);
+                    chunk.clear();
+                }
+            } else {
+                // Push the farther child first, so that the nearer is walked first.
+                let axis = (node.order & 3) as usize;
+                let first_lower = node.order & 4 != 0;
+                if first_lower == view.ahead[axis] {
+                    stack.push(node.first);
+                    stack.push(k + 1);
+                } else {
+                    stack.push(k + 1);
+                    stack.push(node.first);
+                }
+            }
+        }
+        chunk.sort_unstable_by(nearest_first);
+        tester.test(chunk, true);
     }
 }
 
@@ -550,6 +662,7 @@ fn build_subtree(
         margin: node_margin,
         first: offset as u32,
         count: objects.len() as u32,
+        order: 0,
     };
     if objects.len() <= LEAF_SIZE {
         return vec![leaf(objects)];
@@ -571,12 +684,17 @@ fn build_subtree(
     };
     let right_root = 1 + left_nodes.len();
     let mut nodes = Vec::with_capacity(right_root + right_nodes.len());
+    let centre_of = |n: &Node| -> [f64; 3] { std::array::from_fn(|k| 0.5 * (n.lo[k] + n.hi[k])) };
+    let (c1, c2) = (centre_of(&left_nodes[0]), centre_of(&right_nodes[0]));
+    let gap = sub(c2, c1).map(f64::abs);
+    let axis = (0..3).fold(0, |a, k| if gap[k] > gap[a] { k } else { a });
     nodes.push(Node {
         lo,
         hi,
         margin: node_margin,
         first: 0, // set below, relative to this root
         count: 0,
+        order: axis as u32 | if c1[axis] <= c2[axis] { 4 } else { 0 },
     });
     nodes[0].first = right_root as u32;
     let shift = |mut n: Node, by: usize| {

@@ -298,6 +298,7 @@ pub fn lecture_render<T: Real>(
         let view = bvh::TileView {
             frustum,
             d_max: d_max * (1.0 + 2f64.powi(-48)),
+            ahead: [true; 3],
         };
         bvh.cull_grown(&view, grow, out, &mut TraceCost::default());
         ids.clear();

@@ -17,9 +17,10 @@
 //!    far-miss shortcut holds for every lane of the packet is skipped, as the scalar code
 //!    skips it ray by ray.
 //! 3. **Tiles.** The image is cut into [`TILE_W`] × [`TILE_H`] tiles; with a BVH each tile
-//!    gets the list of objects its rays can possibly hit ([`super::bvh`]), nearest first,
-//!    and its packets test only those, each stopping where all its lanes have a hit nearer
-//!    than the next candidate can be ([`trace_packet`]). A hit replaces the best when
+//!    walks it front to back and gets, a chunk at a time, the objects its rays can
+//!    possibly hit ([`super::bvh`]), nearest first; its packets test only those, each
+//!    stopping where all its lanes have a hit nearer than the next candidate can be
+//!    ([`trace_packet`]), and keep their best hits between chunks. A hit replaces the best when
 //!    nearer, or equally near with a lower id, so ties go to the lowest id, as in the
 //!    teaching loop, whatever the order ([`keep_nearest`]).
 //!
@@ -27,7 +28,7 @@
 //! the lane's `t < best` agree: a lane with no root carries `+∞`, which is never `< best`.
 #![allow(non_snake_case)] // D, R, A, B are the lecture's symbols.
 
-use super::bvh::{Bvh, Candidate, Candidates, Frustum, TileView};
+use super::bvh::{Bvh, Candidate, Candidates, Frustum, TileTester, TileView};
 use super::{Hits, RenderScene, TraceCost, hit_normal};
 use crate::arch::{LaneJob, Lanes, Mask};
 use crate::precision::{Real, Vector3};
@@ -247,9 +248,12 @@ impl<T: Real> PacketScene<T> {
                 d_max = d_max.max(norm(D) + slack);
             }
         }
+        let centre: [f64; 3] =
+            std::array::from_fn(|k| nd[k] + u[k] * 0.5 * (a.0 + a.1) + v[k] * 0.5 * (b.0 + b.1));
         TileView {
             frustum: self.tile_frustum(x0, row0),
             d_max: d_max * (1.0 + 1.0 / (1u64 << 48) as f64),
+            ahead: centre.map(|x| x >= 0.0),
         }
     }
 }
@@ -276,12 +280,17 @@ fn tile_ranges<T: Real>(offsets: &[T], step: usize) -> Vec<(f64, f64)> {
 /// candidate, and every one after it, can only give hits farther than the lane's best,
 /// which [`keep_nearest`] would not keep: the walk stops there. The result is what the
 /// whole list gives, so the same as testing every object.
+///
+/// `best` and `best_id` are the lanes' best hits so far (`+∞` and [`Lanes::splat_id`]
+/// of `u32::MAX` before any): a BVH walk hands a tile's candidates over in chunks.
 #[inline(always)]
 pub fn trace_packet<L: Lanes>(
     ps: &PacketScene<L::Elem>,
     A: L,
     B: L,
     candidates: &[Candidate],
+    mut best: L,
+    mut best_id: L,
 ) -> (L, L, usize) {
     let s = L::splat;
     let (zero, inf) = (s(L::Elem::ZERO), s(L::Elem::INFINITY));
@@ -300,8 +309,6 @@ pub fn trace_packet<L: Lanes>(
     };
     let flip = each3!(k => inv[k].sign_negative());
     let first_box = ps.spheres.len() as u32;
-    let mut best = inf;
-    let mut best_id = L::splat_id(MISS);
     let mut tested = 0;
     for c in candidates {
         // `t_min` rounded down to the lanes' precision: `t_min·(1 − 2u)` rounded to
@@ -511,38 +518,103 @@ fn trace_band<L: Lanes>(band: Band<'_, L::Elem>) -> TraceCost {
         ..TraceCost::default()
     };
     let mut candidates = Candidates::default();
-    let mut t_lanes = [L::Elem::ZERO; TILE_W];
-    let mut id_lanes = [0u32; TILE_W];
     for x0 in (0..x).step_by(TILE_W) {
-        let cols = TILE_W.min(x - x0);
-        let list: &[Candidate] = match bvh {
-            None => &ps.all,
-            Some(bvh) => {
-                bvh.cull(&ps.tile_view(x0, row0), &mut candidates, &mut cost);
-                &candidates.list
-            }
+        let mut tile = TilePackets::<L> {
+            ps,
+            at: (x0, row0),
+            size: (rows, TILE_W.min(x - x0)),
+            out: (&mut *t_out, &mut *id_out),
+            t: [L::Elem::INFINITY; TILE_W * TILE_H],
+            id: [L::Elem::ZERO; TILE_W * TILE_H],
+            started: false,
+            tested: 0,
         };
+        match bvh {
+            None => {
+                tile.test(&ps.all, true);
+            }
+            Some(bvh) => bvh.walk(
+                &ps.tile_view(x0, row0),
+                &mut candidates,
+                &mut tile,
+                &mut cost,
+            ),
+        }
+        cost.intersection_tests += tile.tested;
+    }
+    cost
+}
+
+/// The packets of one tile and their best hits so far, to which a BVH walk hands its
+/// candidates ([`Bvh::walk`]); the last chunk's results go to the band's rows.
+struct TilePackets<'a, 'o, L: Lanes> {
+    ps: &'a PacketScene<L::Elem>,
+    /// The tile's first column, and its band's first storage row.
+    at: (usize, usize),
+    /// The tile's rows and columns inside the image.
+    size: (usize, usize),
+    /// The band's `t` and ids, whole rows.
+    out: (&'o mut [L::Elem], &'o mut [i32]),
+    /// Between chunks, pixel `(r, c)` of the tile at `r·TILE_W + c`: its best `t`, and its
+    /// id's bits ([`Lanes::splat_id`]); meaningful once `started`.
+    t: [L::Elem; TILE_W * TILE_H],
+    id: [L::Elem; TILE_W * TILE_H],
+    /// A chunk has been tested and its results kept in `t` and `id`.
+    started: bool,
+    /// Intersection tests so far: each test of a packet counts once per pixel of it
+    /// inside the image.
+    tested: u64,
+}
+
+impl<L: Lanes> TileTester for TilePackets<'_, '_, L> {
+    #[inline(always)]
+    fn test(&mut self, chunk: &[Candidate], last: bool) -> f64 {
+        let ps = self.ps;
+        let ((x0, row0), (rows, cols)) = (self.at, self.size);
+        let x = ps.X;
+        let mut farthest = L::splat(L::Elem::ZERO);
+        let mut t_lanes = [L::Elem::ZERO; TILE_W];
+        let mut id_lanes = [0u32; TILE_W];
         for r in 0..rows {
-            let B = L::splat(ps.row_b[ps.Y - 1 - (row0 + r)]);
-            let line = r * x + x0;
+            let b = ps.row_b[ps.Y - 1 - (row0 + r)];
+            let B = L::splat(b);
             for c in (0..cols).step_by(L::WIDTH) {
+                let k = r * TILE_W + c;
                 let A = L::load(&ps.col_a[x0 + c..]);
-                let (t, id, tested) = trace_packet(ps, A, B, list);
+                let (best, best_id) = if self.started {
+                    (L::load(&self.t[k..]), L::load(&self.id[k..]))
+                } else {
+                    (L::splat(L::Elem::INFINITY), L::splat_id(MISS))
+                };
+                let (best, best_id, tested) = trace_packet(ps, A, B, chunk, best, best_id);
                 let n = L::WIDTH.min(cols - c);
-                cost.intersection_tests += (tested * n) as u64;
-                t.store(&mut t_lanes);
-                id.store_ids(&mut id_lanes);
-                t_out[line + c..line + c + n].copy_from_slice(&t_lanes[..n]);
-                for (o, &k) in id_out[line + c..line + c + n]
-                    .iter_mut()
-                    .zip(&id_lanes[..n])
-                {
-                    *o = k as i32;
+                self.tested += (tested * n) as u64;
+                if last {
+                    let line = r * x + x0 + c;
+                    best.store(&mut t_lanes);
+                    best_id.store_ids(&mut id_lanes);
+                    self.out.0[line..line + n].copy_from_slice(&t_lanes[..n]);
+                    for (o, &k) in self.out.1[line..line + n].iter_mut().zip(&id_lanes[..n]) {
+                        *o = k as i32;
+                    }
+                } else {
+                    best.store(&mut self.t[k..]);
+                    best_id.store(&mut self.id[k..]);
+                    // Lanes past the image's right edge trace its last column's ray
+                    // again, so they take nothing away from the greatest best.
+                    farthest = farthest.max(best);
                 }
             }
         }
+        if last {
+            return f64::INFINITY;
+        }
+        self.started = true;
+        farthest.store(&mut t_lanes);
+        t_lanes[..L::WIDTH]
+            .iter()
+            .fold(0.0, |m, t| m.max(t.to_f64()))
     }
-    cost
 }
 
 /// Per lane, what the image channels need of a hit beyond `t` and the id, each as
