@@ -12,8 +12,9 @@ For each benchmark scene this script
 It also times the whole `tracer` process (start to exit, all three files written) against
 Mitsuba's render call alone.
 
-Scenes: the embedded default scene (3 spheres, 2 boxes) and random sphere scenes made by
-`random_spheres` below, which is the generator of `benches/render.rs` (same xorshift, same
+Scenes: the embedded default scene (3 spheres, 2 boxes), the constant-density and opaque
+blocks of `constant_density` and `opaque` below, and random sphere scenes made by
+`random_spheres`, which is the generator of `benches/render.rs` (same xorshift, same
 seed, same ranges), so `cargo bench` and this script measure the same geometry.
 
 Mitsuba is not a dependency of tracer: `pip install mitsuba` first. Without it the script says
@@ -82,6 +83,36 @@ def constant_density(n, size):
     that a ray meets about as many objects before its hit in every scene."""
     rng = Rng(2027)
     side = 4.0 * n ** (1.0 / 3.0)
+    lines = [
+        "[camera]",
+        f"eye = [{0.1 * side!r}, {0.35 * side!r}, {1.6 * side!r}]",
+        "coi = [0, 0, 0]",
+        "fov_y = 45",
+        f"resolution = [{size[0]}, {size[1]}]",
+    ]
+    for k in range(n):
+        c = [rng.uniform(-side / 2, side / 2) for _ in range(3)]
+        col = [rng.uniform(0.1, 1.0) for _ in range(3)]
+        if k % 2 == 0:
+            r = rng.uniform(0.3, 0.9)
+            lines += ["[[sphere]]", f"center = [{c[0]!r}, {c[1]!r}, {c[2]!r}]", f"radius = {r!r}"]
+        else:
+            h = [rng.uniform(0.2, 0.8) for _ in range(3)]
+            lines += [
+                "[[box]]",
+                f"min = [{c[0] - h[0]!r}, {c[1] - h[1]!r}, {c[2] - h[2]!r}]",
+                f"max = [{c[0] + h[0]!r}, {c[1] + h[1]!r}, {c[2] + h[2]!r}]",
+            ]
+        lines.append(f"color = [{col[0]!r}, {col[1]!r}, {col[2]!r}]")
+    return "\n".join(lines) + "\n"
+
+
+def opaque(n, size):
+    """TOML text of n objects as in constant_density, but eight times as dense (seed
+    2028): a block whose side grows as n^(1/3), in which nearly every ray stops within a
+    few objects of the front, so that what lies behind should cost nothing."""
+    rng = Rng(2028)
+    side = 2.0 * n ** (1.0 / 3.0)
     lines = [
         "[camera]",
         f"eye = [{0.1 * side!r}, {0.35 * side!r}, {1.6 * side!r}]",
@@ -274,6 +305,10 @@ def main():
                 with open(path, "w") as f:
                     f.write(constant_density(n, [1920, 1080]))
                 scenes.append((f"{n} objects, constant density", path, [1920, 1080]))
+            path = os.path.join(tmp, "opaque_100000.toml")
+            with open(path, "w") as f:
+                f.write(opaque(100_000, [1920, 1080]))
+            scenes.append(("100000 objects, opaque", path, [1920, 1080]))
         rows = []
         out = os.path.join(tmp, "out")
         for name, path, size in scenes:
