@@ -637,7 +637,14 @@ fn run_render<T: Element>(
     // The same picture by the lecture's own forms, through the BVH with the lecture
     // forms' margin: its failures (a far sphere's speckle) become visible.
     let lecture_start = Instant::now();
-    let lecture = render::lecture_render(&flat, plane, &hits, config.png_encoding, bvh.as_ref());
+    let lecture = render::lecture_render(
+        &flat,
+        plane,
+        &hits,
+        config.png_encoding,
+        bvh.as_ref(),
+        kernel,
+    );
     let (lecture_png, lecture_json) = match lecture {
         Ok((img, differing)) => (
             Some(img),

@@ -312,15 +312,25 @@ fn check_scene<T: Element>(text: &str, seed: u64, h: &mut Hardness) {
     // The scalar kernel is the reference loop itself.
     let (scalar, _) = trace(&rs, &plane, Kernel::Scalar, None, &|| ());
     assert_eq!(scalar.id, want.id, "seed {seed}");
-    // render.lecture.png through the BVH with the lecture forms' margin, as without.
+    // render.lecture.png through the BVH with the lecture forms' margin, as without, and
+    // on the lanes of every instruction set as by the scalar loop.
     let srgb = tracer::output::colormap::PngEncoding::Srgb;
-    let lecture =
-        |bvh| lecture_render(&rs, &plane, &want, srgb, bvh).map(|(img, d)| (img.into_raw(), d));
-    assert!(
-        lecture(Some(&bvh)) == lecture(None),
-        "seed {seed}, {}: lecture render\n{text}",
-        T::NAME
-    );
+    let lecture = |bvh, kernel| {
+        lecture_render(&rs, &plane, &want, srgb, bvh, kernel).map(|(img, d)| (img.into_raw(), d))
+    };
+    let scalar = lecture(None, Kernel::Scalar);
+    for kernel in
+        std::iter::once(Kernel::Scalar).chain(Isa::available().into_iter().map(Kernel::Packet))
+    {
+        for accel in [None, Some(&bvh)] {
+            assert!(
+                lecture(accel, kernel) == scalar,
+                "seed {seed}, {}, {kernel:?}, BVH {}: lecture render\n{text}",
+                T::NAME,
+                accel.is_some()
+            );
+        }
+    }
     // The error sample, judged through the BVH's line query, as against every object.
     let all = serde_json::to_string(&measure_error(&rs, &plane, &want, None)).unwrap();
     let culled = measure_error(&rs, &plane, &want, Some(&bvh));
@@ -416,8 +426,10 @@ fn without_its_margin_the_lecture_render_would_lose_false_hits() {
             let scene = Scene::parse("hard", &hard_scene(seed)).unwrap();
             let (rs, plane, want) = prepared::<f32>(&scene);
             let bvh = Bvh::build_with_margin(&rs, plane.e, 0.0);
-            let lecture =
-                |bvh| lecture_render(&rs, &plane, &want, srgb, bvh).map(|(img, _)| img.into_raw());
+            let lecture = |bvh| {
+                lecture_render(&rs, &plane, &want, srgb, bvh, Kernel::Scalar)
+                    .map(|(img, _)| img.into_raw())
+            };
             lecture(Some(&bvh)) != lecture(None)
         })
         .count();
@@ -438,9 +450,17 @@ fn the_lecture_render_needs_the_lecture_forms_margin_on_far_scenes() {
     for name in ["scenes/far_sphere.toml", "scenes/far_eye.toml"] {
         let scene = Scene::load(Some(&common::repo(name))).unwrap();
         let (rs, plane, want) = prepared::<f32>(&scene);
-        let lecture =
-            |bvh| lecture_render(&rs, &plane, &want, srgb, bvh).map(|(img, _)| img.into_raw());
+        let lecture = |bvh| {
+            lecture_render(&rs, &plane, &want, srgb, bvh, Kernel::Packet(Isa::widest()))
+                .map(|(img, _)| img.into_raw())
+        };
         let all = lecture(None);
+        let scalar = lecture_render(&rs, &plane, &want, srgb, None, Kernel::Scalar)
+            .map(|(img, _)| img.into_raw());
+        assert!(
+            all == scalar,
+            "{name}: the lanes' lecture forms are the scalar loop's"
+        );
         let full = Bvh::build(&rs, plane.e);
         assert!(lecture(Some(&full)) == all, "{name}");
         // Grown to the lecture margin, this is the stable forms' margin.

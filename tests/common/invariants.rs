@@ -330,6 +330,24 @@ fn check_kernels<T: Element>(scene: &Scene, text: &str) {
             }
         }
     }
+    // render.lecture.png: the lecture forms on every instruction set's lanes, with and
+    // without the BVH, are the scalar lecture loop's.
+    let srgb = tracer::output::colormap::PngEncoding::Srgb;
+    let lecture = |bvh, kernel| {
+        tracer::stages::render::lecture_render(&rs, &plane, &want, srgb, bvh, kernel)
+            .map(|(img, d)| (img.into_raw(), d))
+    };
+    let scalar = lecture(None, Kernel::Scalar);
+    for isa in Isa::available() {
+        for accel in [None, Some(&bvh)] {
+            assert!(
+                lecture(accel, Kernel::Packet(isa)) == scalar,
+                "{} {isa} bvh={}: the lecture render differs from the scalar loop\n{text}",
+                T::NAME,
+                accel.is_some()
+            );
+        }
+    }
     for s in render_samples(&rs, &plane) {
         let v = exr_values(&s);
         assert!(v.iter().all(|x| !x.is_nan()), "NaN in {v:?}\n{text}");

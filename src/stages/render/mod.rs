@@ -248,13 +248,16 @@ pub const LECTURE_RENDER_BUDGET: u64 = 1 << 26;
 /// far from the origin by much more than the margins) and culled with the lecture
 /// forms' margin ([`lecture_margin_ulps`]); each pixel then runs the lecture loop over
 /// its tile's candidates in id order, which is the loop over every object
-/// (`tests/kernels.rs` compares them).
-pub fn lecture_render<T: Real>(
+/// (`tests/kernels.rs` compares them). With `Kernel::Packet`, each tile's lecture loops
+/// run on the lanes of its instruction set ([`packet::LectureTile`]), bit for bit the
+/// scalar loop (tested on every instruction set the CPU has).
+pub fn lecture_render<T: Element>(
     scene: &RenderScene<T>,
     plane: &ImagePlane<T>,
     hits: &Hits<T>,
     encoding: colormap::PngEncoding,
     bvh: Option<&bvh::Bvh>,
+    kernel: Kernel,
 ) -> Result<(image::RgbImage, u64), u64> {
     use packet::{TILE_H, TILE_W};
     let (x, y) = (plane.X as usize, plane.Y as usize);
@@ -326,17 +329,37 @@ pub fn lecture_render<T: Real>(
             return Err(tests);
         }
     }
+    let lanes = match kernel {
+        Kernel::Packet(isa) => Some((isa, packet::LectureScene::new(scene, plane.e))),
+        Kernel::Scalar => None,
+    };
     let mut rgb = vec![0u8; 3 * x * y];
     let differing: u64 = rgb
         .par_chunks_mut(3 * x * TILE_H)
         .enumerate()
         .map_init(scratch, |(out, ids, dirs), (band, rows)| {
             let mut differing = 0;
+            let (mut t_tile, mut id_tile) = ([T::ZERO; TILE_W * TILE_H], [0u32; TILE_W * TILE_H]);
             for tx in 0..tiles_x {
                 tile_rays(band, tx, dirs);
                 let culled = candidates(dirs, out, ids);
-                for (k, &D) in tile_pixels(band, tx).zip(dirs.iter()) {
-                    let hit = if culled {
+                if let Some((isa, ls)) = &lanes {
+                    T::dispatch(
+                        *isa,
+                        packet::LectureTile {
+                            scene: ls,
+                            dirs,
+                            cols: TILE_W.min(x - tx * TILE_W),
+                            ids: culled.then_some(&ids[..]),
+                            t: &mut t_tile[..dirs.len()],
+                            id: &mut id_tile[..dirs.len()],
+                        },
+                    );
+                }
+                for (n, (k, &D)) in tile_pixels(band, tx).zip(dirs.iter()).enumerate() {
+                    let hit = if lanes.is_some() {
+                        (id_tile[n] != u32::MAX).then(|| (t_tile[n], id_tile[n] as usize))
+                    } else if culled {
                         closest_hit_lecture_among(
                             scene,
                             plane.e,

@@ -821,3 +821,211 @@ fn shade_rows<L: Lanes>(job: ShadeRows<'_, '_, '_, L::Elem>) {
         }
     }
 }
+
+/// One sphere as the lecture form needs it for rays from the eye `e`, each constant by
+/// the expression [`crate::stages::sphere::sphere_lecture`] evaluates.
+#[derive(Clone, Copy, Debug)]
+pub struct LectureSphere<T> {
+    /// `f = e − c`.
+    f: [T; 3],
+    /// `c' = f·f − R²`.
+    c: T,
+    /// `f·f + R²`, in the bound of `disc`.
+    ff_RR: T,
+}
+
+/// One box as the lecture's slab loop needs it for rays from `e`.
+#[derive(Clone, Copy, Debug)]
+pub struct LectureBox<T> {
+    /// `x1 − ex, y1 − ey, z1 − ez`.
+    lo_o: [T; 3],
+    /// `x2 − ex, y2 − ey, z2 − ez`.
+    hi_o: [T; 3],
+    /// Per axis, `x1 ≤ ex ≤ x2`: a ray with `D = 0` on that axis is inside the slab for
+    /// every `t`, or for none.
+    inside: [bool; 3],
+}
+
+/// The scene prepared for the lecture forms on lanes ([`LectureTile`]): the picture
+/// `render.lecture.png` shows, bit for bit [`super::closest_hit_lecture`].
+#[derive(Clone, Debug)]
+pub struct LectureScene<T> {
+    spheres: Vec<LectureSphere<T>>,
+    boxes: Vec<LectureBox<T>>,
+    /// `γ₁₂`, of the bound of `disc`.
+    gamma12: T,
+    /// The least `t` a root may have ([`crate::stages::sphere::T_MIN_PRIMARY`]).
+    t_min: T,
+}
+
+impl<T: Real> LectureScene<T> {
+    /// Prepare `scene` for rays from `e`.
+    pub fn new(scene: &RenderScene<T>, e: T::V3) -> Self {
+        let eo = e.to_array();
+        LectureScene {
+            spheres: scene
+                .spheres
+                .iter()
+                .map(|s| {
+                    let f = e - s.center;
+                    let ff = f.dot(f);
+                    let R = s.radius;
+                    LectureSphere {
+                        f: f.to_array(),
+                        c: ff - R * R,
+                        ff_RR: ff + R * R,
+                    }
+                })
+                .collect(),
+            boxes: scene
+                .boxes
+                .iter()
+                .map(|b| LectureBox {
+                    lo_o: std::array::from_fn(|k| b.min[k] - eo[k]),
+                    hi_o: std::array::from_fn(|k| b.max[k] - eo[k]),
+                    inside: std::array::from_fn(|k| b.min[k] <= eo[k] && eo[k] <= b.max[k]),
+                })
+                .collect(),
+            gamma12: T::gamma_n(12),
+            t_min: T::from_f64(crate::stages::sphere::T_MIN_PRIMARY),
+        }
+    }
+}
+
+/// The lecture forms on one tile of rays, a packet at a time: for each ray `dirs[k]`
+/// (`D = s − e`, row by row, `cols` a row), its nearest hit over `ids` (every object
+/// when `None`) into `t[k]` (`+∞` on a miss) and `id[k]` (`u32::MAX` on a miss).
+///
+/// Lane by lane these are the operations of [`super::closest_hit_lecture_among`], in
+/// its order: [`crate::stages::sphere::sphere_lecture`]'s `a`, `b`, `disc = b² − 4ac'`,
+/// its bound, its cases and its roots `(−b ± √disc)/2a`, the nearest above `t_min`; and
+/// [`crate::stages::slab3d::box_lecture`]'s divisions, swaps and comparisons. The loop
+/// keeps a strictly nearer hit, in id order; [`keep_nearest`] gives the same winner in
+/// any order. Tested bit for bit against the scalar loop (`tests/kernels.rs`).
+pub struct LectureTile<'a, T: Real> {
+    /// The prepared scene.
+    pub scene: &'a LectureScene<T>,
+    /// The tile's rays, row by row.
+    pub dirs: &'a [T::V3],
+    /// The tile's width in pixels.
+    pub cols: usize,
+    /// The objects to test, ascending (`None`: every object).
+    pub ids: Option<&'a [u32]>,
+    /// Per ray, its nearest `t`.
+    pub t: &'a mut [T],
+    /// Per ray, its object.
+    pub id: &'a mut [u32],
+}
+
+impl<T: Real> LaneJob<T> for LectureTile<'_, T> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run<L: Lanes<Elem = T>>(self) {
+        lecture_tile::<L>(self)
+    }
+}
+
+#[inline(always)]
+fn lecture_tile<L: Lanes>(job: LectureTile<'_, L::Elem>) {
+    let LectureTile {
+        scene: ls,
+        dirs,
+        cols,
+        ids,
+        t,
+        id,
+    } = job;
+    let objects = (ls.spheres.len() + ls.boxes.len()) as u32;
+    let mut d = [[L::Elem::ZERO; TILE_W]; 3];
+    let mut t_lanes = [L::Elem::ZERO; TILE_W];
+    let mut id_lanes = [0u32; TILE_W];
+    for (r, row) in dirs.chunks(cols).enumerate() {
+        for c in (0..row.len()).step_by(L::WIDTH) {
+            // Lanes past the row's end repeat its last ray; their results are dropped.
+            for lane in 0..L::WIDTH {
+                let D = row[(c + lane).min(row.len() - 1)].to_array();
+                for (dk, Dk) in d.iter_mut().zip(D) {
+                    dk[lane] = Dk;
+                }
+            }
+            let D: [L; 3] = each3!(k => L::load(&d[k]));
+            let (best, best_id) = match ids {
+                Some(ids) => lecture_packet(ls, D, ids.iter().copied()),
+                None => lecture_packet(ls, D, 0..objects),
+            };
+            let n = L::WIDTH.min(row.len() - c);
+            best.store(&mut t_lanes);
+            best_id.store_ids(&mut id_lanes);
+            let at = r * cols + c;
+            t[at..at + n].copy_from_slice(&t_lanes[..n]);
+            id[at..at + n].copy_from_slice(&id_lanes[..n]);
+        }
+    }
+}
+
+/// The nearest lecture-form hit of each lane's ray `e + t·D` over `ids`.
+#[inline(always)]
+fn lecture_packet<L: Lanes>(
+    ls: &LectureScene<L::Elem>,
+    D: [L; 3],
+    ids: impl Iterator<Item = u32>,
+) -> (L, L) {
+    let s = L::splat;
+    let (zero, inf) = (s(L::Elem::ZERO), s(L::Elem::INFINITY));
+    let two = s(L::Elem::TWO);
+    // a = D·D, and 4a as sphere_lecture's `four * a`.
+    let a = D[0] * D[0] + D[1] * D[1] + D[2] * D[2];
+    let four_a = s(L::Elem::TWO * L::Elem::TWO) * a;
+    let two_a = two * a;
+    let t_min = s(ls.t_min);
+    let first_box = ls.spheres.len() as u32;
+    let mut best = inf;
+    let mut best_id = L::splat_id(MISS);
+    for id in ids {
+        let t = if id < first_box {
+            let sc = &ls.spheres[id as usize];
+            let f = each3!(k => s(sc.f[k]));
+            // b = 2·D·f, disc = b² − 4ac', its bound γ₁₂(b² + 4a(f·f + R²)).
+            let b = two * (D[0] * f[0] + D[1] * f[1] + D[2] * f[2]);
+            let bb = b * b;
+            let disc = bb - four_a * s(sc.c);
+            let bound = s(ls.gamma12) * (bb + four_a * s(sc.ff_RR));
+            // The case Miss (disc < −bound), or a graze whose computed disc is negative:
+            // no roots.
+            let no_roots = disc.lt(-bound) | disc.lt(zero);
+            let root = disc.sqrt();
+            let (t0, t1) = ((-b - root) / two_a, (-b + root) / two_a);
+            let t = L::select(t0.gt(t_min), t0, L::select(t1.gt(t_min), t1, inf));
+            L::select(no_roots, inf, t)
+        } else {
+            let bx = &ls.boxes[(id - first_box) as usize];
+            let (mut tnear, mut tfar) = (-inf, inf);
+            for (k, Dk) in D.into_iter().enumerate() {
+                // slab_interval_lecture: parallel (D = 0) inside for every t or none;
+                // else (x1 − ex)/D and (x2 − ex)/D, swapped when in the wrong order.
+                let (t1, t2) = (s(bx.lo_o[k]) / Dk, s(bx.hi_o[k]) / Dk);
+                let swap = t1.gt(t2);
+                let (t1, t2) = (L::select(swap, t2, t1), L::select(swap, t1, t2));
+                let parallel = Dk.eq(zero);
+                let (p1, p2) = if bx.inside[k] {
+                    (-inf, inf)
+                } else {
+                    (inf, -inf)
+                };
+                let (t1, t2) = (L::select(parallel, p1, t1), L::select(parallel, p2, t2));
+                // Slabs::combine: "if larger, take it".
+                tnear = L::select(t1.gt(tnear), t1, tnear);
+                tfar = L::select(t2.lt(tfar), t2, tfar);
+            }
+            // A parallel axis outside its slab gave tnear = +∞ > tfar = −∞: a miss, as
+            // the scalar verdict "parallel outside" is. The lecture compares tfar as is.
+            let test_far = tfar * s(L::Elem::ONE);
+            let miss = tnear.gt(test_far) | test_far.lt(zero);
+            let t = L::select(tnear.lt(zero), tfar + zero, tnear + zero);
+            L::select(miss, inf, t)
+        };
+        keep_nearest(t, id, &mut best, &mut best_id);
+    }
+    (best, best_id)
+}
