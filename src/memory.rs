@@ -40,8 +40,8 @@ pub struct Cost {
 /// |---|---|---|---|---|---|
 /// | camera, slab2d | 0 | 0 | 96 (85) | 0 | 0 |
 /// | rays | 96 (88) | 124 (112) | 96 (90) | 0 | 0 |
-/// | sphere | 130 (118) | 130 (115) | 96 (85) | 100 (91) | 224 (205) |
-/// | slab3d | 100 (89) | 108 (97) | 112 (99) | 0 | 0 |
+/// | sphere | 72 (65) | 74 (67) | 96 (85) | 100 (91) | 224 (205) |
+/// | slab3d | 70 (64) | 82 (75) | 112 (99) | 0 | 0 |
 /// | render | 20 (18) | 24 (22) | 560 (520) | 0 | 64 (60) |
 pub fn cost(stage: Stage) -> Cost {
     let c = |per_pixel, per_object, per_object_thread| Cost {
@@ -52,8 +52,8 @@ pub fn cost(stage: Stage) -> Cost {
     match stage {
         Stage::Camera | Stage::Slab2d | Stage::All => c([0, 0], 96, [0, 0]),
         Stage::Rays => c([96, 124], 96, [0, 0]),
-        Stage::Sphere => c([130, 130], 96, [100, 224]),
-        Stage::Slab3d => c([100, 108], 112, [0, 0]),
+        Stage::Sphere => c([72, 74], 96, [100, 224]),
+        Stage::Slab3d => c([70, 82], 112, [0, 0]),
         Stage::Render => c([20, 24], 560, [0, 64]),
     }
 }
@@ -220,13 +220,19 @@ mod tests {
     fn the_largest_stage_sets_the_need() {
         let all = Stage::All.expand();
         let n = need(&all, 1 << 20, 5, 2, false);
-        assert_eq!(n.stage, Some(Stage::Sphere));
-        let sphere = 130 * (1 << 20) + 96 * 5 + 100 * 5 * 2;
-        // camera, slab2d: 96 an object; rays 96 a pixel and an object; slab3d 100 and
-        // 112; render 20 and 560.
-        let others =
-            2 * 96 * 5 + (96 << 20) + 96 * 5 + (100 << 20) + 112 * 5 + (20 << 20) + 560 * 5;
-        assert_eq!(n.bytes, BASE + sphere + others / 6);
+        assert_eq!(n.stage, Some(Stage::Rays));
+        let rays = (96 << 20) + 96 * 5;
+        // camera, slab2d: 96 an object; sphere 72 a pixel, 96 an object and 100 an
+        // object and thread; slab3d 70 and 112; render 20 and 560.
+        let others = 2 * 96 * 5
+            + (72 << 20)
+            + 96 * 5
+            + 100 * 5 * 2
+            + (70 << 20)
+            + 112 * 5
+            + (20 << 20)
+            + 560 * 5;
+        assert_eq!(n.bytes, BASE + rays + others / 6);
         // Many objects and few pixels: the render's BVH, or the sphere stage's solves.
         let n = need(&[Stage::Render], 1024, 1_000_000, 2, false);
         assert_eq!(n.bytes, BASE + 20 * 1024 + 560 * 1_000_000);

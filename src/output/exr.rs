@@ -69,6 +69,66 @@ impl ExrImage {
     }
 }
 
+/// What computes rows of an image from `row0`, one slice per channel ([`ExrRows::fill`]).
+type FillRows = dyn Fn(usize, &mut [&mut [f32]]) + Send + Sync;
+
+/// One channel of an [`ExrOf`]: its name, and its sample from a pixel's results.
+pub type ChannelOf<P> = (&'static str, Box<dyn Fn(&P) -> f32 + Send + Sync>);
+
+/// A float32 image whose channels are computed from per-pixel results `P` (storage
+/// order) while it is written, block by block, instead of being copied out whole first:
+/// for a stage that keeps its pixels' results anyway, each channel costs nothing until
+/// it is written (the sphere stage's twelve were 48 bytes a pixel). The file's bytes are
+/// those of the [`ExrImage`] of the same samples.
+#[derive(Clone)]
+pub struct ExrOf {
+    /// Width in pixels.
+    pub width: usize,
+    /// Height in pixels.
+    pub height: usize,
+    /// Channel names, in the order `fill` fills them.
+    pub channels: Vec<&'static str>,
+    /// Fills the rows from `row0`, one slice per channel ([`ExrRows::fill`]).
+    fill: std::sync::Arc<FillRows>,
+}
+
+impl std::fmt::Debug for ExrOf {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ExrOf")
+            .field("width", &self.width)
+            .field("height", &self.height)
+            .field("channels", &self.channels)
+            .finish_non_exhaustive()
+    }
+}
+
+impl ExrOf {
+    /// The image of `channels` over `pixels` (`width · height` of them, storage order).
+    pub fn new<P: Send + Sync + 'static>(
+        width: usize,
+        height: usize,
+        pixels: std::sync::Arc<Vec<P>>,
+        channels: Vec<ChannelOf<P>>,
+    ) -> ExrOf {
+        debug_assert_eq!(pixels.len(), width * height);
+        let names = channels.iter().map(|(name, _)| *name).collect();
+        let samples: Vec<_> = channels.into_iter().map(|(_, f)| f).collect();
+        ExrOf {
+            width,
+            height,
+            channels: names,
+            fill: std::sync::Arc::new(move |row0: usize, out: &mut [&mut [f32]]| {
+                for (sample, out) in samples.iter().zip(out.iter_mut()) {
+                    let (start, n) = (row0 * width, out.len());
+                    for (o, p) in out.iter_mut().zip(&pixels[start..start + n]) {
+                        *o = sample(p);
+                    }
+                }
+            }),
+        }
+    }
+}
+
 /// A float32 image that is not held in memory: `fill(row, channels)` computes row `row`
 /// on demand, one slice of `width` samples per channel of [`ExrRows::channels`] (in that
 /// order). The writer calls it for many rows at once, from several threads.
@@ -344,6 +404,22 @@ pub(super) fn write<W: io::Write + io::Seek>(
         width,
         height: image.height,
         channels: &names,
+        fill: &fill,
+    };
+    write_rows(&rows, meta, w)
+}
+
+/// Encode an [`ExrOf`], its rows computed as they are compressed.
+pub(super) fn write_of<W: io::Write + io::Seek>(
+    image: &ExrOf,
+    meta: &Metadata,
+    w: &mut BufWriter<W>,
+) -> io::Result<()> {
+    let fill = |row0: usize, out: &mut [&mut [f32]]| (image.fill)(row0, out);
+    let rows = ExrRows {
+        width: image.width,
+        height: image.height,
+        channels: &image.channels,
         fill: &fill,
     };
     write_rows(&rows, meta, w)

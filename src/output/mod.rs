@@ -13,7 +13,7 @@ pub mod temporaries;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-pub use self::exr::{ExrImage, ExrRows};
+pub use self::exr::{ChannelOf, ExrImage, ExrOf, ExrRows};
 pub use atomic::write_atomic;
 
 use crate::error::{Error, Result};
@@ -40,6 +40,8 @@ pub enum ArtifactData {
     Png(image::RgbImage),
     /// A float32 multi-channel image, written as OpenEXR.
     Exr(ExrImage),
+    /// A float32 multi-channel image computed from per-pixel results as it is written.
+    ExrOf(ExrOf),
     /// A JSON object, written pretty-printed. The run adds a `"tracer"` key with the
     /// [`Metadata`] before writing.
     Json(serde_json::Value),
@@ -89,6 +91,13 @@ impl Artifact {
         Artifact {
             name: name.to_string(),
             data: ArtifactData::Exr(image),
+        }
+    }
+    /// An EXR artifact computed as it is written ([`ExrOf`]).
+    pub fn exr_of(name: &str, image: ExrOf) -> Artifact {
+        Artifact {
+            name: name.to_string(),
+            data: ArtifactData::ExrOf(image),
         }
     }
     /// A diagram artifact, named by its PNG (`camera.frustum.png`).
@@ -322,6 +331,7 @@ fn write_one(path: &Path, data: ArtifactData, meta: &Metadata) -> Result<()> {
                 .map_err(std::io::Error::other)
         }),
         ArtifactData::Exr(img) => write_atomic(path, |w| exr::write(img, meta, w)),
+        ArtifactData::ExrOf(img) => write_atomic(path, |w| exr::write_of(&img, meta, w)),
         ArtifactData::Text(text) => write_atomic(path, |w| w.write_all(text.as_bytes())),
         ArtifactData::Ppm(img) => write_atomic(path, |w| w.write_all(&ppm_p6(&img))),
         ArtifactData::Figure(figure) => write_one(path, ArtifactData::Png(figure.png), meta),

@@ -45,7 +45,7 @@ use super::slab2d::{
 };
 use crate::draw::{self, Align, Canvas, Rgb, fmt_num, fmt_t, palette};
 use crate::measure::{FormReport, Judged, Tally, judge_pixels};
-use crate::output::{Artifact, ExrImage};
+use crate::output::{Artifact, ChannelOf, ExrOf};
 use crate::precision::{Real, Vector3, widen};
 use crate::scene::{AxisBox, Scene};
 
@@ -484,19 +484,25 @@ pub fn run<T: Real>(
 ) -> Vec<Artifact> {
     let (report, pixels) = measure::<T>(scene, frame, row_done);
     let [X, Y] = scene.camera.resolution;
-    let channel = |f: &dyn Fn(&PixelBoxes) -> f32| pixels.iter().map(f).collect::<Vec<f32>>();
-    let depth = ExrImage::new(X as usize, Y as usize)
-        .with("Z", channel(&|p| p.z))
-        .with("t", channel(&|p| p.t))
-        .with("tnear", channel(&|p| p.tnear))
-        .with("tfar", channel(&|p| p.tfar))
-        .with("face", channel(&|p| p.face))
-        .with("id", channel(&|p| p.id as f32));
+    // Computed from the pixels as the file is written.
+    let depth: Vec<ChannelOf<PixelBoxes>> = vec![
+        ("Z", Box::new(|p| p.z)),
+        ("t", Box::new(|p| p.t)),
+        ("tnear", Box::new(|p| p.tnear)),
+        ("tfar", Box::new(|p| p.tfar)),
+        ("face", Box::new(|p| p.face)),
+        ("id", Box::new(|p| p.id as f32)),
+    ];
     let (pi, pj) = pixel.unwrap_or((X / 2, Y / 2));
     let numbers = json!({ "stage": "slab3d", "report": report, "intervals_pixel": [pi, pj] });
+    let faces = faces_image(X, Y, &pixels, &report);
+    let (w, h) = (X as usize, Y as usize);
     vec![
-        Artifact::figure("slab3d.faces.png", faces_image(X, Y, &pixels, &report)),
-        Artifact::exr("slab3d.depth.exr", depth),
+        Artifact::figure("slab3d.faces.png", faces),
+        Artifact::exr_of(
+            "slab3d.depth.exr",
+            ExrOf::new(w, h, std::sync::Arc::new(pixels), depth),
+        ),
         Artifact::figure(
             "slab3d.intervals.png",
             intervals_image::<T>(scene, frame, pi, pj),

@@ -29,7 +29,7 @@ use super::rays::direction_camera;
 use crate::draw::scale::Scale;
 use crate::draw::{self, Canvas, Rgb, View, fmt_num, palette};
 use crate::measure::{FormReport, Judged, Tally, Verdict, judge_pixels};
-use crate::output::{Artifact, ExrImage, colormap};
+use crate::output::{Artifact, ChannelOf, ExrOf, colormap};
 use crate::precision::{Real, Vector3, widen};
 use crate::scene::{Scene, Sphere};
 
@@ -802,45 +802,48 @@ pub fn run<T: Real>(scene: &Scene, frame: &Frame, row_done: &(dyn Fn() + Sync)) 
     let (report, pixels) = measure::<T>(scene, frame, row_done);
     let [X, Y] = scene.camera.resolution;
     let (w, h) = (X as usize, Y as usize);
-    let channel = |f: &dyn Fn(&PixelSpheres) -> f32| pixels.iter().map(f).collect::<Vec<f32>>();
-    // Each value is the one the f64 of the measurement rounds to.
-    let depth = ExrImage::new(w, h)
-        .with("Z", channel(&|p| p.z as f32))
-        .with("t", channel(&|p| p.t))
-        .with("disc", channel(&|p| p.disc))
-        .with("case", channel(&|p| p.case as i32 as f32))
-        .with("id", channel(&|p| p.id as f32));
-    // −1 where the quantity does not exist (a miss of either form or the reference);
-    // index 0 is the lecture form, 1 the stable one.
-    let err_t = |k: usize| move |p: &PixelSpheres| p.err_t[k];
-    let surface = |k: usize| move |p: &PixelSpheres| p.surface[k];
-    let class = |k: usize| move |p: &PixelSpheres| p.verdict[k] as i32 as f32;
-    let error = ExrImage::new(w, h)
-        .with("err_t.lecture", channel(&err_t(0)))
-        .with("err_t.stable", channel(&err_t(1)))
-        .with("surface.lecture", channel(&surface(0)))
-        .with("surface.stable", channel(&surface(1)))
-        .with("class.lecture", channel(&class(0)))
-        .with("class.stable", channel(&class(1)))
-        .with("band", channel(&|p| f32::from(u8::from(p.in_band))));
+    // Each value is the one the f64 of the measurement rounds to; −1 where the quantity
+    // does not exist (a miss of either form or the reference); index 0 is the lecture
+    // form, 1 the stable one. Computed from the pixels as the files are written.
+    type Channel = ChannelOf<PixelSpheres>;
+    let err_t = |k: usize| Box::new(move |p: &PixelSpheres| p.err_t[k]);
+    let surface = |k: usize| Box::new(move |p: &PixelSpheres| p.surface[k]);
+    let class = |k: usize| Box::new(move |p: &PixelSpheres| p.verdict[k] as i32 as f32);
+    let depth_channels: Vec<Channel> = vec![
+        ("Z", Box::new(|p| p.z as f32)),
+        ("t", Box::new(|p| p.t)),
+        ("disc", Box::new(|p| p.disc)),
+        ("case", Box::new(|p| p.case as i32 as f32)),
+        ("id", Box::new(|p| p.id as f32)),
+    ];
+    let error_channels: Vec<Channel> = vec![
+        ("err_t.lecture", err_t(0)),
+        ("err_t.stable", err_t(1)),
+        ("surface.lecture", surface(0)),
+        ("surface.stable", surface(1)),
+        ("class.lecture", class(0)),
+        ("class.stable", class(1)),
+        ("band", Box::new(|p| f32::from(u8::from(p.in_band)))),
+    ];
     let numbers = json!({
         "stage": "sphere",
         "t_min": T_MIN_PRIMARY,
         "report": report,
     });
+    let cases = cases_image(X, Y, &pixels, &report, false);
+    let cases_lecture = cases_image(X, Y, &pixels, &report, true);
+    let depth_png = depth_image(X, Y, &pixels);
+    let pixels = std::sync::Arc::new(pixels);
     vec![
-        Artifact::figure(
-            "sphere.cases.png",
-            cases_image(X, Y, &pixels, &report, false),
+        Artifact::figure("sphere.cases.png", cases),
+        Artifact::figure("sphere.cases_lecture.png", cases_lecture),
+        Artifact::exr_of(
+            "sphere.depth.exr",
+            ExrOf::new(w, h, pixels.clone(), depth_channels),
         ),
-        Artifact::figure(
-            "sphere.cases_lecture.png",
-            cases_image(X, Y, &pixels, &report, true),
-        ),
-        Artifact::exr("sphere.depth.exr", depth),
-        Artifact::figure("sphere.depth.png", depth_image(X, Y, &pixels)),
+        Artifact::figure("sphere.depth.png", depth_png),
         Artifact::figure("sphere.diagram.png", diagram()),
-        Artifact::exr("sphere.error.exr", error),
+        Artifact::exr_of("sphere.error.exr", ExrOf::new(w, h, pixels, error_channels)),
         Artifact::json("sphere.json", numbers),
     ]
 }
