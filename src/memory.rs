@@ -39,7 +39,7 @@ pub struct Cost {
 /// | stage | B/pixel f32 | f64 | B/object | B/object/thread f32 | f64 |
 /// |---|---|---|---|---|---|
 /// | camera, slab2d | 0 | 0 | 96 (85) | 0 | 0 |
-/// | rays | 96 (88) | 124 (112) | 96 (90) | 0 | 0 |
+/// | rays | 80 (72) | 106 (96) | 96 (90) | 0 | 0 |
 /// | sphere | 72 (65) | 74 (67) | 96 (85) | 100 (91) | 224 (205) |
 /// | slab3d | 70 (64) | 82 (75) | 112 (99) | 0 | 0 |
 /// | render | 20 (18) | 24 (22) | 560 (520) | 0 | 64 (60) |
@@ -51,7 +51,7 @@ pub fn cost(stage: Stage) -> Cost {
     };
     match stage {
         Stage::Camera | Stage::Slab2d | Stage::All => c([0, 0], 96, [0, 0]),
-        Stage::Rays => c([96, 124], 96, [0, 0]),
+        Stage::Rays => c([80, 106], 96, [0, 0]),
         Stage::Sphere => c([72, 74], 96, [100, 224]),
         Stage::Slab3d => c([70, 82], 112, [0, 0]),
         Stage::Render => c([20, 24], 560, [0, 64]),
@@ -221,7 +221,7 @@ mod tests {
         let all = Stage::All.expand();
         let n = need(&all, 1 << 20, 5, 2, false);
         assert_eq!(n.stage, Some(Stage::Rays));
-        let rays = (96 << 20) + 96 * 5;
+        let rays = (80 << 20) + 96 * 5;
         // camera, slab2d: 96 an object; sphere 72 a pixel, 96 an object and 100 an
         // object and thread; slab3d 70 and 112; render 20 and 560.
         let others = 2 * 96 * 5

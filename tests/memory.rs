@@ -103,7 +103,7 @@ fn a_run_that_would_need_more_than_memory_allows_is_refused_before_any_work() {
     let need = memory::need(&Stage::All.expand(), 16384 * 2048, 5, 1, false);
     assert!(
         e.contains("error: --stage all at 16384 × 2048 with 5 objects needs about")
-            && e.contains("its rays stage: 96 bytes a pixel")
+            && e.contains("its rays stage: 80 bytes a pixel")
             && e.contains("more than the 2.15 GB that --memory allows")
             && e.contains("--stage render alone needs"),
         "{e}"

@@ -188,16 +188,15 @@ fn measure<T: Real>(
         identical_adjacent_lecture: same_lecture,
         identical_adjacent_camera: same_camera,
     };
+    // What the files need, each buffer freed as soon as the next is made (the stage's
+    // peak memory is here).
+    let to_f32 = |errors: Vec<f64>| -> Vec<f32> { errors.iter().map(|&x| x as f32).collect() };
+    let (err_lecture, err_camera) = (to_f32(err_lecture), to_f32(err_camera));
     let directions = pixels
         .iter()
         .map(|p| DVec3::from_array(p.camera.map(Real::to_f64)).normalize())
         .collect();
-    (
-        report,
-        err_lecture.iter().map(|&x| x as f32).collect(),
-        err_camera.iter().map(|&x| x as f32).collect(),
-        directions,
-    )
+    (report, err_lecture, err_camera, directions)
 }
 
 /// The accuracy report alone (what `rays.json` holds), for tests and benchmarks.
