@@ -380,6 +380,7 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
                 }
             };
             let files = output::write_all(&config.out, artifacts, &meta(stage))?;
+            crate::arch::memory::release_free_memory();
             Ok(files.into_iter().map(|(p, _)| p).collect())
         })
         .collect();

@@ -318,6 +318,7 @@ fn check_scene<T: Element>(text: &str, seed: u64, h: &mut Hardness) {
     let lecture = |bvh, kernel| {
         lecture_render(&rs, &plane, &want, srgb, bvh, kernel).map(|(img, d)| (img.into_raw(), d))
     };
+    common::invariants::check_lecture_lanes(&rs, &plane, text);
     let scalar = lecture(None, Kernel::Scalar);
     for kernel in
         std::iter::once(Kernel::Scalar).chain(Isa::available().into_iter().map(Kernel::Packet))
@@ -614,7 +615,9 @@ fn the_walk_stops_at_the_front_of_an_opaque_block() {
     // its rays have hit, so the layers behind cost nothing: four times as deep must cost
     // about the same. (Culling by the frustum alone visits every layer in the tile's
     // pyramid: measured with the tracer before the walk, nodes per ray grew from 1.05 to
-    // 2.82 from 8 to 32 layers; walked, 0.74 and 0.74, and tests per ray 18.8 and 17.9.)
+    // 2.82 from 8 to 32 layers, and tests per ray were 13.2 and 12.5; walked (AVX-512,
+    // f32), 0.71 and 0.71 nodes, 21.7 and 20.4 tests: the chunks come out nearest first
+    // only within themselves, so a packet tests more before its lanes are done.)
     let (shallow, deep) = (opaque_block(8), opaque_block(32));
     let mut h = Hardness::default();
     check_scene::<f32>(&deep, 0, &mut h);

@@ -44,6 +44,22 @@ pub fn advise_huge_pages<T>(buffer: &mut [std::mem::MaybeUninit<T>]) {
     let _ = buffer;
 }
 
+/// Give the memory the allocator keeps free back to the kernel: between the diagnostic
+/// stages of a run, so that the run's peak is its largest stage's rather than that plus
+/// what the earlier ones freed. glibc keeps freed blocks below its mmap threshold (up to
+/// 32 MB) in its per-thread arenas, and the stages' buffers of a few MB to a few tens
+/// land there; `malloc_trim(0)` returns the free pages of every arena (measured, `--stage
+/// all` at 2048 × 1536: the stages alone peak at 213–232 MB, together at 406 MB without
+/// it). Elsewhere (another C library, another system) it does nothing.
+pub fn release_free_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: malloc_trim only returns free memory of the allocator to the kernel; it
+    // touches no allocated block, and its result (whether any was returned) is not needed.
+    unsafe {
+        libc::malloc_trim(0);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

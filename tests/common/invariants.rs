@@ -234,11 +234,17 @@ pub fn scene_text(data: &[u8]) -> String {
     }
     // Sometimes a crowd: up to 15 more spheres in rows one behind the other along the
     // view, so that a tile's BVH walk hands its candidates over in several chunks and culls
-    // by the hits it has (`Bvh::walk`). Read last, so that every shorter input, the
-    // regression inputs included, still means the scene it meant.
+    // by the hits it has (`Bvh::walk`). Read last, so that an input that ends before it
+    // still means the scene it meant. The step and radius are kept in a range where the
+    // crowd is a valid scene whenever the rest is (the checks would reject the whole
+    // scene for one bad sphere).
     let crowd = b.byte() % 16;
     if crowd > 0 {
-        let (step, radius) = (b.number(), b.number().abs());
+        let finite = |x: f64| if x.is_finite() { x } else { 1.0 };
+        let (step, radius) = (
+            finite(b.number()).clamp(-4.0, 4.0),
+            finite(b.number()).abs().clamp(1e-3, 1e3),
+        );
         for k in 0..crowd {
             let across = f64::from(k % 4) - 1.5;
             let c = [
@@ -330,6 +336,7 @@ fn check_kernels<T: Element>(scene: &Scene, text: &str) {
             }
         }
     }
+    check_lecture_lanes(&rs, &plane, text);
     // render.lecture.png: the lecture forms on every instruction set's lanes, with and
     // without the BVH, are the scalar lecture loop's.
     let srgb = tracer::output::colormap::PngEncoding::Srgb;
@@ -351,6 +358,62 @@ fn check_kernels<T: Element>(scene: &Scene, text: &str) {
     for s in render_samples(&rs, &plane) {
         let v = exr_values(&s);
         assert!(v.iter().all(|x| !x.is_nan()), "NaN in {v:?}\n{text}");
+    }
+}
+
+/// The lecture forms on every instruction set's lanes ([`LectureTile`]) against the
+/// scalar lecture loop, pixel by pixel: the same `t` bits and the same object, over every
+/// object and over the odd ids alone (`text` names the scene in a failure).
+///
+/// [`LectureTile`]: tracer::stages::render::packet::LectureTile
+pub fn check_lecture_lanes<T: Element>(rs: &RenderScene<T>, plane: &ImagePlane<T>, text: &str) {
+    use tracer::stages::render::packet::{LectureScene, LectureTile};
+    use tracer::stages::render::{closest_hit_lecture, closest_hit_lecture_among};
+    let (x, y) = (plane.X, plane.Y);
+    let dirs: Vec<_> = (0..y)
+        .flat_map(|r| (0..x).map(move |i| (i, y - 1 - r)))
+        .map(|(i, j)| tracer::stages::rays::direction_lecture(plane, i, j))
+        .collect();
+    let objects = (rs.spheres.len() + rs.boxes.len()) as u32;
+    let odd: Vec<u32> = (0..objects).filter(|k| k % 2 == 1).collect();
+    let ls = LectureScene::new(rs, plane.e);
+    for isa in Isa::available() {
+        for ids in [None, Some(&odd[..])] {
+            let (mut t, mut id) = (vec![T::ZERO; dirs.len()], vec![0u32; dirs.len()]);
+            T::dispatch(
+                isa,
+                LectureTile {
+                    scene: &ls,
+                    dirs: &dirs,
+                    cols: x as usize,
+                    ids,
+                    t: &mut t,
+                    id: &mut id,
+                },
+            );
+            for (k, &D) in dirs.iter().enumerate() {
+                let want = match ids {
+                    None => closest_hit_lecture(rs, plane.e, D),
+                    Some(ids) => {
+                        closest_hit_lecture_among(rs, plane.e, D, ids.iter().map(|&i| i as usize))
+                    }
+                };
+                let got = (id[k] != u32::MAX).then(|| (t[k], id[k] as usize));
+                let same = match (got, want) {
+                    (None, None) => true,
+                    (Some((a, i)), Some((b, j))) => {
+                        i == j && a.to_f64().to_bits() == b.to_f64().to_bits()
+                    }
+                    _ => false,
+                };
+                assert!(
+                    same,
+                    "{} {isa} ids={:?}: lecture pixel {k}: {got:?} against the loop's {want:?}\n{text}",
+                    T::NAME,
+                    ids.map(|i| i.len())
+                );
+            }
+        }
     }
 }
 

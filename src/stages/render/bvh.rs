@@ -22,7 +22,7 @@
 //! reach before it: once a tile's rays have all hit something, the objects behind are
 //! never visited. (A tile with one ray that passes between the objects keeps walking to
 //! the back of the scene: only its nodes and objects in the frustum are visited then.)
-
+//!
 //! **No missed hit.** Culling only removes objects that no ray of the tile can hit, so the
 //! packets return exactly what the teaching loop returns over all objects. Why:
 //!
@@ -232,8 +232,8 @@ struct Node {
     first: u32,
     count: u32,
     /// An inner node: the axis along which its children's centres are farthest apart
-    /// (0, 1, 2), plus 4 when the first child's centre is the lower along it; for walking
-    /// the nearer child first.
+    /// (0, 1, 2), plus 4 when the centre of the child that is the next node is the lower
+    /// along it (the other child is node `first`); for walking the nearer child first.
     order: u32,
 }
 
@@ -480,11 +480,12 @@ pub trait TileTester {
 /// Candidates a front-to-back walk gathers before the tile's packets test them: the
 /// granularity at which the walk learns how far the tile's rays still reach. Each test of
 /// a chunk costs every packet its ray set-up again, so it must not be tiny either.
-/// Measured (`render.json`'s trace, 1920×1080, best of 5, against 16 in the same run):
-/// 8 is 1.15× as fast on the opaque scenes of 100 000 and 10⁶ objects of
-/// `docs/performance.md`, within the noise (0.86–1.04×) on the default scene and the
-/// others; 64 is 0.42× on the opaque 100 000, where the walk learns too late that the
-/// tile's rays have stopped.
+/// Measured (`render.json`'s trace, 1920×1080, best of 5, against 16 in the same run, on
+/// scenes of `docs/performance.md`): 8 was 1.15× as fast on the opaque scenes of 100 000
+/// and 10⁶ objects, 1.04× on the opaque 1 000, 0.98× on the constant-density 100 000,
+/// 0.94× on the default scene and 0.86× on the constant-density 1 000 (one run each; the
+/// machine varies by about ±20 %); 64 was 0.42× on the opaque 100 000, where the walk
+/// learns too late that the tile's rays have stopped.
 pub const CHUNK: usize = 8;
 
 impl Bvh {

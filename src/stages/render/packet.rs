@@ -854,7 +854,7 @@ pub struct LectureScene<T> {
     boxes: Vec<LectureBox<T>>,
     /// `γ₁₂`, of the bound of `disc`.
     gamma12: T,
-    /// The least `t` a root may have ([`crate::stages::sphere::T_MIN_PRIMARY`]).
+    /// A root must be greater than this to count ([`crate::stages::sphere::T_MIN_PRIMARY`]).
     t_min: T,
 }
 
