@@ -192,8 +192,11 @@ fn measure<T: Real>(
     // peak memory is here).
     let to_f32 = |errors: Vec<f64>| -> Vec<f32> { errors.iter().map(|&x| x as f32).collect() };
     let (err_lecture, err_camera) = (to_f32(err_lecture), to_f32(err_camera));
+    // Consuming the pixels: the standard library writes the directions into their buffer
+    // (in-place collection, as a direction is no larger than a pixel's results), so the
+    // two are not held side by side.
     let directions = pixels
-        .iter()
+        .into_iter()
         .map(|p| DVec3::from_array(p.camera.map(Real::to_f64)).normalize())
         .collect();
     (report, err_lecture, err_camera, directions)
