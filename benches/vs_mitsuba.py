@@ -77,12 +77,11 @@ def random_spheres(n, radius, size):
     return "\n".join(lines) + "\n"
 
 
-def constant_density(n, size):
-    """TOML text of n objects, spheres and boxes alternating, at one density whatever n:
-    in a block whose side grows as n^(1/3) (seed 2027), seen whole from in front, so
-    that a ray meets about as many objects before its hit in every scene."""
-    rng = Rng(2027)
-    side = 4.0 * n ** (1.0 / 3.0)
+def block(n, size, seed, spacing):
+    """TOML text of n objects, spheres and boxes alternating, in a cube whose side is
+    `spacing · n^(1/3)` (so one object per spacing³ whatever n), seen whole from in front."""
+    rng = Rng(seed)
+    side = spacing * n ** (1.0 / 3.0)
     lines = [
         "[camera]",
         f"eye = [{0.1 * side!r}, {0.35 * side!r}, {1.6 * side!r}]",
@@ -105,36 +104,20 @@ def constant_density(n, size):
             ]
         lines.append(f"color = [{col[0]!r}, {col[1]!r}, {col[2]!r}]")
     return "\n".join(lines) + "\n"
+
+
+def constant_density(n, size):
+    """TOML text of n objects at one density whatever n (a block, seed 2027, one object
+    per 4³), so that a ray meets about as many objects before its hit in every scene; sparse:
+    about 4 % of the rays pass through the whole block at 100 000 objects."""
+    return block(n, size, 2027, 4.0)
 
 
 def opaque(n, size):
     """TOML text of n objects as in constant_density, but eight times as dense (seed
-    2028): a block whose side grows as n^(1/3), in which nearly every ray stops within a
-    few objects of the front, so that what lies behind should cost nothing."""
-    rng = Rng(2028)
-    side = 2.0 * n ** (1.0 / 3.0)
-    lines = [
-        "[camera]",
-        f"eye = [{0.1 * side!r}, {0.35 * side!r}, {1.6 * side!r}]",
-        "coi = [0, 0, 0]",
-        "fov_y = 45",
-        f"resolution = [{size[0]}, {size[1]}]",
-    ]
-    for k in range(n):
-        c = [rng.uniform(-side / 2, side / 2) for _ in range(3)]
-        col = [rng.uniform(0.1, 1.0) for _ in range(3)]
-        if k % 2 == 0:
-            r = rng.uniform(0.3, 0.9)
-            lines += ["[[sphere]]", f"center = [{c[0]!r}, {c[1]!r}, {c[2]!r}]", f"radius = {r!r}"]
-        else:
-            h = [rng.uniform(0.2, 0.8) for _ in range(3)]
-            lines += [
-                "[[box]]",
-                f"min = [{c[0] - h[0]!r}, {c[1] - h[1]!r}, {c[2] - h[2]!r}]",
-                f"max = [{c[0] + h[0]!r}, {c[1] + h[1]!r}, {c[2] + h[2]!r}]",
-            ]
-        lines.append(f"color = [{col[0]!r}, {col[1]!r}, {col[2]!r}]")
-    return "\n".join(lines) + "\n"
+    2028, one object per 2³): nearly every ray stops within a few objects of the front, so
+    that what lies behind should cost nothing."""
+    return block(n, size, 2028, 2.0)
 
 
 def load_scene(path):

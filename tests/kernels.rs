@@ -416,21 +416,27 @@ fn without_its_margin_the_error_sample_would_lose_band_cases() {
     assert!(differ > 0);
 }
 
+/// `render.lecture.png`'s pixels for the scene traced as `want`, through `bvh` if given.
+fn lecture_pixels<T: Element>(
+    (rs, plane, want): (&RenderScene<T>, &ImagePlane<T>, &Hits<T>),
+    bvh: Option<&Bvh>,
+    kernel: Kernel,
+) -> Result<Vec<u8>, u64> {
+    let srgb = tracer::output::colormap::PngEncoding::Srgb;
+    lecture_render(rs, plane, want, srgb, bvh, kernel).map(|(img, _)| img.into_raw())
+}
+
 #[test]
 fn without_its_margin_the_lecture_render_would_lose_false_hits() {
     // The lecture render's comparison in check_scene can fail: with no margin the BVH
     // drops objects the lecture's discriminant calls hit from farther than the stable
     // forms would (far spheres in f32).
-    let srgb = tracer::output::colormap::PngEncoding::Srgb;
     let differ = (0..400)
         .filter(|&seed| {
             let scene = Scene::parse("hard", &hard_scene(seed)).unwrap();
             let (rs, plane, want) = prepared::<f32>(&scene);
             let bvh = Bvh::build_with_margin(&rs, plane.e, 0.0);
-            let lecture = |bvh| {
-                lecture_render(&rs, &plane, &want, srgb, bvh, Kernel::Scalar)
-                    .map(|(img, _)| img.into_raw())
-            };
+            let lecture = |bvh| lecture_pixels((&rs, &plane, &want), bvh, Kernel::Scalar);
             lecture(Some(&bvh)) != lecture(None)
         })
         .count();
@@ -446,18 +452,14 @@ fn the_lecture_render_needs_the_lecture_forms_margin_on_far_scenes() {
     // forms' margin it does not.
     use tracer::stages::render::bvh::MARGIN_ULPS;
     use tracer::stages::render::lecture_margin_ulps;
-    let srgb = tracer::output::colormap::PngEncoding::Srgb;
     let mut short = 0;
     for name in ["scenes/far_sphere.toml", "scenes/far_eye.toml"] {
         let scene = Scene::load(Some(&common::repo(name))).unwrap();
         let (rs, plane, want) = prepared::<f32>(&scene);
-        let lecture = |bvh| {
-            lecture_render(&rs, &plane, &want, srgb, bvh, Kernel::Packet(Isa::widest()))
-                .map(|(img, _)| img.into_raw())
-        };
+        let traced = (&rs, &plane, &want);
+        let lecture = |bvh| lecture_pixels(traced, bvh, Kernel::Packet(Isa::widest()));
         let all = lecture(None);
-        let scalar = lecture_render(&rs, &plane, &want, srgb, None, Kernel::Scalar)
-            .map(|(img, _)| img.into_raw());
+        let scalar = lecture_pixels(traced, None, Kernel::Scalar);
         assert!(
             all == scalar,
             "{name}: the lanes' lecture forms are the scalar loop's"

@@ -111,6 +111,17 @@ pub struct BoxConst<T> {
     pub hi_o: [T; 3],
 }
 
+impl<T: Real> BoxConst<T> {
+    /// The planes of box `b` relative to the eye `e`, by the expression the slab
+    /// functions evaluate (`x1 − ex`, …).
+    pub fn new(e: [T; 3], b: &crate::stages::slab3d::BoxAt<T>) -> Self {
+        BoxConst {
+            lo_o: std::array::from_fn(|k| b.min[k] - e[k]),
+            hi_o: std::array::from_fn(|k| b.max[k] - e[k]),
+        }
+    }
+}
+
 /// The scene and camera of one render, prepared for the kernel.
 #[derive(Clone, Debug)]
 pub struct PacketScene<T: Real> {
@@ -198,14 +209,7 @@ impl<T: Real> PacketScene<T> {
                 .iter()
                 .map(|s| SphereConst::new(e, s.center, s.radius))
                 .collect(),
-            boxes: scene
-                .boxes
-                .iter()
-                .map(|b| BoxConst {
-                    lo_o: std::array::from_fn(|k| b.min[k] - eo[k]),
-                    hi_o: std::array::from_fn(|k| b.max[k] - eo[k]),
-                })
-                .collect(),
+            boxes: scene.boxes.iter().map(|b| BoxConst::new(eo, b)).collect(),
             nd: (-(plane.n * plane.d)).to_array(),
             u: plane.u.to_array(),
             v: plane.v.to_array(),
@@ -837,10 +841,8 @@ pub struct LectureSphere<T> {
 /// One box as the lecture's slab loop needs it for rays from `e`.
 #[derive(Clone, Copy, Debug)]
 pub struct LectureBox<T> {
-    /// `x1 − ex, y1 − ey, z1 − ez`.
-    lo_o: [T; 3],
-    /// `x2 − ex, y2 − ey, z2 − ez`.
-    hi_o: [T; 3],
+    /// Its planes relative to the eye.
+    planes: BoxConst<T>,
     /// Per axis, `x1 ≤ ex ≤ x2`: a ray with `D = 0` on that axis is inside the slab for
     /// every `t`, or for none.
     inside: [bool; 3],
@@ -881,8 +883,7 @@ impl<T: Real> LectureScene<T> {
                 .boxes
                 .iter()
                 .map(|b| LectureBox {
-                    lo_o: std::array::from_fn(|k| b.min[k] - eo[k]),
-                    hi_o: std::array::from_fn(|k| b.max[k] - eo[k]),
+                    planes: BoxConst::new(eo, b),
                     inside: std::array::from_fn(|k| b.min[k] <= eo[k] && eo[k] <= b.max[k]),
                 })
                 .collect(),
@@ -1004,7 +1005,7 @@ fn lecture_packet<L: Lanes>(
             for (k, Dk) in D.into_iter().enumerate() {
                 // slab_interval_lecture: parallel (D = 0) inside for every t or none;
                 // else (x1 − ex)/D and (x2 − ex)/D, swapped when in the wrong order.
-                let (t1, t2) = (s(bx.lo_o[k]) / Dk, s(bx.hi_o[k]) / Dk);
+                let (t1, t2) = (s(bx.planes.lo_o[k]) / Dk, s(bx.planes.hi_o[k]) / Dk);
                 let swap = t1.gt(t2);
                 let (t1, t2) = (L::select(swap, t2, t1), L::select(swap, t1, t2));
                 let parallel = Dk.eq(zero);
