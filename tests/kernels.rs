@@ -581,6 +581,12 @@ fn bvh_tests_per_ray(text: &str) -> f64 {
 /// A block of touching spheres `layers` deep behind a face that fills the view, jittered,
 /// with a few boxes among them.
 fn opaque_block(layers: usize) -> String {
+    block_with_tunnel(layers, false)
+}
+
+/// [`opaque_block`], with `tunnel`: without its four columns of objects nearest the view
+/// axis, so that a few rays near the image's centre pass through every layer.
+fn block_with_tunnel(layers: usize, tunnel: bool) -> String {
     let mut rng = Rng(2028 + layers as u64);
     let mut text = String::from("[camera]\neye = [0, 0, 9]\nfov_y = 40\nresolution = [64, 48]\n");
     for z in 0..layers {
@@ -591,6 +597,9 @@ fn opaque_block(layers: usize) -> String {
                     y as f64 - 4.5 + rng.uniform(-0.2, 0.2),
                     -(z as f64) + rng.uniform(-0.2, 0.2),
                 ];
+                if tunnel && (5..7).contains(&x) && (4..6).contains(&y) {
+                    continue;
+                }
                 if (x + y + z) % 7 == 0 {
                     let lo = add(c, [-0.45; 3], 1.0);
                     let hi = add(c, [0.45; 3], 1.0);
@@ -618,7 +627,7 @@ fn the_walk_stops_at_the_front_of_an_opaque_block() {
     // about the same. (Culling by the frustum alone visits every layer in the tile's
     // pyramid: measured with the tracer before the walk, nodes per ray grew from 1.05 to
     // 2.82 from 8 to 32 layers, and tests per ray were 13.2 and 12.5; walked (AVX-512,
-    // f32), 0.71 and 0.71 nodes, 21.7 and 20.4 tests: the chunks come out nearest first
+    // f32), 0.71 and 0.71 nodes, 20.6 and 19.6 tests: the chunks come out nearest first
     // only within themselves, so a packet tests more before its lanes are done.)
     let (shallow, deep) = (opaque_block(8), opaque_block(32));
     let mut h = Hardness::default();
@@ -629,6 +638,30 @@ fn the_walk_stops_at_the_front_of_an_opaque_block() {
     eprintln!("8 layers: {t8} tests, {n8} nodes per ray; 32 layers: {t32}, {n32}");
     assert!(n32 < 1.5 * n8, "nodes per ray grew from {n8} to {n32}");
     assert!(t32 < 1.5 * t8, "tests per ray grew from {t8} to {t32}");
+}
+
+#[test]
+fn rays_through_a_gap_do_not_drag_their_neighbours_through_the_block() {
+    // A tunnel along the view axis, through all 32 layers: the few rays that pass through
+    // it test every object along it, but their finished neighbours must not. Measured in
+    // f32, tests per ray solid → with the tunnel: packets tracing their lanes where they
+    // stand (every lane of a packet that holds an open ray tests the tunnel's whole
+    // wall) 20.4 → 49.7 on AVX-512 (16 lanes), 18.2 → 32.1 on AVX2 (8); the open rays
+    // gathered into packets of their own, 19.6 → 23.9 and 17.8 → 21.7 (1.22×).
+    let (solid, tunnel) = (block_with_tunnel(32, false), block_with_tunnel(32, true));
+    let mut h = Hardness::default();
+    check_scene::<f32>(&tunnel, 0, &mut h);
+    check_scene::<f64>(&tunnel, 0, &mut h);
+    assert!(
+        h.hits < h.pixels,
+        "some rays pass through the tunnel: {h:?}"
+    );
+    let (t_solid, t_tunnel) = (bvh_tests_per_ray(&solid), bvh_tests_per_ray(&tunnel));
+    eprintln!("tests per ray: {t_solid} solid, {t_tunnel} with the tunnel");
+    assert!(
+        t_tunnel < 1.4 * t_solid,
+        "the tunnel raised tests per ray from {t_solid} to {t_tunnel}"
+    );
 }
 
 #[test]

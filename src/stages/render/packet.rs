@@ -20,7 +20,9 @@
 //!    walks it front to back and gets, a chunk at a time, the objects its rays can
 //!    possibly hit ([`super::bvh`]), nearest first; its packets test only those, each
 //!    stopping where all its lanes have a hit nearer than the next candidate can be
-//!    ([`trace_packet`]), and keep their best hits between chunks. A hit replaces the best when
+//!    ([`trace_packet`]), and keep their best hits between chunks; once some of a packet's
+//!    rays are done, the tile's open rays are gathered into packets of their own
+//!    ([`TilePackets`]). A hit replaces the best when
 //!    nearer, or equally near with a lower id, so ties go to the lowest id, as in the
 //!    teaching loop, whatever the order ([`keep_nearest`]).
 //!
@@ -523,16 +525,7 @@ fn trace_band<L: Lanes>(band: Band<'_, L::Elem>) -> TraceCost {
     };
     let mut candidates = Candidates::default();
     for x0 in (0..x).step_by(TILE_W) {
-        let mut tile = TilePackets::<L> {
-            ps,
-            at: (x0, row0),
-            size: (rows, TILE_W.min(x - x0)),
-            out: (&mut *t_out, &mut *id_out),
-            t: [L::Elem::INFINITY; TILE_W * TILE_H],
-            id: [L::Elem::ZERO; TILE_W * TILE_H],
-            started: false,
-            tested: 0,
-        };
+        let mut tile = TilePackets::<L>::new(ps, (x0, row0), (rows, TILE_W.min(x - x0)));
         match bvh {
             None => {
                 tile.test(&ps.all, true);
@@ -544,76 +537,163 @@ fn trace_band<L: Lanes>(band: Band<'_, L::Elem>) -> TraceCost {
                 &mut cost,
             ),
         }
+        tile.write(&mut *t_out, &mut *id_out);
         cost.intersection_tests += tile.tested;
     }
     cost
 }
 
-/// The packets of one tile and their best hits so far, to which a BVH walk hands its
-/// candidates ([`Bvh::walk`]); the last chunk's results go to the band's rows.
-struct TilePackets<'a, 'o, L: Lanes> {
+/// The pixels of one tile and their best hits so far, to which a BVH walk hands its
+/// candidates ([`Bvh::walk`]).
+///
+/// A chunk is tested by the pixels it can still change: those whose best `t` is at least
+/// the chunk's nearest [`Candidate::t_min`]. A packet of a tile row whose lanes all can
+/// (always, for the first chunk) is traced where it stands; the open pixels of the other
+/// packets are gathered into full packets, so that a few rays passing between the objects
+/// do not drag their finished neighbours through the rest of the tile's frustum. Each
+/// lane computes only its own ray, with the same operations wherever it sits, so the
+/// grouping changes the speed and never a bit (`tests/kernels.rs`).
+struct TilePackets<'a, L: Lanes> {
     ps: &'a PacketScene<L::Elem>,
     /// The tile's first column, and its band's first storage row.
     at: (usize, usize),
     /// The tile's rows and columns inside the image.
     size: (usize, usize),
-    /// The band's `t` and ids, whole rows.
-    out: (&'o mut [L::Elem], &'o mut [i32]),
-    /// Between chunks, pixel `(r, c)` of the tile at `r·TILE_W + c`: its best `t`, and its
-    /// id's bits ([`Lanes::splat_id`]); meaningful once `started`.
+    /// Pixel `(r, c)` of the tile at `r·TILE_W + c`: its best `t` so far, and its id's
+    /// bits ([`Lanes::splat_id`]). Lanes past the image's right edge trace its last
+    /// column's ray again, so they never lower the greatest best.
     t: [L::Elem; TILE_W * TILE_H],
     id: [L::Elem; TILE_W * TILE_H],
-    /// A chunk has been tested and its results kept in `t` and `id`.
-    started: bool,
-    /// Intersection tests so far: each test of a packet counts once per pixel of it
-    /// inside the image.
+    /// Intersection tests so far: each test of a packet counts once per pixel in it
+    /// (lanes past the image's edge not counted).
     tested: u64,
 }
 
-impl<L: Lanes> TileTester for TilePackets<'_, '_, L> {
+impl<'a, L: Lanes> TilePackets<'a, L> {
+    /// The tile at column `at.0` of the band whose first storage row is `at.1`, with
+    /// `size` = (rows, columns) inside the image, no pixel hit yet.
+    #[inline(always)]
+    fn new(ps: &'a PacketScene<L::Elem>, at: (usize, usize), size: (usize, usize)) -> Self {
+        let mut id = [L::Elem::ZERO; TILE_W * TILE_H];
+        let miss = L::splat_id(MISS);
+        for k in (0..id.len()).step_by(L::WIDTH) {
+            miss.store(&mut id[k..]);
+        }
+        TilePackets {
+            ps,
+            at,
+            size,
+            t: [L::Elem::INFINITY; TILE_W * TILE_H],
+            id,
+            tested: 0,
+        }
+    }
+
+    /// The ray offsets `A` and `B` (stage rays) of tile row `r`, from column `c` on.
+    #[inline(always)]
+    fn row(&self, r: usize, c: usize) -> (&[L::Elem], L::Elem) {
+        let ps = self.ps;
+        let (x0, row0) = self.at;
+        (&ps.col_a[x0 + c..], ps.row_b[ps.Y - 1 - (row0 + r)])
+    }
+
+    /// Copy the tile's hits into its band's rows `t_out` and `id_out`.
+    #[inline(always)]
+    fn write(&self, t_out: &mut [L::Elem], id_out: &mut [i32]) {
+        let ((x0, _), (rows, cols)) = (self.at, self.size);
+        let x = self.ps.X;
+        let mut ids = [0u32; TILE_W];
+        for r in 0..rows {
+            let (line, k) = (r * x + x0, r * TILE_W);
+            t_out[line..line + cols].copy_from_slice(&self.t[k..k + cols]);
+            for c in (0..cols).step_by(L::WIDTH) {
+                L::load(&self.id[k + c..]).store_ids(&mut ids[c..]);
+            }
+            for (o, &id) in id_out[line..line + cols].iter_mut().zip(&ids) {
+                *o = id as i32;
+            }
+        }
+    }
+}
+
+impl<L: Lanes> TileTester for TilePackets<'_, L> {
     #[inline(always)]
     fn test(&mut self, chunk: &[Candidate], last: bool) -> f64 {
-        let ps = self.ps;
-        let ((x0, row0), (rows, cols)) = (self.at, self.size);
-        let x = ps.X;
-        let mut farthest = L::splat(L::Elem::ZERO);
-        let mut t_lanes = [L::Elem::ZERO; TILE_W];
-        let mut id_lanes = [0u32; TILE_W];
-        for r in 0..rows {
-            let b = ps.row_b[ps.Y - 1 - (row0 + r)];
-            let B = L::splat(b);
-            for c in (0..cols).step_by(L::WIDTH) {
-                let k = r * TILE_W + c;
-                let A = L::load(&ps.col_a[x0 + c..]);
-                let (best, best_id) = if self.started {
-                    (L::load(&self.t[k..]), L::load(&self.id[k..]))
-                } else {
-                    (L::splat(L::Elem::INFINITY), L::splat_id(MISS))
-                };
-                let (best, best_id, tested) = trace_packet(ps, A, B, chunk, best, best_id);
-                let n = L::WIDTH.min(cols - c);
-                self.tested += (tested * n) as u64;
-                if last {
-                    let line = r * x + x0 + c;
-                    best.store(&mut t_lanes);
-                    best_id.store_ids(&mut id_lanes);
-                    self.out.0[line..line + n].copy_from_slice(&t_lanes[..n]);
-                    for (o, &k) in self.out.1[line..line + n].iter_mut().zip(&id_lanes[..n]) {
-                        *o = k as i32;
+        let (rows, cols) = self.size;
+        if let Some(nearest) = chunk.first() {
+            // trace_packet's rounding of `t_min`: a lane below it cannot change.
+            let from = L::Elem::from_f64(nearest.t_min * (1.0 - 2.0 * L::Elem::UNIT_ROUNDOFF));
+            let from_lanes = L::splat(from);
+            // The open pixels of partly open packets, as (row, column).
+            let mut open = [(0u8, 0u8); TILE_W * TILE_H];
+            let mut m = 0;
+            for r in 0..rows {
+                for c in (0..cols).step_by(L::WIDTH) {
+                    let k = r * TILE_W + c;
+                    let best = L::load(&self.t[k..]);
+                    let opens = from_lanes.le(best);
+                    if !(!opens).any() {
+                        let (a, b) = self.row(r, c);
+                        let (best, best_id, tested) = trace_packet(
+                            self.ps,
+                            L::load(a),
+                            L::splat(b),
+                            chunk,
+                            best,
+                            L::load(&self.id[k..]),
+                        );
+                        self.tested += (tested * L::WIDTH.min(cols - c)) as u64;
+                        best.store(&mut self.t[k..]);
+                        best_id.store(&mut self.id[k..]);
+                    } else if opens.any() {
+                        for i in c..(c + L::WIDTH).min(cols) {
+                            open[m] = (r as u8, i as u8);
+                            m += usize::from(from <= self.t[r * TILE_W + i]);
+                        }
                     }
-                } else {
-                    best.store(&mut self.t[k..]);
-                    best_id.store(&mut self.id[k..]);
-                    // Lanes past the image's right edge trace its last column's ray
-                    // again, so they take nothing away from the greatest best.
-                    farthest = farthest.max(best);
+                }
+            }
+            let z = L::Elem::ZERO;
+            for first in (0..m).step_by(L::WIDTH) {
+                let lanes = L::WIDTH.min(m - first);
+                let (mut a, mut b, mut t, mut id) =
+                    ([z; TILE_W], [z; TILE_W], [z; TILE_W], [z; TILE_W]);
+                for lane in 0..L::WIDTH {
+                    // Past the open pixels, the packet's last one again.
+                    let (r, c) = open[first + lane.min(lanes - 1)];
+                    let (r, c) = (r as usize, c as usize);
+                    let k = r * TILE_W + c;
+                    (a[lane], b[lane]) = (self.row(r, c).0[0], self.row(r, c).1);
+                    (t[lane], id[lane]) = (self.t[k], self.id[k]);
+                }
+                let (best, best_id, tested) = trace_packet(
+                    self.ps,
+                    L::load(&a),
+                    L::load(&b),
+                    chunk,
+                    L::load(&t),
+                    L::load(&id),
+                );
+                self.tested += (tested * lanes) as u64;
+                best.store(&mut t);
+                best_id.store(&mut id);
+                for lane in 0..lanes {
+                    let (r, c) = open[first + lane];
+                    let k = r as usize * TILE_W + c as usize;
+                    (self.t[k], self.id[k]) = (t[lane], id[lane]);
                 }
             }
         }
         if last {
             return f64::INFINITY;
         }
-        self.started = true;
+        let mut farthest = L::splat(L::Elem::ZERO);
+        for r in 0..rows {
+            for c in (0..cols).step_by(L::WIDTH) {
+                farthest = farthest.max(L::load(&self.t[r * TILE_W + c..]));
+            }
+        }
+        let mut t_lanes = [L::Elem::ZERO; TILE_W];
         farthest.store(&mut t_lanes);
         t_lanes[..L::WIDTH]
             .iter()
