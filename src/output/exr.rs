@@ -113,18 +113,30 @@ impl ExrOf {
         debug_assert_eq!(pixels.len(), width * height);
         let names = channels.iter().map(|(name, _)| *name).collect();
         let samples: Vec<_> = channels.into_iter().map(|(_, f)| f).collect();
+        ExrOf::from_rows(width, height, names, move |row0, out| {
+            for (sample, out) in samples.iter().zip(out.iter_mut()) {
+                let (start, n) = (row0 * width, out.len());
+                for (o, p) in out.iter_mut().zip(&pixels[start..start + n]) {
+                    *o = sample(p);
+                }
+            }
+        })
+    }
+
+    /// The image of `channels` whose samples `fill(row0, out)` computes: from storage
+    /// row `row0` on, the next `out[k].len()` samples of channel `k` (whole rows), for
+    /// channels that need no per-pixel results kept at all.
+    pub fn from_rows(
+        width: usize,
+        height: usize,
+        channels: Vec<&'static str>,
+        fill: impl Fn(usize, &mut [&mut [f32]]) + Send + Sync + 'static,
+    ) -> ExrOf {
         ExrOf {
             width,
             height,
-            channels: names,
-            fill: std::sync::Arc::new(move |row0: usize, out: &mut [&mut [f32]]| {
-                for (sample, out) in samples.iter().zip(out.iter_mut()) {
-                    let (start, n) = (row0 * width, out.len());
-                    for (o, p) in out.iter_mut().zip(&pixels[start..start + n]) {
-                        *o = sample(p);
-                    }
-                }
-            }),
+            channels,
+            fill: std::sync::Arc::new(fill),
         }
     }
 }

@@ -30,9 +30,8 @@ use serde_json::json;
 
 use super::camera::{Frame, ImagePlane};
 use crate::draw::{self, Align, Canvas, fmt_num, fmt_vec, palette};
-use crate::output::{Artifact, ExrImage};
+use crate::output::{Artifact, ExrOf};
 use crate::precision::{Real, Vector3, widen};
-use crate::raster;
 use crate::scene::Scene;
 
 /// The pixel's centre on the image plane: `s(i,j) = L + u·(i+½)·W/X + v·(j+½)·H/Y`.
@@ -101,14 +100,6 @@ pub fn angle_between<R: Real>(a: R::V3, b: R::V3) -> f64 {
 
 pub use crate::measure::ErrorStats;
 
-/// One pixel's two directions and their errors.
-struct PixelRays<T: Real> {
-    lecture: [T; 3],
-    camera: [T; 3],
-    err_lecture: f64,
-    err_camera: f64,
-}
-
 /// What the stage measured, for `rays.json` and the tests.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct RaysReport {
@@ -130,54 +121,72 @@ pub struct RaysReport {
     pub identical_adjacent_camera: u64,
 }
 
-/// Measure both forms over every pixel: the report, the `err.lecture` / `err.camera`
-/// channels and the unit camera-space directions (storage order).
+/// Measure both forms over every pixel: the report, and the errors of the lecture and
+/// camera-space forms in pixel pitches (storage order). Nothing else is kept of a pixel:
+/// each storage row's directions are computed for its own errors and again for its
+/// neighbour comparisons with the row above (a few operations a pixel), so the stage's
+/// peak memory is the two error buffers and the selection's copy of one.
 fn measure<T: Real>(
     scene: &Scene,
     frame: &Frame,
     row_done: &(dyn Fn() + Sync),
-) -> (RaysReport, Vec<f32>, Vec<f32>, Vec<DVec3>) {
+) -> (RaysReport, Vec<f64>, Vec<f64>) {
+    use rayon::prelude::*;
     let spec = &scene.camera;
     let plane = ImagePlane::<T>::new(spec, frame);
     let reference = plane.widen();
     let plane64 = ImagePlane::<f64>::new(spec, frame);
     let pitch = plane64.H / f64::from(plane64.Y) / plane64.d;
     let (X, Y) = (plane.X, plane.Y);
+    let (x, n) = (X as usize, X as usize * Y as usize);
 
-    let pixels: Vec<PixelRays<T>> = raster::map_pixels(X, Y, row_done, |i, j| {
-        let lecture = direction_lecture(&plane, i, j);
-        let camera = direction_camera(&plane, i, j);
-        let truth = direction_camera(&reference, i, j);
-        PixelRays {
-            lecture: lecture.to_array(),
-            camera: camera.to_array(),
-            err_lecture: angle_between::<T::Reference>(widen::<T>(lecture), truth) / pitch,
-            err_camera: angle_between::<T::Reference>(widen::<T>(camera), truth) / pitch,
-        }
-    });
-
-    let (mut same_lecture, mut same_camera, mut pairs) = (0u64, 0u64, 0u64);
-    let bits = |v: &[T; 3]| v.map(|x| x.to_f64().to_bits());
-    let idx = |i: u32, r: u32| (r * X + i) as usize;
-    for r in 0..Y {
-        for i in 0..X {
-            let here = &pixels[idx(i, r)];
-            let mut neighbours = Vec::with_capacity(2);
-            if i + 1 < X {
-                neighbours.push(&pixels[idx(i + 1, r)]);
+    // Storage row `r`'s lecture and camera-space directions (row 0 is the top, j = Y − 1).
+    let row_directions = |r: usize| -> Vec<(T::V3, T::V3)> {
+        let j = Y - 1 - r as u32;
+        (0..X)
+            .map(|i| {
+                (
+                    direction_lecture(&plane, i, j),
+                    direction_camera(&plane, i, j),
+                )
+            })
+            .collect()
+    };
+    let bits = |v: T::V3| v.to_array().map(|x| x.to_f64().to_bits());
+    let (mut err_lecture, mut err_camera) = (vec![0.0; n], vec![0.0; n]);
+    let counts = err_lecture
+        .par_chunks_mut(x.max(1))
+        .zip(err_camera.par_chunks_mut(x.max(1)))
+        .enumerate()
+        .map(|(r, (lecture_row, camera_row))| {
+            let here = row_directions(r);
+            let j = Y - 1 - r as u32;
+            for (i, &(lecture, camera)) in here.iter().enumerate() {
+                let truth = direction_camera(&reference, i as u32, j);
+                lecture_row[i] = angle_between::<T::Reference>(widen::<T>(lecture), truth) / pitch;
+                camera_row[i] = angle_between::<T::Reference>(widen::<T>(camera), truth) / pitch;
             }
-            if r + 1 < Y {
-                neighbours.push(&pixels[idx(i, r + 1)]);
+            // (pairs, identical lecture pairs, identical camera pairs) of this row's
+            // pixels with their right and lower neighbours.
+            let mut counts = (0u64, 0u64, 0u64);
+            let mut pair = |a: &(T::V3, T::V3), b: &(T::V3, T::V3)| {
+                counts.0 += 1;
+                counts.1 += u64::from(bits(a.0) == bits(b.0));
+                counts.2 += u64::from(bits(a.1) == bits(b.1));
+            };
+            for w in here.windows(2) {
+                pair(&w[0], &w[1]);
             }
-            for other in neighbours {
-                pairs += 1;
-                same_lecture += u64::from(bits(&here.lecture) == bits(&other.lecture));
-                same_camera += u64::from(bits(&here.camera) == bits(&other.camera));
+            if r + 1 < Y as usize {
+                for (a, b) in here.iter().zip(&row_directions(r + 1)) {
+                    pair(a, b);
+                }
             }
-        }
-    }
-    let err_lecture: Vec<f64> = pixels.iter().map(|p| p.err_lecture).collect();
-    let err_camera: Vec<f64> = pixels.iter().map(|p| p.err_camera).collect();
+            row_done();
+            counts
+        })
+        .reduce(|| (0, 0, 0), |a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2));
+    let (pairs, same_lecture, same_camera) = counts;
     let report = RaysReport {
         precision: T::NAME,
         reference: <T::Reference as Real>::NAME,
@@ -188,23 +197,17 @@ fn measure<T: Real>(
         identical_adjacent_lecture: same_lecture,
         identical_adjacent_camera: same_camera,
     };
-    // What the files need, each buffer freed as soon as the next is made (the stage's
-    // peak memory is here).
-    let to_f32 = |errors: Vec<f64>| -> Vec<f32> { errors.iter().map(|&x| x as f32).collect() };
-    let (err_lecture, err_camera) = (to_f32(err_lecture), to_f32(err_camera));
-    // Consuming the pixels: the standard library writes the directions into their buffer
-    // (in-place collection, as a direction is no larger than a pixel's results), so the
-    // two are not held side by side.
-    let directions = pixels
-        .into_iter()
-        .map(|p| DVec3::from_array(p.camera.map(Real::to_f64)).normalize())
-        .collect();
-    (report, err_lecture, err_camera, directions)
+    (report, err_lecture, err_camera)
 }
 
 /// The accuracy report alone (what `rays.json` holds), for tests and benchmarks.
 pub fn report<T: Real>(scene: &Scene, frame: &Frame) -> RaysReport {
     measure::<T>(scene, frame, &|| ()).0
+}
+
+/// Pixel `(i, j)`'s unit camera-space direction `D/|D|`, in `f64` from the run's `D`.
+fn unit_direction<T: Real>(plane: &ImagePlane<T>, i: u32, j: u32) -> DVec3 {
+    DVec3::from_array(direction_camera(plane, i, j).to_array().map(Real::to_f64)).normalize()
 }
 
 /// The stage entry point: `rays.grid.png`, `rays.directions.png`, `rays.error.exr`,
@@ -215,16 +218,33 @@ pub fn run<T: Real>(
     pixel: Option<(u32, u32)>,
     row_done: &(dyn Fn() + Sync),
 ) -> Vec<Artifact> {
-    let (report, err_lecture, err_camera, directions) = measure::<T>(scene, frame, row_done);
+    let (report, err_lecture, err_camera) = measure::<T>(scene, frame, row_done);
     let [X, Y] = scene.camera.resolution;
-    // The directions as data too: world-space D/|D| of the camera-space form, float.
-    let axis = |k: usize| directions.iter().map(|d| d[k] as f32).collect::<Vec<f32>>();
-    let error = ExrImage::new(X as usize, Y as usize)
-        .with("err.lecture", err_lecture)
-        .with("err.camera", err_camera)
-        .with("D.X", axis(0))
-        .with("D.Y", axis(1))
-        .with("D.Z", axis(2));
+    let (w, h) = (X as usize, Y as usize);
+    // The errors as the file's floats, each `f64` buffer freed as its copy is made.
+    let to_f32 = |errors: Vec<f64>| -> Vec<f32> { errors.iter().map(|&x| x as f32).collect() };
+    let errors = std::sync::Arc::new([to_f32(err_lecture), to_f32(err_camera)]);
+    // The directions as data too: world-space D/|D| of the camera-space form, float,
+    // computed again block by block as the file is written.
+    let plane = ImagePlane::<T>::new(&scene.camera, frame);
+    let error = ExrOf::from_rows(
+        w,
+        h,
+        vec!["err.lecture", "err.camera", "D.X", "D.Y", "D.Z"],
+        move |row0, out| {
+            let start = row0 * w;
+            for k in 0..out[0].len() {
+                let at = start + k;
+                let (i, j) = ((at % w) as u32, (h - 1 - at / w) as u32);
+                let d = unit_direction(&plane, i, j);
+                out[0][k] = errors[0][at];
+                out[1][k] = errors[1][at];
+                for axis in 0..3 {
+                    out[2 + axis][k] = d[axis] as f32;
+                }
+            }
+        },
+    );
     let numbers = json!({
         "stage": "rays",
         "error_unit": "angle to the reference direction, in pixel pitches (H/Y)/d",
@@ -234,9 +254,9 @@ pub fn run<T: Real>(
         Artifact::figure("rays.grid.png", grid_diagram(scene, frame, pixel)),
         Artifact::figure(
             "rays.directions.png",
-            directions_figure(&directions_image(X, Y, frame, &directions)),
+            directions_figure(&directions_image(&plane, frame)),
         ),
-        Artifact::exr("rays.error.exr", error),
+        Artifact::exr_of("rays.error.exr", error),
         Artifact::json("rays.json", numbers),
     ]
 }
@@ -244,10 +264,13 @@ pub fn run<T: Real>(
 /// `rays.directions.png`: each pixel's unit direction `D̂` in camera coordinates as a
 /// colour: R = ½(D̂·u + 1), G = ½(D̂·v + 1), B = −D̂·n (1 straight ahead). Written as
 /// 8-bit values directly (a data visualisation, not a linear colour).
-fn directions_image(X: u32, Y: u32, frame: &Frame, directions: &[DVec3]) -> image::RgbImage {
-    let rgb: Vec<u8> = directions
-        .iter()
-        .flat_map(|d| {
+fn directions_image<T: Real>(plane: &ImagePlane<T>, frame: &Frame) -> image::RgbImage {
+    let (X, Y) = (plane.X, plane.Y);
+    let rgb: Vec<u8> = (0..Y)
+        .rev()
+        .flat_map(|j| (0..X).map(move |i| (i, j)))
+        .flat_map(|(i, j)| {
+            let d = unit_direction(plane, i, j);
             let c = [
                 0.5 * (d.dot(frame.u) + 1.0),
                 0.5 * (d.dot(frame.v) + 1.0),
