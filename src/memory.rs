@@ -32,16 +32,17 @@ pub struct Cost {
 }
 
 /// The measured cost of `stage` (peak resident memory by `/usr/bin/time -v`, on the
-/// default scene at 1024² and 2048² for the per-pixel slope, and on 10 000 and 100 000
+/// default scene and on one whose objects fill the view, at 1024² and 2048² (sphere: to
+/// 4096²), the larger per-pixel slope, and on 10 000 and 100 000
 /// objects at 32 × 32 on one and two threads for the per-object ones; Intel Xeon, 2
 /// threads), rounded up; measured figures in brackets:
 ///
 /// | stage | B/pixel f32 | f64 | B/object | B/object/thread f32 | f64 |
 /// |---|---|---|---|---|---|
 /// | camera, slab2d | 0 | 0 | 96 (85) | 0 | 0 |
-/// | rays | 80 (72) | 106 (96) | 96 (90) | 0 | 0 |
-/// | sphere | 72 (65) | 74 (67) | 96 (85) | 100 (91) | 224 (205) |
-/// | slab3d | 70 (64) | 82 (75) | 112 (99) | 0 | 0 |
+/// | rays | 24 (21.8) | 24 (21.9) | 96 (90) | 0 | 0 |
+/// | sphere | 63 (57) | 63 (57) | 96 (85) | 100 (91) | 224 (205) |
+/// | slab3d | 43 (39) | 43 (39) | 112 (99) | 0 | 0 |
 /// | render | 20 (18) | 24 (22) | 560 (520) | 0 | 64 (60) |
 pub fn cost(stage: Stage) -> Cost {
     let c = |per_pixel, per_object, per_object_thread| Cost {
@@ -51,9 +52,9 @@ pub fn cost(stage: Stage) -> Cost {
     };
     match stage {
         Stage::Camera | Stage::Slab2d | Stage::All => c([0, 0], 96, [0, 0]),
-        Stage::Rays => c([80, 106], 96, [0, 0]),
-        Stage::Sphere => c([72, 74], 96, [100, 224]),
-        Stage::Slab3d => c([70, 82], 112, [0, 0]),
+        Stage::Rays => c([24, 24], 96, [0, 0]),
+        Stage::Sphere => c([63, 63], 96, [100, 224]),
+        Stage::Slab3d => c([43, 43], 112, [0, 0]),
         Stage::Render => c([20, 24], 560, [0, 64]),
     }
 }
@@ -220,19 +221,12 @@ mod tests {
     fn the_largest_stage_sets_the_need() {
         let all = Stage::All.expand();
         let n = need(&all, 1 << 20, 5, 2, false);
-        assert_eq!(n.stage, Some(Stage::Rays));
-        let rays = (80 << 20) + 96 * 5;
-        // camera, slab2d: 96 an object; sphere 72 a pixel, 96 an object and 100 an
-        // object and thread; slab3d 70 and 112; render 20 and 560.
-        let others = 2 * 96 * 5
-            + (72 << 20)
-            + 96 * 5
-            + 100 * 5 * 2
-            + (70 << 20)
-            + 112 * 5
-            + (20 << 20)
-            + 560 * 5;
-        assert_eq!(n.bytes, BASE + rays + others / 6);
+        assert_eq!(n.stage, Some(Stage::Sphere));
+        let sphere = (63 << 20) + 96 * 5 + 100 * 5 * 2;
+        // camera, slab2d: 96 an object; rays 24 a pixel and 96 an object; slab3d 43 and
+        // 112; render 20 and 560.
+        let others = 2 * 96 * 5 + (24 << 20) + 96 * 5 + (43 << 20) + 112 * 5 + (20 << 20) + 560 * 5;
+        assert_eq!(n.bytes, BASE + sphere + others / 6);
         // Many objects and few pixels: the render's BVH, or the sphere stage's solves.
         let n = need(&[Stage::Render], 1024, 1_000_000, 2, false);
         assert_eq!(n.bytes, BASE + 20 * 1024 + 560 * 1_000_000);

@@ -32,27 +32,40 @@ fn peak_and_estimate(summary: &str) -> (f64, f64) {
     (bytes(peak), bytes(estimate))
 }
 
+/// A sphere before a box, both filling the view: every pixel hits, so the stages' error
+/// tallies hold a value for every pixel.
+const FILLED: &str = "[camera]\neye = [0, 0, 5]\nfov_y = 30\nresolution = [64, 64]\n\
+    [[sphere]]\ncenter = [0, 0, 0]\nradius = 3\n\
+    [[box]]\nmin = [-10, -10, -3]\nmax = [10, 10, -2]\n";
+
 #[test]
 fn every_stage_stays_under_its_estimate_and_near_it() {
     let dir = tempfile::tempdir().unwrap();
-    for stage in ["rays", "sphere", "slab3d", "render", "all"] {
+    std::fs::write(dir.path().join("filled.toml"), FILLED).unwrap();
+    let runs = ["rays", "sphere", "slab3d", "render", "all"]
+        .map(|stage| (stage, None))
+        .into_iter()
+        .chain([
+            ("sphere", Some("filled.toml")),
+            ("slab3d", Some("filled.toml")),
+        ]);
+    for (stage, scene) in runs {
         for precision in ["f32", "f64"] {
-            let o = tracer(
-                dir.path(),
-                &[
-                    "--stage",
-                    stage,
-                    "--size",
-                    "2048x1536",
-                    "--precision",
-                    precision,
-                ],
-            );
+            let mut args = vec![
+                "--stage",
+                stage,
+                "--size",
+                "2048x1536",
+                "--precision",
+                precision,
+            ];
+            args.extend(scene.iter().flat_map(|s| ["--scene", *s]));
+            let o = tracer(dir.path(), &args);
             assert!(o.status.success(), "{}", stderr(&o));
             let (peak, estimate) = peak_and_estimate(&stderr(&o));
             assert!(
                 peak <= estimate,
-                "--stage {stage} {precision}: peak {peak:e} over the estimate {estimate:e}"
+                "--stage {stage} {precision} {scene:?}: peak {peak:e} over the estimate {estimate:e}"
             );
             // Not far under: the coefficients are the slopes measured from 1024² to 2048²
             // rounded up by about a tenth, but a peak is a step function of the size (a
@@ -62,7 +75,7 @@ fn every_stage_stays_under_its_estimate_and_near_it() {
             let slack = if stage == "render" { 2.5 } else { 1.7 };
             assert!(
                 estimate <= slack * peak + 8e6,
-                "--stage {stage} {precision}: estimate {estimate:e} far above the peak {peak:e}"
+                "--stage {stage} {precision} {scene:?}: estimate {estimate:e} far above the peak {peak:e}"
             );
         }
     }
@@ -103,7 +116,7 @@ fn a_run_that_would_need_more_than_memory_allows_is_refused_before_any_work() {
     let need = memory::need(&Stage::All.expand(), 16384 * 2048, 5, 1, false);
     assert!(
         e.contains("error: --stage all at 16384 × 2048 with 5 objects needs about")
-            && e.contains("its rays stage: 80 bytes a pixel")
+            && e.contains("its sphere stage: 63 bytes a pixel")
             && e.contains("more than the 2.15 GB that --memory allows")
             && e.contains("--stage render alone needs"),
         "{e}"

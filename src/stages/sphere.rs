@@ -662,8 +662,9 @@ fn pixel_case<T: Real>(
     }
 }
 
-/// Per-pixel results of the stage, as its files need them (48 bytes; the judgements of
-/// all four forms go straight into their tallies). `[lecture, stable]` where there are two.
+/// Per-pixel results of the stage, as its files need them (40 bytes, the stage's memory
+/// at large sizes; the judgements of all four forms go straight into their tallies).
+/// `[lecture, stable]` where there are two.
 #[derive(Clone, Copy, Debug)]
 struct PixelSpheres {
     /// `Z = t·|D|`, for the depth map.
@@ -676,9 +677,26 @@ struct PixelSpheres {
     /// Distance of the hit point from the surface, −1 on a miss.
     surface: [f32; 2],
     verdict: [Verdict; 2],
-    case: PixelCase,
-    case_lecture: PixelCase,
+    /// The stable form's case in the low four bits, the lecture form's in the high four
+    /// ([`PixelSpheres::case`]): one byte, not two, keeps the pixel at 40 bytes.
+    cases: u8,
     in_band: bool,
+}
+
+// The size the stage's memory estimate counts on (src/memory.rs).
+const _: () = assert!(std::mem::size_of::<PixelSpheres>() == 40);
+
+impl PixelSpheres {
+    /// The pixel's case by the stable form, or by the lecture form with `lecture`
+    /// ([`PixelCase::LEGEND`] is in the order of the cases' numbers).
+    fn case(&self, lecture: bool) -> PixelCase {
+        let k = if lecture {
+            self.cases >> 4
+        } else {
+            self.cases & 0xF
+        };
+        PixelCase::LEGEND[k as usize].0
+    }
 }
 
 impl Default for PixelSpheres {
@@ -691,8 +709,7 @@ impl Default for PixelSpheres {
             err_t: [-1.0; 2],
             surface: [-1.0; 2],
             verdict: [Verdict::Agree; 2],
-            case: PixelCase::Miss,
-            case_lecture: PixelCase::Miss,
+            cases: PixelCase::Miss as u8 | (PixelCase::Miss as u8) << 4,
             in_band: false,
         }
     }
@@ -762,8 +779,7 @@ fn measure<T: Real>(
                 err_t: judged.map(|j| j.t.map_or(-1.0, |(rel, _)| rel) as f32),
                 surface: judged.map(|j| j.surface.unwrap_or(-1.0) as f32),
                 verdict: judged.map(|j| j.verdict),
-                case,
-                case_lecture,
+                cases: case as u8 | (case_lecture as u8) << 4,
                 in_band: m.in_band,
             }
         },
@@ -772,8 +788,8 @@ fn measure<T: Real>(
     let mut case_counts = [0u64; 5];
     let mut case_counts_lecture = [0u64; 5];
     for p in &pixels {
-        case_counts[p.case as usize] += 1;
-        case_counts_lecture[p.case_lecture as usize] += 1;
+        case_counts[p.case(false) as usize] += 1;
+        case_counts_lecture[p.case(true) as usize] += 1;
     }
     let report = SphereReport {
         precision: T::NAME,
@@ -813,7 +829,7 @@ pub fn run<T: Real>(scene: &Scene, frame: &Frame, row_done: &(dyn Fn() + Sync)) 
         ("Z", Box::new(|p| p.z as f32)),
         ("t", Box::new(|p| p.t)),
         ("disc", Box::new(|p| p.disc)),
-        ("case", Box::new(|p| p.case as i32 as f32)),
+        ("case", Box::new(|p| p.case(false) as i32 as f32)),
         ("id", Box::new(|p| p.id as f32)),
     ];
     let error_channels: Vec<Channel> = vec![
@@ -864,7 +880,7 @@ fn cases_image(
     report: &SphereReport,
     lecture: bool,
 ) -> crate::draw::Figure {
-    let case = |p: &PixelSpheres| if lecture { p.case_lecture } else { p.case };
+    let case = |p: &PixelSpheres| p.case(lecture);
     let counts = if lecture {
         &report.case_counts_lecture
     } else {
@@ -1145,6 +1161,20 @@ fn diagram() -> crate::draw::Figure {
 mod tests {
     use super::*;
     use glam::Vec3;
+
+    #[test]
+    fn a_pixel_keeps_both_cases_in_its_one_byte() {
+        for (k, &(stable, ..)) in PixelCase::LEGEND.iter().enumerate() {
+            assert_eq!(stable as usize, k, "the legend is in the cases' order");
+            for &(lecture, ..) in &PixelCase::LEGEND {
+                let p = PixelSpheres {
+                    cases: stable as u8 | (lecture as u8) << 4,
+                    ..PixelSpheres::default()
+                };
+                assert_eq!((p.case(false), p.case(true)), (stable, lecture));
+            }
+        }
+    }
 
     #[test]
     fn exact_tangency_is_a_graze_at_t_5() {
