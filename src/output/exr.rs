@@ -19,6 +19,9 @@
 //! | ZIP, deflate level 4 (`exr`) | 6.5 MB | 0.22 | |
 //! | ZIP, deflate level 1 (here) | 7.3 MB | 0.07 | zlib-rs, reused buffers |
 //! | ZIP, libdeflate level 1 (`libdeflater`) | 6.6 MB | 0.15–0.18 | against 0.08–0.11 for zlib-rs in the same session |
+//! | ZIP, zlib-rs level 2 / 3 | 6.75 / 6.72 MB | 0.091 / 0.100 | against 0.074 at level 1, same session |
+//! | ZIP, zlib-rs `Z_RLE` / Huffman only, level 1 | 26.7 / 35.2 MB | 0.24 / 0.33 | |
+//! | ZIP, `fdeflate` (PNG's fast encoder) | 83 MB | 0.18–0.23 | no block shrank: stored raw |
 //!
 //! (The libdeflate row: `render.json`'s `seconds.exr` of six runs each of `tracer --stage
 //! render --size 1920x1080`, on 2 threads of an Intel Xeon; libdeflate's level 1 is a
