@@ -281,3 +281,109 @@ fn case_maps_show_the_wrong_verdicts() {
     }
     assert!(json["report"]["lecture"]["false_hits"].as_u64().unwrap() > 1000);
 }
+
+/// The stage's files written into a temporary directory, by name.
+fn stage_files<T: Real>(
+    scene: &Scene,
+    search: sphere::SphereSearch,
+) -> Vec<(std::path::PathBuf, Vec<u8>)> {
+    let c = &scene.camera;
+    let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
+    let artifacts = sphere::run_with::<T>(scene, &frame, &|| (), search);
+    let dir = tempfile::tempdir().unwrap();
+    let meta = tracer::output::Metadata {
+        version: "test".into(),
+        scene: "random".into(),
+        stage: "sphere".into(),
+        precision: T::NAME.into(),
+        size: c.resolution,
+    };
+    let mut files: Vec<_> = tracer::output::write_all(dir.path(), artifacts, &meta)
+        .unwrap()
+        .into_iter()
+        .map(|(path, _)| {
+            let bytes = std::fs::read(&path).unwrap();
+            (path.file_name().unwrap().into(), bytes)
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn the_index_finds_what_solving_every_sphere_finds() {
+    // Scenes where the margins matter: a far cluster (the lecture form's false hits and
+    // graze bands are wide there in f32), spheres from 1e-3 to 1e3, the eye inside some,
+    // spheres behind the eye, and near-tangent neighbours. Every file must be the same
+    // bytes as with every sphere solved for every pixel.
+    let mut rng = common::Rng(681);
+    let families: [(f64, f64, (f64, f64)); 5] = [
+        (1e0, 6.0, (0.05, 1.5)),
+        (2e3, 40.0, (0.2, 8.0)),
+        (5e4, 300.0, (1.0, 60.0)),
+        (1e1, 30.0, (1e-3, 1e3)),
+        // Tiny spheres far away: the lecture form's closeness is mostly rounding there, so
+        // the search must count the rounding in its bounds.
+        (1e4, 50.0, (1e-3, 1e-2)),
+    ];
+    for (family, (distance, spread, radii)) in families.into_iter().enumerate() {
+        let mut text = format!(
+            "[camera]\neye = [0, 0, {distance}]\ncoi = [0, 0, 0]\nfov_y = {}\nresolution = [40, 30]\n",
+            (2.0 * (1.2 * spread / distance.max(spread)).atan().to_degrees()).min(120.0)
+        );
+        for _ in 0..150 {
+            let c = [
+                rng.uniform(-spread, spread),
+                rng.uniform(-spread, spread),
+                rng.uniform(-spread, spread) + if family == 3 { distance * 0.5 } else { 0.0 },
+            ];
+            let r = (rng.uniform(radii.0.ln(), radii.1.ln())).exp();
+            text.push_str(&format!(
+                "[[sphere]]\ncenter = [{:?}, {:?}, {:?}]\nradius = {r:?}\n",
+                c[0], c[1], c[2]
+            ));
+        }
+        let scene = Scene::parse("random", &text).unwrap();
+        // The index must leave spheres out, or the comparison shows nothing.
+        let c = &scene.camera;
+        let plane = tracer::stages::camera::ImagePlane::<f32>::new(
+            c,
+            &camera_frame(c.eye, c.coi, c.up).unwrap(),
+        );
+        let spheres: Vec<sphere::SphereAt<f32>> =
+            scene.spheres.iter().map(sphere::SphereAt::new).collect();
+        let index = sphere::SphereIndex::new(&spheres);
+        let (mut kept, mut ids) = (0, Vec::new());
+        for j in 0..30 {
+            for i in 0..40 {
+                let d = tracer::stages::rays::direction_camera(&plane, i, j);
+                let e = plane.e.to_array().map(f64::from);
+                index.candidates(e, d.to_array().map(f64::from), &mut ids, &mut Vec::new());
+                kept += ids.len();
+            }
+        }
+        let per_pixel = kept as f64 / 1200.0;
+        eprintln!("family {family}: {per_pixel} candidates a pixel of 150 spheres");
+        assert!(
+            per_pixel < 75.0,
+            "family {family}: {per_pixel} candidates a pixel"
+        );
+        for wide in [false, true] {
+            let (indexed, every) = if wide {
+                (
+                    stage_files::<f64>(&scene, sphere::SphereSearch::Index),
+                    stage_files::<f64>(&scene, sphere::SphereSearch::EverySphere),
+                )
+            } else {
+                (
+                    stage_files::<f32>(&scene, sphere::SphereSearch::Index),
+                    stage_files::<f32>(&scene, sphere::SphereSearch::EverySphere),
+                )
+            };
+            assert_eq!(indexed.len(), every.len());
+            for ((name, a), (_, b)) in indexed.iter().zip(&every) {
+                assert!(a == b, "family {family}, f64 {wide}: {name:?} differs");
+            }
+        }
+    }
+}

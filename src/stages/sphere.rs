@@ -33,6 +33,9 @@ use crate::output::{Artifact, ChannelOf, ExrOf, colormap};
 use crate::precision::{Real, Vector3, widen};
 use crate::scene::{Scene, Sphere};
 
+mod index;
+pub use index::{SphereIndex, closeness};
+
 /// `t_min` for primary rays: 0.
 ///
 /// A primary ray starts at the eye, and the eye is not on a surface, so there is no
@@ -394,7 +397,8 @@ impl SphereForm {
 /// `tracer report`.
 #[derive(Clone, Debug)]
 pub struct MeasuredRay<T: Real> {
-    /// Per form (in [`SphereForm::ALL`] order), the solve of every sphere.
+    /// Per form (in [`SphereForm::ALL`] order), the solve of every sphere measured (all of
+    /// them, or those of [`measure_ray_among`]'s ids, in their order).
     pub solves: [Vec<SphereSolve<T>>; 4],
     /// Per form, the nearest kept root.
     pub nearest: [Option<NearestSphere<T>>; 4],
@@ -434,16 +438,57 @@ pub fn measure_ray<T: Real>(
     e: T::V3,
     D: T::V3,
 ) -> MeasuredRay<T> {
+    let all: Vec<u32> = (0..spheres.len() as u32).collect();
+    measure_ray_among(spheres, spheres_ref, e, D, &all)
+}
+
+/// [`measure_ray`] over the spheres `ids` only (ascending), with their ids as the nearest
+/// hits' indices: the same results as over every sphere when the others cannot matter to
+/// the line ([`SphereIndex::candidates`]).
+pub fn measure_ray_among<T: Real>(
+    spheres: &[SphereAt<T>],
+    spheres_ref: &[SphereAt<T::Reference>],
+    e: T::V3,
+    D: T::V3,
+    ids: &[u32],
+) -> MeasuredRay<T> {
     let (e_ref, D_ref) = (widen::<T>(e), widen::<T>(D));
+    let t_min = T::from_f64(T_MIN_PRIMARY);
+    let solve_ids = |solver: SphereSolver<T>| -> Vec<SphereSolve<T>> {
+        ids.iter()
+            .map(|&k| {
+                let s = &spheres[k as usize];
+                solver(e, D, s.center, s.radius, t_min)
+            })
+            .collect()
+    };
     let solves: [Vec<SphereSolve<T>>; 4] =
-        SphereForm::ALL.map(|form| solve_all(spheres, e, D, form.solver::<T>()));
-    let reference_solves = solve_all(spheres_ref, e_ref, D_ref, sphere_stable::<T::Reference>);
-    let reference = nearest(&reference_solves);
+        SphereForm::ALL.map(|form| solve_ids(form.solver::<T>()));
+    let t_min_ref = <T::Reference as Real>::from_f64(T_MIN_PRIMARY);
+    let reference_solves: Vec<SphereSolve<T::Reference>> = ids
+        .iter()
+        .map(|&k| {
+            let s = &spheres_ref[k as usize];
+            sphere_stable::<T::Reference>(e_ref, D_ref, s.center, s.radius, t_min_ref)
+        })
+        .collect();
+    let with_ids = |n: Option<NearestSphere<T::Reference>>| {
+        n.map(|n| NearestSphere {
+            index: ids[n.index] as usize,
+            ..n
+        })
+    };
+    let reference = with_ids(nearest(&reference_solves));
     let in_band = solves[3]
         .iter()
         .zip(&reference_solves)
         .any(|(run, exact)| in_band(run, exact));
-    let nearest_of: [Option<NearestSphere<T>>; 4] = [0, 1, 2, 3].map(|k| nearest(&solves[k]));
+    let nearest_of: [Option<NearestSphere<T>>; 4] = [0, 1, 2, 3].map(|k| {
+        nearest(&solves[k]).map(|n| NearestSphere {
+            index: ids[n.index] as usize,
+            ..n
+        })
+    });
     let judged = nearest_of.map(|form| {
         let surface = form.map(|hit| surface_distance::<T>(e + D * hit.t, &spheres_ref[hit.index]));
         Judged::of::<T>(
@@ -585,20 +630,6 @@ pub struct NearestSphere<T: Real> {
 pub type SphereSolver<T> =
     fn(<T as Real>::V3, <T as Real>::V3, <T as Real>::V3, T, T) -> SphereSolve<T>;
 
-/// Solve every sphere along `e + t·D` with `solver`.
-pub fn solve_all<T: Real>(
-    spheres: &[SphereAt<T>],
-    e: T::V3,
-    D: T::V3,
-    solver: SphereSolver<T>,
-) -> Vec<SphereSolve<T>> {
-    let t_min = T::from_f64(T_MIN_PRIMARY);
-    spheres
-        .iter()
-        .map(|s| solver(e, D, s.center, s.radius, t_min))
-        .collect()
-}
-
 /// The nearest kept root among `solves` (the closest-hit loop over spheres).
 pub fn nearest<T: Real>(solves: &[SphereSolve<T>]) -> Option<NearestSphere<T>> {
     let mut best: Option<NearestSphere<T>> = None;
@@ -617,12 +648,12 @@ pub fn nearest<T: Real>(solves: &[SphereSolve<T>]) -> Option<NearestSphere<T>> {
 }
 
 /// A pixel's case, object id, `t` and `disc` from one form's solves: the nearest hit
-/// sphere decides; on a miss, the sphere closest to being hit (largest `h/R²`) gives
-/// `disc`, and the pixel is [`PixelCase::Behind`] when that sphere has roots, all behind.
+/// sphere decides; on a miss, the sphere closest to being hit (largest [`closeness`],
+/// the solve `closest` finds) gives `disc`, and the pixel is [`PixelCase::Behind`] when
+/// that sphere has roots, all behind.
 fn pixel_case<T: Real>(
     nearest: &Option<NearestSphere<T>>,
-    solves: &[SphereSolve<T>],
-    spheres: &[SphereAt<T>],
+    closest: impl FnOnce() -> Option<SphereSolve<T>>,
 ) -> (PixelCase, i32, f64, f64) {
     match nearest {
         Some(hit) => {
@@ -641,12 +672,8 @@ fn pixel_case<T: Real>(
             )
         }
         None => {
-            let score = |k: usize| {
-                let solve = &solves[k];
-                solve.disc.to_f64() / (4.0 * solve.a.to_f64() * spheres[k].radius.to_f64().powi(2))
-            };
-            let best = (0..spheres.len()).max_by(|&a, &b| score(a).total_cmp(&score(b)));
-            let case = match best.map(|k| solves[k].case) {
+            let best = closest();
+            let case = match best.map(|solve| solve.case) {
                 // In the band, but the computed disc < 0: a miss, drawn as the band.
                 Some(SphereCase::Graze) => PixelCase::Graze,
                 Some(SphereCase::Two) => PixelCase::Behind,
@@ -656,7 +683,7 @@ fn pixel_case<T: Real>(
                 case,
                 -1,
                 f64::INFINITY,
-                best.map_or(f64::NEG_INFINITY, |k| solves[k].disc.to_f64()),
+                best.map_or(f64::NEG_INFINITY, |solve| solve.disc.to_f64()),
             )
         }
     }
@@ -743,11 +770,23 @@ pub struct SphereReport {
     pub stable: FormReport,
 }
 
+/// How the stage finds the spheres that matter to a pixel: all its files are the same
+/// bytes either way (`tests/sphere.rs`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SphereSearch {
+    /// Through a [`SphereIndex`]: the candidates of each pixel's line, and a best-first
+    /// search for the sphere closest to being hit.
+    Index,
+    /// Solve every sphere for every pixel (the lecture's loop; pixels × spheres).
+    EverySphere,
+}
+
 /// Evaluate the stage over every pixel.
 fn measure<T: Real>(
     scene: &Scene,
     frame: &Frame,
     row_done: &(dyn Fn() + Sync),
+    search: SphereSearch,
 ) -> (SphereReport, Vec<PixelSpheres>) {
     type R<T> = <T as Real>::Reference;
     let plane = ImagePlane::<T>::new(&scene.camera, frame);
@@ -755,6 +794,9 @@ fn measure<T: Real>(
     // The reference sees exactly the inputs of the run, widened.
     let spheres_ref: Vec<SphereAt<R<T>>> = spheres.iter().map(SphereAt::widen).collect();
     let (lecture, stable) = (0, 3);
+    let index = (search == SphereSearch::Index).then(|| SphereIndex::new(&spheres));
+    let all: Vec<u32> = (0..spheres.len() as u32).collect();
+    let e64 = plane.e.to_array().map(Real::to_f64);
 
     let (pixels, tallies) = judge_pixels(
         plane.X,
@@ -762,14 +804,40 @@ fn measure<T: Real>(
         row_done,
         |i, j, tally: &mut [Tally; 4]| {
             let D = direction_camera(&plane, i, j);
-            let m = measure_ray(&spheres, &spheres_ref, plane.e, D);
+            let mut ids = Vec::new();
+            if let Some(index) = &index {
+                let D64 = D.to_array().map(Real::to_f64);
+                index.candidates(e64, D64, &mut ids, &mut Vec::new());
+            }
+            let ids = if index.is_some() { &ids } else { &all };
+            let m = measure_ray_among(&spheres, &spheres_ref, plane.e, D, ids);
             for (t, judged) in tally.iter_mut().zip(&m.judged) {
                 t.add(judged);
             }
+            // On a miss: the sphere closest to being hit by the form's own closeness, the
+            // last of the greatest (`max_by`) over every sphere, or found by the index.
+            let closest = |form: usize| {
+                let solver = SphereForm::ALL[form].solver::<T>();
+                let m = &m;
+                let index = &index;
+                let spheres = &spheres;
+                move || match index {
+                    Some(index) => index
+                        .closest(spheres, plane.e, D, solver, form == lecture)
+                        .map(|(_, solve)| solve),
+                    None => m.solves[form]
+                        .iter()
+                        .zip(spheres)
+                        .max_by(|a, b| {
+                            closeness(a.0, a.1.radius).total_cmp(&closeness(b.0, b.1.radius))
+                        })
+                        .map(|(solve, _)| *solve),
+                }
+            };
             // The case map, depth and disc come from the stable form (the renderer's); the
             // lecture form gets a case map of its own for comparison.
-            let (case, id, t, disc) = pixel_case(&m.nearest[stable], &m.solves[stable], &spheres);
-            let (case_lecture, ..) = pixel_case(&m.nearest[lecture], &m.solves[lecture], &spheres);
+            let (case, id, t, disc) = pixel_case(&m.nearest[stable], closest(stable));
+            let (case_lecture, ..) = pixel_case(&m.nearest[lecture], closest(lecture));
             let judged = [m.judged[lecture], m.judged[stable]];
             PixelSpheres {
                 z: t * D.length().to_f64(),
@@ -808,14 +876,24 @@ fn measure<T: Real>(
 
 /// The accuracy report alone (what `sphere.json` holds), for tests.
 pub fn report<T: Real>(scene: &Scene, frame: &Frame) -> SphereReport {
-    measure::<T>(scene, frame, &|| ()).0
+    measure::<T>(scene, frame, &|| (), SphereSearch::Index).0
 }
 
 /// The stage entry point: `sphere.cases.png`, `sphere.cases_lecture.png`,
 /// `sphere.depth.exr`, `sphere.depth.png`,
 /// `sphere.diagram.png`, `sphere.error.exr`, `sphere.json`.
 pub fn run<T: Real>(scene: &Scene, frame: &Frame, row_done: &(dyn Fn() + Sync)) -> Vec<Artifact> {
-    let (report, pixels) = measure::<T>(scene, frame, row_done);
+    run_with::<T>(scene, frame, row_done, SphereSearch::Index)
+}
+
+/// [`run`], finding the spheres that matter by `search`.
+pub fn run_with<T: Real>(
+    scene: &Scene,
+    frame: &Frame,
+    row_done: &(dyn Fn() + Sync),
+    search: SphereSearch,
+) -> Vec<Artifact> {
+    let (report, pixels) = measure::<T>(scene, frame, row_done, search);
     let [X, Y] = scene.camera.resolution;
     let (w, h) = (X as usize, Y as usize);
     // Each value is the one the f64 of the measurement rounds to; −1 where the quantity

@@ -607,7 +607,7 @@ impl Bvh {
 /// test on the whole line, relative to `e`. Its `f64` roundings (a difference and a
 /// division per bound) move each `t` by at most `2·2⁻⁵³` of itself, so `tnear` is
 /// allowed to pass `tfar` by `2⁻⁴⁸` of their size: a line grazing the grown box is kept.
-fn line_meets_box(e: [f64; 3], D: [f64; 3], lo: [f64; 3], hi: [f64; 3], m: f64) -> bool {
+pub(crate) fn line_meets_box(e: [f64; 3], D: [f64; 3], lo: [f64; 3], hi: [f64; 3], m: f64) -> bool {
     let (mut tnear, mut tfar) = (f64::NEG_INFINITY, f64::INFINITY);
     for a in 0..3 {
         let (l, h) = (lo[a] - m - e[a], hi[a] + m - e[a]);
