@@ -42,7 +42,7 @@ pub struct Cost {
 /// | camera, slab2d | 0 | 0 | 96 (85) | 0 | 0 |
 /// | rays | 24 (21.8) | 24 (21.9) | 96 (90) | 0 | 0 |
 /// | sphere | 63 (57) | 63 (57) | 96 (85) | 100 (91) | 224 (205) |
-/// | slab3d | 43 (39) | 43 (39) | 112 (99) | 0 | 0 |
+/// | slab3d | 43 (39) | 43 (39) | 310 (282: the BVH over its boxes) | 0 | 0 |
 /// | render | 20 (18) | 24 (22) | 560 (520) | 0 | 64 (60) |
 pub fn cost(stage: Stage) -> Cost {
     let c = |per_pixel, per_object, per_object_thread| Cost {
@@ -54,7 +54,7 @@ pub fn cost(stage: Stage) -> Cost {
         Stage::Camera | Stage::Slab2d | Stage::All => c([0, 0], 96, [0, 0]),
         Stage::Rays => c([24, 24], 96, [0, 0]),
         Stage::Sphere => c([63, 63], 96, [100, 224]),
-        Stage::Slab3d => c([43, 43], 112, [0, 0]),
+        Stage::Slab3d => c([43, 43], 310, [0, 0]),
         Stage::Render => c([20, 24], 560, [0, 64]),
     }
 }
@@ -224,8 +224,8 @@ mod tests {
         assert_eq!(n.stage, Some(Stage::Sphere));
         let sphere = (63 << 20) + 96 * 5 + 100 * 5 * 2;
         // camera, slab2d: 96 an object; rays 24 a pixel and 96 an object; slab3d 43 and
-        // 112; render 20 and 560.
-        let others = 2 * 96 * 5 + (24 << 20) + 96 * 5 + (43 << 20) + 112 * 5 + (20 << 20) + 560 * 5;
+        // 310; render 20 and 560.
+        let others = 2 * 96 * 5 + (24 << 20) + 96 * 5 + (43 << 20) + 310 * 5 + (20 << 20) + 560 * 5;
         assert_eq!(n.bytes, BASE + sphere + others / 6);
         // Many objects and few pixels: the render's BVH, or the sphere stage's solves.
         let n = need(&[Stage::Render], 1024, 1_000_000, 2, false);

@@ -327,3 +327,123 @@ fn pixel_json_box_quantities_match_the_hand_computation() {
     assert_eq!(v["objects"][0]["hit"], false);
     assert!(v["hit"].is_null());
 }
+
+/// The slab3d stage's files written into a temporary directory, by name.
+fn slab3d_files<T: tracer::precision::Real>(
+    scene: &tracer::scene::Scene,
+    search: tracer::stages::slab3d::BoxSearch,
+) -> Vec<(std::path::PathBuf, Vec<u8>)> {
+    let c = &scene.camera;
+    let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
+    let artifacts = tracer::stages::slab3d::run_with::<T>(scene, &frame, None, &|| (), search);
+    let dir = tempfile::tempdir().unwrap();
+    let meta = tracer::output::Metadata {
+        version: "test".into(),
+        scene: "random".into(),
+        stage: "slab3d".into(),
+        precision: T::NAME.into(),
+        size: c.resolution,
+    };
+    let mut files: Vec<_> = tracer::output::write_all(dir.path(), artifacts, &meta)
+        .unwrap()
+        .into_iter()
+        .map(|(path, _)| {
+            (
+                path.file_name().unwrap().into(),
+                std::fs::read(&path).unwrap(),
+            )
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn the_slab_stage_through_the_bvh_finds_what_testing_every_box_finds() {
+    // Boxes near the eye and around it, far away (5e3 and 2e5, where the lecture form's
+    // divisions round most), thin and touching ones, and a camera along an axis, so that
+    // some lines are parallel to slabs: every file must be the same bytes as with every
+    // box tested for every pixel.
+    use tracer::stages::slab3d::BoxSearch;
+    let mut rng = Rng(4681);
+    for (family, far) in [0.0, 5e3, 2e5, 0.0].into_iter().enumerate() {
+        let (eye, coi) = if family == 3 {
+            ([0.0, 0.0, 30.0], [0.0, 0.0, 0.0])
+        } else {
+            (
+                [far * 0.01 + 1.0, far * 0.02 + 2.0, far + 30.0],
+                [far * 0.01, far * 0.02, 0.0],
+            )
+        };
+        let fov = if far < 100.0 { 60.0 } else { 60.0 * 30.0 / far };
+        let mut text = format!(
+            "[camera]\neye = {eye:?}\ncoi = {coi:?}\nfov_y = {fov:?}\nresolution = [41, 31]\n"
+        );
+        for k in 0..200 {
+            let c: [f64; 3] = std::array::from_fn(|i| rng.uniform(-12.0, 12.0) + coi[i]);
+            let mut h: [f64; 3] = std::array::from_fn(|_| rng.uniform(0.05, 2.0));
+            if k % 5 == 0 {
+                h[k % 3] = 1e-3; // thin
+            }
+            let (lo, hi): ([f64; 3], [f64; 3]) = (
+                std::array::from_fn(|i| c[i] - h[i]),
+                std::array::from_fn(|i| c[i] + h[i]),
+            );
+            text.push_str(&format!("[[box]]\nmin = {lo:?}\nmax = {hi:?}\n"));
+            if k % 9 == 0 {
+                // A box touching this one's max x face.
+                let lo2 = [hi[0], lo[1], lo[2]];
+                let hi2 = [hi[0] + 1.0, hi[1], hi[2]];
+                text.push_str(&format!("[[box]]\nmin = {lo2:?}\nmax = {hi2:?}\n"));
+            }
+        }
+        if family == 3 {
+            // The centre pixel's line runs along z, parallel to the x and y slabs, which
+            // the band leaves out: boxes thin in z beside the line are in its band, however
+            // far beside it they are.
+            for x in [4.0, 9.0, -7.0] {
+                text.push_str(&format!(
+                    "[[box]]\nmin = [{x:?}, -1.0, -5.0]\nmax = [{:?}, 1.0, -4.999999999999]\n",
+                    x + 1.0
+                ));
+            }
+        }
+        // Corners on pixels' lines (as the run rounds them): rays through edges and
+        // corners, inside the band or just outside it.
+        let probe = tracer::scene::Scene::parse("probe", &text).unwrap();
+        let c = &probe.camera;
+        let plane = ImagePlane::<f32>::new(c, &camera_frame(c.eye, c.coi, c.up).unwrap());
+        for k in 0..60 {
+            let (i, j) = ((k * 7) % 41, (k * 11) % 31);
+            let d = direction_camera(&plane, i, j).as_dvec3();
+            let t = rng.uniform(0.3, 1.5) * (30.0 + far) / d.length();
+            let corner = plane.e.as_dvec3() + d * t;
+            let size = rng.uniform(0.1, 2.0);
+            let s =
+                [(k % 2) as f64, ((k / 2) % 2) as f64, ((k / 4) % 2) as f64].map(|b| 2.0 * b - 1.0);
+            let other: [f64; 3] = std::array::from_fn(|a| corner[a] + s[a] * size);
+            let lo: [f64; 3] = std::array::from_fn(|a| corner[a].min(other[a]));
+            let hi: [f64; 3] = std::array::from_fn(|a| corner[a].max(other[a]));
+            text.push_str(&format!("[[box]]\nmin = {lo:?}\nmax = {hi:?}\n"));
+        }
+        text.push_str("[[sphere]]\ncenter = [0, 0, -40]\nradius = 1\n");
+        let scene = tracer::scene::Scene::parse("random", &text).unwrap();
+        for wide in [false, true] {
+            let (bvh, every) = if wide {
+                (
+                    slab3d_files::<f64>(&scene, BoxSearch::Bvh),
+                    slab3d_files::<f64>(&scene, BoxSearch::EveryBox),
+                )
+            } else {
+                (
+                    slab3d_files::<f32>(&scene, BoxSearch::Bvh),
+                    slab3d_files::<f32>(&scene, BoxSearch::EveryBox),
+                )
+            };
+            assert_eq!(bvh.len(), every.len());
+            for ((name, a), (_, b)) in bvh.iter().zip(&every) {
+                assert!(a == b, "family {family}, f64 {wide}: {name:?} differs");
+            }
+        }
+    }
+}

@@ -48,6 +48,8 @@ use crate::measure::{FormReport, Judged, Tally, judge_pixels};
 use crate::output::{Artifact, ChannelOf, ExrOf};
 use crate::precision::{Real, Vector3, widen};
 use crate::scene::{AxisBox, Scene};
+use crate::stages::render::RenderScene;
+use crate::stages::render::bvh::Bvh;
 
 /// A ray prepared for slab tests: origin and inverse direction `1/D` (±∞ for ±0).
 #[derive(Clone, Copy, Debug)]
@@ -243,12 +245,29 @@ pub fn measure_ray<T: Real>(
     e: T::V3,
     D: T::V3,
 ) -> ([Judged; 2], bool) {
+    measure_ray_among(boxes, boxes_ref, e, D, 0..boxes.len())
+}
+
+/// [`measure_ray`] over the boxes `ids` only (ascending): the same results as over every
+/// box when the others cannot matter to the line (the render BVH's
+/// [`crate::stages::render::bvh::Bvh::along_line`], whose margins
+/// [`crate::stages::render::measure_error`] derives for the robust form, the band and the
+/// reference; the lecture form's hits lie within them too, each `t` carrying two
+/// roundings).
+pub fn measure_ray_among<T: Real>(
+    boxes: &[BoxAt<T>],
+    boxes_ref: &[BoxAt<T::Reference>],
+    e: T::V3,
+    D: T::V3,
+    ids: impl Iterator<Item = usize> + Clone,
+) -> ([Judged; 2], bool) {
     type R<T> = <T as Real>::Reference;
     let (e_ref, D_ref) = (widen::<T>(e), widen::<T>(D));
     let ray_ref = SlabRay::<R<T>>::new(e_ref, D_ref);
     let mut reference: Option<(f64, usize)> = None;
     let mut band = false;
-    for (k, b) in boxes_ref.iter().enumerate() {
+    for k in ids.clone() {
+        let b = &boxes_ref[k];
         let s = box_robust(&ray_ref, b.min, b.max);
         band |= in_band::<T>(&s);
         if let Some(t) = s.t
@@ -259,7 +278,8 @@ pub fn measure_ray<T: Real>(
     }
     let judged = BoxForm::ALL.map(|form| {
         let mut best: Option<(T, usize)> = None;
-        for (k, b) in boxes.iter().enumerate() {
+        for k in ids.clone() {
+            let b = &boxes[k];
             if let Some(t) = form.test(e, D, b).t
                 && best.is_none_or(|(bt, _)| t < bt)
             {
@@ -359,17 +379,33 @@ fn measure<T: Real>(
     scene: &Scene,
     frame: &Frame,
     row_done: &(dyn Fn() + Sync),
+    search: BoxSearch,
 ) -> (Slab3dReport, Vec<PixelBoxes>) {
     let plane = ImagePlane::<T>::new(&scene.camera, frame);
     let boxes: Vec<BoxAt<T>> = scene.boxes.iter().map(BoxAt::new).collect();
     let boxes_ref: Vec<BoxAt<T::Reference>> = boxes.iter().map(BoxAt::widen).collect();
     let first_id = scene.spheres.len() as i32;
+    // The render's BVH over the boxes alone, for the boxes each pixel's line can matter to.
+    let bvh = (search == BoxSearch::Bvh && !boxes.is_empty()).then(|| {
+        let mut only_boxes = RenderScene::<T>::new(scene);
+        only_boxes.spheres.clear();
+        Bvh::build(&only_boxes, plane.e)
+    });
     let (pixels, tallies) = judge_pixels(
         plane.X,
         plane.Y,
         row_done,
         |i, j, tally: &mut [Tally; 2]| {
-            measure_pixel(&plane, &boxes, &boxes_ref, first_id, i, j, tally)
+            measure_pixel(
+                &plane,
+                &boxes,
+                &boxes_ref,
+                bvh.as_ref(),
+                first_id,
+                i,
+                j,
+                tally,
+            )
         },
     );
     let mut face_counts = [0u64; 6];
@@ -402,12 +438,26 @@ fn measure<T: Real>(
     (report, pixels)
 }
 
+/// How the stage finds the boxes that matter to a pixel: all its files are the same bytes
+/// either way (`tests/slab.rs`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BoxSearch {
+    /// The boxes whose bound, grown by the render BVH's margin, meets the pixel's line
+    /// ([`measure_ray_among`]); every box for a line parallel to a slab, whose band the
+    /// margin does not cover.
+    Bvh,
+    /// Test every box for every pixel (the lecture's loop; pixels × boxes).
+    EveryBox,
+}
+
 /// One pixel of the stage: the nearest box by the robust form, whether the lecture form
 /// hits any, and both forms judged against the reference into `tally`.
+#[allow(clippy::too_many_arguments)]
 fn measure_pixel<T: Real>(
     plane: &ImagePlane<T>,
     boxes: &[BoxAt<T>],
     boxes_ref: &[BoxAt<T::Reference>],
+    bvh: Option<&Bvh>,
     first_id: i32,
     i: u32,
     j: u32,
@@ -415,17 +465,35 @@ fn measure_pixel<T: Real>(
 ) -> PixelBoxes {
     let e = plane.e;
     let D = direction_camera(plane, i, j);
-    let (judged, in_band) = measure_ray(boxes, boxes_ref, e, D);
+    // As the band sees it: a slab the reference's `1/D` is infinite on.
+    let parallel = SlabRay::<T::Reference>::new(widen::<T>(e), widen::<T>(D))
+        .inv
+        .iter()
+        .any(|x| !x.to_f64().is_finite());
+    let ids: Vec<usize> = match bvh {
+        Some(bvh) if !parallel => {
+            let (mut ids, mut stack) = (Vec::new(), Vec::new());
+            let (e64, D64) = (
+                e.to_array().map(Real::to_f64),
+                D.to_array().map(Real::to_f64),
+            );
+            bvh.along_line(e64, D64, &mut ids, &mut stack);
+            ids.into_iter().map(|id| id as usize).collect()
+        }
+        _ => (0..boxes.len()).collect(),
+    };
+    let (judged, in_band) = measure_ray_among(boxes, boxes_ref, e, D, ids.iter().copied());
     for (t, judged) in tally.iter_mut().zip(&judged) {
         t.add(judged);
     }
     let ray = SlabRay::new(e, D);
     let mut best: Option<(usize, T, Slabs<T, 3>)> = None;
     let mut lecture_hit = false;
-    let mut first = None;
-    for (k, b) in boxes.iter().enumerate() {
+    // On a miss the intervals shown are the first box's.
+    let first = boxes.first().map(|b| box_robust(&ray, b.min, b.max));
+    for &k in &ids {
+        let b = &boxes[k];
         let s = box_robust(&ray, b.min, b.max);
-        first.get_or_insert(s);
         lecture_hit |= box_lecture(e, D, b.min, b.max).verdict.is_hit();
         if let Some(t) = s.t
             && best.is_none_or(|(_, bt, _)| t < bt)
@@ -471,7 +539,7 @@ fn measure_pixel<T: Real>(
 
 /// The report alone, for tests.
 pub fn report<T: Real>(scene: &Scene, frame: &Frame) -> Slab3dReport {
-    measure::<T>(scene, frame, &|| ()).0
+    measure::<T>(scene, frame, &|| (), BoxSearch::Bvh).0
 }
 
 /// The stage entry point: `slab3d.faces.png`, `slab3d.depth.exr`,
@@ -482,7 +550,18 @@ pub fn run<T: Real>(
     pixel: Option<(u32, u32)>,
     row_done: &(dyn Fn() + Sync),
 ) -> Vec<Artifact> {
-    let (report, pixels) = measure::<T>(scene, frame, row_done);
+    run_with::<T>(scene, frame, pixel, row_done, BoxSearch::Bvh)
+}
+
+/// [`run`], finding the boxes that matter by `search`.
+pub fn run_with<T: Real>(
+    scene: &Scene,
+    frame: &Frame,
+    pixel: Option<(u32, u32)>,
+    row_done: &(dyn Fn() + Sync),
+    search: BoxSearch,
+) -> Vec<Artifact> {
+    let (report, pixels) = measure::<T>(scene, frame, row_done, search);
     let [X, Y] = scene.camera.resolution;
     // Computed from the pixels as the file is written.
     let depth: Vec<ChannelOf<PixelBoxes>> = vec![
