@@ -19,8 +19,10 @@ use crate::precision::Real;
 /// `max`, `mean` and `count` are exact. `median` and `p99` are the nearest-rank values,
 /// exact over at most [`EXACT_VALUES`] values; over more (an image's pixels), the values
 /// are kept in bins a 256th of a binade wide ([`Values`]) and each is the largest value of
-/// the bin that holds its rank: the exact value when that bin holds one value only (as for
-/// the many exact zeros), otherwise at most 2⁻⁸ (0.4 %) of itself above the exact one.
+/// the bin that holds its rank: the exact value when that bin holds one distinct value
+/// only (as for the many exact zeros), otherwise above the exact one by at most 2⁻⁸
+/// (0.4 %) of it (for normal numbers: `+0` shares its bin with the smallest subnormals,
+/// which no error here comes near).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct ErrorStats {
     /// Largest value.
@@ -91,7 +93,8 @@ impl Bins {
 
     /// Add `x` (not NaN) after the values so far.
     fn add(&mut self, x: f64) {
-        self.sum += x;
+        // The first value as it is, as `Iterator::sum` gives it (which starts from −0).
+        self.sum = if self.count == 0 { x } else { self.sum + x };
         self.max = if self.count == 0 { x } else { self.max.max(x) };
         self.count += 1;
         let key = Bins::key(x);

@@ -192,7 +192,12 @@ fn lecture_roots<T: Real>(case: SphereCase, disc: T, a: T, b: T) -> Option<[T; 2
 /// square root and the products add `γ`-multiples of `(R + |l|)²`. `γ₁₆` covers both. A
 /// ray with `|h| ≤ δh` is a graze. Measured: the worst of 2·10⁶ random rays (radii
 /// 1e-3 … 1e3, distances 0.1 … 1e5) reached 5.5 of the 16; the property test in
-/// `tests/sphere.rs` checks the bound on every case it draws.
+/// `tests/sphere.rs` checks the bound on every case it draws. The bound is first order:
+/// for a sphere smaller than the error of `l` itself (`R < 14ε|f|`, in `f32` a sphere of
+/// radius under 0.008 seen from 10⁴ away) the second-order `(14ε|f|)²` is not covered,
+/// and a review measured `|h|` up to 2.6 `δh` off there (300 000 cases, `f32`, `|f|` 1e3 …
+/// 1e5, `R/|f|` 1e-9 … 1e-7): the band is too narrow for such spheres. Hits do not depend
+/// on it (a root needs the computed `h ≥ 0`), only the case labels and the band counts.
 pub fn sphere_stable<T: Real>(e: T::V3, D: T::V3, center: T::V3, R: T, t_min: T) -> SphereSolve<T> {
     sphere_stable_ray(&SphereRay::new(e, D), center, R, t_min)
 }

@@ -21,15 +21,20 @@
 //! - The tangency band is `|h_ref| ≤ 2δh`, so `d ≤ R + 2γ₁₆(F + R + d)`; the reference's
 //!   own hits lie inside it.
 //!
-//! [`reach`] covers all three with a factor 2 on each bound (the solvers' bounds are first
-//! order), plus the `f64` roundings of computing `d` and `F` here. A node is walked when
+//! [`reach`] covers all three with a factor 2 on each bound, plus the `f64` roundings of
+//! computing `d` and `F` here. The solvers' bounds are first order: `δh` assumes the
+//! error of `l` (about `14εF`) small beside `R + |l|`, and a review measured the stable
+//! form's `h` up to 2.6 `δh` from `R² − d²` for spheres smaller than that (`R < 14εF`),
+//! so the stable reach adds `64εF` and the closeness bound below `(32εF)²/R²`. (The
+//! lecture form's `√(4γ₁₂)·F`, far wider, covered it already.) A node is walked when
 //! the line meets its box of centres grown by the reach of its largest sphere at its
 //! farthest corner.
 //!
 //! **Closest to being hit.** The stage keeps, on a miss of form `F`, the sphere with the
 //! largest `disc/(4aR²)` as `F` computes it (ties to the highest id, as `Iterator::max_by`
 //! keeps the last). That value is `1 − d²/R²` up to the form's rounding: at most
-//! `2γ₁₆(R + F)(2F + R)/R²` above it for the stable form (`δh`, with `d ≤ F`), and
+//! `(2γ₁₆(R + F)(2F + R) + (32εF)²)/R²` above it for the stable form (`δh`, with `d ≤ F`,
+//! and the second-order term above), and
 //! `2γ₁₂(2F² + R²)/R²` for the lecture form (`|δdisc|/4a`, `a` rounded by `γ₃`), and a
 //! relative `16u` for the final roundings. A node's upper bound takes the least `d`, the
 //! largest `R` for `1 − d²/R²` and the least for the rounding terms
@@ -174,7 +179,9 @@ impl SphereIndex {
     fn reach(&self, R: f64, F: f64, scale: f64) -> f64 {
         let (g12, g16) = (2.0 * self.g12, 2.0 * self.g16);
         let lecture = ((1.0 + g12) * R * R + 2.0 * g12 * F * F).sqrt();
-        let stable = (R + 2.0 * g16 * (F + R)) / (1.0 - 2.0 * g16);
+        // δh is first order; `l` itself carries about 14uF, which for a sphere smaller
+        // than that moves `d` by as much again: the second term.
+        let stable = (R + 2.0 * g16 * (F + R)) / (1.0 - 2.0 * g16) + 64.0 * self.u * F;
         // Computing d and F here: a few roundings of numbers up to `scale + F`.
         let here = 64.0 * f64::EPSILON * (scale + F + R);
         lecture.max(stable) * (1.0 + 1e-9) + here
@@ -283,7 +290,8 @@ impl SphereIndex {
         let rounding = if lecture {
             2.0 * self.g12 * (2.0 * F * F + n.r_hi * n.r_hi)
         } else {
-            2.0 * self.g16 * (n.r_hi + F) * (2.0 * F + n.r_hi)
+            let second_order = 32.0 * self.u * F;
+            2.0 * self.g16 * (n.r_hi + F) * (2.0 * F + n.r_hi) + second_order * second_order
         } / (n.r_lo * n.r_lo);
         let upper = base + rounding + 16.0 * self.u * (base.abs() + rounding + 1.0);
         let upper = upper + 1e-12 * (upper.abs() + 1.0);
