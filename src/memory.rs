@@ -43,7 +43,7 @@ pub struct Cost {
 /// | rays | 24 (21.8) | 24 (21.9) | 96 (90) | 0 | 0 |
 /// | sphere | 63 (57) | 63 (57) | 96 (85) | 100 (91) | 224 (205) |
 /// | slab3d | 43 (39) | 43 (39) | 310 (282: the BVH over its boxes) | 0 | 0 |
-/// | render | 20 (18) | 24 (22) | 560 (520) | 0 | 64 (60) |
+/// | render | 14 (12.5) | 18 (16.5) | 560 (520) | 0 | 64 (60) |
 pub fn cost(stage: Stage) -> Cost {
     let c = |per_pixel, per_object, per_object_thread| Cost {
         per_pixel,
@@ -55,7 +55,7 @@ pub fn cost(stage: Stage) -> Cost {
         Stage::Rays => c([24, 24], 96, [0, 0]),
         Stage::Sphere => c([63, 63], 96, [100, 224]),
         Stage::Slab3d => c([43, 43], 310, [0, 0]),
-        Stage::Render => c([20, 24], 560, [0, 64]),
+        Stage::Render => c([14, 18], 560, [0, 64]),
     }
 }
 
@@ -224,12 +224,12 @@ mod tests {
         assert_eq!(n.stage, Some(Stage::Sphere));
         let sphere = (63 << 20) + 96 * 5 + 100 * 5 * 2;
         // camera, slab2d: 96 an object; rays 24 a pixel and 96 an object; slab3d 43 and
-        // 310; render 20 and 560.
-        let others = 2 * 96 * 5 + (24 << 20) + 96 * 5 + (43 << 20) + 310 * 5 + (20 << 20) + 560 * 5;
+        // 310; render 14 and 560.
+        let others = 2 * 96 * 5 + (24 << 20) + 96 * 5 + (43 << 20) + 310 * 5 + (14 << 20) + 560 * 5;
         assert_eq!(n.bytes, BASE + sphere + others / 6);
         // Many objects and few pixels: the render's BVH, or the sphere stage's solves.
         let n = need(&[Stage::Render], 1024, 1_000_000, 2, false);
-        assert_eq!(n.bytes, BASE + 20 * 1024 + 560 * 1_000_000);
+        assert_eq!(n.bytes, BASE + 14 * 1024 + 560 * 1_000_000);
         assert_eq!(need(&[], 1 << 30, 5, 2, true).stage, None);
         assert_eq!(need(&all, u64::MAX, u64::MAX, 64, true).bytes, u64::MAX);
     }

@@ -623,7 +623,13 @@ fn run_render<T: Element>(
 
     let images_start = Instant::now();
     let shader = render::Shader::new(&flat, plane, &hits, kernel);
-    let png = shader.png(config.png_encoding);
+    // Encoded at once, so that the lecture render's picture and the EXR's blocks are
+    // never held beside this one's pixels (3 bytes a pixel).
+    let (png, ppm) = {
+        let img = shader.png(config.png_encoding);
+        let ppm = config.ppm.then(|| output::ppm_p6(&img));
+        (output::png_bytes(&img), ppm)
+    };
     let png_build_seconds = images_start.elapsed().as_secs_f64();
     // render.exr is never held whole: its ten channels are computed block by block from
     // the hits while it is compressed and written, beside the PNG's encoding.
@@ -648,7 +654,7 @@ fn run_render<T: Element>(
     );
     let (lecture_png, lecture_json) = match lecture {
         Ok((img, differing)) => (
-            Some(img),
+            Some(output::png_bytes(&img)),
             serde_json::json!({ "written": true, "pixels_differing": differing }),
         ),
         Err(tests) => {
@@ -670,15 +676,16 @@ fn run_render<T: Element>(
     let lecture_seconds = lecture_start.elapsed().as_secs_f64();
 
     let outputs_start = Instant::now();
+    let encoded = |name: &str, bytes: Vec<u8>| Artifact {
+        name: name.into(),
+        data: output::ArtifactData::Encoded(bytes),
+    };
     let mut pngs = Vec::new();
-    if config.ppm {
-        pngs.push(Artifact {
-            name: "render.ppm".into(),
-            data: output::ArtifactData::Ppm(png.clone()),
-        });
+    if let Some(ppm) = ppm {
+        pngs.push(encoded("render.ppm", ppm));
     }
-    pngs.push(Artifact::png("render.png", png));
-    pngs.extend(lecture_png.map(|img| Artifact::png("render.lecture.png", img)));
+    pngs.push(encoded("render.png", png));
+    pngs.extend(lecture_png.map(|bytes| encoded("render.lecture.png", bytes)));
     let (png_written, exr_written) = rayon::join(
         || output::write_all(&config.out, pngs, meta),
         || output::write_exr_rows(&config.out.join("render.exr"), &exr, meta),
@@ -734,8 +741,8 @@ fn run_render<T: Element>(
                  every core; trace = the closest-hit loop only, writing t and the id of each pixel; \
                  error_sample = measuring the error (error: a deterministic sample of pixels against \
                  the teaching loop one precision higher, from the same rounded inputs); images = building the 8-bit sRGB buffer \
-                 from them; lecture_render = render.lecture.png, every pixel by the lecture's forms \
-                 (lecture: whether it was made, and how many pixels show another object than render.png); png, exr = encoding and atomic writing, run side by side (the EXR's ten \
+                 from them and encoding it as PNG; lecture_render = render.lecture.png, every pixel by the lecture's forms, encoded \
+                 (lecture: whether it was made, and how many pixels show another object than render.png); png, exr = writing the PNG files and encoding and atomically writing the EXR, run side by side (the EXR's ten \
                  channels are computed from the hits while it is written); outputs = both, wall \
                  clock; total = the whole run up to here. cost: intersection tests and BVH nodes per \
                  ray count work, not time, and are the same on every machine. Timings are the only \

@@ -50,8 +50,33 @@ pub enum ArtifactData {
     /// A diagram: written as `<name>.png`, `<name>.svg` or both, as `--figures` says
     /// ([`set_figure_formats`]).
     Figure(crate::draw::Figure),
-    /// An 8-bit image written as a binary PPM (P6), what the course's lab writes.
-    Ppm(image::RgbImage),
+    /// A file already encoded ([`png_bytes`], [`ppm_p6`]), written as it is: so that a
+    /// run need not hold an image's pixels until its files are written.
+    Encoded(Vec<u8>),
+}
+
+/// `img` encoded as the PNG files of [`ArtifactData::Png`] are.
+pub fn png_bytes(img: &image::RgbImage) -> Vec<u8> {
+    let mut out = Vec::new();
+    encode_png(img, &mut out).expect("a PNG encodes into memory");
+    out
+}
+
+/// Write `img` as PNG into `w`.
+fn encode_png(img: &image::RgbImage, w: impl std::io::Write) -> std::io::Result<()> {
+    use image::ImageEncoder;
+    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+    // Paeth on every row rather than the default adaptive choice: measured on the
+    // 1920×1080 render, 2.1 ms instead of 5.1 ms for a file 1.6 % larger (48.3 kB
+    // against 47.5 kB); on the diagrams 35 % faster for 1–3 % more bytes.
+    PngEncoder::new_with_quality(w, CompressionType::Fast, FilterType::Paeth)
+        .write_image(
+            img.as_raw(),
+            img.width(),
+            img.height(),
+            image::ExtendedColorType::Rgb8,
+        )
+        .map_err(std::io::Error::other)
 }
 
 /// `img` as a binary PPM: `P6`, width, height, 255, then the RGB bytes top row first.
@@ -315,25 +340,11 @@ pub fn write_exr_rows(path: &Path, image: &ExrRows<'_>, meta: &Metadata) -> Resu
 
 fn write_one(path: &Path, data: ArtifactData, meta: &Metadata) -> Result<()> {
     match data {
-        ArtifactData::Png(img) => write_atomic(path, |w| {
-            use image::ImageEncoder;
-            use image::codecs::png::{CompressionType, FilterType, PngEncoder};
-            // Paeth on every row rather than the default adaptive choice: measured on the
-            // 1920×1080 render, 2.1 ms instead of 5.1 ms for a file 1.6 % larger (48.3 kB
-            // against 47.5 kB); on the diagrams 35 % faster for 1–3 % more bytes.
-            PngEncoder::new_with_quality(w, CompressionType::Fast, FilterType::Paeth)
-                .write_image(
-                    img.as_raw(),
-                    img.width(),
-                    img.height(),
-                    image::ExtendedColorType::Rgb8,
-                )
-                .map_err(std::io::Error::other)
-        }),
+        ArtifactData::Png(img) => write_atomic(path, |w| encode_png(&img, w)),
+        ArtifactData::Encoded(bytes) => write_atomic(path, |w| w.write_all(&bytes)),
         ArtifactData::Exr(img) => write_atomic(path, |w| exr::write(img, meta, w)),
         ArtifactData::ExrOf(img) => write_atomic(path, |w| exr::write_of(&img, meta, w)),
         ArtifactData::Text(text) => write_atomic(path, |w| w.write_all(text.as_bytes())),
-        ArtifactData::Ppm(img) => write_atomic(path, |w| w.write_all(&ppm_p6(&img))),
         ArtifactData::Figure(figure) => write_one(path, ArtifactData::Png(figure.png), meta),
         ArtifactData::Json(mut value) => {
             if let serde_json::Value::Object(map) = &mut value {
