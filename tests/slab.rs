@@ -328,7 +328,7 @@ fn pixel_json_box_quantities_match_the_hand_computation() {
     assert!(v["hit"].is_null());
 }
 
-/// The slab3d stage's files written into a temporary directory, by name.
+/// The slab3d stage's files, by name.
 fn slab3d_files<T: tracer::precision::Real>(
     scene: &tracer::scene::Scene,
     search: tracer::stages::slab3d::BoxSearch,
@@ -336,26 +336,7 @@ fn slab3d_files<T: tracer::precision::Real>(
     let c = &scene.camera;
     let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
     let artifacts = tracer::stages::slab3d::run_with::<T>(scene, &frame, None, &|| (), search);
-    let dir = tempfile::tempdir().unwrap();
-    let meta = tracer::output::Metadata {
-        version: "test".into(),
-        scene: "random".into(),
-        stage: "slab3d".into(),
-        precision: T::NAME.into(),
-        size: c.resolution,
-    };
-    let mut files: Vec<_> = tracer::output::write_all(dir.path(), artifacts, &meta)
-        .unwrap()
-        .into_iter()
-        .map(|(path, _)| {
-            (
-                path.file_name().unwrap().into(),
-                std::fs::read(&path).unwrap(),
-            )
-        })
-        .collect();
-    files.sort();
-    files
+    written(artifacts, "slab3d", T::NAME, c.resolution)
 }
 
 #[test]

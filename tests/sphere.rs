@@ -282,7 +282,7 @@ fn case_maps_show_the_wrong_verdicts() {
     assert!(json["report"]["lecture"]["false_hits"].as_u64().unwrap() > 1000);
 }
 
-/// The stage's files written into a temporary directory, by name.
+/// The stage's files, by name.
 fn stage_files<T: Real>(
     scene: &Scene,
     search: sphere::SphereSearch,
@@ -290,24 +290,7 @@ fn stage_files<T: Real>(
     let c = &scene.camera;
     let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
     let artifacts = sphere::run_with::<T>(scene, &frame, &|| (), search);
-    let dir = tempfile::tempdir().unwrap();
-    let meta = tracer::output::Metadata {
-        version: "test".into(),
-        scene: "random".into(),
-        stage: "sphere".into(),
-        precision: T::NAME.into(),
-        size: c.resolution,
-    };
-    let mut files: Vec<_> = tracer::output::write_all(dir.path(), artifacts, &meta)
-        .unwrap()
-        .into_iter()
-        .map(|(path, _)| {
-            let bytes = std::fs::read(&path).unwrap();
-            (path.file_name().unwrap().into(), bytes)
-        })
-        .collect();
-    files.sort();
-    files
+    common::written(artifacts, "sphere", T::NAME, c.resolution)
 }
 
 #[test]

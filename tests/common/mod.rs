@@ -8,6 +8,34 @@ pub mod svg;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// A stage's `artifacts` written into a temporary directory, as the run writes them: the
+/// files' names and bytes, by name (for comparing two ways of making the same files).
+pub fn written(
+    artifacts: Vec<tracer::output::Artifact>,
+    stage: &str,
+    precision: &str,
+    size: [u32; 2],
+) -> Vec<(PathBuf, Vec<u8>)> {
+    let dir = tempfile::tempdir().unwrap();
+    let meta = tracer::output::Metadata {
+        version: "test".into(),
+        scene: "test".into(),
+        stage: stage.into(),
+        precision: precision.into(),
+        size,
+    };
+    let mut files: Vec<_> = tracer::output::write_all(dir.path(), artifacts, &meta)
+        .unwrap()
+        .into_iter()
+        .map(|(path, _)| {
+            let bytes = std::fs::read(&path).unwrap();
+            (path.file_name().unwrap().into(), bytes)
+        })
+        .collect();
+    files.sort();
+    files
+}
+
 /// Path of a file under the repository root.
 pub fn repo(path: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
