@@ -458,9 +458,10 @@ fn the_lecture_render_shows_where_the_lecture_forms_fail() {
 
     // 1000 small spheres at 320 × 240: 7.7e7 pixels × objects, over the budget of 2^26
     // for the loop over every object, but each tile's rays test only the few its frustum
-    // holds, so the picture is made; when every tile sees every sphere (1000 large ones
-    // one behind the other, each filling the 10° view) it is over the budget: no file,
-    // and the reason.
+    // holds, so the picture is made. When every tile sees every sphere (1000 large ones
+    // one behind the other, each filling the 10° view), the packet kernel's walk stops at
+    // the nearest and the picture is made; the scalar kernel, which tests every object in
+    // a tile's frustum, is over the budget: no file, and the reason.
     let dir = tempfile::tempdir().unwrap();
     let spheres: String = (0..1000)
         .map(|k| {
@@ -494,7 +495,29 @@ fn the_lecture_render_shows_where_the_lecture_forms_fail() {
     .unwrap();
     let o = tracer(
         dir.path(),
-        &["--stage", "render", "--scene", "many.toml", "--out", "big"],
+        &[
+            "--stage",
+            "render",
+            "--scene",
+            "many.toml",
+            "--out",
+            "walked",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.path().join("walked/render.lecture.png").exists());
+    let o = tracer(
+        dir.path(),
+        &[
+            "--stage",
+            "render",
+            "--scene",
+            "many.toml",
+            "--kernel",
+            "scalar",
+            "--out",
+            "big",
+        ],
     );
     assert!(o.status.success(), "{}", stderr(&o));
     let out = dir.path().join("big");

@@ -508,6 +508,22 @@ impl Bvh {
         tester: &mut C,
         cost: &mut TraceCost,
     ) {
+        self.walk_grown(view, 1.0, out, tester, cost);
+    }
+
+    /// [`Bvh::walk`] with every margin `grow` times its own, for forms whose hits may lie
+    /// farther from their objects than the stable forms' (the lecture render,
+    /// [`super::lecture_margin_ulps`]): `t_min` stays a lower bound of their hits' `t`
+    /// where their hit points lie within the grown margins.
+    #[inline(always)]
+    pub fn walk_grown<C: TileTester>(
+        &self,
+        view: &TileView,
+        grow: f64,
+        out: &mut Candidates,
+        tester: &mut C,
+        cost: &mut TraceCost,
+    ) {
         let Candidates { list: chunk, stack } = out;
         chunk.clear();
         stack.clear();
@@ -521,8 +537,9 @@ impl Bvh {
         while let Some(k) = stack.pop() {
             let node = self.nodes[k as usize];
             cost.bvh_nodes_visited += 1;
-            if frustum.excludes_box(node.lo, node.hi, node.margin)
-                || (limit < f64::INFINITY && view.t_min(node.lo, node.hi, node.margin) > limit)
+            let margin = grow * node.margin;
+            if frustum.excludes_box(node.lo, node.hi, margin)
+                || (limit < f64::INFINITY && view.t_min(node.lo, node.hi, margin) > limit)
             {
                 continue;
             }
@@ -531,16 +548,17 @@ impl Bvh {
                 for o in &self.objects[first..first + node.count as usize] {
                     cost.frustum_object_tests += 1;
                     // A sphere's ball is the tighter bound (as in cull_grown).
+                    let margin = grow * o.margin;
                     let t_min = if o.sphere {
-                        if frustum.excludes_ball(o.centre, o.radius, o.margin) {
+                        if frustum.excludes_ball(o.centre, o.radius, margin) {
                             continue;
                         }
-                        view.t_min_ball(o.centre, o.radius, o.margin)
+                        view.t_min_ball(o.centre, o.radius, margin)
                     } else {
-                        if frustum.excludes_box(o.lo, o.hi, o.margin) {
+                        if frustum.excludes_box(o.lo, o.hi, margin) {
                             continue;
                         }
-                        view.t_min(o.lo, o.hi, o.margin)
+                        view.t_min(o.lo, o.hi, margin)
                     };
                     if t_min <= limit {
                         chunk.push(Candidate { t_min, id: o.id });

@@ -223,19 +223,27 @@ pub fn closest_hit_lecture_among<T: Real>(
 /// band), and `b² ≤ 4a|f|²`. A hit needs the computed `disc ≥ 0`, so with `x` the
 /// distance of the line from the centre, `4a(R² − x²) ≥ −4aγ₁₂(2|f|² + R²)`: `x² ≤ R² +
 /// γ₁₂(2|f|² + R²)`, `x − R ≤ √(2γ₁₂)(|f| + R) ≈ 4.9√ε(|f| + R)`, and the rounding of
-/// `f` adds `2ε|f|`. That is `4.9/√ε + 2` units (20 000 in `f32`); `8/√ε` leaves a
-/// half again. A false hit of the lecture form is near tangency, where its root is near
-/// the closest approach; behind the eye its roots stay negative (`disc ≤ b²` when `ac >
-/// 0`). The lecture's slab loop is within the stable forms' margin: each `t` carries
-/// two roundings, so its hits lie within `4ε·t|D|` of the box.
+/// `f` adds `2ε|f|`. That is `4.9/√ε + 2` units (20 000 in `f32`).
+///
+/// The front-to-back walk ([`bvh::Bvh::walk_grown`]) needs more: the hit *point*
+/// `e + t·D` within the margin, so that `t` is at least the grown bound's distance over
+/// `|D|`. The root `(−b ± √disc)/2a` moves by `|δb|/2a` and `|δ√disc|/2a ≤ √|δdisc|/2a`
+/// (as `|√(X + δ) − √X| ≤ √|δ|`), so the point moves along the line by at most
+/// `γ₅|f| + √(γ₁₂(2|f|² + R²))`: again `4.9√ε(|f| + R)` and a few `ε|f|`, beside the line's
+/// own distance from the sphere. Both together are `9.8/√ε + 8` units; `16/√ε` leaves
+/// a half again (for a far sphere's speckle in `f32` the margin is 0.2 % of the distance:
+/// it costs candidates, not hits). Behind the eye the lecture's roots stay negative
+/// (`disc ≤ b²` when `ac > 0`). The lecture's slab loop is within the stable forms'
+/// margin: each `t` carries two roundings, so its hits lie within `4ε·t|D|` of the box.
 pub fn lecture_margin_ulps<T: Real>() -> f64 {
-    bvh::MARGIN_ULPS + 8.0 / T::UNIT_ROUNDOFF.sqrt()
+    bvh::MARGIN_ULPS + 16.0 / T::UNIT_ROUNDOFF.sqrt()
 }
 
-/// Lecture-form tests `render.lecture.png` may cost: `2²⁶`, under two seconds on one
-/// core at the teaching loop's measured 33–48 M tests a second (docs/accuracy.md). With
-/// a BVH the tests are each tile's candidates times its pixels; without one, pixels
-/// times objects. A render over it skips the picture and says so in render.json.
+/// Lecture-form tests `render.lecture.png` may cost without the packet kernel's walk
+/// (`--kernel scalar`, or no BVH): `2²⁶`, under two seconds on one core at the teaching
+/// loop's measured 33–48 M tests a second (docs/accuracy.md). With a BVH the tests are
+/// each tile's candidates times its pixels; without one, pixels times objects. A render
+/// over it skips the picture and says so in render.json.
 pub const LECTURE_RENDER_BUDGET: u64 = 1 << 26;
 
 /// `render.lecture.png` — the render made with the lecture's forms throughout (ray
@@ -250,7 +258,8 @@ pub const LECTURE_RENDER_BUDGET: u64 = 1 << 26;
 /// its tile's candidates in id order, which is the loop over every object
 /// (`tests/kernels.rs` compares them). With `Kernel::Packet`, each tile's lecture loops
 /// run on the lanes of its instruction set ([`packet::LectureTile`]), bit for bit the
-/// scalar loop (tested on every instruction set the CPU has).
+/// scalar loop (tested on every instruction set the CPU has); with both, each tile walks
+/// the BVH front to back instead ([`packet::LectureWalk`]) and the budget does not apply.
 pub fn lecture_render<T: Element>(
     scene: &RenderScene<T>,
     plane: &ImagePlane<T>,
@@ -287,21 +296,31 @@ pub fn lecture_render<T: Element>(
         dirs.clear();
         dirs.extend(tile_pixels(band, tx).map(ray));
     };
+    // How the BVH sees the tile of rays `dirs` (`None`: a ray not ahead of the eye).
+    let tile_view = |dirs: &[T::V3]| {
+        let dirs64 = dirs.iter().map(|D| D.to_dvec3().to_array());
+        let frustum = bvh::Frustum::of_directions(e64, frame, dirs64.clone())?;
+        let d_max = dirs64
+            .clone()
+            .map(|d| dot3(d, d).sqrt())
+            .fold(0.0, f64::max);
+        // The nearer child first along the tile's middle ray (the order changes the speed
+        // only).
+        let mid = dirs64.clone().nth(dirs.len() / 2).unwrap_or([0.0; 3]);
+        Some(bvh::TileView {
+            frustum,
+            d_max: d_max * (1.0 + 2f64.powi(-48)),
+            ahead: mid.map(|d| d >= 0.0),
+        })
+    };
     // The candidates of the tile of rays `dirs`, in id order, into `ids` (false: every
     // object).
     let candidates = |dirs: &[T::V3], out: &mut bvh::Candidates, ids: &mut Vec<u32>| {
         let Some(bvh) = bvh else {
             return false;
         };
-        let dirs64 = dirs.iter().map(|D| D.to_dvec3().to_array());
-        let Some(frustum) = bvh::Frustum::of_directions(e64, frame, dirs64.clone()) else {
+        let Some(view) = tile_view(dirs) else {
             return false;
-        };
-        let d_max = dirs64.map(|d| dot3(d, d).sqrt()).fold(0.0, f64::max);
-        let view = bvh::TileView {
-            frustum,
-            d_max: d_max * (1.0 + 2f64.powi(-48)),
-            ahead: [true; 3],
         };
         bvh.cull_grown(&view, grow, out, &mut TraceCost::default());
         ids.clear();
@@ -311,8 +330,14 @@ pub fn lecture_render<T: Element>(
     };
     let bands = y.div_ceil(TILE_H);
     let scratch = || (bvh::Candidates::default(), Vec::new(), Vec::new());
+    // With the packet kernel and a BVH, each tile walks the BVH front to back and stops
+    // where all its rays have their nearest hit ([`packet::LectureWalk`]): no budget.
+    let walk = match (kernel, bvh) {
+        (Kernel::Packet(isa), Some(bvh)) => Some((isa, bvh)),
+        _ => None,
+    };
     // Counted first only when the tests could be over the budget.
-    if (x * y) as u64 * objects as u64 > LECTURE_RENDER_BUDGET {
+    if walk.is_none() && (x * y) as u64 * objects as u64 > LECTURE_RENDER_BUDGET {
         let tests: u64 = (0..bands * tiles_x)
             .into_par_iter()
             .map_init(scratch, |(out, ids, dirs), t| {
@@ -342,8 +367,27 @@ pub fn lecture_render<T: Element>(
             let (mut t_tile, mut id_tile) = ([T::ZERO; TILE_W * TILE_H], [0u32; TILE_W * TILE_H]);
             for tx in 0..tiles_x {
                 tile_rays(band, tx, dirs);
-                let culled = candidates(dirs, out, ids);
-                if let Some((isa, ls)) = &lanes {
+                let view = walk.and_then(|_| tile_view(dirs));
+                let culled = match (walk, view) {
+                    (Some(_), Some(_)) => false,
+                    _ => candidates(dirs, out, ids),
+                };
+                if let (Some((isa, bvh)), Some(view), Some((_, ls))) = (walk, view, &lanes) {
+                    T::dispatch(
+                        isa,
+                        packet::LectureWalk {
+                            scene: ls,
+                            dirs,
+                            cols: TILE_W.min(x - tx * TILE_W),
+                            bvh,
+                            view,
+                            grow,
+                            candidates: out,
+                            t: &mut t_tile[..dirs.len()],
+                            id: &mut id_tile[..dirs.len()],
+                        },
+                    );
+                } else if let Some((isa, ls)) = &lanes {
                     T::dispatch(
                         *isa,
                         packet::LectureTile {

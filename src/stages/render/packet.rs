@@ -1031,9 +1031,10 @@ fn lecture_tile<L: Lanes>(job: LectureTile<'_, L::Elem>) {
                 }
             }
             let D: [L; 3] = each3!(k => L::load(&d[k]));
+            let none = (L::splat(L::Elem::INFINITY), L::splat_id(MISS));
             let (best, best_id) = match ids {
-                Some(ids) => lecture_packet(ls, D, ids.iter().copied()),
-                None => lecture_packet(ls, D, 0..objects),
+                Some(ids) => lecture_packet(ls, D, ids.iter().copied(), none.0, none.1),
+                None => lecture_packet(ls, D, 0..objects, none.0, none.1),
             };
             let n = L::WIDTH.min(row.len() - c);
             best.store(&mut t_lanes);
@@ -1045,12 +1046,150 @@ fn lecture_tile<L: Lanes>(job: LectureTile<'_, L::Elem>) {
     }
 }
 
-/// The nearest lecture-form hit of each lane's ray `e + t·D` over `ids`.
+/// The lecture render's tile through a front-to-back walk of the BVH
+/// ([`Bvh::walk_grown`]): its rays' best lecture-form hits kept between chunks, each
+/// chunk tested by [`lecture_packet`] on every packet that has a lane it can change. The
+/// hits are those of the loop over every object, whatever the order of the chunks: a
+/// hit replaces the best when nearer, or equally near with a lower id.
+pub struct LectureWalk<'a, T: Real> {
+    /// The prepared scene.
+    pub scene: &'a LectureScene<T>,
+    /// The tile's rays, row by row.
+    pub dirs: &'a [T::V3],
+    /// The tile's width in pixels.
+    pub cols: usize,
+    /// The BVH and the tile's view of it.
+    pub bvh: &'a Bvh,
+    /// The tile's rays as the walk sees them.
+    pub view: TileView,
+    /// The margins' factor ([`super::lecture_margin_ulps`] over [`super::bvh::MARGIN_ULPS`]).
+    pub grow: f64,
+    /// Scratch space of the walk.
+    pub candidates: &'a mut Candidates,
+    /// Per ray, its nearest `t` (`+∞` for none).
+    pub t: &'a mut [T],
+    /// Per ray, its object (`u32::MAX` for none).
+    pub id: &'a mut [u32],
+}
+
+impl<T: Real> LaneJob<T> for LectureWalk<'_, T> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run<L: Lanes<Elem = T>>(self) {
+        let LectureWalk {
+            scene,
+            dirs,
+            cols,
+            bvh,
+            view,
+            grow,
+            candidates,
+            t,
+            id,
+        } = self;
+        let mut tile = LectureChunks::<L> {
+            scene,
+            dirs,
+            cols,
+            t: [L::Elem::INFINITY; TILE_W * TILE_H],
+            id: [L::Elem::ZERO; TILE_W * TILE_H],
+            started: false,
+        };
+        bvh.walk_grown(
+            &view,
+            grow,
+            candidates,
+            &mut tile,
+            &mut TraceCost::default(),
+        );
+        let n = dirs.len();
+        if tile.started {
+            t[..n].copy_from_slice(&tile.t[..n]);
+            let mut ids = [0u32; TILE_W];
+            for k in (0..n).step_by(L::WIDTH) {
+                L::load(&tile.id[k..]).store_ids(&mut ids);
+                let m = L::WIDTH.min(n - k);
+                id[k..k + m].copy_from_slice(&ids[..m]);
+            }
+        } else {
+            t[..n].fill(L::Elem::INFINITY);
+            id[..n].fill(MISS);
+        }
+    }
+}
+
+/// The rays of a [`LectureWalk`] and their best hits, ray `k` of the tile (row by row)
+/// at `k`; packets are `WIDTH` consecutive rays of a row.
+struct LectureChunks<'a, L: Lanes> {
+    scene: &'a LectureScene<L::Elem>,
+    dirs: &'a [<L::Elem as Real>::V3],
+    cols: usize,
+    t: [L::Elem; TILE_W * TILE_H],
+    /// Id bits ([`Lanes::splat_id`]), meaningful once `started`.
+    id: [L::Elem; TILE_W * TILE_H],
+    started: bool,
+}
+
+impl<L: Lanes> TileTester for LectureChunks<'_, L> {
+    #[inline(always)]
+    fn test(&mut self, chunk: &[Candidate], _last: bool) -> f64 {
+        let mut d = [[L::Elem::ZERO; TILE_W]; 3];
+        let mut farthest = 0.0f64;
+        // A lane whose best is below the chunk's nearest `t_min` (rounded down as
+        // trace_packet rounds it) cannot change.
+        let from = chunk
+            .first()
+            .map(|c| L::Elem::from_f64(c.t_min * (1.0 - 2.0 * L::Elem::UNIT_ROUNDOFF)));
+        for (r, row) in self.dirs.chunks(self.cols).enumerate() {
+            for c in (0..row.len()).step_by(L::WIDTH) {
+                let at = r * self.cols + c;
+                let n = L::WIDTH.min(row.len() - c);
+                let (best, best_id) = if self.started {
+                    (L::load(&self.t[at..]), L::load(&self.id[at..]))
+                } else {
+                    (L::splat(L::Elem::INFINITY), L::splat_id(MISS))
+                };
+                let open = from.is_some_and(|f| L::splat(f).le(best).any());
+                let (best, best_id) = if open {
+                    // Lanes past the row's end repeat its last ray; their results are
+                    // dropped.
+                    for lane in 0..L::WIDTH {
+                        let D = row[(c + lane).min(row.len() - 1)].to_array();
+                        for (dk, Dk) in d.iter_mut().zip(D) {
+                            dk[lane] = Dk;
+                        }
+                    }
+                    let D: [L; 3] = each3!(k => L::load(&d[k]));
+                    let ids = chunk.iter().map(|c| c.id);
+                    lecture_packet(self.scene, D, ids, best, best_id)
+                } else {
+                    (best, best_id)
+                };
+                // Only the row's own lanes go back: a packet at a row's end reaches into
+                // the next row's rays.
+                let (mut lanes, mut id_lanes) = ([L::Elem::ZERO; TILE_W], [L::Elem::ZERO; TILE_W]);
+                best.store(&mut lanes);
+                best_id.store(&mut id_lanes);
+                self.t[at..at + n].copy_from_slice(&lanes[..n]);
+                self.id[at..at + n].copy_from_slice(&id_lanes[..n]);
+                farthest = lanes[..n].iter().fold(farthest, |m, t| m.max(t.to_f64()));
+            }
+        }
+        self.started = true;
+        farthest
+    }
+}
+
+/// The nearest lecture-form hit of each lane's ray `e + t·D` over `ids`, from the best
+/// so far `best`, `best_id`.
 #[inline(always)]
 fn lecture_packet<L: Lanes>(
     ls: &LectureScene<L::Elem>,
     D: [L; 3],
     ids: impl Iterator<Item = u32>,
+    mut best: L,
+    mut best_id: L,
 ) -> (L, L) {
     let s = L::splat;
     let (zero, inf) = (s(L::Elem::ZERO), s(L::Elem::INFINITY));
@@ -1061,8 +1200,6 @@ fn lecture_packet<L: Lanes>(
     let two_a = two * a;
     let t_min = s(ls.t_min);
     let first_box = ls.spheres.len() as u32;
-    let mut best = inf;
-    let mut best_id = L::splat_id(MISS);
     for id in ids {
         let t = if id < first_box {
             let sc = &ls.spheres[id as usize];
