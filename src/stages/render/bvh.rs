@@ -222,6 +222,25 @@ struct Bound {
     margin: f64,
 }
 
+impl Bound {
+    /// Whether the tile `view`'s frustum keeps this object with its margin `grow` times
+    /// over, and then the least `t` at which a ray of the tile can hit it
+    /// ([`TileView::t_min`]). A sphere's ball is the tighter bound (the box holds the
+    /// ball): its box's corner farthest along a plane's normal lies `r·|n|₁ ≥ r` beyond
+    /// the centre, and the box is no farther than the ball.
+    #[inline(always)]
+    fn seen(&self, view: &TileView, grow: f64) -> Option<f64> {
+        let margin = grow * self.margin;
+        if self.sphere {
+            (!view.frustum.excludes_ball(self.centre, self.radius, margin))
+                .then(|| view.t_min_ball(self.centre, self.radius, margin))
+        } else {
+            (!view.frustum.excludes_box(self.lo, self.hi, margin))
+                .then(|| view.t_min(self.lo, self.hi, margin))
+        }
+    }
+}
+
 /// A node: a leaf holds `count > 0` objects from `first` in [`Bvh::objects`]; an inner
 /// node's children are the next node and node `first`.
 #[derive(Clone, Copy, Debug)]
@@ -438,22 +457,9 @@ impl Bvh {
                 let first = node.first as usize;
                 for o in &self.objects[first..first + node.count as usize] {
                     cost.frustum_object_tests += 1;
-                    // A sphere's ball is the tighter bound (the box holds the ball): its
-                    // box's corner farthest along a plane's normal lies `r·|n|₁ ≥ r`
-                    // beyond the centre, and the box is no farther than the ball.
-                    let margin = grow * o.margin;
-                    let t_min = if o.sphere {
-                        if frustum.excludes_ball(o.centre, o.radius, margin) {
-                            continue;
-                        }
-                        view.t_min_ball(o.centre, o.radius, margin)
-                    } else {
-                        if frustum.excludes_box(o.lo, o.hi, margin) {
-                            continue;
-                        }
-                        view.t_min(o.lo, o.hi, margin)
-                    };
-                    out.list.push(Candidate { t_min, id: o.id });
+                    if let Some(t_min) = o.seen(view, grow) {
+                        out.list.push(Candidate { t_min, id: o.id });
+                    }
                 }
             } else {
                 stack.push(node.first);
@@ -547,20 +553,9 @@ impl Bvh {
                 let first = node.first as usize;
                 for o in &self.objects[first..first + node.count as usize] {
                     cost.frustum_object_tests += 1;
-                    // A sphere's ball is the tighter bound (as in cull_grown).
-                    let margin = grow * o.margin;
-                    let t_min = if o.sphere {
-                        if frustum.excludes_ball(o.centre, o.radius, margin) {
-                            continue;
-                        }
-                        view.t_min_ball(o.centre, o.radius, margin)
-                    } else {
-                        if frustum.excludes_box(o.lo, o.hi, margin) {
-                            continue;
-                        }
-                        view.t_min(o.lo, o.hi, margin)
-                    };
-                    if t_min <= limit {
+                    if let Some(t_min) = o.seen(view, grow)
+                        && t_min <= limit
+                    {
                         chunk.push(Candidate { t_min, id: o.id });
                     }
                 }
