@@ -6,6 +6,7 @@
 //!
 //! - [`scene`]: TOML → a validated scene;
 //! - [`stages`]: one module per lecture step ([`stages::camera`], [`stages::rays`]);
+//! - [`shapes`]: shape math beyond the lecture's sphere and box (transforms, cylinders);
 //! - [`output`]: PNG, EXR and JSON files, written atomically;
 //! - [`draw`]: the diagram toolkit (tiny-skia, embedded font);
 //! - [`trace`]: the `--pixel` step-by-step trace;
@@ -29,6 +30,7 @@ pub mod raster;
 pub mod report;
 pub mod run;
 pub mod scene;
+pub mod shapes;
 pub mod stages;
 pub mod suggest;
 pub mod trace;

@@ -251,14 +251,19 @@ impl Precision {
             .boxes
             .iter()
             .map(|b| AUTO_K * box_error_scale(e, b.min, b.max));
-        let (worst, bound) =
-            spheres
-                .chain(boxes)
-                .enumerate()
-                .fold(
-                    (None, 0.0f64),
-                    |(w, b), (k, x)| if x > b { (Some(k), x) } else { (w, b) },
-                );
+        // A placed object as its world bound (the box, so `d` is at most the distance to
+        // its surface), its error scaled by the condition number of its transform, which
+        // magnifies every rounding of the ray in object space (`shapes::transform`).
+        let placed = scene.placed.iter().map(|o| {
+            let h = crate::shapes::transform::half_extents(&o.matrix, o.shape.bound());
+            let c = o.matrix.w_axis.truncate();
+            let kappa = crate::shapes::transform::condition(glam::DMat3::from_mat4(o.matrix));
+            AUTO_K * kappa * box_error_scale(e, c - h, c + h)
+        });
+        let (worst, bound) = spheres.chain(boxes).chain(placed).enumerate().fold(
+            (None, 0.0f64),
+            |(w, b), (k, x)| if x > b { (Some(k), x) } else { (w, b) },
+        );
         let limit = pitch * AUTO_FRACTION_OF_PITCH;
         let precision = if bound < limit {
             Precision::F32

@@ -184,12 +184,20 @@ fn errors_name_the_line_and_column() {
             "t.iv:2:5: USE Nothing: no node was DEF'd as Nothing before",
         ),
         (
-            "Scale { scaleFactor 1 2 1 }\nSphere { }",
-            "t.iv:3:1: this Sphere is under a non-uniform scale (its axes are scaled by 1.0000, 2.0000, 1.0000): it would be an ellipsoid",
+            "Scale { scaleFactor 1 1e-7 1 }\nSphere { }",
+            "t.iv:3:1: this Sphere: its transform is nearly singular: condition number 1.000e7",
         ),
         (
-            "Rotation { rotation 0 0 1 0.3 }\nCube { }",
-            "t.iv:3:1: this Cube is rotated (not by a multiple of 90°)",
+            "Rotation { rotation 0 0 1 0.3 }\nScale { scaleFactor 1e-4 1e4 1 }\nCube { }",
+            "t.iv:4:1: this Cube: its transform is nearly singular",
+        ),
+        (
+            "Cylinder { parts (SIDES | LID) }",
+            "t.iv:2:27: parts must be ALL or some of SIDES, TOP, BOTTOM, found LID",
+        ),
+        (
+            "Scale { scaleFactor 1 1 0 }\nPerspectiveCamera { }",
+            "t.iv:3:1: the camera: its transform is singular (it flattens the camera's view",
         ),
         (
             "RotationXYZ { axis W angle 1 }",
@@ -590,4 +598,50 @@ fn a_node_used_many_times_costs_its_numbers_not_its_text() {
     assert_eq!(scene.spheres.len(), 1);
     // The first USE T moves the sphere by the last translation, 0.5, not by any other.
     assert_eq!(scene.spheres[0].center.x, 0.5);
+}
+
+/// What the lab's later files hold: a sphere under a non-uniform scale is an ellipsoid, a
+/// cube rotated by any angle an oriented box, a cylinder a unit cylinder under its radius
+/// and height — each a placed object whose matrix is the transform above it times the
+/// node's own size; a uniform scale keeps a sphere a sphere and a quarter turn a box.
+#[test]
+fn transformed_spheres_cubes_and_cylinders_are_placed_objects() {
+    use glam::DMat4;
+    use tracer::scene::Shape;
+    use tracer::shapes::Parts;
+    let s = ok(
+        "Separator { Translation { translation 1 2 3 } Scale { scaleFactor 1 0.3 1 } Sphere { radius 2 } }\n\
+                Separator { Rotation { rotation 1 1 1 0.5 } Cube { width 2 height 4 depth 6 } }\n\
+                Separator { Scale { scaleFactor 2 2 2 } Sphere { } }\n\
+                Cylinder { radius 0.5 height 3 parts (SIDES | BOTTOM) }\n\
+                Cylinder { }",
+    );
+    assert_eq!((s.spheres.len(), s.boxes.len(), s.placed.len()), (1, 0, 4));
+    let want = DMat4::from_translation(DVec3::new(1.0, 2.0, 3.0))
+        * DMat4::from_scale(DVec3::new(1.0, 0.3, 1.0))
+        * DMat4::from_scale(DVec3::splat(2.0));
+    assert_eq!(s.placed[0].shape, Shape::Sphere);
+    assert!(s.placed[0].matrix.abs_diff_eq(want, 1e-15));
+    assert_eq!(s.placed[1].shape, Shape::Cube);
+    let m = s.placed[1].matrix;
+    // The cube's half-sizes 1, 2, 3 are the columns' lengths.
+    let lengths = [m.x_axis, m.y_axis, m.z_axis].map(|c| c.truncate().length());
+    assert!((lengths[0] - 1.0).abs() < 1e-15 && (lengths[2] - 3.0).abs() < 1e-15);
+    let parts = Parts {
+        side: true,
+        top: false,
+        bottom: true,
+    };
+    assert_eq!(s.placed[2].shape, Shape::Cylinder(parts));
+    assert!(
+        s.placed[2]
+            .matrix
+            .abs_diff_eq(DMat4::from_scale(DVec3::new(0.5, 1.5, 0.5)), 0.0)
+    );
+    assert_eq!(s.placed[3].shape, Shape::Cylinder(Parts::ALL));
+    // A uniformly scaled sphere stays a plain sphere.
+    assert_eq!(
+        (s.spheres[0].center, s.spheres[0].radius),
+        (DVec3::ZERO, 2.0)
+    );
 }

@@ -235,6 +235,11 @@ fn hardness<T: Real>(rs: &RenderScene<T>, plane: &ImagePlane<T>, h: &mut Hardnes
                     ts.push(t);
                 }
             }
+            for o in &rs.placed {
+                if let Some(t) = tracer::shapes::placed::placed_hit(o, plane.e, D, T::ZERO) {
+                    ts.push(t);
+                }
+            }
             h.pixels += 1;
             if let Some(best) = ts.iter().copied().reduce(|a, b| if b < a { b } else { a }) {
                 h.hits += 1;
@@ -702,4 +707,138 @@ fn packets_stop_at_the_nearest_wall_and_ties_still_go_to_the_lowest_id() {
     let open_tests = bvh_tests_per_ray(&open);
     eprintln!("tests per ray without it: {open_tests}");
     assert!(open_tests > 4.0 * tests, "{open_tests} vs {tests}");
+}
+
+/// A transform for a TOML object: a scale (flat to 10⁻³ on one axis sometimes, negative
+/// sometimes: a reflection), a rotation (tiny angles sometimes), and the translation `at`.
+fn transform_toml(rng: &mut Rng, at: [f64; 3], size: f64) -> String {
+    let mut scale = [0, 1, 2].map(|_| rng.log_uniform(0.2, 2.0) * size);
+    match rng.below(5) {
+        // A flat ellipsoid or a thin plate: 10⁻³ of the others on one axis.
+        0 => scale[rng.below(3) as usize] *= 1e-3,
+        // A long thin rod: 1000 : 1.
+        1 => {
+            let k = rng.below(3) as usize;
+            scale = scale.map(|s| s * 1e-2);
+            scale[k] *= 1e3;
+        }
+        // A reflection.
+        2 => scale[rng.below(3) as usize] *= -1.0,
+        _ => {}
+    }
+    let angle = match rng.below(3) {
+        0 => rng.log_uniform(1e-6, 1e-3),
+        _ => rng.uniform(-180.0, 180.0),
+    };
+    format!(
+        "transform = {{ scale = {}, rotate = {{ axis = {}, angle = {angle:?} }}, translate = {} }}\n",
+        vec_toml(scale),
+        vec_toml(rng.unit()),
+        vec_toml(at)
+    )
+}
+
+/// A random hard scene of placed objects (ellipsoids, oriented boxes, cylinders with
+/// some parts), mixed with a few plain ones: each placed on or beside a pixel's ray, the
+/// eye sometimes inside one, some duplicated (ties), some far from the origin.
+fn placed_scene(seed: u64) -> String {
+    let mut rng = Rng(seed.wrapping_mul(0xD134_2543_DE82_EF95) | 1);
+    let sizes: [[u32; 2]; 5] = [[1, 1], [17, 3], [33, 9], [16, 8], [23, 17]];
+    let size = sizes[rng.below(sizes.len() as u64) as usize];
+    let scale = [1.0, 1.0, 30.0, 1e4][rng.below(4) as usize];
+    let offset = if rng.below(4) == 0 { 1e5 } else { 0.0 };
+    let eye = [
+        rng.uniform(-5.0, 5.0) * scale + offset,
+        rng.uniform(-5.0, 5.0) * scale,
+        rng.uniform(2.0, 8.0) * scale,
+    ];
+    let coi = [
+        rng.uniform(-1.0, 1.0) * scale + offset,
+        rng.uniform(-1.0, 1.0) * scale,
+        0.0,
+    ];
+    let mut t = String::new();
+    match rng.below(3) {
+        0 => t.push_str("shading = \"facing\"\n"),
+        1 => t.push_str("shading = \"normal_z\"\n"),
+        _ => {}
+    }
+    writeln!(
+        t,
+        "[camera]\neye = {}\ncoi = {}\nfov_y = {:?}\nresolution = [{}, {}]",
+        vec_toml(eye),
+        vec_toml(coi),
+        rng.uniform(20.0, 90.0),
+        size[0],
+        size[1]
+    )
+    .unwrap();
+    let scene = Scene::parse("probe", &t).unwrap();
+    let frame = camera_frame(scene.camera.eye, scene.camera.coi, scene.camera.up).unwrap();
+    let plane = ImagePlane::<f64>::new(&scene.camera, &frame);
+    let mut tables: Vec<String> = Vec::new();
+    for _ in 0..1 + rng.below(10) {
+        let (i, j) = (
+            rng.below(u64::from(size[0])) as u32,
+            rng.below(u64::from(size[1])) as u32,
+        );
+        let d = normalize(direction_camera(&plane, i, j).to_array());
+        let r = rng.log_uniform(0.05, 1.5) * scale;
+        let at = match rng.below(4) {
+            // Beside the ray by about its size: silhouettes on pixel rays.
+            0 => add(add(eye, d, rng.uniform(1.0, 6.0) * scale), rng.unit(), r),
+            // Around the eye.
+            1 if rng.below(3) == 0 => add(eye, rng.unit(), 0.2 * r),
+            _ => add(eye, d, rng.uniform(1.0, 6.0) * scale),
+        };
+        let transform = transform_toml(&mut rng, at, r);
+        let table = match rng.below(5) {
+            0 => format!("[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\n{transform}"),
+            1 => format!("[[box]]\nmin = [-1, -1, -1]\nmax = [1, 1, 1]\n{transform}"),
+            2 => {
+                let parts = [
+                    "[\"all\"]",
+                    "[\"sides\"]",
+                    "[\"sides\", \"bottom\"]",
+                    "[\"top\"]",
+                ][rng.below(4) as usize];
+                format!("[[cylinder]]\nparts = {parts}\n{transform}")
+            }
+            3 => format!("[[sphere]]\ncenter = {}\nradius = {r:?}\n", vec_toml(at)),
+            _ => match tables.last() {
+                // A duplicate: the lower id must win the tie.
+                Some(last) => last.clone(),
+                None => format!("[[cylinder]]\n{transform}"),
+            },
+        };
+        tables.push(table);
+    }
+    for table in tables {
+        t.push_str(&table);
+    }
+    t
+}
+
+#[test]
+fn placed_objects_on_the_packet_kernel_equal_the_teaching_loop_bit_for_bit() {
+    let (mut h32, mut h64) = (Hardness::default(), Hardness::default());
+    let mut placed = 0;
+    for seed in 0..1500 {
+        let text = placed_scene(seed);
+        // A scene whose transform is refused (too thin a rod far away) is skipped; the
+        // refusals are the scene tests' business.
+        let Ok(scene) = Scene::parse("placed", &text) else {
+            continue;
+        };
+        placed += scene.placed.len();
+        check_scene::<f32>(&text, seed, &mut h32);
+        check_scene::<f64>(&text, seed, &mut h64);
+    }
+    eprintln!("f32: {h32:?}\nf64: {h64:?}\nplaced objects: {placed}");
+    assert!(placed > 1000, "only {placed} placed objects");
+    for h in [&h32, &h64] {
+        assert!(h.hits > h.pixels / 10, "{h:?}");
+        assert!(h.ties > 100, "too few ties: {h:?}");
+        assert!(h.culled > 0, "the BVH culled nothing: {h:?}");
+    }
 }

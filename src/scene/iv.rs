@@ -23,10 +23,11 @@ use std::rc::Rc;
 use glam::{DMat3, DMat4, DVec3};
 
 use super::{
-    AxisBox, CameraSpec, FOV_Y_RANGE, MAX_COORDINATE, MIN_LENGTH, PixelAt, Scene, Shading,
-    SourceText, Sphere,
+    AxisBox, CameraSpec, FOV_Y_RANGE, MAX_COORDINATE, MIN_LENGTH, PixelAt, Placed, Scene, Shading,
+    Shape, SourceText, Sphere,
 };
 use crate::error::{Error, Result};
+use crate::shapes::Parts;
 
 /// The resolution of an `.iv` scene, which has none: square, as the lab's default aspect
 /// of 1 is, until `--size` or `tracer rt` sets it.
@@ -177,8 +178,16 @@ const KNOWN: &[&str] = &[
     "Material",
     "Sphere",
     "Cube",
+    "Cylinder",
     "PerspectiveCamera",
 ];
+
+/// The arity of a bit-mask field (`parts SIDES` or `parts (SIDES | TOP)`): one name, or
+/// names joined by `|` in parentheses.
+const MASK: usize = usize::MAX;
+
+/// Most names a bit mask may hold (Inventor's masks have three or four).
+const MASK_NAMES: usize = 8;
 
 /// The fields each known node accepts, with their number of values (`0`: any).
 fn fields_of(kind: &str) -> &'static [(&'static str, usize)] {
@@ -215,6 +224,7 @@ fn fields_of(kind: &str) -> &'static [(&'static str, usize)] {
         ],
         "Sphere" => &[("radius", 1)],
         "Cube" => &[("width", 1), ("height", 1), ("depth", 1)],
+        "Cylinder" => &[("radius", 1), ("height", 1), ("parts", MASK)],
         "PerspectiveCamera" => &[
             ("position", 3),
             ("orientation", 4),
@@ -407,6 +417,7 @@ impl Parser<'_> {
             let used = match accepted.iter().find(|(n, _)| *n == f.name) {
                 // A list's first colour is the one used (and its length is checked).
                 Some((_, 0)) => 3,
+                Some((_, MASK)) => MASK_NAMES,
                 Some(&(_, arity)) => arity,
                 None => 0,
             };
@@ -441,6 +452,22 @@ impl Parser<'_> {
                 ),
             }
         };
+        if arity == MASK {
+            // `ALL`, or `(SIDES | TOP)`: words up to the one that closes the parenthesis.
+            let first = word(self)?;
+            let open = first.0.starts_with('(');
+            let mut closed = !open || first.0.ends_with(')');
+            out.push(first);
+            while !closed {
+                let w = word(self)?;
+                closed = w.0.ends_with(')');
+                if out.len() >= MASK_NAMES {
+                    return self.fail(w.1, format!("{name}: more than {MASK_NAMES} names"));
+                }
+                out.push(w);
+            }
+            return Ok(out);
+        }
         if arity > 0 {
             for _ in 0..arity {
                 out.push(word(self)?);
@@ -519,6 +546,7 @@ struct Walk<'a> {
 
     spheres: Vec<Sphere>,
     boxes: Vec<AxisBox>,
+    placed: Vec<Placed>,
     camera: Option<(IvCamera, DMat4, Range<usize>)>,
     visits: usize,
 }
@@ -715,14 +743,9 @@ impl Walk<'_> {
                     );
                 }
                 let Some(s) = uniform_scale(a) else {
-                    let lengths = [a.x_axis.length(), a.y_axis.length(), a.z_axis.length()];
-                    return self.fail(
-                        span,
-                        format!(
-                            "this Sphere is under a non-uniform scale (its axes are scaled by {:.4}, {:.4}, {:.4}): it would be an ellipsoid, and the tracer draws spheres and axis-aligned boxes only — scale it by equal factors",
-                            lengths[0], lengths[1], lengths[2]
-                        ),
-                    );
+                    // An ellipsoid: the unit sphere under M·S(r).
+                    let m = state.matrix * DMat4::from_scale(DVec3::splat(r));
+                    return self.place(span, "Sphere", Shape::Sphere, m, state.diffuse);
                 };
                 let center = state.matrix.transform_point3(DVec3::ZERO);
                 let radius = r * s;
@@ -749,10 +772,12 @@ impl Walk<'_> {
                         "this Cube is under a degenerate scale (a factor of 0): it has no volume",
                     );
                 }
-                if !axis_aligned(a) {
-                    return self.fail(span, "this Cube is rotated (not by a multiple of 90°): it would be an oriented box, and the tracer's boxes are axis-aligned");
-                }
                 let half = DVec3::new(w, h, d) * 0.5;
+                if !axis_aligned(a) {
+                    // An oriented box: the cube [−1, 1]³ under M·S(w/2, h/2, d/2).
+                    let m = state.matrix * DMat4::from_scale(half);
+                    return self.place(span, "Cube", Shape::Cube, m, state.diffuse);
+                }
                 let (p, q) = (
                     state.matrix.transform_point3(-half),
                     state.matrix.transform_point3(half),
@@ -769,6 +794,18 @@ impl Walk<'_> {
                     max,
                     color: state.diffuse,
                 });
+            }
+            "Cylinder" => {
+                let [r] = self.numbers(fields, "radius", [1.0])?;
+                let [h] = self.numbers(fields, "height", [2.0])?;
+                let parts = self.parts(fields, &["SIDES", "TOP", "BOTTOM"])?;
+                let parts = Parts {
+                    side: parts[0],
+                    top: parts[1],
+                    bottom: parts[2],
+                };
+                let m = state.matrix * DMat4::from_scale(DVec3::new(r, 0.5 * h, r));
+                self.place(span, "Cylinder", Shape::Cylinder(parts), m, state.diffuse)?;
             }
             "PerspectiveCamera" => {
                 // The first camera is the one used, as in Inventor.
@@ -832,8 +869,68 @@ impl Walk<'_> {
         Ok(())
     }
 
+    /// The bits of a `parts` mask, in the order of `names` (`ALL` sets every one; no
+    /// field means `ALL`, Inventor's default).
+    fn parts<const N: usize>(&self, fields: &[Field], names: &[&str; N]) -> Result<[bool; N]> {
+        let Some(f) = fields.iter().rev().find(|f| f.name == "parts") else {
+            return Ok([true; N]);
+        };
+        let mut bits = [false; N];
+        for (w, s) in &f.values {
+            for name in w
+                .split('|')
+                .map(|n| n.trim_matches(|c| c == '(' || c == ')'))
+            {
+                match name {
+                    "" => {}
+                    "ALL" => bits = [true; N],
+                    _ => match names.iter().position(|&n| n == name) {
+                        Some(k) => bits[k] = true,
+                        None => {
+                            return self.fail(
+                                s,
+                                format!(
+                                    "parts must be ALL or some of {}, found {name}",
+                                    names.join(", ")
+                                ),
+                            );
+                        }
+                    },
+                }
+            }
+        }
+        Ok(bits)
+    }
+
+    /// Keep the unit shape under `m` (a placed object), or say at the node why its
+    /// transform cannot place it.
+    fn place(
+        &mut self,
+        span: &Range<usize>,
+        kind: &str,
+        shape: Shape,
+        m: DMat4,
+        color: DVec3,
+    ) -> Result<()> {
+        if let Err(why) = crate::shapes::transform::check(&m) {
+            return self.fail(span, format!("this {kind}: {why}"));
+        }
+        let h = crate::shapes::transform::half_extents(&m, shape.bound());
+        let c = m.w_axis.truncate();
+        if (c.abs() + h).max_element() > MAX_COORDINATE || h.min_element() < MIN_LENGTH {
+            return self.fail(span, format!("this {kind} reaches {:e} from the origin with a half-extent of {:e}: it must lie within {MAX_COORDINATE:e} and be at least {MIN_LENGTH:e} across", (c.abs() + h).max_element(), h.min_element()));
+        }
+        self.push_object(span)?;
+        self.placed.push(Placed {
+            shape,
+            matrix: m,
+            color,
+        });
+        Ok(())
+    }
+
     fn push_object(&self, span: &Range<usize>) -> Result<()> {
-        if self.spheres.len() + self.boxes.len() >= MAX_OBJECTS {
+        if self.spheres.len() + self.boxes.len() + self.placed.len() >= MAX_OBJECTS {
             return self.fail(span, format!("more than {MAX_OBJECTS} objects"));
         }
         Ok(())
@@ -904,6 +1001,7 @@ pub(super) fn parse(source: SourceText) -> Result<Scene> {
         source: &source,
         spheres: Vec::new(),
         boxes: Vec::new(),
+        placed: Vec::new(),
         camera: None,
         visits: 0,
     };
@@ -925,6 +1023,17 @@ pub(super) fn parse(source: SourceText) -> Result<Scene> {
         DMat4::IDENTITY,
         0..0,
     ));
+    // A camera under a flattening transform (`Scale { scaleFactor 1 1 0 }` above it) has
+    // no view direction: every camera quantity would be NaN.
+    if let Err(why) = crate::shapes::transform::check(&matrix) {
+        return Err(Error::Input(source.message_at(
+            Some(camera_span),
+            &format!(
+                "the camera: {}",
+                why.replace("the object", "the camera's view")
+            ),
+        )));
+    }
     let [ax, ay, az, angle] = iv_camera.orientation;
     let rotation = if angle == 0.0 {
         DMat4::IDENTITY
@@ -978,10 +1087,13 @@ pub(super) fn parse(source: SourceText) -> Result<Scene> {
             list.join(", ")
         ));
     }
-    let (spheres, boxes) = (
+    let (spheres, boxes, mut placed) = (
         std::mem::take(&mut walk.spheres),
         std::mem::take(&mut walk.boxes),
+        std::mem::take(&mut walk.placed),
     );
+    // Kinds in their order, each in file order (the sort is stable).
+    placed.sort_by_key(|p| p.shape.rank());
     drop(walk);
     Ok(Scene {
         source,
@@ -989,6 +1101,7 @@ pub(super) fn parse(source: SourceText) -> Result<Scene> {
         camera,
         spheres,
         boxes,
+        placed,
         shading: Shading::NormalZ,
         slab2d: None,
         locations: HashMap::new(),

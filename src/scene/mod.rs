@@ -92,6 +92,10 @@ pub struct Scene {
     pub spheres: Vec<Sphere>,
     /// Axis-aligned boxes, in file order (object ids continue after the spheres).
     pub boxes: Vec<AxisBox>,
+    /// Objects placed by a transform — ellipsoids, oriented boxes, cylinders — after the
+    /// boxes: transformed spheres, then transformed boxes, then cylinders, each kind in
+    /// file order ([`Placed`]).
+    pub placed: Vec<Placed>,
     /// How the render colours a hit (`shading`, default flat).
     pub shading: Shading,
     /// The `[slab2d]` table: the rectangle and rays of the 2D slab stage, if given.
@@ -184,6 +188,52 @@ pub struct Sphere {
     pub radius: f64,
     /// Linear RGB colour.
     pub color: DVec3,
+}
+
+/// A unit shape placed in the world by an affine map `M` (object space → world space):
+/// an ellipsoid is a unit sphere under a non-uniform scale, an oriented box the cube
+/// `[−1, 1]³` rotated, and every cylinder one unit cylinder under its own `M` (its radius
+/// and height are scales). The tracer intersects it in object space
+/// ([`crate::shapes::transform`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Placed {
+    /// The unit shape.
+    pub shape: Shape,
+    /// `M`, affine and well conditioned ([`crate::shapes::transform::check`]).
+    pub matrix: glam::DMat4,
+    /// Linear RGB colour.
+    pub color: DVec3,
+}
+
+/// The unit shapes a [`Placed`] object can be.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Shape {
+    /// The unit sphere `|p′| = 1`.
+    Sphere,
+    /// The cube `[−1, 1]³`.
+    Cube,
+    /// Inventor's cylinder: radius 1, `−1 ≤ y ≤ 1`, with the parts drawn.
+    Cylinder(crate::shapes::Parts),
+}
+
+impl Shape {
+    /// The order of the kinds among placed objects (spheres, boxes, cylinders).
+    pub fn rank(self) -> u8 {
+        match self {
+            Shape::Sphere => 0,
+            Shape::Cube => 1,
+            Shape::Cylinder(_) => 2,
+        }
+    }
+
+    /// `sphere`, `box` or `cylinder`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Shape::Sphere => "sphere",
+            Shape::Cube => "box",
+            Shape::Cylinder(_) => "cylinder",
+        }
+    }
 }
 
 /// How the render colours a hit: the top-level `shading` key.
@@ -353,9 +403,9 @@ impl Scene {
         Error::Input(self.source.message_at(span, &message))
     }
 
-    /// Number of objects (spheres and boxes).
+    /// Number of objects (spheres, boxes and placed objects).
     pub fn object_count(&self) -> usize {
-        self.spheres.len() + self.boxes.len()
+        self.spheres.len() + self.boxes.len() + self.placed.len()
     }
 
     /// Replace the resolution (the `--size` flag), checking it like the scene's own.

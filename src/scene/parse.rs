@@ -13,16 +13,17 @@
 use std::collections::HashMap;
 use std::ops::Range;
 
-use glam::DVec3;
+use glam::{DMat4, DVec3};
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
 use super::{
     ASPECT_RANGE, AxisBox, CameraSpec, FOV_Y_RANGE, MAX_COORDINATE, MAX_LABEL_CHARS, MAX_SIDE,
-    MIN_LENGTH, PixelAt, Ray2d, Rect2d, Scene, Shading, Slab2dSpec, SourceText, Sphere,
-    check_resolution,
+    MIN_LENGTH, PixelAt, Placed, Ray2d, Rect2d, Scene, Shading, Shape, Slab2dSpec, SourceText,
+    Sphere, check_resolution,
 };
 use crate::error::{Error, Result};
+use crate::shapes::Parts as ShapeParts;
 use crate::stages::camera::camera_frame;
 
 /// Default background colour (linear RGB).
@@ -60,7 +61,15 @@ const MAX_ERRORS_KEPT: usize = 1000;
 /// A value of the document, with its span.
 type Node<'i> = Spanned<DeValue<'i>>;
 
-const TOP_KEYS: &[&str] = &["background", "shading", "camera", "sphere", "box", "slab2d"];
+const TOP_KEYS: &[&str] = &[
+    "background",
+    "shading",
+    "camera",
+    "sphere",
+    "box",
+    "cylinder",
+    "slab2d",
+];
 const CAMERA_KEYS: &[&str] = &[
     "eye",
     "coi",
@@ -70,8 +79,11 @@ const CAMERA_KEYS: &[&str] = &[
     "resolution",
     "aspect",
 ];
-const SPHERE_KEYS: &[&str] = &["center", "radius", "color"];
-const BOX_KEYS: &[&str] = &["min", "max", "color"];
+const SPHERE_KEYS: &[&str] = &["center", "radius", "color", "transform"];
+const BOX_KEYS: &[&str] = &["min", "max", "color", "transform"];
+const CYLINDER_KEYS: &[&str] = &["center", "radius", "height", "parts", "color", "transform"];
+const TRANSFORM_KEYS: &[&str] = &["scale", "rotate", "translate", "matrix"];
+const ROTATE_KEYS: &[&str] = &["axis", "angle"];
 const SLAB2D_KEYS: &[&str] = &["rect", "ray"];
 const RECT_KEYS: &[&str] = &["min", "max"];
 const RAY2D_KEYS: &[&str] = &["origin", "dir", "label"];
@@ -234,16 +246,20 @@ impl Report {
                     camera,
                     spheres,
                     boxes,
+                    mut placed,
                     slab2d,
                     locations,
                     ..
                 } = parts;
+                // Kinds in their order, each in file order (the sort is stable).
+                placed.sort_by_key(|p| p.shape.rank());
                 Ok(Scene {
                     source,
                     background,
                     camera,
                     spheres,
                     boxes,
+                    placed,
                     shading,
                     slab2d,
                     locations,
@@ -282,6 +298,8 @@ pub(super) struct Parts {
     pub(super) spheres: Vec<Sphere>,
     /// The boxes, in file order.
     pub(super) boxes: Vec<AxisBox>,
+    /// The placed objects, in file order (sorted by kind when the scene is made).
+    pub(super) placed: Vec<Placed>,
     slab2d: Option<Slab2dSpec>,
     /// Where the single-valued fields are ([`Checker::locations`]).
     locations: HashMap<String, Range<usize>>,
@@ -379,13 +397,14 @@ impl Checker<'_> {
         self.cutoff = first;
         if objects_only {
             self.known_keys("", doc, &["sphere", "box"]);
-            let (spheres, boxes) = self.objects(doc);
+            let (spheres, boxes, placed) = self.objects(doc);
             return Parts {
                 background: DVec3::from_array(DEFAULT_BACKGROUND),
                 shading: Shading::Flat,
                 camera: default_camera(),
                 spheres,
                 boxes,
+                placed,
                 slab2d: None,
                 locations: HashMap::new(),
                 has_objects: true,
@@ -705,7 +724,7 @@ impl Checker<'_> {
         });
         let camera = self.camera(get(doc, "camera"));
 
-        let (spheres, boxes) = self.objects(doc);
+        let (spheres, boxes, placed) = self.objects(doc);
         let slab2d = get(doc, "slab2d").and_then(|node| self.slab2d(node));
         Parts {
             background,
@@ -713,15 +732,17 @@ impl Checker<'_> {
             camera,
             spheres,
             boxes,
+            placed,
             slab2d,
             locations: HashMap::new(),
             has_objects: get(doc, "sphere").is_some() || get(doc, "box").is_some(),
         }
     }
 
-    /// The `[[sphere]]` and `[[box]]` tables of `doc`.
-    fn objects(&mut self, doc: &DeTable<'_>) -> (Vec<Sphere>, Vec<AxisBox>) {
-        let mut spheres = Vec::new();
+    /// The `[[sphere]]`, `[[box]]` and `[[cylinder]]` tables of `doc`: plain spheres and
+    /// boxes, and the placed objects (those with a `transform`, and every cylinder).
+    fn objects(&mut self, doc: &DeTable<'_>) -> (Vec<Sphere>, Vec<AxisBox>, Vec<Placed>) {
+        let (mut spheres, mut placed) = (Vec::new(), Vec::new());
         for (field, node, t) in self.tables("sphere", get(doc, "sphere"), SPHERE_KEYS, self.base[0])
         {
             let center = self
@@ -731,12 +752,20 @@ impl Checker<'_> {
                 .required(&field, t, node, "radius", "a number in [1e-6, 1e6]")
                 .and_then(|v| self.length(&format!("{field}.radius"), v));
             let color = self.color(&format!("{field}.color"), get(t, "color"), DEFAULT_COLOR);
-            if let (Some(center), Some(radius)) = (center, radius) {
-                spheres.push(Sphere {
-                    center,
-                    radius,
-                    color,
-                });
+            let transform = self.transform(&field, get(t, "transform"));
+            if let (Some(center), Some(radius), Some(transform)) = (center, radius, transform) {
+                match transform {
+                    None => spheres.push(Sphere {
+                        center,
+                        radius,
+                        color,
+                    }),
+                    Some((m, at)) => {
+                        let local = DMat4::from_translation(center)
+                            * DMat4::from_scale(DVec3::splat(radius));
+                        self.place(&field, at, Shape::Sphere, m * local, color, &mut placed);
+                    }
+                }
             }
         }
 
@@ -748,13 +777,221 @@ impl Checker<'_> {
                 .required(&field, t, node, "max", "an array of 3 numbers")
                 .and_then(|v| self.point(&format!("{field}.max"), v));
             let color = self.color(&format!("{field}.color"), get(t, "color"), DEFAULT_COLOR);
-            if let (Some(min), Some(max), Some(min_node)) = (min, max, min_node)
+            let transform = self.transform(&field, get(t, "transform"));
+            if let (Some(min), Some(max), Some(min_node), Some(transform)) =
+                (min, max, min_node, transform)
                 && self.ordered(&field, min_node, &min.to_array(), &max.to_array())
             {
-                boxes.push(AxisBox { min, max, color });
+                match transform {
+                    None => boxes.push(AxisBox { min, max, color }),
+                    Some((m, at)) => {
+                        let local = DMat4::from_translation((min + max) * 0.5)
+                            * DMat4::from_scale((max - min) * 0.5);
+                        self.place(&field, at, Shape::Cube, m * local, color, &mut placed);
+                    }
+                }
             }
         }
-        (spheres, boxes)
+
+        for (field, _, t) in self.tables("cylinder", get(doc, "cylinder"), CYLINDER_KEYS, 0) {
+            let center = match get(t, "center") {
+                Some(v) => self.point(&format!("{field}.center"), v),
+                None => Some(DVec3::ZERO),
+            };
+            let mut length = |key: &str, default: f64| match get(t, key) {
+                Some(v) => self.length(&format!("{field}.{key}"), v),
+                None => Some(default),
+            };
+            let (radius, height) = (length("radius", 1.0), length("height", 2.0));
+            let parts = self.parts(&format!("{field}.parts"), get(t, "parts"));
+            let color = self.color(&format!("{field}.color"), get(t, "color"), DEFAULT_COLOR);
+            let transform = self.transform(&field, get(t, "transform"));
+            if let (Some(c), Some(r), Some(h), Some(parts), Some(transform)) =
+                (center, radius, height, parts, transform)
+            {
+                let local =
+                    DMat4::from_translation(c) * DMat4::from_scale(DVec3::new(r, 0.5 * h, r));
+                let (m, at) = transform.unwrap_or((DMat4::IDENTITY, None));
+                let at = at.or_else(|| get(t, "radius").map(|n| n.span()));
+                self.place(
+                    &field,
+                    at,
+                    Shape::Cylinder(parts),
+                    m * local,
+                    color,
+                    &mut placed,
+                );
+            }
+        }
+        (spheres, boxes, placed)
+    }
+
+    /// An object's `transform`: `None` when it has none, `Some(None)` after an error
+    /// (reported), else the matrix and the span of the table.
+    #[allow(clippy::type_complexity)]
+    fn transform(
+        &mut self,
+        field: &str,
+        node: Option<&Node<'_>>,
+    ) -> Option<Option<(DMat4, Option<Range<usize>>)>> {
+        let Some(node) = node else {
+            return Some(None);
+        };
+        let path = format!("{field}.transform");
+        let t = self.table(&path, node, TRANSFORM_KEYS)?;
+        let span = Some(node.span());
+        if let Some(m) = get(t, "matrix") {
+            if let Some(other) = ["scale", "rotate", "translate"]
+                .iter()
+                .find(|k| get(t, k).is_some())
+            {
+                self.error(
+                    span,
+                    format!("{path} has both `matrix` and `{other}`: give the whole matrix, or the steps"),
+                );
+                return None;
+            }
+            let rows_path = format!("{path}.matrix");
+            let rows = self.array(&rows_path, m, 4, "rows of 4 numbers")?;
+            let mut r = [[0.0; 4]; 4];
+            for (i, row) in rows.iter().enumerate() {
+                let p = format!("{rows_path}[{i}]");
+                r[i] = self.numbers::<4>(&p, row)?;
+                if !self.coordinates(&p, row, &r[i]) {
+                    return None;
+                }
+            }
+            if r[3] != [0.0, 0.0, 0.0, 1.0] {
+                self.error(
+                    element_span(m, 3),
+                    format!(
+                        "{rows_path}[3] must be [0, 0, 0, 1] (an affine map), found [{}, {}, {}, {}]",
+                        r[3][0], r[3][1], r[3][2], r[3][3]
+                    ),
+                );
+                return None;
+            }
+            // Rows as written, for column vectors: p_world = M·p.
+            let m = DMat4::from_cols_array_2d(&r).transpose();
+            return Some(Some((m, span)));
+        }
+        let scale = match get(t, "scale") {
+            Some(v) => {
+                let p = format!("{path}.scale");
+                let s = self.numbers::<3>(&p, v)?;
+                if !self.coordinates(&p, v, &s) {
+                    return None;
+                }
+                DVec3::from_array(s)
+            }
+            None => DVec3::ONE,
+        };
+        let rotate = match get(t, "rotate") {
+            Some(v) => {
+                let p = format!("{path}.rotate");
+                let r = self.table(&p, v, ROTATE_KEYS)?;
+                let axis_node = self.required(&p, r, v, "axis", "an array of 3 numbers")?;
+                let axis = self.point(&format!("{p}.axis"), axis_node)?;
+                let angle_node = self.required(&p, r, v, "angle", "degrees")?;
+                let angle = self.number(&format!("{p}.angle"), angle_node)?;
+                if !angle.is_finite() || angle.abs() > 1e6 {
+                    self.error(
+                        Some(angle_node.span()),
+                        format!("{p}.angle must be a finite number of degrees, |angle| ≤ 1e6, found {angle}"),
+                    );
+                    return None;
+                }
+                if axis.length() < MIN_LENGTH {
+                    self.error(
+                        Some(axis_node.span()),
+                        format!("{p}.axis must have length at least {MIN_LENGTH:e}, found {axis}"),
+                    );
+                    return None;
+                }
+                DMat4::from_axis_angle(axis.normalize(), angle.to_radians())
+            }
+            None => DMat4::IDENTITY,
+        };
+        let translate = match get(t, "translate") {
+            Some(v) => self.point(&format!("{path}.translate"), v)?,
+            None => DVec3::ZERO,
+        };
+        // Scale first, then rotate, then translate: p_world = T·R·S·p.
+        let m = DMat4::from_translation(translate) * rotate * DMat4::from_scale(scale);
+        Some(Some((m, span)))
+    }
+
+    /// A cylinder's `parts`: an array of `"sides"`, `"top"`, `"bottom"` or `"all"`.
+    fn parts(&mut self, path: &str, node: Option<&Node<'_>>) -> Option<ShapeParts> {
+        let Some(node) = node else {
+            return Some(ShapeParts::ALL);
+        };
+        let DeValue::Array(a) = node.get_ref() else {
+            self.error(
+                Some(node.span()),
+                format!("{path} must be an array of \"sides\", \"top\", \"bottom\" or \"all\", found {}", a_type(node.get_ref())),
+            );
+            return None;
+        };
+        let mut parts = ShapeParts {
+            side: false,
+            top: false,
+            bottom: false,
+        };
+        for e in a {
+            match e.get_ref() {
+                DeValue::String(s) if s == "sides" => parts.side = true,
+                DeValue::String(s) if s == "top" => parts.top = true,
+                DeValue::String(s) if s == "bottom" => parts.bottom = true,
+                DeValue::String(s) if s == "all" => parts = ShapeParts::ALL,
+                other => {
+                    self.error(
+                        Some(e.span()),
+                        format!(
+                            "{path} must hold \"sides\", \"top\", \"bottom\" or \"all\", found {}",
+                            a_type(other)
+                        ),
+                    );
+                    return None;
+                }
+            }
+        }
+        Some(parts)
+    }
+
+    /// Check a placed object's matrix (conditioning, and its bound within
+    /// [`MAX_COORDINATE`]) and keep it; an error at `at` (its transform) otherwise.
+    fn place(
+        &mut self,
+        field: &str,
+        at: Option<Range<usize>>,
+        shape: Shape,
+        matrix: DMat4,
+        color: DVec3,
+        out: &mut Vec<Placed>,
+    ) {
+        if let Err(why) = crate::shapes::transform::check(&matrix) {
+            self.error(at, format!("{field}: {why}"));
+            return;
+        }
+        let h = crate::shapes::transform::half_extents(&matrix, shape.bound());
+        let c = matrix.w_axis.truncate();
+        if (c.abs() + h).max_element() > MAX_COORDINATE || h.min_element() < MIN_LENGTH {
+            self.error(
+                at,
+                format!(
+                    "{field} reaches {:e} from the origin with a half-extent of {:e}: it must lie within {MAX_COORDINATE:e} and be at least {MIN_LENGTH:e} across",
+                    (c.abs() + h).max_element(),
+                    h.min_element()
+                ),
+            );
+            return;
+        }
+        out.push(Placed {
+            shape,
+            matrix,
+            color,
+        });
     }
 
     /// `min ≤ max` on every axis of a box or rectangle.

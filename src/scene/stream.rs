@@ -44,7 +44,7 @@ use std::ops::Range;
 use std::sync::{Mutex, mpsc};
 
 use super::parse::{self, Report, color_ok, color_warning, coordinate_ok, length_ok};
-use super::{AxisBox, MAX_SCENE_BYTES, Scene, SourceText, Sphere, source};
+use super::{AxisBox, MAX_SCENE_BYTES, Placed, Scene, SourceText, Sphere, source};
 use crate::error::{Error, Result};
 
 /// Most objects a TOML scene may have: 2²² = 4 194 304. Each costs about 60 bytes when
@@ -321,6 +321,8 @@ struct Done {
     seq: usize,
     spheres: Vec<Sphere>,
     boxes: Vec<AxisBox>,
+    /// Objects with a `transform` (always checked alone).
+    placed: Vec<Placed>,
     report: Report,
 }
 
@@ -330,6 +332,7 @@ fn read_batch(name: &str, batch: Batch) -> Done {
         seq: batch.seq,
         spheres: Vec::new(),
         boxes: Vec::new(),
+        placed: Vec::new(),
         report: Report::default(),
     };
     for t in &batch.tables {
@@ -345,6 +348,7 @@ fn read_batch(name: &str, batch: Batch) -> Done {
         if let Some(parts) = done.report.take(parse::check(&alone, base, true)) {
             done.spheres.extend(parts.spheres);
             done.boxes.extend(parts.boxes);
+            done.placed.extend(parts.placed);
         }
     }
     done
@@ -440,6 +444,7 @@ struct Gathered {
     next: usize,
     spheres: Vec<Sphere>,
     boxes: Vec<AxisBox>,
+    placed: Vec<Placed>,
     report: Report,
 }
 
@@ -450,6 +455,7 @@ impl Gathered {
         while let Some(done) = self.waiting.remove(&self.next) {
             self.spheres.extend(done.spheres);
             self.boxes.extend(done.boxes);
+            self.placed.extend(done.placed);
             self.report.merge(done.report);
             self.next += 1;
         }
@@ -704,6 +710,11 @@ pub(super) fn read(
         if objects_read {
             p.spheres = std::mem::take(&mut g.spheres);
             p.boxes = std::mem::take(&mut g.boxes);
+            // Transformed spheres and boxes before the rest's cylinders; the scene sorts
+            // them by kind, keeping file order within each.
+            let rest = std::mem::take(&mut p.placed);
+            p.placed = std::mem::take(&mut g.placed);
+            p.placed.extend(rest);
         }
         p
     });

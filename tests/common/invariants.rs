@@ -174,7 +174,8 @@ fn toml_vec(v: [f64; 3]) -> String {
 }
 
 /// The scene text the fuzzer's bytes describe: a camera, up to three spheres and two
-/// boxes, a tiny image (1…8 pixels a side), either shading.
+/// boxes, a crowd, up to three placed objects (transformed spheres and boxes,
+/// cylinders), a tiny image (1…8 pixels a side), either shading.
 pub fn scene_text(data: &[u8]) -> String {
     let mut b = Bytes(data);
     let v3 = |b: &mut Bytes<'_>| [b.number(), b.number(), b.number()];
@@ -258,6 +259,35 @@ pub fn scene_text(data: &[u8]) -> String {
                 toml_number(radius)
             );
         }
+    }
+    // Then up to three placed objects — a sphere or box with a transform, or a cylinder
+    // with some of its parts — with any numbers in the transform (a zero or huge scale,
+    // a zero axis: the checks must refuse what cannot be placed). Read after the crowd,
+    // so that older inputs keep the scenes they meant.
+    for _ in 0..b.byte() % 4 {
+        let kind = b.byte() % 3;
+        let (scale, axis, angle, at) = (v3(&mut b), v3(&mut b), b.number(), v3(&mut b));
+        let transform = format!(
+            "transform = {{ scale = {}, rotate = {{ axis = {}, angle = {} }}, translate = {} }}\n",
+            toml_vec(scale),
+            toml_vec(axis),
+            toml_number(angle),
+            toml_vec(at)
+        );
+        let color = color(&mut b);
+        text += &match kind {
+            0 => format!("[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\n{transform}{color}"),
+            1 => format!("[[box]]\nmin = [-1, -1, -1]\nmax = [1, 1, 1]\n{transform}{color}"),
+            _ => {
+                let bits = b.byte();
+                let parts: Vec<&str> = [("sides", 1), ("top", 2), ("bottom", 4)]
+                    .iter()
+                    .filter(|(_, bit)| bits & bit != 0)
+                    .map(|(p, _)| *p)
+                    .collect();
+                format!("[[cylinder]]\nparts = {parts:?}\n{transform}{color}")
+            }
+        };
     }
     text
 }

@@ -396,7 +396,39 @@ impl Bvh {
                 margin: margin(centre, radius),
             }
         });
-        let mut objects: Vec<Bound> = spheres.chain(boxes).collect();
+        // A placed object: its unit shape's world bound from `M` (`half_extents`, of the
+        // run's rounded rows of `A`, rounded outwards like a sphere's), and a margin `κ`
+        // times an object's of that size and distance. The margin must hold the hit points
+        // its test can give: moved back to world space by `A`, the object-space errors —
+        // `e′` and `D′` carry `κγ₃(|e − c| + t|D|)` and the unit shape's own rounding `‖A‖`
+        // times a few tens of `ε` of object-space lengths, at most `κ` tens of
+        // `ε(|c − e| + R)` (`shapes::transform`) — are within `κ` of the derivation above
+        // for a plain object, which [`MARGIN_ULPS`] covers six times over; the bound of
+        // the rounded `A` differs from the shape of the rounded `A⁻¹` by `κε` of its size,
+        // inside that too. The distance also counts `|e| + |c|`: the lecture's
+        // homogeneous form `e′ = A⁻¹e − A⁻¹c` errs by `κγ₄(|e| + |c|)`, relative to the
+        // distance from the origin, which far from it is the larger.
+        let first_placed = first_box + scene.boxes.len();
+        let norm = |a: [f64; 3]| dot(a, a).sqrt();
+        let placed = scene.placed.iter().enumerate().map(|(k, o)| {
+            let p = &o.placement;
+            let c = p.c.to_dvec3().to_array();
+            let h = crate::shapes::transform::half_extents_of(
+                &p.A.map(|r| r.to_dvec3()),
+                o.shape.bound(),
+            );
+            let radius = (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
+            Bound {
+                id: (first_placed + k) as u32,
+                sphere: false,
+                lo: std::array::from_fn(|i| (c[i] - h[i]).next_down()),
+                hi: std::array::from_fn(|i| (c[i] + h[i]).next_up()),
+                centre: c,
+                radius,
+                margin: margin(c, radius + norm(c) + norm(e)) * p.kappa.max(1.0),
+            }
+        });
+        let mut objects: Vec<Bound> = spheres.chain(boxes).chain(placed).collect();
         // No objects, no nodes (a leaf of none would read as an inner node).
         let nodes = if objects.is_empty() {
             Vec::new()
@@ -668,8 +700,12 @@ fn build_subtree(
     let centre: [f64; 3] = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
     let half_diagonal = 0.5 * dot(sub(hi, lo), sub(hi, lo)).sqrt();
     // Twice the half-diagonal: an object inside is at most that far from the centre and
-    // no larger, so this margin is at least each object's own.
-    let node_margin = margin(centre, 2.0 * half_diagonal);
+    // no larger, so this margin is at least each plain object's own; a placed object's
+    // is larger (by its condition number), and counted as it is.
+    let node_margin = objects
+        .iter()
+        .map(|o| o.margin)
+        .fold(margin(centre, 2.0 * half_diagonal), f64::max);
     let leaf = |objects: &[Bound]| Node {
         lo,
         hi,

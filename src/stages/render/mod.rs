@@ -55,6 +55,7 @@ use crate::output::colormap;
 use crate::precision::widen;
 use crate::precision::{Real, Vector3};
 use crate::scene::{Scene, Shading};
+use crate::shapes::placed::{self, PlacedAt, placed_hit, placed_lecture, placed_normal};
 
 /// The scene in the form the loop needs, at precision `T`.
 #[derive(Clone, Debug)]
@@ -63,6 +64,8 @@ pub struct RenderScene<T: Real> {
     pub spheres: Vec<SphereAt<T>>,
     /// Boxes, object ids after the spheres.
     pub boxes: Vec<BoxAt<T>>,
+    /// Objects placed by a transform, object ids after the boxes.
+    pub placed: Vec<PlacedAt<T>>,
     /// Linear RGB colour per object id.
     pub colors: Vec<[f32; 3]>,
     /// Linear RGB of a miss.
@@ -78,6 +81,7 @@ impl<T: Real> RenderScene<T> {
         RenderScene {
             spheres: self.spheres.iter().map(SphereAt::widen).collect(),
             boxes: self.boxes.iter().map(BoxAt::widen).collect(),
+            placed: self.placed.iter().map(PlacedAt::widen).collect(),
             colors: self.colors.clone(),
             background: self.background,
             shading: self.shading,
@@ -90,11 +94,13 @@ impl<T: Real> RenderScene<T> {
         RenderScene {
             spheres: scene.spheres.iter().map(SphereAt::new).collect(),
             boxes: scene.boxes.iter().map(BoxAt::new).collect(),
+            placed: scene.placed.iter().map(PlacedAt::new).collect(),
             colors: scene
                 .spheres
                 .iter()
                 .map(|s| rgb(s.color))
                 .chain(scene.boxes.iter().map(|b| rgb(b.color)))
+                .chain(scene.placed.iter().map(|p| rgb(p.color)))
                 .collect(),
             background: rgb(scene.background),
             shading: scene.shading,
@@ -128,12 +134,14 @@ pub fn closest_hit<T: Real>(scene: &RenderScene<T>, e: T::V3, D: T::V3) -> Optio
         D,
         scene.spheres.iter().enumerate(),
         scene.boxes.iter().enumerate(),
+        scene.placed.iter().enumerate(),
     )
 }
 
 /// [`closest_hit`] over some of the objects, each given with its index among the
-/// spheres or among the boxes, in ascending order (ties go to the lower id, as over all
-/// of them).
+/// spheres, the boxes or the placed objects, in ascending order (ties go to the lower id,
+/// as over all of them). A placed object is intersected in its own space
+/// ([`placed_hit`]).
 #[inline]
 pub fn closest_hit_among<'s, T: Real + 's>(
     scene: &RenderScene<T>,
@@ -141,6 +149,7 @@ pub fn closest_hit_among<'s, T: Real + 's>(
     D: T::V3,
     spheres: impl Iterator<Item = (usize, &'s SphereAt<T>)>,
     boxes: impl Iterator<Item = (usize, &'s BoxAt<T>)>,
+    placed: impl Iterator<Item = (usize, &'s PlacedAt<T>)>,
 ) -> Option<(T, usize)> {
     let t_min = T::from_f64(T_MIN_PRIMARY);
     let mut best_t = T::INFINITY;
@@ -165,6 +174,15 @@ pub fn closest_hit_among<'s, T: Real + 's>(
             }
         }
     }
+    let first_placed = scene.spheres.len() + scene.boxes.len();
+    for (k, o) in placed {
+        if let Some(t) = placed_hit(o, e, D, t_min)
+            && t < best_t
+        {
+            best_t = t;
+            best = Some(first_placed + k);
+        }
+    }
     Some((best_t, best?))
 }
 
@@ -179,7 +197,7 @@ pub fn closest_hit_lecture<T: Real>(
     e: T::V3,
     D: T::V3,
 ) -> Option<(T, usize)> {
-    closest_hit_lecture_among(scene, e, D, 0..scene.spheres.len() + scene.boxes.len())
+    closest_hit_lecture_among(scene, e, D, 0..scene.colors.len())
 }
 
 /// [`closest_hit_lecture`] over the objects `ids` (ascending; spheres' ids come first).
@@ -200,10 +218,10 @@ pub fn closest_hit_lecture_among<T: Real>(
                 let s = &scene.spheres[id];
                 sphere_lecture(e, D, s.center, s.radius, t_min).t
             }
-            Some(k) => {
-                let b = &scene.boxes[k];
-                slab3d::box_lecture(e, D, b.min, b.max).t
-            }
+            Some(k) => match scene.boxes.get(k) {
+                Some(b) => slab3d::box_lecture(e, D, b.min, b.max).t,
+                None => placed_lecture(&scene.placed[k - scene.boxes.len()], e, D, t_min),
+            },
         };
         if let Some(t) = t
             && t < best_t
@@ -270,7 +288,7 @@ pub fn lecture_render<T: Element>(
 ) -> Result<(image::RgbImage, u64), u64> {
     use packet::{TILE_H, TILE_W};
     let (x, y) = (plane.X as usize, plane.Y as usize);
-    let objects = scene.spheres.len() + scene.boxes.len();
+    let objects = scene.colors.len();
     let enc = |c: [f32; 3]| c.map(|v| encoding.encode8(f64::from(v)));
     let ray = |k: usize| {
         // Row 0 of the image is the top, j = Y − 1.
@@ -437,11 +455,13 @@ fn dot3(a: [f64; 3], b: [f64; 3]) -> f64 {
 pub fn hit_normal<T: Real>(scene: &RenderScene<T>, e: T::V3, D: T::V3, t: T, id: usize) -> T::V3 {
     if id < scene.spheres.len() {
         sphere_normal(e, D, scene.spheres[id].center, t)
-    } else {
-        let b = &scene.boxes[id - scene.spheres.len()];
+    } else if let Some(b) = scene.boxes.get(id - scene.spheres.len()) {
         let slabs = box_robust(&SlabRay::new(e, D), b.min, b.max);
         let face = hit_face(&slabs, D.to_array()).unwrap_or(0);
         T::V3::from_dvec3(face_normal(face))
+    } else {
+        let o = &scene.placed[id - scene.spheres.len() - scene.boxes.len()];
+        placed_normal(o, e, D, t)
     }
 }
 
@@ -999,6 +1019,7 @@ pub fn measure_error<T: Real>(
     let e = plane.e;
     let e_ref = widen::<T>(e);
     let spheres = scene.spheres.len();
+    let first_placed = spheres + scene.boxes.len();
     let judged: Vec<Judged> = (0..m)
         .into_par_iter()
         .map_init(
@@ -1009,13 +1030,17 @@ pub fn measure_error<T: Real>(
                 let D = direction_camera(plane, i as u32, (y - 1 - r) as u32);
                 let D_ref = widen::<T>(D);
                 let ray_ref: SlabRay<T::Reference> = SlabRay::new(e_ref, D_ref);
-                let (sphere_ids, box_ids): (&[u32], &[u32]) = match bvh {
+                let (sphere_ids, box_ids, placed_ids): (&[u32], &[u32], &[u32]) = match bvh {
                     Some(bvh) => {
                         let (e64, D64) = (e.to_dvec3().to_array(), D.to_dvec3().to_array());
                         bvh.along_line(e64, D64, ids, stack);
-                        ids.split_at(ids.partition_point(|&id| (id as usize) < spheres))
+                        let (s, rest) =
+                            ids.split_at(ids.partition_point(|&id| (id as usize) < spheres));
+                        let (b, p) =
+                            rest.split_at(rest.partition_point(|&id| (id as usize) < first_placed));
+                        (s, b, p)
                     }
-                    None => (&[], &[]),
+                    None => (&[], &[], &[]),
                 };
                 let parallel = ray_ref
                     .inv
@@ -1023,6 +1048,7 @@ pub fn measure_error<T: Real>(
                     .any(|x: &T::Reference| !x.to_f64().is_finite());
                 let some_spheres = || sphere_ids.iter().map(|&id| id as usize);
                 let some_boxes = || box_ids.iter().map(|&id| id as usize - spheres);
+                let some_placed = || placed_ids.iter().map(|&id| id as usize - first_placed);
                 let t_ref = match bvh {
                     Some(_) => closest_hit_among(
                         &reference,
@@ -1030,6 +1056,7 @@ pub fn measure_error<T: Real>(
                         D_ref,
                         some_spheres().map(|k| (k, &reference.spheres[k])),
                         some_boxes().map(|k| (k, &reference.boxes[k])),
+                        some_placed().map(|k| (k, &reference.placed[k])),
                     ),
                     None => closest_hit(&reference, e_ref, D_ref),
                 }
@@ -1054,18 +1081,31 @@ pub fn measure_error<T: Real>(
                     Some(_) if !parallel => some_boxes().any(box_in_band),
                     _ => (0..scene.boxes.len()).any(box_in_band),
                 };
+                let placed_in_band = |k: usize| {
+                    placed::in_band(&scene.placed[k], &reference.placed[k], e, D, e_ref, D_ref)
+                };
+                let placed_in_band = match bvh {
+                    Some(_) => some_placed().any(placed_in_band),
+                    None => (0..scene.placed.len()).any(placed_in_band),
+                };
                 let hit = hits.hit(k as usize);
                 let surface = hit.map(|(t, id)| {
                     let p = e + D * t;
                     match id.checked_sub(spheres) {
                         None => sphere::surface_distance::<T>(p, &reference.spheres[id]),
-                        Some(b) => slab3d::surface_distance::<T>(p, &reference.boxes[b]),
+                        Some(b) => match reference.boxes.get(b) {
+                            Some(bx) => slab3d::surface_distance::<T>(p, bx),
+                            None => placed::surface_distance::<T>(
+                                p,
+                                &reference.placed[id - first_placed],
+                            ),
+                        },
                     }
                 });
                 Judged::of::<T>(
                     hit.map(|(t, _)| t.to_f64()),
                     t_ref,
-                    spheres_in_band || boxes_in_band,
+                    spheres_in_band || boxes_in_band || placed_in_band,
                     surface,
                 )
             },

@@ -34,6 +34,7 @@ use super::bvh::{Bvh, Candidate, Candidates, Frustum, TileTester, TileView};
 use super::{Hits, RenderScene, TraceCost, hit_normal};
 use crate::arch::{LaneJob, Lanes, Mask};
 use crate::precision::{Real, Vector3};
+use crate::shapes::placed::{PlacedAt, placed_hit, placed_lecture};
 use crate::stages::camera::ImagePlane;
 use crate::stages::rays::{offset_u, offset_v};
 
@@ -131,6 +132,11 @@ pub struct PacketScene<T: Real> {
     pub spheres: Vec<SphereConst<T>>,
     /// Per box, object id = number of spheres + index.
     pub boxes: Vec<BoxConst<T>>,
+    /// The placed objects, after the boxes: tested lane by lane with the scalar
+    /// [`placed_hit`] (each lane's bits are the teaching loop's by construction).
+    pub placed: Vec<PlacedAt<T>>,
+    /// The eye `e`.
+    pub e: T::V3,
     /// Every object, in id order: the candidate list when there is no BVH.
     all: Vec<Candidate>,
     /// `−d·n`.
@@ -188,7 +194,7 @@ impl<T: Real> PacketScene<T> {
         let tile_a = tile_ranges(&a_by_col, TILE_W);
         let tile_b = tile_ranges(&b_by_row, TILE_H);
         let [nd, u, v] = frame;
-        let objects = scene.spheres.len() + scene.boxes.len();
+        let objects = scene.colors.len();
         PacketScene {
             e64: wide(e),
             planes_u: tile_a
@@ -212,6 +218,8 @@ impl<T: Real> PacketScene<T> {
                 .map(|s| SphereConst::new(e, s.center, s.radius))
                 .collect(),
             boxes: scene.boxes.iter().map(|b| BoxConst::new(eo, b)).collect(),
+            placed: scene.placed.clone(),
+            e,
             nd: (-(plane.n * plane.d)).to_array(),
             u: plane.u.to_array(),
             v: plane.v.to_array(),
@@ -315,6 +323,7 @@ pub fn trace_packet<L: Lanes>(
     };
     let flip = each3!(k => inv[k].sign_negative());
     let first_box = ps.spheres.len() as u32;
+    let first_placed = first_box + ps.boxes.len() as u32;
     let mut tested = 0;
     for c in candidates {
         // `t_min` rounded down to the lanes' precision: `t_min·(1 − 2u)` rounded to
@@ -328,13 +337,37 @@ pub fn trace_packet<L: Lanes>(
         tested += 1;
         let t = if c.id < first_box {
             sphere_lanes(&ps.spheres[c.id as usize], ps.gamma16, D, a, D_hat)
-        } else {
+        } else if c.id < first_placed {
             let b = &ps.boxes[(c.id - first_box) as usize];
             box_lanes(b, ps.widen_far, inv, flip, zero, inf)
+        } else {
+            let o = &ps.placed[(c.id - first_placed) as usize];
+            let t_min = L::Elem::from_f64(crate::stages::sphere::T_MIN_PRIMARY);
+            lane_by_lane(D, |Dl| placed_hit(o, ps.e, Dl, t_min))
         };
         keep_nearest(t, c.id, &mut best, &mut best_id);
     }
     (best, best_id, tested)
+}
+
+/// A scalar intersection `hit` of each lane's ray direction, `+∞` where it returns none:
+/// for the placed objects, whose object-space rays differ per object and per lane (the
+/// scalar function *is* the lane's computation, so the bits are the teaching loop's).
+#[inline(always)]
+fn lane_by_lane<L: Lanes>(D: [L; 3], hit: impl Fn(<L::Elem as Real>::V3) -> Option<L::Elem>) -> L {
+    let mut d = [[L::Elem::ZERO; TILE_W]; 3];
+    for k in 0..3 {
+        D[k].store(&mut d[k]);
+    }
+    let mut t = [L::Elem::INFINITY; TILE_W];
+    for lane in 0..L::WIDTH {
+        if let Some(x) = hit(<L::Elem as Real>::V3::new(
+            d[0][lane], d[1][lane], d[2][lane],
+        )) {
+            t[lane] = x;
+        }
+    }
+    L::load(&t)
 }
 
 /// Keep, lane by lane, the nearer of the best so far and object `id`'s `t`: nearer by
@@ -746,7 +779,7 @@ fn shade_packet<L: Lanes>(
         let (inv_len, inv_a) = (one / len, one / a.sqrt());
         let away = len.gt(zero);
         each3!(k => L::select(away, n[k] * inv_len, -(D[k] * inv_a)))
-    } else if uniform {
+    } else if uniform && first < spheres + ps.boxes.len() as i32 {
         // hit_face of box_robust's verdict: the entry face (tnear's axis), or from inside
         // (tnear < 0) the exit face (tfar's axis); the normal is ±1 on that axis, + where
         // the face is the max plane: entering and D < 0, or leaving and D ≥ 0.
@@ -931,9 +964,13 @@ pub struct LectureBox<T> {
 /// The scene prepared for the lecture forms on lanes ([`LectureTile`]): the picture
 /// `render.lecture.png` shows, bit for bit [`super::closest_hit_lecture`].
 #[derive(Clone, Debug)]
-pub struct LectureScene<T> {
+pub struct LectureScene<T: Real> {
     spheres: Vec<LectureSphere<T>>,
     boxes: Vec<LectureBox<T>>,
+    /// The placed objects, tested lane by lane with the scalar [`placed_lecture`].
+    placed: Vec<PlacedAt<T>>,
+    /// The eye.
+    e: T::V3,
     /// `γ₁₂`, of the bound of `disc`.
     gamma12: T,
     /// A root must be greater than this to count ([`crate::stages::sphere::T_MIN_PRIMARY`]).
@@ -967,6 +1004,8 @@ impl<T: Real> LectureScene<T> {
                     inside: std::array::from_fn(|k| b.min[k] <= eo[k] && eo[k] <= b.max[k]),
                 })
                 .collect(),
+            placed: scene.placed.clone(),
+            e,
             gamma12: T::gamma_n(12),
             t_min: T::from_f64(crate::stages::sphere::T_MIN_PRIMARY),
         }
@@ -1017,7 +1056,7 @@ fn lecture_tile<L: Lanes>(job: LectureTile<'_, L::Elem>) {
         t,
         id,
     } = job;
-    let objects = (ls.spheres.len() + ls.boxes.len()) as u32;
+    let objects = (ls.spheres.len() + ls.boxes.len() + ls.placed.len()) as u32;
     let mut d = [[L::Elem::ZERO; TILE_W]; 3];
     let mut t_lanes = [L::Elem::ZERO; TILE_W];
     let mut id_lanes = [0u32; TILE_W];
@@ -1200,6 +1239,7 @@ fn lecture_packet<L: Lanes>(
     let two_a = two * a;
     let t_min = s(ls.t_min);
     let first_box = ls.spheres.len() as u32;
+    let first_placed = first_box + ls.boxes.len() as u32;
     for id in ids {
         let t = if id < first_box {
             let sc = &ls.spheres[id as usize];
@@ -1216,6 +1256,9 @@ fn lecture_packet<L: Lanes>(
             let (t0, t1) = ((-b - root) / two_a, (-b + root) / two_a);
             let t = L::select(t0.gt(t_min), t0, L::select(t1.gt(t_min), t1, inf));
             L::select(no_roots, inf, t)
+        } else if id >= first_placed {
+            let o = &ls.placed[(id - first_placed) as usize];
+            lane_by_lane(D, |Dl| placed_lecture(o, ls.e, Dl, ls.t_min))
         } else {
             let bx = &ls.boxes[(id - first_box) as usize];
             let (mut tnear, mut tfar) = (-inf, inf);

@@ -1,0 +1,261 @@
+//! One object placed by a transform — an ellipsoid, an oriented box, a cylinder — and its
+//! intersection: the ray into object space ([`Placement::to_object`]), then the unit shape's
+//! own function: the sphere's stable form for a unit sphere, the robust slab test for the
+//! cube `[−1, 1]³`, [`cylinder_robust`] for the unit cylinder. There is no second copy of
+//! any of them; the `t` they return is the world ray's `t`.
+
+#![allow(non_snake_case)] // D is the lecture's symbol.
+
+use super::Part;
+use super::cylinder::{cylinder_lecture, cylinder_normal, cylinder_robust};
+use super::transform::{Placement, UnitBound};
+use crate::precision::{Real, Vector3, widen};
+use crate::scene::{Placed, Shape};
+use crate::stages::slab3d::{SlabRay, box_lecture, box_robust, face_normal, hit_face};
+use crate::stages::sphere::{SphereRay, sphere_hit, sphere_lecture, sphere_normal};
+
+/// A placed object at precision `T`: its unit shape and its placement.
+#[derive(Clone, Copy, Debug)]
+pub struct PlacedAt<T: Real> {
+    /// The unit shape.
+    pub shape: Shape,
+    /// `M`, as the intersection needs it.
+    pub placement: Placement<T>,
+}
+
+/// Which surface of a placed object a ray hit, for its normal.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Surface {
+    /// The unit sphere.
+    Sphere,
+    /// Face `0..6` of the cube (−X, +X, −Y, +Y, −Z, +Z).
+    Face(usize),
+    /// A part of a cylinder.
+    Part(Part),
+}
+
+impl<T: Real> PlacedAt<T> {
+    /// Round a scene object to precision `T`.
+    pub fn new(p: &Placed) -> Self {
+        PlacedAt {
+            shape: p.shape,
+            placement: Placement::new(&p.matrix),
+        }
+    }
+
+    /// The same object in the reference precision, widened exactly.
+    pub fn widen(&self) -> PlacedAt<T::Reference> {
+        PlacedAt {
+            shape: self.shape,
+            placement: self.placement.widen(),
+        }
+    }
+}
+
+impl Shape {
+    /// The unit solid the shape lies in, for its world bound.
+    pub fn bound(self) -> UnitBound {
+        match self {
+            Shape::Sphere => UnitBound::Ball,
+            Shape::Cube => UnitBound::Cube,
+            Shape::Cylinder(_) => UnitBound::Cylinder,
+        }
+    }
+}
+
+/// The cube `[−1, 1]³`.
+fn unit_cube<T: Real>() -> ([T; 3], [T; 3]) {
+    ([-T::ONE; 3], [T::ONE; 3])
+}
+
+/// The robust hit of `e + t·D` (world space) with `o` at `t > t_min`, and the surface.
+#[inline]
+pub fn placed_hit_surface<T: Real>(
+    o: &PlacedAt<T>,
+    e: T::V3,
+    D: T::V3,
+    t_min: T,
+) -> Option<(T, Surface)> {
+    let (e1, D1) = o.placement.to_object(e, D);
+    let zero = T::V3::new(T::ZERO, T::ZERO, T::ZERO);
+    match o.shape {
+        Shape::Sphere => {
+            sphere_hit(&SphereRay::new(e1, D1), zero, T::ONE, t_min).map(|t| (t, Surface::Sphere))
+        }
+        Shape::Cube => {
+            let (lo, hi) = unit_cube::<T>();
+            let slabs = box_robust(&SlabRay::new(e1, D1), lo, hi);
+            let t = slabs.t.filter(|&t| t > t_min)?;
+            Some((
+                t,
+                Surface::Face(hit_face(&slabs, D1.to_array()).unwrap_or(0)),
+            ))
+        }
+        Shape::Cylinder(parts) => cylinder_robust(e1, D1, parts, t_min)
+            .hit
+            .map(|(t, part)| (t, Surface::Part(part))),
+    }
+}
+
+/// The robust hit's `t` ([`placed_hit_surface`]).
+#[inline]
+pub fn placed_hit<T: Real>(o: &PlacedAt<T>, e: T::V3, D: T::V3, t_min: T) -> Option<T> {
+    placed_hit_surface(o, e, D, t_min).map(|(t, _)| t)
+}
+
+/// The lecture's hit: the ray into object space by the homogeneous `M⁻¹`
+/// ([`Placement::to_object_lecture`]), then the unit shape's lecture form.
+#[inline]
+pub fn placed_lecture<T: Real>(o: &PlacedAt<T>, e: T::V3, D: T::V3, t_min: T) -> Option<T> {
+    let (e1, D1) = o.placement.to_object_lecture(e, D);
+    let zero = T::V3::new(T::ZERO, T::ZERO, T::ZERO);
+    match o.shape {
+        Shape::Sphere => sphere_lecture(e1, D1, zero, T::ONE, t_min).t,
+        Shape::Cube => {
+            let (lo, hi) = unit_cube::<T>();
+            box_lecture(e1, D1, lo, hi).t.filter(|&t| t > t_min)
+        }
+        Shape::Cylinder(parts) => cylinder_lecture(e1, D1, parts, t_min).map(|(t, _)| t),
+    }
+}
+
+/// The outward unit normal in world space where `e + t·D` hits `o`: the unit shape's normal
+/// at the object-space hit, then `A⁻ᵀ` ([`Placement::normal_to_world`]).
+pub fn placed_normal<T: Real>(o: &PlacedAt<T>, e: T::V3, D: T::V3, t: T) -> T::V3 {
+    let (e1, D1) = o.placement.to_object(e, D);
+    let surface = surface_at(o, e, D, t);
+    let zero = T::V3::new(T::ZERO, T::ZERO, T::ZERO);
+    let n1 = match surface {
+        Surface::Sphere => sphere_normal(e1, D1, zero, t),
+        Surface::Face(f) => T::V3::from_dvec3(face_normal(f)),
+        Surface::Part(p) => cylinder_normal(e1, D1, t, p),
+    };
+    o.placement.normal_to_world(n1)
+}
+
+/// The surface of `o` that the robust test puts at `t`: for a cube the face that set
+/// `tnear` (or the exit face from inside), for a cylinder the part of `tnear` or `tfar`,
+/// whichever `t` is nearer to.
+fn surface_at<T: Real>(o: &PlacedAt<T>, e: T::V3, D: T::V3, t: T) -> Surface {
+    let (e1, D1) = o.placement.to_object(e, D);
+    match o.shape {
+        Shape::Sphere => Surface::Sphere,
+        Shape::Cube => {
+            let (lo, hi) = unit_cube::<T>();
+            let slabs = box_robust(&SlabRay::new(e1, D1), lo, hi);
+            Surface::Face(hit_face(&slabs, D1.to_array()).unwrap_or(0))
+        }
+        Shape::Cylinder(parts) => {
+            // Whichever end `t` is nearer to: a lecture form's `t` is not the robust
+            // form's to the bit.
+            let s = cylinder_robust(e1, D1, parts, -T::INFINITY);
+            let near = (t - s.tnear.0).abs() <= (t - s.tfar.0).abs();
+            Surface::Part(if near { s.tnear.1 } else { s.tfar.1 })
+        }
+    }
+}
+
+/// How far the point `p` (world space, the run's precision) is from `o`'s surface,
+/// relative to the unit shape: in object space (the reference precision), `|p′| − 1` for
+/// the sphere, the cube's largest `|p′ᵢ| − 1`, the cylinder's larger of `√(x² + z²) − 1`
+/// and `|y| − 1`, as an absolute value. It is the relative distance the stages report for
+/// spheres and boxes, measured in the object's own units.
+pub fn surface_distance<T: Real>(p: T::V3, o: &PlacedAt<T::Reference>) -> f64 {
+    let p = widen::<T>(p);
+    let zero = <T::Reference as Real>::V3::new(
+        <T::Reference as Real>::ZERO,
+        <T::Reference as Real>::ZERO,
+        <T::Reference as Real>::ZERO,
+    );
+    let (q, _) = o.placement.to_object(p, zero);
+    let q = q.to_dvec3();
+    let d = match o.shape {
+        Shape::Sphere => q.length() - 1.0,
+        Shape::Cube => q.abs().max_element() - 1.0,
+        Shape::Cylinder(_) => ((q.x * q.x + q.z * q.z).sqrt() - 1.0).max(q.y.abs() - 1.0),
+    };
+    d.abs()
+}
+
+/// The band of `o` along `e + t·D` (world space, the run's precision; `e_ref`, `D_ref`
+/// the same ray widened): where rounding at the run's precision may move its verdict
+/// either way, so that a disagreement with the reference there is not an error.
+///
+/// It is the unit shape's own band, widened by what the map into object space adds. The
+/// run's `e′ = A⁻¹(e − c)` and `D′ = A⁻¹D` carry `γ₃‖A⁻¹‖|e − c| ≤ κγ₃|e′|` and `κγ₃|D′|`
+/// (κ the condition number, [`Placement::kappa`]), so the object-space line moves by at most
+/// `δ = 3κγ₃|e′|` near the shape (its offset, plus its turn over the distance `|e′|`):
+///
+/// - *sphere:* the sphere stage's band ([`crate::stages::sphere::in_band`]) on the
+///   object-space solves, `|h_ref| ≤ 2δh`, with `δh` grown by `2(1 + |l|)δ` (as `h = (1 −
+///   |l|)(1 + |l|)` and `|l|` moves by `δ`);
+/// - *cube:* the slab stage's edge band, `|tfar − tnear| ≤ 4γ₃·max(|tnear|, |tfar|)`,
+///   with `4γ₃` grown to `4γ₃(1 + 3κ)`;
+/// - *cylinder:* the circle's band as the sphere's, or the rim's as the cube's edges.
+pub fn in_band<T: Real>(
+    o: &PlacedAt<T>,
+    reference: &PlacedAt<T::Reference>,
+    e: T::V3,
+    D: T::V3,
+    e_ref: <T::Reference as Real>::V3,
+    D_ref: <T::Reference as Real>::V3,
+) -> bool {
+    use crate::stages::sphere::sphere_stable;
+    let kappa = o.placement.kappa;
+    let g3 = T::gamma_n(3).to_f64();
+    let (e1, D1) = o.placement.to_object(e, D);
+    let (r1, Dr1) = reference.placement.to_object(e_ref, D_ref);
+    let delta = 3.0 * kappa * g3 * e1.to_dvec3().length();
+    let edge = |tnear: f64, tfar: f64| {
+        tnear.is_finite()
+            && tfar.is_finite()
+            && (tfar - tnear).abs() <= 4.0 * g3 * (1.0 + 3.0 * kappa) * tnear.abs().max(tfar.abs())
+    };
+    // The sphere band of a unit circle or sphere, grown by the object-space error.
+    let round_band =
+        |run: &crate::stages::sphere::SphereSolve<T>,
+         exact: &crate::stages::sphere::SphereSolve<T::Reference>| {
+            let a_run = run.a.to_f64();
+            let a_ref = exact.a.to_f64();
+            let h_ref = exact.disc.to_f64() / (4.0 * a_ref);
+            let dh = run.disc_bound.to_f64() / (4.0 * a_run);
+            // |l| ≤ 1 + √|h| near the band; 2(1 + |l|)δ ≤ 2(2 + √|h_ref|)δ.
+            let grown = dh + 2.0 * (2.0 + h_ref.abs().sqrt()) * delta;
+            h_ref.abs() <= 2.0 * grown
+        };
+    let zero = T::V3::new(T::ZERO, T::ZERO, T::ZERO);
+    let zero_ref = <T::Reference as Real>::V3::new(
+        <T::Reference as Real>::ZERO,
+        <T::Reference as Real>::ZERO,
+        <T::Reference as Real>::ZERO,
+    );
+    match o.shape {
+        Shape::Sphere => {
+            let run = sphere_stable(e1, D1, zero, T::ONE, T::ZERO);
+            let exact = sphere_stable(
+                r1,
+                Dr1,
+                zero_ref,
+                <T::Reference as Real>::ONE,
+                <T::Reference as Real>::ZERO,
+            );
+            round_band(&run, &exact)
+        }
+        Shape::Cube => {
+            let one = <T::Reference as Real>::ONE;
+            let s = box_robust(&SlabRay::new(r1, Dr1), [-one; 3], [one; 3]);
+            let iv = s.intervals.map(|i| (i.t1.to_f64(), i.t2.to_f64()));
+            // The closest entry–exit pair of two different slabs, as the slab stage's band.
+            (0..3).any(|a| (0..3).any(|b| a != b && edge(iv[a].0, iv[b].1)))
+        }
+        Shape::Cylinder(parts) => {
+            let run = cylinder_robust(e1, D1, parts, T::ZERO);
+            let exact = cylinder_robust(r1, Dr1, parts, <T::Reference as Real>::ZERO);
+            let circle = match (run.circle, exact.circle) {
+                (Some(r), Some(x)) => round_band(&r, &x),
+                _ => false,
+            };
+            circle || edge(exact.tnear.0.to_f64(), exact.tfar.0.to_f64())
+        }
+    }
+}
