@@ -61,6 +61,9 @@ pub trait Real:
     fn to_reference(self) -> Self::Reference;
     /// Correctly rounded square root.
     fn sqrt(self) -> Self;
+    /// `self·a + b` with one rounding (a fused multiply-add; for double-double, its own
+    /// product and sum, exact to its precision).
+    fn mul_add(self, a: Self, b: Self) -> Self;
     /// |x|.
     fn abs(self) -> Self;
     /// Neither infinite nor NaN.
@@ -334,6 +337,10 @@ macro_rules! impl_real_ieee {
                 <$t>::sqrt(self)
             }
             #[inline]
+            fn mul_add(self, a: Self, b: Self) -> Self {
+                <$t>::mul_add(self, a, b)
+            }
+            #[inline]
             fn abs(self) -> Self {
                 <$t>::abs(self)
             }
@@ -492,6 +499,9 @@ impl Real for Dd {
     }
     fn to_reference(self) -> Self {
         self
+    }
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        self * a + b
     }
     fn sqrt(self) -> Self {
         if self.hi().is_finite() && self.hi() > 0.0 {

@@ -614,9 +614,10 @@ fn transformed_spheres_cubes_and_cylinders_are_placed_objects() {
                 Separator { Rotation { rotation 1 1 1 0.5 } Cube { width 2 height 4 depth 6 } }\n\
                 Separator { Scale { scaleFactor 2 2 2 } Sphere { } }\n\
                 Cylinder { radius 0.5 height 3 parts (SIDES | BOTTOM) }\n\
-                Cylinder { }",
+                Cylinder { }\n\
+                Translation { translation 0 5 0 } Cone { bottomRadius 2 height 1 parts BOTTOM }",
     );
-    assert_eq!((s.spheres.len(), s.boxes.len(), s.placed.len()), (1, 0, 4));
+    assert_eq!((s.spheres.len(), s.boxes.len(), s.placed.len()), (1, 0, 5));
     let want = DMat4::from_translation(DVec3::new(1.0, 2.0, 3.0))
         * DMat4::from_scale(DVec3::new(1.0, 0.3, 1.0))
         * DMat4::from_scale(DVec3::splat(2.0));
@@ -639,6 +640,15 @@ fn transformed_spheres_cubes_and_cylinders_are_placed_objects() {
             .abs_diff_eq(DMat4::from_scale(DVec3::new(0.5, 1.5, 0.5)), 0.0)
     );
     assert_eq!(s.placed[3].shape, Shape::Cylinder(Parts::ALL));
+    let base = Parts {
+        side: false,
+        top: false,
+        bottom: true,
+    };
+    assert_eq!(s.placed[4].shape, Shape::Cone(base));
+    let want = DMat4::from_translation(DVec3::new(0.0, 5.0, 0.0))
+        * DMat4::from_scale(DVec3::new(2.0, 0.5, 2.0));
+    assert!(s.placed[4].matrix.abs_diff_eq(want, 0.0));
     // A uniformly scaled sphere stays a plain sphere.
     assert_eq!(
         (s.spheres[0].center, s.spheres[0].radius),

@@ -738,7 +738,7 @@ fn transform_toml(rng: &mut Rng, at: [f64; 3], size: f64) -> String {
     )
 }
 
-/// A random hard scene of placed objects (ellipsoids, oriented boxes, cylinders with
+/// A random hard scene of placed objects (ellipsoids, oriented boxes, cylinders and cones with
 /// some parts), mixed with a few plain ones: each placed on or beside a pixel's ray, the
 /// eye sometimes inside one, some duplicated (ties), some far from the origin.
 fn placed_scene(seed: u64) -> String {
@@ -802,7 +802,12 @@ fn placed_scene(seed: u64) -> String {
                     "[\"sides\", \"bottom\"]",
                     "[\"top\"]",
                 ][rng.below(4) as usize];
-                format!("[[cylinder]]\nparts = {parts}\n{transform}")
+                if rng.below(2) == 0 {
+                    format!("[[cylinder]]\nparts = {parts}\n{transform}")
+                } else {
+                    let parts = ["[\"all\"]", "[\"sides\"]", "[\"bottom\"]"][rng.below(3) as usize];
+                    format!("[[cone]]\nparts = {parts}\n{transform}")
+                }
             }
             3 => format!("[[sphere]]\ncenter = {}\nradius = {r:?}\n", vec_toml(at)),
             _ => match tables.last() {

@@ -5,8 +5,8 @@
 //! The caster shares no code with the tracer. It works in world space, in `f64`, by
 //! quadrics: an ellipsoid is `p̃ᵀQp̃ = 0` with `Q = M⁻ᵀ·diag(1, 1, 1, −1)·M⁻¹` (`p̃` the
 //! homogeneous point), a cylinder's side `diag(1, 0, 1, −1)` in the same way and its caps
-//! the planes where row `y` of `M⁻¹` gives `±1`, an oriented box three pairs of such
-//! planes; a ray's roots come from the quadric's coefficients `d̃ᵀQd̃`, `2ẽᵀQd̃`, `ẽᵀQẽ`, a
+//! the planes where row `y` of `M⁻¹` gives `±1`, a cone's side `x′² + z′² − ((1 − y′)/2)²`
+//! as a 4 × 4 quadric the same way, an oriented box three pairs of such planes; a ray's roots come from the quadric's coefficients `d̃ᵀQd̃`, `2ẽᵀQd̃`, `ẽᵀQẽ`, a
 //! surface point is kept where the other surfaces' inequalities hold, and the normal is
 //! the gradient `Qp̃` (or the plane's row). The matrices of the generated files are
 //! composed here from the file's own numbers, so the `.iv` reader is checked as well.
@@ -28,6 +28,8 @@ enum Unit {
     Sphere,
     Cube,
     Cylinder([bool; 3]),
+    /// Side and bottom.
+    Cone([bool; 2]),
 }
 
 /// An object of a lab file: its unit shape, `M` (object → world), its colour.
@@ -124,6 +126,29 @@ fn hit(o: &Object, e: DVec3, D: DVec3) -> Option<(f64, usize, DVec3)> {
                     if p.dot(Q * p) <= 0.0 {
                         keep(t, surface, row(1).truncate() * y);
                     }
+                }
+            }
+        }
+        Unit::Cone([side, bottom]) => {
+            // x′² + z′² − ((w̃ − y′)/2)² with w̃ the homogeneous 1: the quadric of the side.
+            let mut Qo = DMat4::from_diagonal(DVec4::new(1.0, -0.25, 1.0, -0.25));
+            Qo.y_axis.w = 0.25;
+            Qo.w_axis.y = 0.25;
+            let Q = Minv.transpose() * Qo * Minv;
+            if side {
+                for (t, g) in quadric_roots(Q) {
+                    if inside_slab(1, t) {
+                        keep(t, 0, g);
+                    }
+                }
+            }
+            let (a, b) = lin(1);
+            if bottom && b != 0.0 {
+                let t = (-1.0 - a) / b;
+                let (x, z) = (lin(0), lin(2));
+                let (x, z) = (x.0 + x.1 * t, z.0 + z.1 * t);
+                if x * x + z * z <= 1.0 {
+                    keep(t, 2, -row(1).truncate());
                 }
             }
         }
@@ -297,7 +322,7 @@ fn lab_file(seed: u64) -> (String, Vec<Object>, Camera) {
             rng.uniform(0.2, 1.0),
             rng.uniform(0.2, 1.0),
         );
-        let (node, unit, own) = match rng.below(3) {
+        let (node, unit, own) = match rng.below(4) {
             0 => {
                 let r = rng.uniform(0.3, 1.0);
                 (
@@ -312,6 +337,19 @@ fn lab_file(seed: u64) -> (String, Vec<Object>, Camera) {
                     format!("Cube {{ width {} height {} depth {} }}", s[0], s[1], s[2]),
                     Unit::Cube,
                     DMat4::from_scale(DVec3::from_array(s) * 0.5),
+                )
+            }
+            3 => {
+                let (r, h) = (rng.uniform(0.3, 1.0), rng.uniform(0.5, 2.5));
+                let (parts, bits) = match rng.below(3) {
+                    0 => ("SIDES", [true, false]),
+                    1 => ("BOTTOM", [false, true]),
+                    _ => ("ALL", [true; 2]),
+                };
+                (
+                    format!("Cone {{ bottomRadius {r} height {h} parts {parts} }}"),
+                    Unit::Cone(bits),
+                    DMat4::from_scale(DVec3::new(r, 0.5 * h, r)),
                 )
             }
             _ => {
@@ -374,6 +412,7 @@ fn the_shipped_transform_examples_match_the_independent_caster() {
         "ellipsoids.iv",
         "oriented_boxes.iv",
         "cylinders.iv",
+        "cones.iv",
         "lab_final.iv",
     ] {
         let path = repo(&format!("scenes/iv/{name}"));
@@ -396,6 +435,7 @@ fn the_shipped_transform_examples_match_the_independent_caster() {
                 Shape::Sphere => Unit::Sphere,
                 Shape::Cube => Unit::Cube,
                 Shape::Cylinder(parts) => Unit::Cylinder([parts.side, parts.top, parts.bottom]),
+                Shape::Cone(parts) => Unit::Cone([parts.side, parts.bottom]),
             },
             M: p.matrix,
             color: p.color,
@@ -415,5 +455,5 @@ fn the_shipped_transform_examples_match_the_independent_caster() {
         assert!(share > 0.5, "{name}: only {share} compared");
         checked += 1;
     }
-    assert_eq!(checked, 4);
+    assert_eq!(checked, 5);
 }

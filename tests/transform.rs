@@ -85,21 +85,50 @@ fn cylinders_take_their_radius_height_centre_and_parts() {
 }
 
 #[test]
+fn cones_take_their_bottom_radius_height_and_parts_and_have_no_top() {
+    let s = scene(
+        "[[cone]]\nbottom_radius = 2\nheight = 4\nparts = [\"sides\"]\n[[cone]]\ncolor = [1, 0, 0]\n",
+    );
+    let side = Parts {
+        side: true,
+        top: false,
+        bottom: false,
+    };
+    assert_eq!(s.placed[0].shape, Shape::Cone(side));
+    assert!(
+        s.placed[0]
+            .matrix
+            .abs_diff_eq(DMat4::from_scale(DVec3::new(2.0, 2.0, 2.0)), 0.0)
+    );
+    let all = Parts {
+        top: false,
+        ..Parts::ALL
+    };
+    assert_eq!(s.placed[1].shape, Shape::Cone(all));
+    let m = error("[[cone]]\nparts = [\"top\"]\n");
+    assert!(
+        m.contains("t.toml:2:10: cone[0].parts must hold \"sides\", \"bottom\" or \"all\", found the string \"top\""),
+        "{m}"
+    );
+}
+
+#[test]
 fn placed_objects_take_ids_after_the_boxes_by_kind_in_file_order() {
     let s = scene(
         "[[cylinder]]\nradius = 0.1\n\
          [[box]]\nmin = [0, 0, 0]\nmax = [1, 1, 1]\ntransform = { scale = [1, 2, 1] }\n\
          [[sphere]]\ncenter = [0, 0, 0]\nradius = 1\ntransform = { scale = [1, 2, 1] }\n\
          [[box]]\nmin = [0, 0, 0]\nmax = [1, 1, 1]\n\
+         [[cone]]\nheight = 1\n\
          [[sphere]]\ncenter = [5, 0, 0]\nradius = 1\ntransform = { translate = [1, 0, 0] }\n",
     );
     let kinds: Vec<&str> = s.placed.iter().map(|p| p.shape.name()).collect();
-    assert_eq!(kinds, ["sphere", "sphere", "box", "cylinder"]);
+    assert_eq!(kinds, ["sphere", "sphere", "box", "cylinder", "cone"]);
     assert_eq!(
         s.placed[1].matrix.transform_point3(DVec3::ZERO),
         DVec3::new(6.0, 0.0, 0.0)
     );
-    assert_eq!(s.object_count(), 5);
+    assert_eq!(s.object_count(), 6);
 }
 
 #[test]

@@ -142,6 +142,12 @@ impl Real for Counted {
         bump(|c| &mut c.sqrt);
         Counted(self.0.sqrt())
     }
+    /// A fused multiply-add counts as a multiplication and an addition.
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        bump(|c| &mut c.mul);
+        bump(|c| &mut c.add);
+        Counted(self.0.mul_add(a.0, b.0))
+    }
     fn abs(self) -> Self {
         Counted(self.0.abs())
     }

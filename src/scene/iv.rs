@@ -179,6 +179,7 @@ const KNOWN: &[&str] = &[
     "Sphere",
     "Cube",
     "Cylinder",
+    "Cone",
     "PerspectiveCamera",
 ];
 
@@ -225,6 +226,7 @@ fn fields_of(kind: &str) -> &'static [(&'static str, usize)] {
         "Sphere" => &[("radius", 1)],
         "Cube" => &[("width", 1), ("height", 1), ("depth", 1)],
         "Cylinder" => &[("radius", 1), ("height", 1), ("parts", MASK)],
+        "Cone" => &[("bottomRadius", 1), ("height", 1), ("parts", MASK)],
         "PerspectiveCamera" => &[
             ("position", 3),
             ("orientation", 4),
@@ -806,6 +808,18 @@ impl Walk<'_> {
                 };
                 let m = state.matrix * DMat4::from_scale(DVec3::new(r, 0.5 * h, r));
                 self.place(span, "Cylinder", Shape::Cylinder(parts), m, state.diffuse)?;
+            }
+            "Cone" => {
+                let [r] = self.numbers(fields, "bottomRadius", [1.0])?;
+                let [h] = self.numbers(fields, "height", [2.0])?;
+                let [side, bottom] = self.parts(fields, &["SIDES", "BOTTOM"])?;
+                let parts = Parts {
+                    side,
+                    top: false,
+                    bottom,
+                };
+                let m = state.matrix * DMat4::from_scale(DVec3::new(r, 0.5 * h, r));
+                self.place(span, "Cone", Shape::Cone(parts), m, state.diffuse)?;
             }
             "PerspectiveCamera" => {
                 // The first camera is the one used, as in Inventor.

@@ -92,9 +92,9 @@ pub struct Scene {
     pub spheres: Vec<Sphere>,
     /// Axis-aligned boxes, in file order (object ids continue after the spheres).
     pub boxes: Vec<AxisBox>,
-    /// Objects placed by a transform — ellipsoids, oriented boxes, cylinders — after the
-    /// boxes: transformed spheres, then transformed boxes, then cylinders, each kind in
-    /// file order ([`Placed`]).
+    /// Objects placed by a transform — ellipsoids, oriented boxes, cylinders, cones — after
+    /// the boxes: transformed spheres, then transformed boxes, cylinders, cones, each kind
+    /// in file order ([`Placed`]).
     pub placed: Vec<Placed>,
     /// How the render colours a hit (`shading`, default flat).
     pub shading: Shading,
@@ -214,24 +214,29 @@ pub enum Shape {
     Cube,
     /// Inventor's cylinder: radius 1, `−1 ≤ y ≤ 1`, with the parts drawn.
     Cylinder(crate::shapes::Parts),
+    /// Inventor's cone: bottom radius 1, the apex at `y = 1`, the base at `y = −1`, with
+    /// the parts drawn (its side and bottom).
+    Cone(crate::shapes::Parts),
 }
 
 impl Shape {
-    /// The order of the kinds among placed objects (spheres, boxes, cylinders).
+    /// The order of the kinds among placed objects (spheres, boxes, cylinders, cones).
     pub fn rank(self) -> u8 {
         match self {
             Shape::Sphere => 0,
             Shape::Cube => 1,
             Shape::Cylinder(_) => 2,
+            Shape::Cone(_) => 3,
         }
     }
 
-    /// `sphere`, `box` or `cylinder`.
+    /// `sphere`, `box`, `cylinder` or `cone`.
     pub fn name(self) -> &'static str {
         match self {
             Shape::Sphere => "sphere",
             Shape::Cube => "box",
             Shape::Cylinder(_) => "cylinder",
+            Shape::Cone(_) => "cone",
         }
     }
 }

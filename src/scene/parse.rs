@@ -68,6 +68,7 @@ const TOP_KEYS: &[&str] = &[
     "sphere",
     "box",
     "cylinder",
+    "cone",
     "slab2d",
 ];
 const CAMERA_KEYS: &[&str] = &[
@@ -82,6 +83,14 @@ const CAMERA_KEYS: &[&str] = &[
 const SPHERE_KEYS: &[&str] = &["center", "radius", "color", "transform"];
 const BOX_KEYS: &[&str] = &["min", "max", "color", "transform"];
 const CYLINDER_KEYS: &[&str] = &["center", "radius", "height", "parts", "color", "transform"];
+const CONE_KEYS: &[&str] = &[
+    "center",
+    "bottom_radius",
+    "height",
+    "parts",
+    "color",
+    "transform",
+];
 const TRANSFORM_KEYS: &[&str] = &["scale", "rotate", "translate", "matrix"];
 const ROTATE_KEYS: &[&str] = &["axis", "angle"];
 const SLAB2D_KEYS: &[&str] = &["rect", "ray"];
@@ -739,8 +748,9 @@ impl Checker<'_> {
         }
     }
 
-    /// The `[[sphere]]`, `[[box]]` and `[[cylinder]]` tables of `doc`: plain spheres and
-    /// boxes, and the placed objects (those with a `transform`, and every cylinder).
+    /// The `[[sphere]]`, `[[box]]`, `[[cylinder]]` and `[[cone]]` tables of `doc`: plain
+    /// spheres and boxes, and the placed objects (those with a `transform`, and every
+    /// cylinder and cone).
     fn objects(&mut self, doc: &DeTable<'_>) -> (Vec<Sphere>, Vec<AxisBox>, Vec<Placed>) {
         let (mut spheres, mut placed) = (Vec::new(), Vec::new());
         for (field, node, t) in self.tables("sphere", get(doc, "sphere"), SPHERE_KEYS, self.base[0])
@@ -793,34 +803,39 @@ impl Checker<'_> {
             }
         }
 
-        for (field, _, t) in self.tables("cylinder", get(doc, "cylinder"), CYLINDER_KEYS, 0) {
-            let center = match get(t, "center") {
-                Some(v) => self.point(&format!("{field}.center"), v),
-                None => Some(DVec3::ZERO),
-            };
-            let mut length = |key: &str, default: f64| match get(t, key) {
-                Some(v) => self.length(&format!("{field}.{key}"), v),
-                None => Some(default),
-            };
-            let (radius, height) = (length("radius", 1.0), length("height", 2.0));
-            let parts = self.parts(&format!("{field}.parts"), get(t, "parts"));
-            let color = self.color(&format!("{field}.color"), get(t, "color"), DEFAULT_COLOR);
-            let transform = self.transform(&field, get(t, "transform"));
-            if let (Some(c), Some(r), Some(h), Some(parts), Some(transform)) =
-                (center, radius, height, parts, transform)
-            {
-                let local =
-                    DMat4::from_translation(c) * DMat4::from_scale(DVec3::new(r, 0.5 * h, r));
-                let (m, at) = transform.unwrap_or((DMat4::IDENTITY, None));
-                let at = at.or_else(|| get(t, "radius").map(|n| n.span()));
-                self.place(
-                    &field,
-                    at,
-                    Shape::Cylinder(parts),
-                    m * local,
-                    color,
-                    &mut placed,
-                );
+        // Cylinders and cones: Inventor's unit shapes, sized by their radius and height.
+        for (kind, keys, radius_key) in [
+            ("cylinder", CYLINDER_KEYS, "radius"),
+            ("cone", CONE_KEYS, "bottom_radius"),
+        ] {
+            let cone = kind == "cone";
+            for (field, _, t) in self.tables(kind, get(doc, kind), keys, 0) {
+                let center = match get(t, "center") {
+                    Some(v) => self.point(&format!("{field}.center"), v),
+                    None => Some(DVec3::ZERO),
+                };
+                let mut length = |key: &str, default: f64| match get(t, key) {
+                    Some(v) => self.length(&format!("{field}.{key}"), v),
+                    None => Some(default),
+                };
+                let (radius, height) = (length(radius_key, 1.0), length("height", 2.0));
+                let parts = self.parts(&format!("{field}.parts"), get(t, "parts"), cone);
+                let color = self.color(&format!("{field}.color"), get(t, "color"), DEFAULT_COLOR);
+                let transform = self.transform(&field, get(t, "transform"));
+                if let (Some(c), Some(r), Some(h), Some(parts), Some(transform)) =
+                    (center, radius, height, parts, transform)
+                {
+                    let local =
+                        DMat4::from_translation(c) * DMat4::from_scale(DVec3::new(r, 0.5 * h, r));
+                    let (m, at) = transform.unwrap_or((DMat4::IDENTITY, None));
+                    let at = at.or_else(|| get(t, radius_key).map(|n| n.span()));
+                    let shape = if cone {
+                        Shape::Cone(parts)
+                    } else {
+                        Shape::Cylinder(parts)
+                    };
+                    self.place(&field, at, shape, m * local, color, &mut placed);
+                }
             }
         }
         (spheres, boxes, placed)
@@ -921,15 +936,28 @@ impl Checker<'_> {
         Some(Some((m, span)))
     }
 
-    /// A cylinder's `parts`: an array of `"sides"`, `"top"`, `"bottom"` or `"all"`.
-    fn parts(&mut self, path: &str, node: Option<&Node<'_>>) -> Option<ShapeParts> {
+    /// A cylinder's `parts`: an array of `"sides"`, `"top"`, `"bottom"` or `"all"`; a
+    /// cone's (`cone`) has no top.
+    fn parts(&mut self, path: &str, node: Option<&Node<'_>>, cone: bool) -> Option<ShapeParts> {
+        let all = ShapeParts {
+            top: !cone,
+            ..ShapeParts::ALL
+        };
         let Some(node) = node else {
-            return Some(ShapeParts::ALL);
+            return Some(all);
+        };
+        let names = if cone {
+            "\"sides\", \"bottom\" or \"all\""
+        } else {
+            "\"sides\", \"top\", \"bottom\" or \"all\""
         };
         let DeValue::Array(a) = node.get_ref() else {
             self.error(
                 Some(node.span()),
-                format!("{path} must be an array of \"sides\", \"top\", \"bottom\" or \"all\", found {}", a_type(node.get_ref())),
+                format!(
+                    "{path} must be an array of {names}, found {}",
+                    a_type(node.get_ref())
+                ),
             );
             return None;
         };
@@ -941,16 +969,13 @@ impl Checker<'_> {
         for e in a {
             match e.get_ref() {
                 DeValue::String(s) if s == "sides" => parts.side = true,
-                DeValue::String(s) if s == "top" => parts.top = true,
+                DeValue::String(s) if s == "top" && !cone => parts.top = true,
                 DeValue::String(s) if s == "bottom" => parts.bottom = true,
-                DeValue::String(s) if s == "all" => parts = ShapeParts::ALL,
+                DeValue::String(s) if s == "all" => parts = all,
                 other => {
                     self.error(
                         Some(e.span()),
-                        format!(
-                            "{path} must hold \"sides\", \"top\", \"bottom\" or \"all\", found {}",
-                            a_type(other)
-                        ),
+                        format!("{path} must hold {names}, found {}", a_type(other)),
                     );
                     return None;
                 }

@@ -1,11 +1,13 @@
 //! Shape math that several stages and the renderer share: the ray into an object's own
-//! space ([`transform`]) and the quadrics beyond the lecture's sphere ([`cylinder`]).
+//! space ([`transform`]) and the quadrics beyond the lecture's sphere ([`cylinder`],
+//! [`cone`]).
 //!
 //! Each shape keeps the lecture's form (the quadratic and its discriminant as a student
 //! writes it) beside a robust form (the one the renderer uses), in the same file. The
 //! robust forms reuse the lecture's own intersections wherever the geometry is the same:
 //! a cylinder's side is the sphere's quadratic in the `xz`-plane, its caps are one slab.
 
+pub mod cone;
 pub mod cylinder;
 pub mod placed;
 pub mod transform;

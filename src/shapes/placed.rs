@@ -7,6 +7,7 @@
 #![allow(non_snake_case)] // D is the lecture's symbol.
 
 use super::Part;
+use super::cone::{cone_lecture, cone_normal, cone_robust};
 use super::cylinder::{cylinder_lecture, cylinder_normal, cylinder_robust};
 use super::transform::{Placement, UnitBound};
 use crate::precision::{Real, Vector3, widen};
@@ -58,7 +59,7 @@ impl Shape {
         match self {
             Shape::Sphere => UnitBound::Ball,
             Shape::Cube => UnitBound::Cube,
-            Shape::Cylinder(_) => UnitBound::Cylinder,
+            Shape::Cylinder(_) | Shape::Cone(_) => UnitBound::Cylinder,
         }
     }
 }
@@ -94,6 +95,9 @@ pub fn placed_hit_surface<T: Real>(
         Shape::Cylinder(parts) => cylinder_robust(e1, D1, parts, t_min)
             .hit
             .map(|(t, part)| (t, Surface::Part(part))),
+        Shape::Cone(parts) => cone_robust(e1, D1, parts, t_min)
+            .hit
+            .map(|(t, part)| (t, Surface::Part(part))),
     }
 }
 
@@ -116,6 +120,7 @@ pub fn placed_lecture<T: Real>(o: &PlacedAt<T>, e: T::V3, D: T::V3, t_min: T) ->
             box_lecture(e1, D1, lo, hi).t.filter(|&t| t > t_min)
         }
         Shape::Cylinder(parts) => cylinder_lecture(e1, D1, parts, t_min).map(|(t, _)| t),
+        Shape::Cone(parts) => cone_lecture(e1, D1, parts, t_min).map(|(t, _)| t),
     }
 }
 
@@ -128,7 +133,10 @@ pub fn placed_normal<T: Real>(o: &PlacedAt<T>, e: T::V3, D: T::V3, t: T) -> T::V
     let n1 = match surface {
         Surface::Sphere => sphere_normal(e1, D1, zero, t),
         Surface::Face(f) => T::V3::from_dvec3(face_normal(f)),
-        Surface::Part(p) => cylinder_normal(e1, D1, t, p),
+        Surface::Part(p) => match o.shape {
+            Shape::Cone(_) => cone_normal(e1, D1, t, p),
+            _ => cylinder_normal(e1, D1, t, p),
+        },
     };
     o.placement.normal_to_world(n1)
 }
@@ -152,6 +160,13 @@ fn surface_at<T: Real>(o: &PlacedAt<T>, e: T::V3, D: T::V3, t: T) -> Surface {
             let near = (t - s.tnear.0).abs() <= (t - s.tfar.0).abs();
             Surface::Part(if near { s.tnear.1 } else { s.tfar.1 })
         }
+        Shape::Cone(parts) => match cone_robust(e1, D1, parts, -T::INFINITY).crossing {
+            Some((tnear, tfar)) => {
+                let near = (t - tnear.0).abs() <= (t - tfar.0).abs();
+                Surface::Part(if near { tnear.1 } else { tfar.1 })
+            }
+            None => Surface::Part(Part::Side),
+        },
     }
 }
 
@@ -173,6 +188,8 @@ pub fn surface_distance<T: Real>(p: T::V3, o: &PlacedAt<T::Reference>) -> f64 {
         Shape::Sphere => q.length() - 1.0,
         Shape::Cube => q.abs().max_element() - 1.0,
         Shape::Cylinder(_) => ((q.x * q.x + q.z * q.z).sqrt() - 1.0).max(q.y.abs() - 1.0),
+        // The side's radius at height y is (1 − y)/2; the base is y = −1.
+        Shape::Cone(_) => ((q.x * q.x + q.z * q.z).sqrt() - 0.5 * (1.0 - q.y)).max(-1.0 - q.y),
     };
     d.abs()
 }
@@ -191,7 +208,9 @@ pub fn surface_distance<T: Real>(p: T::V3, o: &PlacedAt<T::Reference>) -> f64 {
 ///   |l|)(1 + |l|)` and `|l|` moves by `δ`);
 /// - *cube:* the slab stage's edge band, `|tfar − tnear| ≤ 4γ₃·max(|tnear|, |tfar|)`,
 ///   with `4γ₃` grown to `4γ₃(1 + 3κ)`;
-/// - *cylinder:* the circle's band as the sphere's, or the rim's as the cube's edges.
+/// - *cylinder:* the circle's band as the sphere's, or the rim's as the cube's edges;
+/// - *cone:* its own graze band (`|disc′_ref| ≤ 2·disc_bound`, the bound grown by the
+///   object-space error as the sphere's), or the rim's as the cylinder's.
 pub fn in_band<T: Real>(
     o: &PlacedAt<T>,
     reference: &PlacedAt<T::Reference>,
@@ -256,6 +275,20 @@ pub fn in_band<T: Real>(
                 _ => false,
             };
             circle || edge(exact.tnear.0.to_f64(), exact.tfar.0.to_f64())
+        }
+        Shape::Cone(parts) => {
+            let run = cone_robust(e1, D1, parts, T::ZERO);
+            let exact = cone_robust(r1, Dr1, parts, <T::Reference as Real>::ZERO);
+            // disc′ scales as A·h (h a squared distance, as the sphere's): the object-space
+            // error δ grows it by 2(2 + √|h|)δ·A_abs.
+            let a = run.A.to_f64().abs().max(f64::MIN_POSITIVE);
+            let h = exact.disc.to_f64() / a;
+            let grown = run.disc_bound.to_f64() / a + 2.0 * (2.0 + h.abs().sqrt()) * delta;
+            let graze = h.abs() <= 2.0 * grown;
+            let rim = exact
+                .crossing
+                .is_some_and(|(n, f)| edge(n.0.to_f64(), f.0.to_f64()));
+            graze || rim
         }
     }
 }

@@ -265,7 +265,7 @@ pub fn scene_text(data: &[u8]) -> String {
     // a zero axis: the checks must refuse what cannot be placed). Read after the crowd,
     // so that older inputs keep the scenes they meant.
     for _ in 0..b.byte() % 4 {
-        let kind = b.byte() % 3;
+        let kind = b.byte() % 4;
         let (scale, axis, angle, at) = (v3(&mut b), v3(&mut b), b.number(), v3(&mut b));
         let transform = format!(
             "transform = {{ scale = {}, rotate = {{ axis = {}, angle = {} }}, translate = {} }}\n",
@@ -278,14 +278,20 @@ pub fn scene_text(data: &[u8]) -> String {
         text += &match kind {
             0 => format!("[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\n{transform}{color}"),
             1 => format!("[[box]]\nmin = [-1, -1, -1]\nmax = [1, 1, 1]\n{transform}{color}"),
-            _ => {
+            kind => {
                 let bits = b.byte();
-                let parts: Vec<&str> = [("sides", 1), ("top", 2), ("bottom", 4)]
+                let names: &[(&str, u8)] = if kind == 2 {
+                    &[("sides", 1), ("top", 2), ("bottom", 4)]
+                } else {
+                    &[("sides", 1), ("bottom", 4)]
+                };
+                let parts: Vec<&str> = names
                     .iter()
                     .filter(|(_, bit)| bits & bit != 0)
                     .map(|(p, _)| *p)
                     .collect();
-                format!("[[cylinder]]\nparts = {parts:?}\n{transform}{color}")
+                let table = if kind == 2 { "cylinder" } else { "cone" };
+                format!("[[{table}]]\nparts = {parts:?}\n{transform}{color}")
             }
         };
     }
