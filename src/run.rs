@@ -250,7 +250,10 @@ fn check_memory(config: &Config, scene: &Scene, precision: &Chosen) -> Result<cr
         Vec::new()
     };
     let [x, y] = scene.camera.resolution;
-    let objects = scene.object_count() as u64;
+    // A placed object counts as PLACED_WEIGHT plain ones (its transform, held by the
+    // render's scene, its kernel's and its lecture forms', and the reference's).
+    let objects = (scene.spheres.len() + scene.boxes.len()) as u64
+        + memory::PLACED_WEIGHT * scene.placed.len() as u64;
     let threads = rayon::current_num_threads() as u64;
     let wide = precision.precision == Precision::F64;
     let need = memory::need(&stages, u64::from(x) * u64::from(y), objects, threads, wide);

@@ -152,6 +152,54 @@ pub enum ObjectTrace<T: Real> {
     Sphere(SphereTrace<T>),
     /// An axis-aligned box.
     Box(BoxTrace<T>),
+    /// An object placed by a transform (an ellipsoid, an oriented box, a cylinder, a cone).
+    Placed(PlacedTrace<T>),
+}
+
+/// An object placed by a transform: the ray in its own space and the unit shape's test.
+#[derive(Clone, Debug, Serialize)]
+#[serde(bound(serialize = ""))]
+pub struct PlacedTrace<T: Real> {
+    /// Always `"placed"`.
+    pub kind: &'static str,
+    /// The unit shape: `"sphere"`, `"box"`, `"cylinder"` or `"cone"`.
+    pub shape: &'static str,
+    /// Object id (after the boxes).
+    pub index: usize,
+    /// The rows of `A`, the linear part of `M` (object → world).
+    pub A: [Vec3Num<T>; 3],
+    /// `c`, the translation of `M`.
+    pub c: Vec3Num<T>,
+    /// The rows of `A⁻¹`.
+    pub A_inv: [Vec3Num<T>; 3],
+    /// The condition number `‖A‖∞·‖A⁻¹‖∞`, which multiplies the rounding of the ray.
+    pub kappa: f64,
+    /// `e′ = A⁻¹(e − c)`, the eye in object space (used).
+    pub e_object: Vec3Num<T>,
+    /// `D′ = A⁻¹D`, not normalised: `t` is the world ray's.
+    pub D_object: Vec3Num<T>,
+    /// The lecture's `M⁻¹(e, 1) = A⁻¹e − A⁻¹c`.
+    pub e_object_lecture: Vec3Num<T>,
+    /// The discriminant of the unit shape's quadric where it has one (the sphere's stable
+    /// form, the cylinder's circle, the cone's `B′² − AC`).
+    pub disc: Option<Num<T>>,
+    /// Its rounding bound: `|disc|` at or below it is a graze.
+    pub disc_bound: Option<Num<T>>,
+    /// Where the line is inside the unit solid, `[tnear, tfar]`, or `null`.
+    pub interval: Option<[Num<T>; 2]>,
+    /// The hit kept (smallest `t > 0` of a drawn surface), or `null`.
+    pub t: Option<Num<T>>,
+    /// The surface hit: `sphere`, a face `-X … +Z`, or a part `side`, `top`, `bottom`.
+    pub surface: Option<String>,
+    /// The lecture forms' hit (the homogeneous `M⁻¹`, then the lecture's quadratic or
+    /// slab loop).
+    pub t_lecture: Option<Num<T>>,
+    /// The unit shape's outward normal `n′` at the hit, in object space.
+    pub normal_object: Option<Vec3Num<T>>,
+    /// `N = A⁻ᵀn′`, normalised: the world normal (used).
+    pub normal: Option<Vec3Num<T>>,
+    /// `A·n′`, normalised: the wrong normal (a tangent's rule), for comparison.
+    pub normal_wrong: Option<Vec3Num<T>>,
 }
 
 /// A box's slab intervals, robust form (used) and lecture form.
@@ -279,6 +327,7 @@ impl<'a, T: Real> Tracer<'a, T> {
             t.add_boxes(self.scene, self.plane);
         }
         if let Some(flat) = &self.flat {
+            t.add_placed(self.scene, flat, self.plane);
             t.add_render(self.scene, flat, self.plane);
         }
         t
@@ -355,6 +404,24 @@ impl<T: Real> PixelTrace<T> {
             id: sample.id,
             shading: scene.shading,
         });
+    }
+
+    /// Add every placed object of the scene (with the render: no lecture stage of its own
+    /// yet shows them).
+    pub fn add_placed(
+        &mut self,
+        scene: &Scene,
+        flat: &render::RenderScene<T>,
+        plane: &ImagePlane<T>,
+    ) {
+        let [i, j] = self.pixel;
+        let (e, D) = (plane.e, rays::direction_camera(plane, i, j));
+        let first = scene.spheres.len() + scene.boxes.len();
+        for (k, o) in flat.placed.iter().enumerate() {
+            let (object, hit) = placed_trace(first + k, o, e, D);
+            self.objects.push(object);
+            offer_hit(&mut self.hit, hit);
+        }
     }
 
     /// Add every box of the scene (stage `slab3d`).
@@ -496,6 +563,45 @@ impl<T: Real> PixelTrace<T> {
                         &format!("{}, {}", b.verdict_lecture, opt(&b.t_lecture)),
                     );
                 }
+                ObjectTrace::Placed(p) => {
+                    let _ = writeln!(
+                        t,
+                        "\n{} {} (placed: intersected in its own space, κ = {:.3e})",
+                        p.shape, p.index, p.kappa
+                    );
+                    for (k, r) in p.A.iter().enumerate() {
+                        row(&mut t, &format!("A row {k}"), r);
+                    }
+                    row(&mut t, "c (M's translation)", &p.c);
+                    row(&mut t, "e′ = A⁻¹(e − c)  (used)", &p.e_object);
+                    row(&mut t, "e′ = M⁻¹(e, 1)  (lecture)", &p.e_object_lecture);
+                    row(&mut t, "D′ = A⁻¹D  (not normalised)", &p.D_object);
+                    if let (Some(d), Some(b)) = (p.disc, p.disc_bound) {
+                        row(&mut t, "disc (robust form)", &d);
+                        row(&mut t, "graze band |disc| ≤", &b);
+                    }
+                    if let Some([a, b]) = p.interval {
+                        row(
+                            &mut t,
+                            "[tnear, tfar] in the unit solid",
+                            &format!("[{a}, {b}]"),
+                        );
+                    }
+                    let surface = p.surface.as_deref().unwrap_or("none");
+                    row(
+                        &mut t,
+                        "t (robust, used), surface",
+                        &format!("{}, {surface}", opt(&p.t)),
+                    );
+                    row(&mut t, "t (lecture forms)", &opt(&p.t_lecture));
+                    if let (Some(n1), Some(n), Some(w)) =
+                        (p.normal_object, p.normal, p.normal_wrong)
+                    {
+                        row(&mut t, "n′ (unit shape's normal)", &n1);
+                        row(&mut t, "N = A⁻ᵀn′ / |…|  (used)", &n);
+                        row(&mut t, "A·n′ / |…|  (wrong)", &w);
+                    }
+                }
             }
         }
         if !self.objects.is_empty() {
@@ -623,6 +729,103 @@ pub fn sphere_trace<T: Real>(
         t: Num(t),
         point: Vec3Num::of(e + D * t),
         normal: Vec3Num::of(sphere::sphere_normal(e, D, s.center, t)),
+    });
+    (object, hit)
+}
+
+/// One placed object's part of a trace, object id `index`, met by the world ray
+/// `e + t·D`, and its hit.
+pub fn placed_trace<T: Real>(
+    index: usize,
+    o: &crate::shapes::placed::PlacedAt<T>,
+    e: T::V3,
+    D: T::V3,
+) -> (ObjectTrace<T>, Option<HitTrace<T>>) {
+    use crate::scene::Shape;
+    use crate::shapes::placed::{Surface, placed_hit_surface, placed_lecture, placed_normal};
+    use crate::shapes::{cone, cylinder};
+    let p = &o.placement;
+    let t_min = T::from_f64(sphere::T_MIN_PRIMARY);
+    let (e1, D1) = p.to_object(e, D);
+    let zero = T::V3::new(T::ZERO, T::ZERO, T::ZERO);
+    let pair = |a: T, b: T| [Num(a), Num(b)];
+    let (disc, disc_bound, interval) = match o.shape {
+        Shape::Sphere => {
+            let s = sphere::sphere_stable(e1, D1, zero, T::ONE, t_min);
+            (
+                Some(s.disc),
+                Some(s.disc_bound),
+                s.roots.map(|[a, b]| pair(a, b)),
+            )
+        }
+        Shape::Cube => {
+            let s = slab3d::box_robust(&slab3d::SlabRay::new(e1, D1), [-T::ONE; 3], [T::ONE; 3]);
+            (
+                None,
+                None,
+                (s.tnear <= s.tfar).then(|| pair(s.tnear, s.tfar)),
+            )
+        }
+        Shape::Cylinder(parts) => {
+            let s = cylinder::cylinder_robust(e1, D1, parts, t_min);
+            let crosses = s.side.is_some() && s.tnear.0 <= s.tfar.0;
+            (
+                s.circle.map(|c| c.disc),
+                s.circle.map(|c| c.disc_bound),
+                crosses.then(|| pair(s.tnear.0, s.tfar.0)),
+            )
+        }
+        Shape::Cone(parts) => {
+            let s = cone::cone_robust(e1, D1, parts, t_min);
+            (
+                Some(s.disc),
+                Some(s.disc_bound),
+                s.crossing.map(|(n, f)| pair(n.0, f.0)),
+            )
+        }
+    };
+    let found = placed_hit_surface(o, e, D, t_min);
+    let surface = found.map(|(_, s)| match s {
+        Surface::Sphere => "sphere".to_string(),
+        Surface::Face(f) => ["-X", "+X", "-Y", "+Y", "-Z", "+Z"][f].to_string(),
+        Surface::Part(part) => format!("{part:?}").to_lowercase(),
+    });
+    let normals = found.map(|(t, _)| {
+        let N = placed_normal(o, e, D, t);
+        // n′ back from N: A^T N is parallel to n′ (N ∝ A⁻ᵀn′).
+        let [r0, r1, r2] = p.A;
+        let cols =
+            [0, 1, 2].map(|k| T::V3::new(r0.to_array()[k], r1.to_array()[k], r2.to_array()[k]));
+        let n1 = T::V3::new(cols[0].dot(N), cols[1].dot(N), cols[2].dot(N)).normalize();
+        (n1, N, p.normal_as_tangent(n1))
+    });
+    let object = ObjectTrace::Placed(PlacedTrace {
+        kind: "placed",
+        shape: o.shape.name(),
+        index,
+        A: p.A.map(Vec3Num::of),
+        c: Vec3Num::of(p.c),
+        A_inv: p.inv.map(Vec3Num::of),
+        kappa: p.kappa,
+        e_object: Vec3Num::of(e1),
+        D_object: Vec3Num::of(D1),
+        e_object_lecture: Vec3Num::of(p.to_object_lecture(e, D).0),
+        disc: disc.map(Num),
+        disc_bound: disc_bound.map(Num),
+        interval,
+        t: found.map(|(t, _)| Num(t)),
+        surface,
+        t_lecture: placed_lecture(o, e, D, t_min).map(Num),
+        normal_object: normals.map(|n| Vec3Num::of(n.0)),
+        normal: normals.map(|n| Vec3Num::of(n.1)),
+        normal_wrong: normals.map(|n| Vec3Num::of(n.2)),
+    });
+    let hit = found.zip(normals).map(|((t, _), (_, N, _))| HitTrace {
+        index,
+        kind: o.shape.name(),
+        t: Num(t),
+        point: Vec3Num::of(e + D * t),
+        normal: Vec3Num::of(N),
     });
     (object, hit)
 }

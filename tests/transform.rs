@@ -257,3 +257,66 @@ fn a_large_scene_read_a_table_at_a_time_keeps_its_placed_objects_in_order() {
     let want = DMat4::from_rotation_z(9f64.to_radians());
     assert!((b.x_axis.truncate().normalize() - want.x_axis.truncate()).length() < 1e-12);
 }
+
+/// The `--pixel` trace of an ellipsoid: the ray in object space, the hit and the normal,
+/// against values computed here by hand; `tracer compare` grades a trace by them.
+#[test]
+fn the_pixel_trace_shows_the_ray_in_object_space() {
+    let dir = tempfile::tempdir().unwrap();
+    // An ellipsoid of semi-axes 2, 1, 1 centred at (0, 0, −5), seen from the origin
+    // straight down −z through the middle pixel of a 3 × 3 image.
+    std::fs::write(
+        dir.path().join("e.toml"),
+        "[camera]\neye = [0, 0, 0]\ncoi = [0, 0, -1]\nfov_y = 10\nresolution = [3, 3]\n\
+         [[sphere]]\ncenter = [0, 0, 0]\nradius = 1\n\
+         transform = { scale = [2, 1, 1], rotate = { axis = [0, 0, 1], angle = 90 }, translate = [0, 0, -5] }\n",
+    )
+    .unwrap();
+    let v = pixel_json(
+        dir.path(),
+        &["--scene", "e.toml", "--pixel", "1,1", "--precision", "f64"],
+    );
+    let o = &v["objects"][0];
+    assert_eq!(
+        (o["kind"].as_str(), o["shape"].as_str()),
+        (Some("placed"), Some("sphere"))
+    );
+    let num = |x: &serde_json::Value| x.as_f64().unwrap();
+    let vec = |x: &serde_json::Value| [0, 1, 2].map(|k| num(&x[k]));
+    // e′ = A⁻¹(e − c) = A⁻¹(0, 0, 5) = (0, 0, 5); D′ = A⁻¹(0, 0, −1) = (0, 0, −1).
+    let e1 = vec(&o["e_object"]);
+    assert!(
+        (e1[0].abs() + e1[1].abs() + (e1[2] - 5.0).abs()) < 1e-12,
+        "{e1:?}"
+    );
+    // The unit sphere from (0, 0, 5) along −z: t = 4, the world point (0, 0, −4).
+    assert!((num(&o["t"]) - 4.0).abs() < 1e-12);
+    assert!((num(&v["hit"]["t"]) - 4.0).abs() < 1e-12);
+    let n = vec(&v["hit"]["normal"]);
+    assert!((n[2] - 1.0).abs() < 1e-12, "{n:?}");
+    // The trace grades itself, and a wrong e′ is named.
+    std::fs::write(dir.path().join("ref.json"), v.to_string()).unwrap();
+    let mut wrong = v.clone();
+    wrong["objects"][0]["e_object"][2] = serde_json::json!(5.5);
+    std::fs::write(dir.path().join("sub.json"), wrong.to_string()).unwrap();
+    let same = tracer(dir.path(), &["compare", "ref.json", "ref.json"]);
+    assert!(same.status.success(), "{}", stdout(&same));
+    let o = tracer(dir.path(), &["compare", "sub.json", "ref.json"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stdout(&o).contains("objects[0].e_object differs"),
+        "{}",
+        stdout(&o)
+    );
+    // The text names the object-space steps.
+    let text = tracer(dir.path(), &["--scene", "e.toml", "--pixel", "1,1"]);
+    let text = stdout(&text);
+    for step in [
+        "e′ = A⁻¹(e − c)",
+        "D′ = A⁻¹D",
+        "N = A⁻ᵀn′",
+        "A·n′ / |…|  (wrong)",
+    ] {
+        assert!(text.contains(step), "{step} missing:\n{text}");
+    }
+}

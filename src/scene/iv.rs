@@ -5,16 +5,18 @@
 //! `Name { field value … children … }`, `DEF name` and `USE name`, `Separator` (which
 //! saves and restores the transform and the material around its children) and `Group`
 //! (which does not), the transforms `Transform`, `Translation`, `Rotation`,
-//! `RotationXYZ` and `Scale` (a later transform applies first to the geometry after it),
-//! `Material` (its diffuse colour), `Sphere`, `Cube` and `PerspectiveCamera`. Every
-//! other node type is skipped, as the lab says, and named in a note.
+//! `RotationXYZ`, `Scale` and `MatrixTransform` (a later transform applies first to the
+//! geometry after it), `Material` (its diffuse colour), `Sphere`, `Cube`, `Cylinder`,
+//! `Cone` and `PerspectiveCamera`. Every other node type is skipped, as the lab says, and
+//! named in a note.
 //!
 //! A sphere under translations, rotations and uniform scales stays a sphere (its centre
-//! and radius are transformed); under a non-uniform scale it would be an ellipsoid, and
-//! is rejected with a message saying so: the tracer has one intersection for each of
-//! its two kinds of objects, the ones the lecture teaches, and an ellipsoid would be a
-//! third. A `Cube` under translations, scales and rotations by multiples of 90° is an
-//! axis-aligned box; rotated otherwise it is rejected the same way.
+//! and radius are transformed), and a `Cube` under rotations by multiples of 90° an
+//! axis-aligned box: the lecture's own objects. Under any other transform — a stretched
+//! sphere, a turned cube — and always for a cylinder or a cone, the object is the unit
+//! shape placed by the matrix ([`Placed`]), intersected in its own space
+//! ([`crate::shapes::transform`]). A transform that flattens an object or the camera is
+//! an error at its node.
 
 use std::collections::HashMap;
 use std::ops::Range;

@@ -36,8 +36,17 @@ pub const QUANTITIES: &[(&str, &str)] = &[
     ),
 ];
 
-/// Per-object quantities, in order, with their formulas.
+/// Per-object quantities, in order, with their formulas (a placed object's ray in its
+/// own space first).
 pub const OBJECT_QUANTITIES: &[(&str, &str)] = &[
+    (
+        "e_object",
+        "e′ = A⁻¹(e − c): the eye in the object's own space (M = [A | c])",
+    ),
+    (
+        "D_object",
+        "D′ = A⁻¹D, not normalised, so t is the world ray's",
+    ),
     ("a", "a = D·D"),
     ("b", "b = 2·D·(e − c)"),
     ("c_prime", "c' = (e − c)·(e − c) − R²"),
@@ -55,6 +64,10 @@ pub const OBJECT_QUANTITIES: &[(&str, &str)] = &[
     ("z", "the z-slab interval, as x"),
     ("tnear", "tnear = the largest entry t1"),
     ("tfar", "tfar = the smallest exit t2"),
+    (
+        "interval",
+        "[tnear, tfar]: where the object-space line is inside the unit solid",
+    ),
     (
         "t",
         "the kept t: the smallest root > 0, or tnear (tfar from inside); none when tnear > tfar or tfar < 0",
@@ -128,6 +141,29 @@ pub const BOX_KEYS: &[&str] = &[
     "tfar_lecture",
     "t_lecture",
     "verdict_lecture",
+];
+/// The keys of a placed object (an ellipsoid, an oriented box, a cylinder, a cone) in
+/// `objects`.
+pub const PLACED_KEYS: &[&str] = &[
+    "kind",
+    "shape",
+    "index",
+    "A",
+    "c",
+    "A_inv",
+    "kappa",
+    "e_object",
+    "D_object",
+    "e_object_lecture",
+    "disc",
+    "disc_bound",
+    "interval",
+    "t",
+    "surface",
+    "t_lecture",
+    "normal_object",
+    "normal",
+    "normal_wrong",
 ];
 /// The keys of `hit`.
 pub const HIT_KEYS: &[&str] = &["index", "kind", "t", "point", "normal"];
@@ -330,11 +366,10 @@ fn check_objects(
             ));
             continue;
         };
-        let is_box = ro.get("kind").and_then(Value::as_str) == Some("box");
-        let (known, other, kind, other_kind) = if is_box {
-            (BOX_KEYS, SPHERE_KEYS, "box", "sphere")
-        } else {
-            (SPHERE_KEYS, BOX_KEYS, "sphere", "box")
+        let (known, other, kind, other_kind) = match ro.get("kind").and_then(Value::as_str) {
+            Some("box") => (BOX_KEYS, SPHERE_KEYS, "box", "sphere"),
+            Some("placed") => (PLACED_KEYS, SPHERE_KEYS, "placed", "sphere"),
+            _ => (SPHERE_KEYS, BOX_KEYS, "sphere", "box"),
         };
         for k in entry.keys() {
             if known.contains(&k.as_str()) {
