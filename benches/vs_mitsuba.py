@@ -13,7 +13,9 @@ It also times the whole `tracer` process (start to exit, all three files written
 Mitsuba's render call alone.
 
 Scenes: the embedded default scene (3 spheres, 2 boxes), the constant-density and opaque
-blocks of `constant_density` and `opaque` below, and random sphere scenes made by
+blocks of `constant_density` and `opaque` below, 1000 ellipsoids and oriented boxes
+(`transformed`; Mitsuba's `ellipsoids` takes each one's scale and rotation, its mesh the
+boxes' transformed corners), and random sphere scenes made by
 `random_spheres`, which is the generator of `benches/render.rs` (same xorshift, same
 seed, same ranges), so `cargo bench` and this script measure the same geometry.
 
@@ -120,6 +122,68 @@ def opaque(n, size):
     return block(n, size, 2028, 2.0)
 
 
+def transformed(n, size):
+    """TOML text of n objects under transforms, ellipsoids and oriented boxes alternating
+    (seed 2029): each the unit sphere or cube scaled by 0.2–1.0 per axis, rotated about a
+    random axis by a random angle, and placed in a block of one object per 4³ seen whole
+    from in front, as `constant_density`."""
+    rng = Rng(2029)
+    side = 4.0 * n ** (1.0 / 3.0)
+    lines = [
+        "[camera]",
+        f"eye = [{0.1 * side!r}, {0.35 * side!r}, {1.6 * side!r}]",
+        "coi = [0, 0, 0]",
+        "fov_y = 45",
+        f"resolution = [{size[0]}, {size[1]}]",
+    ]
+    for k in range(n):
+        c = [rng.uniform(-side / 2, side / 2) for _ in range(3)]
+        s = [rng.uniform(0.2, 1.0) for _ in range(3)]
+        axis = [rng.uniform(-1.0, 1.0) for _ in range(3)]
+        if sum(x * x for x in axis) < 1e-6:
+            axis = [0.0, 0.0, 1.0]
+        angle = rng.uniform(-180.0, 180.0)
+        col = [rng.uniform(0.1, 1.0) for _ in range(3)]
+        if k % 2 == 0:
+            lines += ["[[sphere]]", "center = [0, 0, 0]", "radius = 1"]
+        else:
+            lines += ["[[box]]", "min = [-1, -1, -1]", "max = [1, 1, 1]"]
+        lines += [
+            f"transform = {{ scale = [{s[0]!r}, {s[1]!r}, {s[2]!r}], "
+            f"rotate = {{ axis = [{axis[0]!r}, {axis[1]!r}, {axis[2]!r}], angle = {angle!r} }}, "
+            f"translate = [{c[0]!r}, {c[1]!r}, {c[2]!r}] }}",
+            f"color = [{col[0]!r}, {col[1]!r}, {col[2]!r}]",
+        ]
+    return "\n".join(lines) + "\n"
+
+
+def placement(obj):
+    """An object's `transform` as (translation, unit axis, angle in radians, scale), or None."""
+    t = obj.get("transform")
+    if t is None:
+        return None
+    assert "matrix" not in t, "the benchmark's scenes give their transforms by steps"
+    rot = t.get("rotate", {"axis": [0.0, 0.0, 1.0], "angle": 0.0})
+    axis = [float(x) for x in rot["axis"]]
+    norm = sum(x * x for x in axis) ** 0.5
+    return (
+        [float(x) for x in t.get("translate", [0, 0, 0])],
+        [x / norm for x in axis],
+        float(rot["angle"]) * 3.141592653589793 / 180.0,
+        [float(x) for x in t.get("scale", [1, 1, 1])],
+    )
+
+
+def rotate(axis, angle, v):
+    """v turned by `angle` about the unit `axis` (Rodrigues)."""
+    import math
+
+    c, s = math.cos(angle), math.sin(angle)
+    d = sum(a * b for a, b in zip(axis, v))
+    cross = [axis[1] * v[2] - axis[2] * v[1], axis[2] * v[0] - axis[0] * v[2], axis[0] * v[1] - axis[1] * v[0]]
+    return [v[k] * c + cross[k] * s + axis[k] * d * (1 - c) for k in range(3)]
+
+
 def load_scene(path):
     """The scene as a dict, with the tracer's defaults filled in."""
     with open(path, "rb") as f:
@@ -136,8 +200,14 @@ def box_mesh(mi, boxes):
     for b in boxes:
         lo, hi = b["min"], b["max"]
         first = len(positions) // 3
+        p = placement(b)
         for k in range(8):
-            positions += [float(hi[a] if (k >> a) & 1 else lo[a]) for a in range(3)]
+            corner = [float(hi[a] if (k >> a) & 1 else lo[a]) for a in range(3)]
+            if p is not None:
+                t, axis, angle, s = p
+                corner = rotate(axis, angle, [corner[a] * s[a] for a in range(3)])
+                corner = [corner[a] + t[a] for a in range(3)]
+            positions += corner
         for q in quads:
             faces += [first + q[0], first + q[1], first + q[2], first + q[0], first + q[2], first + q[3]]
     mesh = mi.Mesh("boxes", len(positions) // 3, len(faces) // 3)
@@ -155,6 +225,9 @@ def mitsuba_scene(mi, path, size, grouped):
     two shapes whatever its size; otherwise a `sphere` and a `cube` plugin per object,
     Mitsuba's slow path (a virtual call per shape)."""
     cam, spheres, boxes = load_scene(path)
+    # Mitsuba's `sphere` plugin refuses a non-uniform scale: a scene of transformed
+    # objects is always given grouped.
+    grouped = grouped or any(placement(o) for o in spheres + boxes)
     T = mi.ScalarTransform4f
     d = {
         "type": "scene",
@@ -182,7 +255,17 @@ def mitsuba_scene(mi, path, size, grouped):
             data = []
             for s in spheres:
                 r = float(s["radius"])
-                data += [float(x) for x in s["center"]] + [r, r, r, 1.0, 0.0, 0.0, 0.0]
+                p = placement(s)
+                if p is None:
+                    # The quaternion is (x, y, z, w): the identity is (0, 0, 0, 1).
+                    data += [float(x) for x in s["center"]] + [r, r, r, 0.0, 0.0, 0.0, 1.0]
+                else:
+                    import math
+
+                    assert s["center"] == [0, 0, 0] and r == 1.0, "a transformed unit sphere"
+                    t, axis, angle, sc = p
+                    h = math.sin(angle / 2)
+                    data += t + sc + [axis[0] * h, axis[1] * h, axis[2] * h, math.cos(angle / 2)]
             d["spheres"] = {
                 "type": "ellipsoids",
                 "extent": 1.0,
@@ -292,6 +375,10 @@ def main():
             with open(path, "w") as f:
                 f.write(opaque(100_000, [1920, 1080]))
             scenes.append(("100000 objects, opaque", path, [1920, 1080]))
+            path = os.path.join(tmp, "transformed_1000.toml")
+            with open(path, "w") as f:
+                f.write(transformed(1_000, [1920, 1080]))
+            scenes.append(("1000 ellipsoids and oriented boxes", path, [1920, 1080]))
         rows = []
         out = os.path.join(tmp, "out")
         for name, path, size in scenes:

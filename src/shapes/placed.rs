@@ -86,7 +86,9 @@ pub fn placed_hit_surface<T: Real>(
         Shape::Cube => {
             let (lo, hi) = unit_cube::<T>();
             let slabs = box_robust(&SlabRay::new(e1, D1), lo, hi);
-            let t = slabs.t.filter(|&t| t > t_min)?;
+            // As a plain box: the boundary counts as inside (an eye on a face sees it at
+            // t = 0; `t_min` is the spheres' convention).
+            let t = slabs.t?;
             Some((
                 t,
                 Surface::Face(hit_face(&slabs, D1.to_array()).unwrap_or(0)),
@@ -117,7 +119,7 @@ pub fn placed_lecture<T: Real>(o: &PlacedAt<T>, e: T::V3, D: T::V3, t_min: T) ->
         Shape::Sphere => sphere_lecture(e1, D1, zero, T::ONE, t_min).t,
         Shape::Cube => {
             let (lo, hi) = unit_cube::<T>();
-            box_lecture(e1, D1, lo, hi).t.filter(|&t| t > t_min)
+            box_lecture(e1, D1, lo, hi).t
         }
         Shape::Cylinder(parts) => cylinder_lecture(e1, D1, parts, t_min).map(|(t, _)| t),
         Shape::Cone(parts) => cone_lecture(e1, D1, parts, t_min).map(|(t, _)| t),

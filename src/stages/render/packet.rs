@@ -105,6 +105,58 @@ impl<T: Real> SphereConst<T> {
     }
 }
 
+/// A placed object as the kernel tests it. Primary rays share the eye, so the eye in
+/// object space `e′ = A⁻¹(e − c)` is a constant of the object, computed by
+/// [`crate::shapes::transform::Placement::to_object`]'s expression; each lane then takes
+/// its `D′ = A⁻¹D` by the same dot products (rows of `A⁻¹`, `x + y + z` in that order) and
+/// runs the unit shape's lanes: [`sphere_lanes`] for the unit sphere (`f = e′ − 0`, `R =
+/// 1`), [`box_lanes`] for `[−1, 1]³`.
+#[derive(Clone, Debug)]
+pub enum PlacedConst<T: Real> {
+    /// An ellipsoid: the rows of `A⁻¹` and the unit sphere's constants for `e′`.
+    Sphere {
+        /// Rows of `A⁻¹`.
+        inv: [[T; 3]; 3],
+        /// The unit sphere seen from `e′`.
+        sphere: SphereConst<T>,
+    },
+    /// An oriented box: the rows of `A⁻¹` and the unit cube's planes relative to `e′`.
+    Cube {
+        /// Rows of `A⁻¹`.
+        inv: [[T; 3]; 3],
+        /// `±1 − e′`.
+        planes: BoxConst<T>,
+    },
+    /// A cylinder or cone: the scalar test on each lane.
+    Scalar(PlacedAt<T>),
+}
+
+impl<T: Real> PlacedConst<T> {
+    /// The constants of `o` for rays from `e`.
+    pub fn new(o: &PlacedAt<T>, e: T::V3) -> Self {
+        let (e1, _) = o.placement.to_object(e, e);
+        let inv = o.placement.inv.map(|r| r.to_array());
+        let zero = T::V3::new(T::ZERO, T::ZERO, T::ZERO);
+        match o.shape {
+            crate::scene::Shape::Sphere => PlacedConst::Sphere {
+                inv,
+                sphere: SphereConst::new(e1, zero, T::ONE),
+            },
+            crate::scene::Shape::Cube => {
+                let unit = crate::stages::slab3d::BoxAt {
+                    min: [-T::ONE; 3],
+                    max: [T::ONE; 3],
+                };
+                PlacedConst::Cube {
+                    inv,
+                    planes: BoxConst::new(e1.to_array(), &unit),
+                }
+            }
+            _ => PlacedConst::Scalar(*o),
+        }
+    }
+}
+
 /// One box, as the kernel needs it for rays from `e`: its planes relative to the eye.
 #[derive(Clone, Copy, Debug)]
 pub struct BoxConst<T> {
@@ -132,9 +184,10 @@ pub struct PacketScene<T: Real> {
     pub spheres: Vec<SphereConst<T>>,
     /// Per box, object id = number of spheres + index.
     pub boxes: Vec<BoxConst<T>>,
-    /// The placed objects, after the boxes: tested lane by lane with the scalar
-    /// [`placed_hit`] (each lane's bits are the teaching loop's by construction).
-    pub placed: Vec<PlacedAt<T>>,
+    /// The placed objects, after the boxes: an ellipsoid's or oriented box's constants
+    /// for the lanes, or (cylinders, cones) the object for the scalar [`placed_hit`], lane
+    /// by lane (each lane's bits the teaching loop's by construction).
+    pub placed: Vec<PlacedConst<T>>,
     /// The eye `e`.
     pub e: T::V3,
     /// Every object, in id order: the candidate list when there is no BVH.
@@ -218,7 +271,11 @@ impl<T: Real> PacketScene<T> {
                 .map(|s| SphereConst::new(e, s.center, s.radius))
                 .collect(),
             boxes: scene.boxes.iter().map(|b| BoxConst::new(eo, b)).collect(),
-            placed: scene.placed.clone(),
+            placed: scene
+                .placed
+                .iter()
+                .map(|o| PlacedConst::new(o, e))
+                .collect(),
             e,
             nd: (-(plane.n * plane.d)).to_array(),
             u: plane.u.to_array(),
@@ -341,13 +398,47 @@ pub fn trace_packet<L: Lanes>(
             let b = &ps.boxes[(c.id - first_box) as usize];
             box_lanes(b, ps.widen_far, inv, flip, zero, inf)
         } else {
-            let o = &ps.placed[(c.id - first_placed) as usize];
-            let t_min = L::Elem::from_f64(crate::stages::sphere::T_MIN_PRIMARY);
-            lane_by_lane(D, |Dl| placed_hit(o, ps.e, Dl, t_min))
+            placed_lanes(ps, &ps.placed[(c.id - first_placed) as usize], D, zero, inf)
         };
         keep_nearest(t, c.id, &mut best, &mut best_id);
     }
     (best, best_id, tested)
+}
+
+/// [`placed_hit`] on every lane (the [`PlacedConst`] docs).
+#[inline(always)]
+fn placed_lanes<L: Lanes>(
+    ps: &PacketScene<L::Elem>,
+    o: &PlacedConst<L::Elem>,
+    D: [L; 3],
+    zero: L,
+    inf: L,
+) -> L {
+    let s = L::splat;
+    // D′ = A⁻¹D: each row's dot product, x + y + z in that order.
+    let to_object = |inv: &[[L::Elem; 3]; 3]| -> [L; 3] {
+        each3!(k => s(inv[k][0]) * D[0] + s(inv[k][1]) * D[1] + s(inv[k][2]) * D[2])
+    };
+    match o {
+        PlacedConst::Sphere { inv, sphere } => {
+            let D1 = to_object(inv);
+            // SphereRay::new of (e′, D′).
+            let a = D1[0] * D1[0] + D1[1] * D1[1] + D1[2] * D1[2];
+            let inv_len = s(L::Elem::ONE) / a.sqrt();
+            let D_hat = each3!(k => D1[k] * inv_len);
+            sphere_lanes(sphere, ps.gamma16, D1, a, D_hat)
+        }
+        PlacedConst::Cube { inv, planes } => {
+            let D1 = to_object(inv);
+            let inv_D = each3!(k => s(L::Elem::ONE) / D1[k]);
+            let flip = each3!(k => inv_D[k].sign_negative());
+            box_lanes(planes, ps.widen_far, inv_D, flip, zero, inf)
+        }
+        PlacedConst::Scalar(o) => {
+            let t_min = L::Elem::from_f64(crate::stages::sphere::T_MIN_PRIMARY);
+            lane_by_lane(D, |Dl| placed_hit(o, ps.e, Dl, t_min))
+        }
+    }
 }
 
 /// A scalar intersection `hit` of each lane's ray direction, `+∞` where it returns none:
