@@ -11,7 +11,7 @@ pub enum Error {
     #[error("{0}")]
     Input(String),
     /// Writing an output file failed; earlier good files are left as they were. Exit 1.
-    #[error("error: cannot write {}: {source}", crate::scene::printable_path(path))]
+    #[error("error: cannot write {}: {source}", crate::text::printable_path(path))]
     Output {
         /// The file that could not be written.
         path: PathBuf,

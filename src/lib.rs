@@ -12,7 +12,8 @@
 //! - [`trace`]: the `--pixel` step-by-step trace;
 //! - [`run`]: a whole run, from settings to files;
 //! - [`precision`]: the `f32` / `f64` / double-double number types the math is generic
-//!   over; [`raster`]: parallel per-pixel evaluation; [`error`]: errors and exit codes.
+//!   over; [`raster`]: parallel per-pixel evaluation; [`error`]: errors and exit codes;
+//!   [`text`]: text made safe to print; [`frame`]: the camera frame's math.
 #![warn(missing_docs)]
 #![deny(unsafe_code)] // except in `arch` (SIMD, madvise) and `output::temporaries` (signals)
 
@@ -21,6 +22,8 @@ pub mod compare;
 pub mod doc_figures;
 pub mod draw;
 pub mod error;
+pub mod frame;
+pub mod limits;
 pub mod measure;
 pub mod memory;
 pub mod output;
@@ -33,4 +36,5 @@ pub mod scene;
 pub mod shapes;
 pub mod stages;
 pub mod suggest;
+pub mod text;
 pub mod trace;

@@ -668,8 +668,8 @@ impl Canvas {
 /// allowed in SVG. At most 400 characters, which bounds the SVG: scene labels have at
 /// most MAX_LABEL_CHARS; only a file name can be longer, and no title shows 400.
 fn drawable_text(s: &str) -> std::borrow::Cow<'_, str> {
-    if !s.chars().all(crate::scene::drawable) || s.len() > 400 {
-        std::borrow::Cow::Owned(crate::scene::printable(s, 400))
+    if !s.chars().all(crate::text::drawable) || s.len() > 400 {
+        std::borrow::Cow::Owned(crate::text::printable(s, 400))
     } else {
         std::borrow::Cow::Borrowed(s)
     }

@@ -1074,7 +1074,7 @@ pub(super) fn parse(source: SourceText) -> Result<Scene> {
         aspect: iv_camera.aspect_ratio,
         pixel_at: PixelAt::Center,
     };
-    if let Err(e) = crate::stages::camera::camera_frame(camera.eye, camera.coi, camera.up) {
+    if let Err(e) = crate::frame::camera_frame(camera.eye, camera.coi, camera.up) {
         let span = (!iv_camera.default).then_some(camera_span);
         return Err(Error::Input(
             source.message_at(span, &format!("the camera: {e}")),

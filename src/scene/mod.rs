@@ -19,7 +19,8 @@ use std::path::Path;
 use glam::DVec3;
 
 use crate::error::{Error, Result};
-pub use source::{SourceText, drawable, printable, printable_path, read_capped, read_capped_as};
+pub use crate::text::{drawable, printable, printable_path};
+pub use source::{SourceText, read_capped, read_capped_as};
 
 /// The default teaching scene, embedded in the binary and shipped as
 /// `scenes/default.toml`. Used when `--scene` is not given.
@@ -28,20 +29,7 @@ pub const DEFAULT_SCENE: &str = include_str!("../../scenes/default.toml");
 /// The name the embedded default scene is reported under.
 pub const DEFAULT_SCENE_NAME: &str = "<embedded default scene>";
 
-/// Largest accepted `|coordinate|`, radius or image-plane distance: 1e6 world units.
-///
-/// Derivation: the largest quantity any stage computes is a term of the lecture's
-/// `b² − 4ac'`, a product of four lengths: `b² = 4(D·f)² ≤ 4|D|²|f|²` with
-/// `|f| = |e − c| ≤ 2√3·1e6` and `|D| ≤ d·κ`, where
-/// `κ = √(1 + tan²(θv/2)·(1 + aspect²)) ≤ 1.9e5` for `θv ≤ 170°` and any aspect up to
-/// 16384 (a 16384 × 1 image). So `b²` and `4ac'` stay below 2e36, a factor 170 inside
-/// `f32`'s 3.4e38. Far scenes (the eye 1e5 from the origin) are well inside.
-pub const MAX_COORDINATE: f64 = 1e6;
-
-/// Smallest accepted radius, image-plane distance, eye–COI distance and 2D direction
-/// length: 1e-6 world units, so that a product of four such lengths (`4a·R²`) stays a
-/// normal `f32` (4e-24 ≫ 1.2e-38) and nothing underflows to zero.
-pub const MIN_LENGTH: f64 = 1e-6;
+pub use crate::limits::{MAX_COORDINATE, MIN_LENGTH};
 
 /// Accepted vertical field of view, degrees: `[1e-3, 170]`. Below 1e-3°, the angular
 /// pixel pitch of a 16384-row image falls under 1e-9 rad; above 170°, `tan(θv/2)`
@@ -366,7 +354,7 @@ impl Scene {
                 let fail = |e: std::io::Error| {
                     Error::Input(format!(
                         "error: cannot read scene file {}: {e}",
-                        source::printable_path(path)
+                        crate::text::printable_path(path)
                     ))
                 };
                 let file = std::fs::File::open(path).map_err(fail)?;

@@ -23,8 +23,8 @@ use super::{
     Sphere, check_resolution,
 };
 use crate::error::{Error, Result};
+use crate::frame::camera_frame;
 use crate::shapes::Parts as ShapeParts;
-use crate::stages::camera::camera_frame;
 
 /// Default background colour (linear RGB).
 pub const DEFAULT_BACKGROUND: [f64; 3] = [0.1, 0.1, 0.15];
@@ -239,7 +239,7 @@ impl Report {
     pub(super) fn finish(mut self, source: SourceText, parts: Option<Parts>) -> Result<Scene> {
         self.errors.sort_by_key(|d| d.at);
         self.warnings.sort_by_key(|d| d.at);
-        let name = super::source::printable(&source.name, 200);
+        let name = crate::text::printable(&source.name, 200);
         match parts {
             Some(parts) if !self.failed() => {
                 let mut warnings: Vec<String> = self.warnings.into_iter().map(|d| d.text).collect();
@@ -389,7 +389,7 @@ impl Checker<'_> {
             let span = e.span();
             first = first.min(span.as_ref().map_or(0, |s| s.start));
             // The parser's messages are its own words, but may quote the input.
-            let message = super::source::printable(e.message().trim_end(), 200);
+            let message = crate::text::printable(e.message().trim_end(), 200);
             self.error(span, message);
         }
         // From the start of the line of the first syntax error: a value on that line
@@ -474,7 +474,7 @@ impl Checker<'_> {
                 Some(key.span()),
                 format!(
                     "unknown field `{}`{within}, expected one of {}{hint}",
-                    super::source::printable(name, 60),
+                    crate::text::printable(name, 60),
                     expected.join(", ")
                 ),
             );
@@ -495,7 +495,7 @@ impl Checker<'_> {
                         Some(node.span()),
                         format!(
                             "{path} = {} is too large for a 64-bit float",
-                            super::source::printable(f.as_str(), 40)
+                            crate::text::printable(f.as_str(), 40)
                         ),
                     );
                     None
@@ -514,7 +514,7 @@ impl Checker<'_> {
                         Some(node.span()),
                         format!(
                             "{path} = {} is too large an integer",
-                            super::source::printable(&i.to_string(), 40)
+                            crate::text::printable(&i.to_string(), 40)
                         ),
                     );
                     None
@@ -720,7 +720,7 @@ impl Checker<'_> {
                 DeValue::String(s) if s == "normal_z" => Shading::NormalZ,
                 other => {
                     let found = match other {
-                        DeValue::String(s) => format!("\"{}\"", super::source::printable(s, 40)),
+                        DeValue::String(s) => format!("\"{}\"", crate::text::printable(s, 40)),
                         other => a_type(other),
                     };
                     self.error(
@@ -1121,7 +1121,7 @@ impl Checker<'_> {
             );
             return None;
         }
-        if let Some(c) = s.chars().find(|&c| !super::source::drawable(c)) {
+        if let Some(c) = s.chars().find(|&c| !crate::text::drawable(c)) {
             self.error(
                 Some(node.span()),
                 format!(
@@ -1259,7 +1259,7 @@ impl Checker<'_> {
                         Some(e.span()),
                         format!(
                             "{path}[{i}] = {} is over the limit of {MAX_SIDE} pixels",
-                            super::source::printable(
+                            crate::text::printable(
                                 e.get_ref().as_integer().map_or("", |n| n.as_str()),
                                 40
                             )
@@ -1372,7 +1372,7 @@ fn element_span(node: &Node<'_>, i: usize) -> Option<Range<usize>> {
 /// "a string", "an integer", … for messages; a string's value is shown (shortened).
 fn a_type(v: &DeValue<'_>) -> String {
     match v {
-        DeValue::String(s) => format!("the string \"{}\"", super::source::printable(s, 40)),
+        DeValue::String(s) => format!("the string \"{}\"", crate::text::printable(s, 40)),
         DeValue::Integer(_) => "an integer".into(),
         DeValue::Float(_) => "a float".into(),
         DeValue::Boolean(b) => format!("the boolean {b}"),

@@ -492,7 +492,7 @@ impl Reader<'_> {
                 if self.tables[0] + self.tables[1] >= MAX_OBJECTS {
                     return Err(Error::Input(format!(
                         "error: {}:{line_no}: more than {MAX_OBJECTS} objects; a scene may have at most {MAX_OBJECTS} spheres and boxes",
-                        source::printable(self.name, 200)
+                        crate::text::printable(self.name, 200)
                     )));
                 }
                 let start = self.batch.text.len();
@@ -515,7 +515,7 @@ impl Reader<'_> {
             if self.batch.text.len() - t.text.start > MAX_SCENE_BYTES {
                 return Err(Error::Input(format!(
                     "error: {}:{}: this [[{}]] table is over {} MiB; an object table is a few lines",
-                    source::printable(self.name, 200),
+                    crate::text::printable(self.name, 200),
                     t.first_line,
                     t.kind.name(),
                     MAX_SCENE_BYTES >> 20
@@ -532,7 +532,7 @@ impl Reader<'_> {
             if self.rest.len() > MAX_SCENE_BYTES {
                 return Err(Error::Input(format!(
                     "error: {}:{line_no}: the scene's text other than its [[sphere]] and [[box]] tables is over {} MiB",
-                    source::printable(self.name, 200),
+                    crate::text::printable(self.name, 200),
                     MAX_SCENE_BYTES >> 20
                 )));
             }
@@ -649,7 +649,7 @@ impl Reader<'_> {
 fn long_line(name: &str, line_no: usize) -> Error {
     Error::Input(format!(
         "error: {}:{line_no}: line {line_no} is longer than {MAX_SCENE_BYTES} bytes ({} MiB); a scene's lines are short",
-        source::printable(name, 200),
+        crate::text::printable(name, 200),
         MAX_SCENE_BYTES >> 20
     ))
 }
@@ -738,7 +738,7 @@ fn read_lines<'n>(name: &'n str, mut input: impl BufRead, workers: Workers) -> R
     let fail = |e: std::io::Error| {
         Error::Input(format!(
             "error: cannot read scene file {}: {e}",
-            source::printable(name, 200)
+            crate::text::printable(name, 200)
         ))
     };
     let mut long = Vec::new();
