@@ -235,6 +235,7 @@ mod tests {
                 pinholes += 1;
             }
         }
+        eprintln!("rim: the lecture form missed the entry on {pinholes} of 20 000 rays");
         assert_eq!(robust_off, 0);
         assert!(pinholes > 0, "the lecture form had no pinhole");
     }
