@@ -44,8 +44,8 @@
 
 use super::{Part, Parts};
 use crate::precision::{Real, Vector3};
-use crate::stages::slab2d::Interval;
-use crate::stages::slab3d::slab_interval_robust;
+use crate::shapes::slab::Interval;
+use crate::shapes::slab::slab_interval_robust;
 
 /// Everything one robust ray–cone solve computed.
 #[derive(Clone, Copy, Debug, PartialEq)]

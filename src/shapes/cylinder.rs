@@ -14,7 +14,7 @@
 //! **Robust form** ([`cylinder_robust`]), the lecture's slab idea applied to the solid:
 //!
 //! 1. the line is inside the infinite side for `t ∈ [t0, t1]`: the sphere's stable form
-//!    ([`crate::stages::sphere::sphere_stable`]) on the ray's `xz` shadow `(ex, 0, ez) +
+//!    ([`crate::shapes::sphere::sphere_stable`]) on the ray's `xz` shadow `(ex, 0, ez) +
 //!    t(Dx, 0, Dz)` against the unit circle — the same function, the same graze band; a
 //!    line along the axis (`Dx = Dz = 0`) is inside it for every `t` or none;
 //! 2. it is between the caps for `t ∈ [ty1, ty2]`: one slab, [`slab_interval_robust`];
@@ -32,9 +32,9 @@
 
 use super::{Part, Parts};
 use crate::precision::{Real, Vector3};
-use crate::stages::slab2d::Interval;
-use crate::stages::slab3d::slab_interval_robust;
-use crate::stages::sphere::{SphereSolve, sphere_normal, sphere_stable};
+use crate::shapes::slab::Interval;
+use crate::shapes::slab::slab_interval_robust;
+use crate::shapes::sphere::{SphereSolve, sphere_normal, sphere_stable};
 
 /// Everything one robust ray–cylinder solve computed.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -275,7 +275,7 @@ mod tests {
         );
         assert_eq!(
             s.circle.unwrap().case,
-            crate::stages::sphere::SphereCase::Graze
+            crate::shapes::sphere::SphereCase::Graze
         );
     }
 

@@ -10,6 +10,8 @@
 pub mod cone;
 pub mod cylinder;
 pub mod placed;
+pub mod slab;
+pub mod sphere;
 pub mod transform;
 
 /// A surface of a cylinder or cone, for its normal and for Inventor's `parts` field.

@@ -12,8 +12,8 @@ use super::cylinder::{cylinder_lecture, cylinder_normal, cylinder_robust};
 use super::transform::{Placement, UnitBound};
 use crate::precision::{Real, Vector3, widen};
 use crate::scene::{Placed, Shape};
-use crate::stages::slab3d::{SlabRay, box_lecture, box_robust, face_normal, hit_face};
-use crate::stages::sphere::{SphereRay, sphere_hit, sphere_lecture, sphere_normal};
+use crate::shapes::slab::{SlabRay, box_lecture, box_robust, face_normal, hit_face};
+use crate::shapes::sphere::{SphereRay, sphere_hit, sphere_lecture, sphere_normal};
 
 /// A placed object at precision `T`: its unit shape and its placement.
 #[derive(Clone, Copy, Debug)]
@@ -221,7 +221,7 @@ pub fn in_band<T: Real>(
     e_ref: <T::Reference as Real>::V3,
     D_ref: <T::Reference as Real>::V3,
 ) -> bool {
-    use crate::stages::sphere::sphere_stable;
+    use crate::shapes::sphere::sphere_stable;
     let kappa = o.placement.kappa;
     let g3 = T::gamma_n(3).to_f64();
     let (e1, D1) = o.placement.to_object(e, D);
@@ -234,8 +234,8 @@ pub fn in_band<T: Real>(
     };
     // The sphere band of a unit circle or sphere, grown by the object-space error.
     let round_band =
-        |run: &crate::stages::sphere::SphereSolve<T>,
-         exact: &crate::stages::sphere::SphereSolve<T::Reference>| {
+        |run: &crate::shapes::sphere::SphereSolve<T>,
+         exact: &crate::shapes::sphere::SphereSolve<T::Reference>| {
             let a_run = run.a.to_f64();
             let a_ref = exact.a.to_f64();
             let h_ref = exact.disc.to_f64() / (4.0 * a_ref);

@@ -19,105 +19,15 @@
 //! very same lecture loop in 3D beside its robust form.
 #![allow(non_snake_case)] // D is the lecture's symbol.
 
-use serde::Serialize;
 use serde_json::json;
 
 use crate::draw::{self, Align, Canvas, Pt, Rgb, View, fmt_num, fmt_t, palette};
 use crate::output::Artifact;
-use crate::precision::Real;
 use crate::scene::{Ray2d, Rect2d, Slab2dSpec};
 
-/// Axis names for messages and labels.
-pub const AXES: [&str; 3] = ["x", "y", "z"];
-
-/// The `t` interval in which a ray is inside one slab: `t1 ≤ t2`, or empty (`t1 > t2`)
-/// when the ray runs parallel to the slab outside it.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct Interval<T> {
-    /// Entry into the slab (`tmin`), `−∞` when the ray runs inside it.
-    pub t1: T,
-    /// Exit from the slab (`tmax`), `+∞` when the ray runs inside it.
-    pub t2: T,
-}
-
-/// One slab by the lecture: divide, swap if `D < 0`, special-case `D = 0`.
-pub fn slab_interval_lecture<T: Real>(o: T, D: T, lo: T, hi: T) -> Interval<T> {
-    if D == T::ZERO {
-        // Parallel to the slab: inside it for all t, or never.
-        return if lo <= o && o <= hi {
-            Interval {
-                t1: -T::INFINITY,
-                t2: T::INFINITY,
-            }
-        } else {
-            Interval {
-                t1: T::INFINITY,
-                t2: -T::INFINITY,
-            }
-        };
-    }
-    let t1 = (lo - o) / D;
-    let t2 = (hi - o) / D;
-    if t1 > t2 {
-        Interval { t1: t2, t2: t1 }
-    } else {
-        Interval { t1, t2 }
-    }
-}
-
-/// Why a ray hits or misses, in the lecture's terms.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(tag = "verdict", rename_all = "snake_case")]
-pub enum SlabVerdict {
-    /// The intervals overlap in front of the origin: hit at `tnear`.
-    Hit,
-    /// The origin is inside the box (`tnear < 0 ≤ tfar`): hit at the exit `tfar`.
-    Inside,
-    /// `D` along `axis` is zero and the origin is outside that slab.
-    ParallelOutside {
-        /// The axis (0 = x).
-        axis: usize,
-    },
-    /// `tnear > tfar`: the slab entered last (`near_axis`) is entered after the slab
-    /// left first (`far_axis`) is left — the intervals do not overlap.
-    Gap {
-        /// The axis that gave `tnear`.
-        near_axis: usize,
-        /// The axis that gave `tfar`.
-        far_axis: usize,
-    },
-    /// `tfar < 0`: the box is behind the origin.
-    Behind,
-}
-
-impl SlabVerdict {
-    /// Does the ray hit?
-    pub fn is_hit(self) -> bool {
-        matches!(self, SlabVerdict::Hit | SlabVerdict::Inside)
-    }
-
-    /// A sentence for diagrams and the trace.
-    pub fn describe(self) -> String {
-        match self {
-            SlabVerdict::Hit => "hit at tnear".to_string(),
-            SlabVerdict::Inside => "hit: origin inside, exit at tfar".to_string(),
-            SlabVerdict::ParallelOutside { axis } => {
-                let a = AXES[axis];
-                format!("miss: D{a} = 0 and the origin is outside the {a}-slab")
-            }
-            SlabVerdict::Gap {
-                near_axis,
-                far_axis,
-            } => {
-                format!(
-                    "miss: t{}min > t{}max (no overlap)",
-                    AXES[near_axis], AXES[far_axis]
-                )
-            }
-            SlabVerdict::Behind => "miss: tfar < 0, the overlap is behind the origin".to_string(),
-        }
-    }
-}
+// The slab math — one slab's interval, their combination, the lecture's loop, the robust
+// 3D test — lives with the other shapes; this stage keeps its run and its figures.
+pub use crate::shapes::slab::*;
 
 /// The verdict as a diagram label: its colour (green for a hit, red for a miss) and
 /// the sentence, with `t` when there is one.
@@ -129,96 +39,6 @@ pub fn verdict_label<const N: usize>(s: &Slabs<f64, N>) -> (Rgb, String) {
     };
     let t = s.t.map_or(String::new(), |t| format!(", t = {}", fmt_t(t)));
     (color, format!("{}{t}", s.verdict.describe()))
-}
-
-/// The slab test of one ray against one box in `N` dimensions.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Slabs<T, const N: usize> {
-    /// The interval of each slab.
-    pub intervals: [Interval<T>; N],
-    /// `tnear = max` of the entries.
-    pub tnear: T,
-    /// `tfar = min` of the exits (as computed, before any enlargement).
-    pub tfar: T,
-    /// The axis whose entry is `tnear` (`None` when every slab is parallel and inside).
-    pub near_axis: Option<usize>,
-    /// The axis whose exit is `tfar`.
-    pub far_axis: Option<usize>,
-    /// Hit or why not.
-    pub verdict: SlabVerdict,
-    /// The hit distance: `tnear`, or `tfar` from inside; `None` on a miss.
-    pub t: Option<T>,
-}
-
-impl<T: Real, const N: usize> Slabs<T, N> {
-    /// Combine per-axis intervals: `tnear = max t1`, `tfar = min t2`, and the verdict.
-    /// The hit test compares `tnear` with `tfar · widen_far`: 1 for the lecture form,
-    /// `1 + 2γ₃` for the robust form. `parallel_outside` names an axis whose `D` is zero
-    /// with the origin outside that slab.
-    pub fn combine(
-        intervals: [Interval<T>; N],
-        parallel_outside: Option<usize>,
-        widen_far: T,
-    ) -> Self {
-        let (mut tnear, mut tfar) = (-T::INFINITY, T::INFINITY);
-        let (mut near_axis, mut far_axis) = (None, None);
-        for (k, iv) in intervals.iter().enumerate() {
-            // Written as "if larger, take it", so a NaN (which the robust form never
-            // passes in) could not replace a number.
-            if iv.t1 > tnear {
-                tnear = iv.t1;
-                near_axis = Some(k);
-            }
-            if iv.t2 < tfar {
-                tfar = iv.t2;
-                far_axis = Some(k);
-            }
-        }
-        let test_far = tfar * widen_far;
-        let verdict = if let Some(axis) = parallel_outside {
-            SlabVerdict::ParallelOutside { axis }
-        } else if tnear > test_far {
-            SlabVerdict::Gap {
-                near_axis: near_axis.unwrap_or(0),
-                far_axis: far_axis.unwrap_or(0),
-            }
-        } else if test_far < T::ZERO {
-            SlabVerdict::Behind
-        } else if tnear < T::ZERO {
-            SlabVerdict::Inside
-        } else {
-            SlabVerdict::Hit
-        };
-        // `+ 0` turns a −0 (an origin on the surface, leaving) into +0.
-        let t = match verdict {
-            SlabVerdict::Hit => Some(tnear + T::ZERO),
-            SlabVerdict::Inside => Some(tfar + T::ZERO),
-            _ => None,
-        };
-        Slabs {
-            intervals,
-            tnear,
-            tfar,
-            near_axis,
-            far_axis,
-            verdict,
-            t,
-        }
-    }
-}
-
-/// The lecture's slab loop in `N` dimensions: [`slab_interval_lecture`] per axis, then
-/// `tnear ≤ tfar` and `tfar ≥ 0`, compared exactly as written.
-pub fn slabs_lecture<T: Real, const N: usize>(
-    o: [T; N],
-    D: [T; N],
-    lo: [T; N],
-    hi: [T; N],
-) -> Slabs<T, N> {
-    let intervals: [Interval<T>; N] =
-        std::array::from_fn(|k| slab_interval_lecture(o[k], D[k], lo[k], hi[k]));
-    let parallel_outside = (0..N).find(|&k| D[k] == T::ZERO && !(lo[k] <= o[k] && o[k] <= hi[k]));
-    Slabs::combine(intervals, parallel_outside, T::ONE)
 }
 
 /// The built-in rectangle of the teaching set.

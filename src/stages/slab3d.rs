@@ -34,163 +34,23 @@
 
 #![allow(non_snake_case)] // D, X, Y are the lecture's symbols.
 
-use glam::DVec3;
 use serde::Serialize;
 use serde_json::json;
 
 use super::camera::{Frame, ImagePlane};
 use super::rays::direction_camera;
-use super::slab2d::{
-    AXES, Interval, SlabVerdict, Slabs, interval_json, number_json, slabs_lecture, verdict_label,
-};
+use super::slab2d::{interval_json, number_json, verdict_label};
 use crate::draw::{self, Align, Canvas, Rgb, fmt_num, fmt_t, palette};
 use crate::measure::{FormReport, Judged, Tally, judge_pixels};
 use crate::output::{Artifact, ChannelOf, ExrOf};
 use crate::precision::{Real, Vector3, widen};
-use crate::scene::{AxisBox, Scene};
+use crate::scene::Scene;
 use crate::stages::render::RenderScene;
 use crate::stages::render::bvh::Bvh;
 
-/// A ray prepared for slab tests: origin and inverse direction `1/D` (±∞ for ±0).
-#[derive(Clone, Copy, Debug)]
-pub struct SlabRay<T: Real> {
-    /// Origin `e`.
-    pub o: [T; 3],
-    /// `1/D` per axis.
-    pub inv: [T; 3],
-}
-
-impl<T: Real> SlabRay<T> {
-    /// Prepare `e + t·D`.
-    #[inline]
-    pub fn new(o: T::V3, D: T::V3) -> Self {
-        let d = D.to_array();
-        SlabRay {
-            o: o.to_array(),
-            inv: d.map(|x| T::ONE / x),
-        }
-    }
-}
-
-/// One slab, robustly: near and far planes by the sign of `1/D`, NaN (origin on a
-/// plane, `D = ±0`) replaced by "no constraint".
-#[inline]
-pub fn slab_interval_robust<T: Real>(o: T, inv: T, lo: T, hi: T) -> Interval<T> {
-    let (near, far) = if inv.is_sign_negative() {
-        (hi, lo)
-    } else {
-        (lo, hi)
-    };
-    let t1 = (near - o) * inv;
-    let t2 = (far - o) * inv;
-    Interval {
-        t1: if t1.is_nan() { -T::INFINITY } else { t1 },
-        t2: if t2.is_nan() { T::INFINITY } else { t2 },
-    }
-}
-
-/// The robust slab test (`docs/slab3d.md`) — the box intersection of the project (the stage,
-/// the `--pixel` trace and the renderer call it).
-#[inline]
-pub fn box_robust<T: Real>(ray: &SlabRay<T>, min: [T; 3], max: [T; 3]) -> Slabs<T, 3> {
-    let intervals: [Interval<T>; 3] =
-        std::array::from_fn(|k| slab_interval_robust(ray.o[k], ray.inv[k], min[k], max[k]));
-    // With 1/D = ±∞ the parallel-outside case needs no branch: its interval is empty
-    // (both ends +∞, or both −∞). It is named only for the verdict.
-    let parallel_outside = (0..3)
-        .find(|&k| ray.inv[k].abs() == T::INFINITY && !(min[k] <= ray.o[k] && ray.o[k] <= max[k]));
-    Slabs::combine(intervals, parallel_outside, T::ONE + T::TWO * T::gamma_n(3))
-}
-
-/// The lecture form in 3D, for comparison.
-#[inline]
-pub fn box_lecture<T: Real>(o: T::V3, D: T::V3, min: [T; 3], max: [T; 3]) -> Slabs<T, 3> {
-    slabs_lecture(o.to_array(), D.to_array(), min, max)
-}
-
-/// The face a slab result hit: `0..6` = −X, +X, −Y, +Y, −Z, +Z — the face that gave
-/// `tnear`, or for an origin inside the box the face of the exit `tfar`. `None` on a
-/// miss (or if no slab constrained the ray, which a non-zero `D` rules out).
-pub fn hit_face<T: Real>(s: &Slabs<T, 3>, D: [T; 3]) -> Option<usize> {
-    let (axis, entering) = match s.verdict {
-        SlabVerdict::Hit => (s.near_axis?, true),
-        SlabVerdict::Inside => (s.far_axis?, false),
-        _ => return None,
-    };
-    // Entering through the min plane means moving towards +axis; leaving through the
-    // max plane likewise. −0 counts as negative, as in the interval.
-    let positive = !D[axis].is_sign_negative();
-    let max_plane = positive != entering;
-    Some(2 * axis + usize::from(max_plane))
-}
-
-/// The outward unit normal of face `0..6`.
-pub fn face_normal(face: usize) -> DVec3 {
-    let mut n = DVec3::ZERO;
-    n[face / 2] = if face.is_multiple_of(2) { -1.0 } else { 1.0 };
-    n
-}
-
-/// Face names in `face` order.
-pub const FACE_NAMES: [&str; 6] = ["−X", "+X", "−Y", "+Y", "−Z", "+Z"];
-
-/// A scene box at precision `T`.
-#[derive(Clone, Copy, Debug)]
-pub struct BoxAt<T: Real> {
-    /// `(x1, y1, z1)`.
-    pub min: [T; 3],
-    /// `(x2, y2, z2)`.
-    pub max: [T; 3],
-}
-
-impl<T: Real> BoxAt<T> {
-    /// Round a scene box to precision `T`.
-    pub fn new(b: &AxisBox) -> Self {
-        BoxAt {
-            min: b.min.to_array().map(T::from_f64),
-            max: b.max.to_array().map(T::from_f64),
-        }
-    }
-
-    /// The same box in the reference precision, widened exactly.
-    pub fn widen(&self) -> BoxAt<T::Reference> {
-        BoxAt {
-            min: self.min.map(T::to_reference),
-            max: self.max.map(T::to_reference),
-        }
-    }
-}
-
-/// The box forms the tracer keeps side by side.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum BoxForm {
-    /// [`box_lecture`]: divide, swap, special-case `D = 0`, compare as written.
-    Lecture,
-    /// [`box_robust`]: `1/D` with IEEE infinities, no NaN, `tfar·(1 + 2γ₃)`.
-    Robust,
-}
-
-impl BoxForm {
-    /// Both forms.
-    pub const ALL: [BoxForm; 2] = [BoxForm::Lecture, BoxForm::Robust];
-
-    /// `"lecture"` or `"robust"`.
-    pub fn name(self) -> &'static str {
-        match self {
-            BoxForm::Lecture => "lecture",
-            BoxForm::Robust => "robust",
-        }
-    }
-
-    /// The slab test of this form along `e + t·D`.
-    pub fn test<T: Real>(self, e: T::V3, D: T::V3, b: &BoxAt<T>) -> Slabs<T, 3> {
-        match self {
-            BoxForm::Lecture => box_lecture(e, D, b.min, b.max),
-            BoxForm::Robust => box_robust(&SlabRay::new(e, D), b.min, b.max),
-        }
-    }
-}
+// The slab math lives with the other shapes (`crate::shapes::slab`); this stage keeps its
+// run, its measurements and its figures.
+pub use crate::shapes::slab::*;
 
 /// The band of one box: the ray passes so close to an edge or a corner that the run's
 /// precision `T` cannot call hit or miss. The verdict `tnear ≤ tfar` is the set of
@@ -842,7 +702,7 @@ fn fmt_vec3<T: Real>(v: T::V3) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use glam::Vec3;
+    use glam::{DVec3, Vec3};
 
     const UNIT_MIN: [f32; 3] = [0.0; 3];
     const UNIT_MAX: [f32; 3] = [1.0; 3];
