@@ -185,11 +185,11 @@ fn errors_name_the_line_and_column() {
         ),
         (
             "Scale { scaleFactor 1 1e-7 1 }\nSphere { }",
-            "t.iv:3:1: this Sphere: its transform is nearly singular: condition number 1.000e7",
+            "t.iv:3:1: this Sphere: its sizes and transform are nearly singular: condition number 1.000e7",
         ),
         (
             "Rotation { rotation 0 0 1 0.3 }\nScale { scaleFactor 1e-4 1e4 1 }\nCube { }",
-            "t.iv:4:1: this Cube: its transform is nearly singular",
+            "t.iv:4:1: this Cube: its sizes and transform are nearly singular",
         ),
         (
             "Cylinder { parts (SIDES | LID) }",
@@ -209,7 +209,7 @@ fn errors_name_the_line_and_column() {
         ),
         (
             "Sphere { radius 0 }",
-            "t.iv:2:1: this Sphere has radius 0e0",
+            "t.iv:2:17: radius must be in [1e-6, 1e6], found 0",
         ),
         (
             "Sphere { radius 1e400 }",
@@ -598,6 +598,35 @@ fn a_node_used_many_times_costs_its_numbers_not_its_text() {
     assert_eq!(scene.spheres.len(), 1);
     // The first USE T moves the sphere by the last translation, 0.5, not by any other.
     assert_eq!(scene.spheres[0].center.x, 0.5);
+}
+
+/// What a hostile review found in the reader's new paths, each now right: a projective
+/// `MatrixTransform` is refused for a plain sphere or cube as for any other shape, a
+/// negative size is refused on every path, and a camera under a thin (but not flat)
+/// scale is accepted — a camera has no object space to be ill-conditioned.
+#[test]
+fn transforms_and_sizes_are_checked_the_same_on_every_path() {
+    for body in [
+        "MatrixTransform { matrix 1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 2 } Sphere { }",
+        "MatrixTransform { matrix 1 0 0 5 0 1 0 0 0 0 1 0 0 0 0 1 } Cube { }",
+    ] {
+        assert!(err(body).contains("its transform is not affine"), "{body}");
+    }
+    for (body, field) in [
+        ("Scale { scaleFactor 1 2 1 } Sphere { radius -1 }", "radius"),
+        ("Cylinder { radius -1 }", "radius"),
+        ("Cylinder { height -2 }", "height"),
+        ("Cone { bottomRadius -1 height -3 }", "bottomRadius"),
+        ("Cube { width -2 }", "width"),
+    ] {
+        let m = err(body);
+        assert!(
+            m.contains(&format!("{field} must be in [1e-6, 1e6]")),
+            "{body}: {m}"
+        );
+    }
+    let s = ok("Separator { Scale { scaleFactor 1 1 1e-7 } PerspectiveCamera { } }\nSphere { }");
+    assert!(s.camera.eye.z.abs() < 1e-6);
 }
 
 /// What the lab's later files hold: a sphere under a non-uniform scale is an ellipsoid, a

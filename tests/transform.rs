@@ -136,15 +136,15 @@ fn bad_transforms_are_named_at_their_line_and_column() {
     for (body, want) in [
         (
             "[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\ntransform = { scale = [1, 0, 1] }\n",
-            "t.toml:4:13: sphere[0]: its transform is singular",
+            "t.toml:4:13: sphere[0]: its sizes and transform are singular",
         ),
         (
             "[[box]]\nmin = [0, 0, 0]\nmax = [1, 1, 1]\ntransform = { scale = [1, 1e-7, 1] }\n",
-            "t.toml:4:13: box[0]: its transform is nearly singular: condition number 1.000e7",
+            "t.toml:4:13: box[0]: its sizes and transform are nearly singular: condition number 1.000e7",
         ),
         (
             "[[box]]\nmin = [0, 0, 0]\nmax = [1, 1, 0]\ntransform = { translate = [1, 0, 0] }\n",
-            "t.toml:4:13: box[0]: its transform is singular",
+            "t.toml:4:13: box[0]: its sizes and transform are singular",
         ),
         (
             "[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\ntransform = { scael = [1, 2, 1] }\n",
@@ -179,12 +179,20 @@ fn bad_transforms_are_named_at_their_line_and_column() {
             "t.toml:2:19: cylinder[0].parts must hold \"sides\", \"top\", \"bottom\" or \"all\", found the string \"lid\"",
         ),
         (
+            "[[cylinder]]\ncenter = [999999.5, 0, 0]\n",
+            "t.toml:1:1: cylinder[0] reaches",
+        ),
+        (
+            "[[cylinder]]\nparts = []\n",
+            "t.toml:2:9: cylinder[0].parts names no part",
+        ),
+        (
             "[[cylinder]]\nradius = -1\n",
             "t.toml:2:10: cylinder[0].radius must be > 0, found -1",
         ),
         (
             "[[cylinder]]\nradius = 1\nheight = 2\ntransform = { scale = [1, 1, 0] }\n",
-            "t.toml:4:13: cylinder[0]: its transform is singular",
+            "t.toml:4:13: cylinder[0]: its sizes and transform are singular",
         ),
     ] {
         let m = error(body);
@@ -206,7 +214,7 @@ fn a_bad_transform_through_the_binary_is_exit_2_and_touches_nothing() {
         &["--out", "out"],
     );
     assert!(
-        e.contains("bad.toml:2:13: cylinder[0]: its transform is singular"),
+        e.contains("bad.toml:2:13: cylinder[0]: its sizes and transform are singular"),
         "{e}"
     );
     assert_eq!(snapshot(&out), before);

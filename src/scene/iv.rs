@@ -738,7 +738,8 @@ impl Walk<'_> {
                 }
             }
             "Sphere" => {
-                let [r] = self.numbers(fields, "radius", [1.0])?;
+                let [r] = self.sizes(fields, span, &[("radius", 1.0)])?;
+                self.affine(span, "Sphere", &state.matrix)?;
                 let a = DMat3::from_mat4(state.matrix);
                 if degenerate(a) {
                     return self.fail(
@@ -766,9 +767,12 @@ impl Walk<'_> {
                 });
             }
             "Cube" => {
-                let [w] = self.numbers(fields, "width", [2.0])?;
-                let [h] = self.numbers(fields, "height", [2.0])?;
-                let [d] = self.numbers(fields, "depth", [2.0])?;
+                let [w, h, d] = self.sizes(
+                    fields,
+                    span,
+                    &[("width", 2.0), ("height", 2.0), ("depth", 2.0)],
+                )?;
+                self.affine(span, "Cube", &state.matrix)?;
                 let a = DMat3::from_mat4(state.matrix);
                 if degenerate(a) {
                     return self.fail(
@@ -800,8 +804,7 @@ impl Walk<'_> {
                 });
             }
             "Cylinder" => {
-                let [r] = self.numbers(fields, "radius", [1.0])?;
-                let [h] = self.numbers(fields, "height", [2.0])?;
+                let [r, h] = self.sizes(fields, span, &[("radius", 1.0), ("height", 2.0)])?;
                 let parts = self.parts(fields, &["SIDES", "TOP", "BOTTOM"])?;
                 let parts = Parts {
                     side: parts[0],
@@ -812,8 +815,7 @@ impl Walk<'_> {
                 self.place(span, "Cylinder", Shape::Cylinder(parts), m, state.diffuse)?;
             }
             "Cone" => {
-                let [r] = self.numbers(fields, "bottomRadius", [1.0])?;
-                let [h] = self.numbers(fields, "height", [2.0])?;
+                let [r, h] = self.sizes(fields, span, &[("bottomRadius", 1.0), ("height", 2.0)])?;
                 let [side, bottom] = self.parts(fields, &["SIDES", "BOTTOM"])?;
                 let parts = Parts {
                     side,
@@ -883,6 +885,44 @@ impl Walk<'_> {
             _ => {} // a skipped node type
         }
         Ok(())
+    }
+
+    /// A node's sizes (radius, height, width, …), each a positive length in
+    /// `[MIN_LENGTH, MAX_COORDINATE]`: a negative one would turn the shape inside out.
+    fn sizes<const N: usize>(
+        &self,
+        fields: &[Field],
+        span: &Range<usize>,
+        names: &[(&str, f64); N],
+    ) -> Result<[f64; N]> {
+        let mut out = [0.0; N];
+        for (k, &(name, default)) in names.iter().enumerate() {
+            let [x] = self.numbers(fields, name, [default])?;
+            if !(MIN_LENGTH..=MAX_COORDINATE).contains(&x) {
+                // At the value (a default is always in range).
+                let at = fields
+                    .iter()
+                    .rev()
+                    .find(|f| f.name == name)
+                    .and_then(|f| f.values.first().map(|v| v.1.clone()))
+                    .unwrap_or(span.clone());
+                return self.fail(
+                    &at,
+                    format!("{name} must be in [{MIN_LENGTH:e}, {MAX_COORDINATE:e}], found {x}"),
+                );
+            }
+            out[k] = x;
+        }
+        Ok(out)
+    }
+
+    /// An error at the node unless the transform above it is affine (a projective
+    /// `MatrixTransform` would otherwise lose its last row silently).
+    fn affine(&self, span: &Range<usize>, kind: &str, m: &DMat4) -> Result<()> {
+        match crate::shapes::transform::affine(m) {
+            Ok(()) => Ok(()),
+            Err(why) => self.fail(span, format!("this {kind}: {why}")),
+        }
     }
 
     /// The bits of a `parts` mask, in the order of `names` (`ALL` sets every one; no
@@ -1040,15 +1080,18 @@ pub(super) fn parse(source: SourceText) -> Result<Scene> {
         0..0,
     ));
     // A camera under a flattening transform (`Scale { scaleFactor 1 1 0 }` above it) has
-    // no view direction: every camera quantity would be NaN.
-    if let Err(why) = crate::shapes::transform::check(&matrix) {
-        return Err(Error::Input(source.message_at(
-            Some(camera_span),
-            &format!(
-                "the camera: {}",
-                why.replace("the object", "the camera's view")
-            ),
-        )));
+    // no view direction: every camera quantity would be NaN. Only flattening counts: the
+    // view is normalised, and a camera has no object space whose conditioning matters.
+    let flat = degenerate(DMat3::from_mat4(matrix));
+    let why = crate::shapes::transform::affine(&matrix)
+        .err()
+        .or(flat.then(|| {
+            "its transform is singular (it flattens the camera's view: a scale of 0)".to_string()
+        }));
+    if let Some(why) = why {
+        return Err(Error::Input(
+            source.message_at(Some(camera_span), &format!("the camera: {why}")),
+        ));
     }
     let [ax, ay, az, angle] = iv_camera.orientation;
     let rotation = if angle == 0.0 {

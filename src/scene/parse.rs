@@ -809,7 +809,7 @@ impl Checker<'_> {
             ("cone", CONE_KEYS, "bottom_radius"),
         ] {
             let cone = kind == "cone";
-            for (field, _, t) in self.tables(kind, get(doc, kind), keys, 0) {
+            for (field, node, t) in self.tables(kind, get(doc, kind), keys, 0) {
                 let center = match get(t, "center") {
                     Some(v) => self.point(&format!("{field}.center"), v),
                     None => Some(DVec3::ZERO),
@@ -828,7 +828,11 @@ impl Checker<'_> {
                     let local =
                         DMat4::from_translation(c) * DMat4::from_scale(DVec3::new(r, 0.5 * h, r));
                     let (m, at) = transform.unwrap_or((DMat4::IDENTITY, None));
-                    let at = at.or_else(|| get(t, radius_key).map(|n| n.span()));
+                    // At its transform, else its size, else the table itself.
+                    let at = at
+                        .or_else(|| get(t, radius_key).map(|n| n.span()))
+                        .or_else(|| get(t, "height").map(|n| n.span()))
+                        .or(Some(node.span()));
                     let shape = if cone {
                         Shape::Cone(parts)
                     } else {
@@ -980,6 +984,13 @@ impl Checker<'_> {
                     return None;
                 }
             }
+        }
+        if !(parts.side || parts.top || parts.bottom) {
+            self.error(
+                Some(node.span()),
+                format!("{path} names no part: the object would be invisible; give at least one of {names}"),
+            );
+            return None;
         }
         Some(parts)
     }

@@ -67,17 +67,27 @@ pub fn condition(A: DMat3) -> f64 {
 }
 
 /// Why a transform cannot place an object: it flattens space, or nearly.
+///
+/// `M` is the whole map from the unit shape: the object's own sizes (radius, height,
+/// corners) times its transform, so the messages name both.
 pub fn check(M: &DMat4) -> Result<f64, String> {
+    affine(M)?;
     let A = DMat3::from_mat4(*M);
     let kappa = condition(A);
     if !kappa.is_finite() {
-        return Err("its transform is singular (it flattens the object: a scale of 0, or a matrix of rank below 3)".to_string());
+        return Err("its sizes and transform are singular (they flatten the object: a scale or size of 0, or a matrix of rank below 3)".to_string());
     }
     if kappa > MAX_CONDITION {
         return Err(format!(
-            "its transform is nearly singular: condition number {kappa:.3e} is over {MAX_CONDITION:e} (its scales differ by more than a million to one, so not even f64 keeps half its digits in object space)"
+            "its sizes and transform are nearly singular: condition number {kappa:.3e} is over {MAX_CONDITION:e} (its scales differ by more than a million to one, so not even f64 keeps half its digits in object space)"
         ));
     }
+    Ok(kappa)
+}
+
+/// Why a matrix is not affine (its last row is not `0 0 0 1`): a projective matrix has no
+/// object space of this kind, and the tracer would silently drop its last row.
+pub fn affine(M: &DMat4) -> Result<(), String> {
     let row = M.row(3);
     if row != glam::DVec4::new(0.0, 0.0, 0.0, 1.0) {
         return Err(format!(
@@ -85,7 +95,7 @@ pub fn check(M: &DMat4) -> Result<f64, String> {
             row.x, row.y, row.z, row.w
         ));
     }
-    Ok(kappa)
+    Ok(())
 }
 
 /// An object's placement at precision `T`: the rows of `A⁻¹`, `c`, and `−A⁻¹c` for the
