@@ -401,3 +401,45 @@ fn the_pareto_front_leaves_out_forms_with_wrong_verdicts() {
         "the lecture slab form misses edges"
     );
 }
+
+/// The transform families: far from the origin the lecture's homogeneous `M⁻¹·(e, 1)`
+/// loses digits that `A⁻¹(e − c)` keeps; a flat ellipsoid's world-space quadric holds
+/// numbers `κ²` apart and is worse still; the robust form gives no false verdict outside
+/// the band, in any family, at either precision.
+#[test]
+fn the_transform_families_separate_the_forms() {
+    let report = quick(vec![FormName::Transform]);
+    let p99 = |f: &Family, id: &str, p: &str| hits(row(f, id, p)).t_relative_error.p99;
+    let far = family(&report, "far transformed objects");
+    assert!(
+        p99(far, "transform.lecture", "f32") > 100.0 * p99(far, "transform.robust", "f32"),
+        "far: lecture {} robust {}",
+        p99(far, "transform.lecture", "f32"),
+        p99(far, "transform.robust", "f32")
+    );
+    let flat = family(&report, "flat ellipsoids");
+    assert!(p99(flat, "transform.quadric", "f32") > 100.0 * p99(flat, "transform.robust", "f32"));
+    assert!(p99(flat, "transform.quadric", "f64") > 100.0 * p99(flat, "transform.robust", "f64"));
+    for f in report.families.iter().filter(|f| f.stage == "transform") {
+        assert_eq!(f.cases, 2000);
+        for p in ["f32", "f64"] {
+            let r = hits(row(f, "transform.robust", p));
+            assert_eq!((r.false_hits, r.false_misses), (0, 0), "{} {p}", f.name);
+            // Within a few thousand ulps even on a flat ellipsoid (κ = 10³).
+            assert!(
+                r.t_relative_error.max < 1e-4,
+                "{} {p}: {}",
+                f.name,
+                r.t_relative_error.max
+            );
+        }
+    }
+    assert_eq!(
+        report
+            .families
+            .iter()
+            .filter(|f| f.stage == "transform")
+            .count(),
+        4
+    );
+}

@@ -27,6 +27,7 @@
 
 pub mod advice;
 pub mod count;
+pub mod placed;
 pub mod plot;
 pub mod suites;
 
@@ -99,6 +100,18 @@ pub enum FormName {
     /// The robust form (reciprocal, IEEE infinities, `tfar·(1 + 2γ₃)`).
     #[value(name = "slab.robust")]
     SlabRobust,
+    /// Every form for objects under a transform.
+    #[value(name = "transform")]
+    Transform,
+    /// The homogeneous `M⁻¹·(e, 1)`, then the unit shape's lecture form.
+    #[value(name = "transform.lecture")]
+    TransformLecture,
+    /// An ellipsoid's world-space quadric `(p − c)ᵀQ(p − c) = 1`.
+    #[value(name = "transform.quadric")]
+    TransformQuadric,
+    /// `A⁻¹(e − c)`, then the unit shape's robust form (the renderer's).
+    #[value(name = "transform.robust")]
+    TransformRobust,
     /// Every render kernel.
     #[value(name = "render")]
     Render,
@@ -129,6 +142,10 @@ impl FormName {
             FormName::Slab => "slab",
             FormName::SlabLecture => "slab.lecture",
             FormName::SlabRobust => "slab.robust",
+            FormName::Transform => "transform",
+            FormName::TransformLecture => "transform.lecture",
+            FormName::TransformQuadric => "transform.quadric",
+            FormName::TransformRobust => "transform.robust",
             FormName::Render => "render",
             FormName::RenderScalar => "render.scalar",
             FormName::RenderPacket => "render.packet",
@@ -771,6 +788,13 @@ pub fn build(config: &ReportConfig, scene: Option<&Scene>) -> Report {
             let mut rows = box_rows::<f32>(&s.cases, timing, forms);
             rows.extend(box_rows::<f64>(&s.cases, timing, forms));
             families.push(family("slab", &s, rows));
+        }
+    }
+    if selected(forms, "transform") {
+        for s in placed::placed_suites(n) {
+            let mut rows = placed::placed_rows::<f32>(&s.cases, timing, forms);
+            rows.extend(placed::placed_rows::<f64>(&s.cases, timing, forms));
+            families.push(family("transform", &s, rows));
         }
     }
     // The render kernels on a whole scene, and the forms on that scene's own rays.

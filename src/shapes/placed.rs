@@ -294,3 +294,49 @@ pub fn in_band<T: Real>(
         }
     }
 }
+
+/// An ellipsoid by its world-space quadric, the form a student may write instead of
+/// taking the ray into object space: `(p − c)ᵀQ(p − c) = 1` with `Q = A⁻ᵀA⁻¹` (rows
+/// `q`, computed in `f64` and rounded once), so along `e + t·D` with `f = e − c`:
+/// `a = DᵀQD`, `b = 2fᵀQD`, `c′ = fᵀQf − 1`, `disc = b² − 4ac′`, roots `(−b ± √disc)/2a`,
+/// the nearest `t > t_min`. It is the lecture's discriminant in a stretched metric, and
+/// fails where that one fails (far away, `c′` cancels) and at a flat ellipsoid, where `Q`
+/// holds numbers `κ²` apart.
+pub fn ellipsoid_quadric<T: Real>(
+    q: &[T::V3; 3],
+    c: T::V3,
+    e: T::V3,
+    D: T::V3,
+    t_min: T,
+) -> Option<T> {
+    let apply = |v: T::V3| T::V3::new(q[0].dot(v), q[1].dot(v), q[2].dot(v));
+    let f = e - c;
+    let QD = apply(D);
+    let a = D.dot(QD);
+    let b = T::TWO * f.dot(QD);
+    let cc = f.dot(apply(f)) - T::ONE;
+    let disc = b * b - T::TWO * T::TWO * a * cc;
+    // `disc < 0`, or NaN (a flat Q overflowing): no root.
+    if disc < T::ZERO || disc.is_nan() {
+        return None;
+    }
+    let root = disc.sqrt();
+    let two_a = T::TWO * a;
+    let (t0, t1) = ((-b - root) / two_a, (-b + root) / two_a);
+    let (lo, hi) = if t0 <= t1 { (t0, t1) } else { (t1, t0) };
+    if lo > t_min {
+        Some(lo)
+    } else if hi > t_min {
+        Some(hi)
+    } else {
+        None
+    }
+}
+
+/// The rows of `Q = A⁻ᵀA⁻¹` of a placement `M` (for [`ellipsoid_quadric`]), in `f64`.
+pub fn quadric_rows(M: &glam::DMat4) -> [glam::DVec3; 3] {
+    let inv = glam::DMat3::from_mat4(*M).inverse();
+    let q = inv.transpose() * inv;
+    let t = q.transpose();
+    [t.x_axis, t.y_axis, t.z_axis]
+}
