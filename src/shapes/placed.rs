@@ -340,3 +340,63 @@ pub fn quadric_rows(M: &glam::DMat4) -> [glam::DVec3; 3] {
     let t = q.transpose();
     [t.x_axis, t.y_axis, t.z_axis]
 }
+
+/// The outline of a placed object in world space, as polylines for a wireframe drawing:
+/// an ellipsoid's three principal ellipses (the unit sphere's great circles under `M`),
+/// an oriented box's twelve edges, a cylinder's two rims and four of its lines, a cone's
+/// base rim and four lines to its apex.
+pub fn outline(p: &Placed) -> Vec<Vec<glam::DVec3>> {
+    use glam::DVec3;
+    let m = |v: DVec3| p.matrix.transform_point3(v);
+    const SEGMENTS: usize = 48;
+    let circle = |f: &dyn Fn(f64, f64) -> DVec3| -> Vec<DVec3> {
+        (0..=SEGMENTS)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / SEGMENTS as f64;
+                m(f(a.cos(), a.sin()))
+            })
+            .collect()
+    };
+    let quarter = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)];
+    match p.shape {
+        Shape::Sphere => vec![
+            circle(&|c, s| DVec3::new(c, s, 0.0)),
+            circle(&|c, s| DVec3::new(0.0, c, s)),
+            circle(&|c, s| DVec3::new(s, 0.0, c)),
+        ],
+        Shape::Cube => crate::scene::BOX_EDGES
+            .iter()
+            .map(|&(a, b)| {
+                let corner = |k: usize| {
+                    DVec3::new(
+                        if k & 1 == 0 { -1.0 } else { 1.0 },
+                        if k & 2 == 0 { -1.0 } else { 1.0 },
+                        if k & 4 == 0 { -1.0 } else { 1.0 },
+                    )
+                };
+                vec![m(corner(a)), m(corner(b))]
+            })
+            .collect(),
+        Shape::Cylinder(_) => {
+            let mut lines = vec![
+                circle(&|c, s| DVec3::new(c, 1.0, s)),
+                circle(&|c, s| DVec3::new(c, -1.0, s)),
+            ];
+            lines.extend(
+                quarter
+                    .iter()
+                    .map(|&(x, z)| vec![m(DVec3::new(x, -1.0, z)), m(DVec3::new(x, 1.0, z))]),
+            );
+            lines
+        }
+        Shape::Cone(_) => {
+            let mut lines = vec![circle(&|c, s| DVec3::new(c, -1.0, s))];
+            lines.extend(
+                quarter
+                    .iter()
+                    .map(|&(x, z)| vec![m(DVec3::new(x, -1.0, z)), m(DVec3::Y)]),
+            );
+            lines
+        }
+    }
+}

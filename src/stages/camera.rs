@@ -168,14 +168,19 @@ pub const MAX_DRAWN_OBJECTS: usize = 64;
 const MAX_LABELLED_OBJECTS: usize = 16;
 
 /// The spheres and boxes a figure draws, each with its object id.
-type DrawnObjects = (Vec<(usize, Sphere)>, Vec<(usize, AxisBox)>);
+type DrawnObjects<'s> = (
+    Vec<(usize, Sphere)>,
+    Vec<(usize, AxisBox)>,
+    Vec<(usize, &'s crate::scene::Placed)>,
+);
 
 /// The objects the frustum figure draws, with their ids: the [`MAX_DRAWN_OBJECTS`]
 /// nearest to the eye (by the distance from `e` to the sphere's surface or the box's
 /// centre; ties to the lower id), in id order.
-fn drawn_objects(scene: &Scene) -> DrawnObjects {
+fn drawn_objects(scene: &Scene) -> DrawnObjects<'_> {
     let e = scene.camera.eye;
     let n_spheres = scene.spheres.len();
+    let first_placed = n_spheres + scene.boxes.len();
     let mut near: Vec<(f64, usize)> = scene
         .spheres
         .iter()
@@ -186,6 +191,10 @@ fn drawn_objects(scene: &Scene) -> DrawnObjects {
                 .iter()
                 .map(|b| ((b.min + b.max) * 0.5 - e).length()),
         )
+        .chain(scene.placed.iter().map(|p| {
+            let h = crate::shapes::transform::half_extents(&p.matrix, p.shape.bound());
+            ((p.matrix.w_axis.truncate() - e).length() - h.length()).max(0.0)
+        }))
         .enumerate()
         .map(|(id, d)| (d, id))
         .collect();
@@ -204,10 +213,15 @@ fn drawn_objects(scene: &Scene) -> DrawnObjects {
         .collect();
     let boxes = ids
         .iter()
-        .filter(|&&id| id >= n_spheres)
+        .filter(|&&id| id >= n_spheres && id < first_placed)
         .map(|&id| (id, scene.boxes[id - n_spheres]))
         .collect();
-    (spheres, boxes)
+    let placed = ids
+        .iter()
+        .filter(|&&id| id >= first_placed)
+        .map(|&id| (id, &scene.placed[id - first_placed]))
+        .collect();
+    (spheres, boxes, placed)
 }
 
 /// The legend's line for the objects: all of them, or the nearest and of how many.
@@ -362,8 +376,18 @@ fn frustum_diagram(
     // How far to draw the frustum: a little beyond the COI or the farthest object, in
     // units of the image-plane distance (t = 1 on the image plane).
     let depth = |p: DVec3| (e - p).dot(frame.n);
-    let (spheres, boxes) = drawn_objects(scene);
+    let (spheres, boxes, placed) = drawn_objects(scene);
+    // Each placed object as its wireframe (principal ellipses, edges, rims).
+    let outlines: Vec<(usize, Vec<Vec<DVec3>>)> = placed
+        .iter()
+        .map(|&(id, o)| (id, crate::shapes::placed::outline(o)))
+        .collect();
     let mut far = depth(spec.coi);
+    for (_, lines) in &outlines {
+        for &q in lines.iter().flatten() {
+            far = far.max(depth(q));
+        }
+    }
     for &(_, s) in &spheres {
         far = far.max(depth(s.center) + s.radius);
     }
@@ -439,6 +463,9 @@ fn frustum_diagram(
     for &(_, b) in &boxes {
         fit.extend(b.corners());
     }
+    for (_, lines) in &outlines {
+        fit.extend(lines.iter().flatten());
+    }
     let view = View::fit(
         right,
         up,
@@ -459,6 +486,12 @@ fn frustum_diagram(
         let pts = b.corners().map(p);
         for (a, bb) in BOX_EDGES {
             c.line(pts[a], pts[bb], palette::OBJECT, 1.2);
+        }
+    }
+    for (_, lines) in &outlines {
+        for line in lines {
+            let pts: Vec<Pt> = line.iter().map(|&q| p(q)).collect();
+            c.polyline(&pts, false, palette::OBJECT, 1.2, None);
         }
     }
     let pe = p(e);
@@ -688,7 +721,7 @@ fn frustum_diagram(
         (palette::UP, "V_up: the view-up given".to_string()),
         (
             palette::OBJECT,
-            objects_key(scene, spheres.len() + boxes.len()),
+            objects_key(scene, spheres.len() + boxes.len() + placed.len()),
         ),
     ];
     // The ray's entry only when a ray is drawn.
@@ -698,7 +731,7 @@ fn frustum_diagram(
     draw::legend(&mut c, x0, y + 12.0, 13.0, &key);
     // Object names last, only while they can be read: a crowd of labels is a smudge.
     c.label_region(Some((0.0, 0.0, main_w, box_y)));
-    if spheres.len() + boxes.len() <= MAX_LABELLED_OBJECTS {
+    if spheres.len() + boxes.len() + placed.len() <= MAX_LABELLED_OBJECTS {
         for &(k, s) in &spheres {
             c.label(
                 p(s.center),
@@ -718,6 +751,16 @@ fn frustum_diagram(
                 13.0,
                 palette::OBJECT,
                 &format!("box {k}"),
+            );
+        }
+        for &(k, o) in &placed {
+            c.label(
+                p(o.matrix.w_axis.truncate()),
+                (0.0, 0.0),
+                0.0,
+                13.0,
+                palette::OBJECT,
+                &format!("{} {k}", o.shape.name()),
             );
         }
     }
@@ -743,7 +786,7 @@ mod tests {
             text += &format!("[[box]]\nmin = [0, 0, {z}]\nmax = [1, 1, {}]\n", z + 0.5);
         }
         let scene = Scene::parse("many", &text).unwrap();
-        let (spheres, boxes) = drawn_objects(&scene);
+        let (spheres, boxes, _) = drawn_objects(&scene);
         let ids: Vec<usize> = spheres.iter().map(|&(k, _)| k).collect();
         assert_eq!(ids, (0..MAX_DRAWN_OBJECTS).collect::<Vec<_>>());
         assert!(boxes.is_empty());
@@ -753,9 +796,22 @@ mod tests {
         );
         // A small scene is drawn whole, boxes keeping their ids after the spheres.
         let scene = Scene::load(None).unwrap();
-        let (spheres, boxes) = drawn_objects(&scene);
+        let (spheres, boxes, _) = drawn_objects(&scene);
         assert_eq!(spheres.len() + boxes.len(), scene.object_count());
         assert_eq!(boxes[0].0, scene.spheres.len());
+        // Placed objects are drawn too (as wireframes), with their ids after the boxes.
+        let scene = Scene::parse(
+            "placed",
+            "[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\n[[cylinder]]\ncenter = [3, 0, 0]\n\
+             [[cone]]\ncenter = [-3, 0, 0]\n",
+        )
+        .unwrap();
+        let (spheres, boxes, placed) = drawn_objects(&scene);
+        assert_eq!((spheres.len(), boxes.len(), placed.len()), (1, 0, 2));
+        assert_eq!(placed.iter().map(|&(k, _)| k).collect::<Vec<_>>(), [1, 2]);
+        let rims = crate::shapes::placed::outline(placed[0].1);
+        assert_eq!(rims.len(), 6, "two rims and four lines");
+        assert!(rims[0].iter().all(|q| ((q.x - 3.0).hypot(q.z) - 1.0).abs() < 1e-12));
     }
 
     #[test]
