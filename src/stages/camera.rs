@@ -811,7 +811,11 @@ mod tests {
         assert_eq!(placed.iter().map(|&(k, _)| k).collect::<Vec<_>>(), [1, 2]);
         let rims = crate::shapes::placed::outline(placed[0].1);
         assert_eq!(rims.len(), 6, "two rims and four lines");
-        assert!(rims[0].iter().all(|q| ((q.x - 3.0).hypot(q.z) - 1.0).abs() < 1e-12));
+        assert!(
+            rims[0]
+                .iter()
+                .all(|q| ((q.x - 3.0).hypot(q.z) - 1.0).abs() < 1e-12)
+        );
     }
 
     #[test]

@@ -1058,8 +1058,8 @@ pub struct LectureBox<T> {
 pub struct LectureScene<T: Real> {
     spheres: Vec<LectureSphere<T>>,
     boxes: Vec<LectureBox<T>>,
-    /// The placed objects, tested lane by lane with the scalar [`placed_lecture`].
-    placed: Vec<PlacedAt<T>>,
+    /// The placed objects ([`LecturePlaced`]).
+    placed: Vec<LecturePlaced<T>>,
     /// The eye.
     e: T::V3,
     /// `γ₁₂`, of the bound of `disc`.
@@ -1068,34 +1068,76 @@ pub struct LectureScene<T: Real> {
     t_min: T,
 }
 
+impl<T: Real> LectureSphere<T> {
+    /// The sphere `(center, R)` for rays from `e`, by `sphere_lecture`'s expressions.
+    fn new(e: T::V3, center: T::V3, R: T) -> Self {
+        let f = e - center;
+        let ff = f.dot(f);
+        LectureSphere {
+            f: f.to_array(),
+            c: ff - R * R,
+            ff_RR: ff + R * R,
+        }
+    }
+}
+
+impl<T: Real> LectureBox<T> {
+    /// The box `[min, max]` for rays from `eo`.
+    fn new(eo: [T; 3], b: &crate::stages::slab3d::BoxAt<T>) -> Self {
+        LectureBox {
+            planes: BoxConst::new(eo, b),
+            inside: std::array::from_fn(|k| b.min[k] <= eo[k] && eo[k] <= b.max[k]),
+        }
+    }
+}
+
+/// A placed object as the lecture forms test it: the lecture's `e′ = A⁻¹e − A⁻¹c`
+/// ([`crate::shapes::transform::Placement::to_object_lecture`]) is a constant of the
+/// object for rays from the eye; each lane takes `D′ = A⁻¹D` and runs the unit shape's
+/// lecture lanes. Cylinders and cones: the scalar form, lane by lane.
+#[derive(Clone, Debug)]
+pub enum LecturePlaced<T: Real> {
+    /// An ellipsoid: rows of `A⁻¹`, the unit sphere from `e′`.
+    Sphere([[T; 3]; 3], LectureSphere<T>),
+    /// An oriented box: rows of `A⁻¹`, the cube `[−1, 1]³` from `e′`.
+    Cube([[T; 3]; 3], LectureBox<T>),
+    /// The scalar lecture form on each lane.
+    Scalar(PlacedAt<T>),
+}
+
 impl<T: Real> LectureScene<T> {
     /// Prepare `scene` for rays from `e`.
     pub fn new(scene: &RenderScene<T>, e: T::V3) -> Self {
         let eo = e.to_array();
+        let zero = T::V3::new(T::ZERO, T::ZERO, T::ZERO);
+        let unit = crate::stages::slab3d::BoxAt {
+            min: [-T::ONE; 3],
+            max: [T::ONE; 3],
+        };
         LectureScene {
             spheres: scene
                 .spheres
                 .iter()
-                .map(|s| {
-                    let f = e - s.center;
-                    let ff = f.dot(f);
-                    let R = s.radius;
-                    LectureSphere {
-                        f: f.to_array(),
-                        c: ff - R * R,
-                        ff_RR: ff + R * R,
+                .map(|s| LectureSphere::new(e, s.center, s.radius))
+                .collect(),
+            boxes: scene.boxes.iter().map(|b| LectureBox::new(eo, b)).collect(),
+            placed: scene
+                .placed
+                .iter()
+                .map(|o| {
+                    let (e1, _) = o.placement.to_object_lecture(e, e);
+                    let inv = o.placement.inv.map(|r| r.to_array());
+                    match o.shape {
+                        crate::scene::Shape::Sphere => {
+                            LecturePlaced::Sphere(inv, LectureSphere::new(e1, zero, T::ONE))
+                        }
+                        crate::scene::Shape::Cube => {
+                            LecturePlaced::Cube(inv, LectureBox::new(e1.to_array(), &unit))
+                        }
+                        _ => LecturePlaced::Scalar(*o),
                     }
                 })
                 .collect(),
-            boxes: scene
-                .boxes
-                .iter()
-                .map(|b| LectureBox {
-                    planes: BoxConst::new(eo, b),
-                    inside: std::array::from_fn(|k| b.min[k] <= eo[k] && eo[k] <= b.max[k]),
-                })
-                .collect(),
-            placed: scene.placed.clone(),
             e,
             gamma12: T::gamma_n(12),
             t_min: T::from_f64(crate::stages::sphere::T_MIN_PRIMARY),
@@ -1311,6 +1353,67 @@ impl<L: Lanes> TileTester for LectureChunks<'_, L> {
     }
 }
 
+/// [`crate::stages::sphere::sphere_lecture`] on every lane, for the sphere `sc` seen
+/// from the rays' origin: `4a` and `2a` (with `a = D·D`) as it computes them.
+#[inline(always)]
+fn lecture_sphere_lanes<L: Lanes>(
+    ls: &LectureScene<L::Elem>,
+    sc: &LectureSphere<L::Elem>,
+    D: [L; 3],
+    four_a: L,
+    two_a: L,
+    t_min: L,
+) -> L {
+    let s = L::splat;
+    let (zero, inf) = (s(L::Elem::ZERO), s(L::Elem::INFINITY));
+    let two = s(L::Elem::TWO);
+    let f = each3!(k => s(sc.f[k]));
+    // b = 2·D·f, disc = b² − 4ac', its bound γ₁₂(b² + 4a(f·f + R²)).
+    let b = two * (D[0] * f[0] + D[1] * f[1] + D[2] * f[2]);
+    let bb = b * b;
+    let disc = bb - four_a * s(sc.c);
+    let bound = s(ls.gamma12) * (bb + four_a * s(sc.ff_RR));
+    // The case Miss (disc < −bound), or a graze whose computed disc is negative:
+    // no roots.
+    let no_roots = disc.lt(-bound) | disc.lt(zero);
+    let root = disc.sqrt();
+    let (t0, t1) = ((-b - root) / two_a, (-b + root) / two_a);
+    let t = L::select(t0.gt(t_min), t0, L::select(t1.gt(t_min), t1, inf));
+    L::select(no_roots, inf, t)
+}
+
+/// [`crate::stages::slab3d::box_lecture`] on every lane, for the box `bx` seen from the
+/// rays' origin.
+#[inline(always)]
+fn lecture_box_lanes<L: Lanes>(bx: &LectureBox<L::Elem>, D: [L; 3]) -> L {
+    let s = L::splat;
+    let (zero, inf) = (s(L::Elem::ZERO), s(L::Elem::INFINITY));
+    let (mut tnear, mut tfar) = (-inf, inf);
+    for (k, Dk) in D.into_iter().enumerate() {
+        // slab_interval_lecture: parallel (D = 0) inside for every t or none;
+        // else (x1 − ex)/D and (x2 − ex)/D, swapped when in the wrong order.
+        let (t1, t2) = (s(bx.planes.lo_o[k]) / Dk, s(bx.planes.hi_o[k]) / Dk);
+        let swap = t1.gt(t2);
+        let (t1, t2) = (L::select(swap, t2, t1), L::select(swap, t1, t2));
+        let parallel = Dk.eq(zero);
+        let (p1, p2) = if bx.inside[k] {
+            (-inf, inf)
+        } else {
+            (inf, -inf)
+        };
+        let (t1, t2) = (L::select(parallel, p1, t1), L::select(parallel, p2, t2));
+        // Slabs::combine: "if larger, take it".
+        tnear = L::select(t1.gt(tnear), t1, tnear);
+        tfar = L::select(t2.lt(tfar), t2, tfar);
+    }
+    // A parallel axis outside its slab gave tnear = +∞ > tfar = −∞: a miss, as the
+    // scalar verdict "parallel outside" is. The lecture compares tfar as is.
+    let test_far = tfar * s(L::Elem::ONE);
+    let miss = tnear.gt(test_far) | test_far.lt(zero);
+    let t = L::select(tnear.lt(zero), tfar + zero, tnear + zero);
+    L::select(miss, inf, t)
+}
+
 /// The nearest lecture-form hit of each lane's ray `e + t·D` over `ids`, from the best
 /// so far `best`, `best_id`.
 #[inline(always)]
@@ -1322,7 +1425,6 @@ fn lecture_packet<L: Lanes>(
     mut best_id: L,
 ) -> (L, L) {
     let s = L::splat;
-    let (zero, inf) = (s(L::Elem::ZERO), s(L::Elem::INFINITY));
     let two = s(L::Elem::TWO);
     // a = D·D, and 4a as sphere_lecture's `four * a`.
     let a = D[0] * D[0] + D[1] * D[1] + D[2] * D[2];
@@ -1333,49 +1435,27 @@ fn lecture_packet<L: Lanes>(
     let first_placed = first_box + ls.boxes.len() as u32;
     for id in ids {
         let t = if id < first_box {
-            let sc = &ls.spheres[id as usize];
-            let f = each3!(k => s(sc.f[k]));
-            // b = 2·D·f, disc = b² − 4ac', its bound γ₁₂(b² + 4a(f·f + R²)).
-            let b = two * (D[0] * f[0] + D[1] * f[1] + D[2] * f[2]);
-            let bb = b * b;
-            let disc = bb - four_a * s(sc.c);
-            let bound = s(ls.gamma12) * (bb + four_a * s(sc.ff_RR));
-            // The case Miss (disc < −bound), or a graze whose computed disc is negative:
-            // no roots.
-            let no_roots = disc.lt(-bound) | disc.lt(zero);
-            let root = disc.sqrt();
-            let (t0, t1) = ((-b - root) / two_a, (-b + root) / two_a);
-            let t = L::select(t0.gt(t_min), t0, L::select(t1.gt(t_min), t1, inf));
-            L::select(no_roots, inf, t)
+            lecture_sphere_lanes(ls, &ls.spheres[id as usize], D, four_a, two_a, t_min)
         } else if id >= first_placed {
-            let o = &ls.placed[(id - first_placed) as usize];
-            lane_by_lane(D, |Dl| placed_lecture(o, ls.e, Dl, ls.t_min))
-        } else {
-            let bx = &ls.boxes[(id - first_box) as usize];
-            let (mut tnear, mut tfar) = (-inf, inf);
-            for (k, Dk) in D.into_iter().enumerate() {
-                // slab_interval_lecture: parallel (D = 0) inside for every t or none;
-                // else (x1 − ex)/D and (x2 − ex)/D, swapped when in the wrong order.
-                let (t1, t2) = (s(bx.planes.lo_o[k]) / Dk, s(bx.planes.hi_o[k]) / Dk);
-                let swap = t1.gt(t2);
-                let (t1, t2) = (L::select(swap, t2, t1), L::select(swap, t1, t2));
-                let parallel = Dk.eq(zero);
-                let (p1, p2) = if bx.inside[k] {
-                    (-inf, inf)
-                } else {
-                    (inf, -inf)
-                };
-                let (t1, t2) = (L::select(parallel, p1, t1), L::select(parallel, p2, t2));
-                // Slabs::combine: "if larger, take it".
-                tnear = L::select(t1.gt(tnear), t1, tnear);
-                tfar = L::select(t2.lt(tfar), t2, tfar);
+            let s = L::splat;
+            // D′ = A⁻¹D: each row's dot product, x + y + z in that order.
+            let to_object = |inv: &[[L::Elem; 3]; 3]| -> [L; 3] {
+                each3!(k => s(inv[k][0]) * D[0] + s(inv[k][1]) * D[1] + s(inv[k][2]) * D[2])
+            };
+            match &ls.placed[(id - first_placed) as usize] {
+                LecturePlaced::Sphere(inv, sphere) => {
+                    let D1 = to_object(inv);
+                    let a1 = D1[0] * D1[0] + D1[1] * D1[1] + D1[2] * D1[2];
+                    let four_a1 = s(L::Elem::TWO * L::Elem::TWO) * a1;
+                    lecture_sphere_lanes(ls, sphere, D1, four_a1, two * a1, t_min)
+                }
+                LecturePlaced::Cube(inv, cube) => lecture_box_lanes(cube, to_object(inv)),
+                LecturePlaced::Scalar(o) => {
+                    lane_by_lane(D, |Dl| placed_lecture(o, ls.e, Dl, ls.t_min))
+                }
             }
-            // A parallel axis outside its slab gave tnear = +∞ > tfar = −∞: a miss, as
-            // the scalar verdict "parallel outside" is. The lecture compares tfar as is.
-            let test_far = tfar * s(L::Elem::ONE);
-            let miss = tnear.gt(test_far) | test_far.lt(zero);
-            let t = L::select(tnear.lt(zero), tfar + zero, tnear + zero);
-            L::select(miss, inf, t)
+        } else {
+            lecture_box_lanes(&ls.boxes[(id - first_box) as usize], D)
         };
         keep_nearest(t, id, &mut best, &mut best_id);
     }
