@@ -49,6 +49,12 @@ fn vec_toml(v: [f64; 3]) -> String {
     format!("[{:?}, {:?}, {:?}]", v[0], v[1], v[2])
 }
 
+/// A random `shading` line (or none: flat), so that every shading's packet code is
+/// checked against the teaching loop's.
+fn shading_line(rng: &mut Rng) -> &'static str {
+    ["shading = \"facing\"\n", "shading = \"normal_z\"\n", ""][rng.below(3) as usize]
+}
+
 /// A random hard scene (TOML). `kind` picks the camera family.
 fn hard_scene(seed: u64) -> String {
     let mut rng = Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
@@ -82,13 +88,8 @@ fn hard_scene(seed: u64) -> String {
     } else {
         size
     };
-    let mut t = String::new();
     // Every shading, so the packet kernel's is checked against the teaching loop's.
-    match rng.below(3) {
-        0 => t.push_str("shading = \"facing\"\n"),
-        1 => t.push_str("shading = \"normal_z\"\n"),
-        _ => {}
-    }
+    let mut t = shading_line(&mut rng).to_string();
     writeln!(
         t,
         "[camera]\neye = {}\ncoi = {}\nup = {}\nfov_y = {fov}\nresolution = [{}, {}]",
@@ -757,12 +758,7 @@ fn placed_scene(seed: u64) -> String {
         rng.uniform(-1.0, 1.0) * scale,
         0.0,
     ];
-    let mut t = String::new();
-    match rng.below(3) {
-        0 => t.push_str("shading = \"facing\"\n"),
-        1 => t.push_str("shading = \"normal_z\"\n"),
-        _ => {}
-    }
+    let mut t = shading_line(&mut rng).to_string();
     writeln!(
         t,
         "[camera]\neye = {}\ncoi = {}\nfov_y = {:?}\nresolution = [{}, {}]",

@@ -42,7 +42,7 @@
 
 #![allow(non_snake_case)] // A, B, C, D are the lecture's symbols.
 
-use super::{Part, Parts};
+use super::{End, Part, Parts, crosses, first_drawn, solid_interval};
 use crate::precision::{Real, Vector3};
 use crate::shapes::slab::Interval;
 use crate::shapes::slab::slab_interval_robust;
@@ -162,25 +162,13 @@ pub fn cone_robust<T: Real>(e: T::V3, D: T::V3, parts: Parts, t_min: T) -> ConeS
     } else {
         (Part::Bottom, Part::Side)
     };
-    let widen = one + two * T::gamma_n(3);
-    let mut crossing: Option<((T, Part), (T, Part))> = None;
+    let mut crossing: Option<(End<T>, End<T>)> = None;
     for (s_lo, s_hi) in pieces {
         if s_lo > s_hi {
             continue;
         }
-        let (t_lo, t_hi) = (t_c + s_lo, t_c + s_hi);
-        let tnear = if caps.t1 > t_lo {
-            (caps.t1, near_cap)
-        } else {
-            (t_lo, Part::Side)
-        };
-        let tfar = if caps.t2 < t_hi {
-            (caps.t2, far_cap)
-        } else {
-            (t_hi, Part::Side)
-        };
-        let test_far = tfar.0 * widen;
-        if tnear.0 <= test_far && test_far >= zero {
+        let (tnear, tfar) = solid_interval([t_c + s_lo, t_c + s_hi], caps, (near_cap, far_cap));
+        if crosses(tnear.0, tfar.0) {
             // Both pieces can meet the slab only by rounding at the apex: keep the longer.
             let longer = crossing.is_none_or(|(n, f)| tfar.0 - tnear.0 > f.0 - n.0);
             if longer {
@@ -188,15 +176,7 @@ pub fn cone_robust<T: Real>(e: T::V3, D: T::V3, parts: Parts, t_min: T) -> ConeS
             }
         }
     }
-    let hit = crossing.and_then(|(tnear, tfar)| {
-        if tnear.0 > t_min && parts.has(tnear.1) {
-            Some(tnear)
-        } else if tfar.0 > t_min && parts.has(tfar.1) {
-            Some(tfar)
-        } else {
-            None
-        }
-    });
+    let hit = crossing.and_then(|c| first_drawn(c, parts, t_min));
     ConeSolve {
         t_c,
         A,

@@ -30,7 +30,7 @@
 
 #![allow(non_snake_case)] // D is the lecture's symbol.
 
-use super::{Part, Parts};
+use super::{Part, Parts, crosses, first_drawn, solid_interval};
 use crate::precision::{Real, Vector3};
 use crate::shapes::slab::Interval;
 use crate::shapes::slab::slab_interval_robust;
@@ -79,28 +79,14 @@ pub fn cylinder_robust<T: Real>(e: T::V3, D: T::V3, parts: Parts, t_min: T) -> C
         (Part::Bottom, Part::Top)
     };
     // 3. The solid's interval.
-    let [t0, t1] = side.unwrap_or([T::INFINITY, -T::INFINITY]);
-    let tnear = if caps.t1 > t0 {
-        (caps.t1, near_cap)
-    } else {
-        (t0, Part::Side)
-    };
-    let tfar = if caps.t2 < t1 {
-        (caps.t2, far_cap)
-    } else {
-        (t1, Part::Side)
-    };
-    let test_far = tfar.0 * (T::ONE + T::TWO * T::gamma_n(3));
-    let crosses = side.is_some() && tnear.0 <= test_far && test_far >= zero;
-    let hit = if !crosses {
-        None
-    } else if tnear.0 > t_min && parts.has(tnear.1) {
-        Some(tnear)
-    } else if tfar.0 > t_min && parts.has(tfar.1) {
-        Some(tfar)
-    } else {
-        None
-    };
+    let (tnear, tfar) = solid_interval(
+        side.unwrap_or([T::INFINITY, -T::INFINITY]),
+        caps,
+        (near_cap, far_cap),
+    );
+    let hit = (side.is_some() && crosses(tnear.0, tfar.0))
+        .then(|| first_drawn((tnear, tfar), parts, t_min))
+        .flatten();
     CylinderSolve {
         circle,
         side,

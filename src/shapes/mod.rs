@@ -66,3 +66,53 @@ impl Parts {
         }
     }
 }
+
+/// One end of the line's interval in a solid: its `t` and the surface it is on.
+pub type End<T> = (T, Part);
+
+/// The line inside a convex solid of revolution, the lecture's slab idea applied to it:
+/// inside the side for `t ∈ [t0, t1]` and between the caps for `caps`, so inside the solid
+/// from the later entry to the earlier exit, each on the surface that set it (`caps`'
+/// entry on `near_cap`, its exit on `far_cap`; an end from the side on the side).
+pub fn solid_interval<T: crate::precision::Real>(
+    [t0, t1]: [T; 2],
+    caps: slab::Interval<T>,
+    (near_cap, far_cap): (Part, Part),
+) -> (End<T>, End<T>) {
+    let tnear = if caps.t1 > t0 {
+        (caps.t1, near_cap)
+    } else {
+        (t0, Part::Side)
+    };
+    let tfar = if caps.t2 < t1 {
+        (caps.t2, far_cap)
+    } else {
+        (t1, Part::Side)
+    };
+    (tnear, tfar)
+}
+
+/// Whether `[tnear, tfar]` is a crossing in front of the eye: `tnear ≤ tfar·(1 + 2γ₃)` and
+/// `tfar·(1 + 2γ₃) ≥ 0`, `tfar` widened as the robust box test widens it (a cap's `t`
+/// carries a slab's rounding; the side's its own graze band, which decided it already).
+pub fn crosses<T: crate::precision::Real>(tnear: T, tfar: T) -> bool {
+    let test_far = tfar * (T::ONE + T::TWO * T::gamma_n(3));
+    tnear <= test_far && test_far >= T::ZERO
+}
+
+/// The hit of a crossing for the drawn `parts`: every crossing of a convex solid's
+/// surface is at `tnear` or `tfar`, so the first of the two beyond `t_min` whose part is
+/// drawn (an open tube seen from above shows its inside wall).
+pub fn first_drawn<T: crate::precision::Real>(
+    (tnear, tfar): (End<T>, End<T>),
+    parts: Parts,
+    t_min: T,
+) -> Option<End<T>> {
+    if tnear.0 > t_min && parts.has(tnear.1) {
+        Some(tnear)
+    } else if tfar.0 > t_min && parts.has(tfar.1) {
+        Some(tfar)
+    } else {
+        None
+    }
+}
