@@ -79,18 +79,23 @@ def random_spheres(n, radius, size):
     return "\n".join(lines) + "\n"
 
 
-def block(n, size, seed, spacing):
-    """TOML text of n objects, spheres and boxes alternating, in a cube whose side is
-    `spacing · n^(1/3)` (so one object per spacing³ whatever n), seen whole from in front."""
-    rng = Rng(seed)
-    side = spacing * n ** (1.0 / 3.0)
-    lines = [
+def block_camera(side, size):
+    """The camera lines of a block of side `side`, seen whole from in front."""
+    return [
         "[camera]",
         f"eye = [{0.1 * side!r}, {0.35 * side!r}, {1.6 * side!r}]",
         "coi = [0, 0, 0]",
         "fov_y = 45",
         f"resolution = [{size[0]}, {size[1]}]",
     ]
+
+
+def block(n, size, seed, spacing):
+    """TOML text of n objects, spheres and boxes alternating, in a cube whose side is
+    `spacing · n^(1/3)` (so one object per spacing³ whatever n), seen whole from in front."""
+    rng = Rng(seed)
+    side = spacing * n ** (1.0 / 3.0)
+    lines = block_camera(side, size)
     for k in range(n):
         c = [rng.uniform(-side / 2, side / 2) for _ in range(3)]
         col = [rng.uniform(0.1, 1.0) for _ in range(3)]
@@ -129,13 +134,7 @@ def transformed(n, size):
     from in front, as `constant_density`."""
     rng = Rng(2029)
     side = 4.0 * n ** (1.0 / 3.0)
-    lines = [
-        "[camera]",
-        f"eye = [{0.1 * side!r}, {0.35 * side!r}, {1.6 * side!r}]",
-        "coi = [0, 0, 0]",
-        "fov_y = 45",
-        f"resolution = [{size[0]}, {size[1]}]",
-    ]
+    lines = block_camera(side, size)
     for k in range(n):
         c = [rng.uniform(-side / 2, side / 2) for _ in range(3)]
         s = [rng.uniform(0.2, 1.0) for _ in range(3)]

@@ -49,6 +49,13 @@ fn vec_toml(v: [f64; 3]) -> String {
     format!("[{:?}, {:?}, {:?}]", v[0], v[1], v[2])
 }
 
+/// The image plane (in `f64`) of a scene's camera text, to aim objects at pixel rays.
+fn probe_plane(camera: &str) -> ImagePlane<f64> {
+    let scene = Scene::parse("probe", camera).unwrap();
+    let frame = camera_frame(scene.camera.eye, scene.camera.coi, scene.camera.up).unwrap();
+    ImagePlane::<f64>::new(&scene.camera, &frame)
+}
+
 /// A random `shading` line (or none: flat), so that every shading's packet code is
 /// checked against the teaching loop's.
 fn shading_line(rng: &mut Rng) -> &'static str {
@@ -101,9 +108,7 @@ fn hard_scene(seed: u64) -> String {
     )
     .unwrap();
     // The pixel rays in f64, for tangent spheres and corners on rays.
-    let scene = Scene::parse("probe", &t).unwrap();
-    let frame = camera_frame(scene.camera.eye, scene.camera.coi, scene.camera.up).unwrap();
-    let plane = ImagePlane::<f64>::new(&scene.camera, &frame);
+    let plane = probe_plane(&t);
     let mut spheres = Vec::new();
     let mut boxes = Vec::new();
     let objects = 1 + rng.below(14);
@@ -769,9 +774,7 @@ fn placed_scene(seed: u64) -> String {
         size[1]
     )
     .unwrap();
-    let scene = Scene::parse("probe", &t).unwrap();
-    let frame = camera_frame(scene.camera.eye, scene.camera.coi, scene.camera.up).unwrap();
-    let plane = ImagePlane::<f64>::new(&scene.camera, &frame);
+    let plane = probe_plane(&t);
     let mut tables: Vec<String> = Vec::new();
     for _ in 0..1 + rng.below(10) {
         let (i, j) = (
