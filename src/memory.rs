@@ -55,6 +55,7 @@ pub fn cost(stage: Stage) -> Cost {
         Stage::Rays => c([24, 24], 96, [0, 0]),
         Stage::Sphere => c([63, 63], 96, [100, 224]),
         Stage::Slab3d => c([43, 43], 310, [0, 0]),
+        Stage::Transform => c([14, 18], 560, [0, 0]),
         Stage::Render => c([14, 18], 560, [0, 64]),
     }
 }

@@ -293,7 +293,11 @@ pub struct Tracer<'a, T: Real> {
     plane: &'a ImagePlane<T>,
     spheres: bool,
     boxes: bool,
-    /// The render's flat scene, when the render stage runs.
+    /// The placed objects' tests (the transform or the render stage).
+    placed: bool,
+    /// The final pixel (the render stage).
+    render: bool,
+    /// The render's flat scene, when the transform or the render stage runs.
     flat: Option<render::RenderScene<T>>,
 }
 
@@ -313,7 +317,10 @@ impl<'a, T: Real> Tracer<'a, T> {
             plane,
             spheres: render || stages.contains(&Stage::Sphere),
             boxes: render || stages.contains(&Stage::Slab3d),
-            flat: render.then(|| render::RenderScene::new(scene)),
+            placed: render || stages.contains(&Stage::Transform),
+            render,
+            flat: (render || stages.contains(&Stage::Transform))
+                .then(|| render::RenderScene::new(scene)),
         }
     }
 
@@ -327,8 +334,12 @@ impl<'a, T: Real> Tracer<'a, T> {
             t.add_boxes(self.scene, self.plane);
         }
         if let Some(flat) = &self.flat {
-            t.add_placed(self.scene, flat, self.plane);
-            t.add_render(self.scene, flat, self.plane);
+            if self.placed {
+                t.add_placed(self.scene, flat, self.plane);
+            }
+            if self.render {
+                t.add_render(self.scene, flat, self.plane);
+            }
         }
         t
     }
@@ -600,6 +611,15 @@ impl<T: Real> PixelTrace<T> {
                         row(&mut t, "n′ (unit shape's normal)", &n1);
                         row(&mut t, "N = A⁻ᵀn′ / |…|  (used)", &n);
                         row(&mut t, "A·n′ / |…|  (wrong)", &w);
+                        let [n, w] = [n, w].map(|v| glam::DVec3::from_array(v.0.map(|x| x.0.to_f64())));
+                        row(
+                            &mut t,
+                            "angle between them",
+                            &format!(
+                                "{}°",
+                                crate::stages::transform::angle_degrees(n, w) as f32
+                            ),
+                        );
                     }
                 }
             }
@@ -741,49 +761,13 @@ pub fn placed_trace<T: Real>(
     e: T::V3,
     D: T::V3,
 ) -> (ObjectTrace<T>, Option<HitTrace<T>>) {
-    use crate::scene::Shape;
-    use crate::shapes::placed::{Surface, placed_hit_surface, placed_lecture, placed_normal};
-    use crate::shapes::{cone, cylinder};
+    use crate::shapes::placed::{
+        Surface, placed_hit_surface, placed_lecture, placed_object_normal, unit_solve,
+    };
     let p = &o.placement;
     let t_min = T::from_f64(sphere::T_MIN_PRIMARY);
     let (e1, D1) = p.to_object(e, D);
-    let zero = T::V3::new(T::ZERO, T::ZERO, T::ZERO);
-    let pair = |a: T, b: T| [Num(a), Num(b)];
-    let (disc, disc_bound, interval) = match o.shape {
-        Shape::Sphere => {
-            let s = sphere::sphere_stable(e1, D1, zero, T::ONE, t_min);
-            (
-                Some(s.disc),
-                Some(s.disc_bound),
-                s.roots.map(|[a, b]| pair(a, b)),
-            )
-        }
-        Shape::Cube => {
-            let s = slab3d::box_robust(&slab3d::SlabRay::new(e1, D1), [-T::ONE; 3], [T::ONE; 3]);
-            (
-                None,
-                None,
-                (s.tnear <= s.tfar).then(|| pair(s.tnear, s.tfar)),
-            )
-        }
-        Shape::Cylinder(parts) => {
-            let s = cylinder::cylinder_robust(e1, D1, parts, t_min);
-            let crosses = s.side.is_some() && s.tnear.0 <= s.tfar.0;
-            (
-                s.circle.map(|c| c.disc),
-                s.circle.map(|c| c.disc_bound),
-                crosses.then(|| pair(s.tnear.0, s.tfar.0)),
-            )
-        }
-        Shape::Cone(parts) => {
-            let s = cone::cone_robust(e1, D1, parts, t_min);
-            (
-                Some(s.disc),
-                Some(s.disc_bound),
-                s.crossing.map(|(n, f)| pair(n.0, f.0)),
-            )
-        }
-    };
+    let solve = unit_solve(o.shape, e1, D1);
     let found = placed_hit_surface(o, e, D, t_min);
     let surface = found.map(|(_, s)| match s {
         Surface::Sphere => "sphere".to_string(),
@@ -791,13 +775,8 @@ pub fn placed_trace<T: Real>(
         Surface::Part(part) => format!("{part:?}").to_lowercase(),
     });
     let normals = found.map(|(t, _)| {
-        let N = placed_normal(o, e, D, t);
-        // n′ back from N: A^T N is parallel to n′ (N ∝ A⁻ᵀn′).
-        let [r0, r1, r2] = p.A;
-        let cols =
-            [0, 1, 2].map(|k| T::V3::new(r0.to_array()[k], r1.to_array()[k], r2.to_array()[k]));
-        let n1 = T::V3::new(cols[0].dot(N), cols[1].dot(N), cols[2].dot(N)).normalize();
-        (n1, N, p.normal_as_tangent(n1))
+        let n1 = placed_object_normal(o, e, D, t);
+        (n1, p.normal_to_world(n1), p.normal_as_tangent(n1))
     });
     let object = ObjectTrace::Placed(PlacedTrace {
         kind: "placed",
@@ -810,9 +789,9 @@ pub fn placed_trace<T: Real>(
         e_object: Vec3Num::of(e1),
         D_object: Vec3Num::of(D1),
         e_object_lecture: Vec3Num::of(p.to_object_lecture(e, D).0),
-        disc: disc.map(Num),
-        disc_bound: disc_bound.map(Num),
-        interval,
+        disc: solve.disc.map(Num),
+        disc_bound: solve.disc_bound.map(Num),
+        interval: solve.interval.map(|(a, b)| [Num(a), Num(b)]),
         t: found.map(|(t, _)| Num(t)),
         surface,
         t_lecture: placed_lecture(o, e, D, t_min).map(Num),

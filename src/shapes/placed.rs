@@ -127,20 +127,84 @@ pub fn placed_lecture<T: Real>(o: &PlacedAt<T>, e: T::V3, D: T::V3, t_min: T) ->
 }
 
 /// The outward unit normal in world space where `e + t·D` hits `o`: the unit shape's normal
-/// at the object-space hit, then `A⁻ᵀ` ([`Placement::normal_to_world`]).
+/// at the object-space hit ([`placed_object_normal`]), then `A⁻ᵀ`
+/// ([`Placement::normal_to_world`]).
 pub fn placed_normal<T: Real>(o: &PlacedAt<T>, e: T::V3, D: T::V3, t: T) -> T::V3 {
+    o.placement
+        .normal_to_world(placed_object_normal(o, e, D, t))
+}
+
+/// The unit shape's outward unit normal `n′` where `e + t·D` hits `o`, in object space: at
+/// `e′ + t·D′`, of the surface the robust test puts there.
+pub fn placed_object_normal<T: Real>(o: &PlacedAt<T>, e: T::V3, D: T::V3, t: T) -> T::V3 {
     let (e1, D1) = o.placement.to_object(e, D);
-    let surface = surface_at(o, e, D, t);
     let zero = T::V3::new(T::ZERO, T::ZERO, T::ZERO);
-    let n1 = match surface {
+    match surface_at(o, e, D, t) {
         Surface::Sphere => sphere_normal(e1, D1, zero, t),
         Surface::Face(f) => T::V3::from_dvec3(face_normal(f)),
         Surface::Part(p) => match o.shape {
             Shape::Cone(_) => cone_normal(e1, D1, t, p),
             _ => cylinder_normal(e1, D1, t, p),
         },
-    };
-    o.placement.normal_to_world(n1)
+    }
+}
+
+/// What the unit shape's robust test finds along the object-space line `e′ + t·D′`, for
+/// the trace and the transform stage: the discriminant and its rounding bound where the
+/// shape has a quadric (the sphere's stable form, the cylinder's circle, the cone's
+/// `B′² − AC`), and the interval of `t` where the line is inside the unit solid (`None`
+/// when it misses the solid).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UnitSolve<T: Real> {
+    /// The discriminant, where there is one.
+    pub disc: Option<T>,
+    /// Its rounding bound: `|disc|` at or below it is a graze.
+    pub disc_bound: Option<T>,
+    /// `[tnear, tfar]` inside the unit solid.
+    pub interval: Option<(T, T)>,
+}
+
+/// The unit `shape`'s robust test along `e′ + t·D′` ([`UnitSolve`]), every `t` (the
+/// interval is the whole line's; `t_min` only picks roots, which this does not keep).
+pub fn unit_solve<T: Real>(shape: Shape, e1: T::V3, D1: T::V3) -> UnitSolve<T> {
+    use crate::shapes::sphere::sphere_stable;
+    let zero = T::V3::new(T::ZERO, T::ZERO, T::ZERO);
+    match shape {
+        Shape::Sphere => {
+            let s = sphere_stable(e1, D1, zero, T::ONE, -T::INFINITY);
+            UnitSolve {
+                disc: Some(s.disc),
+                disc_bound: Some(s.disc_bound),
+                interval: s.roots.map(|[a, b]| (a, b)),
+            }
+        }
+        Shape::Cube => {
+            let (lo, hi) = unit_cube::<T>();
+            let s = box_robust(&SlabRay::new(e1, D1), lo, hi);
+            UnitSolve {
+                disc: None,
+                disc_bound: None,
+                interval: (s.tnear <= s.tfar).then_some((s.tnear, s.tfar)),
+            }
+        }
+        Shape::Cylinder(parts) => {
+            let s = cylinder_robust(e1, D1, parts, -T::INFINITY);
+            let crosses = s.side.is_some() && s.tnear.0 <= s.tfar.0;
+            UnitSolve {
+                disc: s.circle.map(|c| c.disc),
+                disc_bound: s.circle.map(|c| c.disc_bound),
+                interval: crosses.then_some((s.tnear.0, s.tfar.0)),
+            }
+        }
+        Shape::Cone(parts) => {
+            let s = cone_robust(e1, D1, parts, -T::INFINITY);
+            UnitSolve {
+                disc: Some(s.disc),
+                disc_bound: Some(s.disc_bound),
+                interval: s.crossing.map(|(n, f)| (n.0, f.0)),
+            }
+        }
+    }
 }
 
 /// The surface of `o` that the robust test puts at `t`: for a cube the face that set

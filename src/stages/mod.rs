@@ -9,6 +9,7 @@ pub mod render;
 pub mod slab2d;
 pub mod slab3d;
 pub mod sphere;
+pub mod transform;
 
 /// A stage to run (`--stage`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -27,6 +28,9 @@ pub enum Stage {
     /// The 3D slab method, lecture vs robust form: slab3d.faces.png, slab3d.depth.exr,
     /// slab3d.intervals.png, slab3d.json.
     Slab3d,
+    /// The ray in an object's own space and the normal back by the inverse transpose:
+    /// transform.spaces.png, transform.normals.exr/.png, transform.json.
+    Transform,
     /// The closest-hit loop over every object, the final image: render.png, render.exr,
     /// render.json.
     Render,
@@ -44,6 +48,7 @@ impl Stage {
                 Stage::Sphere,
                 Stage::Slab2d,
                 Stage::Slab3d,
+                Stage::Transform,
                 Stage::Render,
             ],
             one => vec![one],
@@ -58,6 +63,7 @@ impl Stage {
             Stage::Sphere => "sphere",
             Stage::Slab2d => "slab2d",
             Stage::Slab3d => "slab3d",
+            Stage::Transform => "transform",
             Stage::Render => "render",
             Stage::All => "all",
         }

@@ -1,0 +1,778 @@
+//! Stage `transform`: the ray in an object's own space, and the normal on the way back.
+//!
+//! The step after the slabs. An ellipsoid, an oriented box, a cylinder or a cone is a
+//! *unit shape* placed by an affine map `M`, `p = A·p′ + c` (`A` its linear part, `c` its
+//! translation). The lecture intersects it where it is simple:
+//!
+//! ```text
+//! e′ = M⁻¹(e, 1) = A⁻¹(e − c)      the eye in object space
+//! D′ = M⁻¹(D, 0) = A⁻¹D            the direction: no translation, and NOT normalised
+//! t  = the unit shape's own test on e′ + t·D′   (the sphere's stable form, the slabs of
+//!                                               [−1, 1]³, the cylinder, the cone)
+//! p  = e + t·D                      the same t in both spaces, because D′ keeps its length
+//! n′ = the unit shape's normal at p′ = e′ + t·D′
+//! N  = A⁻ᵀn′ / |A⁻ᵀn′|              the world normal: by the inverse transpose, not by A
+//! ```
+//!
+//! Why `A⁻ᵀ`: a tangent `τ′` maps as `A·τ′`, and a normal must stay perpendicular to
+//! every tangent: `(A⁻ᵀn′)·(Aτ′) = n′ᵀA⁻¹Aτ′ = n′·τ′ = 0`. Mapping the normal as a tangent,
+//! `A·n′`, is right only when `A` is a rotation times a uniform scale; under a stretch it
+//! leans towards the long axis.
+//!
+//! The stage shows one ray, both ways, in `transform.spaces.png` (its numbers in
+//! `transform.json`, the same as `--pixel`'s trace of that pixel): the ray of `--pixel`, or
+//! else the pixel where the wrong normal is furthest from the right one. Over every pixel
+//! it writes the angle between the two normals, `transform.normals.exr` and `.png`. A scene
+//! with no placed object gets a built-in teaching ellipsoid in the figure instead.
+//!
+//! The intersection is [`crate::shapes::placed`]'s, the renderer's own: this stage draws
+//! and counts, it computes nothing of its own.
+#![allow(non_snake_case)] // the lecture's symbols: A, D, M, N
+
+use std::sync::Arc;
+
+use glam::{DMat4, DVec3};
+use rayon::prelude::*;
+use serde_json::json;
+
+use super::camera::{Frame, ImagePlane};
+use super::rays::direction_camera;
+use super::render::{self, Accel, Kernel, RenderScene};
+use crate::arch::Element;
+use crate::draw::{self, Align, Canvas, Pt, Rgb, View, fmt_num, fmt_t, palette};
+use crate::output::{Artifact, ExrOf, colormap};
+use crate::precision::{Real, Vector3};
+use crate::scene::{Placed, Scene, Shape};
+use crate::shapes::placed::{PlacedAt, placed_object_normal, unit_solve};
+use crate::trace::{ObjectTrace, PlacedTrace, placed_trace};
+
+/// The two normals of a pixel that sees a placed object.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PixelNormals {
+    /// The object's id.
+    pub id: usize,
+    /// The hit's `t`, in `f64`.
+    pub t: f64,
+    /// `N = A⁻ᵀn′`, normalised (used).
+    pub N: DVec3,
+    /// `A·n′`, normalised (wrong).
+    pub W: DVec3,
+    /// The angle between them, in degrees.
+    pub angle: f64,
+    /// `|N·D̂|`: 1 facing the eye, 0 at a silhouette.
+    pub facing: f64,
+}
+
+/// The angle between two unit vectors in degrees, as `atan2(|a × b|, a·b)`: accurate at
+/// small angles too, where `acos(a·b)` loses half its digits.
+pub fn angle_degrees(a: DVec3, b: DVec3) -> f64 {
+    a.cross(b).length().atan2(a.dot(b)).to_degrees()
+}
+
+/// The normals of storage index `k` of `hits` (row 0 the top), when its winner is a
+/// placed object.
+pub fn pixel_normals<T: Real>(
+    flat: &RenderScene<T>,
+    plane: &ImagePlane<T>,
+    hits: &render::Hits<T>,
+    k: usize,
+) -> Option<PixelNormals> {
+    let (t, id) = hits.hit(k)?;
+    let first = flat.spheres.len() + flat.boxes.len();
+    let o = flat.placed.get(id.checked_sub(first)?)?;
+    let X = hits.X as usize;
+    let (i, j) = ((k % X) as u32, hits.Y - 1 - (k / X) as u32);
+    let D = direction_camera(plane, i, j);
+    let n1 = placed_object_normal(o, plane.e, D, t);
+    let N = o.placement.normal_to_world(n1).to_dvec3();
+    let W = o.placement.normal_as_tangent(n1).to_dvec3();
+    Some(PixelNormals {
+        id,
+        t: t.to_f64(),
+        N,
+        W,
+        angle: angle_degrees(N, W),
+        facing: N.dot(D.to_dvec3().normalize()).abs(),
+    })
+}
+
+/// A pixel is chosen for the figure when it faces the eye at least this much (`|N·D̂| ≥
+/// ½`, within 60° of head-on): at a silhouette the picture of a normal is a point.
+pub const MIN_FACING: f64 = 0.5;
+
+/// What the image says about the two normals.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct AngleSummary {
+    /// Pixels whose nearest hit is a placed object.
+    pub placed_pixels: u64,
+    /// The largest angle between `A·n′` and `A⁻ᵀn′`, in degrees.
+    pub max_angle: f64,
+    /// Its mean over those pixels.
+    pub mean_angle: f64,
+    /// The pixel with the largest angle among those facing the eye ([`MIN_FACING`]), else
+    /// over all of them; the first in storage order on a tie.
+    #[serde(skip)]
+    pub chosen: Option<(usize, f64)>,
+}
+
+/// [`AngleSummary`] over every pixel, in parallel; the same for any thread count (each
+/// band's result is combined in band order, and the sums are of `f64` angles in a fixed
+/// tree, by rayon's deterministic `reduce` over indexed chunks).
+fn summarise<T: Real>(
+    flat: &RenderScene<T>,
+    plane: &ImagePlane<T>,
+    hits: &render::Hits<T>,
+) -> AngleSummary {
+    #[derive(Clone, Copy, Default)]
+    struct Acc {
+        n: u64,
+        sum: f64,
+        max: f64,
+        facing: Option<(usize, f64)>,
+        any: Option<(usize, f64)>,
+    }
+    let better = |a: Option<(usize, f64)>, b: Option<(usize, f64)>| match (a, b) {
+        (Some(x), Some(y)) => Some(if y.1 > x.1 || (y.1 == x.1 && y.0 < x.0) {
+            y
+        } else {
+            x
+        }),
+        (x, None) => x,
+        (None, y) => y,
+    };
+    let n = hits.t.len();
+    let chunk = (render::BAND_ROWS * hits.X as usize).max(1);
+    let acc = (0..n.div_ceil(chunk))
+        .into_par_iter()
+        .map(|c| {
+            let mut a = Acc::default();
+            for k in c * chunk..((c + 1) * chunk).min(n) {
+                if let Some(p) = pixel_normals(flat, plane, hits, k) {
+                    a.n += 1;
+                    a.sum += p.angle;
+                    a.max = a.max.max(p.angle);
+                    a.any = better(a.any, Some((k, p.angle)));
+                    if p.facing >= MIN_FACING {
+                        a.facing = better(a.facing, Some((k, p.angle)));
+                    }
+                }
+            }
+            a
+        })
+        .reduce(Acc::default, |a, b| Acc {
+            n: a.n + b.n,
+            sum: a.sum + b.sum,
+            max: a.max.max(b.max),
+            facing: better(a.facing, b.facing),
+            any: better(a.any, b.any),
+        });
+    AngleSummary {
+        placed_pixels: acc.n,
+        max_angle: acc.max,
+        mean_angle: if acc.n > 0 {
+            acc.sum / acc.n as f64
+        } else {
+            0.0
+        },
+        chosen: acc.facing.or(acc.any),
+    }
+}
+
+/// The teaching example of a scene with no placed object: an ellipsoid stretched 2 × 0.6
+/// × 1 and turned 30° about z, and a ray in the plane z = 0 that meets its upper flank,
+/// where the wrong normal leans 22° off the right one.
+pub fn teaching_example() -> (Placed, DVec3, DVec3) {
+    let M = DMat4::from_rotation_z(30f64.to_radians())
+        * DMat4::from_scale(DVec3::new(2.0, 0.6, 1.0));
+    let placed = Placed {
+        shape: Shape::Sphere,
+        matrix: M,
+        color: DVec3::new(0.8, 0.5, 0.3),
+    };
+    (placed, DVec3::new(-3.0, 3.0, 0.0), DVec3::new(1.0, -0.8, 0.0))
+}
+
+/// The ray the figure and `transform.json` show.
+struct Case<T: Real> {
+    /// How it was chosen: `"pixel"` (`--pixel`), `"largest angle"`, `"teaching"`.
+    source: &'static str,
+    pixel: Option<(u32, u32)>,
+    /// The object's id (for the teaching example, 0 of its own scene of one).
+    index: usize,
+    placed: Placed,
+    e: T::V3,
+    D: T::V3,
+    /// The figure's up, as near as its plane allows: the camera's `v`, or world `y` for
+    /// the teaching example.
+    up: DVec3,
+}
+
+/// The stage entry point: `transform.spaces.png`, `transform.normals.exr`,
+/// `transform.normals.png` and `transform.json`. `pixel` is `--pixel`'s first pixel, if
+/// any; `kernel` is the run's, for the pass over every pixel.
+pub fn run<T: Element>(
+    scene: &Scene,
+    frame: &Frame,
+    pixel: Option<(u32, u32)>,
+    (kernel, accel): (Kernel, Accel),
+    row_done: &(dyn Fn() + Sync),
+) -> Vec<Artifact> {
+    let plane = ImagePlane::<T>::new(&scene.camera, frame);
+    let [X, Y] = scene.camera.resolution;
+    let flat = Arc::new(RenderScene::<T>::new(scene));
+    let hits = Arc::new(if flat.placed.is_empty() {
+        // Nothing to trace: every pixel sees no placed object.
+        (0..Y).for_each(|_| row_done());
+        render::Hits::new(X, Y)
+    } else {
+        let bvh = (accel == Accel::Bvh).then(|| render::bvh::Bvh::build(&flat, plane.e));
+        render::trace(&flat, &plane, kernel, bvh.as_ref(), row_done).0
+    });
+    let summary = summarise(&flat, &plane, &hits);
+    let first = scene.spheres.len() + scene.boxes.len();
+    let case = choose::<T>(scene, &flat, &plane, &hits, &summary, pixel, first);
+    let o = PlacedAt::<T>::new(&case.placed);
+    let (ObjectTrace::Placed(trace), _) = placed_trace(case.index, &o, case.e, case.D) else {
+        unreachable!("placed_trace traces a placed object")
+    };
+    let M = case.placed.matrix;
+    let rows = |m: DMat4| {
+        let t = m.transpose();
+        [t.x_axis, t.y_axis, t.z_axis, t.w_axis].map(|r| r.to_array())
+    };
+    let angle = trace
+        .normal
+        .zip(trace.normal_wrong)
+        .map(|(n, w)| angle_degrees(vec_of(&n), vec_of(&w)));
+    let numbers = json!({
+        "stage": "transform",
+        "case": {
+            "source": case.source,
+            "pixel": case.pixel.map(|(i, j)| [i, j]),
+            "e": at_precision(&crate::trace::Vec3Num::<T>::of(case.e)),
+            "D": at_precision(&crate::trace::Vec3Num::<T>::of(case.D)),
+        },
+        "M": rows(M),
+        // + 0.0: an entry −0.0 (a product of zeros) is written 0.
+        "M_inv": rows(M.inverse()).map(|r| r.map(|x| x + 0.0)),
+        "object": at_precision(&trace),
+        "angle_degrees": angle,
+        "image": summary,
+        "placed_objects": flat.placed.len(),
+    });
+    let (w, h) = (X as usize, Y as usize);
+    let exr = {
+        let (flat, hits) = (Arc::clone(&flat), Arc::clone(&hits));
+        ExrOf::from_rows(w, h, EXR_CHANNELS.to_vec(), move |row0, out| {
+            let n = out[0].len();
+            for s in 0..n {
+                let k = row0 * w + s;
+                let p = pixel_normals(&flat, &plane, &hits, k);
+                let v = exr_values(p);
+                for (channel, value) in out.iter_mut().zip(v) {
+                    channel[s] = value;
+                }
+            }
+        })
+    };
+    vec![
+        Artifact::figure(
+            "transform.spaces.png",
+            spaces_figure(&case, &trace, angle),
+        ),
+        Artifact::exr_of("transform.normals.exr", exr),
+        Artifact::figure(
+            "transform.normals.png",
+            normals_image(&flat, &plane, &hits, &summary),
+        ),
+        Artifact::json("transform.json", numbers),
+    ]
+}
+
+/// A trace's value as JSON with each number in the shortest digits of its own precision,
+/// as `--pixel --json` writes it (`0.1` for the `f32` nearest 0.1: through a `Value`
+/// directly, an `f32` would be widened first and written `0.10000000149011612`). Read
+/// back as `f64` and written again, the shortest digits of an `f32` are unchanged: a
+/// shorter decimal of the same `f64` would round to the same `f32` too.
+fn at_precision(x: &impl serde::Serialize) -> serde_json::Value {
+    let text = serde_json::to_string(x).expect("a trace always serialises");
+    serde_json::from_str(&text).expect("serde_json reads what it writes")
+}
+
+/// The channels of `transform.normals.exr`.
+pub const EXR_CHANNELS: [&str; 9] = ["angle", "t", "id", "N.X", "N.Y", "N.Z", "W.X", "W.Y", "W.Z"];
+
+/// One pixel's values of [`EXR_CHANNELS`]: where the pixel sees no placed object, angle 0,
+/// `t = +∞`, id −1 and both normals 0.
+fn exr_values(p: Option<PixelNormals>) -> [f32; 9] {
+    match p {
+        Some(p) => [
+            p.angle as f32,
+            p.t as f32,
+            p.id as f32,
+            p.N.x as f32,
+            p.N.y as f32,
+            p.N.z as f32,
+            p.W.x as f32,
+            p.W.y as f32,
+            p.W.z as f32,
+        ],
+        None => [0.0, f32::INFINITY, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    }
+}
+
+/// A trace vector as `f64`.
+fn vec_of<T: Real>(v: &crate::trace::Vec3Num<T>) -> DVec3 {
+    DVec3::from_array(v.0.map(|x| x.0.to_f64()))
+}
+
+/// The case to show: `--pixel`'s ray against the placed object it meets first (ignoring
+/// the scene's other objects), else the first placed object; else the pixel of
+/// [`AngleSummary::chosen`]; else the centre pixel against the first placed object; and
+/// with no placed object, [`teaching_example`].
+fn choose<T: Real>(
+    scene: &Scene,
+    flat: &RenderScene<T>,
+    plane: &ImagePlane<T>,
+    hits: &render::Hits<T>,
+    summary: &AngleSummary,
+    pixel: Option<(u32, u32)>,
+    first: usize,
+) -> Case<T> {
+    if scene.placed.is_empty() {
+        let (placed, e, D) = teaching_example();
+        return Case {
+            source: "teaching",
+            pixel: None,
+            index: 0,
+            placed,
+            e: T::V3::from_dvec3(e),
+            D: T::V3::from_dvec3(D),
+            up: DVec3::Y,
+        };
+    }
+    let [X, Y] = scene.camera.resolution;
+    let of_pixel = |(i, j): (u32, u32)| {
+        let D = direction_camera(plane, i, j);
+        let t_min = T::from_f64(super::sphere::T_MIN_PRIMARY);
+        let nearest = flat
+            .placed
+            .iter()
+            .enumerate()
+            .filter_map(|(k, o)| {
+                crate::shapes::placed::placed_hit(o, plane.e, D, t_min).map(|t| (t, k))
+            })
+            .fold(None, |best: Option<(T, usize)>, (t, k)| match best {
+                Some((bt, _)) if bt <= t => best,
+                _ => Some((t, k)),
+            });
+        (D, nearest.map_or(0, |(_, k)| k))
+    };
+    let (source, (i, j), k) = match (pixel, summary.chosen) {
+        (Some(p), _) => {
+            let (_, k) = of_pixel(p);
+            ("pixel", p, k)
+        }
+        (None, Some((s, _))) => {
+            let p = ((s % X as usize) as u32, Y - 1 - (s / X as usize) as u32);
+            let id = hits.hit(s).map_or(first, |(_, id)| id);
+            ("largest angle", p, id - first)
+        }
+        (None, None) => {
+            let p = (X / 2, Y / 2);
+            ("centre pixel", p, of_pixel(p).1)
+        }
+    };
+    Case {
+        source,
+        pixel: Some((i, j)),
+        index: first + k,
+        placed: scene.placed[k],
+        e: plane.e,
+        D: direction_camera(plane, i, j),
+        up: plane.v.to_dvec3(),
+    }
+}
+
+/// `transform.normals.png`: the angle between `A·n′` and `A⁻ᵀn′` per pixel (viridis,
+/// 0 dark), grey where the pixel sees no placed object.
+fn normals_image<T: Real>(
+    flat: &RenderScene<T>,
+    plane: &ImagePlane<T>,
+    hits: &render::Hits<T>,
+    summary: &AngleSummary,
+) -> draw::Figure {
+    let scale = draw::scale::Scale {
+        lo: 0.0,
+        hi: summary.max_angle,
+        log: false,
+    };
+    let rgb: Vec<u8> = (0..hits.t.len())
+        .into_par_iter()
+        .flat_map_iter(|k| match pixel_normals(flat, plane, hits, k) {
+            Some(p) => colormap::viridis(scale.frac(p.angle)),
+            None => [128, 128, 128],
+        })
+        .collect();
+    let img = image::RgbImage::from_raw(hits.X, hits.Y, rgb).expect("one RGB triple per pixel");
+    let scale = (summary.placed_pixels > 0).then_some(scale);
+    draw::framed_image(
+        &img,
+        "transform: the angle between the wrong normal A·n′ and the right one A⁻ᵀn′",
+        260,
+        |c, x, y| {
+            draw::colour_bar(
+                c,
+                (x, y),
+                "angle (degrees)",
+                scale,
+                "no placed object seen",
+                Some(([128, 128, 128], "no placed object")),
+            );
+            c.paragraph(
+                x,
+                y + 320.0,
+                12.0,
+                palette::GREY,
+                &[
+                    format!("{} pixels see a placed object", summary.placed_pixels),
+                    format!(
+                        "largest {}°, mean {}°",
+                        fmt_t(summary.max_angle),
+                        fmt_t(summary.mean_angle)
+                    ),
+                    "0 wherever A is a rotation".to_string(),
+                    "times a uniform scale".to_string(),
+                ],
+            );
+        },
+    )
+}
+
+/// The colours of the figure.
+const RIGHT: Rgb = palette::GOOD;
+const WRONG: Rgb = palette::BAD;
+const SHAPE_FILL: Rgb = [222, 226, 236];
+
+/// The section of the unit solid by the object-space plane through its centre spanned
+/// by `a1` and `b1` (orthonormal): boundary points in object space, found by the unit
+/// shape's own robust test along rays from the centre, which is inside every unit solid.
+fn unit_section(shape: Shape, a1: DVec3, b1: DVec3) -> Vec<DVec3> {
+    const STEPS: usize = 720;
+    (0..STEPS)
+        .filter_map(|k| {
+            let theta = std::f64::consts::TAU * k as f64 / STEPS as f64;
+            let w = a1 * theta.cos() + b1 * theta.sin();
+            let (_, tfar) = unit_solve::<f64>(shape, DVec3::ZERO, w).interval?;
+            tfar.is_finite().then(|| w * tfar)
+        })
+        .collect()
+}
+
+/// The unit shape's equation, for the object panel's title.
+fn unit_name(shape: Shape) -> &'static str {
+    match shape {
+        Shape::Sphere => "the unit sphere |p′| = 1",
+        Shape::Cube => "the cube [−1, 1]³",
+        Shape::Cylinder(_) => "the unit cylinder x² + z² = 1, |y| ≤ 1",
+        Shape::Cone(_) => "the unit cone: radius (1 − y)/2, −1 ≤ y ≤ 1",
+    }
+}
+
+/// The world name of a placed unit shape.
+fn world_name(shape: Shape) -> &'static str {
+    match shape {
+        Shape::Sphere => "ellipsoid",
+        Shape::Cube => "oriented box",
+        Shape::Cylinder(_) => "cylinder",
+        Shape::Cone(_) => "cone",
+    }
+}
+
+/// A vector for the figure's text, at the run's precision.
+fn v3<T: Real>(v: &crate::trace::Vec3Num<T>) -> String {
+    draw::fmt_vec(vec_of(v))
+}
+
+/// One panel's geometry: its plane's orthonormal axes, the section's boundary, the eye,
+/// the hit point and the normals, all in that panel's space.
+struct Panel {
+    a: DVec3,
+    b: DVec3,
+    /// A point of the plane every other point is drawn relative to (the object's centre).
+    origin: DVec3,
+    boundary: Vec<DVec3>,
+    e: DVec3,
+    D: DVec3,
+    hit: Option<DVec3>,
+    /// `(colour, unit vector, label)`, drawn at the hit.
+    normals: Vec<(Rgb, DVec3, String)>,
+}
+
+/// `transform.spaces.png`: the world panel and the object panel of one ray, each the
+/// section of the solid by the plane through the ray and the object's centre (in object
+/// space the plane's preimage, through the unit shape's centre), the numbers below.
+fn spaces_figure<T: Real>(case: &Case<T>, trace: &PlacedTrace<T>, angle: Option<f64>) -> draw::Figure {
+    let M = case.placed.matrix;
+    let A = glam::DMat3::from_mat4(M);
+    let Ainv = A.inverse();
+    let c = M.w_axis.truncate();
+    let (e, D) = (case.e.to_dvec3(), case.D.to_dvec3());
+    let (e1, D1) = (Ainv * (e - c), Ainv * D);
+    // The world plane: through the ray and c; a ray through c takes any perpendicular.
+    let a = D.normalize();
+    let toward = c - e;
+    let mut b = toward - a * toward.dot(a);
+    if b.length() <= 1e-9 * toward.length().max(f64::MIN_POSITIVE) {
+        b = a.any_orthonormal_vector();
+    }
+    // Up in the drawing is the side of the ray nearer the camera's up.
+    let b = if b.dot(case.up) < 0.0 { -b } else { b }.normalize();
+    // Its preimage in object space, through the origin: spanned by A⁻¹a and A⁻¹b.
+    let a1 = D1.normalize();
+    let bb = Ainv * b;
+    let b1 = (bb - a1 * bb.dot(a1)).normalize();
+    let section = unit_section(case.placed.shape, a1, b1);
+    let t = trace.t.map(|t| t.0.to_f64());
+    let n1 = trace.normal_object.as_ref().map(vec_of);
+    let N = trace.normal.as_ref().map(vec_of);
+    let W = trace.normal_wrong.as_ref().map(vec_of);
+    let world = Panel {
+        a,
+        b,
+        origin: c,
+        boundary: section.iter().map(|&q| c + A * q).collect(),
+        e,
+        D,
+        hit: t.map(|t| e + D * t),
+        normals: N
+            .zip(W)
+            .map(|(N, W)| {
+                vec![
+                    (WRONG, W, "A·n′ (wrong)".to_string()),
+                    (RIGHT, N, "N = A⁻ᵀn′".to_string()),
+                ]
+            })
+            .unwrap_or_default(),
+    };
+    let object = Panel {
+        a: a1,
+        b: b1,
+        origin: DVec3::ZERO,
+        boundary: section,
+        e: e1,
+        D: D1,
+        hit: t.map(|t| e1 + D1 * t),
+        normals: n1
+            .map(|n| vec![(RIGHT, n, "n′".to_string())])
+            .unwrap_or_default(),
+    };
+
+    let (w, h) = (1400u32, 940u32);
+    let mut cv = Canvas::new(w, h);
+    let source = match (case.source, case.pixel) {
+        ("teaching", _) => {
+            "a teaching example (this scene has no transformed object)".to_string()
+        }
+        (source, Some((i, j))) => format!("pixel ({i}, {j}), chosen by {source}"),
+        (source, None) => source.to_string(),
+    };
+    cv.title(
+        "transform: intersect in the object's own space — e′ = A⁻¹(e − c), D′ = A⁻¹D, the same t — and bring the normal back by A⁻ᵀ",
+        &format!(
+            "{} {}, {source} · each panel is the section by the plane through the ray and the object's centre",
+            world_name(case.placed.shape),
+            trace.index
+        ),
+    );
+    let pw = (w as f32 - 60.0) / 2.0;
+    let plot_h = 500.0;
+    panel(
+        &mut cv,
+        (20.0, 70.0, pw, plot_h),
+        &format!("world space: the {}", world_name(case.placed.shape)),
+        &world,
+        ("e", "D"),
+    );
+    panel(
+        &mut cv,
+        (40.0 + pw, 70.0, pw, plot_h),
+        &format!("object space: {}", unit_name(case.placed.shape)),
+        &object,
+        ("e′", "D′"),
+    );
+
+    // The numbers, at the run's precision, under each panel.
+    let opt = |x: Option<crate::trace::Num<T>>| x.map_or("none".to_string(), |x| fmt_t(x.0.to_f64()));
+    let rows = |name: &str, r: &[crate::trace::Vec3Num<T>; 3]| {
+        r.iter()
+            .enumerate()
+            .map(|(k, r)| format!("{name} row {k} = {}", v3(r)))
+            .collect::<Vec<_>>()
+    };
+    let mut left = vec!["M: p = A·p′ + c".to_string()];
+    left.extend(rows("A", &trace.A));
+    left.extend([
+        format!("c = {}   κ(A) = ‖A‖∞‖A⁻¹‖∞ = {}", v3(&trace.c), fmt_num(trace.kappa)),
+        format!("e = {}   D = {}", draw::fmt_vec(e), draw::fmt_vec(D)),
+        format!("t = {}   (the robust form; lecture forms: {})", opt(trace.t), opt(trace.t_lecture)),
+    ]);
+    if let (Some(t), Some(N), Some(W)) = (t, N, W) {
+        left.push(format!("p = e + t·D = {}", draw::fmt_vec(e + D * t)));
+        left.push(format!("N = A⁻ᵀn′/|A⁻ᵀn′| = {}  (used)", draw::fmt_vec(N)));
+        left.push(format!("A·n′/|A·n′| = {}  (wrong)", draw::fmt_vec(W)));
+        if let Some(angle) = angle {
+            left.push(format!("the wrong normal is {}° off the right one", fmt_t(angle)));
+        }
+    }
+    let mut right = vec!["M⁻¹: p′ = A⁻¹(p − c)".to_string()];
+    right.extend(rows("A⁻¹", &trace.A_inv));
+    right.extend([
+        format!("e′ = A⁻¹(e − c) = {}", v3(&trace.e_object)),
+        format!(
+            "D′ = A⁻¹D = {}   |D′| = {}, not normalised",
+            v3(&trace.D_object),
+            fmt_num(vec_of(&trace.D_object).length())
+        ),
+    ]);
+    if let (Some(d), Some(bound)) = (trace.disc, trace.disc_bound) {
+        right.push(format!(
+            "disc = {}   graze band |disc| ≤ {}",
+            fmt_num(d.0.to_f64()),
+            fmt_num(bound.0.to_f64())
+        ));
+    }
+    if let Some([lo, hi]) = trace.interval {
+        right.push(format!(
+            "inside the unit solid for t in [{}, {}]",
+            fmt_t(lo.0.to_f64()),
+            fmt_t(hi.0.to_f64())
+        ));
+    }
+    match (t, n1) {
+        (Some(t), Some(n1)) => {
+            right.push(format!(
+                "p′ = e′ + t·D′ = {}  on {}",
+                draw::fmt_vec(e1 + D1 * t),
+                trace.surface.as_deref().unwrap_or("the surface")
+            ));
+            right.push(format!("n′ = {}  (the unit shape's normal)", draw::fmt_vec(n1)));
+        }
+        _ => right.push("no hit: the ray misses the unit shape".to_string()),
+    }
+    let top = 70.0 + plot_h + 24.0;
+    cv.paragraph(28.0, top, 13.0, palette::INK, &left);
+    cv.paragraph(48.0 + pw, top, 13.0, palette::INK, &right);
+    let ly = h as f32 - 92.0;
+    draw::legend(
+        &mut cv,
+        28.0,
+        ly,
+        13.0,
+        &[
+            (palette::RAY, "the ray, from the eye; the dot is the hit, at the same t in both panels".to_string()),
+            (RIGHT, "the right normal, N = A⁻ᵀn′ (world) and n′ (object): perpendicular to the surface".to_string()),
+            (WRONG, "the wrong normal A·n′: the normal mapped like a tangent; it leans off the surface".to_string()),
+            (palette::GREY, "dashed: the tangent at the hit; arrows are the normals' parts in the drawing's plane".to_string()),
+        ],
+    );
+    cv.into_figure()
+}
+
+/// One panel: the section filled, the ray from the eye (or from the panel's edge when the
+/// eye is far), the hit, the tangent and the normals.
+fn panel(c: &mut Canvas, area: (f32, f32, f32, f32), title: &str, p: &Panel, names: (&str, &str)) {
+    let (x0, y0, w, h) = area;
+    c.stroke_rect(x0, y0, w, h, palette::LIGHT, 1.0);
+    c.text(x0 + 10.0, y0 + 22.0, 15.0, palette::INK, Align::Left, title);
+    c.label_region(Some((x0, y0, w, h)));
+    let rel = |q: DVec3| q - p.origin;
+    // The window: the section and the hit, and the eye when it is near (within twice the
+    // section's size of its centre); a far eye is named at the ray's entry instead.
+    let size = p
+        .boundary
+        .iter()
+        .map(|&q| rel(q).length())
+        .fold(0.0, f64::max)
+        .max(f64::MIN_POSITIVE);
+    let eye_near = rel(p.e).length() <= 3.0 * size;
+    // The ray: from the eye, or from a point before the section when the eye is far.
+    let Dn = p.D.normalize();
+    let start = if eye_near {
+        p.e
+    } else {
+        // The hit, or the ray's point nearest the centre.
+        let anchor = p
+            .hit
+            .unwrap_or(p.e + p.D * (rel(p.e).dot(-p.D) / p.D.length_squared()));
+        anchor - Dn * (1.6 * size)
+    };
+    let end = p
+        .hit
+        .map_or(start + Dn * (3.2 * size), |q| q + Dn * (0.6 * size));
+    let mut points: Vec<DVec3> = p.boundary.iter().map(|&q| rel(q)).collect();
+    points.extend(p.hit.map(rel));
+    points.extend([rel(start), rel(end)]);
+    let view = View::fit(p.a, p.b, &points, (x0 + 30.0, y0 + 44.0, w - 60.0, h - 70.0));
+    let at = |q: DVec3| view.project(rel(q));
+    let outline: Vec<Pt> = p.boundary.iter().map(|&q| at(q)).collect();
+    if outline.len() >= 3 {
+        c.fill_polygon(&outline, SHAPE_FILL, 255);
+        c.polyline(&outline, true, palette::OBJECT, 1.6, None);
+    }
+    c.disc(at(p.origin), 2.5, palette::GREY, 255);
+
+    c.line(at(start), at(end), palette::RAY, 2.0);
+    let (s, d) = (at(start), view.project_vector(Dn));
+    let dl = (d.0.hypot(d.1)).max(1e-6);
+    c.arrow(s, (s.0 + d.0 / dl * 40.0, s.1 + d.1 / dl * 40.0), palette::RAY, 2.4);
+    if eye_near {
+        c.disc(s, 4.5, palette::POINT, 255);
+        c.label(s, (-1.0, -1.0), 6.0, 13.0, palette::INK, names.0);
+    } else {
+        c.label(
+            s,
+            (-1.0, -1.0),
+            6.0,
+            12.0,
+            palette::INK,
+            &format!("from {} ({} away)", names.0, fmt_num(rel(p.e).length())),
+        );
+    }
+    c.label(
+        (s.0 + d.0 / dl * 40.0, s.1 + d.1 / dl * 40.0),
+        (1.0, -1.0),
+        4.0,
+        13.0,
+        palette::RAY,
+        names.1,
+    );
+
+    if let Some(q) = p.hit {
+        let hq = at(q);
+        // The tangent: perpendicular, in the drawing, to the right normal's part in the
+        // plane (that part is perpendicular to the section's curve).
+        if let Some((_, n, _)) = p.normals.iter().find(|(col, _, _)| *col == RIGHT) {
+            let v = view.project_vector(*n);
+            let l = v.0.hypot(v.1);
+            if l > 1e-9 {
+                let (tx, ty) = (-v.1 / l * 70.0, v.0 / l * 70.0);
+                c.dashed((hq.0 - tx, hq.1 - ty), (hq.0 + tx, hq.1 + ty), palette::GREY, 1.2);
+            }
+        }
+        for (color, n, label) in &p.normals {
+            // The normal's part in the drawing's plane, 80 px for a normal in the plane.
+            let inplane = (n.dot(p.a).powi(2) + n.dot(p.b).powi(2)).sqrt();
+            let v = view.project_vector(*n);
+            let l = v.0.hypot(v.1);
+            if l > 1e-9 {
+                let k = 80.0 * inplane as f32 / l;
+                let tip = (hq.0 + v.0 * k, hq.1 + v.1 * k);
+                c.arrow(hq, tip, *color, 2.4);
+                c.label(tip, (v.0 / l, v.1 / l), 5.0, 13.0, *color, label);
+            }
+        }
+        c.disc(hq, 4.0, palette::INK, 255);
+    }
+    c.label_region(None);
+}
