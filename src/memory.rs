@@ -43,6 +43,7 @@ pub struct Cost {
 /// | rays | 24 (21.8) | 24 (21.9) | 96 (90) | 0 | 0 |
 /// | sphere | 63 (57) | 63 (57) | 96 (85) | 100 (91) | 224 (205) |
 /// | slab3d | 43 (39) | 43 (39) | 310 (282: the BVH over its boxes) | 0 | 0 |
+/// | transform | 25 (22.1) | 29 (26.3) | 560 (as render's: the same scene and BVH) | 0 | 0 |
 /// | render | 14 (12.5) | 18 (16.5) | 560 (520) | 0 | 64 (60) |
 pub fn cost(stage: Stage) -> Cost {
     let c = |per_pixel, per_object, per_object_thread| Cost {
@@ -55,7 +56,7 @@ pub fn cost(stage: Stage) -> Cost {
         Stage::Rays => c([24, 24], 96, [0, 0]),
         Stage::Sphere => c([63, 63], 96, [100, 224]),
         Stage::Slab3d => c([43, 43], 310, [0, 0]),
-        Stage::Transform => c([14, 18], 560, [0, 0]),
+        Stage::Transform => c([25, 29], 560, [0, 0]),
         Stage::Render => c([14, 18], 560, [0, 64]),
     }
 }
@@ -234,8 +235,16 @@ mod tests {
         assert_eq!(n.stage, Some(Stage::Sphere));
         let sphere = (63 << 20) + 96 * 5 + 100 * 5 * 2;
         // camera, slab2d: 96 an object; rays 24 a pixel and 96 an object; slab3d 43 and
-        // 310; render 14 and 560.
-        let others = 2 * 96 * 5 + (24 << 20) + 96 * 5 + (43 << 20) + 310 * 5 + (14 << 20) + 560 * 5;
+        // 310; transform 25 and 560; render 14 and 560.
+        let others = 2 * 96 * 5
+            + (24 << 20)
+            + 96 * 5
+            + (43 << 20)
+            + 310 * 5
+            + (25 << 20)
+            + 560 * 5
+            + (14 << 20)
+            + 560 * 5;
         assert_eq!(n.bytes, BASE + sphere + others / 6);
         // Many objects and few pixels: the render's BVH, or the sphere stage's solves.
         let n = need(&[Stage::Render], 1024, 1_000_000, 2, false);

@@ -38,16 +38,25 @@ const FILLED: &str = "[camera]\neye = [0, 0, 5]\nfov_y = 30\nresolution = [64, 6
     [[sphere]]\ncenter = [0, 0, 0]\nradius = 3\n\
     [[box]]\nmin = [-10, -10, -3]\nmax = [10, 10, -2]\n";
 
+/// A scene whose placed objects fill the view: an ellipsoid and an oriented box behind it.
+const FILLED_PLACED: &str = "[camera]\neye = [0, 0, 5]\nfov_y = 30\nresolution = [64, 64]\n\
+    [[sphere]]\ncenter = [0, 0, 0]\nradius = 1\n\
+    transform = { scale = [3, 2, 1], rotate = { axis = [0, 0, 1], angle = 20 } }\n\
+    [[box]]\nmin = [-1, -1, -1]\nmax = [1, 1, 1]\n\
+    transform = { scale = [10, 10, 0.5], rotate = { axis = [1, 1, 0], angle = 5 }, translate = [0, 0, -3] }\n";
+
 #[test]
 fn every_stage_stays_under_its_estimate_and_near_it() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("filled.toml"), FILLED).unwrap();
-    let runs = ["rays", "sphere", "slab3d", "render", "all"]
+    std::fs::write(dir.path().join("placed.toml"), FILLED_PLACED).unwrap();
+    let runs = ["rays", "sphere", "slab3d", "transform", "render", "all"]
         .map(|stage| (stage, None))
         .into_iter()
         .chain([
             ("sphere", Some("filled.toml")),
             ("slab3d", Some("filled.toml")),
+            ("transform", Some("placed.toml")),
         ]);
     for (stage, scene) in runs {
         for precision in ["f32", "f64"] {
@@ -93,7 +102,7 @@ fn objects_cost_what_the_estimate_says() {
         ));
     }
     std::fs::write(dir.path().join("many.toml"), text).unwrap();
-    for stage in ["camera", "rays", "sphere", "slab3d", "render"] {
+    for stage in ["camera", "rays", "sphere", "slab3d", "transform", "render"] {
         let o = tracer(dir.path(), &["--scene", "many.toml", "--stage", stage]);
         assert!(o.status.success(), "{}", stderr(&o));
         let (peak, estimate) = peak_and_estimate(&stderr(&o));
@@ -151,6 +160,7 @@ fn the_readme_gives_the_estimates_figures() {
         ("rays", Stage::Rays),
         ("sphere", Stage::Sphere),
         ("slab3d", Stage::Slab3d),
+        ("transform", Stage::Transform),
         ("render", Stage::Render),
     ] {
         let c = memory::cost(stage);
