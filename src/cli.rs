@@ -81,7 +81,7 @@ pub struct RtArgs {
 /// The grading rules `tracer compare` and `tracer grade` share.
 #[derive(Debug, Args)]
 pub struct GradingArgs {
-    /// The rules of assignment N (1–6, docs/assignments/): the quantities every pixel
+    /// The rules of assignment N (1–7, docs/assignments/): the quantities every pixel
     /// must carry, or for the image (6) --neighbourhood 3 --max-share 0.002; the file
     /// each student hands in.
     #[arg(long, value_name = "N")]

@@ -1,4 +1,4 @@
-//! The six assignments of `docs/assignments/`, as the grader knows them: what each
+//! The seven assignments of `docs/assignments/`, as the grader knows them: what each
 //! submission must carry, the file a student hands in, and how an image is graded.
 //! `tracer compare … --assignment N` and `tracer grade … --assignment N` apply them; the
 //! handouts print the same lists (`tests/assignments.rs` holds the two together).
@@ -15,7 +15,7 @@ pub enum Submission {
 /// One assignment.
 #[derive(Clone, Copy, Debug)]
 pub struct Assignment {
-    /// Its number, 1 to 6.
+    /// Its number, 1 to 7.
     pub number: u32,
     /// Its title, as the handout's.
     pub title: &'static str,
@@ -124,6 +124,22 @@ pub const ASSIGNMENTS: &[Assignment] = &[
         // wrong object in front (hundreds of pixels) does not.
         neighbourhood: 3,
         max_share: 0.002,
+    },
+    Assignment {
+        number: 7,
+        title: "The ray in object space",
+        handout: "7-transform.md",
+        scene: "scenes/assignments/a7_transform.toml",
+        file: "a7.jsonl",
+        kind: Submission::Trace,
+        require: &[
+            "objects.e_object",
+            "objects.D_object",
+            "objects.t",
+            "objects.normal",
+        ],
+        neighbourhood: 1,
+        max_share: 0.0,
     },
 ];
 

@@ -14,13 +14,14 @@
 
 #![allow(non_snake_case)] // lecture symbols
 
-use glam::DVec3;
+use glam::{DMat3, DMat4, DVec3};
 use serde_json::{Value, json};
 
 use super::trace::{Recognised, Reference, explains};
 use crate::error::Result;
-use crate::scene::{AxisBox, Sphere};
-use crate::trace::{HitTrace, ObjectTrace, box_trace, offer_hit, sphere_trace};
+use crate::scene::{AxisBox, Placed, Shape, Sphere};
+use crate::shapes::placed::PlacedAt;
+use crate::trace::{HitTrace, ObjectTrace, box_trace, offer_hit, placed_trace, sphere_trace};
 
 /// A mistake the grader recognises.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -42,6 +43,14 @@ pub enum Mistake {
     LargerRoot,
     /// A box hit when `tnear ≤ tfar`, without `tfar ≥ 0`: boxes behind the eye are hit.
     NoTfarCheck,
+    /// A placed object's normal mapped by `A`, like a tangent, instead of `A⁻ᵀ`.
+    NormalByA,
+    /// `D′ = A⁻¹D` normalised: `t` becomes the object-space distance `t·|D′|`.
+    DObjectNormalised,
+    /// `e′ = A⁻¹e`: the translation `c` forgotten (the object met as if at the origin).
+    NoTranslation,
+    /// The ray mapped by `M` instead of `M⁻¹`: `e′ = A·e + c`, `D′ = A·D`.
+    ForwardMap,
 }
 
 impl Mistake {
@@ -55,6 +64,10 @@ impl Mistake {
         Mistake::CrossOrder,
         Mistake::LargerRoot,
         Mistake::NoTfarCheck,
+        Mistake::NormalByA,
+        Mistake::DObjectNormalised,
+        Mistake::NoTranslation,
+        Mistake::ForwardMap,
     ];
 
     /// Its short name, as `--json` gives it.
@@ -68,6 +81,10 @@ impl Mistake {
             Mistake::RowsFromTop => "rows_from_top",
             Mistake::LargerRoot => "larger_root",
             Mistake::NoTfarCheck => "no_tfar_check",
+            Mistake::NormalByA => "normal_by_a",
+            Mistake::DObjectNormalised => "d_object_normalised",
+            Mistake::NoTranslation => "no_translation",
+            Mistake::ForwardMap => "forward_map",
         }
     }
 
@@ -87,6 +104,10 @@ impl Mistake {
             ),
             Mistake::LargerRoot => "the larger root kept: your t is (−b + √disc)/2a, the far side of the sphere; keep the smallest root t > 0".to_string(),
             Mistake::NoTfarCheck => "a box behind the eye is hit: you test tnear ≤ tfar without tfar ≥ 0 (tfar < 0 means the whole box is behind the eye: a miss)".to_string(),
+            Mistake::NormalByA => "the normal mapped by A, like a tangent: your normal is A·n′/|A·n′|; a normal goes back by the inverse transpose, N = A⁻ᵀn′/|A⁻ᵀn′|, to stay perpendicular to the surface".to_string(),
+            Mistake::DObjectNormalised => "D′ normalised: your D′ is A⁻¹D/|A⁻¹D| and your t the distance along it; keep D′ = A⁻¹D as it is, so that t is the world ray's parameter and comparable between objects".to_string(),
+            Mistake::NoTranslation => "the translation forgotten: your e′ is A⁻¹e; the eye goes into object space as e′ = A⁻¹(e − c), c the object's translation".to_string(),
+            Mistake::ForwardMap => "the ray mapped by M instead of M⁻¹: your e′ is A·e + c and your D′ is A·D; into object space is e′ = A⁻¹(e − c), D′ = A⁻¹D".to_string(),
         }
     }
 
@@ -145,6 +166,49 @@ impl Mistake {
                 }
                 variants
             }
+            Mistake::NormalByA => {
+                let mut p = without_hit(r);
+                let mut changed = false;
+                for o in objects_mut(&mut p) {
+                    if let Some(wrong) = o.get("normal_wrong").filter(|w| w.is_array()).cloned() {
+                        o["normal"] = wrong;
+                        changed = true;
+                    }
+                }
+                if changed { vec![p] } else { Vec::new() }
+            }
+            Mistake::DObjectNormalised => {
+                let mut p = without_hit(r);
+                let mut changed = false;
+                for o in objects_mut(&mut p) {
+                    let Some(D1) = o.get("D_object").and_then(vector) else {
+                        continue;
+                    };
+                    let length = D1.length();
+                    if length == 0.0 || !length.is_finite() {
+                        continue;
+                    }
+                    o["D_object"] = json!((D1 / length).to_array());
+                    for key in ["t", "t_lecture"] {
+                        if let Some(t) = o.get(key).and_then(number) {
+                            o[key] = json!(t * length);
+                        }
+                    }
+                    if let Some([a, b]) = o.get("interval").and_then(pair) {
+                        o["interval"] = json!([a * length, b * length]);
+                    }
+                    // The discriminant scales with |D′|²: not predicted.
+                    if let Some(map) = o.as_object_mut() {
+                        map.remove("disc");
+                        map.remove("disc_bound");
+                    }
+                    changed = true;
+                }
+                if changed { vec![p] } else { Vec::new() }
+            }
+            Mistake::NoTranslation | Mistake::ForwardMap => placed_mistaken(self, r)
+                .into_iter()
+                .collect(),
             Mistake::HalfPixel
             | Mistake::UvSwapped
             | Mistake::UNotNormalised
@@ -288,6 +352,10 @@ impl Frame {
                         };
                         box_trace(index, &b, e, D2)
                     }
+                    "placed" => {
+                        let placed = placed_of(o, |A, c| DMat4::from_mat3_translation(A, c))?;
+                        placed_trace(index, &PlacedAt::<f64>::new(&placed), e, D2)
+                    }
                     _ => return None,
                 };
             objects.push(serde_json::to_value(&object).ok()?);
@@ -298,6 +366,74 @@ impl Frame {
         p.as_object_mut()?.remove("render");
         Some(p)
     }
+}
+
+/// A placed object of a reference trace as a scene object, from its `shape`, the rows of
+/// `A` and `c` (a cylinder or cone with every part: the trace does not say which are
+/// drawn), placed by `matrix(A, c)` instead of `M` — the placement a mistake amounts to.
+fn placed_of(o: &Value, matrix: impl Fn(DMat3, DVec3) -> DMat4) -> Option<Placed> {
+    use crate::shapes::Parts;
+    let shape = match o.get("shape")?.as_str()? {
+        "sphere" => Shape::Sphere,
+        "box" => Shape::Cube,
+        "cylinder" => Shape::Cylinder(Parts::ALL),
+        "cone" => Shape::Cone(Parts::ALL),
+        _ => return None,
+    };
+    let rows: Vec<DVec3> = o.get("A")?.as_array()?.iter().map(vector).collect::<Option<_>>()?;
+    let [r0, r1, r2] = rows.as_slice() else {
+        return None;
+    };
+    let A = DMat3::from_cols(*r0, *r1, *r2).transpose();
+    let M = matrix(A, vector(o.get("c")?)?);
+    (M.determinant().is_finite() && M.determinant() != 0.0).then_some(Placed {
+        shape,
+        matrix: M,
+        color: DVec3::ZERO,
+    })
+}
+
+/// What a student who mapped the ray wrongly would have: each placed object met by the
+/// tracer's own test ([`placed_trace`]) under the placement the mistake amounts to —
+/// `M` without its translation for `e′ = A⁻¹e`; `M⁻¹` for the ray mapped by `M` (then
+/// `e′ = A·e + c`, `D′ = A·D`), whose normal is left open (a student may bring it back by
+/// either matrix).
+fn placed_mistaken(mistake: Mistake, r: &Value) -> Option<Value> {
+    let e = vector(r.get("ray")?.get("origin")?)?;
+    let D = vector(r.get("ray")?.get("direction")?)?;
+    let mut p = without_hit(r);
+    let mut changed = false;
+    for o in objects_mut(&mut p) {
+        if o.get("kind").and_then(Value::as_str) != Some("placed") {
+            continue;
+        }
+        let placed = placed_of(o, |A, c| match mistake {
+            Mistake::NoTranslation => DMat4::from_mat3(A),
+            _ => {
+                let inv = A.inverse();
+                DMat4::from_mat3_translation(inv, -(inv * c))
+            }
+        })?;
+        let index = o.get("index")?.as_u64()? as usize;
+        let at = PlacedAt::<f64>::new(&placed);
+        let (object, _) = placed_trace(index, &at, e, D);
+        let mut object = serde_json::to_value(&object).ok()?;
+        // What the mistake changes; the object's own numbers (A, c, A⁻¹) stay the
+        // reference's, as the student read them from the scene.
+        for key in ["A", "c", "A_inv", "kappa"] {
+            object[key] = o[key].clone();
+        }
+        if mistake == Mistake::ForwardMap
+            && let Some(map) = object.as_object_mut()
+        {
+            map.remove("normal");
+            map.remove("normal_wrong");
+            map.remove("e_object_lecture");
+        }
+        *o = object;
+        changed = true;
+    }
+    changed.then_some(p)
 }
 
 /// The pixel `[i, j]` of a trace.

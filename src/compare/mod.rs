@@ -104,7 +104,7 @@ pub struct CompareConfig {
     pub json: bool,
     /// Traces: quantities every pixel must carry, beyond the assignment's.
     pub require: Vec<String>,
-    /// The assignment (1–6) whose rules apply.
+    /// The assignment (1–7) whose rules apply.
     pub assignment: Option<u32>,
 }
 

@@ -776,3 +776,73 @@ fn panel(c: &mut Canvas, area: (f32, f32, f32, f32), title: &str, p: &Panel, nam
     }
     c.label_region(None);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shapes::Parts;
+
+    #[test]
+    fn the_angle_is_accurate_at_small_angles_too() {
+        let a = DVec3::X;
+        for k in [1e-3f64, 1e-6, 1e-9] {
+            let b = DVec3::new(k.cos(), k.sin(), 0.0);
+            // acos(a·b) gives 0 for k = 1e-9 (a·b rounds to 1); atan2 keeps k.
+            let rel = (angle_degrees(a, b) - k.to_degrees()).abs() / k.to_degrees();
+            assert!(rel < 1e-12, "{k}: {rel}");
+        }
+        assert_eq!(angle_degrees(DVec3::X, DVec3::Y), 90.0);
+    }
+
+    #[test]
+    fn every_section_point_lies_on_its_unit_surface() {
+        let (a, b) = (DVec3::new(1.0, 2.0, 0.5).normalize(), DVec3::Z);
+        let b = (b - a * b.dot(a)).normalize();
+        for (shape, distance) in [
+            (Shape::Sphere, &(|q: DVec3| q.length() - 1.0) as &dyn Fn(DVec3) -> f64),
+            (Shape::Cube, &|q: DVec3| q.abs().max_element() - 1.0),
+            (Shape::Cylinder(Parts::ALL), &|q: DVec3| {
+                (q.x.hypot(q.z) - 1.0).max(q.y.abs() - 1.0)
+            }),
+            (Shape::Cone(Parts::ALL), &|q: DVec3| {
+                (q.x.hypot(q.z) - 0.5 * (1.0 - q.y)).max(-1.0 - q.y)
+            }),
+        ] {
+            let points = unit_section(shape, a, b);
+            assert_eq!(points.len(), 720, "{shape:?}");
+            for q in points {
+                // The robust tests' t carries a few roundings of f64.
+                assert!(distance(q).abs() < 1e-12, "{shape:?}: {q}");
+                assert!(q.dot(a.cross(b)).abs() < 1e-12, "{shape:?}: off the plane");
+            }
+        }
+    }
+
+    #[test]
+    fn the_teaching_rays_right_normal_is_perpendicular_to_the_surface_and_the_wrong_is_not() {
+        let (placed, e, D) = teaching_example();
+        let o = PlacedAt::<f64>::new(&placed);
+        let (ObjectTrace::Placed(p), Some(hit)) = placed_trace(0, &o, e, D) else {
+            panic!("the teaching ray hits")
+        };
+        let (n1, N, W) = (
+            vec_of(&p.normal_object.unwrap()),
+            vec_of(&p.normal.unwrap()),
+            vec_of(&p.normal_wrong.unwrap()),
+        );
+        let A = glam::DMat3::from_mat4(placed.matrix);
+        // Two tangents of the unit sphere at p′, mapped as tangents map.
+        let t1 = n1.any_orthonormal_vector();
+        let t2 = n1.cross(t1);
+        let mut lean = 0.0f64;
+        for t in [A * t1, A * t2] {
+            assert!(N.dot(t).abs() < 1e-12 * t.length());
+            lean = lean.max(W.dot(t).abs() / t.length());
+        }
+        // The wrong normal leans off the surface: sin 22° ≈ 0.37 along some tangent.
+        assert!(lean > 0.3, "{lean}");
+        assert!(hit.t.0 > 0.0);
+        let angle = angle_degrees(N, W);
+        assert!((22.0..22.3).contains(&angle), "{angle}: the module's doc says 22°");
+    }
+}

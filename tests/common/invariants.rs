@@ -511,7 +511,7 @@ pub fn check_compare_bytes(reference: &[u8], submission: &[u8], assignment: Opti
 
 /// The cargo-fuzz target's input, `[rules][reference length, u32 LE][reference]
 /// [submission]`, into [`check_compare_bytes`]; `rules` picks no rules (0) or an
-/// assignment's (1–6).
+/// assignment's (1–7).
 pub fn check_compare_input(data: &[u8]) -> bool {
     let Some((&rules, rest)) = data.split_first() else {
         return false;
@@ -521,7 +521,7 @@ pub fn check_compare_input(data: &[u8]) -> bool {
     };
     let len = (u32::from_le_bytes(*len) as usize).min(rest.len());
     let (reference, submission) = rest.split_at(len);
-    let assignment = match rules % 7 {
+    let assignment = match rules % 8 {
         0 => None,
         n => Some(u32::from(n)),
     };

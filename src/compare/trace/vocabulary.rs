@@ -72,6 +72,14 @@ pub const OBJECT_QUANTITIES: &[(&str, &str)] = &[
         "t",
         "the kept t: the smallest root > 0, or tnear (tfar from inside); none when tnear > tfar or tfar < 0",
     ),
+    (
+        "normal_object",
+        "n′: the unit shape's outward normal at p′ = e′ + t·D′",
+    ),
+    (
+        "normal",
+        "N = A⁻ᵀn′ / |A⁻ᵀn′|: the normal back by the inverse transpose, not by A",
+    ),
 ];
 
 /// The closing quantities: the nearest hit and the pixel's colour.
