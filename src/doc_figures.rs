@@ -149,6 +149,20 @@ pub const RUNS: &[DocRun] = &[
         keep: &["render.png", "render.lecture.png"],
     },
     DocRun {
+        dir: "transform",
+        args: &["--stage", "transform", "--scene", "scenes/iv/ellipsoids.iv"],
+        keep: &[
+            "transform.spaces.png",
+            "transform.normals.png",
+            "transform.json",
+        ],
+    },
+    DocRun {
+        dir: "transform-teaching",
+        args: &["--stage", "transform"],
+        keep: &["transform.spaces.png"],
+    },
+    DocRun {
         dir: "render-far-sphere",
         args: &[
             "--stage",

@@ -611,14 +611,12 @@ impl<T: Real> PixelTrace<T> {
                         row(&mut t, "n′ (unit shape's normal)", &n1);
                         row(&mut t, "N = A⁻ᵀn′ / |…|  (used)", &n);
                         row(&mut t, "A·n′ / |…|  (wrong)", &w);
-                        let [n, w] = [n, w].map(|v| glam::DVec3::from_array(v.0.map(|x| x.0.to_f64())));
+                        let [n, w] =
+                            [n, w].map(|v| glam::DVec3::from_array(v.0.map(|x| x.0.to_f64())));
                         row(
                             &mut t,
                             "angle between them",
-                            &format!(
-                                "{}°",
-                                crate::stages::transform::angle_degrees(n, w) as f32
-                            ),
+                            &format!("{}°", crate::stages::transform::angle_degrees(n, w) as f32),
                         );
                     }
                 }

@@ -159,6 +159,24 @@ fn mistakes_of(n: u32) -> Vec<(Mistake, &'static str)> {
                 "likely mistake: a box behind the eye is hit: you test tnear ≤ tfar without tfar ≥ 0",
             ));
         }
+        7 => {
+            out.extend(ray);
+            out.extend([
+                (
+                    Mistake::NormalByA,
+                    "likely mistake: the normal mapped by A, like a tangent",
+                ),
+                (Mistake::DObjectNormalised, "likely mistake: D′ normalised"),
+                (
+                    Mistake::NoTranslation,
+                    "likely mistake: the translation forgotten",
+                ),
+                (
+                    Mistake::ForwardMap,
+                    "likely mistake: the ray mapped by M instead of M⁻¹",
+                ),
+            ]);
+        }
         // The image: some mistakes have a name, others only show as wrong pixels.
         6 => {
             return vec![
@@ -189,7 +207,11 @@ fn mistakes_of(n: u32) -> Vec<(Mistake, &'static str)> {
 #[test]
 fn every_handout_passes_a_right_solution_and_fails_each_usual_mistake() {
     let handouts = handouts();
-    assert_eq!(handouts.len(), 6, "one handout per lecture step");
+    assert_eq!(
+        handouts.len(),
+        7,
+        "one handout per lecture step, and the first lab's"
+    );
     for handout in &handouts {
         let n = number(handout);
         let name = handout.file_name().unwrap().to_string_lossy().to_string();
@@ -291,6 +313,7 @@ fn every_handout_passes_a_right_solution_and_fails_each_usual_mistake() {
             2 => ("direction_lectur", "direction_lecture"),
             3 => ("cprime", "c_prime"),
             4 => ("Y", "y"),
+            7 => ("D_objet", "D_object"),
             _ => ("tfarr", "tfar"),
         };
         let misspelt = String::from_utf8(right.clone())
@@ -378,6 +401,17 @@ fn the_bonus_commands_grade_a_students_bonus() {
         keep(&[[2, 2], [2, 1]], t_only),
     );
     std::fs::write(d.join("submission/a5-corner.jsonl"), a5).unwrap();
+    // Assignment 7: the flat ellipsoid's normal, right by the inverse transpose.
+    let a7 = each_line(
+        &solution(7, &scene("scenes/assignments/bonus_flat.toml"), &[]),
+        keep(&[[3, 3]], |mut v| {
+            for o in v["objects"].as_array_mut().unwrap() {
+                *o = serde_json::json!({"index": o["index"], "normal": o["normal"]});
+            }
+            v
+        }),
+    );
+    std::fs::write(d.join("submission/a7-flat.jsonl"), a7).unwrap();
     for handout in handouts() {
         for cmd in commands_under(&handout, Some("Bonus: hard cases")) {
             if !cmd.starts_with("tracer compare") {

@@ -144,8 +144,14 @@ fn pixel_picks_the_ray_and_a_scene_without_placed_objects_gets_the_teaching_elli
     // M = R_z(30°)·S(2, 0.6, 1): its first column is 2·(cos 30°, sin 30°, 0).
     let m = &v["M"];
     let c = 30f64.to_radians();
-    assert!((m[0][0].as_f64().unwrap() - 2.0 * c.cos()).abs() < 1e-12, "{m}");
-    assert!((m[1][0].as_f64().unwrap() - 2.0 * c.sin()).abs() < 1e-12, "{m}");
+    assert!(
+        (m[0][0].as_f64().unwrap() - 2.0 * c.cos()).abs() < 1e-12,
+        "{m}"
+    );
+    assert!(
+        (m[1][0].as_f64().unwrap() - 2.0 * c.sin()).abs() < 1e-12,
+        "{m}"
+    );
     let angle = v["angle_degrees"].as_f64().unwrap();
     assert!((20.0..25.0).contains(&angle), "{angle}");
     let exr = dir.path().join("out/transform.normals.exr");

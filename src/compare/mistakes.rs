@@ -206,9 +206,9 @@ impl Mistake {
                 }
                 if changed { vec![p] } else { Vec::new() }
             }
-            Mistake::NoTranslation | Mistake::ForwardMap => placed_mistaken(self, r)
-                .into_iter()
-                .collect(),
+            Mistake::NoTranslation | Mistake::ForwardMap => {
+                placed_mistaken(self, r).into_iter().collect()
+            }
             Mistake::HalfPixel
             | Mistake::UvSwapped
             | Mistake::UNotNormalised
@@ -380,7 +380,12 @@ fn placed_of(o: &Value, matrix: impl Fn(DMat3, DVec3) -> DMat4) -> Option<Placed
         "cone" => Shape::Cone(Parts::ALL),
         _ => return None,
     };
-    let rows: Vec<DVec3> = o.get("A")?.as_array()?.iter().map(vector).collect::<Option<_>>()?;
+    let rows: Vec<DVec3> = o
+        .get("A")?
+        .as_array()?
+        .iter()
+        .map(vector)
+        .collect::<Option<_>>()?;
     let [r0, r1, r2] = rows.as_slice() else {
         return None;
     };

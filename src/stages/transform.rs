@@ -182,14 +182,18 @@ fn summarise<T: Real>(
 /// × 1 and turned 30° about z, and a ray in the plane z = 0 that meets its upper flank,
 /// where the wrong normal leans 22° off the right one.
 pub fn teaching_example() -> (Placed, DVec3, DVec3) {
-    let M = DMat4::from_rotation_z(30f64.to_radians())
-        * DMat4::from_scale(DVec3::new(2.0, 0.6, 1.0));
+    let M =
+        DMat4::from_rotation_z(30f64.to_radians()) * DMat4::from_scale(DVec3::new(2.0, 0.6, 1.0));
     let placed = Placed {
         shape: Shape::Sphere,
         matrix: M,
         color: DVec3::new(0.8, 0.5, 0.3),
     };
-    (placed, DVec3::new(-3.0, 3.0, 0.0), DVec3::new(1.0, -0.8, 0.0))
+    (
+        placed,
+        DVec3::new(-3.0, 3.0, 0.0),
+        DVec3::new(1.0, -0.8, 0.0),
+    )
 }
 
 /// The ray the figure and `transform.json` show.
@@ -276,10 +280,7 @@ pub fn run<T: Element>(
         })
     };
     vec![
-        Artifact::figure(
-            "transform.spaces.png",
-            spaces_figure(&case, &trace, angle),
-        ),
+        Artifact::figure("transform.spaces.png", spaces_figure(&case, &trace, angle)),
         Artifact::exr_of("transform.normals.exr", exr),
         Artifact::figure(
             "transform.normals.png",
@@ -512,7 +513,11 @@ struct Panel {
 /// `transform.spaces.png`: the world panel and the object panel of one ray, each the
 /// section of the solid by the plane through the ray and the object's centre (in object
 /// space the plane's preimage, through the unit shape's centre), the numbers below.
-fn spaces_figure<T: Real>(case: &Case<T>, trace: &PlacedTrace<T>, angle: Option<f64>) -> draw::Figure {
+fn spaces_figure<T: Real>(
+    case: &Case<T>,
+    trace: &PlacedTrace<T>,
+    angle: Option<f64>,
+) -> draw::Figure {
     let M = case.placed.matrix;
     let A = glam::DMat3::from_mat4(M);
     let Ainv = A.inverse();
@@ -571,9 +576,7 @@ fn spaces_figure<T: Real>(case: &Case<T>, trace: &PlacedTrace<T>, angle: Option<
     let (w, h) = (1400u32, 940u32);
     let mut cv = Canvas::new(w, h);
     let source = match (case.source, case.pixel) {
-        ("teaching", _) => {
-            "a teaching example (this scene has no transformed object)".to_string()
-        }
+        ("teaching", _) => "a teaching example (this scene has no transformed object)".to_string(),
         (source, Some((i, j))) => format!("pixel ({i}, {j}), chosen by {source}"),
         (source, None) => source.to_string(),
     };
@@ -603,7 +606,8 @@ fn spaces_figure<T: Real>(case: &Case<T>, trace: &PlacedTrace<T>, angle: Option<
     );
 
     // The numbers, at the run's precision, under each panel.
-    let opt = |x: Option<crate::trace::Num<T>>| x.map_or("none".to_string(), |x| fmt_t(x.0.to_f64()));
+    let opt =
+        |x: Option<crate::trace::Num<T>>| x.map_or("none".to_string(), |x| fmt_t(x.0.to_f64()));
     let rows = |name: &str, r: &[crate::trace::Vec3Num<T>; 3]| {
         r.iter()
             .enumerate()
@@ -613,16 +617,27 @@ fn spaces_figure<T: Real>(case: &Case<T>, trace: &PlacedTrace<T>, angle: Option<
     let mut left = vec!["M: p = A·p′ + c".to_string()];
     left.extend(rows("A", &trace.A));
     left.extend([
-        format!("c = {}   κ(A) = ‖A‖∞‖A⁻¹‖∞ = {}", v3(&trace.c), fmt_num(trace.kappa)),
+        format!(
+            "c = {}   κ(A) = ‖A‖∞‖A⁻¹‖∞ = {}",
+            v3(&trace.c),
+            fmt_num(trace.kappa)
+        ),
         format!("e = {}   D = {}", draw::fmt_vec(e), draw::fmt_vec(D)),
-        format!("t = {}   (the robust form; lecture forms: {})", opt(trace.t), opt(trace.t_lecture)),
+        format!(
+            "t = {}   (the robust form; lecture forms: {})",
+            opt(trace.t),
+            opt(trace.t_lecture)
+        ),
     ]);
     if let (Some(t), Some(N), Some(W)) = (t, N, W) {
         left.push(format!("p = e + t·D = {}", draw::fmt_vec(e + D * t)));
         left.push(format!("N = A⁻ᵀn′/|A⁻ᵀn′| = {}  (used)", draw::fmt_vec(N)));
         left.push(format!("A·n′/|A·n′| = {}  (wrong)", draw::fmt_vec(W)));
         if let Some(angle) = angle {
-            left.push(format!("the wrong normal is {}° off the right one", fmt_t(angle)));
+            left.push(format!(
+                "the wrong normal is {}° off the right one",
+                fmt_t(angle)
+            ));
         }
     }
     let mut right = vec!["M⁻¹: p′ = A⁻¹(p − c)".to_string()];
@@ -656,7 +671,10 @@ fn spaces_figure<T: Real>(case: &Case<T>, trace: &PlacedTrace<T>, angle: Option<
                 draw::fmt_vec(e1 + D1 * t),
                 trace.surface.as_deref().unwrap_or("the surface")
             ));
-            right.push(format!("n′ = {}  (the unit shape's normal)", draw::fmt_vec(n1)));
+            right.push(format!(
+                "n′ = {}  (the unit shape's normal)",
+                draw::fmt_vec(n1)
+            ));
         }
         _ => right.push("no hit: the ray misses the unit shape".to_string()),
     }
@@ -713,7 +731,12 @@ fn panel(c: &mut Canvas, area: (f32, f32, f32, f32), title: &str, p: &Panel, nam
     let mut points: Vec<DVec3> = p.boundary.iter().map(|&q| rel(q)).collect();
     points.extend(p.hit.map(rel));
     points.extend([rel(start), rel(end)]);
-    let view = View::fit(p.a, p.b, &points, (x0 + 30.0, y0 + 44.0, w - 60.0, h - 70.0));
+    let view = View::fit(
+        p.a,
+        p.b,
+        &points,
+        (x0 + 30.0, y0 + 44.0, w - 60.0, h - 70.0),
+    );
     let at = |q: DVec3| view.project(rel(q));
     let outline: Vec<Pt> = p.boundary.iter().map(|&q| at(q)).collect();
     if outline.len() >= 3 {
@@ -725,7 +748,12 @@ fn panel(c: &mut Canvas, area: (f32, f32, f32, f32), title: &str, p: &Panel, nam
     c.line(at(start), at(end), palette::RAY, 2.0);
     let (s, d) = (at(start), view.project_vector(Dn));
     let dl = (d.0.hypot(d.1)).max(1e-6);
-    c.arrow(s, (s.0 + d.0 / dl * 40.0, s.1 + d.1 / dl * 40.0), palette::RAY, 2.4);
+    c.arrow(
+        s,
+        (s.0 + d.0 / dl * 40.0, s.1 + d.1 / dl * 40.0),
+        palette::RAY,
+        2.4,
+    );
     if eye_near {
         c.disc(s, 4.5, palette::POINT, 255);
         c.label(s, (-1.0, -1.0), 6.0, 13.0, palette::INK, names.0);
@@ -757,7 +785,12 @@ fn panel(c: &mut Canvas, area: (f32, f32, f32, f32), title: &str, p: &Panel, nam
             let l = v.0.hypot(v.1);
             if l > 1e-9 {
                 let (tx, ty) = (-v.1 / l * 70.0, v.0 / l * 70.0);
-                c.dashed((hq.0 - tx, hq.1 - ty), (hq.0 + tx, hq.1 + ty), palette::GREY, 1.2);
+                c.dashed(
+                    (hq.0 - tx, hq.1 - ty),
+                    (hq.0 + tx, hq.1 + ty),
+                    palette::GREY,
+                    1.2,
+                );
             }
         }
         for (color, n, label) in &p.normals {
@@ -799,7 +832,10 @@ mod tests {
         let (a, b) = (DVec3::new(1.0, 2.0, 0.5).normalize(), DVec3::Z);
         let b = (b - a * b.dot(a)).normalize();
         for (shape, distance) in [
-            (Shape::Sphere, &(|q: DVec3| q.length() - 1.0) as &dyn Fn(DVec3) -> f64),
+            (
+                Shape::Sphere,
+                &(|q: DVec3| q.length() - 1.0) as &dyn Fn(DVec3) -> f64,
+            ),
             (Shape::Cube, &|q: DVec3| q.abs().max_element() - 1.0),
             (Shape::Cylinder(Parts::ALL), &|q: DVec3| {
                 (q.x.hypot(q.z) - 1.0).max(q.y.abs() - 1.0)
@@ -843,6 +879,9 @@ mod tests {
         assert!(lean > 0.3, "{lean}");
         assert!(hit.t.0 > 0.0);
         let angle = angle_degrees(N, W);
-        assert!((22.0..22.3).contains(&angle), "{angle}: the module's doc says 22°");
+        assert!(
+            (22.0..22.3).contains(&angle),
+            "{angle}: the module's doc says 22°"
+        );
     }
 }

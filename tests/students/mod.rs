@@ -1,4 +1,4 @@
-//! Independent student solutions to the six assignments of `docs/assignments/`,
+//! Independent student solutions to the seven assignments of `docs/assignments/`,
 //! written from the handouts only (plain `f64`, the lecture's formulas), with the
 //! classic mistakes of the lecture available as switches.
 //!
@@ -12,6 +12,7 @@ mod a3;
 mod a4;
 mod a5;
 mod a6;
+mod a7;
 mod camera;
 pub mod float;
 mod json;
@@ -38,10 +39,18 @@ pub enum Mistake {
     LargerRoot,
     /// Box: hit when tnear ≤ tfar, without the tfar ≥ 0 test.
     NoTfarCheck,
+    /// Transform: the normal mapped by A like a tangent, N = A·n′/|A·n′|, instead of A⁻ᵀn′.
+    NormalByA,
+    /// Transform: D′ = A⁻¹D normalised; t is then along the unit D′ (both reported so).
+    DObjectNormalised,
+    /// Transform: e′ = A⁻¹e, the translation c forgotten; everything after follows from that e′.
+    NoTranslation,
+    /// Transform: the ray mapped by M instead of M⁻¹, e′ = A·e + c and D′ = A·D; everything after follows.
+    ForwardMap,
 }
 
 /// Assignment `n`'s submission for the scene text `scene` (TOML), with `mistakes` applied
-/// (empty: a correct solution). For 1–5: the JSON Lines file contents the handout asks for.
+/// (empty: a correct solution). For 1–5 and 7: the JSON Lines file contents the handout asks for.
 /// For 6: the PPM file bytes (P3 ASCII when `p3` is true, else P6 binary).
 #[allow(dead_code)]
 pub fn submission(n: u32, scene: &str, mistakes: &[Mistake], p3: bool) -> Vec<u8> {
@@ -53,6 +62,7 @@ pub fn submission(n: u32, scene: &str, mistakes: &[Mistake], p3: bool) -> Vec<u8
         4 => a4::submission(&scene, mistakes),
         5 => a5::submission(&scene, mistakes),
         6 => a6::submission(&scene, mistakes, p3),
+        7 => a7::submission(&scene, mistakes),
         _ => panic!("there is no assignment {n}"),
     }
 }

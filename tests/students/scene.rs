@@ -13,16 +13,27 @@ pub struct CameraSpec {
     pub aspect: f64,
 }
 
+/// Assignment 7's placement of a unit shape: scale, then rotate, then translate.
+pub struct Transform {
+    pub scale: V3,
+    /// The rotation's axis (not necessarily unit) and its angle in degrees.
+    pub axis: V3,
+    pub angle: f64,
+    pub translate: V3,
+}
+
 pub struct Sphere {
     pub center: V3,
     pub radius: f64,
     pub color: V3,
+    pub transform: Option<Transform>,
 }
 
 pub struct AaBox {
     pub min: V3,
     pub max: V3,
     pub color: V3,
+    pub transform: Option<Transform>,
 }
 
 pub struct Scene {
@@ -62,6 +73,28 @@ fn tables<'a>(t: &'a Table, key: &str) -> Vec<&'a Table> {
     }
 }
 
+/// `transform = { scale = [..], rotate = { axis = [..], angle = .. }, translate = [..] }`,
+/// every part optional (the identity when left out).
+fn transform(t: &Table) -> Option<Transform> {
+    let tr = t
+        .get("transform")?
+        .as_table()
+        .expect("transform must be a table");
+    let mut axis = [0.0, 0.0, 1.0];
+    let mut angle = 0.0;
+    if let Some(r) = tr.get("rotate") {
+        let r = r.as_table().expect("rotate must be a table");
+        axis = vec3_or(r, "axis", axis);
+        angle = number_or(r, "angle", 0.0);
+    }
+    Some(Transform {
+        scale: vec3_or(tr, "scale", [1.0, 1.0, 1.0]),
+        axis,
+        angle,
+        translate: vec3_or(tr, "translate", [0.0, 0.0, 0.0]),
+    })
+}
+
 fn camera(t: &Table) -> CameraSpec {
     let resolution = match t.get("resolution") {
         Some(v) => {
@@ -97,6 +130,7 @@ impl Scene {
                 center: vec3(&s["center"]),
                 radius: number(&s["radius"]),
                 color: vec3_or(s, "color", DEFAULT_COLOR),
+                transform: transform(s),
             })
             .collect();
         let boxes = tables(&root, "box")
@@ -105,6 +139,7 @@ impl Scene {
                 min: vec3(&b["min"]),
                 max: vec3(&b["max"]),
                 color: vec3_or(b, "color", DEFAULT_COLOR),
+                transform: transform(b),
             })
             .collect();
         Scene {
