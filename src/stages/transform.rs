@@ -115,9 +115,10 @@ pub struct AngleSummary {
     pub chosen: Option<(usize, f64)>,
 }
 
-/// [`AngleSummary`] over every pixel, in parallel; the same for any thread count (each
-/// band's result is combined in band order, and the sums are of `f64` angles in a fixed
-/// tree, by rayon's deterministic `reduce` over indexed chunks).
+/// [`AngleSummary`] over every pixel, in parallel; the same for any thread count: each
+/// band of rows is summed alone, and the bands' results are combined one after another
+/// in band order (a parallel `reduce` would add the `f64` sums in a tree that follows
+/// the work stealing).
 fn summarise<T: Real>(
     flat: &RenderScene<T>,
     plane: &ImagePlane<T>,
@@ -142,7 +143,7 @@ fn summarise<T: Real>(
     };
     let n = hits.t.len();
     let chunk = (render::BAND_ROWS * hits.X as usize).max(1);
-    let acc = (0..n.div_ceil(chunk))
+    let bands: Vec<Acc> = (0..n.div_ceil(chunk))
         .into_par_iter()
         .map(|c| {
             let mut a = Acc::default();
@@ -159,13 +160,14 @@ fn summarise<T: Real>(
             }
             a
         })
-        .reduce(Acc::default, |a, b| Acc {
-            n: a.n + b.n,
-            sum: a.sum + b.sum,
-            max: a.max.max(b.max),
-            facing: better(a.facing, b.facing),
-            any: better(a.any, b.any),
-        });
+        .collect();
+    let acc = bands.into_iter().fold(Acc::default(), |a, b| Acc {
+        n: a.n + b.n,
+        sum: a.sum + b.sum,
+        max: a.max.max(b.max),
+        facing: better(a.facing, b.facing),
+        any: better(a.any, b.any),
+    });
     AngleSummary {
         placed_pixels: acc.n,
         max_angle: acc.max,
@@ -417,10 +419,11 @@ fn normals_image<T: Real>(
         .collect();
     let img = image::RgbImage::from_raw(hits.X, hits.Y, rgb).expect("one RGB triple per pixel");
     let scale = (summary.placed_pixels > 0).then_some(scale);
-    draw::framed_image(
+    // The sidebar: the colour bar and its swatch (300 px), then four lines of numbers.
+    draw::framed_image_tall(
         &img,
         "transform: the angle between the wrong normal A·n′ and the right one A⁻ᵀn′",
-        260,
+        (260, 400),
         |c, x, y| {
             draw::colour_bar(
                 c,
@@ -432,7 +435,7 @@ fn normals_image<T: Real>(
             );
             c.paragraph(
                 x,
-                y + 320.0,
+                y + 318.0,
                 12.0,
                 palette::GREY,
                 &[
