@@ -442,4 +442,22 @@ fn the_transform_families_separate_the_forms() {
             .count(),
         4
     );
+    // The normal: the robust form's within 1e-9° in f64 and 0.01° in f32 (the rounding
+    // of A⁻ᵀ and of the hit); far away the lecture's t error tilts its normal 100 times
+    // more; the flat ellipsoid's quadric gradient, κ² = 10⁶ apart, is the worst in f32.
+    let normal = |f: &Family, id: &str, p: &str| row(f, id, p).normal_degrees.unwrap();
+    for f in report.families.iter().filter(|f| f.stage == "transform") {
+        for (p, most) in [("f32", 1e-2), ("f64", 1e-9)] {
+            let n = normal(f, "transform.robust", p);
+            assert!(n.count > 0 && n.max < most, "{} {p}: {n:?}", f.name);
+        }
+    }
+    assert!(
+        normal(far, "transform.lecture", "f32").p99
+            > 100.0 * normal(far, "transform.robust", "f32").p99
+    );
+    assert!(
+        normal(flat, "transform.quadric", "f32").p99
+            > 10.0 * normal(flat, "transform.robust", "f32").p99
+    );
 }

@@ -249,6 +249,9 @@ pub struct Row {
     ///
     /// [`AUTO_K`]: crate::precision::AUTO_K
     pub bound_ratio: Option<ErrorStats>,
+    /// For the transform rows: the angle in degrees between the form's normal at its hit
+    /// and the reference's at the reference's hit, where both hit outside the band.
+    pub normal_degrees: Option<ErrorStats>,
 }
 
 /// One family of cases and every form measured on it.
@@ -420,6 +423,7 @@ fn sphere_rows<T: Real>(cases: &[SphereCase], timing: Timing, forms: &[FormName]
                 tests_per_ray: None,
                 identical_to_teaching_loop: None,
                 bound_ratio: (T::NAME == "f32").then(|| ErrorStats::of(&ratio)),
+                normal_degrees: None,
             }
         })
         .collect()
@@ -518,6 +522,7 @@ fn box_rows<T: Real>(cases: &[BoxCase], timing: Timing, forms: &[FormName]) -> V
                 tests_per_ray: None,
                 identical_to_teaching_loop: None,
                 bound_ratio: (T::NAME == "f32").then(|| ErrorStats::of(&ratio)),
+                normal_degrees: None,
             }
         })
         .collect()
@@ -621,6 +626,7 @@ fn ray_rows<T: Real>(cases: &[RayCase], timing: Timing, forms: &[FormName]) -> V
                 tests_per_ray: None,
                 identical_to_teaching_loop: None,
                 bound_ratio: None,
+                normal_degrees: None,
             }
         })
         .collect()
@@ -700,6 +706,7 @@ fn render_rows<T: Element>(scene: &Scene, timing: Timing, forms: &[FormName]) ->
                 tests_per_ray: Some(cost.tests_per_ray()),
                 identical_to_teaching_loop: identical,
                 bound_ratio: None,
+                normal_degrees: None,
             }
         })
         .collect()
@@ -1177,6 +1184,38 @@ pub fn markdown(report: &Report) -> String {
                 sci(b.median),
                 sci(b.p99),
                 sci(b.max)
+            );
+        }
+        let _ = writeln!(md);
+    }
+    let normal_rows: Vec<(&Family, &Row, &ErrorStats)> = report
+        .families
+        .iter()
+        .flat_map(|f| f.rows.iter().map(move |r| (f, r)))
+        .filter_map(|(f, r)| Some((f, r, r.normal_degrees.as_ref()?)))
+        .filter(|(_, _, n)| n.count > 0)
+        .collect();
+    if !normal_rows.is_empty() {
+        let _ = writeln!(
+            md,
+            "## The normal of a placed object\n\n\
+             The angle, in degrees, between each form's normal at its own hit and the \
+             reference's at the reference's hit, where both hit outside the band. The lecture \
+             and robust forms take the unit shape's normal at their hit back by `A⁻ᵀ`; the \
+             quadric's is its gradient `Q(p − c)`.\n\n\
+             | family | form | precision | hits | median | p99 | max |\n|---|---|---|---|---|---|---|"
+        );
+        for (f, r, n) in normal_rows {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {} | {} | {} |",
+                cell(&f.name),
+                cell(&r.form),
+                r.precision,
+                n.count,
+                sci(n.median),
+                sci(n.p99),
+                sci(n.max)
             );
         }
         let _ = writeln!(md);

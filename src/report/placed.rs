@@ -13,11 +13,11 @@ use serde_json::json;
 
 use super::suites::{Rng, SEED, Suite};
 use super::{Accuracy, FormName, Row, Timing, selected, speed};
-use crate::measure::{Judged, Tally};
+use crate::measure::{ErrorStats, Judged, Tally};
 use crate::precision::{Real, Vector3, widen};
 use crate::scene::{Placed, Shape};
 use crate::shapes::placed::{
-    PlacedAt, ellipsoid_quadric, in_band, placed_hit, placed_lecture, quadric_rows,
+    PlacedAt, ellipsoid_quadric, in_band, placed_hit, placed_lecture, placed_normal, quadric_rows,
     surface_distance,
 };
 
@@ -182,6 +182,21 @@ pub fn placed_rows<T: Real>(cases: &[PlacedCase], timing: Timing, forms: &[FormN
         })
         .collect();
     let t_min = T::ZERO;
+    // Each form's normal where it hits at `t`: the unit shape's, back by `A⁻ᵀ`; the
+    // quadric's gradient `Q(p − c)`.
+    let normal = |form: &str, (e, D, o, q): &PlacedInput<T>, t: T| -> DVec3 {
+        if form == "quadric" {
+            let f = *e + *D * t - o.placement.c;
+            DVec3::new(
+                q[0].dot(f).to_f64(),
+                q[1].dot(f).to_f64(),
+                q[2].dot(f).to_f64(),
+            )
+            .normalize()
+        } else {
+            placed_normal(o, *e, *D, t).to_dvec3()
+        }
+    };
     let run = |form: &str, (e, D, o, q): &PlacedInput<T>| -> Option<T> {
         match form {
             "lecture" => placed_lecture(o, *e, *D, t_min),
@@ -197,6 +212,7 @@ pub fn placed_rows<T: Real>(cases: &[PlacedCase], timing: Timing, forms: &[FormN
             continue;
         }
         let mut tally = Tally::default();
+        let mut normals = Vec::new();
         for x in &rounded {
             let (e, D, o, _) = x;
             let reference = o.widen();
@@ -205,6 +221,13 @@ pub fn placed_rows<T: Real>(cases: &[PlacedCase], timing: Timing, forms: &[FormN
             let t = run(form, x);
             let band = in_band(o, &reference, *e, *D, e_ref, D_ref);
             let surface = t.map(|t| surface_distance::<T>(*e + *D * t, &reference));
+            if let (Some(t), Some(t_ref), false) = (t, t_ref, band) {
+                let n_ref = placed_normal(&reference, e_ref, D_ref, t_ref).to_dvec3();
+                normals.push(crate::stages::transform::angle_degrees(
+                    normal(form, x, t),
+                    n_ref,
+                ));
+            }
             tally.add(&Judged::of::<T>(
                 t.map(T::to_f64),
                 t_ref.map(|t| t.to_f64()),
@@ -228,6 +251,7 @@ pub fn placed_rows<T: Real>(cases: &[PlacedCase], timing: Timing, forms: &[FormN
             tests_per_ray: None,
             identical_to_teaching_loop: None,
             bound_ratio: None,
+            normal_degrees: Some(ErrorStats::of(&normals)),
         });
     }
     out
