@@ -162,13 +162,22 @@ fn pixel_picks_the_ray_and_a_scene_without_placed_objects_gets_the_teaching_elli
 #[test]
 fn the_stages_files_are_the_same_for_any_thread_count_and_kernel() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = repo("scenes/iv/lab_final.iv");
+    // At its own 512 × 512, so that the pixels fall into many bands of rows, summed on as
+    // many threads (a sum in a tree that follows the work stealing differs in its last
+    // bits from 2 threads to 4).
+    let scene = repo("scenes/iv/ellipsoids.iv");
     let mut outputs = Vec::new();
-    for (threads, kernel) in [("1", "scalar"), ("2", "auto"), ("3", "simd")] {
+    for (threads, kernel) in [
+        ("1", "scalar"),
+        ("2", "auto"),
+        ("3", "simd"),
+        ("4", "auto"),
+        ("8", "simd"),
+    ] {
         let out = format!("out-{threads}-{kernel}");
         let o = std::process::Command::new(env!("CARGO_BIN_EXE_tracer"))
             .args(["--scene", scene.to_str().unwrap(), "--stage", "transform"])
-            .args(["--size", "200x150", "--kernel", kernel, "--out", &out])
+            .args(["--kernel", kernel, "--out", &out])
             .env("RAYON_NUM_THREADS", threads)
             .current_dir(dir.path())
             .output()
@@ -195,6 +204,50 @@ fn the_stages_files_are_the_same_for_any_thread_count_and_kernel() {
             "transform.spaces.png"
         ]
     );
-    assert_eq!(outputs[0], outputs[1]);
-    assert_eq!(outputs[0], outputs[2]);
+    for other in &outputs[1..] {
+        assert_eq!(&outputs[0], other);
+    }
+}
+
+#[test]
+fn in_f64_too_the_json_holds_the_trace_to_the_last_digit() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = repo("scenes/assignments/a7_transform.toml");
+    let o = tracer(
+        dir.path(),
+        &[
+            "--scene",
+            scene.to_str().unwrap(),
+            "--precision",
+            "f64",
+            "--stage",
+            "transform",
+            "--pixels",
+            "all",
+            "--out",
+            "out",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("out/transform.json")).unwrap(),
+    )
+    .unwrap();
+    let pixel = &v["case"]["pixel"];
+    let traces = std::fs::read_to_string(dir.path().join("out/pixels.jsonl")).unwrap();
+    let line = traces
+        .lines()
+        .map(|l| serde_json::from_str::<Value>(l).unwrap())
+        .find(|t| &t["pixel"] == pixel)
+        .unwrap();
+    let index = &v["object"]["index"];
+    let object = line["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|o| &o["index"] == index)
+        .unwrap();
+    // Each number as text, as the files write it: one ulp apart would show.
+    let digits = |v: &Value| serde_json::to_string(v).unwrap();
+    assert_eq!(digits(&v["object"]), digits(object));
 }

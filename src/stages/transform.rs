@@ -43,6 +43,7 @@ use crate::draw::{self, Align, Canvas, Pt, Rgb, View, fmt_num, fmt_t, palette};
 use crate::output::{Artifact, ExrOf, colormap};
 use crate::precision::{Real, Vector3};
 use crate::scene::{Placed, Scene, Shape};
+use crate::shapes::Part;
 use crate::shapes::placed::{PlacedAt, placed_object_normal, unit_solve};
 use crate::trace::{ObjectTrace, PlacedTrace, placed_trace};
 
@@ -294,9 +295,11 @@ pub fn run<T: Element>(
 
 /// A trace's value as JSON with each number in the shortest digits of its own precision,
 /// as `--pixel --json` writes it (`0.1` for the `f32` nearest 0.1: through a `Value`
-/// directly, an `f32` would be widened first and written `0.10000000149011612`). Read
-/// back as `f64` and written again, the shortest digits of an `f32` are unchanged: a
-/// shorter decimal of the same `f64` would round to the same `f32` too.
+/// directly, an `f32` would be widened first and written `0.10000000149011612`). The
+/// text is read back exactly (serde_json's `float_roundtrip`): an `f64` is the same
+/// `f64`, and an `f32`'s shortest digits `d` become the `f64` nearest `d`, whose own
+/// shortest digits are `d` again (a shorter decimal of that `f64` would round to the same
+/// `f32` too, and `d` is the shortest).
 fn at_precision(x: &impl serde::Serialize) -> serde_json::Value {
     let text = serde_json::to_string(x).expect("a trace always serialises");
     serde_json::from_str(&text).expect("serde_json reads what it writes")
@@ -473,6 +476,95 @@ fn unit_section(shape: Shape, a1: DVec3, b1: DVec3) -> Vec<DVec3> {
         .collect()
 }
 
+/// Whether the unit shape draws its surface at the boundary point `q` (object space):
+/// a cylinder's or cone's part may be left out (Inventor's `parts`). A point of a cap has
+/// `|y| = 1` up to the few `f64` roundings of the section's `t` (under 1e-12, tested), so
+/// `1e-9` tells a cap from the side.
+fn drawn_at(shape: Shape, q: DVec3) -> bool {
+    const CAP: f64 = 1e-9;
+    let part = |top: bool| {
+        if q.y >= 1.0 - CAP && top {
+            Part::Top
+        } else if q.y <= -1.0 + CAP {
+            Part::Bottom
+        } else {
+            Part::Side
+        }
+    };
+    match shape {
+        Shape::Sphere | Shape::Cube => true,
+        Shape::Cylinder(parts) => parts.has(part(true)),
+        Shape::Cone(parts) => parts.has(part(false)),
+    }
+}
+
+/// The end of an arrow from `from` along `d` (pixels), shortened so that it stays `pad`
+/// inside `rect`.
+fn arrow_within(from: Pt, d: Pt, rect: (f32, f32, f32, f32), pad: f32) -> Pt {
+    let (x0, y0, w, h) = rect;
+    let mut s = 1.0f32;
+    for (p, v, lo, hi) in [
+        (from.0, d.0, x0 + pad, x0 + w - pad),
+        (from.1, d.1, y0 + pad, y0 + h - pad),
+    ] {
+        if v > 0.0 {
+            s = s.min(((hi - p) / v).max(0.0));
+        } else if v < 0.0 {
+            s = s.min(((lo - p) / v).max(0.0));
+        }
+    }
+    (from.0 + d.0 * s, from.1 + d.1 * s)
+}
+
+/// The inset of the two normals at the hit, seen along `N × W`: the tangent plane edge on,
+/// `N` perpendicular to it and `A·n′` at its true angle, which the panels show only in
+/// part (their plane holds the ray, not both normals).
+fn normals_inset(c: &mut Canvas, area: (f32, f32, f32, f32), N: DVec3, W: DVec3, angle: f64) {
+    let (x0, y0, w, h) = area;
+    c.stroke_rect(x0, y0, w, h, palette::LIGHT, 1.0);
+    c.text(
+        x0 + 8.0,
+        y0 + 18.0,
+        13.0,
+        palette::INK,
+        Align::Left,
+        "at the hit, seen along N × A·n′",
+    );
+    let tangent = W - N * W.dot(N);
+    let o = (x0 + w / 2.0, y0 + h - 34.0);
+    c.line((x0 + 14.0, o.1), (x0 + w - 14.0, o.1), palette::GREY, 1.4);
+    c.label(
+        (x0 + w - 14.0, o.1),
+        (0.0, 1.0),
+        4.0,
+        11.0,
+        palette::GREY,
+        "tangent plane",
+    );
+    let len = (h - 70.0).min(w / 2.0 - 20.0);
+    c.arrow(o, (o.0, o.1 - len), RIGHT, 2.4);
+    c.label((o.0, o.1 - len), (0.0, -1.0), 4.0, 12.0, RIGHT, "N");
+    if tangent.length() > 1e-12 {
+        // In the inset's frame: x along the tangent part of W, y along N.
+        let (x, y) = (W.dot(tangent.normalize()), W.dot(N));
+        let tip = (
+            o.0 + (x * f64::from(len)) as f32,
+            o.1 - (y * f64::from(len)) as f32,
+        );
+        c.arrow(o, tip, WRONG, 2.4);
+        c.label(
+            tip,
+            (1.0, 0.0),
+            4.0,
+            12.0,
+            WRONG,
+            &format!("A·n′, {}°", fmt_t(angle)),
+        );
+    } else {
+        c.label(o, (1.0, -1.0), 6.0, 12.0, WRONG, "A·n′ ∥ N here");
+    }
+}
+
 /// The unit shape's equation, for the object panel's title.
 fn unit_name(shape: Shape) -> &'static str {
     match shape {
@@ -506,6 +598,8 @@ struct Panel {
     /// A point of the plane every other point is drawn relative to (the object's centre).
     origin: DVec3,
     boundary: Vec<DVec3>,
+    /// Whether the surface at each boundary point is drawn (a cylinder's or cone's parts).
+    drawn: Vec<bool>,
     e: DVec3,
     D: DVec3,
     hit: Option<DVec3>,
@@ -541,6 +635,10 @@ fn spaces_figure<T: Real>(
     let bb = Ainv * b;
     let b1 = (bb - a1 * bb.dot(a1)).normalize();
     let section = unit_section(case.placed.shape, a1, b1);
+    let drawn: Vec<bool> = section
+        .iter()
+        .map(|&q| drawn_at(case.placed.shape, q))
+        .collect();
     let t = trace.t.map(|t| t.0.to_f64());
     let n1 = trace.normal_object.as_ref().map(vec_of);
     let N = trace.normal.as_ref().map(vec_of);
@@ -550,6 +648,7 @@ fn spaces_figure<T: Real>(
         b,
         origin: c,
         boundary: section.iter().map(|&q| c + A * q).collect(),
+        drawn: drawn.clone(),
         e,
         D,
         hit: t.map(|t| e + D * t),
@@ -568,6 +667,7 @@ fn spaces_figure<T: Real>(
         b: b1,
         origin: DVec3::ZERO,
         boundary: section,
+        drawn,
         e: e1,
         D: D1,
         hit: t.map(|t| e1 + D1 * t),
@@ -694,9 +794,18 @@ fn spaces_figure<T: Real>(
             (palette::RAY, "the ray, from the eye; the dot is the hit, at the same t in both panels".to_string()),
             (RIGHT, "the right normal, N = A⁻ᵀn′ (world) and n′ (object): perpendicular to the surface".to_string()),
             (WRONG, "the wrong normal A·n′: the normal mapped like a tangent; it leans off the surface".to_string()),
-            (palette::GREY, "dashed: the tangent at the hit; arrows are the normals' parts in the drawing's plane".to_string()),
+            (palette::GREY, "dashed: the tangent at the hit, and any part the object leaves out; the arrows are the normals' parts in the drawing's plane".to_string()),
         ],
     );
+    if let (Some(N), Some(W), Some(angle)) = (N, W, angle) {
+        normals_inset(
+            &mut cv,
+            (w as f32 - 240.0, h as f32 - 200.0, 220.0, 185.0),
+            N,
+            W,
+            angle,
+        );
+    }
     cv.into_figure()
 }
 
@@ -708,8 +817,9 @@ fn panel(c: &mut Canvas, area: (f32, f32, f32, f32), title: &str, p: &Panel, nam
     c.text(x0 + 10.0, y0 + 22.0, 15.0, palette::INK, Align::Left, title);
     c.label_region(Some((x0, y0, w, h)));
     let rel = |q: DVec3| q - p.origin;
-    // The window: the section and the hit, and the eye when it is near (within twice the
-    // section's size of its centre); a far eye is named at the ray's entry instead.
+    // The window: the section and the hit, and the eye when it is near (within three
+    // times the section's size of its centre); a far eye is named at the ray's entry
+    // instead.
     let size = p
         .boundary
         .iter()
@@ -734,17 +844,39 @@ fn panel(c: &mut Canvas, area: (f32, f32, f32, f32), title: &str, p: &Panel, nam
     let mut points: Vec<DVec3> = p.boundary.iter().map(|&q| rel(q)).collect();
     points.extend(p.hit.map(rel));
     points.extend([rel(start), rel(end)]);
-    let view = View::fit(
-        p.a,
-        p.b,
-        &points,
-        (x0 + 30.0, y0 + 44.0, w - 60.0, h - 70.0),
-    );
+    // Room for the normals' arrows at the hit: their parts in the plane, at a third of
+    // the section's size.
+    if let Some(q) = p.hit {
+        for (_, n, _) in &p.normals {
+            let inplane = p.a * n.dot(p.a) + p.b * n.dot(p.b);
+            points.push(rel(q) + inplane * (size / 3.0));
+        }
+    }
+    let plot = (x0 + 30.0, y0 + 44.0, w - 60.0, h - 70.0);
+    let view = View::fit(p.a, p.b, &points, plot);
     let at = |q: DVec3| view.project(rel(q));
     let outline: Vec<Pt> = p.boundary.iter().map(|&q| at(q)).collect();
     if outline.len() >= 3 {
         c.fill_polygon(&outline, SHAPE_FILL, 255);
-        c.polyline(&outline, true, palette::OBJECT, 1.6, None);
+        // The outline: solid where the surface is drawn, dashed where a part is left out.
+        let n = outline.len();
+        let mut k = 0;
+        while k < n {
+            let on = p.drawn[k];
+            let mut run = vec![outline[k]];
+            let mut m = k;
+            while m < n && p.drawn[m] == on {
+                m += 1;
+                run.push(outline[m % n]);
+            }
+            let (color, dash) = if on {
+                (palette::OBJECT, None)
+            } else {
+                (palette::GREY, Some(4.0))
+            };
+            c.polyline(&run, false, color, 1.6, dash);
+            k = m;
+        }
     }
     c.disc(at(p.origin), 2.5, palette::GREY, 255);
 
@@ -789,8 +921,8 @@ fn panel(c: &mut Canvas, area: (f32, f32, f32, f32), title: &str, p: &Panel, nam
             if l > 1e-9 {
                 let (tx, ty) = (-v.1 / l * 70.0, v.0 / l * 70.0);
                 c.dashed(
-                    (hq.0 - tx, hq.1 - ty),
-                    (hq.0 + tx, hq.1 + ty),
+                    arrow_within(hq, (-tx, -ty), plot, 2.0),
+                    arrow_within(hq, (tx, ty), plot, 2.0),
                     palette::GREY,
                     1.2,
                 );
@@ -803,7 +935,7 @@ fn panel(c: &mut Canvas, area: (f32, f32, f32, f32), title: &str, p: &Panel, nam
             let l = v.0.hypot(v.1);
             if l > 1e-9 {
                 let k = 80.0 * inplane as f32 / l;
-                let tip = (hq.0 + v.0 * k, hq.1 + v.1 * k);
+                let tip = arrow_within(hq, (v.0 * k, v.1 * k), plot, 18.0);
                 c.arrow(hq, tip, *color, 2.4);
                 c.label(tip, (v.0 / l, v.1 / l), 5.0, 13.0, *color, label);
             }
