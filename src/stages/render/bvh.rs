@@ -204,6 +204,47 @@ impl Frustum {
         let to_c = sub(c, self.e);
         self.planes.iter().any(|n| dot(*n, to_c) < -(r + margin))
     }
+
+    /// The placed object `o` lies outside one plane by more than `margin`. A point of the
+    /// unit solid `p′` is at `A·p′ + c`, at `n·(c − e) + (Aᵀn)·p′` along the plane's unit
+    /// normal `n`, whose greatest value over the solid is `n·(c − e)` plus the solid's
+    /// support `h(Aᵀn)` ([`Oriented::support`]): the exact test of the object's own shape,
+    /// where its axis-aligned box holds a turned object loosely (a flat disc at 45° fills
+    /// half its box).
+    #[inline]
+    fn excludes_oriented(&self, o: &Oriented, margin: f64) -> bool {
+        let to_c = sub(o.c, self.e);
+        self.planes.iter().any(|n| {
+            let m = o.cols.map(|col| dot(col, *n));
+            dot(*n, to_c) + o.support(m) < -margin
+        })
+    }
+}
+
+/// A placed object's own shape, for the frustum test: the columns of `A` (the run's
+/// rounded rows of `A`, in `f64`, as its bounds use them), its translation `c`, and the
+/// unit solid it lies in.
+#[derive(Clone, Copy, Debug)]
+struct Oriented {
+    cols: [[f64; 3]; 3],
+    c: [f64; 3],
+    bound: crate::shapes::transform::UnitBound,
+}
+
+impl Oriented {
+    /// The support function of the unit solid, `max p′·m` over it: `|m|` for the ball,
+    /// `|m|₁` for the cube, `√(m_x² + m_z²) + |m_y|` for the cylinder `x² + z² ≤ 1`,
+    /// `|y| ≤ 1` (which holds the cone too). Its `f64` roundings (a few units of `2⁻⁵³` of
+    /// `|m|`) are far inside the margin ([`MARGIN_ULPS`], point 0 of the module docs).
+    #[inline]
+    fn support(&self, m: [f64; 3]) -> f64 {
+        use crate::shapes::transform::UnitBound;
+        match self.bound {
+            UnitBound::Ball => dot(m, m).sqrt(),
+            UnitBound::Cube => m[0].abs() + m[1].abs() + m[2].abs(),
+            UnitBound::Cylinder => m[0].hypot(m[2]) + m[1].abs(),
+        }
+    }
 }
 
 /// One object as the BVH sees it.
@@ -220,6 +261,8 @@ struct Bound {
     radius: f64,
     /// The frustum-test margin.
     margin: f64,
+    /// A placed object's index in [`Bvh::oriented`], else `u32::MAX`.
+    oriented: u32,
 }
 
 impl Bound {
@@ -228,15 +271,22 @@ impl Bound {
     /// ([`TileView::t_min`]). A sphere's ball is the tighter bound (the box holds the
     /// ball): its box's corner farthest along a plane's normal lies `r·|n|₁ ≥ r` beyond
     /// the centre, and the box is no farther than the ball.
+    ///
+    /// A placed object passes its box's test and then its own shape's
+    /// ([`Frustum::excludes_oriented`]): the same planes and margin, so the same argument
+    /// (the module docs) that no hit is lost.
     #[inline(always)]
-    fn seen(&self, view: &TileView, grow: f64) -> Option<f64> {
+    fn seen(&self, view: &TileView, grow: f64, oriented: &[Oriented]) -> Option<f64> {
         let margin = grow * self.margin;
         if self.sphere {
             (!view.frustum.excludes_ball(self.centre, self.radius, margin))
                 .then(|| view.t_min_ball(self.centre, self.radius, margin))
         } else {
-            (!view.frustum.excludes_box(self.lo, self.hi, margin))
-                .then(|| view.t_min(self.lo, self.hi, margin))
+            let out = view.frustum.excludes_box(self.lo, self.hi, margin)
+                || oriented
+                    .get(self.oriented as usize)
+                    .is_some_and(|o| view.frustum.excludes_oriented(o, margin));
+            (!out).then(|| view.t_min(self.lo, self.hi, margin))
         }
     }
 }
@@ -261,6 +311,8 @@ struct Node {
 pub struct Bvh {
     nodes: Vec<Node>,
     objects: Vec<Bound>,
+    /// The placed objects' own shapes, by their index among the placed objects.
+    oriented: Vec<Oriented>,
 }
 
 /// An object a tile's rays must test: its id, and a lower bound of the `t` at which any
@@ -378,6 +430,7 @@ impl Bvh {
                 centre: c,
                 radius: r,
                 margin: margin(c, r),
+                oriented: u32::MAX,
             }
         });
         let first_box = scene.spheres.len();
@@ -394,6 +447,7 @@ impl Bvh {
                 centre,
                 radius,
                 margin: margin(centre, radius),
+                oriented: u32::MAX,
             }
         });
         // A placed object: its unit shape's world bound from `M` (`half_extents`, of the
@@ -426,8 +480,21 @@ impl Bvh {
                 centre: c,
                 radius,
                 margin: margin(c, radius + norm(c) + norm(e)) * p.kappa.max(1.0),
+                oriented: k as u32,
             }
         });
+        let oriented = scene
+            .placed
+            .iter()
+            .map(|o| {
+                let rows = o.placement.A.map(|r| r.to_dvec3().to_array());
+                Oriented {
+                    cols: std::array::from_fn(|j| std::array::from_fn(|i| rows[i][j])),
+                    c: o.placement.c.to_dvec3().to_array(),
+                    bound: o.shape.bound(),
+                }
+            })
+            .collect();
         let mut objects: Vec<Bound> = spheres.chain(boxes).chain(placed).collect();
         // No objects, no nodes (a leaf of none would read as an inner node).
         let nodes = if objects.is_empty() {
@@ -435,7 +502,11 @@ impl Bvh {
         } else {
             build_subtree(&mut objects, 0, &|c, size| margin(c, size))
         };
-        Bvh { nodes, objects }
+        Bvh {
+            nodes,
+            objects,
+            oriented,
+        }
     }
 
     /// Node count, leaves and depth.
@@ -489,7 +560,7 @@ impl Bvh {
                 let first = node.first as usize;
                 for o in &self.objects[first..first + node.count as usize] {
                     cost.frustum_object_tests += 1;
-                    if let Some(t_min) = o.seen(view, grow) {
+                    if let Some(t_min) = o.seen(view, grow, &self.oriented) {
                         out.list.push(Candidate { t_min, id: o.id });
                     }
                 }
@@ -585,7 +656,7 @@ impl Bvh {
                 let first = node.first as usize;
                 for o in &self.objects[first..first + node.count as usize] {
                     cost.frustum_object_tests += 1;
-                    if let Some(t_min) = o.seen(view, grow)
+                    if let Some(t_min) = o.seen(view, grow, &self.oriented)
                         && t_min <= limit
                     {
                         chunk.push(Candidate { t_min, id: o.id });
