@@ -415,13 +415,9 @@ fn placed_lanes<L: Lanes>(
     inf: L,
 ) -> L {
     let s = L::splat;
-    // D′ = A⁻¹D: each row's dot product, x + y + z in that order.
-    let to_object = |inv: &[[L::Elem; 3]; 3]| -> [L; 3] {
-        each3!(k => s(inv[k][0]) * D[0] + s(inv[k][1]) * D[1] + s(inv[k][2]) * D[2])
-    };
     match o {
         PlacedConst::Sphere { inv, sphere } => {
-            let D1 = to_object(inv);
+            let D1 = to_object_lanes(inv, D);
             // SphereRay::new of (e′, D′).
             let a = D1[0] * D1[0] + D1[1] * D1[1] + D1[2] * D1[2];
             let inv_len = s(L::Elem::ONE) / a.sqrt();
@@ -429,7 +425,7 @@ fn placed_lanes<L: Lanes>(
             sphere_lanes(sphere, ps.gamma16, D1, a, D_hat)
         }
         PlacedConst::Cube { inv, planes } => {
-            let D1 = to_object(inv);
+            let D1 = to_object_lanes(inv, D);
             let inv_D = each3!(k => s(L::Elem::ONE) / D1[k]);
             let flip = each3!(k => inv_D[k].sign_negative());
             box_lanes(planes, ps.widen_far, inv_D, flip, zero, inf)
@@ -439,6 +435,17 @@ fn placed_lanes<L: Lanes>(
             lane_by_lane(D, |Dl| placed_hit(o, ps.e, Dl, t_min))
         }
     }
+}
+
+/// `D′ = A⁻¹D` on every lane: each row's dot product, `x + y + z` in that order, as
+/// [`crate::shapes::transform::Placement::to_object`] computes it. A function, not a
+/// closure: a closure does not inherit the SIMD target features of the function it is
+/// written in, so its vector operations were calls (measured with `perf`: 17 % of a
+/// render of 1000 ellipsoids and oriented boxes in `_mm512_mul_ps` alone).
+#[inline(always)]
+fn to_object_lanes<L: Lanes>(inv: &[[L::Elem; 3]; 3], D: [L; 3]) -> [L; 3] {
+    let s = L::splat;
+    each3!(k => s(inv[k][0]) * D[0] + s(inv[k][1]) * D[1] + s(inv[k][2]) * D[2])
 }
 
 /// A scalar intersection `hit` of each lane's ray direction, `+∞` where it returns none:
@@ -1438,18 +1445,14 @@ fn lecture_packet<L: Lanes>(
             lecture_sphere_lanes(ls, &ls.spheres[id as usize], D, four_a, two_a, t_min)
         } else if id >= first_placed {
             let s = L::splat;
-            // D′ = A⁻¹D: each row's dot product, x + y + z in that order.
-            let to_object = |inv: &[[L::Elem; 3]; 3]| -> [L; 3] {
-                each3!(k => s(inv[k][0]) * D[0] + s(inv[k][1]) * D[1] + s(inv[k][2]) * D[2])
-            };
             match &ls.placed[(id - first_placed) as usize] {
                 LecturePlaced::Sphere(inv, sphere) => {
-                    let D1 = to_object(inv);
+                    let D1 = to_object_lanes(inv, D);
                     let a1 = D1[0] * D1[0] + D1[1] * D1[1] + D1[2] * D1[2];
                     let four_a1 = s(L::Elem::TWO * L::Elem::TWO) * a1;
                     lecture_sphere_lanes(ls, sphere, D1, four_a1, two * a1, t_min)
                 }
-                LecturePlaced::Cube(inv, cube) => lecture_box_lanes(cube, to_object(inv)),
+                LecturePlaced::Cube(inv, cube) => lecture_box_lanes(cube, to_object_lanes(inv, D)),
                 LecturePlaced::Scalar(o) => {
                     lane_by_lane(D, |Dl| placed_lecture(o, ls.e, Dl, ls.t_min))
                 }
