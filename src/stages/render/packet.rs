@@ -367,10 +367,15 @@ pub fn trace_packet<L: Lanes>(
     let (zero, inf) = (s(L::Elem::ZERO), s(L::Elem::INFINITY));
     // The ray, camera-space form: D = −d·n + u·A + v·B (stage rays).
     let D: [L; 3] = each3!(k => s(ps.nd[k]) + s(ps.u[k]) * A + s(ps.v[k]) * B);
-    // SphereRay::new: a = D·D, D̂ = D·(1/√a).
+    // SphereRay::new: a = D·D, D̂ = D·(1/√a). A square root and a division a packet,
+    // only where there are spheres to test (placed ones take their own D′).
     let a = D[0] * D[0] + D[1] * D[1] + D[2] * D[2];
-    let inv_len = s(L::Elem::ONE) / a.sqrt();
-    let D_hat = each3!(k => D[k] * inv_len);
+    let D_hat = if ps.spheres.is_empty() {
+        D
+    } else {
+        let inv_len = s(L::Elem::ONE) / a.sqrt();
+        each3!(k => D[k] * inv_len)
+    };
     // SlabRay::new: 1/D per axis (±∞ for D = ±0); the near plane by the sign of 1/D.
     // Three divisions a packet, only where there are boxes to test.
     let inv = if ps.boxes.is_empty() {
@@ -889,7 +894,9 @@ fn shade_packet<L: Lanes>(
         let axis = L::select(inside, slabs.far_axis, slabs.near_axis);
         // No axis (impossible for a hit, as D ≠ 0) is hit_face's fallback, face 0 (−X).
         let no_axis = axis.eq(s(L::Elem::from_f64(3.0)));
-        std::array::from_fn(|k| {
+        // each3!, not `array::from_fn` with a closure: a closure does not inherit the SIMD
+        // target features (see `to_object_lanes`).
+        each3!(k => {
             let on_axis = axis.eq(s(L::Elem::from_f64(k as f64)));
             let positive = !D[k].sign_negative();
             // max plane ⇔ positive ≠ entering ⇔ positive == inside.
@@ -1329,7 +1336,11 @@ impl<L: Lanes> TileTester for LectureChunks<'_, L> {
                 } else {
                     (L::splat(L::Elem::INFINITY), L::splat_id(MISS))
                 };
-                let open = from.is_some_and(|f| L::splat(f).le(best).any());
+                // A match, not a closure: the SIMD comparison stays inline.
+                let open = match from {
+                    Some(f) => L::splat(f).le(best).any(),
+                    None => false,
+                };
                 let (best, best_id) = if open {
                     // Lanes past the row's end repeat its last ray; their results are
                     // dropped.
