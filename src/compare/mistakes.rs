@@ -353,7 +353,7 @@ impl Frame {
                         box_trace(index, &b, e, D2)
                     }
                     "placed" => {
-                        let placed = placed_of(o, |A, c| DMat4::from_mat3_translation(A, c))?;
+                        let placed = placed_of(o, DMat4::from_mat3_translation)?;
                         placed_trace(index, &PlacedAt::<f64>::new(&placed), e, D2)
                     }
                     _ => return None,
