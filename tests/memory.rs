@@ -102,11 +102,25 @@ fn objects_cost_what_the_estimate_says() {
         ));
     }
     std::fs::write(dir.path().join("many.toml"), text).unwrap();
-    for stage in ["camera", "rays", "sphere", "slab3d", "transform", "render"] {
-        let o = tracer(dir.path(), &["--scene", "many.toml", "--stage", stage]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let (peak, estimate) = peak_and_estimate(&stderr(&o));
-        assert!(peak <= estimate, "--stage {stage}: {peak:e} > {estimate:e}");
+    // 20 000 cylinders: placed objects, read a table at a time.
+    let mut text = String::from("[camera]\neye = [0, 0, 300]\nresolution = [16, 16]\n");
+    for k in 0..20_000 {
+        let (x, y) = ((k % 200) as f64 - 100.0, (k / 200) as f64 - 50.0);
+        text.push_str(&format!(
+            "[[cylinder]]\ncenter = [{x}, {y}, 0]\nradius = 0.4\nheight = 0.8\n"
+        ));
+    }
+    std::fs::write(dir.path().join("cylinders.toml"), text).unwrap();
+    for scene in ["many.toml", "cylinders.toml"] {
+        for stage in ["camera", "rays", "sphere", "slab3d", "transform", "render"] {
+            let o = tracer(dir.path(), &["--scene", scene, "--stage", stage]);
+            assert!(o.status.success(), "{}", stderr(&o));
+            let (peak, estimate) = peak_and_estimate(&stderr(&o));
+            assert!(
+                peak <= estimate,
+                "{scene} --stage {stage}: {peak:e} > {estimate:e}"
+            );
+        }
     }
 }
 

@@ -433,3 +433,88 @@ fn a_large_scene_read_in_parallel_is_read_as_one_document() {
         tables.2[5]
     );
 }
+
+/// The placed objects of a scene as bits (shape, matrix, colour), and its warnings.
+fn placed_contents(text: &str) -> Result<(Vec<String>, Vec<String>), String> {
+    Scene::parse("scene.toml", text)
+        .map(|s| {
+            let placed = s
+                .placed
+                .iter()
+                .map(|p| {
+                    let m: Vec<u64> = p
+                        .matrix
+                        .to_cols_array()
+                        .iter()
+                        .map(|x| x.to_bits())
+                        .collect();
+                    let c: Vec<u64> = p.color.to_array().iter().map(|x| x.to_bits()).collect();
+                    format!("{:?} {m:?} {c:?}", p.shape)
+                })
+                .collect();
+            (placed, s.warnings.clone())
+        })
+        .map_err(|e| e.to_string())
+}
+
+/// Cylinders and cones are read a table at a time, each checked alone, as transformed
+/// spheres and boxes are: a file of many is never held as one document (876 267
+/// cylinders in 60 MB took 2.75 GB that way). The objects, their order and every message
+/// are those of the whole document, bit for bit and byte for byte, errors at their line,
+/// column and index (`cylinder[k]` counts the cylinders before it).
+#[test]
+fn cylinders_and_cones_read_a_table_at_a_time_are_the_whole_documents() {
+    let mut refused = 0;
+    for seed in 1..=60u64 {
+        let mut rng = Rng(seed);
+        let mut text = String::from("[camera]\neye = [0, 1, 60]\nresolution = [8, 6]\n");
+        let n = 5 + (seed as usize * 13) % 300;
+        // Every fourth scene writes its numbers in all of TOML's forms, some out of range.
+        let varied = seed % 4 == 0;
+        let mut num = |rng: &mut Rng, lo: f64, hi: f64| {
+            if varied {
+                number(rng, lo, hi, false)
+            } else {
+                format!("{:?}", lo + (hi - lo) * rng.unit())
+            }
+        };
+        for k in 0..n {
+            let c = format!(
+                "[{}, {}, {}]",
+                num(&mut rng, -40.0, 40.0),
+                num(&mut rng, -40.0, 40.0),
+                num(&mut rng, -40.0, 0.0)
+            );
+            match rng.below(6) {
+                0 => writeln!(text, "[[sphere]]\ncenter = {c}\nradius = 0.5").unwrap(),
+                1 => writeln!(
+                    text,
+                    "[[box]]\nmin = [-1, -1, -1]\nmax = [1, 1, 1]\ntransform = {{ scale = [0.5, 1, 2], translate = {c} }}"
+                )
+                .unwrap(),
+                2 | 3 => {
+                    let radius = if rng.below(4 * n as u64) == 0 { "-1".to_string() } else { num(&mut rng, 0.1, 3.0) };
+                    writeln!(text, "[[cylinder]]   # {k}\ncenter = {c}\nradius = {radius}\nheight = 2").unwrap();
+                    if rng.below(3) == 0 {
+                        writeln!(text, "parts = [\"sides\", \"top\"]").unwrap();
+                    }
+                    if rng.below(3) == 0 {
+                        writeln!(text, "transform = {{ rotate = {{ axis = [1, 1, 0], angle = 30 }} }}").unwrap();
+                    }
+                }
+                _ => {
+                    let parts = if rng.below(4 * n as u64) == 0 { "[\"top\"]" } else { "[\"bottom\"]" };
+                    writeln!(text, "[[cone]]\ncenter = {c}\nbottom_radius = 1.5\nparts = {parts}\ncolor = [0.2, 0.9, 0.4]").unwrap();
+                }
+            }
+        }
+        let streamed = placed_contents(&text);
+        let whole = placed_contents(&format!(
+            "{text}[slab2d]\n[[slab2d.ray]]\norigin = [0, 0]\ndir = [1, 1]\nlabel = \"\"\"diag\"\"\"\n"
+        ));
+        assert_eq!(streamed, whole, "seed {seed}");
+        refused += usize::from(streamed.is_err());
+    }
+    // Both outcomes are exercised.
+    assert!((5..55).contains(&refused), "{refused} of 60 refused");
+}

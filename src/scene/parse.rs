@@ -100,7 +100,7 @@ const RAY2D_KEYS: &[&str] = &["origin", "dir", "label"];
 /// Parse and check a scene held whole; on failure the error holds every problem found
 /// (up to [`MAX_ERRORS_SHOWN`] of them printed).
 pub(super) fn parse(source: SourceText) -> Result<Scene> {
-    let checked = check(&source, [0, 0], false);
+    let checked = check(&source, [0; 4], false);
     let mut report = Report::default();
     let parts = report.take(checked);
     report.finish(source, parts)
@@ -130,7 +130,7 @@ pub(super) struct Checked {
 /// Check `source` as a TOML document. `base` is the index of its first `[[sphere]]` and
 /// first `[[box]]` in the whole scene (for the field paths of messages, `sphere[k]`);
 /// `objects_only` checks a document of object tables alone.
-pub(super) fn check(source: &SourceText, base: [usize; 2], objects_only: bool) -> Checked {
+pub(super) fn check(source: &SourceText, base: [usize; 4], objects_only: bool) -> Checked {
     let mut c = Checker {
         source,
         errors: Vec::new(),
@@ -312,7 +312,7 @@ pub(super) struct Parts {
     slab2d: Option<Slab2dSpec>,
     /// Where the single-valued fields are ([`Checker::locations`]).
     locations: HashMap<String, Range<usize>>,
-    /// The document has a top-level `sphere` or `box` key, in any form.
+    /// The document has a top-level `sphere`, `box`, `cylinder` or `cone` key, in any form.
     pub(super) has_objects: bool,
 }
 
@@ -336,8 +336,9 @@ struct Checker<'s> {
     warnings: Vec<(Option<Range<usize>>, String)>,
     /// Warnings beyond those.
     unshown_warnings: usize,
-    /// The scene index of the document's first sphere and first box.
-    base: [usize; 2],
+    /// The scene index of the document's first sphere, box, cylinder and cone (of its
+    /// kind: their tables' indices in messages).
+    base: [usize; 4],
 }
 
 /// At most this many warnings are printed; the rest are counted in one more line.
@@ -405,7 +406,7 @@ impl Checker<'_> {
         }
         self.cutoff = first;
         if objects_only {
-            self.known_keys("", doc, &["sphere", "box"]);
+            self.known_keys("", doc, &["sphere", "box", "cylinder", "cone"]);
             let (spheres, boxes, placed) = self.objects(doc);
             return Parts {
                 background: DVec3::from_array(DEFAULT_BACKGROUND),
@@ -744,7 +745,9 @@ impl Checker<'_> {
             placed,
             slab2d,
             locations: HashMap::new(),
-            has_objects: get(doc, "sphere").is_some() || get(doc, "box").is_some(),
+            has_objects: ["sphere", "box", "cylinder", "cone"]
+                .iter()
+                .any(|kind| get(doc, kind).is_some()),
         }
     }
 
@@ -804,12 +807,12 @@ impl Checker<'_> {
         }
 
         // Cylinders and cones: Inventor's unit shapes, sized by their radius and height.
-        for (kind, keys, radius_key) in [
-            ("cylinder", CYLINDER_KEYS, "radius"),
-            ("cone", CONE_KEYS, "bottom_radius"),
+        for (kind, keys, radius_key, base) in [
+            ("cylinder", CYLINDER_KEYS, "radius", self.base[2]),
+            ("cone", CONE_KEYS, "bottom_radius", self.base[3]),
         ] {
             let cone = kind == "cone";
-            for (field, node, t) in self.tables(kind, get(doc, kind), keys, 0) {
+            for (field, node, t) in self.tables(kind, get(doc, kind), keys, base) {
                 let center = match get(t, "center") {
                     Some(v) => self.point(&format!("{field}.center"), v),
                     None => Some(DVec3::ZERO),

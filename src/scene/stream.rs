@@ -7,9 +7,9 @@
 //! 432 MB for 100 000 objects in 19 MB). Object tables are nearly all of a large scene,
 //! and nearly always written one `key = value` to a line; those are read here.
 //!
-//! **How.** The text is read line by line. A line `[[sphere]]` or `[[box]]` (outside any
-//! array, inline table or string) opens an *object table*, which runs to the next header
-//! line. It is read *directly* when every line of it is blank, a comment, or
+//! **How.** The text is read line by line. A line `[[sphere]]`, `[[box]]`, `[[cylinder]]`
+//! or `[[cone]]` (outside any array, inline table or string) opens an *object table*,
+//! which runs to the next header line. It is read *directly* when every line of it is blank, a comment, or
 //! `key = value` with a known key, each key once, the required ones present, and a value
 //! that is a plain decimal number or a one-line array of three (`[1.5, -2, 3e-1]`), every
 //! number in range. Any other object table — another form of TOML, an unknown key, a
@@ -68,6 +68,8 @@ const MAX_NUMBER_CHARS: usize = 64;
 enum Kind {
     Sphere,
     Box,
+    Cylinder,
+    Cone,
 }
 
 impl Kind {
@@ -76,24 +78,32 @@ impl Kind {
         match self {
             Kind::Sphere => "sphere",
             Kind::Box => "box",
+            Kind::Cylinder => "cylinder",
+            Kind::Cone => "cone",
         }
     }
 
-    /// The keys of its table; the colour is the third.
-    fn keys(self) -> [&'static str; 3] {
+    /// The keys of a table read directly; the colour is the third. Cylinders and cones
+    /// are always checked alone (their `parts` is an array of names), a table at a time,
+    /// so that a file of a million of them is held a batch at a time, not as one document
+    /// (measured before: 2.75 GB to load 876 267 cylinders in 60 MB).
+    fn keys(self) -> Option<[&'static str; 3]> {
         match self {
-            Kind::Sphere => ["center", "radius", "color"],
-            Kind::Box => ["min", "max", "color"],
+            Kind::Sphere => Some(["center", "radius", "color"]),
+            Kind::Box => Some(["min", "max", "color"]),
+            Kind::Cylinder | Kind::Cone => None,
         }
     }
 
-    /// The object table a header line opens, if it is `[[sphere]]` or `[[box]]` (with
-    /// spaces or a comment around it, nothing inside).
+    /// The object table a header line opens, if it is `[[sphere]]`, `[[box]]`,
+    /// `[[cylinder]]` or `[[cone]]` (with spaces or a comment around it, nothing inside).
     fn of_header(line: &str) -> Option<Kind> {
         let code = line.split('#').next().unwrap_or("");
         match code.trim_matches([' ', '\t', '\r']) {
             "[[sphere]]" => Some(Kind::Sphere),
             "[[box]]" => Some(Kind::Box),
+            "[[cylinder]]" => Some(Kind::Cylinder),
+            "[[cone]]" => Some(Kind::Cone),
             _ => None,
         }
     }
@@ -341,10 +351,8 @@ fn read_batch(name: &str, batch: Batch) -> Done {
             continue;
         }
         let alone = SourceText::piece(name.to_string(), text.to_string(), (t.first_line, 1));
-        let base = match t.kind {
-            Kind::Sphere => [t.index, 0],
-            Kind::Box => [0, t.index],
-        };
+        let mut base = [0; 4];
+        base[t.kind as usize] = t.index;
         if let Some(parts) = done.report.take(parse::check(&alone, base, true)) {
             done.spheres.extend(parts.spheres);
             done.boxes.extend(parts.boxes);
@@ -358,18 +366,19 @@ fn read_batch(name: &str, batch: Batch) -> Done {
 /// each key known and given once, the required ones present and every value in range;
 /// otherwise add nothing and say so.
 fn direct(name: &str, t: &TableAt, text: &str, done: &mut Done) -> bool {
+    let Some(keys) = t.kind.keys() else {
+        return false;
+    };
     // The field of each of the kind's keys, with its line (index after the header).
     let mut fields: [Option<(Field, usize, &str)>; 3] = [None; 3];
     for (k, line) in text.split('\n').skip(1).enumerate() {
         match simple_line(line) {
             None => return false,
             Some(None) => {}
-            Some(Some((key, field))) => {
-                match t.kind.keys().iter().position(|&known| known == key) {
-                    Some(slot) if fields[slot].is_none() => fields[slot] = Some((field, k, line)),
-                    _ => return false,
-                }
-            }
+            Some(Some((key, field))) => match keys.iter().position(|&known| known == key) {
+                Some(slot) if fields[slot].is_none() => fields[slot] = Some((field, k, line)),
+                _ => return false,
+            },
         }
     }
     let array = |f: Option<(Field, usize, &str)>| f.map(|f| f.0).filter(|f| f.len == 3);
@@ -393,6 +402,7 @@ fn direct(name: &str, t: &TableAt, text: &str, done: &mut Done) -> bool {
                 color: color.into(),
             });
         }
+        Kind::Cylinder | Kind::Cone => return false,
         Kind::Box => {
             let (Some(min), Some(max)) = (array(fields[0]), array(fields[1])) else {
                 return false;
@@ -474,8 +484,8 @@ struct Reader<'n> {
     rest_lines: usize,
     /// The object table being read, its text in `batch`.
     table: Option<TableAt>,
-    /// Object tables seen, `[spheres, boxes]`.
-    tables: [usize; 2],
+    /// Object tables seen, `[spheres, boxes, cylinders, cones]`.
+    tables: [usize; 4],
     batch: Batch,
     workers: Workers,
     gathered: Gathered,
@@ -489,9 +499,9 @@ impl Reader<'_> {
         if header {
             self.end_table();
             if let Some(kind) = Kind::of_header(content) {
-                if self.tables[0] + self.tables[1] >= MAX_OBJECTS {
+                if self.tables.iter().sum::<usize>() >= MAX_OBJECTS {
                     return Err(Error::Input(format!(
-                        "error: {}:{line_no}: more than {MAX_OBJECTS} objects; a scene may have at most {MAX_OBJECTS} spheres and boxes",
+                        "error: {}:{line_no}: more than {MAX_OBJECTS} objects; a scene may have at most {MAX_OBJECTS} spheres, boxes, cylinders and cones",
                         crate::text::printable(self.name, 200)
                     )));
                 }
@@ -531,7 +541,7 @@ impl Reader<'_> {
             self.rest.push('\n');
             if self.rest.len() > MAX_SCENE_BYTES {
                 return Err(Error::Input(format!(
-                    "error: {}:{line_no}: the scene's text other than its [[sphere]] and [[box]] tables is over {} MiB",
+                    "error: {}:{line_no}: the scene's text other than its [[sphere]], [[box]], [[cylinder]] and [[cone]] tables is over {} MiB",
                     crate::text::printable(self.name, 200),
                     MAX_SCENE_BYTES >> 20
                 )));
@@ -693,7 +703,7 @@ pub(super) fn read(
     } else {
         read_lines(name, input, Workers::Inline)?
     };
-    let objects_read = reader.tables[0] + reader.tables[1] > 0;
+    let objects_read = reader.tables.iter().sum::<usize>() > 0;
     let mut rest = SourceText::new(name.to_string(), std::mem::take(&mut reader.rest));
     if !reader.line_map.is_empty() {
         if reader.line_map[0].0 != 0 {
@@ -702,7 +712,7 @@ pub(super) fn read(
         rest.line_map = std::mem::take(&mut reader.line_map);
     }
     let mut g = std::mem::take(&mut reader.gathered);
-    let parts = g.report.take(parse::check(&rest, [0, 0], false));
+    let parts = g.report.take(parse::check(&rest, [0; 4], false));
     if reader.lexer.multiline || (objects_read && parts.as_ref().is_some_and(|p| p.has_objects)) {
         return parse::parse(whole()?);
     }
@@ -730,7 +740,7 @@ fn read_lines<'n>(name: &'n str, mut input: impl BufRead, workers: Workers) -> R
         line_map: Vec::new(),
         rest_lines: 0,
         table: None,
-        tables: [0, 0],
+        tables: [0; 4],
         batch: Batch::default(),
         workers,
         gathered: Gathered::default(),
