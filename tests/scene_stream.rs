@@ -471,7 +471,7 @@ fn cylinders_and_cones_read_a_table_at_a_time_are_the_whole_documents() {
         let n = 5 + (seed as usize * 13) % 300;
         // Every fourth scene writes its numbers in all of TOML's forms, some out of range.
         let varied = seed % 4 == 0;
-        let mut num = |rng: &mut Rng, lo: f64, hi: f64| {
+        let num = |rng: &mut Rng, lo: f64, hi: f64| {
             if varied {
                 number(rng, lo, hi, false)
             } else {
