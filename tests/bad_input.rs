@@ -458,7 +458,9 @@ fn scene_files_are_read_to_their_caps() {
     assert_eq!(o.status.code(), Some(2));
     assert_mentions(
         &stderr(&o),
-        &["the scene's text other than its [[sphere]] and [[box]] tables is over 64 MiB"],
+        &[
+            "the scene's text other than its [[sphere]], [[box]], [[cylinder]] and [[cone]] tables is over 64 MiB",
+        ],
     );
 }
 

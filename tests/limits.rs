@@ -177,7 +177,7 @@ fn scene_file_size() {
     // Object tables may make a file up to 1 GiB (tests/bad_input.rs); the rest of its
     // text is held whole by the `toml` crate and stops here.
     assert!(
-        e.contains("big.toml:2: the scene's text other than its [[sphere]] and [[box]] tables is over 64 MiB"),
+        e.contains("big.toml:2: the scene's text other than its [[sphere]], [[box]], [[cylinder]] and [[cone]] tables is over 64 MiB"),
         "{e}"
     );
     // The same cap for text given directly.
