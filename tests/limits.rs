@@ -2,8 +2,8 @@
 //! beyond it: one ulp for a number, one for a count.
 
 use tracer::scene::{
-    ASPECT_RANGE, FOV_Y_RANGE, MAX_COORDINATE, MAX_LABEL_CHARS, MAX_PIXELS, MAX_SCENE_BYTES,
-    MAX_SIDE, MIN_LENGTH, Scene,
+    ASPECT_RANGE, FOV_Y_RANGE, MAX_COORDINATE, MAX_LABEL_CHARS, MAX_OBJECTS, MAX_PIXELS,
+    MAX_SCENE_BYTES, MAX_SIDE, MIN_LENGTH, Scene,
 };
 use tracer::stages::camera::MIN_SIN_UP_VIEW;
 
@@ -182,4 +182,20 @@ fn scene_file_size() {
     );
     // The same cap for text given directly.
     assert!(Scene::parse("big.toml", &over).is_err());
+}
+
+/// The object cap holds on every path: objects given as one inline array, which the
+/// `toml` crate reads with the rest of the file, are counted too (22 million `{}` fit in
+/// 64 MiB).
+#[test]
+fn objects_in_an_inline_array_are_capped_too() {
+    let at_cap = format!("cone = [{}]\n", "{},".repeat(MAX_OBJECTS));
+    let scene = Scene::parse("inline.toml", &at_cap).expect("2^22 cones are read");
+    assert_eq!(scene.object_count(), MAX_OBJECTS);
+    let over = format!("cone = [{}]\n", "{},".repeat(MAX_OBJECTS + 1));
+    let e = Scene::parse("inline.toml", &over).unwrap_err().to_string();
+    assert!(
+        e.contains("inline.toml: 4194305 objects; a scene may have at most 4194304"),
+        "{e}"
+    );
 }

@@ -518,3 +518,116 @@ fn cylinders_and_cones_read_a_table_at_a_time_are_the_whole_documents() {
     // Both outcomes are exercised.
     assert!((5..55).contains(&refused), "{refused} of 60 refused");
 }
+
+/// A sub-table of an object, `[cylinder.transform]` after its `[[cylinder]]`, belongs to
+/// that table in TOML, and is read with it; a header that names an object kind in any
+/// other form (`[ cone.transform ]`, `["sphere"]`, `[box]`) sends the file to the whole
+/// document, the one reader that knows where it belongs. Either way the objects and the
+/// messages are the whole document's.
+#[test]
+fn sub_tables_of_objects_are_read_with_their_table() {
+    let cases = [
+        "[[cylinder]]\n[cylinder.transform]\nscale = [2, 1, 1]\n[[cylinder]]\n[cylinder.transform]\nscale = [1, 2, 1]\n",
+        "[[cone]]\nheight = 1\n[cone.transform.rotate]\naxis = [0, 0, 1]\nangle = 30\n[[ cone ]]\n",
+        "[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\n[sphere.transform]\nscale = [1, 2, 3]\n[camera]\neye = [0, 0, 9]\n",
+        "[[box]]\nmin = [0, 0, 0]\nmax = [1, 1, 1]\n[box.transform]\ntranslate = [0, 0, -3]\n[[box]]\nmin = [0, 0, 0]\nmax = [1, 2, 1]\n",
+        "[[cone]]\n[ cone.transform ]\nscale = [1, 2, 1]\n",
+        "[[cylinder]]\n[\"cylinder\".transform]\nscale = [1, 2, 1]\n",
+        "[[cylinder]]\nradius = 0.5\n[cylinder]\nradius = 1\n",
+        "[[cylinder]]\nradius = 0.5\n[cylinder.transform]\nscale = [2, 1, 1]\n[camera]\nfov_y = = 3\n",
+        "[[cylinder]]\n[[cylinder.parts]]\n",
+    ];
+    let mut read_ok = 0;
+    for text in cases {
+        let streamed = placed_contents(text);
+        let whole = placed_contents(&format!(
+            "{text}[slab2d]\n[[slab2d.ray]]\norigin = [0, 0]\ndir = [1, 1]\nlabel = \"\"\"diag\"\"\"\n"
+        ));
+        assert_eq!(streamed, whole, "{text}");
+        read_ok += usize::from(streamed.is_ok());
+    }
+    assert_eq!(
+        read_ok, 6,
+        "the first six are scenes, the last three are refused"
+    );
+}
+
+/// Run `tracer --scene /dev/stdin` with `text` piped in, and `args`.
+#[cfg(unix)]
+fn piped(text: &[u8], args: &[&str]) -> std::process::Output {
+    use std::io::Write as _;
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_tracer"))
+        .args(["--scene", "/dev/stdin"])
+        .args(args)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let owned = text.to_vec();
+    // Written from a thread: the tracer may stop reading early (an error), and a pipe's
+    // buffer is smaller than the text.
+    let writer = std::thread::spawn(move || {
+        let _ = stdin.write_all(&owned);
+    });
+    let out = child.wait_with_output().unwrap();
+    writer.join().unwrap();
+    out
+}
+
+/// A scene through a pipe, which cannot be opened and read again, is the same scene as
+/// in a file, whichever way it is read: a table at a time, as one document (a multi-line
+/// string, a header in another form), or as Open Inventor. A pipe over the cap of a
+/// document read whole that needs reading whole is refused, not read as empty.
+#[cfg(unix)]
+#[test]
+fn a_piped_scene_is_the_files_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    let lab = std::fs::read(common::repo("scenes/iv/lab_final.iv")).unwrap();
+    let cases: Vec<Vec<u8>> = vec![
+        b"[camera]\nresolution = [4, 3]\n[[cone]]\n[[ cone ]]\n".to_vec(),
+        b"[camera]\nresolution = [4, 3]\n[slab2d]\n[[slab2d.ray]]\norigin = [0, 0]\ndir = [1, 1]\nlabel = \"\"\"x\"\"\"\n[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\n".to_vec(),
+        b"[[cylinder]]\n[cylinder.transform]\nscale = [2, 1, 1]\n[camera]\nresolution = [4, 3]\n".to_vec(),
+        lab,
+    ];
+    for (k, text) in cases.iter().enumerate() {
+        let path = dir.path().join(format!("case{k}"));
+        std::fs::write(&path, text).unwrap();
+        let args = ["--pixel", "1,1", "--json", "--size", "4x3"];
+        let from_file = std::process::Command::new(env!("CARGO_BIN_EXE_tracer"))
+            .args(["--scene", path.to_str().unwrap()])
+            .args(args)
+            .output()
+            .unwrap();
+        let from_pipe = piped(text, &args);
+        assert!(
+            from_file.status.success(),
+            "case {k}: {}",
+            common::stderr(&from_file)
+        );
+        assert!(
+            from_pipe.status.success(),
+            "case {k}: {}",
+            common::stderr(&from_pipe)
+        );
+        let objects = |o: &std::process::Output| {
+            let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+            v["objects"].as_array().unwrap().len()
+        };
+        assert!(objects(&from_file) > 0, "case {k}");
+        assert_eq!(from_file.stdout, from_pipe.stdout, "case {k}");
+    }
+    // Over 64 MiB of sphere tables, read a table at a time, then a header only the whole
+    // document can place.
+    let table = "[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\n";
+    let mut big = table.repeat((64 << 20) / table.len() + 1).into_bytes();
+    big.extend_from_slice(b"[[cone]]\n[ cone.transform ]\nscale = [1, 2, 1]\n");
+    let o = piped(&big, &["--stage", "camera", "--out", "out"]);
+    assert_eq!(o.status.code(), Some(2), "{}", common::stderr(&o));
+    assert!(
+        common::stderr(&o).contains("a scene file may be at most"),
+        "{}",
+        common::stderr(&o)
+    );
+}

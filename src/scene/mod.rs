@@ -372,14 +372,33 @@ impl Scene {
                         MAX_SCENE_FILE_BYTES as usize,
                     ));
                 }
-                let mut input = std::io::BufReader::with_capacity(1 << 20, file);
+                // A pipe or a terminal cannot be opened and read again: what is read of it
+                // is kept (up to the cap of a document read whole) for a whole read.
+                let kept = std::cell::RefCell::new(len.is_none().then(Vec::new));
+                let mut input = source::Keeping {
+                    inner: std::io::BufReader::with_capacity(1 << 20, file),
+                    kept: &kept,
+                    cap: MAX_SCENE_BYTES,
+                };
                 let start = std::io::BufRead::fill_buf(&mut input).map_err(fail)?;
                 let start = start.strip_prefix(&[0xEF, 0xBB, 0xBF]).unwrap_or(start);
-                if start.starts_with(b"#Inventor") {
+                let inventor = start.starts_with(b"#Inventor");
+                let from_copy = || match kept.borrow_mut().take() {
+                    Some(bytes) => SourceText::from_bytes(name.clone(), bytes),
+                    None => Err(source::too_large(&name, None, MAX_SCENE_BYTES)),
+                };
+                if inventor {
                     // Open Inventor is read whole, as its nodes refer to each other.
-                    return iv::parse(whole()?);
+                    if len.is_some() {
+                        return iv::parse(whole()?);
+                    }
+                    let mut rest = std::io::Read::take(&mut input, MAX_SCENE_BYTES as u64 + 1);
+                    std::io::copy(&mut rest, &mut std::io::sink()).map_err(fail)?;
+                    return iv::parse(from_copy()?);
                 }
-                stream::read(&name, input, len, &mut || whole())
+                stream::read(&name, input, len, &mut || {
+                    if len.is_some() { whole() } else { from_copy() }
+                })
             }
         }
     }

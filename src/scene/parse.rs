@@ -260,6 +260,15 @@ impl Report {
                     locations,
                     ..
                 } = parts;
+                // The cap on every path: a document read whole, or inline arrays of objects,
+                // hold as many objects as tables a line at a time.
+                let objects = spheres.len() + boxes.len() + placed.len();
+                if objects > super::MAX_OBJECTS {
+                    return Err(Error::Input(format!(
+                        "error: {name}: {objects} objects; a scene may have at most {} spheres, boxes, cylinders and cones",
+                        super::MAX_OBJECTS
+                    )));
+                }
                 // Kinds in their order, each in file order (the sort is stable).
                 placed.sort_by_key(|p| p.shape.rank());
                 Ok(Scene {
@@ -358,7 +367,14 @@ impl Checker<'_> {
     }
 
     fn error(&mut self, span: Option<Range<usize>>, message: String) {
-        if span.as_ref().is_some_and(|s| s.start >= self.cutoff) {
+        // After a syntax error, nothing at or past it, and no value of no text: the
+        // parser's recovery puts an empty value (span `0..0`) where one did not parse
+        // (`fov_y = = 3` gave "camera.fov_y must be in [0.001, 170], found 0" at 1:1).
+        let recovered = |s: &Range<usize>| self.cutoff < usize::MAX && s.is_empty();
+        if span
+            .as_ref()
+            .is_some_and(|s| s.start >= self.cutoff || recovered(s))
+        {
             return;
         }
         self.errors.push((span, message));

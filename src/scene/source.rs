@@ -253,6 +253,56 @@ fn floor_char_boundary(s: &str, mut i: usize) -> usize {
     i
 }
 
+/// A buffered reader that keeps a copy of every byte read through it, while `kept` holds
+/// a buffer and until the copy would pass `cap` bytes (then the copy is dropped, `None`):
+/// for an input that cannot be opened and read a second time (a pipe, `/dev/stdin`),
+/// whose text the whole-document read then takes from the copy.
+pub struct Keeping<'k, R> {
+    /// The input.
+    pub inner: R,
+    /// The copy so far, `None` once over `cap` (or when nothing is to be kept).
+    pub kept: &'k std::cell::RefCell<Option<Vec<u8>>>,
+    /// Most bytes kept.
+    pub cap: usize,
+}
+
+/// Add `bytes` to the copy `kept`, or drop it when it would pass `cap`.
+fn keep_into(kept: &std::cell::RefCell<Option<Vec<u8>>>, cap: usize, bytes: &[u8]) {
+    let mut kept = kept.borrow_mut();
+    if let Some(copy) = kept.as_mut() {
+        if copy.len() + bytes.len() > cap {
+            *kept = None;
+        } else {
+            copy.extend_from_slice(bytes);
+        }
+    }
+}
+
+impl<R: std::io::BufRead> std::io::Read for Keeping<'_, R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        keep_into(self.kept, self.cap, &buf[..n]);
+        Ok(n)
+    }
+}
+
+impl<R: std::io::BufRead> std::io::BufRead for Keeping<'_, R> {
+    fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
+        self.inner.fill_buf()
+    }
+
+    fn consume(&mut self, amt: usize) {
+        // The bytes consumed are the front of the buffer the last `fill_buf` returned,
+        // which asking again returns without reading.
+        if amt > 0
+            && let Ok(buffered) = self.inner.fill_buf()
+        {
+            keep_into(self.kept, self.cap, &buffered[..amt.min(buffered.len())]);
+        }
+        self.inner.consume(amt);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

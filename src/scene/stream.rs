@@ -25,9 +25,13 @@
 //! gathers the object tables' text into batches of [`BATCH_BYTES`]; the others read the
 //! batches (the numbers are most of the work), and so does that thread whenever they are
 //! behind. Each batch's objects and messages are put back in file order, so the scene is
-//! the same whatever the threads. Input under [`PARALLEL_BYTES`] is read on one thread. Only when that document also defines `sphere` or
-//! `box` itself (`sphere = [{ … }]`, `[[ sphere ]]` with spaces) or the file has a
-//! multi-line string is the whole file read as one document, as it always was.
+//! the same whatever the threads. Input under [`PARALLEL_BYTES`] is read on one thread. Only when that document also defines an object kind
+//! itself (`sphere = [{ … }]`, `[[ sphere ]]` with spaces), a header names one in another
+//! form (`[ cone.transform ]`, `[cylinder]`), or the file has a multi-line string is the
+//! whole file read as one document, as it always was. A sub-table of an object written
+//! plainly, `[cylinder.transform]` after its `[[cylinder]]`, is part of that object's
+//! table. Input that cannot be read twice (a pipe) is kept as it is read, up to
+//! [`MAX_SCENE_BYTES`], for that whole read (`source::Keeping`).
 //!
 //! **The same values.** A number is read by `str::parse::<f64>`, the correctly rounded
 //! conversion of Rust's standard library that the checker applies to the crate's float
@@ -93,6 +97,43 @@ impl Kind {
             Kind::Box => Some(["min", "max", "color"]),
             Kind::Cylinder | Kind::Cone => None,
         }
+    }
+
+    /// Whether the header line `line` is a sub-table of an object of this kind,
+    /// `[cylinder.transform]` or `[[sphere.more]]` written exactly so: in TOML it belongs to
+    /// the last `[[cylinder]]` table, whose text it continues.
+    fn owns_header(self, line: &str) -> bool {
+        let code = line.split('#').next().unwrap_or("");
+        let code = code.trim_matches([' ', '\t', '\r']);
+        let inner = code
+            .strip_prefix("[[")
+            .and_then(|c| c.strip_suffix("]]"))
+            .or_else(|| code.strip_prefix('[').and_then(|c| c.strip_suffix(']')));
+        inner.is_some_and(|path| {
+            path.strip_prefix(self.name())
+                .and_then(|rest| rest.strip_prefix('.'))
+                .is_some_and(|rest| {
+                    !rest.is_empty()
+                        && rest.bytes().all(|b| {
+                            b.is_ascii_alphanumeric() || b == b'_' || b == b'-' || b == b'.'
+                        })
+                })
+        })
+    }
+
+    /// Whether the header line `line` names an object kind in some other way than the
+    /// forms read here (`[ cylinder.transform ]`, `["sphere"]`, `[cone]`): then the file
+    /// is read as one document, which alone knows what such a header belongs to.
+    fn named_in(line: &str) -> bool {
+        let code = line.split('#').next().unwrap_or("");
+        let first = code
+            .trim_start_matches([' ', '\t', '['])
+            .split(['.', ']'])
+            .next()
+            .unwrap_or("")
+            .trim_matches([' ', '\t', '"', '\''])
+            .to_string();
+        ["sphere", "box", "cylinder", "cone"].contains(&first.as_str())
     }
 
     /// The object table a header line opens, if it is `[[sphere]]`, `[[box]]`,
@@ -486,6 +527,9 @@ struct Reader<'n> {
     table: Option<TableAt>,
     /// Object tables seen, `[spheres, boxes, cylinders, cones]`.
     tables: [usize; 4],
+    /// A header names an object kind in a form that only the whole document can place
+    /// ([`Kind::named_in`]): read the file as one document.
+    whole: bool,
     batch: Batch,
     workers: Workers,
     gathered: Gathered,
@@ -496,8 +540,17 @@ impl Reader<'_> {
     fn line(&mut self, line_no: usize, content: &str) -> Result<()> {
         let header =
             self.lexer.at_top() && content.trim_start_matches([' ', '\t']).starts_with('[');
-        if header {
+        // A sub-table of the object being read continues its table.
+        let continues = header
+            && self
+                .table
+                .as_ref()
+                .is_some_and(|t| t.kind.owns_header(content));
+        if header && !continues {
             self.end_table();
+            if Kind::of_header(content).is_none() && Kind::named_in(content) {
+                self.whole = true;
+            }
             if let Some(kind) = Kind::of_header(content) {
                 if self.tables.iter().sum::<usize>() >= MAX_OBJECTS {
                     return Err(Error::Input(format!(
@@ -713,7 +766,10 @@ pub(super) fn read(
     }
     let mut g = std::mem::take(&mut reader.gathered);
     let parts = g.report.take(parse::check(&rest, [0; 4], false));
-    if reader.lexer.multiline || (objects_read && parts.as_ref().is_some_and(|p| p.has_objects)) {
+    if reader.lexer.multiline
+        || reader.whole
+        || (objects_read && parts.as_ref().is_some_and(|p| p.has_objects))
+    {
         return parse::parse(whole()?);
     }
     let parts = parts.map(|mut p| {
@@ -741,6 +797,7 @@ fn read_lines<'n>(name: &'n str, mut input: impl BufRead, workers: Workers) -> R
         rest_lines: 0,
         table: None,
         tables: [0; 4],
+        whole: false,
         batch: Batch::default(),
         workers,
         gathered: Gathered::default(),
