@@ -37,6 +37,17 @@ fn placement(c: DVec3, axis: DVec3, angle: f64, scale: DVec3) -> DMat4 {
     DMat4::from_translation(c) * DMat4::from_axis_angle(axis, angle) * DMat4::from_scale(scale)
 }
 
+/// The unit shape scaled by `s`, turned about a random axis by a random angle, and
+/// placed within 1 of the origin (drawn in that order from `rng`).
+fn turned_near_origin(rng: &mut Rng, s: DVec3) -> DMat4 {
+    placement(
+        rng.in_ball(DVec3::ZERO, 1.0),
+        rng.unit(),
+        rng.uniform(-3.1, 3.1),
+        s,
+    )
+}
+
 /// A ray from `e` aimed at a random point within 1.5 of the unit shape's size around its
 /// centre, taken to world space: hits, misses and grazes.
 fn aimed(rng: &mut Rng, e: DVec3, shape: Shape, M: DMat4) -> PlacedCase {
@@ -73,12 +84,7 @@ pub fn placed_suites(n: usize) -> Vec<Suite<PlacedCase>> {
             cases: family(21, &|rng| {
                 let mut s = DVec3::ONE;
                 s[rng.below(3) as usize] = 1e-3;
-                let M = placement(
-                    rng.in_ball(DVec3::ZERO, 1.0),
-                    rng.unit(),
-                    rng.uniform(-3.1, 3.1),
-                    s,
-                );
+                let M = turned_near_origin(rng, s);
                 let e = M.w_axis.truncate() + rng.unit() * rng.uniform(2.0, 20.0);
                 aimed(rng, e, Shape::Sphere, M)
             }),
@@ -90,12 +96,7 @@ pub fn placed_suites(n: usize) -> Vec<Suite<PlacedCase>> {
             cases: family(22, &|rng| {
                 let mut s = DVec3::splat(0.01);
                 s[rng.below(3) as usize] = 10.0;
-                let M = placement(
-                    rng.in_ball(DVec3::ZERO, 1.0),
-                    rng.unit(),
-                    rng.uniform(-3.1, 3.1),
-                    s,
-                );
+                let M = turned_near_origin(rng, s);
                 let e = M.w_axis.truncate() + rng.unit() * rng.uniform(5.0, 50.0);
                 aimed(rng, e, Shape::Cube, M)
             }),
