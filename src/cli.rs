@@ -322,7 +322,7 @@ pub struct RunArgs {
     #[arg(long, value_enum, default_value = "auto")]
     pub kernel: KernelChoice,
 
-    /// Acceleration of the packet kernel: a BVH visited once per 16×8 tile (auto: from
+    /// Acceleration of the packet kernel: a BVH visited once per 32×16 tile (auto: from
     /// 2 objects on), or none (every ray tests every object). Same image either way.
     #[arg(long, value_enum, default_value = "auto")]
     pub accel: AccelChoice,

@@ -441,8 +441,9 @@ fn lecture_pixels<T: Element>(
 fn without_its_margin_the_lecture_render_would_lose_false_hits() {
     // The lecture render's comparison in check_scene can fail: with no margin the BVH
     // drops objects the lecture's discriminant calls hit from farther than the stable
-    // forms would (far spheres in f32).
-    let differ = (0..400)
+    // forms would (far spheres in f32). Rare on these small images, whose few tiles of
+    // 32 × 16 seldom cull: 23 of the 8000 scenes differ (measured).
+    let differ = (0..8000)
         .filter(|&seed| {
             let scene = Scene::parse("hard", &hard_scene(seed)).unwrap();
             let (rs, plane, want) = prepared::<f32>(&scene);
@@ -702,10 +703,12 @@ fn packets_stop_at_the_nearest_wall_and_ties_still_go_to_the_lowest_id() {
     assert!(h.ties > 100, "the boxes tie with the wall: {h:?}");
     let tests = bvh_tests_per_ray(&text);
     eprintln!("tests per ray behind the wall: {tests}");
-    // The wall, and where the small boxes are in the tile, those too; without the early
-    // exit each ray would also test every sphere in its tile's frustum (over 20).
+    // The wall, and where the small boxes are in the tile, those too, and the spheres of
+    // the chunks the walk hands over before it reaches the wall (3.8 a ray, measured with
+    // 32 × 16 tiles: 2 × 2 tiles on this image); without the early exit each ray would
+    // also test every sphere in its tile's frustum (over 20).
     assert!(
-        tests < 3.5,
+        tests < 5.0,
         "{tests} tests per ray: the packets did not stop at the wall"
     );
     // The same spheres without the wall: the packets test what their frustums hold.

@@ -25,7 +25,7 @@
 //! - [`packet`]: the same operations on a packet of 4–16 neighbouring rays in SIMD lanes
 //!   (chosen at run time, [`crate::arch`]), with the per-object constants hoisted out of
 //!   the pixel loop;
-//! - [`bvh`]: a bounding-volume hierarchy, visited once per 16 × 8 tile of pixels with the
+//! - [`bvh`]: a bounding-volume hierarchy, visited once per 32 × 16 tile of pixels with the
 //!   tile's frustum, so that a tile's rays test only the objects they can hit.
 //!
 //! [`trace`] runs either and returns [`Hits`]: the compact `(t, id)` of every pixel. The
@@ -269,7 +269,7 @@ pub const LECTURE_RENDER_BUDGET: u64 = 1 << 26;
 /// pixels whose object differs from the render's `hits`; or, when it would cost more than
 /// [`LECTURE_RENDER_BUDGET`] tests, that number of tests.
 ///
-/// With `bvh`, each 16 × 8 tile's lecture rays are gathered into a frustum
+/// With `bvh`, each 32 × 16 tile's lecture rays are gathered into a frustum
 /// ([`bvh::Frustum::of_directions`]: the lecture's rays stray from the camera form's,
 /// far from the origin by much more than the margins) and culled with the lecture
 /// forms' margin ([`lecture_margin_ulps`]); each pixel then runs the lecture loop over

@@ -61,10 +61,25 @@ macro_rules! each3 {
     };
 }
 
-/// Tile width in pixels: a multiple of every lane count (16 = the widest, AVX-512 `f32`).
-pub const TILE_W: usize = 16;
-/// Tile height in pixels. A tile of 16 × 8 = 128 rays shares one BVH visit.
-pub const TILE_H: usize = 8;
+/// The most lanes of any packet (AVX-512 `f32`): the length of a packet's scratch arrays.
+pub const MAX_LANES: usize = 16;
+
+/// Tile width in pixels: a multiple of every lane count.
+pub const TILE_W: usize = 32;
+/// Tile height in pixels. A tile of 32 × 16 = 512 rays shares one BVH visit.
+///
+/// Measured (`cargo bench --bench render`'s trace of `benches/vs_mitsuba.py`'s scenes at
+/// 1920×1080, `f32`, AVX-512, 2 threads, fastest of 300, tiles of 32 × 16 against 16 × 8
+/// in the same session): 1000 ellipsoids and oriented boxes 3.9 against 5.6 ms, the
+/// constant-density 1000 objects 2.9 against 4.9 ms, 100 spheres 1.9 against 3.8 ms,
+/// 10 000 spheres 12.7 against 19.0 ms, the default scene 1.8 against 2.4 ms, the opaque
+/// 100 000 objects 22.5 against 24.9 ms. A tile's walk of the BVH from its root costs the
+/// same whatever the tile's size, and a wider tile's frustum keeps few more objects. 16 × 16
+/// was between the two (and best, by up to 10 %, on the constant-density 100 000); 32 × 32,
+/// 64 × 16 and 64 × 8 were slower than 32 × 16 on most scenes.
+pub const TILE_H: usize = 16;
+// `TilePackets::test` keeps a pixel's place in the tile as two bytes.
+const _: () = assert!(TILE_W.is_multiple_of(MAX_LANES) && TILE_W <= 256 && TILE_H <= 256);
 
 /// The id carried by a lane that hit nothing; `as i32` it is −1, the miss id of the
 /// outputs.
@@ -458,11 +473,11 @@ fn to_object_lanes<L: Lanes>(inv: &[[L::Elem; 3]; 3], D: [L; 3]) -> [L; 3] {
 /// scalar function *is* the lane's computation, so the bits are the teaching loop's).
 #[inline(always)]
 fn lane_by_lane<L: Lanes>(D: [L; 3], hit: impl Fn(<L::Elem as Real>::V3) -> Option<L::Elem>) -> L {
-    let mut d = [[L::Elem::ZERO; TILE_W]; 3];
+    let mut d = [[L::Elem::ZERO; MAX_LANES]; 3];
     for k in 0..3 {
         D[k].store(&mut d[k]);
     }
-    let mut t = [L::Elem::INFINITY; TILE_W];
+    let mut t = [L::Elem::INFINITY; MAX_LANES];
     for lane in 0..L::WIDTH {
         if let Some(x) = hit(<L::Elem as Real>::V3::new(
             d[0][lane], d[1][lane], d[2][lane],
@@ -483,10 +498,10 @@ fn keep_nearest<L: Lanes>(t: L, id: u32, best: &mut L, best_id: &mut L) {
     // Equal finite t: rare (a face two boxes share), settled lane by lane by the ids.
     let tie = t.eq(*best) & t.lt(L::splat(L::Elem::INFINITY));
     if tie.any() {
-        let (mut ids, mut ties) = ([0u32; TILE_W], [L::Elem::ZERO; TILE_W]);
+        let (mut ids, mut ties) = ([0u32; MAX_LANES], [L::Elem::ZERO; MAX_LANES]);
         best_id.store_ids(&mut ids);
         L::select(tie, L::splat(L::Elem::ONE), L::splat(L::Elem::ZERO)).store(&mut ties);
-        let mut lower = [L::Elem::ZERO; TILE_W];
+        let mut lower = [L::Elem::ZERO; MAX_LANES];
         for lane in 0..L::WIDTH {
             if ties[lane] == L::Elem::ONE && id < ids[lane] {
                 lower[lane] = L::Elem::ONE;
@@ -653,6 +668,7 @@ fn trace_band<L: Lanes>(band: Band<'_, L::Elem>) -> TraceCost {
         t: t_out,
         id: id_out,
     } = band;
+    const { assert!(L::WIDTH <= MAX_LANES && TILE_W.is_multiple_of(L::WIDTH)) };
     let x = ps.X;
     let rows = t_out.len() / x;
     let mut cost = TraceCost {
@@ -792,8 +808,12 @@ impl<L: Lanes> TileTester for TilePackets<'_, L> {
             let z = L::Elem::ZERO;
             for first in (0..m).step_by(L::WIDTH) {
                 let lanes = L::WIDTH.min(m - first);
-                let (mut a, mut b, mut t, mut id) =
-                    ([z; TILE_W], [z; TILE_W], [z; TILE_W], [z; TILE_W]);
+                let (mut a, mut b, mut t, mut id) = (
+                    [z; MAX_LANES],
+                    [z; MAX_LANES],
+                    [z; MAX_LANES],
+                    [z; MAX_LANES],
+                );
                 for lane in 0..L::WIDTH {
                     // Past the open pixels, the packet's last one again.
                     let (r, c) = open[first + lane.min(lanes - 1)];
@@ -829,7 +849,7 @@ impl<L: Lanes> TileTester for TilePackets<'_, L> {
                 farthest = farthest.max(L::load(&self.t[r * TILE_W + c..]));
             }
         }
-        let mut t_lanes = [L::Elem::ZERO; TILE_W];
+        let mut t_lanes = [L::Elem::ZERO; MAX_LANES];
         farthest.store(&mut t_lanes);
         t_lanes[..L::WIDTH]
             .iter()
@@ -910,13 +930,13 @@ fn shade_packet<L: Lanes>(
         })
     } else {
         // Mixed objects: lane by lane.
-        let mut d = [[L::Elem::ZERO; TILE_W]; 3];
-        let mut tl = [L::Elem::ZERO; TILE_W];
+        let mut d = [[L::Elem::ZERO; MAX_LANES]; 3];
+        let mut tl = [L::Elem::ZERO; MAX_LANES];
         for k in 0..3 {
             D[k].store(&mut d[k]);
         }
         t.store(&mut tl);
-        let mut n = [[L::Elem::ZERO; TILE_W]; 3];
+        let mut n = [[L::Elem::ZERO; MAX_LANES]; 3];
         for (lane, &id) in hits.iter().enumerate() {
             if id >= 0 {
                 let Dl = <L::Elem as Real>::V3::new(d[0][lane], d[1][lane], d[2][lane]);
@@ -985,10 +1005,10 @@ fn shade_rows<L: Lanes>(job: ShadeRows<'_, '_, '_, L::Elem>) {
     let (zero, inf) = (s(L::Elem::ZERO), s(L::Elem::INFINITY));
     let background = render.background;
     let facing_shading = render.shading != crate::scene::Shading::Flat;
-    let mut t_lanes = [L::Elem::INFINITY; TILE_W];
-    let mut id_lanes = [-1i32; TILE_W];
-    let mut buf = [0.0f32; TILE_W];
-    let mut facing = [0.0f32; TILE_W];
+    let mut t_lanes = [L::Elem::INFINITY; MAX_LANES];
+    let mut id_lanes = [-1i32; MAX_LANES];
+    let mut buf = [0.0f32; MAX_LANES];
+    let mut facing = [0.0f32; MAX_LANES];
     for r in 0..red.len() / x {
         let row = row0 + r;
         let B = s(ps.row_b[ps.Y - 1 - row]);
@@ -1204,9 +1224,9 @@ fn lecture_tile<L: Lanes>(job: LectureTile<'_, L::Elem>) {
         id,
     } = job;
     let objects = (ls.spheres.len() + ls.boxes.len() + ls.placed.len()) as u32;
-    let mut d = [[L::Elem::ZERO; TILE_W]; 3];
-    let mut t_lanes = [L::Elem::ZERO; TILE_W];
-    let mut id_lanes = [0u32; TILE_W];
+    let mut d = [[L::Elem::ZERO; MAX_LANES]; 3];
+    let mut t_lanes = [L::Elem::ZERO; MAX_LANES];
+    let mut id_lanes = [0u32; MAX_LANES];
     for (r, row) in dirs.chunks(cols).enumerate() {
         for c in (0..row.len()).step_by(L::WIDTH) {
             // Lanes past the row's end repeat its last ray; their results are dropped.
@@ -1292,7 +1312,7 @@ impl<T: Real> LaneJob<T> for LectureWalk<'_, T> {
         let n = dirs.len();
         if tile.started {
             t[..n].copy_from_slice(&tile.t[..n]);
-            let mut ids = [0u32; TILE_W];
+            let mut ids = [0u32; MAX_LANES];
             for k in (0..n).step_by(L::WIDTH) {
                 L::load(&tile.id[k..]).store_ids(&mut ids);
                 let m = L::WIDTH.min(n - k);
@@ -1320,7 +1340,7 @@ struct LectureChunks<'a, L: Lanes> {
 impl<L: Lanes> TileTester for LectureChunks<'_, L> {
     #[inline(always)]
     fn test(&mut self, chunk: &[Candidate], _last: bool) -> f64 {
-        let mut d = [[L::Elem::ZERO; TILE_W]; 3];
+        let mut d = [[L::Elem::ZERO; MAX_LANES]; 3];
         let mut farthest = 0.0f64;
         // A lane whose best is below the chunk's nearest `t_min` (rounded down as
         // trace_packet rounds it) cannot change.
@@ -1358,7 +1378,8 @@ impl<L: Lanes> TileTester for LectureChunks<'_, L> {
                 };
                 // Only the row's own lanes go back: a packet at a row's end reaches into
                 // the next row's rays.
-                let (mut lanes, mut id_lanes) = ([L::Elem::ZERO; TILE_W], [L::Elem::ZERO; TILE_W]);
+                let (mut lanes, mut id_lanes) =
+                    ([L::Elem::ZERO; MAX_LANES], [L::Elem::ZERO; MAX_LANES]);
                 best.store(&mut lanes);
                 best_id.store(&mut id_lanes);
                 self.t[at..at + n].copy_from_slice(&lanes[..n]);
