@@ -56,7 +56,7 @@ pub enum Command {
     /// 2 on bad input.
     Grade(GradeArgs),
     /// The course lab's command line: render IN (an Open Inventor .iv file, or TOML) at
-    /// XRES × YRES with the lab's shading (colour × |N_z|) and write OUT, a binary PPM
+    /// XRES × YRES with the lab's shading (colour × |N_z|, or --shading phong) and write OUT, a binary PPM
     /// with round(255·colour) in each channel, and nothing else.
     Rt(RtArgs),
 }
@@ -76,6 +76,10 @@ pub struct RtArgs {
     /// Height in pixels.
     #[arg(value_name = "YRES")]
     pub yres: u32,
+    /// The shading: normal_z (the lab's colour × |N_z|, the default), or phong or
+    /// blinn_phong, lit by the file's lights with shadow rays (docs/shading.md).
+    #[arg(long, value_enum, value_name = "S", default_value = "normal_z")]
+    pub shading: tracer::scene::Shading,
 }
 
 /// The grading rules `tracer compare` and `tracer grade` share.
@@ -351,6 +355,12 @@ pub struct RunArgs {
     #[arg(long, value_enum, default_value = "srgb")]
     pub png_encoding: PngEncoding,
 
+    /// How the render colours a hit, in place of the scene's `shading`: flat, facing,
+    /// normal_z, phong or blinn_phong (lit by the scene's lights, with shadow rays;
+    /// docs/shading.md).
+    #[arg(long, value_enum, value_name = "S")]
+    pub shading: Option<tracer::scene::Shading>,
+
     /// Also write render.ppm: the same 8-bit image as render.png (--png-encoding
     /// applies), as a binary PPM (P6), the format of the course's lab.
     #[arg(long)]
@@ -384,6 +394,7 @@ impl RunArgs {
             figures: self.figures,
             pixel_at: self.pixel_at,
             png_encoding: self.png_encoding,
+            shading: self.shading,
             ppm: self.ppm,
             memory: self.memory,
         }

@@ -49,7 +49,12 @@ fn main() -> ExitCode {
         };
     }
     if let Some(cli::Command::Rt(args)) = cli.command {
-        return match tracer::run::rt(&args.input, &args.output, [args.xres, args.yres]) {
+        return match tracer::run::rt(
+            &args.input,
+            &args.output,
+            [args.xres, args.yres],
+            args.shading,
+        ) {
             Ok(notes) => {
                 for note in notes {
                     let _ = writeln!(std::io::stderr(), "{note}");

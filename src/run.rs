@@ -59,6 +59,8 @@ pub struct Config {
     pub pixel_at: PixelAt,
     /// How render.png encodes linear colour in 8 bits (`--png-encoding`).
     pub png_encoding: PngEncoding,
+    /// The shading in place of the scene's (`--shading`).
+    pub shading: Option<crate::scene::Shading>,
     /// Also write render.ppm, the same 8 bits as a binary PPM (`--ppm`).
     pub ppm: bool,
     /// The most memory the run may use, in bytes (`--memory`); without it, what the
@@ -86,6 +88,7 @@ impl Default for Config {
             figures: (true, false),
             pixel_at: PixelAt::Center,
             png_encoding: PngEncoding::Srgb,
+            shading: None,
             ppm: false,
             memory: None,
         }
@@ -135,6 +138,9 @@ pub fn prepare(config: &Config) -> Result<Prepared> {
             .map_err(|m| Error::Input(format!("error: --size: {m}")))?;
     }
     scene.camera.pixel_at = config.pixel_at;
+    if let Some(shading) = config.shading {
+        scene.shading = shading;
+    }
     let spec = &scene.camera;
     let frame = camera::camera_frame(spec.eye, spec.coi, spec.up)
         .map_err(|e| scene.error_at(e.field(), &e.to_string()))?;
@@ -540,7 +546,12 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
 /// `round(255·x)`, linear, as the lab's own solutions write them (`colour × 255`), so a
 /// student's PPM compares with it value for value. Returns the scene's warnings and
 /// notes (skipped nodes), for stderr.
-pub fn rt(input: &Path, output: &Path, size: [u32; 2]) -> Result<Vec<String>> {
+pub fn rt(
+    input: &Path,
+    output: &Path,
+    size: [u32; 2],
+    shading: crate::scene::Shading,
+) -> Result<Vec<String>> {
     // The lab's arguments, named as the lab names them.
     crate::scene::check_resolution(size)
         .map_err(|m| Error::Input(format!("error: XRES YRES: {m}")))?;
@@ -566,7 +577,7 @@ pub fn rt(input: &Path, output: &Path, size: [u32; 2]) -> Result<Vec<String>> {
         ..Config::default()
     };
     let mut prepared = prepare(&config)?;
-    prepared.scene.shading = crate::scene::Shading::NormalZ;
+    prepared.scene.shading = shading;
     let img = match prepared.precision.precision {
         Precision::F32 => rt_image::<f32>(&prepared),
         Precision::F64 => rt_image::<f64>(&prepared),

@@ -640,6 +640,12 @@ impl<T: Real> PixelTrace<T> {
                 Shading::Flat => "flat",
                 Shading::Facing => "facing: colour × |N̂·D̂|",
                 Shading::NormalZ => "normal_z: colour × |N̂_z|",
+                Shading::Phong => {
+                    "phong: k_e + 0.2·k_a + Σ S·I_L(k_d·max(N·L, 0) + k_s·max(R·V, 0)ⁿ)"
+                }
+                Shading::BlinnPhong => {
+                    "blinn_phong: k_e + 0.2·k_a + Σ S·I_L(k_d·max(N·L, 0) + k_s·max(N·H, 0)ⁿ)"
+                }
             };
             let _ = writeln!(t, "\nrender ({shading} shading)");
             row(

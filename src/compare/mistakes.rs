@@ -341,6 +341,7 @@ impl Frame {
                             center: vector(o.get("center")?)?,
                             radius: number(o.get("radius")?)?,
                             color: DVec3::ZERO,
+                            material: Default::default(),
                         };
                         sphere_trace(index, &sphere, e, D2)
                     }
@@ -349,6 +350,7 @@ impl Frame {
                             min: vector(o.get("min")?)?,
                             max: vector(o.get("max")?)?,
                             color: DVec3::ZERO,
+                            material: Default::default(),
                         };
                         box_trace(index, &b, e, D2)
                     }
@@ -395,6 +397,7 @@ fn placed_of(o: &Value, matrix: impl Fn(DMat3, DVec3) -> DMat4) -> Option<Placed
         shape,
         matrix: M,
         color: DVec3::ZERO,
+        material: Default::default(),
     })
 }
 

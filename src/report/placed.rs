@@ -59,6 +59,7 @@ fn aimed(rng: &mut Rng, e: DVec3, shape: Shape, M: DMat4) -> PlacedCase {
             shape,
             matrix: M,
             color: DVec3::ONE,
+            material: Default::default(),
         },
     }
 }
@@ -150,6 +151,7 @@ pub fn placed_suites(n: usize) -> Vec<Suite<PlacedCase>> {
                         shape: sh,
                         matrix: M,
                         color: DVec3::ONE,
+                        material: Default::default(),
                     },
                 }
             }),

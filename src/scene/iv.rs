@@ -25,8 +25,8 @@ use std::rc::Rc;
 use glam::{DMat3, DMat4, DVec3};
 
 use super::{
-    AxisBox, CameraSpec, FOV_Y_RANGE, MAX_COORDINATE, MIN_LENGTH, PixelAt, Placed, Scene, Shading,
-    Shape, SourceText, Sphere,
+    AxisBox, CameraSpec, FOV_Y_RANGE, Light, LightKind, MAX_COORDINATE, MAX_LIGHTS, MIN_LENGTH,
+    Material, PixelAt, Placed, Scene, Shading, Shape, SourceText, Sphere,
 };
 use crate::error::{Error, Result};
 use crate::shapes::Parts;
@@ -183,6 +183,9 @@ const KNOWN: &[&str] = &[
     "Cylinder",
     "Cone",
     "PerspectiveCamera",
+    "PointLight",
+    "DirectionalLight",
+    "SpotLight",
 ];
 
 /// The arity of a bit-mask field (`parts SIDES` or `parts (SIDES | TOP)`): one name, or
@@ -215,8 +218,8 @@ fn fields_of(kind: &str) -> &'static [(&'static str, usize)] {
         "RotationXYZ" => &[("axis", 1), ("angle", 1)],
         "Scale" => &[("scaleFactor", 3)],
         "MatrixTransform" => &[("matrix", 16)],
-        // Only the diffuse colour is used (the lab's shading); the rest are read and
-        // ignored, as the lab says.
+        // The first colour of each list is used (one material for what follows);
+        // transparency is read and not used yet.
         "Material" => &[
             ("diffuseColor", 0),
             ("ambientColor", 0),
@@ -229,6 +232,17 @@ fn fields_of(kind: &str) -> &'static [(&'static str, usize)] {
         "Cube" => &[("width", 1), ("height", 1), ("depth", 1)],
         "Cylinder" => &[("radius", 1), ("height", 1), ("parts", MASK)],
         "Cone" => &[("bottomRadius", 1), ("height", 1), ("parts", MASK)],
+        "PointLight" => &[("on", 1), ("intensity", 1), ("color", 3), ("location", 3)],
+        "DirectionalLight" => &[("on", 1), ("intensity", 1), ("color", 3), ("direction", 3)],
+        "SpotLight" => &[
+            ("on", 1),
+            ("intensity", 1),
+            ("color", 3),
+            ("location", 3),
+            ("direction", 3),
+            ("dropOffRate", 1),
+            ("cutOffAngle", 1),
+        ],
         "PerspectiveCamera" => &[
             ("position", 3),
             ("orientation", 4),
@@ -543,6 +557,7 @@ impl Parser<'_> {
 struct State {
     matrix: DMat4,
     diffuse: DVec3,
+    material: Material,
 }
 
 struct Walk<'a> {
@@ -551,6 +566,7 @@ struct Walk<'a> {
     spheres: Vec<Sphere>,
     boxes: Vec<AxisBox>,
     placed: Vec<Placed>,
+    lights: Vec<Light>,
     camera: Option<(IvCamera, DMat4, Range<usize>)>,
     visits: usize,
 }
@@ -618,6 +634,127 @@ impl Walk<'_> {
             }
         }
         Ok(out)
+    }
+
+    /// A colour field (its first three numbers, each in `[0, MAX_COLOR]`), if given.
+    fn colour(&self, fields: &[Field], name: &str) -> Result<Option<DVec3>> {
+        let Some(f) = fields.iter().rev().find(|f| f.name == name) else {
+            return Ok(None);
+        };
+        if f.values.len() < 3 {
+            return self.fail(&f.span, format!("{name} needs three numbers, r g b"));
+        }
+        let mut c = [0.0; 3];
+        for (k, (w, s)) in f.values.iter().take(3).enumerate() {
+            match w.parse::<f64>() {
+                Ok(x) if x.is_finite() && (0.0..=super::MAX_COLOR).contains(&x) => c[k] = x,
+                _ => {
+                    return self.fail(
+                        s,
+                        format!(
+                            "{name} must be a colour value in [0, {:e}], found {w}",
+                            super::MAX_COLOR
+                        ),
+                    );
+                }
+            }
+        }
+        Ok(Some(DVec3::from_array(c)))
+    }
+
+    /// A light node, placed by the current transform: kept if it is `on`.
+    fn light(
+        &mut self,
+        kind: &str,
+        span: &Range<usize>,
+        fields: &[Field],
+        m: &DMat4,
+    ) -> Result<()> {
+        let on = match fields.iter().rev().find(|f| f.name == "on") {
+            None => true,
+            Some(f) => match f.values[0].0.as_str() {
+                "TRUE" | "1" => true,
+                "FALSE" | "0" => false,
+                w => {
+                    return self.fail(
+                        &f.values[0].1,
+                        format!("on must be TRUE or FALSE, found {w}"),
+                    );
+                }
+            },
+        };
+        let [intensity] = self.numbers(fields, "intensity", [1.0])?;
+        if !(0.0..=super::MAX_COLOR).contains(&intensity) {
+            let at = Self::field_span(fields, "intensity").unwrap_or(span.clone());
+            return self.fail(
+                &at,
+                format!(
+                    "intensity must be in [0, {:e}], found {intensity}",
+                    super::MAX_COLOR
+                ),
+            );
+        }
+        let color = self.colour(fields, "color")?.unwrap_or(DVec3::ONE);
+        let location = m.transform_point3(DVec3::from_array(self.numbers(
+            fields,
+            "location",
+            [0.0, 0.0, 1.0],
+        )?));
+        if location.abs().max_element() > MAX_COORDINATE {
+            return self.fail(
+                span,
+                format!("this {kind} is placed at {location}, beyond {MAX_COORDINATE:e}"),
+            );
+        }
+        let d = DVec3::from_array(self.numbers(fields, "direction", [0.0, 0.0, -1.0])?);
+        let direction = m.transform_vector3(d);
+        if kind != "PointLight" && (direction.length() < MIN_LENGTH || !direction.is_finite()) {
+            let at = Self::field_span(fields, "direction").unwrap_or(span.clone());
+            return self.fail(&at, format!("this {kind}'s direction {d} (after its transform {direction}) has no length: a light's direction must be at least {MIN_LENGTH:e} long"));
+        }
+        let kind = match kind {
+            "PointLight" => LightKind::Point { location },
+            "DirectionalLight" => LightKind::Directional {
+                direction: direction.normalize(),
+            },
+            _ => {
+                let [cut_off] =
+                    self.numbers(fields, "cutOffAngle", [std::f64::consts::FRAC_PI_4])?;
+                if !(cut_off > 0.0 && cut_off <= std::f64::consts::FRAC_PI_2) {
+                    let at = Self::field_span(fields, "cutOffAngle").unwrap_or(span.clone());
+                    return self.fail(
+                        &at,
+                        format!("cutOffAngle must be in (0, π/2] radians, found {cut_off}"),
+                    );
+                }
+                let [drop_off] = self.numbers(fields, "dropOffRate", [0.0])?;
+                if !(0.0..=1.0).contains(&drop_off) {
+                    let at = Self::field_span(fields, "dropOffRate").unwrap_or(span.clone());
+                    return self.fail(
+                        &at,
+                        format!("dropOffRate must be in [0, 1], found {drop_off}"),
+                    );
+                }
+                LightKind::Spot {
+                    location,
+                    direction: direction.normalize(),
+                    cut_off,
+                    drop_off,
+                }
+            }
+        };
+        if !on {
+            return Ok(());
+        }
+        if self.lights.len() >= MAX_LIGHTS {
+            return self.fail(span, format!("more than {MAX_LIGHTS} lights (each lit pixel sends a shadow ray to every light)"));
+        }
+        self.lights.push(Light {
+            kind,
+            color,
+            intensity,
+        });
+        Ok(())
     }
 
     fn field_span(fields: &[Field], name: &str) -> Option<Range<usize>> {
@@ -714,6 +851,28 @@ impl Walk<'_> {
                 state.matrix *= DMat4::from_cols_array(&m);
             }
             "Material" => {
+                for (name, slot) in [
+                    ("ambientColor", &mut state.material.ambient),
+                    ("specularColor", &mut state.material.specular),
+                    ("emissiveColor", &mut state.material.emissive),
+                ] {
+                    if let Some(c) = self.colour(fields, name)? {
+                        *slot = c.as_vec3().to_array();
+                    }
+                }
+                if let Some(f) = fields.iter().rev().find(|f| f.name == "shininess")
+                    && let Some((w, s)) = f.values.first()
+                {
+                    match w.parse::<f64>() {
+                        Ok(x) if (0.0..=1.0).contains(&x) => state.material.shininess = x as f32,
+                        _ => {
+                            return self.fail(
+                                s,
+                                format!("shininess must be in [0, 1] (the Phong exponent is 128 times it), found {w}"),
+                            );
+                        }
+                    }
+                }
                 if let Some(f) = fields.iter().rev().find(|f| f.name == "diffuseColor") {
                     // The first colour of the list (one material for what follows).
                     if f.values.len() < 3 {
@@ -750,7 +909,13 @@ impl Walk<'_> {
                 let Some(s) = uniform_scale(a) else {
                     // An ellipsoid: the unit sphere under M·S(r).
                     let m = state.matrix * DMat4::from_scale(DVec3::splat(r));
-                    return self.place(span, "Sphere", Shape::Sphere, m, state.diffuse);
+                    return self.place(
+                        span,
+                        "Sphere",
+                        Shape::Sphere,
+                        m,
+                        (state.diffuse, state.material),
+                    );
                 };
                 let center = state.matrix.transform_point3(DVec3::ZERO);
                 let radius = r * s;
@@ -764,6 +929,7 @@ impl Walk<'_> {
                     center,
                     radius,
                     color: state.diffuse,
+                    material: state.material,
                 });
             }
             "Cube" => {
@@ -784,7 +950,13 @@ impl Walk<'_> {
                 if !axis_aligned(a) {
                     // An oriented box: the cube [−1, 1]³ under M·S(w/2, h/2, d/2).
                     let m = state.matrix * DMat4::from_scale(half);
-                    return self.place(span, "Cube", Shape::Cube, m, state.diffuse);
+                    return self.place(
+                        span,
+                        "Cube",
+                        Shape::Cube,
+                        m,
+                        (state.diffuse, state.material),
+                    );
                 }
                 let (p, q) = (
                     state.matrix.transform_point3(-half),
@@ -801,6 +973,7 @@ impl Walk<'_> {
                     min,
                     max,
                     color: state.diffuse,
+                    material: state.material,
                 });
             }
             "Cylinder" => {
@@ -812,7 +985,13 @@ impl Walk<'_> {
                     bottom: parts[2],
                 };
                 let m = state.matrix * DMat4::from_scale(DVec3::new(r, 0.5 * h, r));
-                self.place(span, "Cylinder", Shape::Cylinder(parts), m, state.diffuse)?;
+                self.place(
+                    span,
+                    "Cylinder",
+                    Shape::Cylinder(parts),
+                    m,
+                    (state.diffuse, state.material),
+                )?;
             }
             "Cone" => {
                 let [r, h] = self.sizes(fields, span, &[("bottomRadius", 1.0), ("height", 2.0)])?;
@@ -823,7 +1002,17 @@ impl Walk<'_> {
                     bottom,
                 };
                 let m = state.matrix * DMat4::from_scale(DVec3::new(r, 0.5 * h, r));
-                self.place(span, "Cone", Shape::Cone(parts), m, state.diffuse)?;
+                self.place(
+                    span,
+                    "Cone",
+                    Shape::Cone(parts),
+                    m,
+                    (state.diffuse, state.material),
+                )?;
+            }
+            "PointLight" | "DirectionalLight" | "SpotLight" => {
+                let m = state.matrix;
+                self.light(kind, span, fields, &m)?;
             }
             "PerspectiveCamera" => {
                 // The first camera is the one used, as in Inventor.
@@ -966,7 +1155,7 @@ impl Walk<'_> {
         kind: &str,
         shape: Shape,
         m: DMat4,
-        color: DVec3,
+        (color, material): (DVec3, Material),
     ) -> Result<()> {
         if let Err(why) = crate::shapes::transform::check(&m) {
             return self.fail(span, format!("this {kind}: {why}"));
@@ -981,6 +1170,7 @@ impl Walk<'_> {
             shape,
             matrix: m,
             color,
+            material,
         });
         Ok(())
     }
@@ -1058,12 +1248,14 @@ pub(super) fn parse(source: SourceText) -> Result<Scene> {
         spheres: Vec::new(),
         boxes: Vec::new(),
         placed: Vec::new(),
+        lights: Vec::new(),
         camera: None,
         visits: 0,
     };
     let mut state = State {
         matrix: DMat4::IDENTITY,
         diffuse: DVec3::splat(0.8),
+        material: Material::default(),
     };
     walk.walk(&nodes, &mut state, 0)?;
     let (iv_camera, matrix, camera_span) = walk.camera.take().unwrap_or((
@@ -1153,6 +1345,7 @@ pub(super) fn parse(source: SourceText) -> Result<Scene> {
     );
     // Kinds in their order, each in file order (the sort is stable).
     placed.sort_by_key(|p| p.shape.rank());
+    let mut walk_lights = std::mem::take(&mut walk.lights);
     drop(walk);
     Ok(Scene {
         source,
@@ -1162,6 +1355,7 @@ pub(super) fn parse(source: SourceText) -> Result<Scene> {
         boxes,
         placed,
         shading: Shading::NormalZ,
+        lights: std::mem::take(&mut walk_lights),
         slab2d: None,
         locations: HashMap::new(),
         warnings,

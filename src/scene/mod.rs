@@ -86,6 +86,9 @@ pub struct Scene {
     pub placed: Vec<Placed>,
     /// How the render colours a hit (`shading`, default flat).
     pub shading: Shading,
+    /// The lights that are on, in file order (`[[light]]`, or Inventor's light nodes);
+    /// used by [`Shading::Phong`] and [`Shading::BlinnPhong`].
+    pub lights: Vec<Light>,
     /// The `[slab2d]` table: the rectangle and rays of the 2D slab stage, if given.
     pub slab2d: Option<Slab2dSpec>,
     /// Source span of every single-valued field, keyed by its field path (`camera.up`,
@@ -174,8 +177,86 @@ pub struct Sphere {
     pub center: DVec3,
     /// Radius `R` > 0.
     pub radius: f64,
-    /// Linear RGB colour.
+    /// Linear RGB colour: the diffuse colour of the lit shadings.
     pub color: DVec3,
+    /// The rest of its material, for the lit shadings.
+    pub material: Material,
+}
+
+/// What an object's surface does with light, beyond its diffuse colour (the object's
+/// `color`): Inventor's `Material` fields, with Inventor's defaults.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Material {
+    /// Ambient colour `k_a`, linear RGB (default 0.2 0.2 0.2).
+    pub ambient: [f32; 3],
+    /// Specular colour `k_s` (default 0 0 0: no highlight).
+    pub specular: [f32; 3],
+    /// Emissive colour `k_e`, added whatever the lights (default 0 0 0).
+    pub emissive: [f32; 3],
+    /// Inventor's `shininess` in `[0, 1]` (default 0.2); the Phong exponent is
+    /// `128 · shininess`, as Inventor's OpenGL renderer maps it.
+    pub shininess: f32,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Material {
+            ambient: [0.2; 3],
+            specular: [0.0; 3],
+            emissive: [0.0; 3],
+            shininess: 0.2,
+        }
+    }
+}
+
+impl Material {
+    /// The Phong exponent `n = 128 · shininess`.
+    pub fn exponent(&self) -> f32 {
+        128.0 * self.shininess
+    }
+}
+
+/// Most lights a scene may have: 64. Each lit pixel sends one shadow ray a light, so a
+/// render costs at most 64 shadow rays a pixel (`docs/shading.md`).
+pub const MAX_LIGHTS: usize = 64;
+
+/// A light that is on: its colour times its intensity is what it sends.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Light {
+    /// Where it is, or which way it shines.
+    pub kind: LightKind,
+    /// Linear RGB colour (default 1 1 1).
+    pub color: DVec3,
+    /// Intensity in `[0, 1e6]` (default 1).
+    pub intensity: f64,
+}
+
+/// The three light types of Inventor.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LightKind {
+    /// Light from a point, `PointLight` (`location`).
+    Point {
+        /// Its position.
+        location: DVec3,
+    },
+    /// Light from a direction, `DirectionalLight`: every ray parallel to `direction`
+    /// (unit; the way the light travels), unshadowed by nothing behind the scene.
+    Directional {
+        /// The way the light travels, unit length.
+        direction: DVec3,
+    },
+    /// A cone of light from a point, `SpotLight`.
+    Spot {
+        /// Its position.
+        location: DVec3,
+        /// The cone's axis, the way the light travels, unit length.
+        direction: DVec3,
+        /// Half-angle of the cone, radians, in `(0, π/2]` (default π/4).
+        cut_off: f64,
+        /// `dropOffRate` in `[0, 1]`: the fall-off inside the cone is `cos(α)^(128·rate)`
+        /// (default 0, uniform).
+        drop_off: f64,
+    },
 }
 
 /// A unit shape placed in the world by an affine map `M` (object space → world space):
@@ -191,6 +272,8 @@ pub struct Placed {
     pub matrix: glam::DMat4,
     /// Linear RGB colour.
     pub color: DVec3,
+    /// The rest of its material.
+    pub material: Material,
 }
 
 /// The unit shapes a [`Placed`] object can be.
@@ -230,8 +313,19 @@ impl Shape {
 }
 
 /// How the render colours a hit: the top-level `shading` key.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Deserialize,
+    serde::Serialize,
+    clap::ValueEnum,
+)]
 #[serde(rename_all = "snake_case")]
+#[value(rename_all = "snake_case")]
 pub enum Shading {
     /// The object's colour, as the lecture says (the default).
     #[default]
@@ -241,6 +335,11 @@ pub enum Shading {
     /// The object's colour times `|N̂_z|`, the absolute z of the unit normal: the
     /// shading of the course's first lab (`|N·(0, 0, 1)|`), `shading = "normal_z"`.
     NormalZ,
+    /// The lecture's lighting model, lit by the scene's lights with a shadow ray to each:
+    /// k_e + 0.2·k_a + Σ S·I_L·(k_d·max(N·L, 0) + k_s·max(R·V, 0)ⁿ) (docs/shading.md).
+    Phong,
+    /// As phong, with Blinn's half vector: k_s·max(N·H, 0)ⁿ.
+    BlinnPhong,
 }
 
 /// The `[slab2d]` table: a rectangle and rays for the 2D slab stage. Either may be left
@@ -282,6 +381,8 @@ pub struct AxisBox {
     pub max: DVec3,
     /// Linear RGB colour.
     pub color: DVec3,
+    /// The rest of its material.
+    pub material: Material,
 }
 
 impl AxisBox {

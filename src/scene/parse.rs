@@ -18,9 +18,9 @@ use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
 use super::{
-    ASPECT_RANGE, AxisBox, CameraSpec, FOV_Y_RANGE, MAX_COORDINATE, MAX_LABEL_CHARS, MAX_SIDE,
-    MIN_LENGTH, PixelAt, Placed, Ray2d, Rect2d, Scene, Shading, Shape, Slab2dSpec, SourceText,
-    Sphere, check_resolution,
+    ASPECT_RANGE, AxisBox, CameraSpec, FOV_Y_RANGE, Light, LightKind, MAX_COORDINATE,
+    MAX_LABEL_CHARS, MAX_LIGHTS, MAX_SIDE, MIN_LENGTH, Material, PixelAt, Placed, Ray2d, Rect2d,
+    Scene, Shading, Shape, Slab2dSpec, SourceText, Sphere, check_resolution,
 };
 use crate::error::{Error, Result};
 use crate::frame::camera_frame;
@@ -69,8 +69,22 @@ const TOP_KEYS: &[&str] = &[
     "box",
     "cylinder",
     "cone",
+    "light",
     "slab2d",
 ];
+const LIGHT_KEYS: &[&str] = &[
+    "kind",
+    "position",
+    "direction",
+    "color",
+    "intensity",
+    "on",
+    "cut_off",
+    "drop_off",
+];
+/// Most intensity a light may have: [`MAX_COLOR`], for the same reason (its colour times
+/// its intensity must stay finite through the shading's sums).
+pub const MAX_INTENSITY: f64 = MAX_COLOR;
 const CAMERA_KEYS: &[&str] = &[
     "eye",
     "coi",
@@ -80,9 +94,38 @@ const CAMERA_KEYS: &[&str] = &[
     "resolution",
     "aspect",
 ];
-const SPHERE_KEYS: &[&str] = &["center", "radius", "color", "transform"];
-const BOX_KEYS: &[&str] = &["min", "max", "color", "transform"];
-const CYLINDER_KEYS: &[&str] = &["center", "radius", "height", "parts", "color", "transform"];
+const SPHERE_KEYS: &[&str] = &[
+    "center",
+    "radius",
+    "color",
+    "transform",
+    "ambient",
+    "specular",
+    "emissive",
+    "shininess",
+];
+const BOX_KEYS: &[&str] = &[
+    "min",
+    "max",
+    "color",
+    "transform",
+    "ambient",
+    "specular",
+    "emissive",
+    "shininess",
+];
+const CYLINDER_KEYS: &[&str] = &[
+    "center",
+    "radius",
+    "height",
+    "parts",
+    "color",
+    "transform",
+    "ambient",
+    "specular",
+    "emissive",
+    "shininess",
+];
 const CONE_KEYS: &[&str] = &[
     "center",
     "bottom_radius",
@@ -90,6 +133,10 @@ const CONE_KEYS: &[&str] = &[
     "parts",
     "color",
     "transform",
+    "ambient",
+    "specular",
+    "emissive",
+    "shininess",
 ];
 const TRANSFORM_KEYS: &[&str] = &["scale", "rotate", "translate", "matrix"];
 const ROTATE_KEYS: &[&str] = &["axis", "angle"];
@@ -253,6 +300,7 @@ impl Report {
                     background,
                     shading,
                     camera,
+                    lights,
                     spheres,
                     boxes,
                     mut placed,
@@ -279,6 +327,7 @@ impl Report {
                     boxes,
                     placed,
                     shading,
+                    lights,
                     slab2d,
                     locations,
                     warnings,
@@ -312,6 +361,8 @@ pub(super) struct Parts {
     background: DVec3,
     shading: Shading,
     camera: CameraSpec,
+    /// The lights that are on, in file order.
+    pub(super) lights: Vec<Light>,
     /// The spheres, in file order.
     pub(super) spheres: Vec<Sphere>,
     /// The boxes, in file order.
@@ -428,6 +479,7 @@ impl Checker<'_> {
                 background: DVec3::from_array(DEFAULT_BACKGROUND),
                 shading: Shading::Flat,
                 camera: default_camera(),
+                lights: Vec::new(),
                 spheres,
                 boxes,
                 placed,
@@ -735,6 +787,8 @@ impl Checker<'_> {
                 DeValue::String(s) if s == "flat" => Shading::Flat,
                 DeValue::String(s) if s == "facing" => Shading::Facing,
                 DeValue::String(s) if s == "normal_z" => Shading::NormalZ,
+                DeValue::String(s) if s == "phong" => Shading::Phong,
+                DeValue::String(s) if s == "blinn_phong" => Shading::BlinnPhong,
                 other => {
                     let found = match other {
                         DeValue::String(s) => format!("\"{}\"", crate::text::printable(s, 40)),
@@ -742,13 +796,14 @@ impl Checker<'_> {
                     };
                     self.error(
                         Some(node.span()),
-                        format!("shading must be `flat`, `facing` or `normal_z`, found {found}"),
+                        format!("shading must be `flat`, `facing`, `normal_z`, `phong` or `blinn_phong`, found {found}"),
                     );
                     Shading::Flat
                 }
             }
         });
         let camera = self.camera(get(doc, "camera"));
+        let lights = self.lights(get(doc, "light"));
 
         let (spheres, boxes, placed) = self.objects(doc);
         let slab2d = get(doc, "slab2d").and_then(|node| self.slab2d(node));
@@ -756,6 +811,7 @@ impl Checker<'_> {
             background,
             shading,
             camera,
+            lights,
             spheres,
             boxes,
             placed,
@@ -781,6 +837,7 @@ impl Checker<'_> {
                 .required(&field, t, node, "radius", "a number in [1e-6, 1e6]")
                 .and_then(|v| self.length(&format!("{field}.radius"), v));
             let color = self.color(&format!("{field}.color"), get(t, "color"), DEFAULT_COLOR);
+            let material = self.material(&field, t);
             let transform = self.transform(&field, get(t, "transform"));
             if let (Some(center), Some(radius), Some(transform)) = (center, radius, transform) {
                 match transform {
@@ -788,11 +845,13 @@ impl Checker<'_> {
                         center,
                         radius,
                         color,
+                        material,
                     }),
                     Some((m, at)) => {
                         let local = DMat4::from_translation(center)
                             * DMat4::from_scale(DVec3::splat(radius));
-                        self.place(&field, at, Shape::Sphere, m * local, color, &mut placed);
+                        let look = (color, material);
+                        self.place(&field, at, Shape::Sphere, m * local, look, &mut placed);
                     }
                 }
             }
@@ -806,17 +865,24 @@ impl Checker<'_> {
                 .required(&field, t, node, "max", "an array of 3 numbers")
                 .and_then(|v| self.point(&format!("{field}.max"), v));
             let color = self.color(&format!("{field}.color"), get(t, "color"), DEFAULT_COLOR);
+            let material = self.material(&field, t);
             let transform = self.transform(&field, get(t, "transform"));
             if let (Some(min), Some(max), Some(min_node), Some(transform)) =
                 (min, max, min_node, transform)
                 && self.ordered(&field, min_node, &min.to_array(), &max.to_array())
             {
                 match transform {
-                    None => boxes.push(AxisBox { min, max, color }),
+                    None => boxes.push(AxisBox {
+                        min,
+                        max,
+                        color,
+                        material,
+                    }),
                     Some((m, at)) => {
                         let local = DMat4::from_translation((min + max) * 0.5)
                             * DMat4::from_scale((max - min) * 0.5);
-                        self.place(&field, at, Shape::Cube, m * local, color, &mut placed);
+                        let look = (color, material);
+                        self.place(&field, at, Shape::Cube, m * local, look, &mut placed);
                     }
                 }
             }
@@ -840,6 +906,7 @@ impl Checker<'_> {
                 let (radius, height) = (length(radius_key, 1.0), length("height", 2.0));
                 let parts = self.parts(&format!("{field}.parts"), get(t, "parts"), cone);
                 let color = self.color(&format!("{field}.color"), get(t, "color"), DEFAULT_COLOR);
+                let material = self.material(&field, t);
                 let transform = self.transform(&field, get(t, "transform"));
                 if let (Some(c), Some(r), Some(h), Some(parts), Some(transform)) =
                     (center, radius, height, parts, transform)
@@ -857,7 +924,7 @@ impl Checker<'_> {
                     } else {
                         Shape::Cylinder(parts)
                     };
-                    self.place(&field, at, shape, m * local, color, &mut placed);
+                    self.place(&field, at, shape, m * local, (color, material), &mut placed);
                 }
             }
         }
@@ -1022,7 +1089,7 @@ impl Checker<'_> {
         at: Option<Range<usize>>,
         shape: Shape,
         matrix: DMat4,
-        color: DVec3,
+        (color, material): (DVec3, Material),
         out: &mut Vec<Placed>,
     ) {
         if let Err(why) = crate::shapes::transform::check(&matrix) {
@@ -1046,7 +1113,229 @@ impl Checker<'_> {
             shape,
             matrix,
             color,
+            material,
         });
+    }
+
+    /// An object's material fields (`ambient`, `specular`, `emissive`, `shininess`),
+    /// Inventor's defaults where left out.
+    fn material(&mut self, field: &str, t: &DeTable<'_>) -> Material {
+        let d = Material::default();
+        let mut colour = |key: &str, default: [f32; 3]| {
+            let default = default.map(f64::from);
+            let c = self.color(&format!("{field}.{key}"), get(t, key), default);
+            c.as_vec3().to_array()
+        };
+        let ambient = colour("ambient", d.ambient);
+        let specular = colour("specular", d.specular);
+        let emissive = colour("emissive", d.emissive);
+        let shininess = match get(t, "shininess") {
+            Some(node) => {
+                let path = format!("{field}.shininess");
+                match self.number(&path, node) {
+                    Some(x) if (0.0..=1.0).contains(&x) => x as f32,
+                    Some(x) => {
+                        self.error(
+                            Some(node.span()),
+                            format!("{path} must be in [0, 1] (Inventor's shininess; the Phong exponent is 128 times it), found {x}"),
+                        );
+                        d.shininess
+                    }
+                    None => d.shininess,
+                }
+            }
+            None => d.shininess,
+        };
+        Material {
+            ambient,
+            specular,
+            emissive,
+            shininess,
+        }
+    }
+
+    /// The `[[light]]` tables: those that are on, in file order.
+    fn lights(&mut self, node: Option<&Node<'_>>) -> Vec<Light> {
+        let mut out = Vec::new();
+        let tables = self.tables("light", node, LIGHT_KEYS, 0);
+        if tables.len() > MAX_LIGHTS {
+            self.error(
+                node.map(|n| n.span()),
+                format!(
+                    "{} lights; a scene may have at most {MAX_LIGHTS} (each lit pixel sends a shadow ray to every light)",
+                    tables.len()
+                ),
+            );
+            return out;
+        }
+        for (field, node, t) in tables {
+            let kind = match get(t, "kind").map(|k| (k, k.get_ref())) {
+                Some((_, DeValue::String(s))) if s == "point" => "point",
+                Some((_, DeValue::String(s))) if s == "directional" => "directional",
+                Some((_, DeValue::String(s))) if s == "spot" => "spot",
+                Some((k, other)) => {
+                    let found = match other {
+                        DeValue::String(s) => format!("\"{}\"", crate::text::printable(s, 40)),
+                        other => a_type(other),
+                    };
+                    self.error(
+                        Some(k.span()),
+                        format!(
+                            "{field}.kind must be `point`, `directional` or `spot`, found {found}"
+                        ),
+                    );
+                    continue;
+                }
+                None => {
+                    if !self.recovered() {
+                        self.error(
+                            Some(node.span()),
+                            format!(
+                                "{field} is missing field `kind` (`point`, `directional` or `spot`)"
+                            ),
+                        );
+                    }
+                    continue;
+                }
+            };
+            let color = self.color(&format!("{field}.color"), get(t, "color"), [1.0; 3]);
+            let intensity = match get(t, "intensity") {
+                Some(n) => {
+                    let path = format!("{field}.intensity");
+                    match self.number(&path, n) {
+                        Some(x) if (0.0..=MAX_INTENSITY).contains(&x) => Some(x),
+                        Some(x) => {
+                            self.error(
+                                Some(n.span()),
+                                format!("{path} must be in [0, {MAX_INTENSITY:e}], found {x}"),
+                            );
+                            None
+                        }
+                        None => None,
+                    }
+                }
+                None => Some(1.0),
+            };
+            let on = match get(t, "on") {
+                Some(n) => match n.get_ref() {
+                    DeValue::Boolean(b) => Some(*b),
+                    other => {
+                        self.error(
+                            Some(n.span()),
+                            format!("{field}.on must be true or false, found {}", a_type(other)),
+                        );
+                        None
+                    }
+                },
+                None => Some(true),
+            };
+            // Inventor's defaults: at (0, 0, 1), shining down −z.
+            let position = match get(t, "position") {
+                Some(n) if kind != "directional" => self.point(&format!("{field}.position"), n),
+                Some(n) => {
+                    self.error(Some(n.span()), format!("{field}.position: a directional light has no position (give `direction`)"));
+                    None
+                }
+                None => Some(DVec3::new(0.0, 0.0, 1.0)),
+            };
+            let direction = match get(t, "direction") {
+                Some(n) if kind != "point" => {
+                    let path = format!("{field}.direction");
+                    self.point(&path, n).and_then(|d| {
+                        if d.length() < MIN_LENGTH {
+                            self.error(
+                                Some(n.span()),
+                                format!("{path} = {d} has length {:e}: a direction must be at least {MIN_LENGTH:e} long", d.length()),
+                            );
+                            None
+                        } else {
+                            Some(d.normalize())
+                        }
+                    })
+                }
+                Some(n) => {
+                    self.error(
+                        Some(n.span()),
+                        format!(
+                            "{field}.direction: a point light shines every way (give `position`)"
+                        ),
+                    );
+                    None
+                }
+                None => Some(DVec3::new(0.0, 0.0, -1.0)),
+            };
+            let angle =
+                |s: &mut Self, key: &str, default: f64, ok: fn(f64) -> bool, what: &str| match get(
+                    t, key,
+                ) {
+                    Some(n) if kind == "spot" => {
+                        let path = format!("{field}.{key}");
+                        match s.number(&path, n) {
+                            Some(x) if ok(x) => Some(x),
+                            Some(x) => {
+                                s.error(
+                                    Some(n.span()),
+                                    format!("{path} must be {what}, found {x}"),
+                                );
+                                None
+                            }
+                            None => None,
+                        }
+                    }
+                    Some(n) => {
+                        s.error(
+                            Some(n.span()),
+                            format!("{field}.{key}: only a spot light has a `{key}`"),
+                        );
+                        None
+                    }
+                    None => Some(default),
+                };
+            let cut_off = angle(
+                self,
+                "cut_off",
+                45.0,
+                |x| x > 0.0 && x <= 90.0,
+                "in (0, 90] degrees",
+            );
+            let drop_off = angle(
+                self,
+                "drop_off",
+                0.0,
+                |x| (0.0..=1.0).contains(&x),
+                "in [0, 1]",
+            );
+            let (
+                Some(intensity),
+                Some(on),
+                Some(location),
+                Some(direction),
+                Some(cut_off),
+                Some(drop_off),
+            ) = (intensity, on, position, direction, cut_off, drop_off)
+            else {
+                continue;
+            };
+            if !on {
+                continue;
+            }
+            let kind = match kind {
+                "point" => LightKind::Point { location },
+                "directional" => LightKind::Directional { direction },
+                _ => LightKind::Spot {
+                    location,
+                    direction,
+                    cut_off: cut_off.to_radians(),
+                    drop_off,
+                },
+            };
+            out.push(Light {
+                kind,
+                color,
+                intensity,
+            });
+        }
+        out
     }
 
     /// `min ≤ max` on every axis of a box or rectangle.

@@ -441,6 +441,7 @@ fn direct(name: &str, t: &TableAt, text: &str, done: &mut Done) -> bool {
                 center: center.value.into(),
                 radius: radius.value[0],
                 color: color.into(),
+                material: Default::default(),
             });
         }
         Kind::Cylinder | Kind::Cone => return false,
@@ -458,6 +459,7 @@ fn direct(name: &str, t: &TableAt, text: &str, done: &mut Done) -> bool {
                 min: min.value.into(),
                 max: max.value.into(),
                 color: color.into(),
+                material: Default::default(),
             });
         }
     }

@@ -70,8 +70,12 @@ pub struct RenderScene<T: Real> {
     pub colors: Vec<[f32; 3]>,
     /// Linear RGB of a miss.
     pub background: [f32; 3],
-    /// Flat, or scaled by the facing ratio.
+    /// Flat, or scaled by the facing ratio, or lit.
     pub shading: Shading,
+    /// Per object id, the rest of its material (for the lit shadings).
+    pub materials: Vec<crate::scene::Material>,
+    /// The lights that are on (for the lit shadings).
+    pub lights: Vec<crate::scene::Light>,
 }
 
 impl<T: Real> RenderScene<T> {
@@ -85,6 +89,8 @@ impl<T: Real> RenderScene<T> {
             colors: self.colors.clone(),
             background: self.background,
             shading: self.shading,
+            materials: self.materials.clone(),
+            lights: self.lights.clone(),
         }
     }
 
@@ -104,6 +110,14 @@ impl<T: Real> RenderScene<T> {
                 .collect(),
             background: rgb(scene.background),
             shading: scene.shading,
+            materials: scene
+                .spheres
+                .iter()
+                .map(|s| s.material)
+                .chain(scene.boxes.iter().map(|b| b.material))
+                .chain(scene.placed.iter().map(|p| p.material))
+                .collect(),
+            lights: scene.lights.clone(),
         }
     }
 }
@@ -496,6 +510,7 @@ pub fn shade<T: Real>(
             let nz = N.to_array()[2].abs().to_f64() as f32;
             base.map(|c| c * nz)
         }
+        Shading::Phong | Shading::BlinnPhong => crate::shading::lit(scene, e, D, t, id, N),
     };
     Sample {
         rgb,
@@ -727,7 +742,9 @@ impl<'a, T: Real> Shader<'a, T> {
     where
         T: Element,
     {
-        if let Some((isa, ps)) = &self.packets {
+        // Lit shadings go pixel by pixel: each pixel's shadow rays are its own.
+        let lit = matches!(self.scene.shading, Shading::Phong | Shading::BlinnPhong);
+        if let Some((isa, ps)) = self.packets.as_ref().filter(|_| !lit) {
             return T::dispatch(
                 *isa,
                 packet::ShadeRows {
@@ -796,7 +813,7 @@ impl<'a, T: Real> Shader<'a, T> {
                 Shading::Flat => {
                     usize::try_from(self.hits.id[k]).map_or(background, |id| table[id])
                 }
-                Shading::Facing | Shading::NormalZ => enc(self.sample(k / x, k % x).rgb),
+                _ => enc(self.sample(k / x, k % x).rgb),
             },
         ));
         image::RgbImage::from_raw(x as u32, y as u32, rgb.into_flattened())

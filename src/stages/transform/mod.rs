@@ -193,6 +193,7 @@ pub fn teaching_example() -> (Placed, DVec3, DVec3) {
         shape: Shape::Sphere,
         matrix: M,
         color: DVec3::new(0.8, 0.5, 0.3),
+        material: Default::default(),
     };
     (
         placed,

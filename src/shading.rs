@@ -1,0 +1,213 @@
+//! The lecture's lighting: Phong (or Blinn–Phong) shading of a hit, with a shadow ray to
+//! each light (`shading = "phong"`, `docs/shading.md`).
+//!
+//! For a hit at `p = e + t·D` with unit normal `N` (turned to face the eye), a view
+//! vector `V = −D̂` and the object's material (`k_d` its colour, `k_a`, `k_s`, `k_e`,
+//! the exponent `n`):
+//!
+//! ```text
+//! I = k_e + I_a·k_a + Σ_lights S·I_L·(k_d·max(N·L, 0) + k_s·max(R·V, 0)ⁿ),  R = 2(N·L)N − L
+//! ```
+//!
+//! with Blinn's half vector `H = (L + V)/|L + V|` and `max(N·H, 0)ⁿ` in place of `R·V`
+//! for `blinn_phong`. `I_L` is the light's colour times its intensity (times a spot's
+//! fall-off), `I_a` Inventor's ambient intensity 0.2, and `S` is 0 where the shadow ray
+//! hits an object before the light, else 1.
+//!
+//! **The shadow ray's origin.** A ray that leaves `p` can hit the surface `p` lies on:
+//! `p` was rounded, so it may lie just inside. The origin is moved off the surface along
+//! `N`, by a distance derived from the rounding errors ([`offset_distance`]), to the side
+//! the ray leaves by; the shadow ray then uses the same intersection functions as the
+//! camera's rays, with `t > 0`.
+
+#![allow(non_snake_case)] // The lecture's symbols: N, L, V, R, H, D.
+
+use crate::precision::{Real, Vector3};
+use crate::scene::{Light, LightKind, Material, Shading};
+use crate::stages::render::{RenderScene, closest_hit};
+
+/// Inventor's ambient intensity (`SoEnvironment`'s `ambientIntensity`, default 0.2, white):
+/// the ambient term is `0.2·k_a`.
+pub const AMBIENT_INTENSITY: f32 = 0.2;
+
+/// The offset of a shadow ray's origin, in units of the run's unit roundoff `u` times the
+/// size of the numbers involved ([`offset_distance`]): 64.
+///
+/// Why it covers the self-hit: the computed `p = e ⊕ t ⊗ D` lies within
+/// `γ₂(|e| + |t||D|)` of the exact point on the computed ray (componentwise, two
+/// roundings), and the computed `t` within a few units of `u` of the root, relative, so
+/// `p` lies within about `4u(|e| + |t||D|)` of the surface away from grazing (at a graze
+/// the error along the ray is larger, but it runs along the surface). The shadow ray's
+/// own test of that surface rounds `o − c` (or `A⁻¹(o − c)`) and the quadratic's
+/// coefficients: errors of at most `γ₁₆(|o| + |c| + R)` in distance for a sphere, the
+/// stable forms' bound (`docs/sphere.md`), times `κ(A)` in object space for a placed
+/// object. The sum is below `20u·(|e| + |t||D| + |p| + s)` with `s` the object's size and
+/// centre; 64 leaves a factor 3 for the roundings of the offset itself. `tracer --stage
+/// shadow` will measure it against fixed epsilons; `tests/shading.rs` tests it 10⁵ from
+/// the origin.
+pub const OFFSET_ULPS: f64 = 64.0;
+
+/// The distance a shadow ray's origin is moved off the surface at the hit `p = e + t·D`
+/// on object `id` ([`OFFSET_ULPS`]).
+pub fn offset_distance<T: Real>(
+    scene: &RenderScene<T>,
+    e: T::V3,
+    D: T::V3,
+    t: T,
+    id: usize,
+) -> f64 {
+    let inf = |v: T::V3| v.to_dvec3().abs().max_element();
+    let p = e + D * t;
+    let (size, kappa) = object_size(scene, id);
+    OFFSET_ULPS * T::UNIT_ROUNDOFF * kappa * (inf(e) + t.to_f64().abs() * inf(D) + inf(p) + size)
+}
+
+/// An object's size and the distance of its centre from the origin (summed), and the
+/// condition number of its transform (1 for a plain sphere or box).
+fn object_size<T: Real>(scene: &RenderScene<T>, id: usize) -> (f64, f64) {
+    let (ns, nb) = (scene.spheres.len(), scene.boxes.len());
+    if id < ns {
+        let s = &scene.spheres[id];
+        (
+            s.center.to_dvec3().abs().max_element() + s.radius.to_f64(),
+            1.0,
+        )
+    } else if id < ns + nb {
+        let b = &scene.boxes[id - ns];
+        let m = |a: [T; 3]| a.iter().fold(0.0f64, |m, x| m.max(x.to_f64().abs()));
+        (m(b.min).max(m(b.max)), 1.0)
+    } else {
+        let p = &scene.placed[id - ns - nb].placement;
+        let rows =
+            p.A.iter()
+                .fold(0.0f64, |m, r| m.max(r.to_dvec3().abs().element_sum()));
+        (p.c.to_dvec3().abs().max_element() + rows, p.kappa)
+    }
+}
+
+/// The shadow ray towards `light` from the hit `p` with outward normal `N` (facing the
+/// eye) and offset `delta`: its origin, its direction (to the light itself for a point or
+/// spot light, so that the light is at `t = 1`), and the unit `L` towards the light.
+/// `None` when the light is behind the surface (`N·L ≤ 0`): no shadow ray is needed.
+pub fn shadow_ray(p: glam::DVec3, N: glam::DVec3, delta: f64, light: &Light) -> Option<ShadowRay> {
+    let to_light = match light.kind {
+        LightKind::Point { location } | LightKind::Spot { location, .. } => location - p,
+        LightKind::Directional { direction } => -direction,
+    };
+    let L = to_light.normalize_or_zero();
+    if N.dot(L) <= 0.0 {
+        return None;
+    }
+    // Off the surface, on the side the ray leaves by (`N·L > 0`: along `N`).
+    let origin = p + N * delta;
+    let (direction, t_max) = match light.kind {
+        LightKind::Point { location } | LightKind::Spot { location, .. } => {
+            (location - origin, 1.0)
+        }
+        LightKind::Directional { direction } => (-direction, f64::INFINITY),
+    };
+    Some(ShadowRay {
+        origin,
+        direction,
+        t_max,
+        L,
+    })
+}
+
+/// A shadow ray ([`shadow_ray`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadowRay {
+    /// The offset origin `o`.
+    pub origin: glam::DVec3,
+    /// `D_s`: to the light (a point or spot light is at `t = 1`), or against a directional
+    /// light's direction.
+    pub direction: glam::DVec3,
+    /// The light's `t`: 1, or `+∞` for a directional light.
+    pub t_max: f64,
+    /// The unit vector towards the light from the hit.
+    pub L: glam::DVec3,
+}
+
+/// Whether the shadow ray is blocked: some object hit at `0 < t < t_max`, by the
+/// camera rays' own intersection functions ([`closest_hit`]) at the run's precision.
+pub fn blocked<T: Real>(scene: &RenderScene<T>, ray: &ShadowRay) -> bool {
+    let o = T::V3::from_dvec3(ray.origin);
+    let D = T::V3::from_dvec3(ray.direction);
+    closest_hit(scene, o, D).is_some_and(|(t, _)| t.to_f64() < ray.t_max)
+}
+
+/// A spot light's fall-off towards `L` (unit, from the hit to the light): 0 outside its
+/// cone, `cos(α)^(128·dropOffRate)` inside, as Inventor's OpenGL renderer has it; 1 for
+/// other lights.
+pub fn spot_factor(light: &Light, L: glam::DVec3) -> f64 {
+    match light.kind {
+        LightKind::Spot {
+            direction,
+            cut_off,
+            drop_off,
+            ..
+        } => {
+            let cos_alpha = (-L).dot(direction);
+            if cos_alpha < cut_off.cos() {
+                0.0
+            } else {
+                cos_alpha.max(0.0).powf(128.0 * drop_off)
+            }
+        }
+        _ => 1.0,
+    }
+}
+
+/// The lit colour of the hit `e + t·D` on object `id` with outward unit normal `N`, by
+/// the scene's `shading` (Phong or Blinn–Phong; [`crate::shading`]).
+pub fn lit<T: Real>(
+    scene: &RenderScene<T>,
+    e: T::V3,
+    D: T::V3,
+    t: T,
+    id: usize,
+    N: T::V3,
+) -> [f32; 3] {
+    let m: &Material = &scene.materials[id];
+    let kd = glam::DVec3::from_array(scene.colors[id].map(f64::from));
+    let ka = glam::DVec3::from_array(m.ambient.map(f64::from));
+    let ks = glam::DVec3::from_array(m.specular.map(f64::from));
+    let ke = glam::DVec3::from_array(m.emissive.map(f64::from));
+    let n = f64::from(m.exponent());
+    let Dw = D.to_dvec3();
+    let p = (e + D * t).to_dvec3();
+    // The normal that faces the eye (the inside of a surface seen from within).
+    let mut Nw = N.to_dvec3();
+    if Nw.dot(Dw) > 0.0 {
+        Nw = -Nw;
+    }
+    let V = -Dw.normalize();
+    let delta = offset_distance(scene, e, D, t, id);
+    let mut I = ke + ka * f64::from(AMBIENT_INTENSITY);
+    for light in &scene.lights {
+        let Some(ray) = shadow_ray(p, Nw, delta, light) else {
+            continue;
+        };
+        let spot = spot_factor(light, ray.L);
+        if spot == 0.0 || blocked(scene, &ray) {
+            continue;
+        }
+        let L = ray.L;
+        let NL = Nw.dot(L);
+        let highlight = match scene.shading {
+            Shading::BlinnPhong => {
+                let H = (L + V).normalize_or_zero();
+                Nw.dot(H).max(0.0)
+            }
+            _ => {
+                let R = Nw * (2.0 * NL) - L;
+                R.dot(V).max(0.0)
+            }
+        };
+        // `0⁰ = 1`: an exponent of 0 is a highlight as wide as the lit side.
+        let spec = highlight.powf(n);
+        let IL = light.color * (light.intensity * spot);
+        I += IL * (kd * NL + ks * spec);
+    }
+    I.as_vec3().to_array()
+}
