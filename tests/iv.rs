@@ -157,11 +157,13 @@ fn def_and_use_reuse_a_node_under_the_current_transform() {
             .all(|s| s.color == DVec3::new(0.9, 0.5, 0.1))
     );
     assert!(
-        s.warnings[0]
-            .contains("skipped 1 DirectionalLight, 1 Info, 1 Coordinate3, 1 IndexedFaceSet"),
+        s.warnings[0].contains("skipped 1 Info, 1 Coordinate3, 1 IndexedFaceSet"),
         "{:?}",
         s.warnings
     );
+    // Its DirectionalLight is read (for --shading phong), with Inventor's defaults.
+    assert_eq!(s.lights.len(), 1, "{:?}", s.lights);
+    assert_eq!(s.lights[0].intensity, 1.0);
 }
 
 #[test]

@@ -256,7 +256,7 @@ fn facing_shading_is_applied_only_when_the_scene_asks() {
         r[k]
     );
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("bad.toml"), "shading = \"phong\"\n").unwrap();
+    std::fs::write(dir.path().join("bad.toml"), "shading = \"gouraud\"\n").unwrap();
     let o = tracer(dir.path(), &["--scene", "bad.toml"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(

@@ -1,0 +1,307 @@
+//! Lit shading (`shading = "phong"`): the shadow ray's offset origin against acne far
+//! from the origin and against leaks under a thin slab, no NaN from hard lights, the same
+//! files on every kernel and thread count, and bad lights and materials rejected at their
+//! line and column.
+#![allow(non_snake_case)] // the lecture's symbols: D, N, L.
+
+mod common;
+
+use common::*;
+use tracer::arch::Element;
+use tracer::precision::Vector3;
+use tracer::scene::Scene;
+use tracer::shading::{blocked, offset_distance, shadow_ray};
+use tracer::stages::camera::{ImagePlane, camera_frame};
+use tracer::stages::rays::direction_camera;
+use tracer::stages::render::{RenderScene, closest_hit, hit_normal, trace_pixel};
+
+/// For every pixel that hits, and every light that faces the hit: whether its shadow
+/// ray, from the origin moved by `delta(offset)`, is blocked. Returns (lit tests, blocked).
+fn shadow_counts<T: Element>(text: &str, offset: impl Fn(f64) -> f64) -> (usize, usize) {
+    let scene = Scene::parse("shadow", text).unwrap();
+    let c = &scene.camera;
+    let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
+    let plane = ImagePlane::<T>::new(c, &frame);
+    let rs = RenderScene::<T>::new(&scene);
+    let (mut tests, mut hit) = (0, 0);
+    for j in 0..plane.Y {
+        for i in 0..plane.X {
+            let D = direction_camera(&plane, i, j);
+            let Some((t, id)) = closest_hit(&rs, plane.e, D) else {
+                continue;
+            };
+            let mut N = hit_normal(&rs, plane.e, D, t, id).to_dvec3();
+            if N.dot(D.to_dvec3()) > 0.0 {
+                N = -N;
+            }
+            let p = (plane.e + D * t).to_dvec3();
+            let delta = offset(offset_distance(&rs, plane.e, D, t, id));
+            for light in &rs.lights {
+                if let Some(ray) = shadow_ray(p, N, delta, light) {
+                    tests += 1;
+                    hit += usize::from(blocked(&rs, &ray));
+                }
+            }
+        }
+    }
+    (tests, hit)
+}
+
+/// A unit sphere at `(X, X/2, −X/3)` seen from 5 away, lit by point lights on every side
+/// (grazing ones too) and a directional light: nothing else in the scene, so every
+/// blocked shadow ray is acne.
+fn lone_sphere(X: f64) -> String {
+    let c = [X, X / 2.0, -X / 3.0];
+    let mut text = format!(
+        "shading = \"phong\"\n[camera]\neye = [{}, {}, {}]\ncoi = [{}, {}, {}]\nfov_y = 30\nresolution = [96, 96]\n",
+        c[0],
+        c[1],
+        c[2] + 5.0,
+        c[0],
+        c[1],
+        c[2]
+    );
+    for d in [
+        [3.0, 0.0, 0.0],
+        [0.0, 3.0, 0.5],
+        [-3.0, 1.0, 1.0],
+        [0.0, -3.0, 2.0],
+        [1.0, 1.0, 3.0],
+        [0.0, 0.0, -3.0],
+    ] {
+        text.push_str(&format!(
+            "[[light]]\nkind = \"point\"\nposition = [{}, {}, {}]\nintensity = 0.2\n",
+            c[0] + d[0],
+            c[1] + d[1],
+            c[2] + d[2]
+        ));
+    }
+    text.push_str("[[light]]\nkind = \"directional\"\ndirection = [-1, -0.3, -0.2]\n");
+    text.push_str(&format!(
+        "[[sphere]]\ncenter = [{}, {}, {}]\nradius = 1\n",
+        c[0], c[1], c[2]
+    ));
+    text
+}
+
+#[test]
+fn the_offset_origin_has_no_acne_far_from_the_origin() {
+    let mut without = Vec::new();
+    for X in [0.0, 1e2, 1e4, 1e5] {
+        let text = lone_sphere(X);
+        let (tests, acne) = shadow_counts::<f32>(&text, |d| d);
+        assert!(tests > 10_000, "{X}: {tests} shadow rays");
+        assert_eq!(
+            acne, 0,
+            "f32, sphere {X:e} from the origin: {acne} of {tests} acne"
+        );
+        let (_, acne64) = shadow_counts::<f64>(&text, |d| d);
+        assert_eq!(acne64, 0, "f64, sphere {X:e} from the origin");
+        without.push(shadow_counts::<f32>(&text, |_| 0.0));
+    }
+    let (tests, acne) = shadow_counts::<f64>(&lone_sphere(9e5), |d| d);
+    assert_eq!(acne, 0, "f64, 9e5 from the origin: {acne} of {tests}");
+    // The same rays from the hit point itself: acne, and more of it far away.
+    eprintln!("acne with no offset, f32, at 0, 1e2, 1e4, 1e5: {without:?}");
+    let far = without.last().unwrap();
+    assert!(far.1 * 10 > far.0, "no offset at 1e5 in f32: {far:?}");
+}
+
+/// A floor, and a slab `thickness` thick 1 above it, lit from high up and to the side,
+/// moved `X` from the origin: part of the floor the camera sees is in the slab's shadow.
+fn slab_over_floor(X: f64, thickness: f64) -> String {
+    format!(
+        "shading = \"phong\"\n[camera]\neye = [{X}, 6, 0.001]\ncoi = [{X}, 0, 0]\nup = [0, 0, -1]\nfov_y = 60\nresolution = [64, 64]\n\
+         [[light]]\nkind = \"point\"\nposition = [{}, 50, 0]\n\
+         [[box]]\nmin = [{}, 1, -1]\nmax = [{}, {}, 1]\n\
+         [[box]]\nmin = [{}, -1, -5]\nmax = [{}, 0, 5]\n",
+        X + 30.0,
+        X - 1.0,
+        X + 1.0,
+        1.0 + thickness,
+        X - 5.0,
+        X + 5.0
+    )
+}
+
+#[test]
+fn a_thin_slab_still_casts_its_shadow() {
+    // Floor points whose line to the light crosses the slab (the light is 30 to the side
+    // and 50 up: the line moves 0.6 in x on its way up to the slab): blocked.
+    for (X, thickness) in [(0.0, 1e-3), (0.0, 1e-5)] {
+        let text = slab_over_floor(X, thickness);
+        let scene = Scene::parse("slab", &text).unwrap();
+        let rs = RenderScene::<f32>::new(&scene);
+        let light = rs.lights[0];
+        let mut under = 0;
+        for xi in -8..=8 {
+            for zi in -8..=8 {
+                let p = glam::DVec3::new(X - 0.6 + f64::from(xi) * 0.1, 0.0, f64::from(zi) * 0.1);
+                let ray = shadow_ray(p, glam::DVec3::Y, 1e-6, &light).unwrap();
+                assert!(blocked(&rs, &ray), "light leaks through the slab at {p}");
+                under += 1;
+            }
+        }
+        assert_eq!(under, 289);
+    }
+    // The render's own shadow rays: the offset of a floor hit is far below the gap.
+    let text = slab_over_floor(0.0, 1e-3);
+    let (tests, hit) = shadow_counts::<f32>(&text, |d| {
+        assert!(d < 1e-3, "offset {d}");
+        d
+    });
+    assert!(
+        hit > 0 && hit < tests,
+        "{hit} of {tests} shadow rays blocked"
+    );
+    let (tests64, hit64) = shadow_counts::<f64>(&slab_over_floor(1e5, 1e-3), |d| d);
+    assert!(
+        hit64 > 0 && hit64 < tests64,
+        "f64 at 1e5: {hit64} of {tests64}"
+    );
+}
+
+/// Every pixel's lit colour: finite and not negative.
+fn all_finite<T: Element>(text: &str) {
+    let scene = Scene::parse("hard", text).unwrap();
+    let c = &scene.camera;
+    let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
+    let plane = ImagePlane::<T>::new(c, &frame);
+    let rs = RenderScene::<T>::new(&scene);
+    let mut lit = 0;
+    for j in 0..plane.Y {
+        for i in 0..plane.X {
+            let s = trace_pixel(&rs, &plane, i, j);
+            assert!(
+                s.rgb.iter().all(|x| x.is_finite() && *x >= 0.0),
+                "pixel ({i}, {j}): {:?}",
+                s.rgb
+            );
+            lit += usize::from(s.id >= 0);
+        }
+    }
+    assert!(lit > 0);
+}
+
+#[test]
+fn hard_lights_give_no_nan() {
+    let base = "shading = \"phong\"\n[camera]\neye = [0, 0, 5]\nresolution = [48, 32]\n\
+                [[sphere]]\ncenter = [0, 0, 0]\nradius = 1\nspecular = [1, 1, 1]\nshininess = 0\n\
+                [[box]]\nmin = [-3, -2, -3]\nmax = [3, -1, 3]\nspecular = [0.5, 0.5, 0.5]\nshininess = 1\n";
+    for light in [
+        // Inside the sphere.
+        "[[light]]\nkind = \"point\"\nposition = [0, 0, 0]\n",
+        // On the sphere's surface, and on the floor.
+        "[[light]]\nkind = \"point\"\nposition = [0, 1, 0]\n[[light]]\nkind = \"point\"\nposition = [2, -1, 0]\n",
+        // Grazing the floor, and along it.
+        "[[light]]\nkind = \"directional\"\ndirection = [1, -1e-9, 0]\n[[light]]\nkind = \"directional\"\ndirection = [1, 0, 0]\n",
+        // A spot at the eye, its cone a needle.
+        "[[light]]\nkind = \"spot\"\nposition = [0, 0, 5]\ndirection = [0, 0, -1]\ncut_off = 1e-6\ndrop_off = 1\n",
+        // At the camera's eye, a light of intensity 0.
+        "[[light]]\nkind = \"point\"\nposition = [0, 0, 5]\nintensity = 0\n",
+    ] {
+        let text = format!("{base}{light}");
+        all_finite::<f32>(&text);
+        all_finite::<f64>(&text);
+    }
+}
+
+#[test]
+fn lit_renders_are_the_same_on_every_kernel_and_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let files = |out: &str| {
+        ["render.png", "render.exr"].map(|f| std::fs::read(dir.path().join(out).join(f)).unwrap())
+    };
+    let scene = repo("scenes/iv/lit_table.iv");
+    let scene = scene.to_str().unwrap();
+    let mut runs = Vec::new();
+    for (k, (kernel, threads)) in [("auto", "2"), ("scalar", "1"), ("auto", "3")]
+        .into_iter()
+        .enumerate()
+    {
+        let out = format!("o{k}");
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_tracer"))
+            .current_dir(dir.path())
+            .env("RAYON_NUM_THREADS", threads)
+            .args([
+                "--scene",
+                scene,
+                "--shading",
+                "phong",
+                "--stage",
+                "render",
+                "--size",
+                "160x120",
+                "--kernel",
+                kernel,
+                "--out",
+                &out,
+            ])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        runs.push(files(&out));
+    }
+    assert!(
+        runs[0] == runs[1] && runs[0] == runs[2],
+        "the lit files differ"
+    );
+    // And lit is not flat: the same run with the lab's shading differs.
+    let o = tracer(
+        dir.path(),
+        &[
+            "--scene", scene, "--stage", "render", "--size", "160x120", "--out", "flat",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(files("flat")[0] != runs[0][0]);
+}
+
+#[test]
+fn bad_lights_and_materials_are_errors_at_their_place() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = |body: &str| {
+        format!("shading = \"phong\"\n[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\n{body}")
+    };
+    for (body, want) in [
+        ("[[light]]\nkind = \"point\"\nintensity = -1\n", ":7:13"),
+        ("[[light]]\nkind = \"point\"\nintensity = nan\n", ":7:13"),
+        (
+            "[[light]]\nkind = \"directional\"\ndirection = [0, 0, 0]\n",
+            ":7:13",
+        ),
+        ("[[light]]\nkind = \"spot\"\ncut_off = 95\n", ":7:11"),
+        ("[[light]]\nkind = \"spot\"\ncut_off = 0\n", ":7:11"),
+        ("[[light]]\nkind = \"lamp\"\n", ":6:8"),
+        ("[[light]]\nposition = [0, 1, 0]\n", ":5:1"),
+        (
+            "[[light]]\nkind = \"point\"\ndirection = [0, 1, 0]\n",
+            ":7:13",
+        ),
+        ("shininess = 2\n", ":5:13"),
+        ("specular = [0.5, -1, 0]\n", ":5:18"),
+    ] {
+        let err = rejected_scene(dir.path(), "bad.toml", &toml(body), &[]);
+        assert!(err.contains(&format!("bad.toml{want}")), "{body:?}: {err}");
+    }
+    let many: String = (0..65).map(|_| "[[light]]\nkind = \"point\"\n").collect();
+    let err = rejected_scene(dir.path(), "bad.toml", &toml(&many), &[]);
+    assert!(err.contains("at most 64"), "{err}");
+
+    let iv = |body: &str| format!("#Inventor V2.0 ascii\n{body}\nSphere {{ }}\n");
+    for (body, want) in [
+        ("PointLight { intensity -2 }", ":2:"),
+        ("DirectionalLight { direction 0 0 0 }", ":2:"),
+        ("SpotLight { cutOffAngle 2 }", ":2:"),
+        ("SpotLight { dropOffRate 1.5 }", ":2:"),
+        ("Material { shininess 1.5 }", ":2:"),
+        ("Material { specularColor 1 nan 0 }", ":2:"),
+        (
+            "Scale { scaleFactor 0 0 0 } DirectionalLight { direction 0 0 -1 }",
+            ":2:",
+        ),
+    ] {
+        let err = rejected_scene(dir.path(), "bad.iv", &iv(body), &[]);
+        assert!(err.contains(&format!("bad.iv{want}")), "{body:?}: {err}");
+    }
+}
