@@ -24,7 +24,7 @@
 
 use crate::precision::{Real, Vector3};
 use crate::scene::{Light, LightKind, Material, Shading};
-use crate::stages::render::{RenderScene, closest_hit};
+use crate::stages::render::{RenderScene, closest_hit, closest_hit_among};
 
 /// Inventor's ambient intensity (`SoEnvironment`'s `ambientIntensity`, default 0.2, white):
 /// the ambient term is `0.2·k_a`.
@@ -129,11 +129,42 @@ pub struct ShadowRay {
 }
 
 /// Whether the shadow ray is blocked: some object hit at `0 < t < t_max`, by the
-/// camera rays' own intersection functions ([`closest_hit`]) at the run's precision.
+/// camera rays' own intersection functions ([`closest_hit`]) at the run's precision —
+/// over every object, or over those the scene's shadow BVH says the ray's line may meet
+/// ([`crate::stages::render::bvh::Bvh::along_ray_from`]), whose nearest hit is the same.
 pub fn blocked<T: Real>(scene: &RenderScene<T>, ray: &ShadowRay) -> bool {
     let o = T::V3::from_dvec3(ray.origin);
     let D = T::V3::from_dvec3(ray.direction);
-    closest_hit(scene, o, D).is_some_and(|(t, _)| t.to_f64() < ray.t_max)
+    let hit = match &scene.shadow_bvh {
+        None => closest_hit(scene, o, D),
+        Some(bvh) => SCRATCH.with_borrow_mut(|(ids, stack)| {
+            let (o64, D64) = (o.to_dvec3().to_array(), D.to_dvec3().to_array());
+            bvh.along_ray_from(o64, D64, ids, stack);
+            let (ns, nb) = (scene.spheres.len(), scene.boxes.len());
+            let kind = |lo: usize, hi: usize| {
+                ids.iter()
+                    .map(|&id| id as usize)
+                    .filter(move |&id| (lo..hi).contains(&id))
+                    .map(move |id| id - lo)
+            };
+            closest_hit_among(
+                scene,
+                o,
+                D,
+                kind(0, ns).map(|k| (k, &scene.spheres[k])),
+                kind(ns, ns + nb).map(|k| (k, &scene.boxes[k])),
+                kind(ns + nb, usize::MAX).map(|k| (k, &scene.placed[k])),
+            )
+        }),
+    };
+    hit.is_some_and(|(t, _)| t.to_f64() < ray.t_max)
+}
+
+std::thread_local! {
+    /// A thread's candidate ids and walk stack for [`blocked`], reused ray after ray.
+    static SCRATCH: std::cell::RefCell<(Vec<u32>, Vec<u32>)> = const {
+        std::cell::RefCell::new((Vec::new(), Vec::new()))
+    };
 }
 
 /// A spot light's fall-off towards `L` (unit, from the hit to the light): 0 outside its

@@ -305,3 +305,118 @@ fn bad_lights_and_materials_are_errors_at_their_place() {
         assert!(err.contains(&format!("bad.iv{want}")), "{body:?}: {err}");
     }
 }
+
+/// A small xorshift generator, so the scenes are the same on every run.
+struct Rng(u64);
+impl Rng {
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
+    }
+}
+
+/// A crowded lit scene `X` from the origin: spheres, boxes, ellipsoids and cylinders
+/// touching and overlapping, lights among them and grazing them.
+fn crowded(seed: u64, X: f64) -> String {
+    let mut rng = Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
+    let mut t = format!(
+        "shading = \"phong\"\n[camera]\neye = [{}, 1, 7]\ncoi = [{X}, 0, 0]\nfov_y = 50\nresolution = [40, 30]\n",
+        X + rng.uniform(-2.0, 2.0)
+    );
+    let p = |rng: &mut Rng, s: f64| {
+        format!(
+            "[{}, {}, {}]",
+            X + rng.uniform(-s, s),
+            rng.uniform(-s, s),
+            rng.uniform(-s, s)
+        )
+    };
+    for _ in 0..3 {
+        t.push_str(&format!(
+            "[[light]]\nkind = \"point\"\nposition = {}\n",
+            p(&mut rng, 4.0)
+        ));
+    }
+    t.push_str("[[light]]\nkind = \"directional\"\ndirection = [0.3, -1, -0.01]\n");
+    for k in 0..12 {
+        let c = p(&mut rng, 2.0);
+        let r = rng.uniform(0.2, 1.0);
+        match k % 4 {
+            0 => t.push_str(&format!("[[sphere]]\ncenter = {c}\nradius = {r}\n")),
+            1 => {
+                let lo = p(&mut rng, 2.0);
+                let v: Vec<f64> = lo
+                    .trim_matches(['[', ']'])
+                    .split(", ")
+                    .map(|x| x.parse().unwrap())
+                    .collect();
+                t.push_str(&format!(
+                    "[[box]]\nmin = {lo}\nmax = [{}, {}, {}]\n",
+                    v[0] + r,
+                    v[1] + r * 0.1,
+                    v[2] + r
+                ));
+            }
+            2 => t.push_str(&format!(
+                "[[sphere]]\ncenter = {c}\nradius = {r}\ntransform = {{ scale = [1, 0.2, 2], rotate = {{ axis = [1, 1, 0], angle = {} }} }}\n",
+                rng.uniform(0.0, 90.0)
+            )),
+            _ => t.push_str(&format!("[[cylinder]]\ncenter = {c}\nradius = {r}\nheight = 1.5\n")),
+        }
+    }
+    // The floor everything stands on.
+    t.push_str(&format!(
+        "[[box]]\nmin = [{}, -3, -6]\nmax = [{}, -2, 6]\n",
+        X - 6.0,
+        X + 6.0
+    ));
+    t
+}
+
+/// The lit colour of every pixel with the scene's shadow BVH, and over every object.
+fn with_and_without_bvh<T: Element>(text: &str) -> (usize, usize) {
+    let scene = Scene::parse("crowded", text).unwrap();
+    let c = &scene.camera;
+    let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
+    let plane = ImagePlane::<T>::new(c, &frame);
+    let rs = RenderScene::<T>::new(&scene);
+    assert!(rs.shadow_bvh.is_some());
+    let mut all = rs.clone();
+    all.shadow_bvh = None;
+    let (mut pixels, mut dark) = (0, 0);
+    for j in 0..plane.Y {
+        for i in 0..plane.X {
+            let (a, b) = (
+                trace_pixel(&rs, &plane, i, j),
+                trace_pixel(&all, &plane, i, j),
+            );
+            assert!(
+                a.rgb.map(f32::to_bits) == b.rgb.map(f32::to_bits),
+                "pixel ({i}, {j}): {:?} with the BVH, {:?} without",
+                a.rgb,
+                b.rgb
+            );
+            pixels += usize::from(a.id >= 0);
+            dark += usize::from(a.id >= 0 && a.rgb.iter().sum::<f32>() < 0.3);
+        }
+    }
+    (pixels, dark)
+}
+
+#[test]
+fn shadow_rays_through_the_bvh_are_the_loop_over_every_object() {
+    let (mut pixels, mut dark) = (0, 0);
+    for seed in 0..40 {
+        for X in [0.0, 1e3, 1e5] {
+            let text = crowded(seed, X);
+            let (p, d) = with_and_without_bvh::<f32>(&text);
+            with_and_without_bvh::<f64>(&text);
+            pixels += p;
+            dark += d;
+        }
+    }
+    // The scenes are lit and shadowed: many pixels of each.
+    assert!(pixels > 40_000 && dark > 2_000, "{pixels} hit, {dark} dark");
+}

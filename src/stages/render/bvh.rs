@@ -313,6 +313,9 @@ pub struct Bvh {
     objects: Vec<Bound>,
     /// The placed objects' own shapes, by their index among the placed objects.
     oriented: Vec<Oriented>,
+    /// `margin_ulps · ε`, and the greatest condition number of a placed object (1 if
+    /// none): for the margins of rays from other origins ([`Bvh::along_ray_from`]).
+    eps_kappa: f64,
 }
 
 /// An object a tile's rays must test: its id, and a lower bound of the `t` at which any
@@ -502,11 +505,68 @@ impl Bvh {
         } else {
             build_subtree(&mut objects, 0, &|c, size| margin(c, size))
         };
+        let kappa = scene
+            .placed
+            .iter()
+            .fold(1.0f64, |m, o| m.max(o.placement.kappa));
         Bvh {
             nodes,
             objects,
             oriented,
+            eps_kappa: eps * kappa,
         }
+    }
+
+    /// [`Bvh::along_line`] for a ray from any origin `o` (a shadow ray leaving a surface):
+    /// every object whose bound meets the whole line `o + t·D`, grown by its margin plus
+    /// `margin_ulps · ε · κ · (|centre − o| + half-size + |o|)` (`κ` the greatest
+    /// condition number of a placed object). The margins of [`Bvh::build`] are derived
+    /// for rays from the eye `e`, where an object's computed hits lie within tens of
+    /// `κε(|c − e| + R + |e| + |c|)` of it; the derivation is the same for any origin,
+    /// with `o` for `e`, and the added term covers `|c − o| + |o|` (for a node, its
+    /// centre is within its half-size of every object's). So every object the teaching
+    /// loop could report hit along the ray is in `out` (ascending ids), and the nearest
+    /// hit among them is the loop's over every object.
+    pub fn along_ray_from(
+        &self,
+        o: [f64; 3],
+        D: [f64; 3],
+        out: &mut Vec<u32>,
+        stack: &mut Vec<u32>,
+    ) {
+        out.clear();
+        if self.nodes.is_empty() {
+            return;
+        }
+        let norm = |a: [f64; 3]| dot(a, a).sqrt();
+        let from_o = |lo: [f64; 3], hi: [f64; 3]| {
+            let c: [f64; 3] = std::array::from_fn(|i| 0.5 * (lo[i] + hi[i]));
+            let half = 0.5 * norm(sub(hi, lo));
+            // Rounded up: the f64 sum of a few terms, raised by 2⁻⁴⁸ of itself.
+            self.eps_kappa * (norm(sub(c, o)) + half + norm(o)) * (1.0 + 1.0 / (1u64 << 48) as f64)
+        };
+        stack.clear();
+        stack.push(0);
+        while let Some(k) = stack.pop() {
+            let node = self.nodes[k as usize];
+            let m = node.margin + from_o(node.lo, node.hi);
+            if !line_meets_box(o, D, node.lo, node.hi, m) {
+                continue;
+            }
+            if node.count > 0 {
+                let first = node.first as usize;
+                let leaf = &self.objects[first..first + node.count as usize];
+                out.extend(
+                    leaf.iter()
+                        .filter(|b| line_meets_box(o, D, b.lo, b.hi, b.margin + from_o(b.lo, b.hi)))
+                        .map(|b| b.id),
+                );
+            } else {
+                stack.push(node.first);
+                stack.push(k + 1);
+            }
+        }
+        out.sort_unstable();
     }
 
     /// Node count, leaves and depth.

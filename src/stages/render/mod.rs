@@ -76,6 +76,9 @@ pub struct RenderScene<T: Real> {
     pub materials: Vec<crate::scene::Material>,
     /// The lights that are on (for the lit shadings).
     pub lights: Vec<crate::scene::Light>,
+    /// For the lit shadings with [`bvh::AUTO_THRESHOLD`] objects or more: a BVH whose
+    /// [`bvh::Bvh::along_ray_from`] gives each shadow ray the objects it may hit.
+    pub shadow_bvh: Option<std::sync::Arc<bvh::Bvh>>,
 }
 
 impl<T: Real> RenderScene<T> {
@@ -91,11 +94,22 @@ impl<T: Real> RenderScene<T> {
             shading: self.shading,
             materials: self.materials.clone(),
             lights: self.lights.clone(),
+            shadow_bvh: self.shadow_bvh.clone(),
         }
     }
 
     /// Flatten a scene.
     pub fn new(scene: &Scene) -> Self {
+        let mut flat = Self::flatten(scene);
+        let lit = matches!(scene.shading, Shading::Phong | Shading::BlinnPhong);
+        if lit && !flat.lights.is_empty() && flat.colors.len() >= bvh::AUTO_THRESHOLD {
+            let e = T::V3::from_dvec3(scene.camera.eye);
+            flat.shadow_bvh = Some(std::sync::Arc::new(bvh::Bvh::build(&flat, e)));
+        }
+        flat
+    }
+
+    fn flatten(scene: &Scene) -> Self {
         let rgb = |c: DVec3| c.as_vec3().to_array();
         RenderScene {
             spheres: scene.spheres.iter().map(SphereAt::new).collect(),
@@ -118,6 +132,7 @@ impl<T: Real> RenderScene<T> {
                 .chain(scene.placed.iter().map(|p| p.material))
                 .collect(),
             lights: scene.lights.clone(),
+            shadow_bvh: None,
         }
     }
 }
