@@ -71,6 +71,16 @@ pub struct Need {
     pub stage: Option<Stage>,
 }
 
+/// What a lit shading (`phong`, `blinn_phong`) adds to the render: every pixel's colour,
+/// held once for the three images (3 `f32`: 12 bytes a pixel), and a second BVH for the
+/// shadow rays, 256 bytes an object — derived, not measured: a bound of 104 bytes, about
+/// half a 64-byte node per object (leaves of up to 4), a placed object's 96-byte shape.
+pub const LIT: Cost = Cost {
+    per_pixel: [12, 12],
+    per_object: 256,
+    per_object_thread: [0, 0],
+};
+
 /// How many plain objects' memory a placed object (an ellipsoid, an oriented box, a
 /// cylinder, a cone) costs: 3. Its placement — `A`, `A⁻¹`, `A⁻ᵀ`, `c`, `−A⁻¹c` and `κ`, 16
 /// numbers — is held by the render's scene, the packet kernel's and the lecture forms'

@@ -262,7 +262,19 @@ fn check_memory(config: &Config, scene: &Scene, precision: &Chosen) -> Result<cr
         + memory::PLACED_WEIGHT * scene.placed.len() as u64;
     let threads = rayon::current_num_threads() as u64;
     let wide = precision.precision == Precision::F64;
-    let need = memory::need(&stages, u64::from(x) * u64::from(y), objects, threads, wide);
+    let mut need = memory::need(&stages, u64::from(x) * u64::from(y), objects, threads, wide);
+    let lit = matches!(
+        scene.shading,
+        crate::scene::Shading::Phong | crate::scene::Shading::BlinnPhong
+    );
+    if lit && stages.contains(&Stage::Render) {
+        let lit = &memory::LIT;
+        need.bytes = need.bytes.saturating_add(
+            lit.per_pixel[0]
+                .saturating_mul(u64::from(x) * u64::from(y))
+                .saturating_add(lit.per_object.saturating_mul(objects)),
+        );
+    }
     let (limit, whence) = match config.memory {
         Some(m) => (m, "--memory".to_string()),
         None => match memory::available() {
@@ -659,13 +671,14 @@ fn run_render<T: Element>(
     // The same picture by the lecture's own forms, through the BVH with the lecture
     // forms' margin: its failures (a far sphere's speckle) become visible.
     let lecture_start = Instant::now();
-    let lecture = render::lecture_render(
+    let lecture = render::lecture_render_lit(
         &flat,
         plane,
         &hits,
         config.png_encoding,
         bvh.as_ref(),
         kernel,
+        shader.lit_colours(),
     );
     let (lecture_png, lecture_json) = match lecture {
         Ok((img, differing)) => (

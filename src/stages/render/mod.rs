@@ -315,6 +315,23 @@ pub fn lecture_render<T: Element>(
     bvh: Option<&bvh::Bvh>,
     kernel: Kernel,
 ) -> Result<(image::RgbImage, u64), u64> {
+    lecture_render_lit(scene, plane, hits, encoding, bvh, kernel, None)
+}
+
+/// [`lecture_render`] given, for a lit shading, the render's lit colour of every pixel
+/// ([`Shader::lit_colours`]): a pixel whose lecture hit is on the render's object takes
+/// it instead of shading again (its `t` differs by the lecture form's rounding, which the
+/// picture, showing which object each form finds, does not need); the others, and the
+/// misses, are shaded.
+pub fn lecture_render_lit<T: Element>(
+    scene: &RenderScene<T>,
+    plane: &ImagePlane<T>,
+    hits: &Hits<T>,
+    encoding: colormap::PngEncoding,
+    bvh: Option<&bvh::Bvh>,
+    kernel: Kernel,
+    lit: Option<&[[f32; 3]]>,
+) -> Result<(image::RgbImage, u64), u64> {
     use packet::{TILE_H, TILE_W};
     let (x, y) = (plane.X as usize, plane.Y as usize);
     let objects = scene.colors.len();
@@ -462,7 +479,11 @@ pub fn lecture_render<T: Element>(
                     };
                     let id = hit.map_or(-1, |(_, id)| id as i32);
                     let at = 3 * (k - band * TILE_H * x);
-                    rows[at..at + 3].copy_from_slice(&enc(shade(scene, plane.e, D, hit).rgb));
+                    let rgb = match lit {
+                        Some(lit) if id == hits.id[k] => lit[k],
+                        _ => shade(scene, plane.e, D, hit).rgb,
+                    };
+                    rows[at..at + 3].copy_from_slice(&enc(rgb));
                     differing += u64::from(id != hits.id[k]);
                 }
             }
@@ -503,6 +524,18 @@ pub fn shade<T: Real>(
     D: T::V3,
     hit: Option<(T, usize)>,
 ) -> Sample {
+    shade_lit(scene, e, D, hit, true)
+}
+
+/// [`shade`], with the lit shadings' colour computed only if `light` (else the
+/// object's own colour stands in, for a caller that has it already).
+fn shade_lit<T: Real>(
+    scene: &RenderScene<T>,
+    e: T::V3,
+    D: T::V3,
+    hit: Option<(T, usize)>,
+    light: bool,
+) -> Sample {
     let Some((t, id)) = hit else {
         return Sample {
             rgb: scene.background,
@@ -525,7 +558,8 @@ pub fn shade<T: Real>(
             let nz = N.to_array()[2].abs().to_f64() as f32;
             base.map(|c| c * nz)
         }
-        Shading::Phong | Shading::BlinnPhong => crate::shading::lit(scene, e, D, t, id, N),
+        Shading::Phong | Shading::BlinnPhong if light => crate::shading::lit(scene, e, D, t, id, N),
+        Shading::Phong | Shading::BlinnPhong => base,
     };
     Sample {
         rgb,
@@ -717,6 +751,9 @@ pub struct Shader<'a, T: Real> {
     col_a: Vec<T>,
     /// `offset_v` of each storage row (row 0 is `j = Y − 1`).
     row_b: Vec<T>,
+    /// For the lit shadings, every pixel's colour, computed once (its shadow rays are
+    /// the costly part) for `render.png`, `render.exr` and the lecture render.
+    lit: Option<Vec<[f32; 3]>>,
 }
 
 impl<'a, T: Real> Shader<'a, T> {
@@ -740,7 +777,30 @@ impl<'a, T: Real> Shader<'a, T> {
             row_b: (0..plane.Y)
                 .map(|r| offset_v(plane, plane.Y - 1 - r))
                 .collect(),
+            lit: None,
         }
+        .lit_once()
+    }
+
+    /// For a lit shading, every pixel's colour, in parallel.
+    fn lit_once(mut self) -> Self {
+        if !matches!(self.scene.shading, Shading::Phong | Shading::BlinnPhong) {
+            return self;
+        }
+        let x = self.plane.X as usize;
+        let n = x * self.plane.Y as usize;
+        let mut rgb = Vec::with_capacity(n);
+        rgb.par_extend((0..n).into_par_iter().with_min_len(x).map(|k| {
+            let D = direction_from_offsets(self.plane, self.col_a[k % x], self.row_b[k / x]);
+            shade(self.scene, self.plane.e, D, self.hits.hit(k)).rgb
+        }));
+        self.lit = Some(rgb);
+        self
+    }
+
+    /// The lit colours of every pixel in storage order, for a lit shading.
+    pub fn lit_colours(&self) -> Option<&[[f32; 3]]> {
+        self.lit.as_deref()
     }
 
     /// The sample of storage row `r`, column `i`.
@@ -748,7 +808,13 @@ impl<'a, T: Real> Shader<'a, T> {
     pub fn sample(&self, r: usize, i: usize) -> Sample {
         let D = direction_from_offsets(self.plane, self.col_a[i], self.row_b[r]);
         let k = r * self.plane.X as usize + i;
-        shade(self.scene, self.plane.e, D, self.hits.hit(k))
+        match &self.lit {
+            Some(lit) => Sample {
+                rgb: lit[k],
+                ..shade_lit(self.scene, self.plane.e, D, self.hits.hit(k), false)
+            },
+            None => shade(self.scene, self.plane.e, D, self.hits.hit(k)),
+        }
     }
 
     /// Rows `row0 ..` of the [`EXR_CHANNELS`], one slice per channel (in that order), as
