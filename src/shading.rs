@@ -128,14 +128,21 @@ pub struct ShadowRay {
     pub L: glam::DVec3,
 }
 
-/// Whether the shadow ray is blocked: some object hit at `0 < t < t_max`, by the
-/// camera rays' own intersection functions ([`closest_hit`]) at the run's precision —
-/// over every object, or over those the scene's shadow BVH says the ray's line may meet
-/// ([`crate::stages::render::bvh::Bvh::along_ray_from`]), whose nearest hit is the same.
+/// Whether the shadow ray is blocked: some object hit at `0 < t < t_max`
+/// ([`nearest_on`]).
 pub fn blocked<T: Real>(scene: &RenderScene<T>, ray: &ShadowRay) -> bool {
+    nearest_on(scene, ray).is_some_and(|(t, _)| t.to_f64() < ray.t_max)
+}
+
+/// The nearest hit along a shadow ray, `(t, object id)`, at any `t > 0` (beyond the
+/// light too), by the camera rays' own intersection functions ([`closest_hit`]) at the
+/// run's precision — over every object, or over those the scene's shadow BVH says the
+/// ray's line may meet ([`crate::stages::render::bvh::Bvh::along_ray_from`]), whose
+/// nearest hit is the same.
+pub fn nearest_on<T: Real>(scene: &RenderScene<T>, ray: &ShadowRay) -> Option<(T, usize)> {
     let o = T::V3::from_dvec3(ray.origin);
     let D = T::V3::from_dvec3(ray.direction);
-    let hit = match &scene.shadow_bvh {
+    match &scene.shadow_bvh {
         None => closest_hit(scene, o, D),
         Some(bvh) => SCRATCH.with_borrow_mut(|(ids, stack)| {
             let (o64, D64) = (o.to_dvec3().to_array(), D.to_dvec3().to_array());
@@ -156,8 +163,7 @@ pub fn blocked<T: Real>(scene: &RenderScene<T>, ray: &ShadowRay) -> bool {
                 kind(ns + nb, usize::MAX).map(|k| (k, &scene.placed[k])),
             )
         }),
-    };
-    hit.is_some_and(|(t, _)| t.to_f64() < ray.t_max)
+    }
 }
 
 std::thread_local! {
@@ -191,6 +197,7 @@ pub fn spot_factor(light: &Light, L: glam::DVec3) -> f64 {
 
 /// The lit colour of the hit `e + t·D` on object `id` with outward unit normal `N`, by
 /// the scene's `shading` (Phong or Blinn–Phong; [`crate::shading`]).
+#[inline]
 pub fn lit<T: Real>(
     scene: &RenderScene<T>,
     e: T::V3,
@@ -198,6 +205,74 @@ pub fn lit<T: Real>(
     t: T,
     id: usize,
     N: T::V3,
+) -> [f32; 3] {
+    lit_steps(scene, e, D, t, id, N, None)
+}
+
+/// [`lit`], step by step, for the `--pixel` trace: the same arithmetic, each step kept.
+pub fn lit_trace<T: Real>(
+    scene: &RenderScene<T>,
+    e: T::V3,
+    D: T::V3,
+    t: T,
+    id: usize,
+    N: T::V3,
+) -> LitTrace {
+    let mut trace = LitTrace::default();
+    trace.color = lit_steps(scene, e, D, t, id, N, Some(&mut trace));
+    trace
+}
+
+/// What [`lit_trace`] keeps: the lecture's quantities of the lit colour, in its order.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct LitTrace {
+    /// The hit point `p = e + t·D`.
+    pub p: [f64; 3],
+    /// The unit normal, turned to face the eye.
+    pub N: [f64; 3],
+    /// `V = −D/|D|`.
+    pub V: [f64; 3],
+    /// The shadow rays' offset `δ` ([`offset_distance`]).
+    pub offset: f64,
+    /// `k_e + 0.2·k_a`.
+    pub ambient: [f64; 3],
+    /// Each light that is on, in scene order.
+    pub lights: Vec<LightTerm>,
+    /// The sum, rounded to `f32`: the pixel's colour.
+    pub color: [f32; 3],
+}
+
+/// One light's part of a lit colour.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct LightTerm {
+    /// The light's index among the scene's lights that are on.
+    pub light: usize,
+    /// `L`, the unit vector towards the light.
+    pub L: [f64; 3],
+    /// `N·L`; at or below 0 the light is behind the surface and adds nothing.
+    pub N_dot_L: f64,
+    /// A spot's fall-off (1 for other lights); 0 outside its cone.
+    pub spot: f64,
+    /// The shadow ray's origin `o = p + δN`, when one was sent.
+    pub origin: Option<[f64; 3]>,
+    /// Its direction: to the light (which is at `t = 1`), or against a directional
+    /// light's.
+    pub direction: Option<[f64; 3]>,
+    /// The nearest object it hit before the light, and at which `t`; `None` when it
+    /// reached the light.
+    pub blocked_by: Option<(usize, f64)>,
+    /// What the light adds: `I_L·(k_d·(N·L) + k_s·highlightⁿ)`, 0 when blocked.
+    pub adds: [f64; 3],
+}
+
+fn lit_steps<T: Real>(
+    scene: &RenderScene<T>,
+    e: T::V3,
+    D: T::V3,
+    t: T,
+    id: usize,
+    N: T::V3,
+    mut trace: Option<&mut LitTrace>,
 ) -> [f32; 3] {
     let m: &Material = &scene.materials[id];
     let kd = glam::DVec3::from_array(scene.colors[id].map(f64::from));
@@ -215,12 +290,51 @@ pub fn lit<T: Real>(
     let V = -Dw.normalize();
     let delta = offset_distance(scene, e, D, t, id);
     let mut I = ke + ka * f64::from(AMBIENT_INTENSITY);
-    for light in &scene.lights {
-        let Some(ray) = shadow_ray(p, Nw, delta, light) else {
+    if let Some(tr) = trace.as_deref_mut() {
+        (tr.p, tr.N, tr.V, tr.offset) = (p.to_array(), Nw.to_array(), V.to_array(), delta);
+        tr.ambient = I.to_array();
+    }
+    for (index, light) in scene.lights.iter().enumerate() {
+        let ray = shadow_ray(p, Nw, delta, light);
+        let spot = ray.map_or(0.0, |r| spot_factor(light, r.L));
+        // The trace's record of this light, filled as the steps are taken.
+        let mut term = trace.is_some().then(|| {
+            let L = match light.kind {
+                LightKind::Point { location } | LightKind::Spot { location, .. } => {
+                    (location - p).normalize_or_zero()
+                }
+                LightKind::Directional { direction } => -direction,
+            };
+            LightTerm {
+                light: index,
+                L: L.to_array(),
+                N_dot_L: Nw.dot(L),
+                spot,
+                ..LightTerm::default()
+            }
+        });
+        let Some(ray) = ray.filter(|_| spot != 0.0) else {
+            if let (Some(tr), Some(term)) = (trace.as_deref_mut(), term) {
+                tr.lights.push(term);
+            }
             continue;
         };
-        let spot = spot_factor(light, ray.L);
-        if spot == 0.0 || blocked(scene, &ray) {
+        let blocker = if term.is_some() {
+            nearest_on(scene, &ray)
+                .map(|(t, k)| (k, t.to_f64()))
+                .filter(|&(_, t)| t < ray.t_max)
+        } else {
+            blocked(scene, &ray).then_some((0, 0.0))
+        };
+        if let Some(term) = term.as_mut() {
+            term.origin = Some(ray.origin.to_array());
+            term.direction = Some(ray.direction.to_array());
+            term.blocked_by = blocker;
+        }
+        if blocker.is_some() {
+            if let (Some(tr), Some(term)) = (trace.as_deref_mut(), term) {
+                tr.lights.push(term);
+            }
             continue;
         }
         let L = ray.L;
@@ -238,7 +352,12 @@ pub fn lit<T: Real>(
         // `0⁰ = 1`: an exponent of 0 is a highlight as wide as the lit side.
         let spec = highlight.powf(n);
         let IL = light.color * (light.intensity * spot);
-        I += IL * (kd * NL + ks * spec);
+        let adds = IL * (kd * NL + ks * spec);
+        I += adds;
+        if let (Some(tr), Some(mut term)) = (trace.as_deref_mut(), term) {
+            term.adds = adds.to_array();
+            tr.lights.push(term);
+        }
     }
     I.as_vec3().to_array()
 }

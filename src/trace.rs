@@ -140,8 +140,12 @@ pub struct RenderTrace {
     pub color: [f32; 3],
     /// Object id of the winner, −1 for the background.
     pub id: i32,
-    /// `flat` or `facing`.
+    /// The shading (`flat`, `facing`, `normal_z`, `phong`, `blinn_phong`).
     pub shading: Shading,
+    /// For a lit shading and a hit, how its colour was lit, light by light, with each
+    /// shadow ray's offset origin and what it hit ([`crate::shading::lit_trace`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lit: Option<crate::shading::LitTrace>,
 }
 
 /// One object's part of the trace.
@@ -410,10 +414,19 @@ impl<T: Real> PixelTrace<T> {
     ) {
         let [i, j] = self.pixel;
         let sample = render::trace_pixel(flat, plane, i, j);
+        let lit = matches!(flat.shading, Shading::Phong | Shading::BlinnPhong)
+            .then(|| {
+                let D = rays::direction_camera(plane, i, j);
+                let (t, id) = render::closest_hit(flat, plane.e, D)?;
+                let N = render::hit_normal(flat, plane.e, D, t, id);
+                Some(crate::shading::lit_trace(flat, plane.e, D, t, id, N))
+            })
+            .flatten();
         self.render = Some(RenderTrace {
             color: sample.rgb,
             id: sample.id,
             shading: scene.shading,
+            lit,
         });
     }
 
@@ -654,6 +667,42 @@ impl<T: Real> PixelTrace<T> {
                 &format!("({red}, {green}, {blue})"),
             );
             row(&mut t, "object id", &r.id);
+            if let Some(l) = &r.lit {
+                let v = |a: [f64; 3]| format!("({}, {}, {})", a[0], a[1], a[2]);
+                row(&mut t, "p = e + t·D", &v(l.p));
+                row(&mut t, "N (facing the eye)", &v(l.N));
+                row(&mut t, "V = −D/|D|", &v(l.V));
+                row(&mut t, "δ (shadow-ray offset)", &l.offset);
+                row(&mut t, "k_e + 0.2·k_a", &v(l.ambient));
+                for term in &l.lights {
+                    let _ = writeln!(t, "  light {}", term.light);
+                    row(&mut t, "  L (unit, towards the light)", &v(term.L));
+                    row(&mut t, "  N·L", &term.N_dot_L);
+                    if term.spot != 1.0 {
+                        row(&mut t, "  spot fall-off", &term.spot);
+                    }
+                    match (term.origin, term.direction) {
+                        (Some(o), Some(d)) => {
+                            row(&mut t, "  shadow ray o = p + δN", &v(o));
+                            row(&mut t, "  shadow ray direction", &v(d));
+                            match term.blocked_by {
+                                Some((id, bt)) => row(
+                                    &mut t,
+                                    "  blocked by",
+                                    &format!("object {id} at t = {bt}: in shadow"),
+                                ),
+                                None => row(&mut t, "  blocked by", &"nothing: lit"),
+                            }
+                        }
+                        _ => row(
+                            &mut t,
+                            "  shadow ray",
+                            &"none (N·L ≤ 0, or outside the spot)",
+                        ),
+                    }
+                    row(&mut t, "  adds", &v(term.adds));
+                }
+            }
         }
         t
     }

@@ -420,3 +420,73 @@ fn shadow_rays_through_the_bvh_are_the_loop_over_every_object() {
     // The scenes are lit and shadowed: many pixels of each.
     assert!(pixels > 40_000 && dark > 2_000, "{pixels} hit, {dark} dark");
 }
+
+#[test]
+fn the_pixel_trace_follows_each_shadow_ray() {
+    // Every pixel of a small lit render, as `--pixels all` traces them: the lit steps add
+    // up to the pixel's colour, each shadow ray starts δ off the surface, and the shadowed
+    // pixels name their blocker.
+    let dir = tempfile::tempdir().unwrap();
+    let scene = repo("scenes/lit.toml");
+    let o = tracer(
+        dir.path(),
+        &[
+            "--scene",
+            scene.to_str().unwrap(),
+            "--stage",
+            "render",
+            "--size",
+            "80x60",
+            "--pixels",
+            "all",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (mut lit, mut shadowed) = (0, 0);
+    for line in stdout(&o).lines() {
+        let j: serde_json::Value = serde_json::from_str(line).unwrap();
+        let r = &j["render"];
+        let Some(l) = r.get("lit") else {
+            assert_eq!(r["id"], -1, "a hit has its lit steps: {r}");
+            continue;
+        };
+        lit += 1;
+        let v =
+            |x: &serde_json::Value| -> [f64; 3] { std::array::from_fn(|k| x[k].as_f64().unwrap()) };
+        let mut sum = v(&l["ambient"]);
+        let (p, N, delta) = (v(&l["p"]), v(&l["N"]), l["offset"].as_f64().unwrap());
+        for term in l["lights"].as_array().unwrap() {
+            let adds = v(&term["adds"]);
+            (0..3).for_each(|k| sum[k] += adds[k]);
+            if term["origin"].is_null() {
+                assert!(term["N_dot_L"].as_f64().unwrap() <= 0.0 || term["spot"] == 0.0);
+                continue;
+            }
+            let o = v(&term["origin"]);
+            let moved: f64 = (0..3).map(|k| (o[k] - p[k] - delta * N[k]).abs()).sum();
+            assert!(moved < 1e-12, "o = p + δN: {term}");
+            if let Some(b) = term["blocked_by"].as_array() {
+                shadowed += 1;
+                assert_eq!(adds, [0.0; 3], "a blocked light adds nothing");
+                // Light 0 is a point light, at t = 1; light 1 directional, at infinity.
+                let t = b[1].as_f64().unwrap();
+                let light = if term["light"] == 0 { 1.0 } else { f64::INFINITY };
+                assert!(
+                    t > 0.0 && t < light,
+                    "the blocker is before the light: {term}"
+                );
+            }
+        }
+        let color = v(&r["color"]);
+        for k in 0..3 {
+            assert_eq!(
+                sum[k] as f32, color[k] as f32,
+                "the steps sum to the colour: {r}"
+            );
+        }
+    }
+    assert!(
+        lit > 2000 && shadowed > 100,
+        "{lit} lit pixels, {shadowed} shadowed"
+    );
+}
