@@ -80,6 +80,10 @@ pub struct RtArgs {
     /// blinn_phong, lit by the file's lights with shadow rays (docs/shading.md).
     #[arg(long, value_enum, value_name = "S", default_value = "normal_z")]
     pub shading: tracer::scene::Shading,
+    /// Generations of reflected and refracted rays for the lit shadings, 0–16.
+    #[arg(long, value_name = "N", default_value_t = tracer::shading::DEFAULT_DEPTH,
+          value_parser = clap::value_parser!(u32).range(0..=i64::from(tracer::shading::MAX_DEPTH)))]
+    pub depth: u32,
 }
 
 /// The grading rules `tracer compare` and `tracer grade` share.
@@ -361,6 +365,11 @@ pub struct RunArgs {
     #[arg(long, value_enum, value_name = "S")]
     pub shading: Option<tracer::scene::Shading>,
 
+    /// Generations of reflected and refracted rays for the lit shadings, 0–16 (0: none).
+    #[arg(long, value_name = "N", default_value_t = tracer::shading::DEFAULT_DEPTH,
+          value_parser = clap::value_parser!(u32).range(0..=i64::from(tracer::shading::MAX_DEPTH)))]
+    pub depth: u32,
+
     /// Also write render.ppm: the same 8-bit image as render.png (--png-encoding
     /// applies), as a binary PPM (P6), the format of the course's lab.
     #[arg(long)]
@@ -395,6 +404,7 @@ impl RunArgs {
             pixel_at: self.pixel_at,
             png_encoding: self.png_encoding,
             shading: self.shading,
+            depth: self.depth,
             ppm: self.ppm,
             memory: self.memory,
         }

@@ -53,7 +53,7 @@ fn main() -> ExitCode {
             &args.input,
             &args.output,
             [args.xres, args.yres],
-            args.shading,
+            (args.shading, args.depth),
         ) {
             Ok(notes) => {
                 for note in notes {

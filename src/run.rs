@@ -61,6 +61,8 @@ pub struct Config {
     pub png_encoding: PngEncoding,
     /// The shading in place of the scene's (`--shading`).
     pub shading: Option<crate::scene::Shading>,
+    /// Generations of reflected and refracted rays (`--depth`).
+    pub depth: u32,
     /// Also write render.ppm, the same 8 bits as a binary PPM (`--ppm`).
     pub ppm: bool,
     /// The most memory the run may use, in bytes (`--memory`); without it, what the
@@ -89,6 +91,7 @@ impl Default for Config {
             pixel_at: PixelAt::Center,
             png_encoding: PngEncoding::Srgb,
             shading: None,
+            depth: crate::shading::DEFAULT_DEPTH,
             ppm: false,
             memory: None,
         }
@@ -141,6 +144,7 @@ pub fn prepare(config: &Config) -> Result<Prepared> {
     if let Some(shading) = config.shading {
         scene.shading = shading;
     }
+    scene.depth = config.depth;
     let spec = &scene.camera;
     let frame = camera::camera_frame(spec.eye, spec.coi, spec.up)
         .map_err(|e| scene.error_at(e.field(), &e.to_string()))?;
@@ -562,7 +566,7 @@ pub fn rt(
     input: &Path,
     output: &Path,
     size: [u32; 2],
-    shading: crate::scene::Shading,
+    (shading, depth): (crate::scene::Shading, u32),
 ) -> Result<Vec<String>> {
     // The lab's arguments, named as the lab names them.
     crate::scene::check_resolution(size)
@@ -586,6 +590,7 @@ pub fn rt(
         scene: Some(input.to_path_buf()),
         size: Some(size),
         out: out_dir,
+        depth,
         ..Config::default()
     };
     let mut prepared = prepare(&config)?;

@@ -206,7 +206,82 @@ pub fn lit<T: Real>(
     id: usize,
     N: T::V3,
 ) -> [f32; 3] {
-    lit_steps(scene, e, D, t, id, N, None)
+    let depth = scene.depth;
+    lit_steps(scene, e, D, t, id, N, None, depth, 1.0)
+        .as_vec3()
+        .to_array()
+}
+
+/// The most secondary-ray generations `--depth` may ask for: 16. Each hit may send a
+/// reflected and a refracted ray, so a pixel costs up to `2^depth` rays at worst; the
+/// contribution cut-off ([`CUTOFF`]) ends most paths long before (a weight of `0.5` a
+/// bounce falls below it after 9).
+pub const MAX_DEPTH: u32 = 16;
+
+/// The default `--depth`: 5.
+pub const DEFAULT_DEPTH: u32 = 5;
+
+/// A secondary ray is not sent when its weight along the path (the product of the
+/// reflectances and transparencies that lead to it) is below this: 1/512, a quarter of
+/// an 8-bit level of `render.png` for a radiance up to 1.
+pub const CUTOFF: f64 = 1.0 / 512.0;
+
+/// The colour seen along the ray `o + t·D` (`t > 0`), `depth` generations left and
+/// `weight` its share of the pixel: the lit colour of its nearest hit, or the
+/// background. `trace` keeps the steps, for the `--pixel` trace.
+fn colour_along<T: Real>(
+    scene: &RenderScene<T>,
+    o: glam::DVec3,
+    D: glam::DVec3,
+    depth: u32,
+    weight: f64,
+    trace: Option<&mut Secondary>,
+) -> glam::DVec3 {
+    let ray = ShadowRay {
+        origin: o,
+        direction: D,
+        t_max: f64::INFINITY,
+        L: D,
+    };
+    let hit = nearest_on(scene, &ray);
+    let (oT, DT) = (T::V3::from_dvec3(o), T::V3::from_dvec3(D));
+    let background = glam::DVec3::from_array(scene.background.map(f64::from));
+    let Some((t, id)) = hit else {
+        if let Some(s) = trace {
+            s.color = background.to_array();
+        }
+        return background;
+    };
+    let N = crate::stages::render::hit_normal(scene, oT, DT, t, id);
+    match trace {
+        Some(s) => {
+            let mut sub = LitTrace::default();
+            let c = lit_steps(scene, oT, DT, t, id, N, Some(&mut sub), depth, weight);
+            sub.color = c.as_vec3().to_array();
+            (s.hit, s.color, s.lit) = (Some((id, t.to_f64())), c.to_array(), Some(Box::new(sub)));
+            c
+        }
+        None => lit_steps(scene, oT, DT, t, id, N, None, depth, weight),
+    }
+}
+
+/// A reflected or refracted ray in the `--pixel` trace.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct Secondary {
+    /// Its origin, moved `δ` off the surface (along `N` for a reflection, against it for
+    /// a refraction).
+    pub origin: [f64; 3],
+    /// Its unit direction.
+    pub direction: [f64; 3],
+    /// What its colour is multiplied by: the reflectance `k_r` (plus `k_t` under total
+    /// internal reflection), or the transparency `k_t`.
+    pub weight: [f64; 3],
+    /// The object it hit and at which `t`, or `None` (the background).
+    pub hit: Option<(usize, f64)>,
+    /// The colour it brought back, before the weight.
+    pub color: [f64; 3],
+    /// How its hit was lit, step by step.
+    pub lit: Option<Box<LitTrace>>,
 }
 
 /// [`lit`], step by step, for the `--pixel` trace: the same arithmetic, each step kept.
@@ -219,7 +294,10 @@ pub fn lit_trace<T: Real>(
     N: T::V3,
 ) -> LitTrace {
     let mut trace = LitTrace::default();
-    trace.color = lit_steps(scene, e, D, t, id, N, Some(&mut trace));
+    let depth = scene.depth;
+    trace.color = lit_steps(scene, e, D, t, id, N, Some(&mut trace), depth, 1.0)
+        .as_vec3()
+        .to_array();
     trace
 }
 
@@ -238,6 +316,15 @@ pub struct LitTrace {
     pub ambient: [f64; 3],
     /// Each light that is on, in scene order.
     pub lights: Vec<LightTerm>,
+    /// The reflected ray, if one was sent.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reflected: Option<Secondary>,
+    /// The refracted ray, if one was sent.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub refracted: Option<Secondary>,
+    /// The refracted ray would leave at more than the critical angle: its share went to
+    /// the reflection.
+    pub total_internal_reflection: bool,
     /// The sum, rounded to `f32`: the pixel's colour.
     pub color: [f32; 3],
 }
@@ -265,6 +352,7 @@ pub struct LightTerm {
     pub adds: [f64; 3],
 }
 
+#[allow(clippy::too_many_arguments)] // the hit, the trace, and the path's depth and weight
 fn lit_steps<T: Real>(
     scene: &RenderScene<T>,
     e: T::V3,
@@ -273,7 +361,9 @@ fn lit_steps<T: Real>(
     id: usize,
     N: T::V3,
     mut trace: Option<&mut LitTrace>,
-) -> [f32; 3] {
+    depth: u32,
+    weight: f64,
+) -> glam::DVec3 {
     let m: &Material = &scene.materials[id];
     let kd = glam::DVec3::from_array(scene.colors[id].map(f64::from));
     let ka = glam::DVec3::from_array(m.ambient.map(f64::from));
@@ -359,5 +449,58 @@ fn lit_steps<T: Real>(
             tr.lights.push(term);
         }
     }
-    I.as_vec3().to_array()
+    // Whitted's secondary rays: I += k_t·I(refracted) + k_r·I(reflected).
+    if depth == 0 {
+        return I;
+    }
+    let kr = glam::DVec3::from_array(m.reflect.map(f64::from));
+    let kt = f64::from(m.transparency);
+    let Dn = Dw.normalize();
+    let cos_i = -Nw.dot(Dn);
+    let mut k_reflect = kr;
+    if kt > 0.0 && weight * kt >= CUTOFF {
+        // Entering the solid where the outward normal faces the ray.
+        let ior = f64::from(m.ior);
+        let eta = if N.to_dvec3().dot(Dw) < 0.0 {
+            1.0 / ior
+        } else {
+            ior
+        };
+        let k = 1.0 - eta * eta * (1.0 - cos_i * cos_i);
+        if k < 0.0 {
+            k_reflect += glam::DVec3::splat(kt);
+            if let Some(tr) = trace.as_deref_mut() {
+                tr.total_internal_reflection = true;
+            }
+        } else {
+            let T_dir = Dn * eta + Nw * (eta * cos_i - k.sqrt());
+            let origin = p - Nw * delta;
+            let mut s = trace.is_some().then(|| Secondary {
+                origin: origin.to_array(),
+                direction: T_dir.to_array(),
+                weight: [kt; 3],
+                ..Secondary::default()
+            });
+            I += colour_along(scene, origin, T_dir, depth - 1, weight * kt, s.as_mut()) * kt;
+            if let Some(tr) = trace.as_deref_mut() {
+                tr.refracted = s;
+            }
+        }
+    }
+    if k_reflect.max_element() > 0.0 && weight * k_reflect.max_element() >= CUTOFF {
+        let R_dir = Dn + Nw * (2.0 * cos_i);
+        let origin = p + Nw * delta;
+        let mut s = trace.is_some().then(|| Secondary {
+            origin: origin.to_array(),
+            direction: R_dir.to_array(),
+            weight: k_reflect.to_array(),
+            ..Secondary::default()
+        });
+        let w = weight * k_reflect.max_element();
+        I += colour_along(scene, origin, R_dir, depth - 1, w, s.as_mut()) * k_reflect;
+        if let Some(tr) = trace {
+            tr.reflected = s;
+        }
+    }
+    I
 }

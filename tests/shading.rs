@@ -280,6 +280,10 @@ fn bad_lights_and_materials_are_errors_at_their_place() {
         ),
         ("shininess = 2\n", ":5:13"),
         ("specular = [0.5, -1, 0]\n", ":5:18"),
+        ("transparency = 2\n", ":5:16"),
+        ("ior = 0\n", ":5:7"),
+        ("ior = nan\n", ":5:7"),
+        ("reflect = [2, 0, 0]\n", ":5:11"),
     ] {
         let err = rejected_scene(dir.path(), "bad.toml", &toml(body), &[]);
         assert!(err.contains(&format!("bad.toml{want}")), "{body:?}: {err}");
@@ -296,6 +300,7 @@ fn bad_lights_and_materials_are_errors_at_their_place() {
         ("SpotLight { dropOffRate 1.5 }", ":2:"),
         ("Material { shininess 1.5 }", ":2:"),
         ("Material { specularColor 1 nan 0 }", ":2:"),
+        ("Material { transparency 1.5 }", ":2:"),
         (
             "Scale { scaleFactor 0 0 0 } DirectionalLight { direction 0 0 -1 }",
             ":2:",
@@ -470,7 +475,11 @@ fn the_pixel_trace_follows_each_shadow_ray() {
                 assert_eq!(adds, [0.0; 3], "a blocked light adds nothing");
                 // Light 0 is a point light, at t = 1; light 1 directional, at infinity.
                 let t = b[1].as_f64().unwrap();
-                let light = if term["light"] == 0 { 1.0 } else { f64::INFINITY };
+                let light = if term["light"] == 0 {
+                    1.0
+                } else {
+                    f64::INFINITY
+                };
                 assert!(
                     t > 0.0 && t < light,
                     "the blocker is before the light: {term}"
@@ -489,4 +498,114 @@ fn the_pixel_trace_follows_each_shadow_ray() {
         lit > 2000 && shadowed > 100,
         "{lit} lit pixels, {shadowed} shadowed"
     );
+}
+
+/// Every hit pixel's lit colour.
+fn hit_colours<T: Element>(text: &str) -> Vec<[f32; 3]> {
+    let scene = Scene::parse("secondary", text).unwrap();
+    let c = &scene.camera;
+    let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
+    let plane = ImagePlane::<T>::new(c, &frame);
+    let rs = RenderScene::<T>::new(&scene);
+    let mut out = Vec::new();
+    for j in 0..plane.Y {
+        for i in 0..plane.X {
+            let s = trace_pixel(&rs, &plane, i, j);
+            if s.id >= 0 {
+                out.push(s.rgb);
+            }
+        }
+    }
+    out
+}
+
+/// One sphere `X` from the origin with `material`, alone before the background
+/// `[0.25, 0.5, 0.75]`.
+fn lone(X: f64, material: &str) -> String {
+    format!(
+        "shading = \"phong\"\nbackground = [0.25, 0.5, 0.75]\n[camera]\neye = [{X}, 0, 4]\ncoi = [{X}, 0, 0]\nresolution = [64, 48]\n\
+         [[sphere]]\ncenter = [{X}, 0, 0]\nradius = 1\ncolor = [0, 0, 0]\nambient = [0, 0, 0]\n{material}"
+    )
+}
+
+#[test]
+fn a_mirror_and_a_glass_sphere_show_the_background_exactly() {
+    // A perfect mirror (k_r = 1) of a convex sphere: each reflected ray leaves, so every
+    // pixel is the background, to the bit — a reflected ray that hit its own sphere
+    // again (the self-intersection problem) would darken it. A clear glass sphere
+    // (k_t = 1): each ray enters, crosses, leaves (inside a sphere a refracted ray never
+    // meets the far wall beyond the critical angle), and is the background again.
+    let b = [0.25f32, 0.5, 0.75];
+    for X in [0.0, 1e3, 1e5] {
+        for material in ["reflect = [1, 1, 1]\n", "transparency = 1\nior = 1.5\n"] {
+            let text = lone(X, material);
+            for rgb in hit_colours::<f32>(&text) {
+                assert_eq!(rgb, b, "f32, {X:e}, {material}");
+            }
+            for rgb in hit_colours::<f64>(&text) {
+                assert_eq!(rgb, b, "f64, {X:e}, {material}");
+            }
+        }
+    }
+}
+
+#[test]
+fn depth_bounds_the_secondary_rays() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = lone(0.0, "reflect = [1, 1, 1]\n");
+    std::fs::write(dir.path().join("mirror.toml"), &text).unwrap();
+    let centre = |depth: &str| {
+        let j = pixel_json(
+            dir.path(),
+            &[
+                "--scene",
+                "mirror.toml",
+                "--stage",
+                "render",
+                "--pixel",
+                "32,24",
+                "--depth",
+                depth,
+            ],
+        );
+        j["render"]["color"].clone()
+    };
+    // No generations: the mirror is black (no light, no ambient); one: the background.
+    assert_eq!(centre("0"), serde_json::json!([0.0, 0.0, 0.0]));
+    assert_eq!(centre("1"), serde_json::json!([0.25, 0.5, 0.75]));
+    let o = tracer(dir.path(), &["--scene", "mirror.toml", "--depth", "17"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--depth"), "{}", stderr(&o));
+}
+
+#[test]
+fn total_internal_reflection_inside_glass() {
+    // The eye inside a glass sphere (n = 1.5): where the ray meets the wall at more than
+    // the critical angle (sin θ > 1/1.5), nothing leaves; the trace says so, and the
+    // colours stay finite.
+    let dir = tempfile::tempdir().unwrap();
+    let text = "shading = \"phong\"\n[camera]\neye = [0, 0, 0.9]\ncoi = [0, 0, 0]\nfov_y = 150\nresolution = [31, 31]\n\
+                [[light]]\nkind = \"point\"\nposition = [0, 0, 0]\n\
+                [[sphere]]\ncenter = [0, 0, 0]\nradius = 1\ntransparency = 0.8\nior = 1.5\n";
+    std::fs::write(dir.path().join("inside.toml"), text).unwrap();
+    let mut tir = 0;
+    for (i, j) in [(0, 15), (15, 15), (30, 30), (2, 28)] {
+        let p = format!("{i},{j}");
+        let v = pixel_json(
+            dir.path(),
+            &["--scene", "inside.toml", "--stage", "render", "--pixel", &p],
+        );
+        let lit = &v["render"]["lit"];
+        tir += usize::from(lit["total_internal_reflection"] == true);
+        assert!(
+            v["render"]["color"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .all(|c| c.as_f64().unwrap().is_finite())
+        );
+    }
+    assert!(tir > 0, "a grazing ray inside the glass is reflected whole");
+    all_finite::<f32>(text);
+    all_finite::<f64>(text);
 }

@@ -860,6 +860,19 @@ impl Walk<'_> {
                         *slot = c.as_vec3().to_array();
                     }
                 }
+                // The labs take the specular colour as the reflectance too, clamped to 1.
+                state.material.reflect = state.material.specular.map(|x| x.min(1.0));
+                if let Some(f) = fields.iter().rev().find(|f| f.name == "transparency")
+                    && let Some((w, s)) = f.values.first()
+                {
+                    match w.parse::<f64>() {
+                        Ok(x) if (0.0..=1.0).contains(&x) => state.material.transparency = x as f32,
+                        _ => {
+                            return self
+                                .fail(s, format!("transparency must be in [0, 1], found {w}"));
+                        }
+                    }
+                }
                 if let Some(f) = fields.iter().rev().find(|f| f.name == "shininess")
                     && let Some((w, s)) = f.values.first()
                 {
@@ -1356,6 +1369,7 @@ pub(super) fn parse(source: SourceText) -> Result<Scene> {
         placed,
         shading: Shading::NormalZ,
         lights: std::mem::take(&mut walk_lights),
+        depth: crate::shading::DEFAULT_DEPTH,
         slab2d: None,
         locations: HashMap::new(),
         warnings,

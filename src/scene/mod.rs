@@ -89,6 +89,9 @@ pub struct Scene {
     /// The lights that are on, in file order (`[[light]]`, or Inventor's light nodes);
     /// used by [`Shading::Phong`] and [`Shading::BlinnPhong`].
     pub lights: Vec<Light>,
+    /// Generations of reflected and refracted rays (`--depth`, default
+    /// [`crate::shading::DEFAULT_DEPTH`]).
+    pub depth: u32,
     /// The `[slab2d]` table: the rectangle and rays of the 2D slab stage, if given.
     pub slab2d: Option<Slab2dSpec>,
     /// Source span of every single-valued field, keyed by its field path (`camera.up`,
@@ -196,6 +199,14 @@ pub struct Material {
     /// Inventor's `shininess` in `[0, 1]` (default 0.2); the Phong exponent is
     /// `128 · shininess`, as Inventor's OpenGL renderer maps it.
     pub shininess: f32,
+    /// Reflectance `k_r` of the reflected ray (default 0 0 0; in `.iv` the specular colour,
+    /// as the course's labs take it).
+    pub reflect: [f32; 3],
+    /// Transparency `k_t` in `[0, 1]` (default 0): the refracted ray's share.
+    pub transparency: f32,
+    /// Index of refraction of the solid, in `[1e-3, 10]` (default 1.5, glass; Inventor has
+    /// none). The outside is air, 1.
+    pub ior: f32,
 }
 
 impl Default for Material {
@@ -205,6 +216,9 @@ impl Default for Material {
             specular: [0.0; 3],
             emissive: [0.0; 3],
             shininess: 0.2,
+            reflect: [0.0; 3],
+            transparency: 0.0,
+            ior: 1.5,
         }
     }
 }

@@ -82,6 +82,26 @@ const LIGHT_KEYS: &[&str] = &[
     "cut_off",
     "drop_off",
 ];
+/// Least and greatest accepted index of refraction (`ior`): 1e-3 and 10. Every real
+/// material lies between 1 and 4; the bounds keep `η²` and the refracted ray finite.
+pub const MIN_IOR: f64 = 1e-3;
+/// See [`MIN_IOR`].
+pub const MAX_IOR: f64 = 10.0;
+
+/// A colour field of an object table, as [`Checker::color`] reads it, in `f32`.
+fn colour_of(
+    c: &mut Checker<'_>,
+    field: &str,
+    t: &DeTable<'_>,
+    key: &str,
+    default: [f32; 3],
+) -> [f32; 3] {
+    let default = default.map(f64::from);
+    c.color(&format!("{field}.{key}"), get(t, key), default)
+        .as_vec3()
+        .to_array()
+}
+
 /// Most intensity a light may have: [`MAX_COLOR`], for the same reason (its colour times
 /// its intensity must stay finite through the shading's sums).
 pub const MAX_INTENSITY: f64 = MAX_COLOR;
@@ -103,6 +123,9 @@ const SPHERE_KEYS: &[&str] = &[
     "specular",
     "emissive",
     "shininess",
+    "reflect",
+    "transparency",
+    "ior",
 ];
 const BOX_KEYS: &[&str] = &[
     "min",
@@ -113,6 +136,9 @@ const BOX_KEYS: &[&str] = &[
     "specular",
     "emissive",
     "shininess",
+    "reflect",
+    "transparency",
+    "ior",
 ];
 const CYLINDER_KEYS: &[&str] = &[
     "center",
@@ -125,6 +151,9 @@ const CYLINDER_KEYS: &[&str] = &[
     "specular",
     "emissive",
     "shininess",
+    "reflect",
+    "transparency",
+    "ior",
 ];
 const CONE_KEYS: &[&str] = &[
     "center",
@@ -137,6 +166,9 @@ const CONE_KEYS: &[&str] = &[
     "specular",
     "emissive",
     "shininess",
+    "reflect",
+    "transparency",
+    "ior",
 ];
 const TRANSFORM_KEYS: &[&str] = &["scale", "rotate", "translate", "matrix"];
 const ROTATE_KEYS: &[&str] = &["axis", "angle"];
@@ -328,6 +360,7 @@ impl Report {
                     placed,
                     shading,
                     lights,
+                    depth: crate::shading::DEFAULT_DEPTH,
                     slab2d,
                     locations,
                     warnings,
@@ -1146,11 +1179,57 @@ impl Checker<'_> {
             }
             None => d.shininess,
         };
+        let unit = |s: &mut Self, key: &str, default: f32, range: (f64, f64), what: &str| match get(
+            t, key,
+        ) {
+            Some(node) => {
+                let path = format!("{field}.{key}");
+                match s.number(&path, node) {
+                    Some(x) if x >= range.0 && x <= range.1 => x as f32,
+                    Some(x) => {
+                        s.error(
+                            Some(node.span()),
+                            format!("{path} must be {what}, found {x}"),
+                        );
+                        default
+                    }
+                    None => default,
+                }
+            }
+            None => default,
+        };
+        let mut reflect = colour_of(self, field, t, "reflect", d.reflect);
+        if reflect.iter().any(|&x| x > 1.0) {
+            if let Some(node) = get(t, "reflect") {
+                self.error(
+                    Some(node.span()),
+                    format!("{field}.reflect must be in [0, 1] on every channel (a reflectance), found {reflect:?}"),
+                );
+            }
+            reflect = d.reflect;
+        }
+        let transparency = unit(
+            self,
+            "transparency",
+            d.transparency,
+            (0.0, 1.0),
+            "in [0, 1]",
+        );
+        let ior = unit(
+            self,
+            "ior",
+            d.ior,
+            (MIN_IOR, MAX_IOR),
+            "an index of refraction in [1e-3, 10]",
+        );
         Material {
             ambient,
             specular,
             emissive,
             shininess,
+            reflect,
+            transparency,
+            ior,
         }
     }
 

@@ -76,6 +76,8 @@ pub struct RenderScene<T: Real> {
     pub materials: Vec<crate::scene::Material>,
     /// The lights that are on (for the lit shadings).
     pub lights: Vec<crate::scene::Light>,
+    /// Generations of reflected and refracted rays (the scene's `depth`).
+    pub depth: u32,
     /// For the lit shadings with [`bvh::AUTO_THRESHOLD`] objects or more: a BVH whose
     /// [`bvh::Bvh::along_ray_from`] gives each shadow ray the objects it may hit.
     pub shadow_bvh: Option<std::sync::Arc<bvh::Bvh>>,
@@ -94,6 +96,7 @@ impl<T: Real> RenderScene<T> {
             shading: self.shading,
             materials: self.materials.clone(),
             lights: self.lights.clone(),
+            depth: self.depth,
             shadow_bvh: self.shadow_bvh.clone(),
         }
     }
@@ -132,6 +135,7 @@ impl<T: Real> RenderScene<T> {
                 .chain(scene.placed.iter().map(|p| p.material))
                 .collect(),
             lights: scene.lights.clone(),
+            depth: scene.depth,
             shadow_bvh: None,
         }
     }
