@@ -769,6 +769,16 @@ fn run_render<T: Element>(
             "total": run_start.elapsed().as_secs_f64(),
         },
         "mrays_per_second": mrays,
+        "lit": shader.lit_cost().map(|(rays, seconds)| serde_json::json!({
+            "shadow_rays": rays.shadow,
+            "secondary_rays": rays.secondary,
+            "seconds": seconds,
+            "mrays_per_second": (rays.shadow + rays.secondary) as f64 / seconds.max(1e-9) / 1e6,
+            "note": "the lit pass of a lit shading (phong, blinn_phong): every pixel's colour, \
+                     its shadow rays (one a light facing the surface) and its reflected and \
+                     refracted rays, each one at a time through the shadow BVH; seconds and \
+                     Mrays/s count that pass, with its shading, not the primary trace",
+        })),
         "note": "seconds: bvh_build = building the BVH (0 without one); hit_buffers = allocating the \
                  per-pixel t and object id (8 or 12 bytes a pixel) and faulting their pages in, on \
                  every core; trace = the closest-hit loop only, writing t and the id of each pixel; \
@@ -818,6 +828,15 @@ fn run_render<T: Element>(
         output::count(error.pixels as usize, "pixel", "pixels"),
         error.reference,
     );
+    let line = match shader.lit_cost() {
+        Some((rays, seconds)) => format!(
+            "{line} · lit {seconds:.3} s: {} shadow and {} secondary rays = {:.1} Mrays/s",
+            rays.shadow,
+            rays.secondary,
+            (rays.shadow + rays.secondary) as f64 / seconds.max(1e-9) / 1e6
+        ),
+        None => line,
+    };
     Ok((files, line))
 }
 

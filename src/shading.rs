@@ -128,25 +128,80 @@ pub struct ShadowRay {
     pub L: glam::DVec3,
 }
 
-/// Whether the shadow ray is blocked: some object hit at `0 < t < t_max`
-/// ([`nearest_on`]).
+/// Whether the shadow ray is blocked: some object hit at `0 < t < t_max`, by the camera
+/// rays' own intersection functions at the run's precision. With the scene's shadow BVH
+/// the objects are tested in its walk's order and the walk stops at the first such hit
+/// ([`crate::stages::render::bvh::Bvh::along_ray_from`]); the answer is the loop's over
+/// every object, since some object hits before the light exactly when the nearest does.
 pub fn blocked<T: Real>(scene: &RenderScene<T>, ray: &ShadowRay) -> bool {
-    nearest_on(scene, ray).is_some_and(|(t, _)| t.to_f64() < ray.t_max)
+    let Some(bvh) = &scene.shadow_bvh else {
+        return nearest_on(scene, ray).is_some_and(|(t, _)| t.to_f64() < ray.t_max);
+    };
+    let o = T::V3::from_dvec3(ray.origin);
+    let D = T::V3::from_dvec3(ray.direction);
+    let (o64, D64) = (o.to_dvec3().to_array(), D.to_dvec3().to_array());
+    SCRATCH.with_borrow_mut(|(_, stack)| {
+        bvh.along_ray_from(o64, D64, ray.t_max, stack, |id| {
+            one_object(scene, o, D, id as usize).is_some_and(|t| t.to_f64() < ray.t_max)
+        })
+    })
 }
 
-/// The nearest hit along a shadow ray, `(t, object id)`, at any `t > 0` (beyond the
-/// light too), by the camera rays' own intersection functions ([`closest_hit`]) at the
-/// run's precision — over every object, or over those the scene's shadow BVH says the
-/// ray's line may meet ([`crate::stages::render::bvh::Bvh::along_ray_from`]), whose
-/// nearest hit is the same.
+/// Object `id`'s hit along `o + t·D`, by the teaching loop's own function for its kind.
+fn one_object<T: Real>(scene: &RenderScene<T>, o: T::V3, D: T::V3, id: usize) -> Option<T> {
+    let (ns, nb) = (scene.spheres.len(), scene.boxes.len());
+    let hit = if id < ns {
+        closest_hit_among(
+            scene,
+            o,
+            D,
+            std::iter::once((id, &scene.spheres[id])),
+            std::iter::empty(),
+            std::iter::empty(),
+        )
+    } else if id < ns + nb {
+        let k = id - ns;
+        closest_hit_among(
+            scene,
+            o,
+            D,
+            std::iter::empty(),
+            std::iter::once((k, &scene.boxes[k])),
+            std::iter::empty(),
+        )
+    } else {
+        let k = id - ns - nb;
+        closest_hit_among(
+            scene,
+            o,
+            D,
+            std::iter::empty(),
+            std::iter::empty(),
+            std::iter::once((k, &scene.placed[k])),
+        )
+    };
+    hit.map(|(t, _)| t)
+}
+
+/// The nearest hit along a shadow ray, `(t, object id)`, at `0 < t < t_max` (at any
+/// `t > 0` when `t_max` is infinite), by the camera rays' own intersection functions
+/// ([`closest_hit`]) at the run's precision — over every object, or over those the
+/// scene's shadow BVH visits along the segment
+/// ([`crate::stages::render::bvh::Bvh::along_ray_from`]), whose nearest hit there is the
+/// same.
 pub fn nearest_on<T: Real>(scene: &RenderScene<T>, ray: &ShadowRay) -> Option<(T, usize)> {
     let o = T::V3::from_dvec3(ray.origin);
     let D = T::V3::from_dvec3(ray.direction);
-    match &scene.shadow_bvh {
+    let hit = match &scene.shadow_bvh {
         None => closest_hit(scene, o, D),
         Some(bvh) => SCRATCH.with_borrow_mut(|(ids, stack)| {
             let (o64, D64) = (o.to_dvec3().to_array(), D.to_dvec3().to_array());
-            bvh.along_ray_from(o64, D64, ids, stack);
+            ids.clear();
+            bvh.along_ray_from(o64, D64, ray.t_max, stack, |id| {
+                ids.push(id);
+                false
+            });
+            ids.sort_unstable();
             let (ns, nb) = (scene.spheres.len(), scene.boxes.len());
             let kind = |lo: usize, hi: usize| {
                 ids.iter()
@@ -163,7 +218,50 @@ pub fn nearest_on<T: Real>(scene: &RenderScene<T>, ray: &ShadowRay) -> Option<(T
                 kind(ns + nb, usize::MAX).map(|k| (k, &scene.placed[k])),
             )
         }),
-    }
+    };
+    hit.filter(|(t, _)| t.to_f64() < ray.t_max)
+}
+
+/// Rays a lit pass sent, by kind ([`count_rays`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct RayCounts {
+    /// Shadow rays.
+    pub shadow: u64,
+    /// Reflected and refracted rays.
+    pub secondary: u64,
+}
+
+std::thread_local! {
+    /// This thread's rays so far, by kind ([`count_rays`]).
+    static COUNTS: std::cell::Cell<RayCounts> = const {
+        std::cell::Cell::new(RayCounts { shadow: 0, secondary: 0 })
+    };
+}
+
+/// The rays `work` sends on the rayon pool's threads (a thread-local count on each, read
+/// and reset on every thread of the pool before and after), with its result. Counts of
+/// work, the same for any thread count.
+pub fn count_rays<R>(work: impl FnOnce() -> R) -> (R, RayCounts) {
+    rayon::broadcast(|_| COUNTS.set(RayCounts::default()));
+    let r = work();
+    let per_thread = rayon::broadcast(|_| COUNTS.replace(RayCounts::default()));
+    let sum = per_thread
+        .iter()
+        .fold(RayCounts::default(), |a, c| RayCounts {
+            shadow: a.shadow + c.shadow,
+            secondary: a.secondary + c.secondary,
+        });
+    (r, sum)
+}
+
+fn counted(shadow: u64, secondary: u64) {
+    COUNTS.with(|c| {
+        let v = c.get();
+        c.set(RayCounts {
+            shadow: v.shadow + shadow,
+            secondary: v.secondary + secondary,
+        });
+    });
 }
 
 std::thread_local! {
@@ -243,6 +341,7 @@ fn colour_along<T: Real>(
         t_max: f64::INFINITY,
         L: D,
     };
+    counted(0, 1);
     let hit = nearest_on(scene, &ray);
     let (oT, DT) = (T::V3::from_dvec3(o), T::V3::from_dvec3(D));
     let background = glam::DVec3::from_array(scene.background.map(f64::from));
@@ -409,10 +508,9 @@ fn lit_steps<T: Real>(
             }
             continue;
         };
+        counted(1, 0);
         let blocker = if term.is_some() {
-            nearest_on(scene, &ray)
-                .map(|(t, k)| (k, t.to_f64()))
-                .filter(|&(_, t)| t < ray.t_max)
+            nearest_on(scene, &ray).map(|(t, k)| (k, t.to_f64()))
         } else {
             blocked(scene, &ray).then_some((0, 0.0))
         };

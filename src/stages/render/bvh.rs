@@ -313,9 +313,12 @@ pub struct Bvh {
     objects: Vec<Bound>,
     /// The placed objects' own shapes, by their index among the placed objects.
     oriented: Vec<Oriented>,
-    /// `margin_ulps · ε`, and the greatest condition number of a placed object (1 if
-    /// none): for the margins of rays from other origins ([`Bvh::along_ray_from`]).
+    /// `margin_ulps · ε` times `κ`, the greatest condition number of a placed object (1
+    /// if none), `κ` itself, and the eye the margins were built for: for the margins of
+    /// rays from other origins ([`Bvh::along_ray_from`]).
     eps_kappa: f64,
+    kappa: f64,
+    e: [f64; 3],
 }
 
 /// An object a tile's rays must test: its id, and a lower bound of the `t` at which any
@@ -514,59 +517,65 @@ impl Bvh {
             objects,
             oriented,
             eps_kappa: eps * kappa,
+            kappa,
+            e,
         }
     }
 
-    /// [`Bvh::along_line`] for a ray from any origin `o` (a shadow ray leaving a surface):
-    /// every object whose bound meets the whole line `o + t·D`, grown by its margin plus
+    /// The objects a ray from any origin `o` (a shadow or secondary ray leaving a surface)
+    /// may hit at `0 < t < t_max`: those whose bound, grown by its margin plus
     /// `margin_ulps · ε · κ · (|centre − o| + half-size + |o|)` (`κ` the greatest
-    /// condition number of a placed object). The margins of [`Bvh::build`] are derived
-    /// for rays from the eye `e`, where an object's computed hits lie within tens of
-    /// `κε(|c − e| + R + |e| + |c|)` of it; the derivation is the same for any origin,
-    /// with `o` for `e`, and the added term covers `|c − o| + |o|` (for a node, its
-    /// centre is within its half-size of every object's). So every object the teaching
-    /// loop could report hit along the ray is in `out` (ascending ids), and the nearest
-    /// hit among them is the loop's over every object.
+    /// condition number of a placed object), meets the segment `o + t·D`, `0 ≤ t ≤ t_max`.
+    /// The margins of [`Bvh::build`] are derived for rays from the eye `e`, where an
+    /// object's computed hits lie within tens of `κε(|c − e| + R + |e| + |c|)` of it; the
+    /// derivation is the same for any origin, with `o` for `e`, and the added term covers
+    /// `|c − o| + |o|` (for a node, its centre is within its half-size of every object's).
+    /// It is taken as `1 + κ` times the bound's own margin plus `margin_ulps · ε · κ ·
+    /// (|e − o| + |o|)`, which is at least as large (`|c − o| ≤ |c − e| + |e − o|`, and
+    /// the margin holds `|c − e|` and the size) and costs no square root a node.
+    /// So every object the teaching loop could report hit at such a `t` is visited.
+    /// `visit` is called with each one's id, in the walk's order, until it returns true;
+    /// the result is whether it did. `stack` is scratch space.
     pub fn along_ray_from(
         &self,
         o: [f64; 3],
         D: [f64; 3],
-        out: &mut Vec<u32>,
+        t_max: f64,
         stack: &mut Vec<u32>,
-    ) {
-        out.clear();
+        mut visit: impl FnMut(u32) -> bool,
+    ) -> bool {
         if self.nodes.is_empty() {
-            return;
+            return false;
         }
         let norm = |a: [f64; 3]| dot(a, a).sqrt();
-        let from_o = |lo: [f64; 3], hi: [f64; 3]| {
-            let c: [f64; 3] = std::array::from_fn(|i| 0.5 * (lo[i] + hi[i]));
-            let half = 0.5 * norm(sub(hi, lo));
-            // Rounded up: the f64 sum of a few terms, raised by 2⁻⁴⁸ of itself.
-            self.eps_kappa * (norm(sub(c, o)) + half + norm(o)) * (1.0 + 1.0 / (1u64 << 48) as f64)
+        let inv = D.map(|d| 1.0 / d);
+        // Rounded up: the f64 sums of a few terms, raised by 2⁻⁴⁸ of themselves.
+        let up = 1.0 + 1.0 / (1u64 << 48) as f64;
+        let from_o = self.eps_kappa * (norm(sub(self.e, o)) + norm(o)) * up;
+        let grow = (1.0 + self.kappa) * up;
+        let meets = |lo: [f64; 3], hi: [f64; 3], margin: f64| {
+            segment_meets_box(o, D, inv, (lo, hi), margin * grow + from_o, t_max)
         };
         stack.clear();
         stack.push(0);
         while let Some(k) = stack.pop() {
             let node = self.nodes[k as usize];
-            let m = node.margin + from_o(node.lo, node.hi);
-            if !line_meets_box(o, D, node.lo, node.hi, m) {
+            if !meets(node.lo, node.hi, node.margin) {
                 continue;
             }
             if node.count > 0 {
                 let first = node.first as usize;
-                let leaf = &self.objects[first..first + node.count as usize];
-                out.extend(
-                    leaf.iter()
-                        .filter(|b| line_meets_box(o, D, b.lo, b.hi, b.margin + from_o(b.lo, b.hi)))
-                        .map(|b| b.id),
-                );
+                for b in &self.objects[first..first + node.count as usize] {
+                    if meets(b.lo, b.hi, b.margin) && visit(b.id) {
+                        return true;
+                    }
+                }
             } else {
                 stack.push(node.first);
                 stack.push(k + 1);
             }
         }
-        out.sort_unstable();
+        false
     }
 
     /// Node count, leaves and depth.
@@ -794,6 +803,34 @@ pub(crate) fn line_meets_box(e: [f64; 3], D: [f64; 3], lo: [f64; 3], hi: [f64; 3
             continue;
         }
         let (t1, t2) = (l / D[a], h / D[a]);
+        tnear = tnear.max(t1.min(t2));
+        tfar = tfar.min(t1.max(t2));
+    }
+    tnear <= tfar + 2f64.powi(-48) * tnear.abs().max(tfar.abs())
+}
+
+/// Whether the segment `o + t·D`, `0 ≤ t ≤ t_max`, meets the box `[lo − m, hi + m]`: the
+/// slab test relative to `o` with `inv = 1/D` (a product for a division: one more
+/// rounding), so `tnear` may pass `tfar` by `2⁻⁴⁸` of their size, as in
+/// [`line_meets_box`].
+fn segment_meets_box(
+    o: [f64; 3],
+    D: [f64; 3],
+    inv: [f64; 3],
+    (lo, hi): ([f64; 3], [f64; 3]),
+    m: f64,
+    t_max: f64,
+) -> bool {
+    let (mut tnear, mut tfar) = (0.0f64, t_max);
+    for a in 0..3 {
+        let (l, h) = (lo[a] - m - o[a], hi[a] + m - o[a]);
+        if D[a] == 0.0 {
+            if l > 0.0 || h < 0.0 {
+                return false;
+            }
+            continue;
+        }
+        let (t1, t2) = (l * inv[a], h * inv[a]);
         tnear = tnear.max(t1.min(t2));
         tfar = tfar.min(t1.max(t2));
     }

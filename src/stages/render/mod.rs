@@ -758,6 +758,8 @@ pub struct Shader<'a, T: Real> {
     /// For the lit shadings, every pixel's colour, computed once (its shadow rays are
     /// the costly part) for `render.png`, `render.exr` and the lecture render.
     lit: Option<Vec<[f32; 3]>>,
+    /// The lit pass's rays and seconds.
+    lit_cost: Option<(crate::shading::RayCounts, f64)>,
 }
 
 impl<'a, T: Real> Shader<'a, T> {
@@ -782,8 +784,14 @@ impl<'a, T: Real> Shader<'a, T> {
                 .map(|r| offset_v(plane, plane.Y - 1 - r))
                 .collect(),
             lit: None,
+            lit_cost: None,
         }
         .lit_once()
+    }
+
+    /// For a lit shading, the rays its lit pass sent and the seconds it took.
+    pub fn lit_cost(&self) -> Option<(crate::shading::RayCounts, f64)> {
+        self.lit_cost
     }
 
     /// For a lit shading, every pixel's colour, in parallel.
@@ -793,12 +801,16 @@ impl<'a, T: Real> Shader<'a, T> {
         }
         let x = self.plane.X as usize;
         let n = x * self.plane.Y as usize;
+        let start = std::time::Instant::now();
         let mut rgb = Vec::with_capacity(n);
-        rgb.par_extend((0..n).into_par_iter().with_min_len(x).map(|k| {
-            let D = direction_from_offsets(self.plane, self.col_a[k % x], self.row_b[k / x]);
-            shade(self.scene, self.plane.e, D, self.hits.hit(k)).rgb
-        }));
+        let ((), rays) = crate::shading::count_rays(|| {
+            rgb.par_extend((0..n).into_par_iter().with_min_len(x).map(|k| {
+                let D = direction_from_offsets(self.plane, self.col_a[k % x], self.row_b[k / x]);
+                shade(self.scene, self.plane.e, D, self.hits.hit(k)).rgb
+            }));
+        });
         self.lit = Some(rgb);
+        self.lit_cost = Some((rays, start.elapsed().as_secs_f64()));
         self
     }
 
