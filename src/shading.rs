@@ -37,14 +37,25 @@ pub const AMBIENT_INTENSITY: f32 = 0.2;
 /// `γ₂(|e| + |t||D|)` of the exact point on the computed ray (componentwise, two
 /// roundings), and the computed `t` within a few units of `u` of the root, relative, so
 /// `p` lies within about `4u(|e| + |t||D|)` of the surface away from grazing (at a graze
-/// the error along the ray is larger, but it runs along the surface). The shadow ray's
-/// own test of that surface rounds `o − c` (or `A⁻¹(o − c)`) and the quadratic's
-/// coefficients: errors of at most `γ₁₆(|o| + |c| + R)` in distance for a sphere, the
-/// stable forms' bound (`docs/sphere.md`), times `κ(A)` in object space for a placed
-/// object. The sum is below `20u·(|e| + |t||D| + |p| + s)` with `s` the object's size and
-/// centre; 64 leaves a factor 3 for the roundings of the offset itself. `tracer --stage
-/// shadow` will measure it against fixed epsilons; `tests/shading.rs` tests it 10⁵ from
-/// the origin.
+/// the error along the ray is larger, but it runs along the surface). Rounding the offset
+/// origin to the run's precision moves it by `u|p|`. The shadow ray's own test of that
+/// surface then decides which side of it `o` is on:
+///
+/// - a box face by `x₁ − o_x`, exact to `u|x₁ − o_x|`, a few `u` of the offset itself —
+///   the box's size does not enter;
+/// - a sphere by `c' = |o − c|² − R²`, whose error `γ₁₆(|o − c|² + R²)` is a distance
+///   error of about `γ₁₆R` (`docs/sphere.md`): the radius enters;
+/// - a placed object by its unit shape at `o′ = A⁻¹(o − c)`: row `i` of `A⁻¹` errs by
+///   `γ₃|rowᵢ||o − c|`, and along the object normal `n′` that is
+///   `γ₃|o − c|·Σ|n′ᵢ||rowᵢ|`; a world distance `δ` along `N` is `δ|A⁻ᵀn′|` there, so the
+///   ratio `ρ = Σ|n′ᵢ||rowᵢ| / |A⁻ᵀn′|` (1 for a scale and a rotation, larger only for
+///   a shear) times `|o − c|` enters, and the unit shape's own `γ₁₆` is `γ₁₆ / |A⁻ᵀn′|`
+///   in the world.
+///
+/// The sum is below `20u` times `|e| + |t||D| + |p| + s`, with `s` the radius, or
+/// `ρ|p − c| + 1/|A⁻ᵀn′|`, or 0; 64 leaves a factor 3 for the roundings of the offset.
+/// `tests/shading.rs` tests it 10⁵ from the origin, on every kind of object, and under a
+/// floor 10⁴ wide with a slab just above it.
 pub const OFFSET_ULPS: f64 = 64.0;
 
 /// The distance a shadow ray's origin is moved off the surface at the hit `p = e + t·D`
@@ -58,30 +69,31 @@ pub fn offset_distance<T: Real>(
 ) -> f64 {
     let inf = |v: T::V3| v.to_dvec3().abs().max_element();
     let p = e + D * t;
-    let (size, kappa) = object_size(scene, id);
-    OFFSET_ULPS * T::UNIT_ROUNDOFF * kappa * (inf(e) + t.to_f64().abs() * inf(D) + inf(p) + size)
+    let size = object_size(scene, e, D, t, id);
+    OFFSET_ULPS * T::UNIT_ROUNDOFF * (inf(e) + t.to_f64().abs() * inf(D) + inf(p) + size)
 }
 
-/// An object's size and the distance of its centre from the origin (summed), and the
-/// condition number of its transform (1 for a plain sphere or box).
-fn object_size<T: Real>(scene: &RenderScene<T>, id: usize) -> (f64, f64) {
+/// The object's own term of the offset at the hit ([`OFFSET_ULPS`]): a sphere's radius,
+/// nothing for a box, and for a placed object `ρ|p − c| + 1/|A⁻ᵀn′|`.
+fn object_size<T: Real>(scene: &RenderScene<T>, e: T::V3, D: T::V3, t: T, id: usize) -> f64 {
     let (ns, nb) = (scene.spheres.len(), scene.boxes.len());
     if id < ns {
-        let s = &scene.spheres[id];
-        (
-            s.center.to_dvec3().abs().max_element() + s.radius.to_f64(),
-            1.0,
-        )
+        scene.spheres[id].radius.to_f64()
     } else if id < ns + nb {
-        let b = &scene.boxes[id - ns];
-        let m = |a: [T; 3]| a.iter().fold(0.0f64, |m, x| m.max(x.to_f64().abs()));
-        (m(b.min).max(m(b.max)), 1.0)
+        0.0
     } else {
-        let p = &scene.placed[id - ns - nb].placement;
-        let rows =
-            p.A.iter()
-                .fold(0.0f64, |m, r| m.max(r.to_dvec3().abs().element_sum()));
-        (p.c.to_dvec3().abs().max_element() + rows, p.kappa)
+        let o = &scene.placed[id - ns - nb];
+        let pl = &o.placement;
+        let n1 = crate::shapes::placed::placed_object_normal(o, e, D, t).to_dvec3();
+        let rows = pl.inv.map(|r| r.to_dvec3().length());
+        let spread: f64 = (0..3).map(|i| n1[i].abs() * rows[i]).sum();
+        let An = glam::DVec3::from_array(pl.normal.map(|r| r.to_dvec3().dot(n1))).length();
+        if !(An > 0.0 && An.is_finite()) {
+            // A degenerate normal (at a cone's apex): the whole condition number.
+            return pl.kappa * ((e + D * t).to_dvec3() - pl.c.to_dvec3()).length() + pl.kappa;
+        }
+        let p_c = ((e + D * t).to_dvec3() - pl.c.to_dvec3()).length();
+        spread / An * p_c + 1.0 / An
     }
 }
 

@@ -51,6 +51,11 @@ fn shadow_counts<T: Element>(text: &str, offset: impl Fn(f64) -> f64) -> (usize,
 /// (grazing ones too) and a directional light: nothing else in the scene, so every
 /// blocked shadow ray is acne.
 fn lone_sphere(X: f64) -> String {
+    lone_object(X, "[[sphere]]\ncenter = {c}\nradius = 1\n")
+}
+
+/// [`lone_sphere`] with any object, `{c}` in `object` standing for its centre.
+fn lone_object(X: f64, object: &str) -> String {
     let c = [X, X / 2.0, -X / 3.0];
     let mut text = format!(
         "shading = \"phong\"\n[camera]\neye = [{}, {}, {}]\ncoi = [{}, {}, {}]\nfov_y = 30\nresolution = [96, 96]\n",
@@ -77,11 +82,49 @@ fn lone_sphere(X: f64) -> String {
         ));
     }
     text.push_str("[[light]]\nkind = \"directional\"\ndirection = [-1, -0.3, -0.2]\n");
-    text.push_str(&format!(
-        "[[sphere]]\ncenter = [{}, {}, {}]\nradius = 1\n",
-        c[0], c[1], c[2]
-    ));
+    text.push_str(&object.replace("{c}", &format!("[{}, {}, {}]", c[0], c[1], c[2])));
     text
+}
+
+#[test]
+fn no_acne_on_any_kind_of_object_far_from_the_origin() {
+    // Each object about the origin, moved to `{c}` by its transform's last step.
+    let kinds = [
+        "[[box]]\nmin = [-1, -1, -1]\nmax = [1, 1, 1]\n",
+        "[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\ntransform = { scale = [2, 0.3, 1], rotate = { axis = [1, 2, 3], angle = 40 }, translate = {c} }\n",
+        "[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\ntransform = { scale = [1.5, 0.001, 1.5], rotate = { axis = [1, 0, 1], angle = 30 }, translate = {c} }\n",
+        "[[box]]\nmin = [-1, -1, -1]\nmax = [1, 1, 1]\ntransform = { scale = [1.5, 0.5, 1], rotate = { axis = [0, 1, 1], angle = 25 }, translate = {c} }\n",
+        "[[cylinder]]\nradius = 0.8\nheight = 1.5\ntransform = { rotate = { axis = [1, 0, 0], angle = 50 }, translate = {c} }\n",
+        "[[cone]]\nbottom_radius = 0.9\nheight = 1.8\ntransform = { rotate = { axis = [1, 0, 1], angle = 35 }, translate = {c} }\n",
+    ];
+    for X in [0.0, 1e3, 1e5] {
+        for kind in kinds {
+            // The plain box is moved by its corners.
+            let object = if kind.contains("transform") {
+                kind.to_string()
+            } else {
+                let c = [X, X / 2.0, -X / 3.0];
+                format!(
+                    "[[box]]\nmin = [{}, {}, {}]\nmax = [{}, {}, {}]\n",
+                    c[0] - 1.0,
+                    c[1] - 1.0,
+                    c[2] - 1.0,
+                    c[0] + 1.0,
+                    c[1] + 1.0,
+                    c[2] + 1.0
+                )
+            };
+            let text = lone_object(X, &object);
+            if let Err(e) = Scene::parse("k", &text) {
+                panic!("{e}\n{text}");
+            }
+            let (tests, acne) = shadow_counts::<f32>(&text, |d| d);
+            assert!(tests > 1000, "{X:e} {kind}: {tests}");
+            assert_eq!(acne, 0, "f32, {X:e}: {acne} of {tests} acne on {kind}");
+            let (_, acne64) = shadow_counts::<f64>(&text, |d| d);
+            assert_eq!(acne64, 0, "f64, {X:e}: acne on {kind}");
+        }
+    }
 }
 
 #[test]
@@ -309,6 +352,13 @@ fn bad_lights_and_materials_are_errors_at_their_place() {
         let err = rejected_scene(dir.path(), "bad.iv", &iv(body), &[]);
         assert!(err.contains(&format!("bad.iv{want}")), "{body:?}: {err}");
     }
+    // Scales that each pass but overflow together (a review found the light kept, at NaN).
+    let body = "Scale { scaleFactor 1e6 1e6 1e6 } ".repeat(60) + "PointLight { location 0 0 0 }";
+    let err = rejected_scene(dir.path(), "bad.iv", &iv(&body), &[]);
+    assert!(
+        err.contains("bad.iv:2:") && err.contains("overflows"),
+        "{err}"
+    );
 }
 
 /// A small xorshift generator, so the scenes are the same on every run.
@@ -608,4 +658,23 @@ fn total_internal_reflection_inside_glass() {
     assert!(tir > 0, "a grazing ray inside the glass is reflected whole");
     all_finite::<f32>(text);
     all_finite::<f64>(text);
+}
+
+#[test]
+fn a_huge_floor_does_not_widen_the_offset() {
+    // A slab 0.02 above a floor 10⁴ wide, lit at a graze (a review found the offset,
+    // then scaled by each object's whole size, skipped the slab in f32: no shadow at all).
+    // The shadow's shadow rays in f32 are those of f64, but for a few at its edges.
+    let text = "shading = \"phong\"\n[camera]\neye = [0, 1.8, 2.4]\ncoi = [0, 0, 0]\nfov_y = 40\nresolution = [100, 100]\n\
+                [[light]]\nkind = \"directional\"\ndirection = [1, -0.1, 0]\n\
+                [[box]]\nmin = [-10000, -1, -10000]\nmax = [10000, 0, 10000]\n\
+                [[box]]\nmin = [-0.3, 0.02, -0.3]\nmax = [0.3, 0.021, 0.3]\n";
+    let (_, f32_blocked) = shadow_counts::<f32>(text, |d| d);
+    let (_, f64_blocked) = shadow_counts::<f64>(text, |d| d);
+    eprintln!("blocked: f32 {f32_blocked}, f64 {f64_blocked}");
+    assert!(f64_blocked > 100, "{f64_blocked}");
+    assert!(
+        f32_blocked.abs_diff(f64_blocked) * 20 < f64_blocked,
+        "f32 {f32_blocked} against f64 {f64_blocked}"
+    );
 }

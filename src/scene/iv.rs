@@ -218,8 +218,7 @@ fn fields_of(kind: &str) -> &'static [(&'static str, usize)] {
         "RotationXYZ" => &[("axis", 1), ("angle", 1)],
         "Scale" => &[("scaleFactor", 3)],
         "MatrixTransform" => &[("matrix", 16)],
-        // The first colour of each list is used (one material for what follows);
-        // transparency is read and not used yet.
+        // The first value of each list is used (one material for what follows).
         "Material" => &[
             ("diffuseColor", 0),
             ("ambientColor", 0),
@@ -700,6 +699,13 @@ impl Walk<'_> {
             "location",
             [0.0, 0.0, 1.0],
         )?));
+        // Not finite: transforms that each pass overflow together.
+        if !location.is_finite() {
+            return self.fail(
+                span,
+                format!("this {kind}'s transform overflows: it would be placed at {location}"),
+            );
+        }
         if location.abs().max_element() > MAX_COORDINATE {
             return self.fail(
                 span,
@@ -708,7 +714,13 @@ impl Walk<'_> {
         }
         let d = DVec3::from_array(self.numbers(fields, "direction", [0.0, 0.0, -1.0])?);
         let direction = m.transform_vector3(d);
-        if kind != "PointLight" && (direction.length() < MIN_LENGTH || !direction.is_finite()) {
+        if !direction.is_finite() {
+            return self.fail(
+                span,
+                format!("this {kind}'s transform overflows: its direction {d} becomes {direction}"),
+            );
+        }
+        if kind != "PointLight" && direction.length() < MIN_LENGTH {
             let at = Self::field_span(fields, "direction").unwrap_or(span.clone());
             return self.fail(&at, format!("this {kind}'s direction {d} (after its transform {direction}) has no length: a light's direction must be at least {MIN_LENGTH:e} long"));
         }

@@ -114,62 +114,19 @@ const CAMERA_KEYS: &[&str] = &[
     "resolution",
     "aspect",
 ];
-const SPHERE_KEYS: &[&str] = &[
-    "center",
-    "radius",
-    "color",
-    "transform",
-    "ambient",
-    "specular",
-    "emissive",
-    "shininess",
-    "reflect",
-    "transparency",
-    "ior",
-];
-const BOX_KEYS: &[&str] = &[
-    "min",
-    "max",
-    "color",
-    "transform",
-    "ambient",
-    "specular",
-    "emissive",
-    "shininess",
-    "reflect",
-    "transparency",
-    "ior",
-];
-const CYLINDER_KEYS: &[&str] = &[
-    "center",
-    "radius",
-    "height",
-    "parts",
-    "color",
-    "transform",
-    "ambient",
-    "specular",
-    "emissive",
-    "shininess",
-    "reflect",
-    "transparency",
-    "ior",
-];
-const CONE_KEYS: &[&str] = &[
-    "center",
-    "bottom_radius",
-    "height",
-    "parts",
-    "color",
-    "transform",
-    "ambient",
-    "specular",
-    "emissive",
-    "shininess",
-    "reflect",
-    "transparency",
-    "ior",
-];
+/// An object table's keys: its own, then the material's (every kind takes them all).
+macro_rules! object_keys {
+    ($name:ident: $($key:literal),*) => {
+        const $name: &[&str] = &[
+            $($key,)* "ambient", "specular", "emissive", "shininess", "reflect",
+            "transparency", "ior",
+        ];
+    };
+}
+object_keys!(SPHERE_KEYS: "center", "radius", "color", "transform");
+object_keys!(BOX_KEYS: "min", "max", "color", "transform");
+object_keys!(CYLINDER_KEYS: "center", "radius", "height", "parts", "color", "transform");
+object_keys!(CONE_KEYS: "center", "bottom_radius", "height", "parts", "color", "transform");
 const TRANSFORM_KEYS: &[&str] = &["scale", "rotate", "translate", "matrix"];
 const ROTATE_KEYS: &[&str] = &["axis", "angle"];
 const SLAB2D_KEYS: &[&str] = &["rect", "ray"];
@@ -1237,16 +1194,6 @@ impl Checker<'_> {
     fn lights(&mut self, node: Option<&Node<'_>>) -> Vec<Light> {
         let mut out = Vec::new();
         let tables = self.tables("light", node, LIGHT_KEYS, 0);
-        if tables.len() > MAX_LIGHTS {
-            self.error(
-                node.map(|n| n.span()),
-                format!(
-                    "{} lights; a scene may have at most {MAX_LIGHTS} (each lit pixel sends a shadow ray to every light)",
-                    tables.len()
-                ),
-            );
-            return out;
-        }
         for (field, node, t) in tables {
             let kind = match get(t, "kind").map(|k| (k, k.get_ref())) {
                 Some((_, DeValue::String(s))) if s == "point" => "point",
@@ -1397,6 +1344,17 @@ impl Checker<'_> {
             };
             if !on {
                 continue;
+            }
+            if out.len() == MAX_LIGHTS {
+                // Counted as `.iv` counts them: the lights that are on.
+                self.error(
+                    Some(node.span()),
+                    format!(
+                        "{field} is light {} that is on; a scene may have at most {MAX_LIGHTS} (each lit pixel sends a shadow ray to every light)",
+                        MAX_LIGHTS + 1
+                    ),
+                );
+                break;
             }
             let kind = match kind {
                 "point" => LightKind::Point { location },

@@ -79,7 +79,8 @@ pub struct RenderScene<T: Real> {
     /// Generations of reflected and refracted rays (the scene's `depth`).
     pub depth: u32,
     /// For the lit shadings with [`bvh::AUTO_THRESHOLD`] objects or more: a BVH whose
-    /// [`bvh::Bvh::along_ray_from`] gives each shadow ray the objects it may hit.
+    /// [`bvh::Bvh::along_ray_from`] gives each shadow, reflected or refracted ray the
+    /// objects it may hit.
     pub shadow_bvh: Option<std::sync::Arc<bvh::Bvh>>,
 }
 
@@ -105,7 +106,8 @@ impl<T: Real> RenderScene<T> {
     pub fn new(scene: &Scene) -> Self {
         let mut flat = Self::flatten(scene);
         let lit = matches!(scene.shading, Shading::Phong | Shading::BlinnPhong);
-        if lit && !flat.lights.is_empty() && flat.colors.len() >= bvh::AUTO_THRESHOLD {
+        // For the shadow rays, and the reflected and refracted ones (lights or none).
+        if lit && flat.colors.len() >= bvh::AUTO_THRESHOLD {
             let e = T::V3::from_dvec3(scene.camera.eye);
             flat.shadow_bvh = Some(std::sync::Arc::new(bvh::Bvh::build(&flat, e)));
         }
