@@ -361,17 +361,6 @@ fn bad_lights_and_materials_are_errors_at_their_place() {
     );
 }
 
-/// A small xorshift generator, so the scenes are the same on every run.
-struct Rng(u64);
-impl Rng {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
-    }
-}
-
 /// A crowded lit scene `X` from the origin: spheres, boxes, ellipsoids and cylinders
 /// touching and overlapping, lights among them and grazing them.
 fn crowded(seed: u64, X: f64) -> String {
