@@ -458,7 +458,32 @@ macro_rules! dd_op {
 dd_op!(Add, add, +);
 dd_op!(Sub, sub, -);
 dd_op!(Mul, mul, *);
-dd_op!(Div, div, /);
+
+impl Div for Dd {
+    type Output = Dd;
+    /// Long division, as the QD library does it (Hida, Li and Bailey, 2001): three `f64`
+    /// digits of the quotient, each remainder `a − q·b` computed to double-double accuracy
+    /// by twofloat's FMA products. Not twofloat's own `TwoFloat / TwoFloat`: version 0.8.4
+    /// takes Joldes, Muller and Popescu's Algorithm 18 without the FMA its first step
+    /// needs (`1 − b_h·t_h`, which then rounds to 0), so its quotient is only as accurate
+    /// as an `f64` division (`1/3` came out with a low word of 0); the test
+    /// `double_double_division_is_accurate_to_its_precision` measures both.
+    #[inline]
+    fn div(self, o: Dd) -> Dd {
+        if self.hi().is_finite() && o.hi().is_finite() && o.hi() != 0.0 {
+            let q1 = self.hi() / o.hi();
+            let r = self.0 - o.0 * q1;
+            let q2 = r.hi() / o.hi();
+            let r = r - o.0 * q2;
+            let q3 = r.hi() / o.hi();
+            let q = TwoFloat::new_add(q1, q2) + q3;
+            if q.hi().is_finite() {
+                return Dd(q);
+            }
+        }
+        Dd(TwoFloat::from_f64(self.hi() / o.hi()))
+    }
+}
 
 impl Neg for Dd {
     type Output = Dd;
@@ -666,6 +691,41 @@ mod tests {
         assert_eq!((Dd::ONE / -Dd::ZERO).to_f64(), f64::NEG_INFINITY);
         assert!((-Dd::ZERO).is_sign_negative());
         assert_eq!((inf - three).to_f64(), f64::INFINITY);
+    }
+
+    #[test]
+    fn double_double_division_is_accurate_to_its_precision() {
+        // The residual a − q·b of a quotient q, in double-double (its products exact by
+        // FMA): within 2⁻¹⁰⁰|a| for ours, over numbers of every size and with low words.
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..10_000 {
+            let a = Dd::from_f64((next() - 0.5) * 10f64.powf(next() * 40.0 - 20.0))
+                + Dd::from_f64(next() * 1e-20);
+            let b = Dd::from_f64((next() + 0.01) * 10f64.powf(next() * 40.0 - 20.0))
+                + Dd::from_f64(next() * 1e-25);
+            let q = a / b;
+            let r = (a - q * b).to_f64().abs();
+            assert!(
+                r <= 2f64.powi(-100) * a.to_f64().abs(),
+                "{a:?} / {b:?}: {r:e}"
+            );
+        }
+        // twofloat's own TwoFloat / TwoFloat is an f64 quotient: 1/3 with no low word.
+        let third = Dd::ONE / Dd::from_f64(3.0);
+        assert!(third.lo() != 0.0);
+        let theirs = TwoFloat::from_f64(1.0) / TwoFloat::from_f64(3.0);
+        let r_theirs = (Dd::ONE - Dd(theirs) * Dd::from_f64(3.0)).to_f64().abs();
+        let r_ours = (Dd::ONE - third * Dd::from_f64(3.0)).to_f64().abs();
+        assert!(
+            r_theirs > 1e-17 && r_ours < 1e-31,
+            "{r_theirs:e} {r_ours:e}"
+        );
     }
 
     #[test]
