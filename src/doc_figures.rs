@@ -174,6 +174,18 @@ pub const RUNS: &[DocRun] = &[
         ],
         keep: &["render.png", "render.lecture.png"],
     },
+    DocRun {
+        dir: "shadow",
+        args: &[
+            "--stage",
+            "shadow",
+            "--scene",
+            "scenes/shadow_far.toml",
+            "--precision",
+            "f32",
+        ],
+        keep: &["shadow.acne.png", "shadow.offset.png", "shadow.json"],
+    },
 ];
 
 /// What `tracer figures` did, or (with `check`) found.

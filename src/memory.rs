@@ -45,6 +45,13 @@ pub struct Cost {
 /// | slab3d | 43 (39) | 43 (39) | 310 (282: the BVH over its boxes) | 0 | 0 |
 /// | transform | 25 (22.1) | 29 (26.3) | 560 (as render's: the same scene and BVH) | 0 | 0 |
 /// | render | 14 (12.5) | 18 (16.5) | 560 (520) | 0 | 64 (60) |
+/// | shadow | 40 (26) | 44 (30) | 1200 | 0 | 0 |
+///
+/// The shadow stage's row is derived and then checked: its hits (8 or 12 bytes a
+/// pixel), six classes and an offset (10 bytes), held twice while the bands are joined,
+/// the scene's BVH twice (the camera rays' and the shadow rays') and the reference's copy
+/// of the scene (twice the render's 560 bytes an object, rounded up); measured in
+/// brackets on `scenes/lit.toml` at 2048 × 2048 (124 MB in `f32`, 141 MB in `f64`).
 pub fn cost(stage: Stage) -> Cost {
     let c = |per_pixel, per_object, per_object_thread| Cost {
         per_pixel,
@@ -58,6 +65,7 @@ pub fn cost(stage: Stage) -> Cost {
         Stage::Slab3d => c([43, 43], 310, [0, 0]),
         Stage::Transform => c([25, 29], 560, [0, 0]),
         Stage::Render => c([14, 18], 560, [0, 64]),
+        Stage::Shadow => c([40, 44], 1200, [0, 0]),
     }
 }
 
@@ -245,7 +253,7 @@ mod tests {
         assert_eq!(n.stage, Some(Stage::Sphere));
         let sphere = (63 << 20) + 96 * 5 + 100 * 5 * 2;
         // camera, slab2d: 96 an object; rays 24 a pixel and 96 an object; slab3d 43 and
-        // 310; transform 25 and 560; render 14 and 560.
+        // 310; transform 25 and 560; render 14 and 560; shadow 40 and 1200.
         let others = 2 * 96 * 5
             + (24 << 20)
             + 96 * 5
@@ -254,7 +262,9 @@ mod tests {
             + (25 << 20)
             + 560 * 5
             + (14 << 20)
-            + 560 * 5;
+            + 560 * 5
+            + (40 << 20)
+            + 1200 * 5;
         assert_eq!(n.bytes, BASE + sphere + others / 6);
         // Many objects and few pixels: the render's BVH, or the sphere stage's solves.
         let n = need(&[Stage::Render], 1024, 1_000_000, 2, false);

@@ -18,7 +18,7 @@ use crate::scene::{MAX_COORDINATE, Ray2d, check_dir2};
 use crate::scene::{PixelAt, Scene};
 use crate::stages::camera::{self, Frame, ImagePlane};
 use crate::stages::render::{Accel, AccelChoice, Kernel, KernelChoice};
-use crate::stages::{Stage, rays, render, slab2d, slab3d, sphere, transform};
+use crate::stages::{Stage, rays, render, shadow, slab2d, slab3d, sphere, transform};
 use crate::trace::Tracer;
 
 /// The settings of one run, resolved from the command line.
@@ -379,7 +379,12 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
     let passes = stages.iter().filter(|s| {
         matches!(
             s,
-            Stage::Rays | Stage::Sphere | Stage::Slab3d | Stage::Transform | Stage::Render
+            Stage::Rays
+                | Stage::Sphere
+                | Stage::Slab3d
+                | Stage::Transform
+                | Stage::Render
+                | Stage::Shadow
         )
     });
     let progress = Progress::new(passes.count() as u64 * u64::from(scene.camera.resolution[1]));
@@ -401,6 +406,7 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
                 Stage::Slab2d => slab2d::run(scene.slab2d.as_ref(), rays2d),
                 Stage::Slab3d => slab3d::run::<T>(scene, frame, marked, &row_done),
                 Stage::Transform => transform::run::<T>(scene, frame, marked, *kernel, &row_done),
+                Stage::Shadow => shadow::run::<T>(scene, frame, marked, *kernel, &row_done),
                 Stage::Render | Stage::All => {
                     unreachable!("filtered out / never yielded by expand()")
                 }

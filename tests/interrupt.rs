@@ -54,7 +54,7 @@ fn interrupted_runs_leave_complete_files_and_no_temporaries() {
         .map(|e| e.unwrap().file_name().into_string().unwrap())
         .collect();
     names.sort();
-    assert_eq!(names.len(), 27, "{names:?}");
+    assert_eq!(names.len(), 31, "{names:?}");
 
     let mut rng = Rng(0x5eed_0010);
     let signals = [libc::SIGINT, libc::SIGTERM, libc::SIGKILL];

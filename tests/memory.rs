@@ -176,6 +176,7 @@ fn the_readme_gives_the_estimates_figures() {
         ("slab3d", Stage::Slab3d),
         ("transform", Stage::Transform),
         ("render", Stage::Render),
+        ("shadow", Stage::Shadow),
     ] {
         let c = memory::cost(stage);
         let pair = |v: [u64; 2]| {

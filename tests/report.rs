@@ -24,6 +24,7 @@ fn hits(r: &Row) -> &FormReport {
     match &r.accuracy {
         Accuracy::Hits(h) => h,
         Accuracy::Angle { .. } => panic!("{} is a ray-direction row", r.id),
+        Accuracy::Shadow { .. } => panic!("{} is a shadow row", r.id),
     }
 }
 
@@ -139,12 +140,50 @@ fn the_fast_kernels_have_exactly_the_teaching_loops_error() {
 }
 
 #[test]
+fn the_shadow_families_show_the_fixed_epsilon_failing_and_the_derived_offset_not() {
+    let report = quick(vec![FormName::Shadow]);
+    let wrong = |f: &Family, id: &str, p: &str| match row(f, id, p).accuracy {
+        Accuracy::Shadow {
+            judged,
+            acne,
+            leaks,
+        } => {
+            assert!(judged > 1000, "{} {id} {p}: {judged} judged", f.name);
+            (acne, leaks)
+        }
+        _ => panic!("not a shadow row"),
+    };
+    let tiny = family(&report, "shadow: tiny 1e-4");
+    assert!(
+        wrong(tiny, "shadow.t_min_1e-3", "f32").1 > 100,
+        "t > 1e-3 leaks"
+    );
+    assert_eq!(wrong(tiny, "shadow.derived", "f32"), (0, 0));
+    let far = family(&report, "shadow: far 1e6");
+    assert!(
+        wrong(far, "shadow.t_min_1e-3", "f32").0 > 50,
+        "t > 1e-3 is acne"
+    );
+    assert_eq!(wrong(far, "shadow.derived", "f64"), (0, 0));
+    // Every method's shadow rays were sent and timed.
+    for r in &tiny.rows {
+        assert!(
+            r.speed.tests > 1000 && r.speed.mtests_per_second > 0.0,
+            "{}",
+            r.id
+        );
+    }
+    let md = tracer::report::markdown(&report);
+    assert!(md.contains("| method | precision | pairs judged | acne | leaks |"));
+}
+
+#[test]
 fn the_lecture_ray_form_is_pixels_off_for_far_eyes_in_f32_and_the_camera_form_is_not() {
     let report = quick(vec![FormName::Rays]);
     let far = family(&report, "far eyes");
     let pitch = |id: &str, p: &str| match &row(far, id, p).accuracy {
         Accuracy::Angle { error_pitch } => *error_pitch,
-        Accuracy::Hits(_) => panic!("not a ray row"),
+        _ => panic!("not a ray row"),
     };
     assert!(pitch("rays.lecture", "f32").p99 > 1.0);
     assert!(pitch("rays.camera", "f32").max < 1e-3);
@@ -254,9 +293,11 @@ fn the_command_writes_its_four_files_and_a_scene_section() {
         (tree.size().width(), tree.size().height()),
         (png.width() as f32, png.height() as f32)
     );
-    // One marker per plotted row at least (a disc for each, a ring for each f32 row).
+    // One marker per plotted row at least (a disc for each, a ring for each f32 row);
+    // the shadow families are tables only.
     let rows: usize = families
         .iter()
+        .filter(|f| f["stage"] != "shadow")
         .map(|f| f["rows"].as_array().unwrap().len())
         .sum();
     let circles = String::from_utf8_lossy(&svg).matches("<circle").count();

@@ -26,6 +26,9 @@ pub const T_BUDGET: f64 = 1e-4;
 fn budget(f: &Family) -> f64 {
     if f.stage == "rays" {
         DIRECTION_BUDGET
+    } else if f.stage == "shadow" {
+        // A shadow method has no error but its wrong verdicts (acne and leaks).
+        f64::INFINITY
     } else {
         T_BUDGET
     }
@@ -40,6 +43,9 @@ fn wrong_verdicts(f: &Family, r: &Row) -> Option<String> {
             "{} false hits and {} false misses",
             h.false_hits, h.false_misses
         )),
+        Accuracy::Shadow { acne, leaks, .. } if acne + leaks > 0 => {
+            Some(format!("{acne} acne and {leaks} leaks"))
+        }
         Accuracy::Hits(h) if f.stage == "slab" && h.misses_in_band > 0 => Some(format!(
             "{} misses of rays through an edge or corner, which count as inside",
             h.misses_in_band

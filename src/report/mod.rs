@@ -115,6 +115,9 @@ pub enum FormName {
     /// Every render kernel.
     #[value(name = "render")]
     Render,
+    /// Every way to start a shadow ray, on the shadow stage's hard scenes.
+    #[value(name = "shadow")]
+    Shadow,
     /// The teaching loop, one ray at a time.
     #[value(name = "render.scalar")]
     RenderScalar,
@@ -147,6 +150,7 @@ impl FormName {
             FormName::TransformQuadric => "transform.quadric",
             FormName::TransformRobust => "transform.robust",
             FormName::Render => "render",
+            FormName::Shadow => "shadow",
             FormName::RenderScalar => "render.scalar",
             FormName::RenderPacket => "render.packet",
             FormName::RenderBvh => "render.bvh",
@@ -183,6 +187,16 @@ pub enum Accuracy {
         /// Error in angular pixel pitches `(H/Y)/d`.
         error_pitch: ErrorStats,
     },
+    /// A way to start a shadow ray, judged on (pixel, light) pairs
+    /// ([`crate::stages::shadow`]).
+    Shadow {
+        /// Pairs judged against the reference.
+        judged: u64,
+        /// Lit pairs the method found in shadow.
+        acne: u64,
+        /// Shadowed pairs the method found lit.
+        leaks: u64,
+    },
 }
 
 impl Accuracy {
@@ -192,6 +206,12 @@ impl Accuracy {
         match self {
             Accuracy::Hits(r) => r.t_relative_error.p99,
             Accuracy::Angle { error_pitch } => error_pitch.p99,
+            // The share of pairs decided wrong.
+            Accuracy::Shadow {
+                judged,
+                acne,
+                leaks,
+            } => (acne + leaks) as f64 / (*judged).max(1) as f64,
         }
     }
 
@@ -200,6 +220,7 @@ impl Accuracy {
         match self {
             Accuracy::Hits(r) => r.false_hits + r.false_misses,
             Accuracy::Angle { .. } => 0,
+            Accuracy::Shadow { acne, leaks, .. } => acne + leaks,
         }
     }
 }
@@ -712,6 +733,42 @@ fn render_rows<T: Element>(scene: &Scene, timing: Timing, forms: &[FormName]) ->
         .collect()
 }
 
+/// Each way to start a shadow ray at precision `T` on one of the shadow stage's hard
+/// scenes: its acne and leaks over the judged pairs, and the speed of its shadow rays
+/// (every hit's, towards every light, on one thread; the primary rays are not timed).
+fn shadow_rows<T: Element>(h: &crate::stages::shadow::HardScene, timing: Timing) -> Vec<Row> {
+    use crate::stages::shadow::{Method, judge_hard, send_all};
+    let judged = judge_hard::<T>(h);
+    Method::ALL
+        .iter()
+        .map(|&m| {
+            let c = judged.counts.of(m);
+            let mut sent = 0;
+            let seconds = timing.time(|| {
+                let (n, blocked) = send_all(&judged, m);
+                sent = n;
+                blocked as f64
+            });
+            Row {
+                id: format!("shadow.{}", m.id()),
+                form: m.label().to_string(),
+                precision: T::NAME,
+                accuracy: Accuracy::Shadow {
+                    judged: judged.counts.judged,
+                    acne: c.acne,
+                    leaks: c.leaks,
+                },
+                speed: speed(sent, seconds, 1),
+                ops_per_test: None,
+                tests_per_ray: None,
+                identical_to_teaching_loop: None,
+                bound_ratio: None,
+                normal_degrees: None,
+            }
+        })
+        .collect()
+}
+
 /// Cases per family at the defaults, and with `--quick`.
 pub const CASES: usize = 100_000;
 /// Cases per family with `--quick`.
@@ -839,6 +896,28 @@ pub fn build(config: &ReportConfig, scene: Option<&Scene>) -> Report {
             rows,
             of_scene: scene.is_some(),
         });
+    }
+    if selected(forms, "shadow") {
+        for h in crate::stages::shadow::hard_scenes() {
+            let mut rows = shadow_rows::<f32>(&h, timing);
+            rows.extend(shadow_rows::<f64>(&h, timing));
+            families.push(Family {
+                stage: "shadow",
+                name: format!("shadow: {}", h.name),
+                description: h.description.clone(),
+                generator: serde_json::json!({
+                    "scene": h.name,
+                    "size": [crate::stages::shadow::HARD_SIZE, crate::stages::shadow::HARD_SIZE],
+                }),
+                cases: rows.first().map_or(0, |r| match r.accuracy {
+                    Accuracy::Shadow { judged, .. } => judged as usize,
+                    _ => 0,
+                }),
+                reference: ["f64", "dd"],
+                rows,
+                of_scene: false,
+            });
+        }
     }
     if let Some(scene) = scene {
         let cap = if config.quick { 1 << 14 } else { 1 << 20 };
@@ -1006,6 +1085,9 @@ fn family_table(md: &mut String, f: &Family, quick: bool) {
         "rays" => {
             "| form | precision | error, pitches: median / p99 / max | ops | M rays/s |\n|---|---|---|---|---|"
         }
+        "shadow" => {
+            "| method | precision | pairs judged | acne | leaks | M shadow rays/s |\n|---|---|---|---|---|---|"
+        }
         "render" => {
             "| kernel | precision | t error: median / p99 / max | false hits | false misses | band (misses) | tests/ray | Mrays/s (threads) | BVH build, ms |\n|---|---|---|---|---|---|---|---|---|"
         }
@@ -1018,6 +1100,7 @@ fn family_table(md: &mut String, f: &Family, quick: bool) {
         header
             .replace("| M rays/s |", "| M rays/s (indicative) |")
             .replace("| M tests/s |", "| M tests/s (indicative) |")
+            .replace("| M shadow rays/s |", "| M shadow rays/s (indicative) |")
             .replace("| Mrays/s (threads) |", "| Mrays/s (threads, indicative) |")
     } else {
         header.to_string()
@@ -1028,6 +1111,14 @@ fn family_table(md: &mut String, f: &Family, quick: bool) {
             .ops_per_test
             .map_or("—".to_string(), |o| format!("{:.0}", o.flops()));
         let cells = match &r.accuracy {
+            Accuracy::Shadow {
+                judged,
+                acne,
+                leaks,
+            } => format!(
+                "{judged} | {acne} | {leaks} | {:.1}",
+                r.speed.mtests_per_second
+            ),
             Accuracy::Angle { error_pitch: e } => format!(
                 "{} / {} / {} | {ops} | {:.1}",
                 sci(e.median),
@@ -1117,7 +1208,7 @@ pub fn markdown(report: &Report) -> String {
         report.passes,
         report.threads,
     );
-    const STAGES: [&str; 4] = ["rays", "sphere", "slab", "render"];
+    const STAGES: [&str; 6] = ["rays", "sphere", "slab", "transform", "render", "shadow"];
     if let Some(choice) = &report.scene_choice {
         let _ = writeln!(md, "## Your scene: {}\n", choice.scene);
         let _ = writeln!(
@@ -1149,6 +1240,10 @@ pub fn markdown(report: &Report) -> String {
             "rays" => "Ray directions: lecture `s − e` against camera-space `D`",
             "sphere" => "Spheres: lecture, Hearn–Baker, Press, stable",
             "slab" => "Boxes: lecture slab loop against the robust form",
+            "transform" => "Objects under a transform: lecture, quadric, robust",
+            "shadow" => {
+                "Shadow rays: no offset, fixed epsilons, integer ulps and the derived offset"
+            }
             _ => "The render kernels",
         };
         let _ = writeln!(md, "## {title}\n");

@@ -24,7 +24,13 @@ const FORM_COLORS: [Rgb; 4] = [palette::BAD, palette::UP, palette::RAY, palette:
 
 /// The figure, as a PNG image and as SVG text.
 pub fn speed_error(report: &Report) -> (image::RgbImage, String) {
-    let families = &report.families;
+    // The shadow families have no error along an axis, only wrong verdicts (acne and
+    // leaks), which their table in `report.md` gives: they are not plotted.
+    let families: Vec<_> = report
+        .families
+        .iter()
+        .filter(|f| f.stage != "shadow")
+        .collect();
     let rows = families.len().div_ceil(COLUMNS).max(1);
     let (w, h) = (PANEL_W * COLUMNS as f32, 110.0 + PANEL_H * rows as f32);
     let mut c = Canvas::with_svg(w as u32, h as u32);

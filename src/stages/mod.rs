@@ -6,6 +6,7 @@
 pub mod camera;
 pub mod rays;
 pub mod render;
+pub mod shadow;
 pub mod slab2d;
 pub mod slab3d;
 pub mod sphere;
@@ -34,6 +35,10 @@ pub enum Stage {
     /// The closest-hit loop over every object, the final image: render.png, render.exr,
     /// render.json.
     Render,
+    /// The shadow ray's self-intersection: no offset, fixed epsilons and the derived
+    /// offset against a reference, on the scene and on built-in hard scenes:
+    /// shadow.acne.png, shadow.offset.png, shadow.acne.exr, shadow.json.
+    Shadow,
     /// Every stage above, in order (the default).
     All,
 }
@@ -50,6 +55,7 @@ impl Stage {
                 Stage::Slab3d,
                 Stage::Transform,
                 Stage::Render,
+                Stage::Shadow,
             ],
             one => vec![one],
         }
@@ -65,6 +71,7 @@ impl Stage {
             Stage::Slab3d => "slab3d",
             Stage::Transform => "transform",
             Stage::Render => "render",
+            Stage::Shadow => "shadow",
             Stage::All => "all",
         }
     }
