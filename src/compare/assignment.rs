@@ -1,4 +1,4 @@
-//! The seven assignments of `docs/assignments/`, as the grader knows them: what each
+//! The eight assignments of `docs/assignments/`, as the grader knows them: what each
 //! submission must carry, the file a student hands in, and how an image is graded.
 //! `tracer compare … --assignment N` and `tracer grade … --assignment N` apply them; the
 //! handouts print the same lists (`tests/assignments.rs` holds the two together).
@@ -15,7 +15,7 @@ pub enum Submission {
 /// One assignment.
 #[derive(Clone, Copy, Debug)]
 pub struct Assignment {
-    /// Its number, 1 to 7.
+    /// Its number, 1 to 8.
     pub number: u32,
     /// Its title, as the handout's.
     pub title: &'static str,
@@ -137,6 +137,23 @@ pub const ASSIGNMENTS: &[Assignment] = &[
             "objects.D_object",
             "objects.t",
             "objects.normal",
+        ],
+        neighbourhood: 1,
+        max_share: 0.0,
+    },
+    Assignment {
+        number: 8,
+        title: "Shadow rays",
+        handout: "8-shadow.md",
+        scene: "scenes/assignments/a8_shadow.toml",
+        file: "a8.jsonl",
+        kind: Submission::Trace,
+        require: &[
+            "render.lit.p",
+            "render.lit.N",
+            "render.lit.lights.L",
+            "render.lit.lights.N_dot_L",
+            "render.lit.lights.blocked_by",
         ],
         neighbourhood: 1,
         max_share: 0.0,

@@ -51,6 +51,11 @@ pub enum Mistake {
     NoTranslation,
     /// The ray mapped by `M` instead of `M⁻¹`: `e′ = A·e + c`, `D′ = A·D`.
     ForwardMap,
+    /// Shadow rays from `p` itself: some hit the surface they start on (shadow acne).
+    NoOffset,
+    /// A fixed epsilon larger than an occluder's distance: the shadow ray skips it (a
+    /// light leak).
+    FixedEpsilon,
 }
 
 impl Mistake {
@@ -68,6 +73,8 @@ impl Mistake {
         Mistake::DObjectNormalised,
         Mistake::NoTranslation,
         Mistake::ForwardMap,
+        Mistake::NoOffset,
+        Mistake::FixedEpsilon,
     ];
 
     /// Its short name, as `--json` gives it.
@@ -85,6 +92,8 @@ impl Mistake {
             Mistake::DObjectNormalised => "d_object_normalised",
             Mistake::NoTranslation => "no_translation",
             Mistake::ForwardMap => "forward_map",
+            Mistake::NoOffset => "no_offset",
+            Mistake::FixedEpsilon => "fixed_epsilon",
         }
     }
 
@@ -108,6 +117,8 @@ impl Mistake {
             Mistake::DObjectNormalised => "D′ normalised: your D′ is A⁻¹D/|A⁻¹D| and your t the distance along it; keep D′ = A⁻¹D as it is, so that t is the world ray's parameter and comparable between objects".to_string(),
             Mistake::NoTranslation => "the translation forgotten: your e′ is A⁻¹e; the eye goes into object space as e′ = A⁻¹(e − c), c the object's translation".to_string(),
             Mistake::ForwardMap => "the ray mapped by M instead of M⁻¹: your e′ is A·e + c and your D′ is A·D; into object space is e′ = A⁻¹(e − c), D′ = A⁻¹D".to_string(),
+            Mistake::NoOffset => "shadow acne: your shadow rays hit the surface they start on (blocked by the hit's own object where the reference reaches the light); p = e + t·D was rounded and may lie just inside it: start the shadow ray off the surface, at p + δN".to_string(),
+            Mistake::FixedEpsilon => "light leaks: the reference's shadow ray meets an object closer to p than 10⁻³, which yours skips; a fixed t > 0.001 (or offset) is larger than the gap: scale the offset with the rounding error of p instead (docs/shadow.md)".to_string(),
         }
     }
 
@@ -209,6 +220,8 @@ impl Mistake {
             Mistake::NoTranslation | Mistake::ForwardMap => {
                 placed_mistaken(self, r).into_iter().collect()
             }
+            Mistake::NoOffset => no_offset(r),
+            Mistake::FixedEpsilon => fixed_epsilon(r).into_iter().collect(),
             Mistake::HalfPixel
             | Mistake::UvSwapped
             | Mistake::UNotNormalised
@@ -463,6 +476,100 @@ fn pair(v: &Value) -> Option<[f64; 2]> {
         [a, b] => Some([number(a)?, number(b)?]),
         _ => None,
     }
+}
+
+/// The lights of a lit trace `r` that send a shadow ray (`N·L > 0`, a spot that reaches
+/// the point) and the object the pixel sees.
+fn shadow_rays(r: &Value) -> Option<(u64, Vec<(usize, &Value)>)> {
+    let own = r.get("render")?.get("id").and_then(Value::as_u64)?;
+    let lights = r.get("render")?.get("lit")?.get("lights")?.as_array()?;
+    let sent = lights
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| l.get("origin").is_some_and(|o| !o.is_null()))
+        .collect();
+    Some((own, sent))
+}
+
+/// A copy of lit trace `r` keeping only its lit steps (what a shadow mistake changes);
+/// the colour is left out, since it follows from every light.
+fn lit_only(r: &Value) -> Value {
+    let mut p = without_hit(r);
+    if let Some(lit) = r.get("render").and_then(|x| x.get("lit")) {
+        let mut lit = lit.clone();
+        if let Some(map) = lit.as_object_mut() {
+            map.remove("color");
+        }
+        p["render"] = json!({ "lit": lit });
+    }
+    p
+}
+
+/// [`Mistake::NoOffset`]: some of the lights the reference reaches are blocked by the
+/// pixel's own object (acne hits about half the rays, so every non-empty subset of
+/// them, up to four; beyond, each alone and all).
+fn no_offset(r: &Value) -> Vec<Value> {
+    let Some((own, sent)) = shadow_rays(r) else {
+        return Vec::new();
+    };
+    let reached: Vec<usize> = sent
+        .iter()
+        .filter(|(_, l)| l.get("blocked_by").is_some_and(Value::is_null))
+        .map(|&(k, _)| k)
+        .collect();
+    let n = reached.len();
+    let subsets: Vec<Vec<usize>> = if n == 0 {
+        Vec::new()
+    } else if n <= 4 {
+        (1..1u32 << n)
+            .map(|bits| {
+                (0..n)
+                    .filter(|b| bits & (1 << b) != 0)
+                    .map(|b| reached[b])
+                    .collect()
+            })
+            .collect()
+    } else {
+        let mut s: Vec<Vec<usize>> = reached.iter().map(|&k| vec![k]).collect();
+        s.push(reached.clone());
+        s
+    };
+    subsets
+        .into_iter()
+        .map(|set| {
+            let mut p = lit_only(r);
+            for k in set {
+                p["render"]["lit"]["lights"][k]["blocked_by"] = json!([own, 0.0]);
+            }
+            p
+        })
+        .collect()
+}
+
+/// The distance below which [`Mistake::FixedEpsilon`] skips an occluder: the labs'
+/// `t > 0.001` along the unit direction to the light.
+pub const LAB_EPSILON: f64 = 1e-3;
+
+/// [`Mistake::FixedEpsilon`]: the lights whose reference blocker is nearer than
+/// [`LAB_EPSILON`] to the origin are reached. (What lies beyond that blocker is not in
+/// the trace: the prediction is right where the near one is the only one.)
+fn fixed_epsilon(r: &Value) -> Option<Value> {
+    let (_, sent) = shadow_rays(r)?;
+    let mut p = lit_only(r);
+    let mut changed = false;
+    for (k, l) in sent {
+        let (Some([_, t]), Some(D)) = (
+            l.get("blocked_by").and_then(pair),
+            l.get("direction").and_then(vector),
+        ) else {
+            continue;
+        };
+        if t * D.length() < LAB_EPSILON {
+            p["render"]["lit"]["lights"][k]["blocked_by"] = Value::Null;
+            changed = true;
+        }
+    }
+    changed.then_some(p)
 }
 
 /// A copy of `r` without what an object-level mistake cannot predict: the nearest hit

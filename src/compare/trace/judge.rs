@@ -3,7 +3,9 @@
 
 use serde_json::Value;
 
-use super::vocabulary::{HIT_QUANTITIES, OBJECT_QUANTITIES, QUANTITIES};
+use super::vocabulary::{
+    HIT_QUANTITIES, LIGHT_QUANTITIES, LIT_QUANTITIES, OBJECT_QUANTITIES, QUANTITIES,
+};
 
 pub use crate::pixels::pixel_of;
 
@@ -61,7 +63,56 @@ pub(super) fn quantities(reference: &Value) -> Vec<(String, &'static str)> {
         "the nearest hit over all objects, or none",
     ));
     out.extend(HIT_QUANTITIES.iter().map(|&(p, f)| (p.to_string(), f)));
+    if matches!(
+        at(reference, "render.shading").and_then(Value::as_str),
+        Some("phong" | "blinn_phong")
+    ) {
+        out.push((
+            "render.lit".to_string(),
+            "the lit steps of the nearest hit, or null where the ray hits nothing",
+        ));
+    }
+    if let Some(lit) = at(reference, "render.lit").filter(|l| l.is_object()) {
+        for &(p, f) in LIT_QUANTITIES {
+            if at(reference, p).is_some() {
+                out.push((p.to_string(), f));
+            }
+        }
+        if let Some(lights) = lit.get("lights").and_then(Value::as_array) {
+            for (k, l) in lights.iter().enumerate() {
+                let index = l.get("light").and_then(Value::as_u64).unwrap_or(k as u64);
+                for &(q, f) in LIGHT_QUANTITIES {
+                    if l.get(q).is_some() {
+                        out.push((format!("render.lit.lights[{index}].{q}"), f));
+                    }
+                }
+            }
+        }
+    }
     out
+}
+
+/// The light of a trace whose `light` index is `k` — by position only in a list that
+/// gives no indices.
+fn light(v: &Value, k: u64) -> Option<&Value> {
+    let lights = at(v, "render.lit.lights")?.as_array()?;
+    if lights.iter().any(|l| l.get("light").is_some()) {
+        lights
+            .iter()
+            .find(|l| l.get("light").and_then(whole) == Some(k))
+    } else {
+        lights.get(usize::try_from(k).ok()?)
+    }
+}
+
+/// The object a `blocked_by` names: its index (given alone, or first of `[index, t]`),
+/// or `None` for `null` (the light reached); `Err` for anything else.
+fn blocker(v: &Value) -> Result<Option<u64>, ()> {
+    match v {
+        Value::Null => Ok(None),
+        Value::Array(items) if !items.is_empty() => whole(&items[0]).map(Some).ok_or(()),
+        v => whole(v).map(Some).ok_or(()),
+    }
 }
 
 /// The object of a trace whose `index` is `k` — by position only in a list that gives
@@ -80,6 +131,10 @@ pub(super) fn object(v: &Value, k: u64) -> Option<&Value> {
 /// The value at a quantity's path: `objects[k].q` finds the object whose `index` is
 /// `k`.
 pub fn lookup<'a>(v: &'a Value, path: &str) -> Option<&'a Value> {
+    if let Some(rest) = path.strip_prefix("render.lit.lights[") {
+        let (k, q) = rest.split_once("].")?;
+        return light(v, k.parse().ok()?)?.get(q);
+    }
     if let Some(rest) = path.strip_prefix("objects[") {
         let (k, q) = rest.split_once("].")?;
         return object(v, k.parse().ok()?)?.get(q);
@@ -298,6 +353,16 @@ pub(super) fn judge(
     got: &Value,
     tol: f64,
 ) -> Option<bool> {
+    // A shadow ray's blocker by its index alone: its t depends on the origin's offset,
+    // which is the student's own choice (any that keeps off the surface and short of
+    // the nearest occluder is right).
+    if path == "render.lit" {
+        // Graded as `hit` is, by whether there is one (the caller).
+        return None;
+    }
+    if path.ends_with(".blocked_by") {
+        return Some(matches!((blocker(expected), blocker(got)), (Ok(a), Ok(b)) if a == b));
+    }
     match slab_rule(r, path, expected, tol) {
         SlabRule::Number => Some(agrees(expected, got, tol)),
         SlabRule::Scaled(k) => Some(agrees(expected, got, tol * k)),

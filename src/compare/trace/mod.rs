@@ -569,6 +569,21 @@ fn grade_pixel(
             }
             continue;
         }
+        if path == "render.lit" {
+            // Lit steps where the reference has none (a miss), or none where it has them.
+            let null = Value::Null;
+            let e = lookup(r, &path).unwrap_or(&null);
+            if let Some(g) = lookup(t, &path) {
+                graded += 1;
+                tally.compared += 1;
+                if e.is_null() == g.is_null() {
+                    tally.agreed += 1;
+                } else {
+                    differs(path, e, g, formula.to_string());
+                }
+            }
+            continue;
+        }
         let Some(expected) = lookup(r, &path) else {
             continue;
         };
@@ -631,7 +646,7 @@ fn add_missing(problems: &mut Vec<Problem>, path: &str, p: [u64; 2], line: usize
 pub fn explains(predicted: &Value, r: &Value, t: &Value, tol: f64) -> usize {
     let mut telling = 0;
     for (path, _) in quantities(r) {
-        if path == "hit" {
+        if path == "hit" || path == "render.lit" {
             continue;
         }
         let (Some(p), Some(got)) = (lookup(predicted, &path), lookup(t, &path)) else {

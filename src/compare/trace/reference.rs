@@ -169,6 +169,13 @@ pub fn check_reference_has(reference: &Reference, required: &[String]) -> Result
                 .get("objects")
                 .and_then(Value::as_array)
                 .is_some_and(|list| list.iter().any(|o| o.get(k).is_some()))
+        } else if q.starts_with("render.lit.") {
+            // A pixel that sees nothing has no lit steps: the first trace's shading says
+            // whether the others have them.
+            matches!(
+                at(&first, "render.shading").and_then(Value::as_str),
+                Some("phong" | "blinn_phong")
+            )
         } else {
             at(&first, q).is_some()
         };

@@ -176,7 +176,60 @@ pub const PLACED_KEYS: &[&str] = &[
 /// The keys of `hit`.
 pub const HIT_KEYS: &[&str] = &["index", "kind", "t", "point", "normal"];
 /// The keys of `render`.
-pub const RENDER_KEYS: &[&str] = &["color", "id", "shading"];
+pub const RENDER_KEYS: &[&str] = &["color", "id", "shading", "lit"];
+
+/// The lit steps of a hit (`shading = "phong"` or `"blinn_phong"`), under `render.lit`:
+/// the hit itself.
+pub const LIT_QUANTITIES: &[(&str, &str)] = &[
+    ("render.lit.p", "p = e + t·D, the nearest hit"),
+    (
+        "render.lit.N",
+        "N: the unit normal at p, turned to face the eye (N·D < 0)",
+    ),
+];
+
+/// The lit steps of each light, `render.lit.lights[k].q` (`k` the light's index among
+/// the scene's lights that are on).
+pub const LIGHT_QUANTITIES: &[(&str, &str)] = &[
+    (
+        "L",
+        "L = (light − p)/|light − p|, or −direction for a directional light",
+    ),
+    (
+        "N_dot_L",
+        "N·L; at or below 0 the light is behind the surface and sends no shadow ray",
+    ),
+    (
+        "blocked_by",
+        "the nearest object the shadow ray meets before the light: its index (with its t), or null when the light is reached",
+    ),
+];
+
+/// The keys of `render.lit`.
+pub const LIT_KEYS: &[&str] = &[
+    "p",
+    "N",
+    "V",
+    "offset",
+    "ambient",
+    "lights",
+    "reflected",
+    "refracted",
+    "total_internal_reflection",
+    "color",
+];
+
+/// The keys of an entry of `render.lit.lights`.
+pub const LIGHT_KEYS: &[&str] = &[
+    "light",
+    "L",
+    "N_dot_L",
+    "spot",
+    "origin",
+    "direction",
+    "blocked_by",
+    "adds",
+];
 
 /// Names students use for the tracer's quantities, and the tracer's name for each.
 const ALIASES: &[(&str, &str)] = &[
@@ -206,6 +259,12 @@ pub fn requirement_names() -> Vec<String> {
         )
         .chain(std::iter::once("hit".to_string()))
         .chain(HIT_QUANTITIES.iter().map(|(p, _)| p.to_string()))
+        .chain(LIT_QUANTITIES.iter().map(|(p, _)| p.to_string()))
+        .chain(
+            LIGHT_QUANTITIES
+                .iter()
+                .map(|(q, _)| format!("render.lit.lights.{q}")),
+        )
         .collect()
 }
 
@@ -296,7 +355,10 @@ pub(super) fn check_keys(
                     ));
                     continue;
                 }
-                if r.get(key).and_then(|v| v.get(k)).is_none() && !r[key.as_str()].is_null() {
+                if r.get(key).and_then(|v| v.get(k)).is_none()
+                    && !r[key.as_str()].is_null()
+                    && !inner[k].is_null()
+                {
                     absent.insert(path);
                 }
             }
@@ -307,8 +369,68 @@ pub(super) fn check_keys(
         if key == "objects" {
             check_objects(r, value, absent, &mut out);
         }
+        if key == "render"
+            && let Some(lit) = value.get("lit").filter(|l| !l.is_null())
+        {
+            check_lit(lit, &mut out);
+        }
     }
     out
+}
+
+/// [`check_keys`] for `render.lit` and its `lights`.
+fn check_lit(lit: &Value, out: &mut Vec<(String, String)>) {
+    let Some(map) = lit.as_object() else {
+        out.push((
+            "render.lit".to_string(),
+            "`render.lit` must be an object: p, N, and the lights".to_string(),
+        ));
+        return;
+    };
+    for k in map.keys() {
+        if !LIT_KEYS.contains(&k.as_str()) {
+            out.push((
+                format!("render.lit.{}", crate::scene::printable(k, 40)),
+                format!(
+                    "`render.lit.{}` is not a quantity of a trace{}",
+                    crate::scene::printable(k, 40),
+                    did_you_mean(k, LIT_KEYS)
+                ),
+            ));
+        }
+    }
+    let Some(lights) = map.get("lights") else {
+        return;
+    };
+    let Some(list) = lights.as_array() else {
+        out.push((
+            "render.lit.lights".to_string(),
+            "`render.lit.lights` must be a list, one entry a light with its `light` index"
+                .to_string(),
+        ));
+        return;
+    };
+    for (position, l) in list.iter().enumerate() {
+        let Some(entry) = l.as_object() else {
+            out.push((
+                "render.lit.lights[]".to_string(),
+                format!("render.lit.lights entry {position} is not an object"),
+            ));
+            continue;
+        };
+        for k in entry.keys() {
+            if !LIGHT_KEYS.contains(&k.as_str()) {
+                let path = format!("render.lit.lights[].{}", crate::scene::printable(k, 40));
+                out.push((
+                    path.clone(),
+                    format!(
+                        "`{path}` is not a quantity of a light{}",
+                        did_you_mean(k, LIGHT_KEYS)
+                    ),
+                ));
+            }
+        }
+    }
 }
 
 /// [`check_keys`] for the `objects` list.
