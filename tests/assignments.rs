@@ -177,6 +177,9 @@ fn mistakes_of(n: u32) -> Vec<(Mistake, &'static str)> {
                 ),
             ]);
         }
+        // Shadow rays: from p itself some rays hit their own surface. (A fixed
+        // epsilon passes here; the bonus's tiny scene fails it.)
+        8 => return vec![(Mistake::NoOffset, "likely mistake: shadow acne")],
         // The image: some mistakes have a name, others only show as wrong pixels.
         6 => {
             return vec![
@@ -209,8 +212,8 @@ fn every_handout_passes_a_right_solution_and_fails_each_usual_mistake() {
     let handouts = handouts();
     assert_eq!(
         handouts.len(),
-        7,
-        "one handout per lecture step, and the first lab's"
+        8,
+        "one handout per lecture step, the first lab's, and the shadow rays'"
     );
     for handout in &handouts {
         let n = number(handout);
@@ -270,6 +273,11 @@ fn every_handout_passes_a_right_solution_and_fails_each_usual_mistake() {
                 "{name}: {mistake:?} is not named {words:?}:\n{out}"
             );
         }
+        // The labs' t > 0.001 gives the same shadows on a scene of ordinary size.
+        if n == 8 {
+            let o = run(&solution(8, &scene, &[Mistake::FixedEpsilon]));
+            assert_eq!(o.status.code(), Some(0), "{}", common::stdout(&o));
+        }
         // Mistakes that change nothing the assignment asks for pass (the camera frame
         // has no pixel offset or row order).
         if n == 1 {
@@ -285,9 +293,19 @@ fn every_handout_passes_a_right_solution_and_fails_each_usual_mistake() {
             1 => ("camera", "L"),
             2 => ("ray", "direction_lecture"),
             4 => ("objects", "y"),
+            8 => ("render", "blocked_by"),
             _ => ("objects", "t"),
         };
         let drop_key = |mut v: serde_json::Value| {
+            if n == 8 {
+                // Each light's blocker, on every line that hits.
+                if let Some(lights) = v["render"]["lit"]["lights"].as_array_mut() {
+                    for l in lights {
+                        l.as_object_mut().unwrap().remove("blocked_by");
+                    }
+                }
+                return Some(v);
+            }
             match &mut v[key.0] {
                 serde_json::Value::Array(list) => {
                     for o in list {
@@ -314,6 +332,7 @@ fn every_handout_passes_a_right_solution_and_fails_each_usual_mistake() {
             3 => ("cprime", "c_prime"),
             4 => ("Y", "y"),
             7 => ("D_objet", "D_object"),
+            8 => ("blocked_bye", "blocked_by"),
             _ => ("tfarr", "tfar"),
         };
         let misspelt = String::from_utf8(right.clone())
@@ -412,6 +431,9 @@ fn the_bonus_commands_grade_a_students_bonus() {
         }),
     );
     std::fs::write(d.join("submission/a7-flat.jsonl"), a7).unwrap();
+    // Assignment 8: the tiny scene's shadows, right with the derived offset.
+    let tiny = scene("scenes/assignments/bonus_shadow_tiny.toml");
+    std::fs::write(d.join("submission/a8-tiny.jsonl"), solution(8, &tiny, &[])).unwrap();
     for handout in handouts() {
         for cmd in commands_under(&handout, Some("Bonus: hard cases")) {
             if !cmd.starts_with("tracer compare") {
@@ -435,6 +457,27 @@ fn the_bonus_commands_grade_a_students_bonus() {
             }
         }
     }
+    // The labs' fixed epsilon passes assignment 8's scene but leaks every shadow of the
+    // tiny one, and is named.
+    let grade = commands_under(
+        &repo("docs/assignments/8-shadow.md"),
+        Some("Bonus: hard cases"),
+    )
+    .into_iter()
+    .find(|c| c.starts_with("tracer compare"))
+    .unwrap();
+    std::fs::write(
+        d.join("submission/a8-tiny.jsonl"),
+        solution(8, &tiny, &[Mistake::FixedEpsilon]),
+    )
+    .unwrap();
+    let o = sh(d, &grade);
+    let out = common::stdout(&o);
+    assert_eq!(o.status.code(), Some(1), "{grade}\n{out}");
+    assert!(
+        out.contains("likely mistake: light leaks"),
+        "{grade}\n{out}"
+    );
 }
 
 /// What each handout asks students to submit is what its grading requires: every

@@ -15,8 +15,8 @@ use tracer::stages::camera::{ImagePlane, camera_frame};
 use tracer::stages::rays::direction_camera;
 use tracer::stages::render::{RenderScene, closest_hit, hit_normal};
 use tracer::stages::shadow::{
-    Counts, Method, ShadedHit, Truth, hard_scenes, hard_table, integer_ulps_origin, method_blocked,
-    method_ray, reference_truth,
+    Counts, Method, ShadedHit, Truth, hard_scenes, hard_table, integer_ulps_origin, judge_hard,
+    method_blocked, method_ray, reference_truth,
 };
 
 fn acne_and_leaks(c: &Counts, m: Method) -> (u64, u64) {
@@ -172,6 +172,46 @@ fn the_reference_sees_a_leak_and_a_self_hit_for_what_they_are() {
 }
 
 #[test]
+fn a_lone_object_of_every_kind_is_never_in_shadow_by_the_reference() {
+    // Nothing can shadow a lone convex object lit from outside: the reference must find
+    // every judged pair lit (a review found an oriented box "in shadow" of itself, its
+    // placed test having ignored the least t), and the derived offset has no acne.
+    let scene = |object: &str| {
+        format!(
+            "shading = \"phong\"\n[camera]\neye = [3, 2, 4]\ncoi = [0, 0, 0]\nfov_y = 40\nresolution = [48, 48]\n\
+             [[light]]\nkind = \"point\"\nposition = [2, 5, 3]\n\
+             [[light]]\nkind = \"directional\"\ndirection = [-1, -0.2, -0.5]\n{object}"
+        )
+    };
+    for object in [
+        "[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\n",
+        "[[box]]\nmin = [-1, -1, -1]\nmax = [1, 1, 1]\n",
+        "[[box]]\nmin = [-1, -1, -1]\nmax = [1, 1, 1]\ntransform = { rotate = { axis = [0.3, 1, 0.2], angle = 30 }, scale = [1, 0.5, 1.2] }\n",
+        "[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\ntransform = { scale = [1.5, 0.4, 1] }\n",
+        "[[cylinder]]\nradius = 0.8\nheight = 1.5\n",
+        "[[cone]]\nbottom_radius = 1\nheight = 1.5\n",
+    ] {
+        let h = tracer::stages::shadow::HardScene {
+            name: "lone".into(),
+            description: String::new(),
+            toml: scene(object),
+        };
+        for (p, c) in [
+            ("f32", judge_hard::<f32>(&h).counts),
+            ("f64", judge_hard::<f64>(&h).counts),
+        ] {
+            assert!(c.judged > 500, "{object} {p}: {c:?}");
+            assert_eq!(c.shadowed, 0, "{object} {p}: {c:?}");
+            assert_eq!(acne_and_leaks(&c, Method::Derived), (0, 0), "{object} {p}");
+            assert!(
+                acne_and_leaks(&c, Method::None).0 > 0,
+                "{object} {p}: no acne from p"
+            );
+        }
+    }
+}
+
+#[test]
 fn integer_ulps_are_wachter_and_binders_offsets() {
     type V = <f32 as tracer::precision::Real>::V3;
     // 1 moved 256 ulps along +x: 1 + 256·2⁻²³; y within 1/32 of 0 moved by N/65536.
@@ -185,6 +225,17 @@ fn integer_ulps_are_wachter_and_binders_offsets() {
     assert_eq!(o.axis(0), f32::from_bits((-4.0f32).to_bits() - 153));
     assert_eq!(o.axis(1), 0.02 + 0.8 / 65536.0);
     assert_eq!(o.axis(2), 8.0);
+    // A negative N component: 256·(−0.6) truncates to −153, and 8 moves towards −∞.
+    let o = integer_ulps_origin::<f32>(V::new(1.0, 0.0, 8.0), V::new(0.0, 0.8, -0.6));
+    assert_eq!(o.axis(2), f32::from_bits(8.0f32.to_bits() - 153));
+    // f64: the same 256 ulps of an f64, and the near-zero step 2⁻²⁹ times f32's.
+    type W = <f64 as tracer::precision::Real>::V3;
+    let o = integer_ulps_origin::<f64>(W::new(1.0, 0.01, -2.0), W::new(1.0, 0.0, 1.0));
+    assert_eq!(o.axis(0), f64::from_bits(1.0f64.to_bits() + 256));
+    assert_eq!(o.axis(1), 0.01);
+    assert_eq!(o.axis(2), f64::from_bits((-2.0f64).to_bits() - 256));
+    let o = integer_ulps_origin::<f64>(W::new(0.001, 0.0, 0.0), W::new(1.0, 0.0, 0.0));
+    assert_eq!(o.axis(0), 0.001 + 2f64.powi(-16) * 2f64.powi(-29));
 }
 
 #[test]

@@ -1,4 +1,4 @@
-//! Independent student solutions to the seven assignments of `docs/assignments/`,
+//! Independent student solutions to the eight assignments of `docs/assignments/`,
 //! written from the handouts only (plain `f64`, the lecture's formulas), with the
 //! classic mistakes of the lecture available as switches.
 //!
@@ -13,6 +13,7 @@ mod a4;
 mod a5;
 mod a6;
 mod a7;
+mod a8;
 mod camera;
 pub mod float;
 mod json;
@@ -47,10 +48,15 @@ pub enum Mistake {
     NoTranslation,
     /// Transform: the ray mapped by M instead of M⁻¹, e′ = A·e + c and D′ = A·D; everything after follows.
     ForwardMap,
+    /// Shadow: the shadow ray starts at p itself (no offset), every hit at s > 0 counted.
+    NoOffset,
+    /// Shadow: the labs' patch: from p, a unit direction towards the light, only hits at
+    /// t > 0.001 (a distance) counted, up to the light's distance (any t for a directional light).
+    FixedEpsilon,
 }
 
 /// Assignment `n`'s submission for the scene text `scene` (TOML), with `mistakes` applied
-/// (empty: a correct solution). For 1–5 and 7: the JSON Lines file contents the handout asks for.
+/// (empty: a correct solution). For 1–5, 7 and 8: the JSON Lines file contents the handout asks for.
 /// For 6: the PPM file bytes (P3 ASCII when `p3` is true, else P6 binary).
 #[allow(dead_code)]
 pub fn submission(n: u32, scene: &str, mistakes: &[Mistake], p3: bool) -> Vec<u8> {
@@ -63,6 +69,7 @@ pub fn submission(n: u32, scene: &str, mistakes: &[Mistake], p3: bool) -> Vec<u8
         5 => a5::submission(&scene, mistakes),
         6 => a6::submission(&scene, mistakes, p3),
         7 => a7::submission(&scene, mistakes),
+        8 => a8::submission(&scene, mistakes),
         _ => panic!("there is no assignment {n}"),
     }
 }

@@ -36,11 +36,25 @@ pub struct AaBox {
     pub transform: Option<Transform>,
 }
 
+/// Assignment 8's lights: the `[[light]]` tables that are on, in file order.
+pub struct Light {
+    /// "point", "directional" (or "spot", not used by the assignments).
+    pub kind: String,
+    pub position: V3,
+    /// The way the light travels (directional and spot).
+    pub direction: V3,
+}
+
 pub struct Scene {
     pub background: V3,
+    /// "flat" by default; assignment 8's scenes say "phong".
+    #[allow(dead_code)]
+    pub shading: String,
     pub camera: CameraSpec,
     pub spheres: Vec<Sphere>,
     pub boxes: Vec<AaBox>,
+    /// Only the lights with `on = true` (the default); light k is the k-th of these.
+    pub lights: Vec<Light>,
 }
 
 const DEFAULT_COLOR: V3 = [0.8, 0.8, 0.8];
@@ -142,11 +156,35 @@ impl Scene {
                 transform: transform(b),
             })
             .collect();
+        let mut lights = Vec::new();
+        for l in tables(&root, "light") {
+            let on = match l.get("on") {
+                Some(v) => v.as_bool().expect("on must be true or false"),
+                None => true,
+            };
+            if !on {
+                continue; // a light that is off is left out (and not numbered)
+            }
+            lights.push(Light {
+                kind: l["kind"]
+                    .as_str()
+                    .expect("kind must be a string")
+                    .to_string(),
+                position: vec3_or(l, "position", [0.0, 0.0, 1.0]),
+                direction: vec3_or(l, "direction", [0.0, 0.0, -1.0]),
+            });
+        }
+        let shading = match root.get("shading") {
+            Some(v) => v.as_str().expect("shading must be a string").to_string(),
+            None => "flat".to_string(),
+        };
         Scene {
             background: vec3_or(&root, "background", [0.1, 0.1, 0.15]),
+            shading,
             camera: camera(cam),
             spheres,
             boxes,
+            lights,
         }
     }
 }

@@ -259,7 +259,9 @@ fn case_at<T: Real>(
         .zip(rays)
         .filter_map(|(m, r)| {
             let (ray, t_min) = r?;
-            Some((*m, ray.origin, method_blocked(&judged.flat, &ray, t_min)))
+            // The origin as the run holds it: rounded to its precision.
+            let o = T::V3::from_dvec3(ray.origin).to_dvec3();
+            Some((*m, o, method_blocked(&judged.flat, &ray, t_min)))
         })
         .collect();
     let L = method_ray(Method::None, &hit, &judged.lights[light])?.0.L;

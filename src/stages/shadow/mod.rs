@@ -51,7 +51,7 @@ use super::render::{self, Accel, Kernel, RenderScene, bvh::Bvh, hit_normal};
 use crate::arch::Element;
 use crate::output::{Artifact, ExrOf};
 use crate::precision::{Real, Vector3};
-use crate::scene::{Light, LightKind, Scene};
+use crate::scene::{Light, LightKind, Scene, Shape};
 use crate::shading::{ShadowRay, blocked, nearest_on, offset_distance, shadow_ray, spot_factor};
 use crate::shapes::placed::placed_hit;
 use crate::shapes::slab::{SlabRay, box_robust};
@@ -273,8 +273,10 @@ pub fn method_blocked<T: Real>(scene: &RenderScene<T>, ray: &ShadowRay, t_min: f
 }
 
 /// Object `id`'s first hit along `o + t·D` at `t > t_lo`, by the renderer's own test for
-/// its kind: the sphere's and placed object's take the least `t`; a box's is its entry
-/// `tnear`, or its exit `tfar` when the entry is not beyond `t_lo`.
+/// its kind: the sphere's, cylinder's and cone's take the least `t`; a box's (an axis box,
+/// or an oriented one in its own space) is its entry `tnear`, or its exit `tfar` when the
+/// entry is not beyond `t_lo` — with `t_lo = 0`, a hit at `t = 0` counts, as the
+/// renderer's boxes count their boundary as inside.
 pub fn hit_after<U: Real>(
     scene: &RenderScene<U>,
     o: U::V3,
@@ -288,14 +290,25 @@ pub fn hit_after<U: Real>(
         sphere_hit(&SphereRay::new(o, D), s.center, s.radius, t_lo)
     } else if id < ns + nb {
         let b = &scene.boxes[id - ns];
-        let slabs = box_robust(&SlabRay::new(o, D), b.min, b.max);
-        match slabs.t {
-            Some(t) if t > t_lo => Some(t),
-            Some(_) if slabs.tfar > t_lo => Some(slabs.tfar),
-            _ => None,
-        }
+        box_after(&box_robust(&SlabRay::new(o, D), b.min, b.max), t_lo)
     } else {
-        placed_hit(&scene.placed[id - ns - nb], o, D, t_lo)
+        let p = &scene.placed[id - ns - nb];
+        if p.shape == Shape::Cube {
+            // The placed test returns the cube's t whatever t_min (a box's convention).
+            let (o1, D1) = p.placement.to_object(o, D);
+            let slabs = box_robust(&SlabRay::new(o1, D1), [-U::ONE; 3], [U::ONE; 3]);
+            return box_after(&slabs, t_lo);
+        }
+        placed_hit(p, o, D, t_lo)
+    }
+}
+
+/// A box's first hit beyond `t_lo` from its slabs ([`hit_after`]).
+fn box_after<U: Real>(slabs: &crate::shapes::slab::Slabs<U, 3>, t_lo: U) -> Option<U> {
+    match slabs.t {
+        Some(t) if t > t_lo || t_lo == U::ZERO => Some(t),
+        Some(_) if slabs.tfar > t_lo => Some(slabs.tfar),
+        _ => None,
     }
 }
 
@@ -397,14 +410,11 @@ pub fn reference_truth<T: Real>(
     if sine.is_nan() || sine <= 0.0 || spot_factor(light, Ld.normalize()) == 0.0 {
         return Truth::Terminator;
     }
+    // The hit's scale, the offset's without the object's term: what p's rounding and
+    // an occluder's test near p depend on (not the light's distance, which would widen
+    // the edge band with it and hide every leak under a far light).
     let inf = |v: DVec3| v.abs().max_element();
-    let scale = inf(hit.e.to_dvec3())
-        + hit.t.to_f64().abs() * inf(hit.D.to_dvec3())
-        + inf(pd)
-        + match light.kind {
-            LightKind::Directional { .. } => 0.0,
-            _ => inf(pd + Ld),
-        };
+    let scale = inf(hit.e.to_dvec3()) + hit.t.to_f64().abs() * inf(hit.D.to_dvec3()) + inf(pd);
     let own_min = REFERENCE_OWN_ULPS * <R<T> as Real>::UNIT_ROUNDOFF * scale / sine / Ld.length();
     let others_block = |o: <R<T> as Real>::V3| {
         any_candidate(reference, o.to_dvec3(), Ld, s_max, |k| {
