@@ -23,7 +23,10 @@ rays are counted as one a pixel plus two a hit pixel (the hit pixels are tracer'
 of primary hits, the same geometry). The comparison is in rays a second.
 
 Mitsuba is not a dependency: `pip install mitsuba` first; without it the script says so
-and exits 0. Machines vary by about ±20 % between runs; compare ratios from one run.
+and exits 0. Its `path` integrator needs Dr.Jit's LLVM backend on LLVM 16 or newer: on
+LLVM 15 (Debian 12's default) the kernel fails to compile (`Cannot select: fminimum`).
+On Debian 12: `apt-get install libllvm19`, then run with
+`DRJIT_LIBLLVM_PATH=/usr/lib/x86_64-linux-gnu/libLLVM.so.19.1`. Machines vary by about ±20 % between runs; compare ratios from one run.
 """
 
 import json
@@ -88,6 +91,14 @@ def main():
         out = os.path.join(tmp, "out")
         d0 = tracer_run(binary, scene, out, 0, repeat)
         d1 = tracer_run(binary, scene, out, 1, repeat)
+        # The pixels that see a sphere: the shadow stage counts them.
+        subprocess.run(
+            [binary, "--stage", "shadow", "--scene", scene, "--out", out],
+            check=True,
+            stderr=subprocess.DEVNULL,
+        )
+        with open(os.path.join(out, "shadow.json")) as f:
+            hits = json.load(f)["scene"]["hit_pixels"]
         cam, spheres, _ = vs_mitsuba.load_scene(scene)
         T = mi.ScalarTransform4f
         data = []
@@ -123,19 +134,18 @@ def main():
         seconds = vs_mitsuba.time_mitsuba(mi, dr, ms, repeat)
 
     pixels = SIZE[0] * SIZE[1]
-    hits = d0["lit"].get("hits")
     primary = d0["mrays_per_second"]
     shadow = d0["lit"]["shadow_rays"] / d0["lit"]["seconds"] / 1e6
     extra_rays = (d1["lit"]["shadow_rays"] + d1["lit"]["secondary_rays"]) - d0["lit"]["shadow_rays"]
     extra_seconds = d1["lit"]["seconds"] - d0["lit"]["seconds"]
     secondary = extra_rays / max(extra_seconds, 1e-9) / 1e6
-    trace_seconds = d1["pixels"] / (d1["mrays_per_second"] * 1e6)
+    trace_seconds = d1["seconds"]["trace"]
     tracer_rays = pixels + d1["lit"]["shadow_rays"] + d1["lit"]["secondary_rays"]
     tracer_rate = tracer_rays / (trace_seconds + d1["lit"]["seconds"]) / 1e6
     mitsuba_rays = pixels + 2 * hits
     mitsuba_rate = mitsuba_rays / seconds / 1e6
     print(f"scene: 100 random spheres, reflect {REFLECT}, 3 point lights, {SIZE[0]}x{SIZE[1]}, "
-          f"{d0['precision']}, {d0['threads']} threads, {d0['kernel']}; {vs_mitsuba.cpu_name()}")
+          f"{d0['precision']}, {d0['threads']} threads, kernel {d0['kernel']['name']} {d0['kernel']['isa']}; {vs_mitsuba.cpu_name()}")
     print(f"tracer primary rays            {primary:8.1f} Mrays/s")
     print(f"tracer shadow rays (depth 0)   {shadow:8.1f} Mrays/s  ({d0['lit']['shadow_rays']} rays in {d0['lit']['seconds']:.3f} s, shading included)")
     print(f"tracer secondary (depth 1)     {secondary:8.1f} Mrays/s  ({extra_rays} more rays in {extra_seconds:.3f} s)")
