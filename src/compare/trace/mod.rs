@@ -549,9 +549,16 @@ fn grade_pixel(
     for (path, formula) in quantities(r) {
         let required =
             !rules.required.is_empty() && rules.required.contains(&requirement_of(&path));
-        if path == "hit" {
-            // A hit where the reference has none, or none where it has one.
-            match (r.get("hit"), t.get("hit")) {
+        // A hit (or lit steps) where the reference has none, or none where it has one:
+        // graded by being there or null, not by value. A miss has no `render.lit`.
+        let null = Value::Null;
+        let presence = match path.as_str() {
+            "hit" => Some((r.get("hit"), t.get("hit"))),
+            "render.lit" => Some((Some(lookup(r, &path).unwrap_or(&null)), lookup(t, &path))),
+            _ => None,
+        };
+        if let Some((e, g)) = presence {
+            match (e, g) {
                 (Some(e), Some(g)) => {
                     graded += 1;
                     tally.compared += 1;
@@ -561,26 +568,11 @@ fn grade_pixel(
                         differs(path, e, g, formula.to_string());
                     }
                 }
-                (Some(_), None) if required => {
+                (Some(_), None) if required && path == "hit" => {
                     wrong = true;
                     add_missing(&mut tally.problems, "hit", p, line);
                 }
                 _ => {}
-            }
-            continue;
-        }
-        if path == "render.lit" {
-            // Lit steps where the reference has none (a miss), or none where it has them.
-            let null = Value::Null;
-            let e = lookup(r, &path).unwrap_or(&null);
-            if let Some(g) = lookup(t, &path) {
-                graded += 1;
-                tally.compared += 1;
-                if e.is_null() == g.is_null() {
-                    tally.agreed += 1;
-                } else {
-                    differs(path, e, g, formula.to_string());
-                }
             }
             continue;
         }
