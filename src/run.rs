@@ -780,10 +780,20 @@ fn run_render<T: Element>(
             "secondary_rays": rays.secondary,
             "seconds": seconds,
             "mrays_per_second": (rays.shadow + rays.secondary) as f64 / seconds.max(1e-9) / 1e6,
+            "primary_shadow_rays": rays.primary_shadow,
+            "primary_shadow_seconds": primary_shadow_seconds(&rays),
+            "primary_shadow_mrays_per_second":
+                rays.primary_shadow as f64 / primary_shadow_seconds(&rays).max(1e-9) / 1e6,
             "note": "the lit pass of a lit shading (phong, blinn_phong): every pixel's colour, \
                      its shadow rays (one a light facing the surface) and its reflected and \
-                     refracted rays, each one at a time through the shadow BVH; seconds and \
-                     Mrays/s count that pass, with its shading, not the primary trace",
+                     refracted rays; seconds and Mrays/s count that pass, with its shading, \
+                     not the primary trace. primary_shadow: the shadow rays from the camera \
+                     rays' hits, which blocks of 16 x 16 pixels send together towards each light \
+                     (a beam walked once through the shadow BVH, then each ray tests the \
+                     objects it left); their seconds are their own time (the beams, the walks \
+                     and the tests, not the shading), summed over the threads and divided by \
+                     their number; reflected and refracted rays and their shadow rays go one \
+                     at a time",
         })),
         "note": "seconds: bvh_build = building the BVH (0 without one); hit_buffers = allocating the \
                  per-pixel t and object id (8 or 12 bytes a pixel) and faulting their pages in, on \
@@ -836,14 +846,24 @@ fn run_render<T: Element>(
     );
     let line = match shader.lit_cost() {
         Some((rays, seconds)) => format!(
-            "{line} · lit {seconds:.3} s: {} shadow and {} secondary rays = {:.1} Mrays/s",
+            "{line} · lit {seconds:.3} s: {} shadow and {} secondary rays = {:.1} Mrays/s \
+             (the camera hits' shadow rays alone: {:.3} s = {:.1} Mrays/s)",
             rays.shadow,
             rays.secondary,
-            (rays.shadow + rays.secondary) as f64 / seconds.max(1e-9) / 1e6
+            (rays.shadow + rays.secondary) as f64 / seconds.max(1e-9) / 1e6,
+            primary_shadow_seconds(&rays),
+            rays.primary_shadow as f64 / primary_shadow_seconds(&rays).max(1e-9) / 1e6,
         ),
         None => line,
     };
     Ok((files, line))
+}
+
+/// The camera hits' shadow rays' own time ([`crate::shading::RayCounts::primary_shadow_nanos`],
+/// summed over the threads), over the thread count: their share of the lit pass's wall
+/// clock, were the threads kept equally busy.
+fn primary_shadow_seconds(rays: &crate::shading::RayCounts) -> f64 {
+    rays.primary_shadow_nanos as f64 / 1e9 / rayon::current_num_threads() as f64
 }
 
 /// A progress bar on stderr for long runs, counting image rows over every per-pixel pass

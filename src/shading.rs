@@ -24,6 +24,10 @@
 
 use crate::precision::{Real, Vector3};
 use crate::scene::{Light, LightKind, Material, Shading};
+use crate::shapes::placed::placed_hit;
+use crate::shapes::slab::{SlabRay, box_robust};
+use crate::shapes::sphere::{SphereRay, T_MIN_PRIMARY, sphere_hit};
+use crate::stages::render::bvh::Beam;
 use crate::stages::render::{RenderScene, closest_hit, closest_hit_among};
 
 /// Inventor's ambient intensity (`SoEnvironment`'s `ambientIntensity`, default 0.2, white):
@@ -149,50 +153,59 @@ pub fn blocked<T: Real>(scene: &RenderScene<T>, ray: &ShadowRay) -> bool {
     let Some(bvh) = &scene.shadow_bvh else {
         return nearest_on(scene, ray).is_some_and(|(t, _)| t.to_f64() < ray.t_max);
     };
-    let o = T::V3::from_dvec3(ray.origin);
-    let D = T::V3::from_dvec3(ray.direction);
-    let (o64, D64) = (o.to_dvec3().to_array(), D.to_dvec3().to_array());
-    SCRATCH.with_borrow_mut(|(_, stack)| {
-        bvh.along_ray_from(o64, D64, ray.t_max, stack, |id| {
-            one_object(scene, o, D, id as usize).is_some_and(|t| t.to_f64() < ray.t_max)
+    let probe = Probe::<T>::new(scene, ray);
+    let (o64, D64) = (probe.o.to_dvec3().to_array(), probe.D.to_dvec3().to_array());
+    SCRATCH.with_borrow_mut(|s| {
+        bvh.along_ray_from(o64, D64, ray.t_max, &mut s.stack, |id| {
+            probe.blocked_by(scene, id)
         })
     })
 }
 
-/// Object `id`'s hit along `o + t·D`, by the teaching loop's own function for its kind.
-fn one_object<T: Real>(scene: &RenderScene<T>, o: T::V3, D: T::V3, id: usize) -> Option<T> {
-    let (ns, nb) = (scene.spheres.len(), scene.boxes.len());
-    let hit = if id < ns {
-        closest_hit_among(
-            scene,
+/// A shadow ray at the run's precision, prepared once for the any-hit tests of many
+/// objects.
+struct Probe<T: Real> {
+    o: T::V3,
+    D: T::V3,
+    t_max: f64,
+    sphere: SphereRay<T>,
+    /// Prepared only when the scene has boxes.
+    slab: Option<SlabRay<T>>,
+}
+
+impl<T: Real> Probe<T> {
+    fn new(scene: &RenderScene<T>, ray: &ShadowRay) -> Self {
+        let o = T::V3::from_dvec3(ray.origin);
+        let D = T::V3::from_dvec3(ray.direction);
+        Probe {
             o,
             D,
-            std::iter::once((id, &scene.spheres[id])),
-            std::iter::empty(),
-            std::iter::empty(),
-        )
-    } else if id < ns + nb {
-        let k = id - ns;
-        closest_hit_among(
-            scene,
-            o,
-            D,
-            std::iter::empty(),
-            std::iter::once((k, &scene.boxes[k])),
-            std::iter::empty(),
-        )
-    } else {
-        let k = id - ns - nb;
-        closest_hit_among(
-            scene,
-            o,
-            D,
-            std::iter::empty(),
-            std::iter::empty(),
-            std::iter::once((k, &scene.placed[k])),
-        )
-    };
-    hit.map(|(t, _)| t)
+            t_max: ray.t_max,
+            sphere: SphereRay::new(o, D),
+            slab: (!scene.boxes.is_empty()).then(|| SlabRay::new(o, D)),
+        }
+    }
+
+    /// Whether object `id` is hit before the light, by the teaching loop's own test of
+    /// its kind (the body of [`closest_hit_among`]'s loop, for that one object).
+    #[inline]
+    fn blocked_by(&self, scene: &RenderScene<T>, id: u32) -> bool {
+        let id = id as usize;
+        let (ns, nb) = (scene.spheres.len(), scene.boxes.len());
+        let t_min = T::from_f64(T_MIN_PRIMARY);
+        let t = if id < ns {
+            let s = &scene.spheres[id];
+            sphere_hit(&self.sphere, s.center, s.radius, t_min)
+        } else if id < ns + nb {
+            let b = &scene.boxes[id - ns];
+            self.slab
+                .as_ref()
+                .and_then(|slab| box_robust(slab, b.min, b.max).t)
+        } else {
+            placed_hit(&scene.placed[id - ns - nb], self.o, self.D, t_min)
+        };
+        t.is_some_and(|t| t.to_f64() < self.t_max)
+    }
 }
 
 /// The nearest hit along a shadow ray, `(t, object id)`, at `0 < t < t_max` (at any
@@ -206,7 +219,8 @@ pub fn nearest_on<T: Real>(scene: &RenderScene<T>, ray: &ShadowRay) -> Option<(T
     let D = T::V3::from_dvec3(ray.direction);
     let hit = match &scene.shadow_bvh {
         None => closest_hit(scene, o, D),
-        Some(bvh) => SCRATCH.with_borrow_mut(|(ids, stack)| {
+        Some(bvh) => SCRATCH.with_borrow_mut(|s| {
+            let (ids, stack) = (&mut s.ids, &mut s.stack);
             let (o64, D64) = (o.to_dvec3().to_array(), D.to_dvec3().to_array());
             ids.clear();
             bvh.along_ray_from(o64, D64, ray.t_max, stack, |id| {
@@ -241,18 +255,31 @@ pub struct RayCounts {
     pub shadow: u64,
     /// Reflected and refracted rays.
     pub secondary: u64,
+    /// Of the shadow rays, those from the camera rays' hits, which blocks of pixels trace
+    /// together ([`lit_block`]).
+    pub primary_shadow: u64,
+    /// The time those took (building the beams, walking them through the BVH and
+    /// testing the candidates, or walking a ray alone), in nanoseconds summed over the
+    /// threads: not a count, and not the same from run to run.
+    pub primary_shadow_nanos: u64,
 }
 
 std::thread_local! {
     /// This thread's rays so far, by kind ([`count_rays`]).
     static COUNTS: std::cell::Cell<RayCounts> = const {
-        std::cell::Cell::new(RayCounts { shadow: 0, secondary: 0 })
+        std::cell::Cell::new(RayCounts {
+            shadow: 0,
+            secondary: 0,
+            primary_shadow: 0,
+            primary_shadow_nanos: 0,
+        })
     };
 }
 
 /// The rays `work` sends on the rayon pool's threads (a thread-local count on each, read
 /// and reset on every thread of the pool before and after), with its result. Counts of
-/// work, the same for any thread count.
+/// work, the same for any thread count (but for the time of the primary hits' shadow
+/// rays).
 pub fn count_rays<R>(work: impl FnOnce() -> R) -> (R, RayCounts) {
     rayon::broadcast(|_| COUNTS.set(RayCounts::default()));
     let r = work();
@@ -262,6 +289,8 @@ pub fn count_rays<R>(work: impl FnOnce() -> R) -> (R, RayCounts) {
         .fold(RayCounts::default(), |a, c| RayCounts {
             shadow: a.shadow + c.shadow,
             secondary: a.secondary + c.secondary,
+            primary_shadow: a.primary_shadow + c.primary_shadow,
+            primary_shadow_nanos: a.primary_shadow_nanos + c.primary_shadow_nanos,
         });
     (r, sum)
 }
@@ -272,15 +301,166 @@ fn counted(shadow: u64, secondary: u64) {
         c.set(RayCounts {
             shadow: v.shadow + shadow,
             secondary: v.secondary + secondary,
+            ..v
         });
     });
 }
 
-std::thread_local! {
-    /// A thread's candidate ids and walk stack for [`blocked`], reused ray after ray.
-    static SCRATCH: std::cell::RefCell<(Vec<u32>, Vec<u32>)> = const {
-        std::cell::RefCell::new((Vec::new(), Vec::new()))
+/// A block's shadow rays from the camera rays' hits, and the nanoseconds they took.
+fn counted_primary_shadow(rays: u64, nanos: u64) {
+    COUNTS.with(|c| {
+        let v = c.get();
+        c.set(RayCounts {
+            primary_shadow: v.primary_shadow + rays,
+            primary_shadow_nanos: v.primary_shadow_nanos + nanos,
+            ..v
+        });
+    });
+}
+
+/// A thread's scratch space for the shadow rays, reused ray after ray and tile after tile.
+#[derive(Default)]
+struct Scratch {
+    /// Candidate ids.
+    ids: Vec<u32>,
+    /// The BVH walk's stack.
+    stack: Vec<u32>,
+}
+
+/// A thread's scratch space for [`lit_block`], reused block after block (apart from
+/// [`Scratch`], which the rays it walks one at a time borrow meanwhile).
+#[derive(Default)]
+struct BlockScratch {
+    /// A block's shadow rays towards one light: the pixel's place in the block and the
+    /// ray.
+    rays: Vec<(usize, ShadowRay)>,
+    /// Their origins and ends at the run's precision, for the beam.
+    ends: Vec<([f64; 3], [f64; 3])>,
+    /// Their origins alone.
+    origins: Vec<[f64; 3]>,
+    /// The beam's candidates.
+    ids: Vec<u32>,
+    /// The beam's walk stack.
+    stack: Vec<u32>,
+}
+
+/// The fewest shadow rays towards one light a block sends together through a beam
+/// ([`lit_block`]); fewer are walked one at a time. Any number gives the same colours;
+/// with one ray a beam is that ray's walk with more planes to test.
+const BEAM_MIN_RAYS: usize = 2;
+
+/// A camera ray's direction `D` and its nearest hit `(t, id)`, if any.
+pub type CameraHit<T> = (<T as Real>::V3, Option<(T, usize)>);
+
+/// The lit colours of a block of neighbouring pixels whose rays from the eye `e` along
+/// `D` found `hit` (the background where none), into `out` — each, bit for bit, the
+/// colour [`lit`] gives the pixel alone. The block's shadow rays towards one light go
+/// together: the shadow BVH is walked once for their beam
+/// ([`crate::stages::render::bvh::Bvh::in_beam`]), and each ray then asks only the
+/// objects the beam left whether one blocks it, by the teaching loop's own tests
+/// ([`Probe::blocked_by`]). A ray is blocked exactly when some object is hit before the
+/// light, so the order of asking changes nothing. The reflected and refracted rays, and
+/// their shadow rays, go one at a time.
+pub fn lit_block<T: Real>(
+    scene: &RenderScene<T>,
+    e: T::V3,
+    pixels: &[CameraHit<T>],
+    out: &mut [[f32; 3]],
+) {
+    let surfaces: Vec<Option<(Surface, usize)>> = pixels
+        .iter()
+        .map(|&(D, hit)| {
+            hit.map(|(t, id)| {
+                let N = crate::stages::render::hit_normal(scene, e, D, t, id);
+                (Surface::at(scene, e, D, t, id, N), id)
+            })
+        })
+        .collect();
+    let mut masks = vec![0u64; pixels.len()];
+    let start = std::time::Instant::now();
+    let mut sent = 0;
+    BLOCK.with_borrow_mut(|sc| {
+        for (index, light) in scene.lights.iter().enumerate() {
+            sc.rays.clear();
+            for (k, s) in surfaces.iter().enumerate() {
+                if let Some((s, _)) = s
+                    && let (Some(ray), _) = s.towards(light)
+                {
+                    sc.rays.push((k, ray));
+                }
+            }
+            sent += sc.rays.len() as u64;
+            let beam = beam_of(scene, light, sc);
+            for &(k, ray) in &sc.rays {
+                let is_blocked = if beam {
+                    // No candidate, no test: the ray reaches the light.
+                    !sc.ids.is_empty() && {
+                        let probe = Probe::<T>::new(scene, &ray);
+                        sc.ids.iter().any(|&id| probe.blocked_by(scene, id))
+                    }
+                } else {
+                    blocked(scene, &ray)
+                };
+                masks[k] |= u64::from(is_blocked) << index;
+            }
+        }
+    });
+    if sent > 0 {
+        counted_primary_shadow(sent, start.elapsed().as_nanos() as u64);
+    }
+    let background = scene.background;
+    for ((c, s), mask) in out.iter_mut().zip(&surfaces).zip(masks) {
+        *c = match s {
+            Some((s, id)) => lit_steps(scene, s, *id, None, scene.depth, 1.0, Some(mask))
+                .as_vec3()
+                .to_array(),
+            None => background,
+        };
+    }
+}
+
+/// The candidates of the beam of the block's shadow rays in `sc.rays` towards `light`
+/// into `sc.ids` ([`lit_block`]); false when the rays go one at a time instead (too few,
+/// no BVH, or a beam too wide).
+fn beam_of<T: Real>(scene: &RenderScene<T>, light: &Light, sc: &mut BlockScratch) -> bool {
+    let Some(bvh) = scene.shadow_bvh.as_ref() else {
+        return false;
     };
+    if sc.rays.len() < BEAM_MIN_RAYS {
+        return false;
+    }
+    // The rays as the run rounds them.
+    let at_run = |v: glam::DVec3| T::V3::from_dvec3(v).to_dvec3().to_array();
+    sc.origins.clear();
+    sc.origins
+        .extend(sc.rays.iter().map(|(_, r)| at_run(r.origin)));
+    let beam = match light.kind {
+        LightKind::Point { location } | LightKind::Spot { location, .. } => {
+            sc.ends.clear();
+            sc.ends
+                .extend(sc.rays.iter().zip(&sc.origins).map(|((_, r), &o)| {
+                    let D = at_run(r.direction);
+                    (o, std::array::from_fn(|i| o[i] + D[i]))
+                }));
+            Beam::towards_point(location.to_array(), &sc.ends)
+        }
+        LightKind::Directional { direction } => {
+            Beam::towards_direction(at_run(-direction), &sc.origins)
+        }
+    };
+    let Some(beam) = beam else {
+        return false;
+    };
+    bvh.in_beam(&beam, &sc.origins, &mut sc.ids, &mut sc.stack);
+    true
+}
+
+std::thread_local! {
+    /// This thread's [`Scratch`].
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
+    /// This thread's [`BlockScratch`].
+    static BLOCK: std::cell::RefCell<BlockScratch> =
+        std::cell::RefCell::new(BlockScratch::default());
 }
 
 /// A spot light's fall-off towards `L` (unit, from the hit to the light): 0 outside its
@@ -316,8 +496,8 @@ pub fn lit<T: Real>(
     id: usize,
     N: T::V3,
 ) -> [f32; 3] {
-    let depth = scene.depth;
-    lit_steps(scene, e, D, t, id, N, None, depth, 1.0)
+    let s = Surface::at(scene, e, D, t, id, N);
+    lit_steps(scene, &s, id, None, scene.depth, 1.0, None)
         .as_vec3()
         .to_array()
 }
@@ -364,15 +544,16 @@ fn colour_along<T: Real>(
         return background;
     };
     let N = crate::stages::render::hit_normal(scene, oT, DT, t, id);
+    let at = Surface::at(scene, oT, DT, t, id, N);
     match trace {
         Some(s) => {
             let mut sub = LitTrace::default();
-            let c = lit_steps(scene, oT, DT, t, id, N, Some(&mut sub), depth, weight);
+            let c = lit_steps(scene, &at, id, Some(&mut sub), depth, weight, None);
             sub.color = c.as_vec3().to_array();
             (s.hit, s.color, s.lit) = (Some((id, t.to_f64())), c.to_array(), Some(Box::new(sub)));
             c
         }
-        None => lit_steps(scene, oT, DT, t, id, N, None, depth, weight),
+        None => lit_steps(scene, &at, id, None, depth, weight, None),
     }
 }
 
@@ -405,8 +586,8 @@ pub fn lit_trace<T: Real>(
     N: T::V3,
 ) -> LitTrace {
     let mut trace = LitTrace::default();
-    let depth = scene.depth;
-    trace.color = lit_steps(scene, e, D, t, id, N, Some(&mut trace), depth, 1.0)
+    let s = Surface::at(scene, e, D, t, id, N);
+    trace.color = lit_steps(scene, &s, id, Some(&mut trace), scene.depth, 1.0, None)
         .as_vec3()
         .to_array();
     trace
@@ -463,17 +644,63 @@ pub struct LightTerm {
     pub adds: [f64; 3],
 }
 
+/// Where a hit's shadow and secondary rays leave from ([`Surface::at`]).
+#[derive(Clone, Copy, Debug)]
+struct Surface {
+    /// The hit point `p = e + t·D`.
+    p: glam::DVec3,
+    /// The unit normal turned to face the eye.
+    N: glam::DVec3,
+    /// `V = −D/|D|`.
+    V: glam::DVec3,
+    /// The ray's direction `D`.
+    D: glam::DVec3,
+    /// The ray enters the solid (its outward normal faces the ray).
+    entering: bool,
+    /// The rays' offset `δ` ([`offset_distance`]).
+    delta: f64,
+}
+
+impl Surface {
+    /// The surface where `e + t·D` hits object `id`, whose outward unit normal there is
+    /// `N`.
+    fn at<T: Real>(scene: &RenderScene<T>, e: T::V3, D: T::V3, t: T, id: usize, N: T::V3) -> Self {
+        let Dw = D.to_dvec3();
+        // The normal that faces the eye (the inside of a surface seen from within).
+        let N_out = N.to_dvec3();
+        let Nw = if N_out.dot(Dw) > 0.0 { -N_out } else { N_out };
+        Surface {
+            p: (e + D * t).to_dvec3(),
+            N: Nw,
+            V: -Dw.normalize(),
+            D: Dw,
+            entering: N_out.dot(Dw) < 0.0,
+            delta: offset_distance(scene, e, D, t, id),
+        }
+    }
+
+    /// The shadow ray towards `light`, if one is sent (the light faces the surface and a
+    /// spot's cone holds it), and a spot's fall-off (0 when none is sent).
+    fn towards(&self, light: &Light) -> (Option<ShadowRay>, f64) {
+        let ray = shadow_ray(self.p, self.N, self.delta, light);
+        let spot = ray.map_or(0.0, |r| spot_factor(light, r.L));
+        (ray.filter(|_| spot != 0.0), spot)
+    }
+}
+
+/// The lit colour at the surface `s` of object `id`, step by step into `trace` if asked,
+/// `depth` generations of secondary rays left and `weight` the path's share of the
+/// pixel. `known` holds, bit `k` for light `k`, whether its shadow ray is blocked, when a
+/// tile's beams have found it ([`lit_block`]); else each shadow ray is traced here.
 #[allow(clippy::too_many_arguments)] // the hit, the trace, and the path's depth and weight
 fn lit_steps<T: Real>(
     scene: &RenderScene<T>,
-    e: T::V3,
-    D: T::V3,
-    t: T,
+    s: &Surface,
     id: usize,
-    N: T::V3,
     mut trace: Option<&mut LitTrace>,
     depth: u32,
     weight: f64,
+    known: Option<u64>,
 ) -> glam::DVec3 {
     let m: &Material = &scene.materials[id];
     let kd = glam::DVec3::from_array(scene.colors[id].map(f64::from));
@@ -481,23 +708,21 @@ fn lit_steps<T: Real>(
     let ks = glam::DVec3::from_array(m.specular.map(f64::from));
     let ke = glam::DVec3::from_array(m.emissive.map(f64::from));
     let n = f64::from(m.exponent());
-    let Dw = D.to_dvec3();
-    let p = (e + D * t).to_dvec3();
-    // The normal that faces the eye (the inside of a surface seen from within).
-    let mut Nw = N.to_dvec3();
-    if Nw.dot(Dw) > 0.0 {
-        Nw = -Nw;
-    }
-    let V = -Dw.normalize();
-    let delta = offset_distance(scene, e, D, t, id);
+    let Surface {
+        p,
+        N: Nw,
+        V,
+        D: Dw,
+        entering,
+        delta,
+    } = *s;
     let mut I = ke + ka * f64::from(AMBIENT_INTENSITY);
     if let Some(tr) = trace.as_deref_mut() {
         (tr.p, tr.N, tr.V, tr.offset) = (p.to_array(), Nw.to_array(), V.to_array(), delta);
         tr.ambient = I.to_array();
     }
     for (index, light) in scene.lights.iter().enumerate() {
-        let ray = shadow_ray(p, Nw, delta, light);
-        let spot = ray.map_or(0.0, |r| spot_factor(light, r.L));
+        let (ray, spot) = s.towards(light);
         // The trace's record of this light, filled as the steps are taken.
         let mut term = trace.is_some().then(|| {
             let L = match light.kind {
@@ -514,7 +739,7 @@ fn lit_steps<T: Real>(
                 ..LightTerm::default()
             }
         });
-        let Some(ray) = ray.filter(|_| spot != 0.0) else {
+        let Some(ray) = ray else {
             if let (Some(tr), Some(term)) = (trace.as_deref_mut(), term) {
                 tr.lights.push(term);
             }
@@ -524,7 +749,11 @@ fn lit_steps<T: Real>(
         let blocker = if term.is_some() {
             nearest_on(scene, &ray).map(|(t, k)| (k, t.to_f64()))
         } else {
-            blocked(scene, &ray).then_some((0, 0.0))
+            let is_blocked = match known {
+                Some(mask) => mask >> index & 1 == 1,
+                None => blocked(scene, &ray),
+            };
+            is_blocked.then_some((0, 0.0))
         };
         if let Some(term) = term.as_mut() {
             term.origin = Some(ray.origin.to_array());
@@ -571,11 +800,7 @@ fn lit_steps<T: Real>(
     if kt > 0.0 && weight * kt >= CUTOFF {
         // Entering the solid where the outward normal faces the ray.
         let ior = f64::from(m.ior);
-        let eta = if N.to_dvec3().dot(Dw) < 0.0 {
-            1.0 / ior
-        } else {
-            ior
-        };
+        let eta = if entering { 1.0 / ior } else { ior };
         let k = 1.0 - eta * eta * (1.0 - cos_i * cos_i);
         if k < 0.0 {
             k_reflect += glam::DVec3::splat(kt);

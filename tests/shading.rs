@@ -13,7 +13,10 @@ use tracer::scene::Scene;
 use tracer::shading::{blocked, offset_distance, shadow_ray};
 use tracer::stages::camera::{ImagePlane, camera_frame};
 use tracer::stages::rays::direction_camera;
-use tracer::stages::render::{RenderScene, closest_hit, hit_normal, trace_pixel};
+use tracer::stages::render::bvh::{Bvh, MARGIN_ULPS};
+use tracer::stages::render::{
+    Kernel, RenderScene, Shader, closest_hit, hit_normal, trace, trace_pixel,
+};
 
 /// For every pixel that hits, and every light that faces the hit: whether its shadow
 /// ray, from the origin moved by `delta(offset)`, is blocked. Returns (lit tests, blocked).
@@ -384,6 +387,10 @@ fn crowded(seed: u64, X: f64) -> String {
         ));
     }
     t.push_str("[[light]]\nkind = \"directional\"\ndirection = [0.3, -1, -0.01]\n");
+    t.push_str(&format!(
+        "[[light]]\nkind = \"spot\"\nposition = {}\ndirection = [0, -1, -0.2]\ncut_off = 60\n",
+        p(&mut rng, 3.0)
+    ));
     for k in 0..12 {
         let c = p(&mut rng, 2.0);
         let r = rng.uniform(0.2, 1.0);
@@ -419,7 +426,9 @@ fn crowded(seed: u64, X: f64) -> String {
     t
 }
 
-/// The lit colour of every pixel with the scene's shadow BVH, and over every object.
+/// The lit colour of every pixel with the scene's shadow BVH, and over every object, one
+/// pixel at a time; and the render's lit pass, whose blocks of pixels send their shadow
+/// rays together through beams (`shading::lit_block`), the same bits.
 fn with_and_without_bvh<T: Element>(text: &str) -> (usize, usize) {
     let scene = Scene::parse("crowded", text).unwrap();
     let c = &scene.camera;
@@ -445,6 +454,20 @@ fn with_and_without_bvh<T: Element>(text: &str) -> (usize, usize) {
             pixels += usize::from(a.id >= 0);
             dark += usize::from(a.id >= 0 && a.rgb.iter().sum::<f32>() < 0.3);
         }
+    }
+    let (hits, _) = trace(&rs, &plane, Kernel::Scalar, None, &|| {});
+    let shader = Shader::new(&rs, &plane, &hits, Kernel::Scalar);
+    let lit = shader.lit_colours().unwrap();
+    for (k, c) in lit.iter().enumerate() {
+        let (i, j) = (
+            (k % plane.X as usize) as u32,
+            plane.Y - 1 - (k / plane.X as usize) as u32,
+        );
+        let one = trace_pixel(&rs, &plane, i, j).rgb;
+        assert!(
+            c.map(f32::to_bits) == one.map(f32::to_bits),
+            "pixel ({i}, {j}): {c:?} from the blocks' beams, {one:?} alone"
+        );
     }
     (pixels, dark)
 }
@@ -666,4 +689,90 @@ fn a_huge_floor_does_not_widen_the_offset() {
         f32_blocked.abs_diff(f64_blocked) * 20 < f64_blocked,
         "f32 {f32_blocked} against f64 {f64_blocked}"
     );
+}
+
+/// Twenty spheres `X` from the origin, 0.05 to 0.6 in radius, over a floor, with three
+/// point lights each on (within 10⁻⁷ of) a sphere's surface: shadow rays that graze the
+/// spheres they start beside, where the beams' margins decide.
+fn lights_on_spheres(seed: u64, X: f64) -> String {
+    let mut rng = Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
+    let mut t = format!(
+        "shading = \"phong\"\n[camera]\neye = [{X}, 1, 7]\ncoi = [{X}, 0, 0]\nfov_y = 40\nresolution = [64, 48]\n"
+    );
+    let mut spheres = Vec::new();
+    for _ in 0..20 {
+        let c = [
+            X + rng.uniform(-2.0, 2.0),
+            rng.uniform(-2.0, 2.0),
+            rng.uniform(-2.0, 2.0),
+        ];
+        let r = rng.uniform(0.05, 0.6);
+        spheres.push((c, r));
+        t.push_str(&format!(
+            "[[sphere]]\ncenter = [{}, {}, {}]\nradius = {r}\n",
+            c[0], c[1], c[2]
+        ));
+    }
+    for &(c, r) in &spheres[..3] {
+        let d = [(); 3].map(|_| rng.uniform(-1.0, 1.0));
+        let s =
+            r * (1.0 + rng.uniform(-1e-7, 1e-7)) / (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        t.push_str(&format!(
+            "[[light]]\nkind = \"point\"\nposition = [{}, {}, {}]\n",
+            c[0] + d[0] * s,
+            c[1] + d[1] * s,
+            c[2] + d[2] * s
+        ));
+    }
+    t.push_str(&format!(
+        "[[box]]\nmin = [{}, -3, -6]\nmax = [{}, -2.5, 6]\n",
+        X - 6.0,
+        X + 6.0
+    ));
+    t
+}
+
+/// The pixels whose lit colour from the render's lit pass (its blocks' beams, through a
+/// shadow BVH built with margins of `margin_ulps`) differs from the loop's over every
+/// object, one pixel at a time.
+fn beams_against_the_loop<T: Element>(text: &str, margin_ulps: f64) -> usize {
+    let scene = Scene::parse("lights_on_spheres", text).unwrap();
+    let c = &scene.camera;
+    let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
+    let plane = ImagePlane::<T>::new(c, &frame);
+    let mut rs = RenderScene::<T>::new(&scene);
+    let mut all = rs.clone();
+    all.shadow_bvh = None;
+    rs.shadow_bvh = Some(std::sync::Arc::new(Bvh::build_with_margin(
+        &rs,
+        plane.e,
+        margin_ulps,
+    )));
+    let (hits, _) = trace(&rs, &plane, Kernel::Scalar, None, &|| {});
+    let shader = Shader::new(&rs, &plane, &hits, Kernel::Scalar);
+    let lit = shader.lit_colours().unwrap();
+    let x = plane.X as usize;
+    (0..lit.len())
+        .filter(|&k| {
+            let (i, j) = ((k % x) as u32, plane.Y - 1 - (k / x) as u32);
+            lit[k].map(f32::to_bits) != trace_pixel(&all, &plane, i, j).rgb.map(f32::to_bits)
+        })
+        .count()
+}
+
+#[test]
+fn the_beams_lose_no_blocker_where_their_margins_decide() {
+    // These scenes decide: with the beam's margins and slack set to 0 in `Bvh::in_beam`
+    // (an edit of the source, measured once), this test fails, the beams losing the
+    // blockers of 132 pixels — mostly by `ρ`, the rounded direction missing the light by
+    // an ulp of 10⁵. With them, none (and none at 0, 10³ and 10⁴, measured on 200 scenes
+    // each); and none with the BVH's margins at 0 units, where `ρ` alone covers these.
+    let mut lost = 0;
+    for seed in 0..100 {
+        let text = lights_on_spheres(seed, 1e5);
+        lost += beams_against_the_loop::<f32>(&text, MARGIN_ULPS);
+        lost += beams_against_the_loop::<f64>(&text, MARGIN_ULPS);
+        lost += beams_against_the_loop::<f32>(&lights_on_spheres(seed, 1e5), 0.0);
+    }
+    assert_eq!(lost, 0, "the beams lost the blockers of {lost} pixels");
 }

@@ -60,6 +60,9 @@
 //! were lost with margins of 0 to 2 units and none from 4 on; with 256, none of the 2000
 //! scenes of the main test differs from brute force in any pixel, in `f32` or `f64`.
 
+mod beam;
+pub use beam::Beam;
+
 use super::{RenderScene, TraceCost};
 use crate::precision::{Real, Vector3};
 

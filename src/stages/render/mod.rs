@@ -764,6 +764,13 @@ pub struct Shader<'a, T: Real> {
     lit_cost: Option<(crate::shading::RayCounts, f64)>,
 }
 
+/// The side of a block of pixels whose shadow rays the lit pass sends together: 16. The
+/// colours do not depend on it. Measured on `benches/lit_vs_mitsuba.py`'s scene (100
+/// spheres, 3 lights, 1920 × 1080, f32, 2 threads; the best 3 of 8 runs of the shadow
+/// rays' own time): 4 × 4 took 44 ms, 8 × 8 35 ms, 16 × 16 33–34 ms, 32 × 32 35 ms —
+/// a wider block builds fewer beams, and keeps more candidates in each.
+const LIT_BLOCK: usize = 16;
+
 impl<'a, T: Real> Shader<'a, T> {
     /// The shader of `hits`, traced from `scene` through `plane` by `kernel` (whose
     /// lanes, if any, it shades with).
@@ -804,12 +811,39 @@ impl<'a, T: Real> Shader<'a, T> {
         let x = self.plane.X as usize;
         let n = x * self.plane.Y as usize;
         let start = std::time::Instant::now();
-        let mut rgb = Vec::with_capacity(n);
+        let mut rgb = vec![[0.0f32; 3]; n];
+        // Blocks of LIT_BLOCK × LIT_BLOCK pixels, whose shadow rays towards each light go
+        // through the BVH together (`shading::lit_block`); bands of LIT_BLOCK rows in
+        // parallel.
         let ((), rays) = crate::shading::count_rays(|| {
-            rgb.par_extend((0..n).into_par_iter().with_min_len(x).map(|k| {
-                let D = direction_from_offsets(self.plane, self.col_a[k % x], self.row_b[k / x]);
-                shade(self.scene, self.plane.e, D, self.hits.hit(k)).rgb
-            }));
+            rgb.par_chunks_mut(x * LIT_BLOCK)
+                .enumerate()
+                .for_each(|(band, rows)| {
+                    let r0 = band * LIT_BLOCK;
+                    let h = rows.len() / x;
+                    let mut pixels = Vec::with_capacity(LIT_BLOCK * LIT_BLOCK);
+                    let mut colours = vec![[0.0f32; 3]; LIT_BLOCK * LIT_BLOCK];
+                    for c0 in (0..x).step_by(LIT_BLOCK) {
+                        let w = LIT_BLOCK.min(x - c0);
+                        pixels.clear();
+                        for r in r0..r0 + h {
+                            for i in c0..c0 + w {
+                                let D = direction_from_offsets(
+                                    self.plane,
+                                    self.col_a[i],
+                                    self.row_b[r],
+                                );
+                                pixels.push((D, self.hits.hit(r * x + i)));
+                            }
+                        }
+                        let colours = &mut colours[..pixels.len()];
+                        crate::shading::lit_block(self.scene, self.plane.e, &pixels, colours);
+                        for (dr, row) in colours.chunks(w).enumerate() {
+                            let k = dr * x + c0;
+                            rows[k..k + w].copy_from_slice(row);
+                        }
+                    }
+                });
         });
         self.lit = Some(rgb);
         self.lit_cost = Some((rays, start.elapsed().as_secs_f64()));
