@@ -772,3 +772,118 @@ fn an_oversized_image_submission_is_refused() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("big.ppm: more than"), "{}", stderr(&o));
 }
+
+/// `a·b`, `a + k·b`, `a/|a|` of 3-vectors from a trace.
+fn vec3(v: &serde_json::Value) -> [f64; 3] {
+    std::array::from_fn(|k| v[k].as_f64().unwrap())
+}
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn axpy(a: [f64; 3], k: f64, b: [f64; 3]) -> [f64; 3] {
+    std::array::from_fn(|i| a[i] + k * b[i])
+}
+
+#[test]
+fn reflected_and_refracted_rays_are_graded_by_direction_and_hit() {
+    let dir = tempfile::tempdir().unwrap();
+    let glass = repo("scenes/glass.toml");
+    let args = [
+        "--scene",
+        glass.to_str().unwrap(),
+        "--pixels",
+        "all",
+        "--size",
+        "32x24",
+    ];
+    let o = tracer(dir.path(), &[&args[..], &["--precision", "f64"]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let refs = stdout(&o);
+    std::fs::write(dir.path().join("ref.jsonl"), &refs).unwrap();
+    // A student's reflection and refraction, written here from the lecture's formulas:
+    // R = D̂ + 2cosθᵢ·N and T = ηD̂ + (η cosθᵢ − √k)N with η = 1/1.5 entering the glass
+    // sphere (object 1; the mirror is object 0), from the trace's D and N. Only the
+    // hits, which need the intersections, are the reference's.
+    let student = |eta: f64, misspell: bool| -> String {
+        let mut out = String::new();
+        let (mut reflected, mut refracted) = (0, 0);
+        for line in refs.lines() {
+            let v: serde_json::Value = serde_json::from_str(line).unwrap();
+            let mut mine = serde_json::json!({"pixel": v["pixel"]});
+            let lit = &v["render"]["lit"];
+            if lit.is_object() {
+                let d = vec3(&v["ray"]["direction"]);
+                let d_hat = d.map(|x| x / dot(d, d).sqrt());
+                let n = vec3(&lit["N"]);
+                let cos_i = -dot(n, d_hat);
+                let mut l = serde_json::json!({"total_internal_reflection": false});
+                if v["hit"]["index"] == 0 {
+                    let key = if misspell { "reflcted" } else { "reflected" };
+                    l[key] = serde_json::json!({
+                        "direction": axpy(d_hat, 2.0 * cos_i, n),
+                        "hit": lit["reflected"]["hit"],
+                    });
+                    reflected += 1;
+                }
+                if v["hit"]["index"] == 1 {
+                    let k = 1.0 - eta * eta * (1.0 - cos_i * cos_i);
+                    let t = axpy(d_hat.map(|x| x * eta), eta * cos_i - k.sqrt(), n);
+                    l["refracted"] =
+                        serde_json::json!({"direction": t, "hit": lit["refracted"]["hit"]});
+                    refracted += 1;
+                }
+                mine["render"] = serde_json::json!({"lit": l});
+            }
+            out.push_str(&format!("{mine}\n"));
+        }
+        assert!(
+            reflected > 20 && refracted > 20,
+            "{reflected} mirror, {refracted} glass pixels"
+        );
+        out
+    };
+    std::fs::write(dir.path().join("right.jsonl"), student(1.0 / 1.5, false)).unwrap();
+    let o = compare(dir.path(), &["ref.jsonl", "right.jsonl"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
+    // η inverted (ior/1 entering): the refracted directions differ, named with the formula.
+    std::fs::write(dir.path().join("eta.jsonl"), student(1.5, false)).unwrap();
+    let o = compare(dir.path(), &["ref.jsonl", "eta.jsonl"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stdout(&o));
+    let out = stdout(&o);
+    assert!(
+        out.contains("render.lit.refracted.direction differs"),
+        "{out}"
+    );
+    assert!(out.contains("η = 1/ior entering the solid"), "{out}");
+    assert!(
+        !out.contains("render.lit.reflected.direction differs"),
+        "{out}"
+    );
+    // A misspelled key is named, with the key it meant.
+    std::fs::write(dir.path().join("typo.jsonl"), student(1.0 / 1.5, true)).unwrap();
+    let o = compare(dir.path(), &["ref.jsonl", "typo.jsonl"]);
+    let out = stdout(&o);
+    assert!(
+        out.contains("render.lit.reflcted") && out.contains("reflected"),
+        "{out}"
+    );
+    // A reflected ray that hits another object: its hit is wrong, by index.
+    let wrong_hit: String = student(1.0 / 1.5, false)
+        .lines()
+        .map(|l| {
+            let mut v: serde_json::Value = serde_json::from_str(l).unwrap();
+            if v["render"]["lit"]["reflected"].is_object() {
+                v["render"]["lit"]["reflected"]["hit"] = serde_json::json!([7, 1.0]);
+            }
+            format!("{v}\n")
+        })
+        .collect();
+    std::fs::write(dir.path().join("hit.jsonl"), wrong_hit).unwrap();
+    let o = compare(dir.path(), &["ref.jsonl", "hit.jsonl"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stdout(&o));
+    assert!(
+        stdout(&o).contains("render.lit.reflected.hit differs"),
+        "{}",
+        stdout(&o)
+    );
+}

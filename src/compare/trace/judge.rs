@@ -5,6 +5,7 @@ use serde_json::Value;
 
 use super::vocabulary::{
     HIT_QUANTITIES, LIGHT_QUANTITIES, LIT_QUANTITIES, OBJECT_QUANTITIES, QUANTITIES,
+    SECONDARY_QUANTITIES,
 };
 
 pub use crate::pixels::pixel_of;
@@ -75,6 +76,11 @@ pub(super) fn quantities(reference: &Value) -> Vec<(String, &'static str)> {
     if let Some(lit) = at(reference, "render.lit").filter(|l| l.is_object()) {
         for &(p, f) in LIT_QUANTITIES {
             if at(reference, p).is_some() {
+                out.push((p.to_string(), f));
+            }
+        }
+        for &(p, f) in SECONDARY_QUANTITIES {
+            if at(reference, p).is_some_and(|v| !v.is_null()) {
                 out.push((p.to_string(), f));
             }
         }
@@ -360,7 +366,8 @@ pub(super) fn judge(
         // Graded as `hit` is, by whether there is one (the caller).
         return None;
     }
-    if path.ends_with(".blocked_by") {
+    // A reflected or refracted ray's hit likewise: its t depends on the offset origin.
+    if path.ends_with(".blocked_by") || path.starts_with("render.lit.") && path.ends_with(".hit") {
         return Some(matches!((blocker(expected), blocker(got)), (Ok(a), Ok(b)) if a == b));
     }
     match slab_rule(r, path, expected, tol) {

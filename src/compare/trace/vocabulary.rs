@@ -205,6 +205,36 @@ pub const LIGHT_QUANTITIES: &[(&str, &str)] = &[
     ),
 ];
 
+/// The secondary rays of a lit hit, under `render.lit` (where the reference sent them):
+/// their directions and what they hit. Their origins, like the shadow rays', are moved
+/// off the surface by the student's own offset and are not graded.
+pub const SECONDARY_QUANTITIES: &[(&str, &str)] = &[
+    (
+        "render.lit.total_internal_reflection",
+        "1 − η²(1 − cos²θᵢ) < 0: no refracted ray, its share k_t goes to the reflection",
+    ),
+    (
+        "render.lit.reflected.direction",
+        "R = D̂ + 2cosθᵢ·N, cosθᵢ = −N·D̂ (D̂ = D/|D|, N facing the eye): a unit vector",
+    ),
+    (
+        "render.lit.reflected.hit",
+        "the nearest object the reflected ray hits: its index (with its t), or null for the background",
+    ),
+    (
+        "render.lit.refracted.direction",
+        "T = ηD̂ + (η cosθᵢ − √(1 − η²(1 − cos²θᵢ)))N, η = 1/ior entering the solid, ior leaving it",
+    ),
+    (
+        "render.lit.refracted.hit",
+        "the nearest object the refracted ray hits: its index (with its t), or null for the background",
+    ),
+];
+
+/// The keys of a reflected or refracted ray, `render.lit.reflected` and
+/// `render.lit.refracted`.
+pub const SECONDARY_KEYS: &[&str] = &["origin", "direction", "weight", "hit", "color", "lit"];
+
 /// The keys of `render.lit`.
 pub const LIT_KEYS: &[&str] = &[
     "p",
@@ -260,6 +290,7 @@ pub fn requirement_names() -> Vec<String> {
         .chain(std::iter::once("hit".to_string()))
         .chain(HIT_QUANTITIES.iter().map(|(p, _)| p.to_string()))
         .chain(LIT_QUANTITIES.iter().map(|(p, _)| p.to_string()))
+        .chain(SECONDARY_QUANTITIES.iter().map(|(p, _)| p.to_string()))
         .chain(
             LIGHT_QUANTITIES
                 .iter()
@@ -397,6 +428,30 @@ fn check_lit(lit: &Value, out: &mut Vec<(String, String)>) {
                     did_you_mean(k, LIT_KEYS)
                 ),
             ));
+        }
+    }
+    for ray in ["reflected", "refracted"] {
+        let Some(s) = map.get(ray).filter(|s| !s.is_null()) else {
+            continue;
+        };
+        let Some(s) = s.as_object() else {
+            out.push((
+                format!("render.lit.{ray}"),
+                format!("`render.lit.{ray}` must be an object: origin, direction, hit"),
+            ));
+            continue;
+        };
+        for k in s.keys() {
+            if !SECONDARY_KEYS.contains(&k.as_str()) {
+                let path = format!("render.lit.{ray}.{}", crate::scene::printable(k, 40));
+                out.push((
+                    path.clone(),
+                    format!(
+                        "`{path}` is not a quantity of a {ray} ray{}",
+                        did_you_mean(k, SECONDARY_KEYS)
+                    ),
+                ));
+            }
         }
     }
     let Some(lights) = map.get("lights") else {
