@@ -17,16 +17,21 @@
 //! exactly the light `ℓ` (`D` was rounded), but within `ρ = max |q − ℓ|` of it, so every
 //! point `(1 − t)o + t·q` of the segment is within `t·ρ ≤ ρ` of `(1 − t)o + t·ℓ`, a point
 //! of the pyramid (which is convex and holds every `o` and `ℓ`). An object the teaching
-//! loop reports hit along the segment lies within the margins of
+//! loop reports hit along the segment has that hit within the margins of
 //! [`Bvh::along_ray_from`] (its bound's margin `1 + κ` times over, plus
-//! `ε·κ·(|e − o| + |o|)` for the origin) of the segment; grown by those, the greatest
-//! over the tile's origins, and by `ρ`, the bound meets the pyramid. Towards a directional
-//! light the segments are half-lines along the one rounded `D` all the tile's rays share,
-//! and lie in the prism exactly. The planes are computed in `f64` relative to the apex
-//! (or to the first origin), so their roundings are a few units of `2⁻⁵³` of the
-//! distances involved: an object's own margin (at least `2⁻⁴⁵` of its distance from the
-//! eye and its size) covers them, and [`Beam::slack`] the distance from the eye to the
-//! apex.
+//! `ε·κ·(|e − o| + |o|)` for the origin) of the object itself, in distance: for a box
+//! and a placed object of its bounding box, for a sphere of its ball — the premise the
+//! primary rays' frustum test of a sphere's ball rests on too (point 1 of the BVH's
+//! module docs: a computed sphere hit lies within a few tens of `ε(|c − e| + R)` of the
+//! sphere). Grown by those margins, the greatest over the block's origins, and by `ρ`,
+//! the bound meets the pyramid. Towards a directional light the segments are half-lines
+//! along the one rounded `D` all the block's rays share; the prism's sides are parallel
+//! to `D` up to their rounding, so a ray drifts out of them by a few `2⁻⁵³` of the
+//! distance travelled, which an object's own margin (at least `2⁻⁴⁵` of its distance
+//! from the eye) and the origin's term cover. The planes are computed in `f64` relative
+//! to the apex (or to the first origin), so their roundings are a few units of `2⁻⁵³` of
+//! the distances involved: an object's own margin covers them, and the beam's slack and
+//! [`Bvh::in_beam`]'s term for the distance from the eye to the apex the rest.
 
 #![allow(non_snake_case)] // The lecture's symbols: D.
 
@@ -65,7 +70,7 @@ impl Beam {
     /// run's rounded `D` reaches it). Its axis `a` is the mean direction from the light to
     /// the origins; each origin `w = o − ℓ` has `A = w·b₁/w·a` and `B = w·b₂/w·a` across
     /// it, and the four sides bound `A` and `B` to their least and greatest, the caps
-    /// `w·a` to `[0, max]`. `None` when an origin lies more than 75° off the axis (the
+    /// `w·a` to `[0, max]`. `None` when an origin lies more than about 75° off the axis (the
     /// pyramid would be too wide to cull) or is the light itself: the caller walks those
     /// rays one at a time.
     pub fn towards_point(light: [f64; 3], ends: &[([f64; 3], [f64; 3])]) -> Option<Beam> {
@@ -94,7 +99,8 @@ impl Beam {
         for (o, _) in ends {
             let w = sub(*o, light);
             let z = dot(w, a);
-            // cos 75° ≈ 0.26: z > |w|/4, squared (an origin at the light fails it).
+            // z > |w|/4, squared: within arccos(1/4) ≈ 75.5° of the axis (an origin at
+            // the light fails it).
             if !(z > 0.0 && 16.0 * z * z > dot(w, w)) {
                 return None;
             }
