@@ -59,6 +59,22 @@ pub enum Command {
     /// XRES × YRES with the lab's shading (colour × |N_z|, or --shading phong) and write OUT, a binary PPM
     /// with round(255·colour) in each channel, and nothing else.
     Rt(RtArgs),
+    /// The lecture as an interactive page on 127.0.0.1: the render, zoomable to single
+    /// pixels; click or hover a pixel to see its trace (the same as --pixel I,J --json) in
+    /// the lecture's order beside the stage figures with its ray marked; edit the scene
+    /// and render it again. Prints the URL; Ctrl-C stops it (docs/serve.md).
+    Serve(ServeArgs),
+}
+
+/// `tracer serve`'s arguments.
+#[derive(Debug, Args)]
+pub struct ServeArgs {
+    /// The scene (.toml or .iv); the embedded default without it.
+    #[arg(long, value_name = "FILE")]
+    pub scene: Option<PathBuf>,
+    /// The port on 127.0.0.1 (0: one the system chooses, printed in the URL).
+    #[arg(long, value_name = "N", default_value_t = 8681)]
+    pub port: u16,
 }
 
 /// `tracer rt`'s arguments, the lab's own.
@@ -389,6 +405,7 @@ impl RunArgs {
             stage: self.stage.unwrap_or(Stage::All),
             stage_given: self.stage.is_some(),
             scene: self.scene,
+            scene_text: None,
             out_given: self.out.is_some(),
             out: self.out.unwrap_or_else(|| PathBuf::from("out")),
             pixels: self.pixels.as_deref().map(tracer::pixels::PixelSet::parse),
@@ -407,6 +424,7 @@ impl RunArgs {
             depth: self.depth,
             ppm: self.ppm,
             memory: self.memory,
+            quiet_traces: false,
         }
     }
 }

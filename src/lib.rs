@@ -33,6 +33,7 @@ pub mod raster;
 pub mod report;
 pub mod run;
 pub mod scene;
+pub mod serve;
 pub mod shading;
 pub mod shapes;
 pub mod stages;

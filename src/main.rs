@@ -48,6 +48,19 @@ fn main() -> ExitCode {
             }
         };
     }
+    if let Some(cli::Command::Serve(args)) = cli.command {
+        let config = tracer::serve::ServeConfig {
+            scene: args.scene,
+            port: args.port,
+        };
+        return match tracer::serve::run(&config) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                let _ = writeln!(std::io::stderr(), "{e}");
+                ExitCode::from(e.exit_code())
+            }
+        };
+    }
     if let Some(cli::Command::Rt(args)) = cli.command {
         return match tracer::run::rt(
             &args.input,

@@ -28,6 +28,9 @@ pub struct Config {
     pub stage: Stage,
     /// The scene file; `None` for the embedded default.
     pub scene: Option<PathBuf>,
+    /// The scene's text given directly, with the name its messages use, in place of
+    /// `scene` (`tracer serve`'s editor).
+    pub scene_text: Option<(String, Vec<u8>)>,
     /// The output directory.
     pub out: PathBuf,
     /// Whether `--out` was given (a `--pixels` dump goes to stdout otherwise).
@@ -68,6 +71,9 @@ pub struct Config {
     /// The most memory the run may use, in bytes (`--memory`); without it, what the
     /// machine has available ([`crate::memory::available`]).
     pub memory: Option<u64>,
+    /// Keep the `--pixel` traces off stdout: the run only marks the pixel in its
+    /// diagrams (`tracer serve`'s figures of a pixel).
+    pub quiet_traces: bool,
 }
 
 impl Default for Config {
@@ -75,6 +81,7 @@ impl Default for Config {
         Config {
             stage: Stage::All,
             scene: None,
+            scene_text: None,
             out: PathBuf::from("out"),
             out_given: false,
             stage_given: false,
@@ -94,6 +101,7 @@ impl Default for Config {
             depth: crate::shading::DEFAULT_DEPTH,
             ppm: false,
             memory: None,
+            quiet_traces: false,
         }
     }
 }
@@ -134,7 +142,10 @@ pub struct Prepared {
 
 /// Load the scene, apply `--size`, build the camera frame and check `--pixel`.
 pub fn prepare(config: &Config) -> Result<Prepared> {
-    let mut scene = Scene::load(config.scene.as_deref())?;
+    let mut scene = match &config.scene_text {
+        Some((name, bytes)) => Scene::parse_bytes(name, bytes.clone())?,
+        None => Scene::load(config.scene.as_deref())?,
+    };
     if let Some(size) = config.size {
         scene
             .set_resolution(size)
@@ -343,6 +354,26 @@ pub fn run(config: &Config) -> Result<Summary> {
     Ok(summary)
 }
 
+/// The trace of pixel `(i, j)` as one JSON object: exactly what `tracer --pixel I,J
+/// --json` prints with the same settings (`tracer serve` answers a click with it).
+pub fn pixel_trace_json(config: &Config, i: u32, j: u32) -> Result<String> {
+    let config = Config {
+        pixel: vec![(i, j)],
+        ..config.clone()
+    };
+    let prepared = prepare(&config)?;
+    fn traced<T: Element>(config: &Config, p: &Prepared, i: u32, j: u32) -> Result<String> {
+        let plane = ImagePlane::<T>::new(&p.scene.camera, &p.frame);
+        let tracer = Tracer::<T>::new(&p.scene, &p.frame, &plane, &config.stage.expand());
+        serde_json::to_string(&tracer.trace(i, j))
+            .map_err(|e| Error::Input(format!("error: the trace of pixel ({i}, {j}): {e}")))
+    }
+    match prepared.precision.precision {
+        Precision::F32 => traced::<f32>(&config, &prepared, i, j),
+        Precision::F64 => traced::<f64>(&config, &prepared, i, j),
+    }
+}
+
 fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> Result<Summary> {
     let Prepared {
         scene,
@@ -495,7 +526,7 @@ fn run_at<T: Element>(config: &Config, prepared: &Prepared, start: Instant) -> R
     // written as soon as it is computed. A closed pipe (`| head -1`) ends them quietly,
     // as the reader asked; any other failure is the run's error (exit 1).
     let mut trace_error = None;
-    if !config.pixel.is_empty() {
+    if !config.pixel.is_empty() && !config.quiet_traces {
         let stdout = std::io::stdout();
         let mut out = std::io::BufWriter::new(stdout.lock());
         let scene_name = crate::scene::printable(&scene.source.name, 200);

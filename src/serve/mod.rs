@@ -1,0 +1,438 @@
+//! `tracer serve`: the lecture as an interactive page on `127.0.0.1`.
+//!
+//! The server renders the scene once (every stage, as `tracer --stage all` does, its
+//! diagrams as PNG and SVG) into a private scratch directory, and serves one page: the
+//! render, zoomable to single pixels, and beside it the trace of the pixel under the
+//! pointer, which the server computes with the same code as `tracer --pixel I,J --json`
+//! ([`crate::run::pixel_trace_json`]). The page computes nothing of the lecture itself; it
+//! shows the trace's numbers in the trace's own order, and the stage figures the server
+//! draws for the pixel. Its editor sends the scene's text back: the server checks and
+//! renders it as the command line would, and answers a bad scene with the command line's
+//! own message.
+//!
+//! **Safety.** It binds `127.0.0.1` only. A request body is read up to [`MAX_BODY`]
+//! bytes (a scene's cap, [`crate::scene::MAX_SCENE_BYTES`], plus room for the form),
+//! and a larger one is refused with 413 before it is read; the scene caps are the
+//! command line's. One render runs at a time: a second request to render while one runs
+//! gets 503. Only the files the last render wrote are served, by name from a list, so no
+//! path reaches outside the run's directory. Malformed HTTP gets 400 (from
+//! `tiny_http`) and the server goes on. Ctrl-C (SIGINT) removes the scratch directory
+//! with every file in it and ends with exit 130, as any run does
+//! ([`crate::output::temporaries`]).
+//!
+//! `tiny_http` reads a request's header lines without a bound of its own; on loopback
+//! only the user's own programs can reach the server.
+
+use std::io::Read as _;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex, PoisonError};
+
+use crate::error::{Error, Result};
+use crate::output::temporaries;
+use crate::precision::PrecisionChoice;
+use crate::run::Config;
+use crate::scene::PixelAt;
+use crate::stages::Stage;
+
+/// The page, its script and its style, served as they are (no build step, nothing
+/// fetched from elsewhere).
+const PAGE: &str = include_str!("page.html");
+const SCRIPT: &str = include_str!("page.js");
+const STYLE: &str = include_str!("page.css");
+
+/// The largest request body read: a scene at its cap, plus 64 KiB.
+pub const MAX_BODY: usize = crate::scene::MAX_SCENE_BYTES + (64 << 10);
+
+/// Worker threads answering requests: a click's trace need not wait for a render.
+const WORKERS: usize = 8;
+
+/// `tracer serve`'s settings.
+#[derive(Clone, Debug)]
+pub struct ServeConfig {
+    /// The scene file (`.toml` or `.iv`); `None` for the embedded default.
+    pub scene: Option<PathBuf>,
+    /// The port on 127.0.0.1; 0 lets the system choose one (the URL printed says which).
+    pub port: u16,
+}
+
+/// What the server holds: the scene's text and name, and the last good render.
+struct Session {
+    /// How the scene's messages name it: its path, as on the command line.
+    name: String,
+    /// The scene's text as the last good render read it.
+    text: Vec<u8>,
+    /// The files that render wrote, by name relative to [`Shared::out`].
+    files: Vec<String>,
+    /// The image size of that render.
+    resolution: [u32; 2],
+    /// Renders so far (the page reloads its image when it changes).
+    version: u64,
+    /// That render's one-line summary.
+    summary: String,
+}
+
+/// The state the workers share.
+struct Shared {
+    session: Mutex<Session>,
+    /// Held while a render runs; a second render asks `try_lock` and gets 503.
+    rendering: Mutex<()>,
+    /// The run's output directory, inside the scratch directory.
+    out: PathBuf,
+}
+
+/// Run `tracer serve` until Ctrl-C: print the URL on stdout, then answer requests.
+pub fn run(config: &ServeConfig) -> Result<()> {
+    let (name, text) = match &config.scene {
+        None => (
+            crate::scene::DEFAULT_SCENE_NAME.to_string(),
+            crate::scene::DEFAULT_SCENE.as_bytes().to_vec(),
+        ),
+        Some(path) => (
+            path.display().to_string(),
+            crate::scene::read_capped(path, crate::scene::MAX_SCENE_BYTES)?,
+        ),
+    };
+    let scratch = temporaries::scratch_dir().map_err(|e| {
+        Error::Input(format!(
+            "error: tracer serve: cannot make its scratch directory: {e}"
+        ))
+    })?;
+    let out = scratch.path().join("out");
+    let first = render(&name, &text, &out)?;
+    let shared = Arc::new(Shared {
+        session: Mutex::new(Session {
+            name,
+            text,
+            files: first.files,
+            resolution: first.resolution,
+            version: 1,
+            summary: first.summary,
+        }),
+        rendering: Mutex::new(()),
+        out,
+    });
+    let server = tiny_http::Server::http(("127.0.0.1", config.port)).map_err(|e| {
+        Error::Input(format!(
+            "error: tracer serve: cannot listen on 127.0.0.1:{}: {e}",
+            config.port
+        ))
+    })?;
+    let port = server
+        .server_addr()
+        .to_ip()
+        .map_or(config.port, |a| a.port());
+    println!("tracer serve: http://127.0.0.1:{port}/ (Ctrl-C stops it)");
+    let server = Arc::new(server);
+    let workers: Vec<_> = (0..WORKERS)
+        .map(|_| {
+            let (server, shared) = (Arc::clone(&server), Arc::clone(&shared));
+            std::thread::spawn(move || {
+                for request in server.incoming_requests() {
+                    answer(&shared, request);
+                }
+            })
+        })
+        .collect();
+    for w in workers {
+        let _ = w.join();
+    }
+    drop(scratch);
+    Ok(())
+}
+
+/// A finished render: its files, size and summary line.
+struct Rendered {
+    files: Vec<String>,
+    resolution: [u32; 2],
+    summary: String,
+}
+
+/// The settings of the server's runs: every stage, diagrams as PNG and SVG.
+fn run_config(name: &str, text: &[u8], out: &Path) -> Config {
+    Config {
+        stage: Stage::All,
+        stage_given: true,
+        scene_text: Some((name.to_string(), text.to_vec())),
+        out: out.to_path_buf(),
+        out_given: true,
+        figures: (true, true),
+        ..Config::default()
+    }
+}
+
+/// Check and render the scene `text` into `out`, as `tracer --scene NAME --stage all
+/// --figures png,svg --out OUT` would; a bad scene is the command line's error.
+fn render(name: &str, text: &[u8], out: &Path) -> Result<Rendered> {
+    let config = run_config(name, text, out);
+    let prepared = crate::run::prepare(&config)?;
+    let summary = crate::run::run(&config)?;
+    let files = summary
+        .written
+        .iter()
+        .filter_map(|p| p.strip_prefix(out).ok())
+        .map(|p| p.to_string_lossy().into_owned())
+        .collect();
+    Ok(Rendered {
+        files,
+        resolution: prepared.scene.camera.resolution,
+        summary: summary.line,
+    })
+}
+
+/// An HTTP response: status, content type, body.
+type Reply = (u16, &'static str, Vec<u8>);
+
+fn json_reply(status: u16, v: &serde_json::Value) -> Reply {
+    (status, "application/json", v.to_string().into_bytes())
+}
+
+fn error_reply(status: u16, message: &str) -> Reply {
+    json_reply(status, &serde_json::json!({ "error": message }))
+}
+
+/// Answer one request (a worker's loop body); a failed write (the client gone) is
+/// dropped.
+fn answer(shared: &Shared, mut request: tiny_http::Request) {
+    let reply = reply_to(shared, &mut request);
+    let (status, kind, body) = reply;
+    let header = tiny_http::Header::from_bytes("Content-Type", kind).expect("an ASCII header");
+    let mut response = tiny_http::Response::from_data(body)
+        .with_status_code(status)
+        .with_header(header);
+    if kind == "application/json" && request.url().starts_with("/api/trace.json") {
+        let disposition = tiny_http::Header::from_bytes("Content-Disposition", "attachment")
+            .expect("an ASCII header");
+        response = response.with_header(disposition);
+    }
+    let _ = request.respond(response);
+}
+
+/// The query's value of `key` in a URL's `?a=1&b=2`.
+fn query<'u>(url: &'u str, key: &str) -> Option<&'u str> {
+    let (_, q) = url.split_once('?')?;
+    q.split('&')
+        .filter_map(|kv| kv.split_once('='))
+        .find(|(k, _)| *k == key)
+        .map(|(_, v)| v)
+}
+
+/// The settings of a trace request: `precision` (f32, f64, auto) and `pixel_at`
+/// (center, corner).
+fn trace_config(session: &Session, out: &Path, url: &str) -> std::result::Result<Config, String> {
+    let precision = match query(url, "precision").unwrap_or("auto") {
+        "auto" => PrecisionChoice::Auto,
+        "f32" => PrecisionChoice::F32,
+        "f64" => PrecisionChoice::F64,
+        other => return Err(format!("precision must be auto, f32 or f64, not {other:?}")),
+    };
+    let pixel_at = match query(url, "pixel_at").unwrap_or("center") {
+        "center" => PixelAt::Center,
+        "corner" => PixelAt::Corner,
+        other => return Err(format!("pixel_at must be center or corner, not {other:?}")),
+    };
+    Ok(Config {
+        precision,
+        pixel_at,
+        stage: Stage::All,
+        ..run_config(&session.name, &session.text, out)
+    })
+}
+
+/// The pixel `(i, j)` of a request's `i` and `j`.
+fn pixel_of(url: &str) -> std::result::Result<(u32, u32), String> {
+    let get = |k: &str| {
+        query(url, k)
+            .and_then(|v| v.parse::<u32>().ok())
+            .ok_or_else(|| format!("`{k}` must be a pixel index, a whole number ≥ 0"))
+    };
+    Ok((get("i")?, get("j")?))
+}
+
+fn reply_to(shared: &Shared, request: &mut tiny_http::Request) -> Reply {
+    let url = request.url().to_string();
+    let path = url.split('?').next().unwrap_or("");
+    let method = request.method().clone();
+    use tiny_http::Method::{Get, Post};
+    match (&method, path) {
+        (Get, "/") => (200, "text/html; charset=utf-8", PAGE.as_bytes().to_vec()),
+        (Get, "/page.js") => (
+            200,
+            "text/javascript; charset=utf-8",
+            SCRIPT.as_bytes().to_vec(),
+        ),
+        (Get, "/page.css") => (200, "text/css; charset=utf-8", STYLE.as_bytes().to_vec()),
+        (Get, "/api/state") => {
+            let s = shared
+                .session
+                .lock()
+                .unwrap_or_else(PoisonError::into_inner);
+            json_reply(
+                200,
+                &serde_json::json!({
+                    "scene": crate::scene::printable(&s.name, 200),
+                    "text": String::from_utf8_lossy(&s.text),
+                    "resolution": s.resolution,
+                    "files": s.files,
+                    "version": s.version,
+                    "summary": s.summary,
+                }),
+            )
+        }
+        (Get, "/api/trace" | "/api/trace.json") => {
+            let (config, (i, j)) = {
+                let s = shared
+                    .session
+                    .lock()
+                    .unwrap_or_else(PoisonError::into_inner);
+                match (trace_config(&s, &shared.out, &url), pixel_of(&url)) {
+                    (Ok(c), Ok(p)) => (c, p),
+                    (Err(m), _) | (_, Err(m)) => return error_reply(400, &m),
+                }
+            };
+            match crate::run::pixel_trace_json(&config, i, j) {
+                Ok(json) => (200, "application/json", json.into_bytes()),
+                Err(e) => error_reply(400, &e.to_string()),
+            }
+        }
+        (Get, "/api/figures") => figures(shared, &url),
+        (Post, "/api/render") => {
+            let Some(text) = read_body(request) else {
+                return error_reply(
+                    413,
+                    &format!("a scene is at most {} bytes", crate::scene::MAX_SCENE_BYTES),
+                );
+            };
+            let Ok(_one) = shared.rendering.try_lock() else {
+                return error_reply(503, "a render is running: try again when it is done");
+            };
+            let name = shared
+                .session
+                .lock()
+                .unwrap_or_else(PoisonError::into_inner)
+                .name
+                .clone();
+            match render(&name, &text, &shared.out) {
+                Ok(r) => {
+                    let mut s = shared
+                        .session
+                        .lock()
+                        .unwrap_or_else(PoisonError::into_inner);
+                    (s.text, s.files, s.resolution, s.summary) =
+                        (text, r.files, r.resolution, r.summary);
+                    s.version += 1;
+                    json_reply(
+                        200,
+                        &serde_json::json!({ "ok": true, "version": s.version }),
+                    )
+                }
+                // The scene's error, exactly as the command line prints it; the last good
+                // render stays.
+                Err(e) => json_reply(
+                    200,
+                    &serde_json::json!({ "ok": false, "error": e.to_string(), "exit_code": e.exit_code() }),
+                ),
+            }
+        }
+        (Get, _) if path.starts_with("/files/") => {
+            let name = &path["/files/".len()..];
+            let s = shared
+                .session
+                .lock()
+                .unwrap_or_else(PoisonError::into_inner);
+            let listed = s.files.iter().any(|f| f == name)
+                || name.strip_prefix("pixel/").is_some_and(is_plain_name);
+            if !listed {
+                return error_reply(404, "no such file among the run's outputs");
+            }
+            match std::fs::read(shared.out.join(name)) {
+                Ok(bytes) => (200, content_type(name), bytes),
+                Err(_) => error_reply(404, "no such file among the run's outputs"),
+            }
+        }
+        (Get | Post, _) => error_reply(404, "no such page"),
+        _ => error_reply(405, "only GET and POST"),
+    }
+}
+
+/// A file name with no directory part and nothing but letters, digits, `.`, `_`, `-`,
+/// not starting with a dot.
+fn is_plain_name(name: &str) -> bool {
+    !name.is_empty()
+        && !name.starts_with('.')
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-'))
+}
+
+fn content_type(name: &str) -> &'static str {
+    match name.rsplit('.').next() {
+        Some("png") => "image/png",
+        Some("svg") => "image/svg+xml",
+        Some("json") => "application/json",
+        Some("exr") => "image/x-exr",
+        Some("md") | Some("txt") => "text/plain; charset=utf-8",
+        _ => "application/octet-stream",
+    }
+}
+
+/// The request's body, if it is at most [`MAX_BODY`] bytes.
+fn read_body(request: &mut tiny_http::Request) -> Option<Vec<u8>> {
+    if request.body_length().is_some_and(|n| n > MAX_BODY) {
+        return None;
+    }
+    let mut body = Vec::new();
+    request
+        .as_reader()
+        .take(MAX_BODY as u64 + 1)
+        .read_to_end(&mut body)
+        .ok()?;
+    (body.len() <= MAX_BODY).then_some(body)
+}
+
+/// The stage figures of pixel `(i, j)`: the stages that mark a pixel's ray (camera,
+/// rays, slab3d, transform, shadow), run with `--pixel I,J` into `out/pixel/`, their SVG
+/// names returned. One at a time, with the renders.
+fn figures(shared: &Shared, url: &str) -> Reply {
+    let (i, j) = match pixel_of(url) {
+        Ok(p) => p,
+        Err(m) => return error_reply(400, &m),
+    };
+    let _one = shared
+        .rendering
+        .lock()
+        .unwrap_or_else(PoisonError::into_inner);
+    let (name, text) = {
+        let s = shared
+            .session
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner);
+        (s.name.clone(), s.text.clone())
+    };
+    let out = shared.out.join("pixel");
+    let mut names = Vec::new();
+    for stage in [Stage::Camera, Stage::Rays, Stage::Slab3d] {
+        // `--pixel` prints its trace too; the server's runs keep stdout for the URL.
+        let config = Config {
+            stage,
+            pixel: vec![(i, j)],
+            figures: (false, true),
+            quiet_traces: true,
+            ..run_config(&name, &text, &out)
+        };
+        match crate::run::run(&config) {
+            Ok(summary) => names.extend(
+                summary
+                    .written
+                    .iter()
+                    .filter(|p| p.extension().is_some_and(|e| e == "svg"))
+                    .filter_map(|p| p.file_name())
+                    .map(|f| format!("pixel/{}", f.to_string_lossy())),
+            ),
+            Err(e) => return error_reply(400, &e.to_string()),
+        }
+    }
+    json_reply(
+        200,
+        &serde_json::json!({ "pixel": [i, j], "figures": names }),
+    )
+}

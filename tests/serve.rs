@@ -1,0 +1,809 @@
+//! `tracer serve`: the page's numbers are `tracer --pixel I,J --json`'s, a bad scene is
+//! the command line's error, and the server holds against path traversal, malformed
+//! HTTP, oversized bodies, bursts and concurrent clients, and stops cleanly on Ctrl-C.
+//! The browser tests (headless Chromium through ChromeDriver) are `tests/serve_browser.rs`.
+
+mod common;
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::TcpStream;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+
+use common::{repo, stderr, stdout, tracer};
+
+/// A running `tracer serve`, killed when dropped.
+pub struct Served {
+    child: Child,
+    /// The port on 127.0.0.1.
+    port: u16,
+    /// Its stdout, kept open (the URL line is read from it).
+    _stdout: BufReader<std::process::ChildStdout>,
+}
+
+impl Served {
+    /// Start `tracer serve --port 0` with `args` in `dir`, and wait for its URL.
+    fn start(dir: &Path, args: &[&str]) -> Served {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_tracer"))
+            .arg("serve")
+            .args(["--port", "0"])
+            .args(args)
+            .current_dir(dir)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("tracer serve starts");
+        let mut line = String::new();
+        let mut out = BufReader::new(child.stdout.take().unwrap());
+        out.read_line(&mut line).unwrap();
+        let port = line
+            .split("http://127.0.0.1:")
+            .nth(1)
+            .and_then(|rest| rest.split('/').next())
+            .and_then(|p| p.parse().ok())
+            .unwrap_or_else(|| panic!("no URL in {line:?}"));
+        Served {
+            child,
+            port,
+            _stdout: out,
+        }
+    }
+}
+
+impl Drop for Served {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Send `raw` (a whole request) and read the whole answer: status and body.
+fn send(port: u16, raw: &[u8]) -> (u16, Vec<u8>) {
+    send_then(port, raw, true)
+}
+
+/// [`send`], closing the sending side after the request if `half_close` (a server
+/// waiting for more of a malformed request sees its end; ChromeDriver takes it for a
+/// client gone).
+fn send_then(port: u16, raw: &[u8], half_close: bool) -> (u16, Vec<u8>) {
+    let mut s = TcpStream::connect(("127.0.0.1", port)).unwrap();
+    // A hung server fails the test instead of hanging it.
+    s.set_read_timeout(Some(std::time::Duration::from_secs(30)))
+        .unwrap();
+    s.write_all(raw).unwrap();
+    if half_close {
+        let _ = s.shutdown(std::net::Shutdown::Write);
+    }
+    // Up to the end of the body its Content-Length gives (ChromeDriver keeps the
+    // connection open), or to the end of the stream.
+    let mut answer = Vec::new();
+    let mut buf = [0u8; 1 << 16];
+    loop {
+        let n = s.read(&mut buf).unwrap_or(0);
+        if n == 0 {
+            break;
+        }
+        answer.extend_from_slice(&buf[..n]);
+        if let Some(k) = answer.windows(4).position(|w| w == b"\r\n\r\n") {
+            let head = String::from_utf8_lossy(&answer[..k]).to_string();
+            let length = head.lines().find_map(|l| {
+                let (name, value) = l.split_once(':')?;
+                if name.eq_ignore_ascii_case("content-length") {
+                    value.trim().parse::<usize>().ok()
+                } else {
+                    None
+                }
+            });
+            if length.is_some_and(|len| answer.len() >= k + 4 + len) {
+                break;
+            }
+        }
+    }
+    let text = String::from_utf8_lossy(&answer);
+    let status = text
+        .split(' ')
+        .nth(1)
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(0);
+    let body = match answer.windows(4).position(|w| w == b"\r\n\r\n") {
+        Some(k) => answer[k + 4..].to_vec(),
+        None => Vec::new(),
+    };
+    (status, body)
+}
+
+fn get(port: u16, path: &str) -> (u16, Vec<u8>) {
+    send(
+        port,
+        format!("GET {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").as_bytes(),
+    )
+}
+
+fn post(port: u16, path: &str, body: &[u8]) -> (u16, Vec<u8>) {
+    let mut raw = format!(
+        "POST {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\nContent-Length: {}\r\n\r\n",
+        body.len()
+    )
+    .into_bytes();
+    raw.extend_from_slice(body);
+    send(port, &raw)
+}
+
+fn json(body: &[u8]) -> serde_json::Value {
+    serde_json::from_slice(body)
+        .unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(body)))
+}
+
+#[test]
+fn the_trace_is_the_command_lines_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = repo("scenes/default.toml");
+    let s = Served::start(dir.path(), &["--scene", scene.to_str().unwrap()]);
+    for (i, j, precision, at) in [
+        (0, 0, "auto", "center"),
+        (320, 240, "f32", "center"),
+        (100, 300, "f64", "corner"),
+        (639, 479, "f64", "center"),
+    ] {
+        let (status, body) = get(
+            s.port,
+            &format!("/api/trace?i={i}&j={j}&precision={precision}&pixel_at={at}"),
+        );
+        assert_eq!(status, 200, "{}", String::from_utf8_lossy(&body));
+        let pixel = format!("{i},{j}");
+        let o = tracer(
+            dir.path(),
+            &[
+                "--scene",
+                scene.to_str().unwrap(),
+                "--pixel",
+                &pixel,
+                "--json",
+                "--precision",
+                precision,
+                "--pixel-at",
+                at,
+                "--out",
+                "cli",
+            ],
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert_eq!(
+            String::from_utf8_lossy(&body),
+            stdout(&o).trim_end(),
+            "pixel ({i}, {j})"
+        );
+    }
+    // A pixel outside the image is the command line's error.
+    let (status, body) = get(s.port, "/api/trace?i=640&j=0");
+    assert_eq!(status, 400);
+    assert!(
+        json(&body)["error"]
+            .as_str()
+            .unwrap()
+            .contains("outside the 640 × 480 image")
+    );
+    // The state lists the run's files, and each is served.
+    let state = json(&get(s.port, "/api/state").1);
+    assert_eq!(state["resolution"], serde_json::json!([640, 480]));
+    let files = state["files"].as_array().unwrap();
+    assert!(
+        files.iter().any(|f| f == "render.png") && files.iter().any(|f| f == "sphere.cases.svg")
+    );
+    let (status, png) = get(s.port, "/files/render.png");
+    assert_eq!(status, 200);
+    assert!(png.starts_with(b"\x89PNG"));
+    // The figures of a pixel: SVGs drawn with its ray marked, each served.
+    let (status, body) = get(s.port, "/api/figures?i=320&j=240");
+    assert_eq!(status, 200);
+    let figures = json(&body)["figures"].as_array().unwrap().clone();
+    assert!(figures.len() >= 3, "{figures:?}");
+    for f in figures {
+        let (status, svg) = get(s.port, &format!("/files/{}", f.as_str().unwrap()));
+        assert_eq!(status, 200);
+        assert!(String::from_utf8_lossy(&svg).contains("<svg"), "{f}");
+    }
+}
+
+#[test]
+fn a_bad_scene_is_the_command_lines_error_and_the_last_render_stays() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(repo("scenes/tiny.toml"), dir.path().join("mine.toml")).unwrap();
+    let s = Served::start(dir.path(), &["--scene", "mine.toml"]);
+    let before = json(&get(s.port, "/api/state").1);
+    let bad = "[camera]\neye = [0, 0, 1]\ncoi = [0, 0, 1]\n";
+    let answer = json(&post(s.port, "/api/render", bad.as_bytes()).1);
+    assert_eq!(answer["ok"], false);
+    // The command line on a file of that text, under the same name.
+    let cli_dir = tempfile::tempdir().unwrap();
+    std::fs::write(cli_dir.path().join("mine.toml"), bad).unwrap();
+    let o = tracer(cli_dir.path(), &["--scene", "mine.toml", "--out", "o"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(answer["error"].as_str().unwrap(), stderr(&o).trim_end());
+    assert_eq!(answer["exit_code"], 2);
+    assert!(!cli_dir.path().join("o").exists());
+    // Nothing the user had is lost: the last good render and its text stay.
+    let after = json(&get(s.port, "/api/state").1);
+    assert_eq!(before, after);
+    assert_eq!(get(s.port, "/files/render.png").0, 200);
+    // A good scene renders, and the state moves on.
+    let good = std::fs::read_to_string(repo("scenes/default.toml")).unwrap();
+    let answer = json(&post(s.port, "/api/render", good.as_bytes()).1);
+    assert_eq!(answer["ok"], true, "{answer}");
+    let state = json(&get(s.port, "/api/state").1);
+    assert_eq!(state["version"], 2);
+    assert_eq!(state["text"], good);
+    assert_eq!(state["resolution"], serde_json::json!([640, 480]));
+}
+
+#[test]
+fn it_serves_nothing_outside_the_run_and_holds_against_bad_requests() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("secret.txt"), "not for the page").unwrap();
+    let s = Served::start(
+        dir.path(),
+        &["--scene", repo("scenes/tiny.toml").to_str().unwrap()],
+    );
+    for path in [
+        "/files/../secret.txt",
+        "/files/%2e%2e/secret.txt",
+        "/files/pixel/../../secret.txt",
+        "/files//etc/passwd",
+        "/files/pixel/.lock",
+        "/files/",
+        "/files/pixel/",
+        "/../../etc/passwd",
+        "/api/nothing",
+    ] {
+        let (status, body) = get(s.port, path);
+        assert_eq!(status, 404, "{path}: {}", String::from_utf8_lossy(&body));
+        assert!(!String::from_utf8_lossy(&body).contains("not for the page"));
+    }
+    assert_eq!(
+        send(
+            s.port,
+            b"DELETE / HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"
+        )
+        .0,
+        405
+    );
+    // Malformed HTTP: 400, and the server goes on; a burst of them too.
+    assert_eq!(send(s.port, b"GARBAGE\r\n\r\n").0, 400);
+    for k in 0..200 {
+        let junk: &[u8] = match k % 4 {
+            0 => b"GET\r\n\r\n",
+            1 => b"\x00\x01\x02\xff\r\n\r\n",
+            2 => b"GET / HTTP/1.1\r\nBad header line\r\n\r\n",
+            _ => b"",
+        };
+        let _ = send(s.port, junk);
+    }
+    assert_eq!(get(s.port, "/").0, 200);
+    // Bad query values are 400 with the reason.
+    for q in [
+        "i=x&j=0",
+        "i=0",
+        "i=0&j=0&precision=f16",
+        "i=0&j=0&pixel_at=edge",
+        "i=-1&j=0",
+    ] {
+        assert_eq!(get(s.port, &format!("/api/trace?{q}")).0, 400, "{q}");
+    }
+    // An oversized body is refused by its length, before it is read.
+    let big = format!(
+        "POST /api/render HTTP/1.1\r\nHost: x\r\nConnection: close\r\nContent-Length: {}\r\n\r\n",
+        tracer::serve::MAX_BODY + 1
+    );
+    assert_eq!(send(s.port, big.as_bytes()).0, 413);
+    // Concurrent clients get the same traces.
+    let expected = get(s.port, "/api/trace?i=3&j=2").1;
+    let port = s.port;
+    let threads: Vec<_> = (0..8)
+        .map(|_| {
+            std::thread::spawn(move || {
+                (0..20)
+                    .map(|_| get(port, "/api/trace?i=3&j=2"))
+                    .collect::<Vec<_>>()
+            })
+        })
+        .collect();
+    for t in threads {
+        for (status, body) in t.join().unwrap() {
+            assert_eq!(status, 200);
+            assert_eq!(body, expected);
+        }
+    }
+}
+
+#[test]
+fn one_render_at_a_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = Served::start(
+        dir.path(),
+        &["--scene", repo("scenes/tiny.toml").to_str().unwrap()],
+    );
+    // A render that takes a while (the default scene at 1024 × 768, every stage), and
+    // others sent while it runs: those get 503, or render after it.
+    let slow = std::fs::read_to_string(repo("scenes/default.toml"))
+        .unwrap()
+        .replace("resolution = [640, 480]", "resolution = [1024, 768]");
+    assert!(slow.contains("[1024, 768]"));
+    let port = s.port;
+    let body = slow.clone();
+    let first = std::thread::spawn(move || post(port, "/api/render", body.as_bytes()));
+    std::thread::sleep(std::time::Duration::from_millis(150));
+    let statuses: Vec<u16> = (0..3)
+        .map(|_| post(port, "/api/render", slow.as_bytes()).0)
+        .collect();
+    assert_eq!(first.join().unwrap().0, 200);
+    assert!(statuses.contains(&503), "{statuses:?}");
+    assert!(
+        statuses.iter().all(|&c| c == 503 || c == 200),
+        "{statuses:?}"
+    );
+    // Traces are answered meanwhile and after.
+    assert_eq!(get(port, "/api/trace?i=5&j=5").0, 200);
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_stops_it_and_leaves_nothing_behind() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = Served::start(dir.path(), &[]);
+    let pid = s.child.id();
+    let prefix = format!(".tracer-{pid}-");
+    let scratch = || {
+        std::fs::read_dir(std::env::temp_dir())
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
+            .count()
+    };
+    assert_eq!(scratch(), 1, "its scratch directory, while it runs");
+    assert_eq!(get(s.port, "/api/state").0, 200);
+    let mut s = s;
+    let killed = Command::new("kill")
+        .args(["-INT", &pid.to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let status = s.child.wait().unwrap();
+    assert_eq!(status.code(), Some(130));
+    assert_eq!(scratch(), 0, "its scratch directory is removed");
+    assert!(
+        std::fs::read_dir(dir.path()).unwrap().next().is_none(),
+        "nothing in its working directory"
+    );
+}
+
+/// A WebDriver request to ChromeDriver on `port`: the JSON answer's `value`.
+fn webdriver(
+    port: u16,
+    method: &str,
+    path: &str,
+    body: Option<serde_json::Value>,
+) -> serde_json::Value {
+    let body = body.map(|b| b.to_string()).unwrap_or_default();
+    let raw = format!(
+        "{method} {path} HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n{body}",
+        body.len()
+    );
+    let (status, answer) = send_then(port, raw.as_bytes(), false);
+    let v = json(&answer);
+    assert_eq!(status, 200, "{method} {path}: {v}");
+    v["value"].clone()
+}
+
+/// The trace's quantities as the page lists them: (path, value) of every leaf (a value
+/// that is not an object, or a list of such), in order.
+fn leaves(v: &serde_json::Value, path: &str, out: &mut Vec<(String, serde_json::Value)>) {
+    let leaf = |v: &serde_json::Value| match v {
+        serde_json::Value::Object(_) => false,
+        serde_json::Value::Array(items) => !items.iter().any(|x| x.is_object() || x.is_array()),
+        _ => true,
+    };
+    let mut at = |key: String, x: &serde_json::Value| {
+        let p = if path.is_empty() {
+            key
+        } else {
+            format!("{path}.{key}")
+        };
+        if leaf(x) {
+            out.push((p, x.clone()));
+        } else {
+            leaves(x, &p, out);
+        }
+    };
+    match v {
+        serde_json::Value::Object(map) => map.iter().for_each(|(k, x)| at(k.clone(), x)),
+        serde_json::Value::Array(items) => items
+            .iter()
+            .enumerate()
+            .for_each(|(k, x)| at(k.to_string(), x)),
+        _ => {}
+    }
+}
+
+/// The same value: numbers by value (JavaScript writes 4.0 as 4), the rest alike.
+fn same(a: &serde_json::Value, b: &serde_json::Value) -> bool {
+    match (a, b) {
+        (serde_json::Value::Number(x), serde_json::Value::Number(y)) => x.as_f64() == y.as_f64(),
+        (serde_json::Value::Array(x), serde_json::Value::Array(y)) => {
+            x.len() == y.len() && x.iter().zip(y).all(|(p, q)| same(p, q))
+        }
+        _ => a == b,
+    }
+}
+
+/// Standard base64, as WebDriver's screenshots are sent.
+fn base64(text: &str) -> Vec<u8> {
+    let value = |c: u8| match c {
+        b'A'..=b'Z' => c - b'A',
+        b'a'..=b'z' => c - b'a' + 26,
+        b'0'..=b'9' => c - b'0' + 52,
+        b'+' => 62,
+        _ => 63,
+    };
+    let digits: Vec<u8> = text
+        .bytes()
+        .filter(|c| c.is_ascii_alphanumeric() || *c == b'+' || *c == b'/')
+        .collect();
+    let mut out = Vec::new();
+    for chunk in digits.chunks(4) {
+        let n = chunk
+            .iter()
+            .enumerate()
+            .fold(0u32, |n, (k, &c)| n | u32::from(value(c)) << (18 - 6 * k));
+        out.extend_from_slice(&n.to_be_bytes()[1..chunk.len()]);
+    }
+    out
+}
+
+/// Where a program is, from `PATH`.
+fn on_path(name: &str) -> Option<std::path::PathBuf> {
+    std::env::split_paths(&std::env::var_os("PATH")?)
+        .map(|d| d.join(name))
+        .find(|p| p.is_file())
+}
+
+/// ChromeDriver on a free port, killed when dropped.
+struct Driver {
+    child: Child,
+    port: u16,
+}
+
+impl Drop for Driver {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// A WebDriver session, ended when dropped (a failing test leaves no browser behind).
+struct Session {
+    driver: u16,
+    id: String,
+}
+
+impl Drop for Session {
+    fn drop(&mut self) {
+        let raw = format!(
+            "DELETE /session/{} HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\nContent-Length: 0\r\n\r\n",
+            self.id
+        );
+        let _ = send_then(self.driver, raw.as_bytes(), false);
+    }
+}
+
+/// Run a script in the page and return its value.
+fn script(driver: u16, session: &str, js: &str, args: serde_json::Value) -> serde_json::Value {
+    webdriver(
+        driver,
+        "POST",
+        &format!("/session/{session}/execute/sync"),
+        Some(serde_json::json!({"script": js, "args": args})),
+    )
+}
+
+/// Wait (up to 30 s) for a script to return something truthy (not null, false, 0 or "").
+fn wait_for(driver: u16, session: &str, js: &str) -> serde_json::Value {
+    for _ in 0..300 {
+        let v = script(driver, session, js, serde_json::json!([]));
+        let truthy = !(v.is_null() || v == false || v == 0 || v == "");
+        if truthy {
+            return v;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    let page = script(
+        driver,
+        session,
+        "return document.getElementById('figures').innerHTML.slice(0, 3000) + ' / ' + Array.from(document.querySelectorAll('#figures img')).map(i => i.complete + ':' + i.naturalWidth).join(',');",
+        serde_json::json!([]),
+    );
+    panic!(
+        "the page never gave {js}; it shows:\n{}",
+        page.as_str().unwrap_or("")
+    );
+}
+
+#[test]
+#[ignore = "needs headless Chromium and ChromeDriver (apt-get install chromium chromium-driver); .ci/run installs them and runs it with --ignored"]
+fn in_a_browser_the_page_shows_the_traces_numbers_and_the_scenes_errors() {
+    let (Some(chromium), Some(chromedriver)) = (on_path("chromium"), on_path("chromedriver"))
+    else {
+        panic!(
+            "no headless Chromium: this test needs `chromium` and `chromedriver` on PATH \
+             (Debian: apt-get install chromium chromium-driver; .ci/run installs them)"
+        );
+    };
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(repo("scenes/default.toml"), dir.path().join("scene.toml")).unwrap();
+    let served = Served::start(dir.path(), &["--scene", "scene.toml"]);
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let driver = Driver {
+        child: Command::new(&chromedriver)
+            .arg(format!("--port={port}"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("chromedriver starts"),
+        port,
+    };
+    let d = driver.port;
+    for _ in 0..100 {
+        if TcpStream::connect(("127.0.0.1", d)).is_ok() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    let session = webdriver(
+        d,
+        "POST",
+        "/session",
+        Some(serde_json::json!({"capabilities": {"alwaysMatch": {
+            "goog:chromeOptions": {
+                "binary": chromium,
+                "args": ["--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=2400,1400"]
+            },
+            "goog:loggingPrefs": {"browser": "ALL"}
+        }}})),
+    )["sessionId"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let _ends = Session {
+        driver: d,
+        id: session.clone(),
+    };
+    let url = format!("http://127.0.0.1:{}/", served.port);
+    webdriver(
+        d,
+        "POST",
+        &format!("/session/{session}/url"),
+        Some(serde_json::json!({ "url": url })),
+    );
+    wait_for(
+        d,
+        &session,
+        "const r = document.getElementById('render'); return r.complete && r.naturalWidth;",
+    );
+    // Zoom 1: the whole 640 × 480 image on the page.
+    script(
+        d,
+        &session,
+        "const z = document.getElementById('zoom'); z.value = 1; z.dispatchEvent(new Event('input'));",
+        serde_json::json!([]),
+    );
+    let element = webdriver(
+        d,
+        "POST",
+        &format!("/session/{session}/element"),
+        Some(serde_json::json!({"using": "css selector", "value": "#render"})),
+    );
+    let eid = element
+        .as_object()
+        .unwrap()
+        .values()
+        .next()
+        .unwrap()
+        .as_str()
+        .unwrap()
+        .to_string();
+    let rect = webdriver(
+        d,
+        "GET",
+        &format!("/session/{session}/element/{eid}/rect"),
+        None,
+    );
+    let (w, h) = (
+        rect["width"].as_f64().unwrap(),
+        rect["height"].as_f64().unwrap(),
+    );
+    assert_eq!((w, h), (640.0, 480.0));
+    let (i, j) = (330u32, 250u32);
+    // A click on the pixel's centre, by the pointer (offsets from the image's centre).
+    let (x, y) = (i as f64 + 0.5 - w / 2.0, (479 - j) as f64 + 0.5 - h / 2.0);
+    webdriver(
+        d,
+        "POST",
+        &format!("/session/{session}/actions"),
+        Some(
+            serde_json::json!({"actions": [{"type": "pointer", "id": "mouse",
+            "parameters": {"pointerType": "mouse"},
+            "actions": [
+                {"type": "pointerMove", "origin": element, "x": x.floor() as i64, "y": y.floor() as i64},
+                {"type": "pointerDown", "button": 0},
+                {"type": "pointerUp", "button": 0}
+            ]}]}),
+        ),
+    );
+    let shown = |pixel: (u32, u32)| {
+        wait_for(
+            d,
+            &session,
+            &format!(
+                "return document.getElementById('trace').dataset.pixel === '{},{}';",
+                pixel.0, pixel.1
+            ),
+        );
+        script(
+            d,
+            &session,
+            "return Array.from(document.querySelectorAll('#trace [data-path]')).map(e => [e.dataset.path, e.dataset.json]);",
+            serde_json::json!([]),
+        )
+    };
+    let check = |pixel: (u32, u32), on_page: serde_json::Value| {
+        let p = format!("{},{}", pixel.0, pixel.1);
+        let o = tracer(
+            dir.path(),
+            &[
+                "--scene",
+                "scene.toml",
+                "--pixel",
+                &p,
+                "--json",
+                "--out",
+                "cli",
+            ],
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        let mut expected = Vec::new();
+        leaves(
+            &serde_json::from_str(stdout(&o).trim()).unwrap(),
+            "",
+            &mut expected,
+        );
+        let got: Vec<(String, serde_json::Value)> = on_page
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|e| {
+                (
+                    e[0].as_str().unwrap().to_string(),
+                    serde_json::from_str(e[1].as_str().unwrap()).unwrap(),
+                )
+            })
+            .collect();
+        // Every quantity, by its path (on the page in its JSON's order; the parsed
+        // value here keeps no order).
+        let expected: std::collections::BTreeMap<_, _> = expected.into_iter().collect();
+        let got_map: std::collections::BTreeMap<_, _> = got.iter().cloned().collect();
+        assert_eq!(got_map.len(), got.len(), "a path shown twice");
+        assert_eq!(
+            got_map.keys().collect::<Vec<_>>(),
+            expected.keys().collect::<Vec<_>>(),
+            "the page's quantities"
+        );
+        for (p, v) in &got_map {
+            assert!(
+                same(v, &expected[p]),
+                "{p}: the page shows {v}, the trace has {}",
+                expected[p]
+            );
+        }
+        // The page's first quantity is the trace's first: the pixel.
+        assert_eq!(got[0].0, "pixel");
+        expected.len()
+    };
+    let fields = check((i, j), shown((i, j)));
+    assert!(fields > 50, "{fields} quantities");
+    let ms = script(
+        d,
+        &session,
+        "return document.getElementById('trace').dataset.ms;",
+        serde_json::json!([]),
+    );
+    eprintln!("click to trace shown: {ms} ms; {fields} quantities");
+    // The arrow keys move the pixel.
+    webdriver(
+        d,
+        "POST",
+        &format!("/session/{session}/actions"),
+        Some(
+            serde_json::json!({"actions": [{"type": "key", "id": "keyboard",
+            "actions": [{"type": "keyDown", "value": "\u{E014}"}, {"type": "keyUp", "value": "\u{E014}"}]}]}),
+        ),
+    );
+    check((i + 1, j), shown((i + 1, j)));
+    // The figures of the clicked pixel are drawn and shown.
+    wait_for(
+        d,
+        &session,
+        "return document.querySelectorAll('#figures img').length >= 3 && Array.from(document.querySelectorAll('#figures img')).every(i => i.complete && i.naturalWidth > 0);",
+    );
+    // A screenshot, not blank; kept where TRACER_SERVE_SCREENSHOT says (docs/serve.md).
+    let png = base64(
+        webdriver(d, "GET", &format!("/session/{session}/screenshot"), None)
+            .as_str()
+            .unwrap(),
+    );
+    let image = image::load_from_memory(&png).unwrap().to_rgb8();
+    let colours: std::collections::HashSet<[u8; 3]> = image.pixels().map(|p| p.0).collect();
+    assert!(
+        colours.len() > 200,
+        "a screenshot of {} colours",
+        colours.len()
+    );
+    if let Some(path) = std::env::var_os("TRACER_SERVE_SCREENSHOT") {
+        std::fs::write(path, &png).unwrap();
+    }
+    // An invalid scene in the editor: the page shows the command line's error.
+    let bad = "[camera]\neye = [0, 0, 1]\ncoi = [0, 0, 1]\n";
+    script(
+        d,
+        &session,
+        "document.getElementById('scene').value = arguments[0];",
+        serde_json::json!([bad]),
+    );
+    let button = webdriver(
+        d,
+        "POST",
+        &format!("/session/{session}/element"),
+        Some(serde_json::json!({"using": "css selector", "value": "#render-button"})),
+    );
+    let bid = button
+        .as_object()
+        .unwrap()
+        .values()
+        .next()
+        .unwrap()
+        .as_str()
+        .unwrap()
+        .to_string();
+    webdriver(
+        d,
+        "POST",
+        &format!("/session/{session}/element/{bid}/click"),
+        Some(serde_json::json!({})),
+    );
+    let shown_error = wait_for(
+        d,
+        &session,
+        "return document.getElementById('scene-error').textContent;",
+    );
+    let cli = tempfile::tempdir().unwrap();
+    std::fs::write(cli.path().join("scene.toml"), bad).unwrap();
+    let o = tracer(cli.path(), &["--scene", "scene.toml", "--out", "o"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(shown_error.as_str().unwrap(), stderr(&o).trim_end());
+    // No error in the browser's console.
+    let log = webdriver(
+        d,
+        "POST",
+        &format!("/session/{session}/se/log"),
+        Some(serde_json::json!({"type": "browser"})),
+    );
+    let severe: Vec<_> = log
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["level"] == "SEVERE")
+        .collect();
+    assert!(severe.is_empty(), "console errors: {severe:?}");
+}
