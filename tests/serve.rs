@@ -234,6 +234,29 @@ fn a_bad_scene_is_the_command_lines_error_and_the_last_render_stays() {
     assert_eq!(state["version"], 2);
     assert_eq!(state["text"], good);
     assert_eq!(state["resolution"], serde_json::json!([640, 480]));
+    assert_eq!(state["warnings"], serde_json::json!([]));
+    // A scene's warnings are the command line's, at their line and column.
+    let bright = good.replacen("color = [0.85, 0.18, 0.15]", "color = [1.5, 0.18, 0.15]", 1);
+    assert_ne!(bright, good);
+    assert_eq!(
+        json(&post(s.port, "/api/render", bright.as_bytes()).1)["ok"],
+        true
+    );
+    std::fs::write(cli_dir.path().join("mine.toml"), &bright).unwrap();
+    let o = tracer(
+        cli_dir.path(),
+        &["--scene", "mine.toml", "--stage", "camera", "--out", "o"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let warning = json(&get(s.port, "/api/state").1)["warnings"][0]
+        .as_str()
+        .unwrap()
+        .to_string();
+    assert!(
+        warning.contains("mine.toml:") && warning.contains("above 1"),
+        "{warning}"
+    );
+    assert!(stderr(&o).contains(&warning), "{}", stderr(&o));
 }
 
 #[test]

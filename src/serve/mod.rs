@@ -69,6 +69,9 @@ struct Session {
     version: u64,
     /// That render's one-line summary.
     summary: String,
+    /// The scene's warnings (a colour above 1, skipped `.iv` nodes), each at its file,
+    /// line and column, as the command line prints them on stderr.
+    warnings: Vec<String>,
 }
 
 /// The state the workers share.
@@ -107,6 +110,7 @@ pub fn run(config: &ServeConfig) -> Result<()> {
             resolution: first.resolution,
             version: 1,
             summary: first.summary,
+            warnings: first.warnings,
         }),
         rendering: Mutex::new(()),
         out,
@@ -140,11 +144,12 @@ pub fn run(config: &ServeConfig) -> Result<()> {
     Ok(())
 }
 
-/// A finished render: its files, size and summary line.
+/// A finished render: its files, size, summary line and warnings.
 struct Rendered {
     files: Vec<String>,
     resolution: [u32; 2],
     summary: String,
+    warnings: Vec<String>,
 }
 
 /// The settings of the server's runs: every stage, diagrams as PNG and SVG.
@@ -176,6 +181,7 @@ fn render(name: &str, text: &[u8], out: &Path) -> Result<Rendered> {
         files,
         resolution: prepared.scene.camera.resolution,
         summary: summary.line,
+        warnings: summary.warnings,
     })
 }
 
@@ -275,6 +281,7 @@ fn reply_to(shared: &Shared, request: &mut tiny_http::Request) -> Reply {
                     "files": s.files,
                     "version": s.version,
                     "summary": s.summary,
+                    "warnings": s.warnings,
                 }),
             )
         }
@@ -317,8 +324,8 @@ fn reply_to(shared: &Shared, request: &mut tiny_http::Request) -> Reply {
                         .session
                         .lock()
                         .unwrap_or_else(PoisonError::into_inner);
-                    (s.text, s.files, s.resolution, s.summary) =
-                        (text, r.files, r.resolution, r.summary);
+                    (s.text, s.files, s.resolution) = (text, r.files, r.resolution);
+                    (s.summary, s.warnings) = (r.summary, r.warnings);
                     s.version += 1;
                     json_reply(
                         200,

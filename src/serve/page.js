@@ -23,6 +23,7 @@ async function loadState() {
   state.files = body.files;
   $("scene-name").textContent = body.scene;
   $("summary").textContent = body.summary;
+  $("warnings").textContent = body.warnings.join("\n");
   if (document.activeElement !== $("scene")) {
     $("scene").value = body.text;
   }
