@@ -284,37 +284,33 @@ pub fn count_rays<R>(work: impl FnOnce() -> R) -> (R, RayCounts) {
     rayon::broadcast(|_| COUNTS.set(RayCounts::default()));
     let r = work();
     let per_thread = rayon::broadcast(|_| COUNTS.replace(RayCounts::default()));
-    let sum = per_thread
-        .iter()
-        .fold(RayCounts::default(), |a, c| RayCounts {
-            shadow: a.shadow + c.shadow,
-            secondary: a.secondary + c.secondary,
-            primary_shadow: a.primary_shadow + c.primary_shadow,
-            primary_shadow_nanos: a.primary_shadow_nanos + c.primary_shadow_nanos,
-        });
+    let sum = per_thread.iter().fold(RayCounts::default(), |a, &c| a + c);
     (r, sum)
 }
 
-fn counted(shadow: u64, secondary: u64) {
-    COUNTS.with(|c| {
-        let v = c.get();
-        c.set(RayCounts {
-            shadow: v.shadow + shadow,
-            secondary: v.secondary + secondary,
-            ..v
-        });
-    });
+impl std::ops::Add for RayCounts {
+    type Output = RayCounts;
+    fn add(self, o: RayCounts) -> RayCounts {
+        RayCounts {
+            shadow: self.shadow + o.shadow,
+            secondary: self.secondary + o.secondary,
+            primary_shadow: self.primary_shadow + o.primary_shadow,
+            primary_shadow_nanos: self.primary_shadow_nanos + o.primary_shadow_nanos,
+        }
+    }
 }
 
-/// A block's shadow rays from the camera rays' hits, and the nanoseconds they took.
-fn counted_primary_shadow(rays: u64, nanos: u64) {
-    COUNTS.with(|c| {
-        let v = c.get();
-        c.set(RayCounts {
-            primary_shadow: v.primary_shadow + rays,
-            primary_shadow_nanos: v.primary_shadow_nanos + nanos,
-            ..v
-        });
+/// Add `more` to this thread's counts.
+fn add_counts(more: RayCounts) {
+    COUNTS.with(|c| c.set(c.get() + more));
+}
+
+/// `shadow` shadow rays and `secondary` reflected or refracted rays sent.
+fn counted(shadow: u64, secondary: u64) {
+    add_counts(RayCounts {
+        shadow,
+        secondary,
+        ..RayCounts::default()
     });
 }
 
@@ -406,7 +402,11 @@ pub fn lit_block<T: Real>(
         }
     });
     if sent > 0 {
-        counted_primary_shadow(sent, start.elapsed().as_nanos() as u64);
+        add_counts(RayCounts {
+            primary_shadow: sent,
+            primary_shadow_nanos: start.elapsed().as_nanos() as u64,
+            ..RayCounts::default()
+        });
     }
     let background = scene.background;
     for ((c, s), mask) in out.iter_mut().zip(&surfaces).zip(masks) {

@@ -518,6 +518,24 @@ impl Drop for Session {
     }
 }
 
+/// The element `css` selects: its WebDriver reference, and the id in it.
+fn find(driver: u16, session: &str, css: &str) -> (serde_json::Value, String) {
+    let element = webdriver(
+        driver,
+        "POST",
+        &format!("/session/{session}/element"),
+        Some(serde_json::json!({"using": "css selector", "value": css})),
+    );
+    let id = element
+        .as_object()
+        .and_then(|o| o.values().next())
+        .and_then(|v| v.as_str());
+    let id = id
+        .unwrap_or_else(|| panic!("no element {css}: {element}"))
+        .to_string();
+    (element, id)
+}
+
 /// Run a script in the page and return its value.
 fn script(driver: u16, session: &str, js: &str, args: serde_json::Value) -> serde_json::Value {
     webdriver(
@@ -622,21 +640,7 @@ fn in_a_browser_the_page_shows_the_traces_numbers_and_the_scenes_errors() {
         "const z = document.getElementById('zoom'); z.value = 1; z.dispatchEvent(new Event('input'));",
         serde_json::json!([]),
     );
-    let element = webdriver(
-        d,
-        "POST",
-        &format!("/session/{session}/element"),
-        Some(serde_json::json!({"using": "css selector", "value": "#render"})),
-    );
-    let eid = element
-        .as_object()
-        .unwrap()
-        .values()
-        .next()
-        .unwrap()
-        .as_str()
-        .unwrap()
-        .to_string();
+    let (element, eid) = find(d, &session, "#render");
     let rect = webdriver(
         d,
         "GET",
@@ -784,21 +788,7 @@ fn in_a_browser_the_page_shows_the_traces_numbers_and_the_scenes_errors() {
         "document.getElementById('scene').value = arguments[0];",
         serde_json::json!([bad]),
     );
-    let button = webdriver(
-        d,
-        "POST",
-        &format!("/session/{session}/element"),
-        Some(serde_json::json!({"using": "css selector", "value": "#render-button"})),
-    );
-    let bid = button
-        .as_object()
-        .unwrap()
-        .values()
-        .next()
-        .unwrap()
-        .as_str()
-        .unwrap()
-        .to_string();
+    let (_, bid) = find(d, &session, "#render-button");
     webdriver(
         d,
         "POST",
