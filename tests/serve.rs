@@ -112,6 +112,21 @@ fn send_then(port: u16, raw: &[u8], half_close: bool) -> (u16, Vec<u8>) {
     (status, body)
 }
 
+/// Send `raw` and read the answer's status line only (a refused request's connection is
+/// left open by the server).
+fn status_of(port: u16, raw: &[u8]) -> u16 {
+    let mut s = TcpStream::connect(("127.0.0.1", port)).unwrap();
+    s.set_read_timeout(Some(std::time::Duration::from_secs(30)))
+        .unwrap();
+    s.write_all(raw).unwrap();
+    let mut line = String::new();
+    let _ = BufReader::new(s).read_line(&mut line);
+    line.split(' ')
+        .nth(1)
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(0)
+}
+
 fn get(port: u16, path: &str) -> (u16, Vec<u8>) {
     send(
         port,
@@ -170,7 +185,7 @@ fn the_trace_is_the_command_lines_byte_for_byte() {
         assert!(o.status.success(), "{}", stderr(&o));
         assert_eq!(
             String::from_utf8_lossy(&body),
-            stdout(&o).trim_end(),
+            stdout(&o),
             "pixel ({i}, {j})"
         );
     }
@@ -318,6 +333,19 @@ fn it_serves_nothing_outside_the_run_and_holds_against_bad_requests() {
         tracer::serve::MAX_BODY + 1
     );
     assert_eq!(send(s.port, big.as_bytes()).0, 413);
+    // On any request, a claimed length tiny_http would allocate whole to discard (2⁶³
+    // bytes aborted the process; 2⁶⁴ − 1 panicked a worker): 413, and the server goes on.
+    for length in ["9223372036854775807", "18446744073709551615"] {
+        for path in ["/api/state", "/api/render"] {
+            let raw = format!("GET {path} HTTP/1.1\r\nHost: x\r\nContent-Length: {length}\r\n\r\n");
+            assert_eq!(status_of(s.port, raw.as_bytes()), 413, "{path} {length}");
+        }
+    }
+    for _ in 0..10 {
+        let raw = "GET / HTTP/1.1\r\nHost: x\r\nContent-Length: 18446744073709551615\r\n\r\n";
+        assert_eq!(status_of(s.port, raw.as_bytes()), 413);
+    }
+    assert_eq!(get(s.port, "/api/state").0, 200);
     // Concurrent clients get the same traces.
     let expected = get(s.port, "/api/trace?i=3&j=2").1;
     let port = s.port;

@@ -67,6 +67,9 @@ struct Session {
     resolution: [u32; 2],
     /// Renders so far (the page reloads its image when it changes).
     version: u64,
+    /// The last good render's directory, `render-<version>` in the scratch directory: a
+    /// render writes into a new one, and the session moves to it only when it succeeds.
+    dir: PathBuf,
     /// That render's one-line summary.
     summary: String,
     /// The scene's warnings (a colour above 1, skipped `.iv` nodes), each at its file,
@@ -79,8 +82,11 @@ struct Shared {
     session: Mutex<Session>,
     /// Held while a render runs; a second render asks `try_lock` and gets 503.
     rendering: Mutex<()>,
-    /// The run's output directory, inside the scratch directory.
-    out: PathBuf,
+    /// Held while a pixel's figures are drawn; a second asks `try_lock` and gets 503.
+    drawing: Mutex<()>,
+    /// The scratch directory: each render in a directory of its own
+    /// ([`Session::dir`]), a pixel's figures in `pixel/`.
+    root: PathBuf,
 }
 
 /// Run `tracer serve` until Ctrl-C: print the URL on stdout, then answer requests.
@@ -100,8 +106,9 @@ pub fn run(config: &ServeConfig) -> Result<()> {
             "error: tracer serve: cannot make its scratch directory: {e}"
         ))
     })?;
-    let out = scratch.path().join("out");
-    let first = render(&name, &text, &out)?;
+    let root = scratch.path().to_path_buf();
+    let dir = root.join("render-1");
+    let first = render(&name, &text, &dir)?;
     let shared = Arc::new(Shared {
         session: Mutex::new(Session {
             name,
@@ -109,11 +116,13 @@ pub fn run(config: &ServeConfig) -> Result<()> {
             files: first.files,
             resolution: first.resolution,
             version: 1,
+            dir,
             summary: first.summary,
             warnings: first.warnings,
         }),
         rendering: Mutex::new(()),
-        out,
+        drawing: Mutex::new(()),
+        root,
     });
     let server = tiny_http::Server::http(("127.0.0.1", config.port)).map_err(|e| {
         Error::Input(format!(
@@ -199,6 +208,23 @@ fn error_reply(status: u16, message: &str) -> Reply {
 /// Answer one request (a worker's loop body); a failed write (the client gone) is
 /// dropped.
 fn answer(shared: &Shared, mut request: tiny_http::Request) {
+    // A body longer than the cap is refused before anything else. tiny_http discards an
+    // unread body when the request is dropped, into one buffer of the length the client
+    // claimed (a claim of 2⁶³ bytes aborts the process); so the 413 is written through
+    // `upgrade`, and the connection, with its unread body, is left unread and unclosed
+    // (`forget`): a thread and a socket per such request, not the server.
+    if request.body_length().is_some_and(|n| n > MAX_BODY) {
+        let (_, kind, body) = error_reply(
+            413,
+            &format!("a scene is at most {} bytes", crate::scene::MAX_SCENE_BYTES),
+        );
+        let header = tiny_http::Header::from_bytes("Content-Type", kind).expect("an ASCII header");
+        let response = tiny_http::Response::from_data(body)
+            .with_status_code(413)
+            .with_header(header);
+        std::mem::forget(request.upgrade("tracer-refused", response));
+        return;
+    }
     let reply = reply_to(shared, &mut request);
     let (status, kind, body) = reply;
     let header = tiny_http::Header::from_bytes("Content-Type", kind).expect("an ASCII header");
@@ -291,13 +317,14 @@ fn reply_to(shared: &Shared, request: &mut tiny_http::Request) -> Reply {
                     .session
                     .lock()
                     .unwrap_or_else(PoisonError::into_inner);
-                match (trace_config(&s, &shared.out, &url), pixel_of(&url)) {
+                match (trace_config(&s, &s.dir, &url), pixel_of(&url)) {
                     (Ok(c), Ok(p)) => (c, p),
                     (Err(m), _) | (_, Err(m)) => return error_reply(400, &m),
                 }
             };
             match crate::run::pixel_trace_json(&config, i, j) {
-                Ok(json) => (200, "application/json", json.into_bytes()),
+                // With the newline `--pixel I,J --json` ends its line with.
+                Ok(json) => (200, "application/json", format!("{json}\n").into_bytes()),
                 Err(e) => error_reply(400, &e.to_string()),
             }
         }
@@ -309,16 +336,23 @@ fn reply_to(shared: &Shared, request: &mut tiny_http::Request) -> Reply {
                     &format!("a scene is at most {} bytes", crate::scene::MAX_SCENE_BYTES),
                 );
             };
-            let Ok(_one) = shared.rendering.try_lock() else {
-                return error_reply(503, "a render is running: try again when it is done");
+            let _one = match shared.rendering.try_lock() {
+                Ok(guard) => guard,
+                // A render that panicked left nothing half-done in the session.
+                Err(std::sync::TryLockError::Poisoned(p)) => p.into_inner(),
+                Err(std::sync::TryLockError::WouldBlock) => {
+                    return error_reply(503, "a render is running: try again when it is done");
+                }
             };
-            let name = shared
-                .session
-                .lock()
-                .unwrap_or_else(PoisonError::into_inner)
-                .name
-                .clone();
-            match render(&name, &text, &shared.out) {
+            let (name, version) = {
+                let s = shared
+                    .session
+                    .lock()
+                    .unwrap_or_else(PoisonError::into_inner);
+                (s.name.clone(), s.version)
+            };
+            let dir = shared.root.join(format!("render-{}", version + 1));
+            match render(&name, &text, &dir) {
                 Ok(r) => {
                     let mut s = shared
                         .session
@@ -327,17 +361,23 @@ fn reply_to(shared: &Shared, request: &mut tiny_http::Request) -> Reply {
                     (s.text, s.files, s.resolution) = (text, r.files, r.resolution);
                     (s.summary, s.warnings) = (r.summary, r.warnings);
                     s.version += 1;
+                    let old = std::mem::replace(&mut s.dir, dir);
+                    // A file being sent from the old directory is still read to its end.
+                    let _ = std::fs::remove_dir_all(old);
                     json_reply(
                         200,
                         &serde_json::json!({ "ok": true, "version": s.version }),
                     )
                 }
                 // The scene's error, exactly as the command line prints it; the last good
-                // render stays.
-                Err(e) => json_reply(
-                    200,
-                    &serde_json::json!({ "ok": false, "error": e.to_string(), "exit_code": e.exit_code() }),
-                ),
+                // render stays, and whatever the failed one wrote goes.
+                Err(e) => {
+                    let _ = std::fs::remove_dir_all(&dir);
+                    json_reply(
+                        200,
+                        &serde_json::json!({ "ok": false, "error": e.to_string(), "exit_code": e.exit_code() }),
+                    )
+                }
             }
         }
         (Get, _) if path.starts_with("/files/") => {
@@ -346,12 +386,16 @@ fn reply_to(shared: &Shared, request: &mut tiny_http::Request) -> Reply {
                 .session
                 .lock()
                 .unwrap_or_else(PoisonError::into_inner);
-            let listed = s.files.iter().any(|f| f == name)
-                || name.strip_prefix("pixel/").is_some_and(is_plain_name);
-            if !listed {
+            // A render's file, by its list; a pixel's figure, by a plain name in `pixel/`.
+            let file = if s.files.iter().any(|f| f == name) {
+                s.dir.join(name)
+            } else if let Some(f) = name.strip_prefix("pixel/").filter(|f| is_plain_name(f)) {
+                shared.root.join("pixel").join(f)
+            } else {
                 return error_reply(404, "no such file among the run's outputs");
-            }
-            match std::fs::read(shared.out.join(name)) {
+            };
+            drop(s);
+            match std::fs::read(file) {
                 Ok(bytes) => (200, content_type(name), bytes),
                 Err(_) => error_reply(404, "no such file among the run's outputs"),
             }
@@ -397,17 +441,22 @@ fn read_body(request: &mut tiny_http::Request) -> Option<Vec<u8>> {
 }
 
 /// The stage figures of pixel `(i, j)`: the stages that mark a pixel's ray (camera,
-/// rays, slab3d, transform, shadow), run with `--pixel I,J` into `out/pixel/`, their SVG
-/// names returned. One at a time, with the renders.
+/// rays, slab3d), run with `--pixel I,J` into `pixel/` of the scratch directory, their
+/// SVG names returned. One pixel at a time; another asked meanwhile gets 503.
 fn figures(shared: &Shared, url: &str) -> Reply {
     let (i, j) = match pixel_of(url) {
         Ok(p) => p,
         Err(m) => return error_reply(400, &m),
     };
-    let _one = shared
-        .rendering
-        .lock()
-        .unwrap_or_else(PoisonError::into_inner);
+    // One pixel's figures at a time, and none waiting: a worker waiting here could not
+    // answer a trace.
+    let _one = match shared.drawing.try_lock() {
+        Ok(guard) => guard,
+        Err(std::sync::TryLockError::Poisoned(p)) => p.into_inner(),
+        Err(std::sync::TryLockError::WouldBlock) => {
+            return error_reply(503, "another pixel's figures are being drawn: try again");
+        }
+    };
     let (name, text) = {
         let s = shared
             .session
@@ -415,7 +464,7 @@ fn figures(shared: &Shared, url: &str) -> Reply {
             .unwrap_or_else(PoisonError::into_inner);
         (s.name.clone(), s.text.clone())
     };
-    let out = shared.out.join("pixel");
+    let out = shared.root.join("pixel");
     let mut names = Vec::new();
     for stage in [Stage::Camera, Stage::Rays, Stage::Slab3d] {
         // `--pixel` prints its trace too; the server's runs keep stdout for the URL.

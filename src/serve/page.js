@@ -163,6 +163,11 @@ async function figures(i, j) {
   const { status, body } = await getJson(`/api/figures?i=${i}&j=${j}`);
   if (asked !== state.figuresAsked) return; // a later pixel's figures were asked meanwhile
   const box = $("figures");
+  if (status === 503) {
+    // Another pixel's figures are being drawn: ask again for this one, if still wanted.
+    setTimeout(() => asked === state.figuresAsked && figures(i, j), 300);
+    return;
+  }
   box.replaceChildren();
   if (status !== 200) {
     box.textContent = body.error;
