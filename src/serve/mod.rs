@@ -336,13 +336,8 @@ fn reply_to(shared: &Shared, request: &mut tiny_http::Request) -> Reply {
                     &format!("a scene is at most {} bytes", crate::scene::MAX_SCENE_BYTES),
                 );
             };
-            let _one = match shared.rendering.try_lock() {
-                Ok(guard) => guard,
-                // A render that panicked left nothing half-done in the session.
-                Err(std::sync::TryLockError::Poisoned(p)) => p.into_inner(),
-                Err(std::sync::TryLockError::WouldBlock) => {
-                    return error_reply(503, "a render is running: try again when it is done");
-                }
+            let Some(_one) = free(&shared.rendering) else {
+                return error_reply(503, "a render is running: try again when it is done");
             };
             let (name, version) = {
                 let s = shared
@@ -405,6 +400,16 @@ fn reply_to(shared: &Shared, request: &mut tiny_http::Request) -> Reply {
     }
 }
 
+/// The lock `m` if no one holds it, without waiting. A holder that panicked left nothing
+/// half-done (the session changes only after a run succeeds), so its lock is taken.
+fn free(m: &Mutex<()>) -> Option<std::sync::MutexGuard<'_, ()>> {
+    match m.try_lock() {
+        Ok(guard) => Some(guard),
+        Err(std::sync::TryLockError::Poisoned(p)) => Some(p.into_inner()),
+        Err(std::sync::TryLockError::WouldBlock) => None,
+    }
+}
+
 /// A file name with no directory part and nothing but letters, digits, `.`, `_`, `-`,
 /// not starting with a dot.
 fn is_plain_name(name: &str) -> bool {
@@ -450,12 +455,8 @@ fn figures(shared: &Shared, url: &str) -> Reply {
     };
     // One pixel's figures at a time, and none waiting: a worker waiting here could not
     // answer a trace.
-    let _one = match shared.drawing.try_lock() {
-        Ok(guard) => guard,
-        Err(std::sync::TryLockError::Poisoned(p)) => p.into_inner(),
-        Err(std::sync::TryLockError::WouldBlock) => {
-            return error_reply(503, "another pixel's figures are being drawn: try again");
-        }
+    let Some(_one) = free(&shared.drawing) else {
+        return error_reply(503, "another pixel's figures are being drawn: try again");
     };
     let (name, text) = {
         let s = shared
