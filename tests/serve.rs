@@ -332,7 +332,7 @@ fn it_serves_nothing_outside_the_run_and_holds_against_bad_requests() {
         "POST /api/render HTTP/1.1\r\nHost: x\r\nConnection: close\r\nContent-Length: {}\r\n\r\n",
         tracer::serve::MAX_BODY + 1
     );
-    assert_eq!(send(s.port, big.as_bytes()).0, 413);
+    assert_eq!(status_of(s.port, big.as_bytes()), 413);
     // On any request, a claimed length tiny_http would allocate whole to discard (2⁶³
     // bytes aborted the process; 2⁶⁴ − 1 panicked a worker): 413, and the server goes on.
     for length in ["9223372036854775807", "18446744073709551615"] {
@@ -346,6 +346,22 @@ fn it_serves_nothing_outside_the_run_and_holds_against_bad_requests() {
         assert_eq!(status_of(s.port, raw.as_bytes()), 413);
     }
     assert_eq!(get(s.port, "/api/state").0, 200);
+    // Twelve clients that send half a scene and wait hold threads of their own, not the
+    // workers: the page is still answered.
+    let stalled: Vec<TcpStream> = (0..12)
+        .map(|_| {
+            let mut c = TcpStream::connect(("127.0.0.1", s.port)).unwrap();
+            c.write_all(
+                b"POST /api/render HTTP/1.1\r\nHost: x\r\nContent-Length: 5000\r\n\r\n[camera",
+            )
+            .unwrap();
+            c
+        })
+        .collect();
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    assert_eq!(get(s.port, "/api/state").0, 200);
+    assert_eq!(get(s.port, "/api/trace?i=1&j=1").0, 200);
+    drop(stalled);
     // Concurrent clients get the same traces.
     let expected = get(s.port, "/api/trace?i=3&j=2").1;
     let port = s.port;

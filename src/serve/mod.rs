@@ -43,7 +43,8 @@ const STYLE: &str = include_str!("page.css");
 /// The largest request body read: a scene at its cap, plus 64 KiB.
 pub const MAX_BODY: usize = crate::scene::MAX_SCENE_BYTES + (64 << 10);
 
-/// Worker threads answering requests: a click's trace need not wait for a render.
+/// Worker threads answering requests without a body: a click's trace need not wait for
+/// a render (requests with a body, a render, get a thread each).
 const WORKERS: usize = 8;
 
 /// `tracer serve`'s settings.
@@ -141,6 +142,22 @@ pub fn run(config: &ServeConfig) -> Result<()> {
             let (server, shared) = (Arc::clone(&server), Arc::clone(&shared));
             std::thread::spawn(move || {
                 for request in server.incoming_requests() {
+                    // A request with a body is answered on a thread of its own: a client
+                    // that sends half a body and waits then holds that thread, not one of
+                    // the workers that answer the page.
+                    if request
+                        .body_length()
+                        .is_some_and(|n| n > 0 && n <= MAX_BODY)
+                        || request.method() == &tiny_http::Method::Post
+                    {
+                        let shared = Arc::clone(&shared);
+                        // Without a thread to be had, the request is dropped with the
+                        // closure, and tiny_http answers it 500.
+                        let _ = std::thread::Builder::new()
+                            .name("tracer-serve-body".into())
+                            .spawn(move || answer(&shared, request));
+                        continue;
+                    }
                     answer(&shared, request);
                 }
             })
