@@ -51,7 +51,18 @@ impl Served {
 }
 
 impl Drop for Served {
+    /// Ctrl-C, as a user stops it (it removes its scratch directory); killed only if it
+    /// is still running a few seconds later.
     fn drop(&mut self) {
+        let _ = Command::new("kill")
+            .args(["-INT", &self.child.id().to_string()])
+            .status();
+        for _ in 0..50 {
+            if matches!(self.child.try_wait(), Ok(Some(_))) {
+                return;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(100));
+        }
         let _ = self.child.kill();
         let _ = self.child.wait();
     }

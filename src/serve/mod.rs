@@ -102,6 +102,8 @@ pub fn run(config: &ServeConfig) -> Result<()> {
             crate::scene::read_capped(path, crate::scene::MAX_SCENE_BYTES)?,
         ),
     };
+    // What a killed server (SIGKILL: no cleanup) left, as `tracer figures` clears it.
+    temporaries::remove_stale_scratch(&std::env::temp_dir());
     let scratch = temporaries::scratch_dir().map_err(|e| {
         Error::Input(format!(
             "error: tracer serve: cannot make its scratch directory: {e}"
