@@ -821,8 +821,9 @@ fn run_render<T: Element>(
                      not the primary trace. primary_shadow: the shadow rays from the camera \
                      rays' hits, which blocks of 16 x 16 pixels send together towards each light \
                      (a beam walked once through the shadow BVH, then each ray tests the \
-                     objects it left); their seconds are their own time (the beams, the walks \
-                     and the tests, not the shading), summed over the threads and divided by \
+                     objects it left, on the packet kernel's lanes a packet of rays at a time); \
+                     their seconds are their own time (setting the rays up from the hits, the \
+                     beams, the walks and the tests, not the shading), summed over the threads and divided by \
                      their number; reflected and refracted rays and their shadow rays go one \
                      at a time",
         })),

@@ -22,6 +22,7 @@
 
 #![allow(non_snake_case)] // The lecture's symbols: N, L, V, R, H, D.
 
+use crate::arch::{Element, Isa};
 use crate::precision::{Real, Vector3};
 use crate::scene::{Light, LightKind, Material, Shading};
 use crate::shapes::placed::placed_hit;
@@ -101,6 +102,40 @@ fn object_size<T: Real>(scene: &RenderScene<T>, e: T::V3, D: T::V3, t: T, id: us
     }
 }
 
+/// Whether [`shadow_ray`] sends a ray from a hit with unit normal `N` towards a point
+/// light at `p + t` — whether `N·L > 0` for `L`, `t` normalized as it computes it — where
+/// the sign of `N·t` settles that without `L`'s square root and division; `None` where
+/// it does not (then [`shadow_ray`] itself decides).
+///
+/// With `t·t` in `[2⁻²⁰⁰, 2²⁰⁰]`, `|t|` and `r = 1/|t|` are finite and positive, so `L`
+/// is `t ⊗ r`. Let `S = N·t` exactly and `A = Σ|Nᵢtᵢ|`. The computed `N·t` is within
+/// `γ₃A` of `S` (three products, two sums); the computed `N·L = Σ Nᵢ ⊗ (tᵢ ⊗ r)`, summed,
+/// is `r(S + E)` with `|E| ≤ γ₄A` (one more rounding a term). Where the computed `|N·t|`
+/// exceeds `2⁻⁴⁹ = 16u` times the computed `A` (itself within `γ₃A` of `A`), `|S| > 12uA >
+/// |E|`, so the computed `N·L` has the sign of the computed `N·t` and is not 0. With
+/// `A ≥ 2⁻¹⁰⁰` the value `r·|S + E| > 2⁻²⁵⁰` dwarfs any underflow (below `2⁻¹⁰⁷⁰` in
+/// all, `|Nᵢ| ≤ 1`). `tests/shading.rs` checks it against [`shadow_ray`] near `N·t = 0`.
+pub fn faces_point(N: glam::DVec3, t: glam::DVec3) -> Option<bool> {
+    let tt = t.dot(t);
+    let s = N.dot(t);
+    let a = (N.x * t.x).abs() + (N.y * t.y).abs() + (N.z * t.z).abs();
+    ((TWO_TO_MINUS_200..=TWO_TO_200).contains(&tt)
+        && a >= TWO_TO_MINUS_100
+        && s.abs() > TWO_TO_MINUS_49 * a)
+        .then_some(s > 0.0)
+}
+
+/// `2ᵏ` as an `f64`, for `−1022 ≤ k ≤ 1023`.
+const fn two_to(k: i32) -> f64 {
+    f64::from_bits(((1023 + k) as u64) << 52)
+}
+
+/// The bounds of [`faces_point`].
+const TWO_TO_MINUS_200: f64 = two_to(-200);
+const TWO_TO_200: f64 = two_to(200);
+const TWO_TO_MINUS_100: f64 = two_to(-100);
+const TWO_TO_MINUS_49: f64 = two_to(-49);
+
 /// The shadow ray towards `light` from the hit `p` with outward normal `N` (facing the
 /// eye) and offset `delta`: its origin, its direction (to the light itself for a point or
 /// spot light, so that the light is at `t = 1`), and the unit `L` towards the light.
@@ -153,10 +188,22 @@ pub fn blocked<T: Real>(scene: &RenderScene<T>, ray: &ShadowRay) -> bool {
     let Some(bvh) = &scene.shadow_bvh else {
         return nearest_on(scene, ray).is_some_and(|(t, _)| t.to_f64() < ray.t_max);
     };
-    let probe = Probe::<T>::new(scene, ray);
+    let (o, D) = (
+        T::V3::from_dvec3(ray.origin),
+        T::V3::from_dvec3(ray.direction),
+    );
+    walk_blocked(scene, bvh, &Probe::new(scene, o, D, ray.t_max))
+}
+
+/// [`blocked`] by the shadow BVH's one-ray walk, for a prepared ray.
+fn walk_blocked<T: Real>(
+    scene: &RenderScene<T>,
+    bvh: &crate::stages::render::bvh::Bvh,
+    probe: &Probe<T>,
+) -> bool {
     let (o64, D64) = (probe.o.to_dvec3().to_array(), probe.D.to_dvec3().to_array());
     SCRATCH.with_borrow_mut(|s| {
-        bvh.along_ray_from(o64, D64, ray.t_max, &mut s.stack, |id| {
+        bvh.along_ray_from(o64, D64, probe.t_max, &mut s.stack, |id| {
             probe.blocked_by(scene, id)
         })
     })
@@ -174,13 +221,11 @@ struct Probe<T: Real> {
 }
 
 impl<T: Real> Probe<T> {
-    fn new(scene: &RenderScene<T>, ray: &ShadowRay) -> Self {
-        let o = T::V3::from_dvec3(ray.origin);
-        let D = T::V3::from_dvec3(ray.direction);
+    fn new(scene: &RenderScene<T>, o: T::V3, D: T::V3, t_max: f64) -> Self {
         Probe {
             o,
             D,
-            t_max: ray.t_max,
+            t_max,
             sphere: SphereRay::new(o, D),
             slab: (!scene.boxes.is_empty()).then(|| SlabRay::new(o, D)),
         }
@@ -323,17 +368,10 @@ struct Scratch {
     stack: Vec<u32>,
 }
 
-/// A thread's scratch space for [`lit_block`], reused block after block (apart from
-/// [`Scratch`], which the rays it walks one at a time borrow meanwhile).
+/// A thread's scratch space for [`lit_block`]'s beams, reused block after block (apart
+/// from [`Scratch`], which the rays it walks one at a time borrow meanwhile).
 #[derive(Default)]
 struct BlockScratch {
-    /// A block's shadow rays towards one light: the pixel's place in the block and the
-    /// ray.
-    rays: Vec<(usize, ShadowRay)>,
-    /// Their origins and ends at the run's precision, for the beam.
-    ends: Vec<([f64; 3], [f64; 3])>,
-    /// Their origins alone.
-    origins: Vec<[f64; 3]>,
     /// The beam's candidates.
     ids: Vec<u32>,
     /// The beam's walk stack.
@@ -348,19 +386,77 @@ const BEAM_MIN_RAYS: usize = 2;
 /// A camera ray's direction `D` and its nearest hit `(t, id)`, if any.
 pub type CameraHit<T> = (<T as Real>::V3, Option<(T, usize)>);
 
+/// A block's shadow rays towards one light ([`lit_block`]): each one's pixel in the
+/// block, and its origin and direction at the run's precision, by axis (room for a block
+/// and the lanes' padding, written in place).
+struct BlockRays<T: Real> {
+    /// How many rays.
+    n: usize,
+    pixel: Vec<usize>,
+    o: [Vec<T>; 3],
+    D: [Vec<T>; 3],
+    blocked: Vec<bool>,
+}
+
+impl<T: Real> BlockRays<T> {
+    fn with_room(n: usize) -> Self {
+        let axis = || vec![T::ZERO; n + crate::stages::render::packet::MAX_LANES];
+        BlockRays {
+            n: 0,
+            pixel: vec![0; n],
+            o: std::array::from_fn(|_| axis()),
+            D: std::array::from_fn(|_| axis()),
+            blocked: vec![false; n],
+        }
+    }
+
+    #[inline]
+    fn push(&mut self, k: usize, o: T::V3, D: T::V3) {
+        let r = self.n;
+        self.pixel[r] = k;
+        let (o, D) = (o.to_array(), D.to_array());
+        for axis in 0..3 {
+            self.o[axis][r] = o[axis];
+            self.D[axis][r] = D[axis];
+        }
+        self.n += 1;
+    }
+
+    #[inline]
+    fn ray(&self, r: usize) -> (T::V3, T::V3) {
+        let at = |v: &[Vec<T>; 3]| T::V3::new(v[0][r], v[1][r], v[2][r]);
+        (at(&self.o), at(&self.D))
+    }
+
+    /// The axes' first `n` rounded up to a multiple of the widest lanes, the padding
+    /// copies of the last ray.
+    fn padded(&mut self) -> usize {
+        let lanes = crate::stages::render::packet::MAX_LANES;
+        let (n, m) = (self.n, self.n.div_ceil(lanes) * lanes);
+        for v in self.o.iter_mut().chain(self.D.iter_mut()) {
+            let last = v[n - 1];
+            v[n..m].fill(last);
+        }
+        m
+    }
+}
+
 /// The lit colours of a block of neighbouring pixels whose rays from the eye `e` along
 /// `D` found `hit` (the background where none), into `out` — each, bit for bit, the
 /// colour [`lit`] gives the pixel alone. The block's shadow rays towards one light go
 /// together: the shadow BVH is walked once for their beam
 /// ([`crate::stages::render::bvh::Bvh::in_beam`]), and each ray then asks only the
 /// objects the beam left whether one blocks it, by the teaching loop's own tests
-/// ([`Probe::blocked_by`]). A ray is blocked exactly when some object is hit before the
-/// light, so the order of asking changes nothing. The reflected and refracted rays, and
-/// their shadow rays, go one at a time.
-pub fn lit_block<T: Real>(
+/// ([`Probe::blocked_by`]) — or, given an instruction set `lanes` (the packet kernel),
+/// a packet of rays at a time by the same tests on lanes
+/// ([`crate::stages::render::packet::ShadowRays`]). A ray is blocked exactly when some
+/// object is hit before the light, so the order of asking changes nothing. The reflected
+/// and refracted rays, and their shadow rays, go one at a time.
+pub fn lit_block<T: Element>(
     scene: &RenderScene<T>,
     e: T::V3,
     pixels: &[CameraHit<T>],
+    lanes: Option<Isa>,
     out: &mut [[f32; 3]],
 ) {
     let surfaces: Vec<Option<(Surface, usize)>> = pixels
@@ -375,29 +471,109 @@ pub fn lit_block<T: Real>(
     let mut masks = vec![0u64; pixels.len()];
     let start = std::time::Instant::now();
     let mut sent = 0;
+    // Each hit's shadow-ray origin `o = p + N·δ`, the same towards every light
+    // (`shadow_ray`'s expression), and at the run's precision.
+    let starts: Vec<(usize, &Surface, glam::DVec3, T::V3)> = surfaces
+        .iter()
+        .enumerate()
+        .filter_map(|(k, s)| {
+            let (s, _) = s.as_ref()?;
+            let o = s.p + s.N * s.delta;
+            Some((k, s, o, T::V3::from_dvec3(o)))
+        })
+        .collect();
+    let corners = origin_corners::<T>(starts.iter().map(|st| st.3));
+    let mut rays = BlockRays::<T>::with_room(pixels.len());
     BLOCK.with_borrow_mut(|sc| {
         for (index, light) in scene.lights.iter().enumerate() {
-            sc.rays.clear();
-            for (k, s) in surfaces.iter().enumerate() {
-                if let Some((s, _)) = s
-                    && let (Some(ray), _) = s.towards(light)
-                {
-                    sc.rays.push((k, ray));
+            rays.n = 0;
+            // How far the rounded ends `o + D` miss a point light (the beam's `ρ`).
+            let mut rho2: f64 = 0.0;
+            // The rays `shadow_ray` sends (`Surface::towards` for a spot's cone), each
+            // from its `o` along `D` at the run's precision.
+            match light.kind {
+                LightKind::Point { location } => {
+                    for &(k, s, o, oT) in &starts {
+                        let sends = faces_point(s.N, location - s.p)
+                            .unwrap_or_else(|| shadow_ray(s.p, s.N, s.delta, light).is_some());
+                        if sends {
+                            let D = T::V3::from_dvec3(location - o);
+                            let miss = oT.to_dvec3() + D.to_dvec3() - location;
+                            rho2 = rho2.max(miss.length_squared());
+                            rays.push(k, oT, D);
+                        }
+                    }
+                }
+                LightKind::Directional { direction } => {
+                    let L = (-direction).normalize_or_zero();
+                    let D = T::V3::from_dvec3(-direction);
+                    for &(k, s, _, oT) in &starts {
+                        if s.N.dot(L) > 0.0 {
+                            rays.push(k, oT, D);
+                        }
+                    }
+                }
+                LightKind::Spot { location, .. } => {
+                    for &(k, s, _, oT) in &starts {
+                        if let (Some(ray), _) = s.towards(light) {
+                            let D = T::V3::from_dvec3(ray.direction);
+                            let miss = oT.to_dvec3() + D.to_dvec3() - location;
+                            rho2 = rho2.max(miss.length_squared());
+                            rays.push(k, oT, D);
+                        }
+                    }
                 }
             }
-            sent += sc.rays.len() as u64;
-            let beam = beam_of(scene, light, sc);
-            for &(k, ray) in &sc.rays {
-                let is_blocked = if beam {
-                    // No candidate, no test: the ray reaches the light.
-                    !sc.ids.is_empty() && {
-                        let probe = Probe::<T>::new(scene, &ray);
-                        sc.ids.iter().any(|&id| probe.blocked_by(scene, id))
-                    }
-                } else {
-                    blocked(scene, &ray)
+            let n = rays.n;
+            if n == 0 {
+                continue;
+            }
+            sent += n as u64;
+            let t_max = match light.kind {
+                LightKind::Directional { .. } => f64::INFINITY,
+                _ => 1.0,
+            };
+            let beam = match &scene.shadow_bvh {
+                None => {
+                    // Without a BVH, every object is a candidate: the teaching loop.
+                    sc.ids.clear();
+                    sc.ids.extend(0..scene.colors.len() as u32);
+                    Ok(())
+                }
+                Some(bvh) if n >= BEAM_MIN_RAYS => match &corners {
+                    Some(c) if beam_of::<T>(bvh, light, c, rho2.sqrt(), sc) => Ok(()),
+                    _ => Err(bvh),
+                },
+                Some(bvh) => Err(bvh),
+            };
+            rays.blocked[..n].fill(false);
+            if let Err(bvh) = beam {
+                for r in 0..n {
+                    let (o, D) = rays.ray(r);
+                    rays.blocked[r] = walk_blocked(scene, bvh, &Probe::new(scene, o, D, t_max));
+                }
+            } else if sc.ids.is_empty() {
+                // No candidate, no test: every ray reaches the light.
+            } else if let Some(isa) = lanes {
+                let m = rays.padded();
+                let job = crate::stages::render::packet::ShadowRays {
+                    scene,
+                    o: [&rays.o[0][..m], &rays.o[1][..m], &rays.o[2][..m]],
+                    D: [&rays.D[0][..m], &rays.D[1][..m], &rays.D[2][..m]],
+                    t_max: T::from_f64(t_max),
+                    candidates: &sc.ids,
+                    blocked: &mut rays.blocked[..n],
                 };
-                masks[k] |= u64::from(is_blocked) << index;
+                T::dispatch(isa, job);
+            } else {
+                for r in 0..n {
+                    let (o, D) = rays.ray(r);
+                    let probe = Probe::new(scene, o, D, t_max);
+                    rays.blocked[r] = sc.ids.iter().any(|&id| probe.blocked_by(scene, id));
+                }
+            }
+            for (&k, &b) in rays.pixel[..n].iter().zip(&rays.blocked[..n]) {
+                masks[k] |= u64::from(b) << index;
             }
         }
     });
@@ -419,39 +595,50 @@ pub fn lit_block<T: Real>(
     }
 }
 
-/// The candidates of the beam of the block's shadow rays in `sc.rays` towards `light`
-/// into `sc.ids` ([`lit_block`]); false when the rays go one at a time instead (too few,
-/// no BVH, or a beam too wide).
-fn beam_of<T: Real>(scene: &RenderScene<T>, light: &Light, sc: &mut BlockScratch) -> bool {
-    let Some(bvh) = scene.shadow_bvh.as_ref() else {
-        return false;
-    };
-    if sc.rays.len() < BEAM_MIN_RAYS {
-        return false;
+/// The corners of the box around the block's shadow-ray `origins` at the run's
+/// precision: a
+/// beam through them holds every ray of the block ([`Beam::towards_point`]). `None` with
+/// an origin that is not finite (those rays are walked one at a time).
+fn origin_corners<T: Real>(origins: impl Iterator<Item = T::V3>) -> Option<[[f64; 3]; 8]> {
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for o in origins {
+        let o = o.to_dvec3().to_array();
+        if o.iter().any(|x| !x.is_finite()) {
+            return None;
+        }
+        for k in 0..3 {
+            (lo[k], hi[k]) = (lo[k].min(o[k]), hi[k].max(o[k]));
+        }
     }
-    // The rays as the run rounds them.
-    let at_run = |v: glam::DVec3| T::V3::from_dvec3(v).to_dvec3().to_array();
-    sc.origins.clear();
-    sc.origins
-        .extend(sc.rays.iter().map(|(_, r)| at_run(r.origin)));
+    Some(std::array::from_fn(|c| {
+        std::array::from_fn(|k| if c >> k & 1 == 0 { lo[k] } else { hi[k] })
+    }))
+}
+
+/// The candidates of the beam towards `light` of the block's shadow rays, whose origins
+/// lie in the box with `corners` and whose ends miss a point light by at most `rho`,
+/// into `sc.ids` ([`lit_block`]); false when the rays go one at a time instead (a beam
+/// too wide). `T` is the run's precision, which rounds a directional light's direction.
+fn beam_of<T: Real>(
+    bvh: &crate::stages::render::bvh::Bvh,
+    light: &Light,
+    corners: &[[f64; 3]; 8],
+    rho: f64,
+    sc: &mut BlockScratch,
+) -> bool {
     let beam = match light.kind {
         LightKind::Point { location } | LightKind::Spot { location, .. } => {
-            sc.ends.clear();
-            sc.ends
-                .extend(sc.rays.iter().zip(&sc.origins).map(|((_, r), &o)| {
-                    let D = at_run(r.direction);
-                    (o, std::array::from_fn(|i| o[i] + D[i]))
-                }));
-            Beam::towards_point(location.to_array(), &sc.ends)
+            Beam::towards_point(location.to_array(), corners, rho)
         }
         LightKind::Directional { direction } => {
-            Beam::towards_direction(at_run(-direction), &sc.origins)
+            let D = T::V3::from_dvec3(-direction).to_dvec3().to_array();
+            Beam::towards_direction(D, corners)
         }
     };
     let Some(beam) = beam else {
         return false;
     };
-    bvh.in_beam(&beam, &sc.origins, &mut sc.ids, &mut sc.stack);
+    bvh.in_beam(&beam, corners, &mut sc.ids, &mut sc.stack);
     true
 }
 

@@ -7,10 +7,10 @@
 mod common;
 
 use common::*;
-use tracer::arch::Element;
+use tracer::arch::{Element, Isa};
 use tracer::precision::Vector3;
-use tracer::scene::Scene;
-use tracer::shading::{blocked, offset_distance, shadow_ray};
+use tracer::scene::{Light, LightKind, Scene};
+use tracer::shading::{blocked, faces_point, offset_distance, shadow_ray};
 use tracer::stages::camera::{ImagePlane, camera_frame};
 use tracer::stages::rays::direction_camera;
 use tracer::stages::render::bvh::{Bvh, MARGIN_ULPS};
@@ -128,6 +128,52 @@ fn no_acne_on_any_kind_of_object_far_from_the_origin() {
             assert_eq!(acne64, 0, "f64, {X:e}: acne on {kind}");
         }
     }
+}
+
+/// `faces_point`, where it decides, decides as `shadow_ray` does: on lights at every
+/// scale and distance, and on lights in the surface's plane up to a few ulps either side
+/// (where it must leave the decision to `shadow_ray`, and does so often).
+#[test]
+fn the_facing_test_without_a_square_root_is_the_shadow_rays() {
+    let mut rng = Rng(681);
+    let (mut decided, mut left) = (0, 0);
+    for case in 0..200_000 {
+        let unit = |rng: &mut Rng| {
+            glam::DVec3::new(
+                rng.uniform(-1.0, 1.0),
+                rng.uniform(-1.0, 1.0),
+                rng.uniform(-1.0, 1.0),
+            )
+            .normalize()
+        };
+        let N = unit(&mut rng);
+        let p = unit(&mut rng) * 10f64.powf(rng.uniform(-3.0, 6.0));
+        let dist = 10f64.powf(rng.uniform(-8.0, 8.0));
+        let mut t = unit(&mut rng) * dist;
+        if case % 2 == 0 {
+            // Into the tangent plane, then off it by a few ulps of the distance.
+            t -= N * t.dot(N);
+            t += N * (dist * f64::EPSILON * rng.uniform(-8.0, 8.0));
+        }
+        let light = Light {
+            kind: LightKind::Point { location: p + t },
+            color: glam::DVec3::ONE,
+            intensity: 1.0,
+        };
+        let location = p + t;
+        let sends = shadow_ray(p, N, 1e-9, &light).is_some();
+        match faces_point(N, location - p) {
+            Some(f) => {
+                assert_eq!(f, sends, "N {N:?} p {p:?} light {location:?}");
+                decided += 1;
+            }
+            None => left += 1,
+        }
+    }
+    assert!(
+        decided > 150_000 && left > 1_000,
+        "{decided} decided, {left} left"
+    );
 }
 
 #[test]
@@ -456,20 +502,30 @@ fn with_and_without_bvh<T: Element>(text: &str) -> (usize, usize) {
         }
     }
     let (hits, _) = trace(&rs, &plane, Kernel::Scalar, None, &|| {});
-    let shader = Shader::new(&rs, &plane, &hits, Kernel::Scalar);
-    let lit = shader.lit_colours().unwrap();
-    for (k, c) in lit.iter().enumerate() {
-        let (i, j) = (
-            (k % plane.X as usize) as u32,
-            plane.Y - 1 - (k / plane.X as usize) as u32,
-        );
-        let one = trace_pixel(&rs, &plane, i, j).rgb;
-        assert!(
-            c.map(f32::to_bits) == one.map(f32::to_bits),
-            "pixel ({i}, {j}): {c:?} from the blocks' beams, {one:?} alone"
-        );
+    for kernel in every_kernel() {
+        let shader = Shader::new(&rs, &plane, &hits, kernel);
+        let lit = shader.lit_colours().unwrap();
+        for (k, c) in lit.iter().enumerate() {
+            let (i, j) = (
+                (k % plane.X as usize) as u32,
+                plane.Y - 1 - (k / plane.X as usize) as u32,
+            );
+            let one = trace_pixel(&rs, &plane, i, j).rgb;
+            assert!(
+                c.map(f32::to_bits) == one.map(f32::to_bits),
+                "pixel ({i}, {j}): {c:?} from the blocks' beams ({kernel:?}), {one:?} alone"
+            );
+        }
     }
     (pixels, dark)
+}
+
+/// The teaching loop and the packet kernel on every instruction set this CPU has: the
+/// lit pass tests a block's shadow rays one at a time on the first, on lanes on the rest.
+fn every_kernel() -> Vec<Kernel> {
+    std::iter::once(Kernel::Scalar)
+        .chain(Isa::available().into_iter().map(Kernel::Packet))
+        .collect()
 }
 
 #[test]
@@ -749,22 +805,28 @@ fn beams_against_the_loop<T: Element>(text: &str, margin_ulps: f64) -> usize {
         margin_ulps,
     )));
     let (hits, _) = trace(&rs, &plane, Kernel::Scalar, None, &|| {});
-    let shader = Shader::new(&rs, &plane, &hits, Kernel::Scalar);
-    let lit = shader.lit_colours().unwrap();
     let x = plane.X as usize;
-    (0..lit.len())
-        .filter(|&k| {
-            let (i, j) = ((k % x) as u32, plane.Y - 1 - (k / x) as u32);
-            lit[k].map(f32::to_bits) != trace_pixel(&all, &plane, i, j).rgb.map(f32::to_bits)
+    let one: Vec<[f32; 3]> = (0..hits.t.len())
+        .map(|k| trace_pixel(&all, &plane, (k % x) as u32, plane.Y - 1 - (k / x) as u32).rgb)
+        .collect();
+    every_kernel()
+        .into_iter()
+        .map(|kernel| {
+            let shader = Shader::new(&rs, &plane, &hits, kernel);
+            let lit = shader.lit_colours().unwrap();
+            (0..lit.len())
+                .filter(|&k| lit[k].map(f32::to_bits) != one[k].map(f32::to_bits))
+                .count()
         })
-        .count()
+        .sum()
 }
 
 #[test]
 fn the_beams_lose_no_blocker_where_their_margins_decide() {
     // These scenes decide: with the beam's margins and slack set to 0 in `Bvh::in_beam`
     // (an edit of the source, measured once), this test fails, the beams losing the
-    // blockers of 132 pixels — mostly by `ρ`, the rounded direction missing the light by
+    // blockers of 190 pixel renders over the five kernels of an AVX-512 machine (the
+    // teaching loop and four instruction sets) — mostly by `ρ`, the rounded direction missing the light by
     // an ulp of 10⁵. With them, none (and none at 0, 10³ and 10⁴, measured on 200 scenes
     // each); and none with the BVH's margins at 0 units, where `ρ` alone covers these.
     let mut lost = 0;

@@ -204,6 +204,36 @@ proptest! {
         }
     }
 
+    /// And for rays from just off the sphere's surface (a shadow ray from its own hit, the
+    /// case of `sphere_hit`'s leaving shortcut), outward, inward and grazing, just inside
+    /// and just outside, at every scale.
+    #[test]
+    fn sphere_hit_is_the_stable_solve_from_the_surface(
+        c in (-1e4f32..1e4, -1e4f32..1e4, -1e4f32..1e4),
+        log_r in -3.0f32..3.0,
+        n in (-1.0f32..1.0, -1.0f32..1.0, -1.0f32..1.0),
+        d in (-1.0f32..1.0, -1.0f32..1.0, -1.0f32..1.0),
+        lift in -1e-5f32..1e-5,
+        graze in prop::bool::ANY,
+        t_min in prop::sample::select(vec![0.0f32, 1e-3]),
+    ) {
+        let (c, n, d) = (Vec3::new(c.0, c.1, c.2), Vec3::new(n.0, n.1, n.2), Vec3::new(d.0, d.1, d.2));
+        prop_assume!(n.length() > 1e-3 && d.length() > 1e-3);
+        let r = 10f32.powf(log_r);
+        let n = n.normalize();
+        let e = c + n * (r * (1.0 + lift));
+        // Grazing: the direction turned into the tangent plane, up to a hair.
+        let d = if graze { d - n * (d.dot(n) * (1.0 - lift)) } else { d };
+        prop_assume!(d.length() > 1e-6);
+        let full = sphere_stable::<f32>(e, d, c, r, t_min).t;
+        let fast = sphere_hit::<f32>(&SphereRay::new(e, d), c, r, t_min);
+        prop_assert_eq!(full.map(f32::to_bits), fast.map(f32::to_bits));
+        let (e, d, c) = (e.as_dvec3(), d.as_dvec3(), c.as_dvec3());
+        let full = sphere_stable::<f64>(e, d, c, f64::from(r), f64::from(t_min)).t;
+        let fast = sphere_hit::<f64>(&SphereRay::new(e, d), c, f64::from(r), f64::from(t_min));
+        prop_assert_eq!(full.map(f64::to_bits), fast.map(f64::to_bits));
+    }
+
     /// Stated bound: the stable hit point is within 32·ε·(|e| + |c| + 2R) of the sphere
     /// (ε = 2^-24): the rounding of the point itself (ε·|p|) plus a relative error of t
     /// of a few γ, times |t·D| ≤ |f| + R. And outside the tangency band the verdict is

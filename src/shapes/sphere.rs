@@ -390,15 +390,30 @@ pub type SphereSolver<T> =
 /// The sphere intersection of the project: the nearest root `t > t_min` of the stable
 /// form, or `None`. The renderer calls this.
 ///
-/// It returns exactly `sphere_stable_ray(ray, center, R, t_min).t`, with one shortcut
-/// for the common case of a line passing far from the sphere: when `|l|² > 4R²` and
-/// `|l|² > (4γ₁₆)²·|f|²`, then `|l| − R > |l|/2 > 2γ₁₆(|f| + 1.5|l|)`, so
-/// `h = (R − |l|)(R + |l|) < −2δh`: the full solve is certain to say "miss" (with a factor
-/// 2 to spare for the rounding of these squares), and the two square roots it would take
-/// are skipped. `tests/sphere.rs` checks the equality on random rays.
+/// It returns exactly `sphere_stable_ray(ray, center, R, t_min).t`, with two shortcuts:
+///
+/// 1. **Leaving.** A ray from outside the sphere moving away from it — the computed
+///    `c' = f·f − R² > 0` and `b = 2D·f > 0`, as the full solve computes them — has no
+///    root `t > 0`: with `b > 0` the solve takes `q = −½(b + √disc) < 0` (`√disc ≥ 0`;
+///    `+∞` or NaN stay non-positive or NaN), so `t₁ = q/a ≤ 0` and `t₀ = c'/q ≤ 0`
+///    (and the touching root `−b/2a < 0`): every sign is exact in IEEE arithmetic, so the
+///    full solve finds nothing above any `t_min ≥ 0`. This is a shadow ray leaving the
+///    sphere it starts on, the test every such ray makes of its own surface.
+/// 2. **Far miss.** For a line passing far from the sphere: when `|l|² > 4R²` and
+///    `|l|² > (4γ₁₆)²·|f|²`, then `|l| − R > |l|/2 > 2γ₁₆(|f| + 1.5|l|)`, so
+///    `h = (R − |l|)(R + |l|) < −2δh`: the full solve is certain to say "miss" (with a
+///    factor 2 to spare for the rounding of these squares).
+///
+/// Either skips the square roots and divisions of the full solve. `tests/sphere.rs`
+/// checks the equality on random rays, rays leaving the sphere from its surface among them.
 #[inline]
 pub fn sphere_hit<T: Real>(ray: &SphereRay<T>, center: T::V3, R: T, t_min: T) -> Option<T> {
     let f = ray.e - center;
+    // The full solve's b and c', by its expressions.
+    let (b, c) = (T::TWO * ray.D.dot(f), f.dot(f) - R * R);
+    if b > T::ZERO && c > T::ZERO && t_min >= T::ZERO {
+        return None;
+    }
     let l = f - ray.D_hat * f.dot(ray.D_hat);
     let ll = l.dot(l);
     let g = T::TWO * T::TWO * T::gamma_n(16);

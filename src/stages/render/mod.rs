@@ -771,7 +771,7 @@ pub struct Shader<'a, T: Real> {
 /// a wider block builds fewer beams, and keeps more candidates in each.
 const LIT_BLOCK: usize = 16;
 
-impl<'a, T: Real> Shader<'a, T> {
+impl<'a, T: Element> Shader<'a, T> {
     /// The shader of `hits`, traced from `scene` through `plane` by `kernel` (whose
     /// lanes, if any, it shades with).
     pub fn new(
@@ -812,6 +812,8 @@ impl<'a, T: Real> Shader<'a, T> {
         let n = x * self.plane.Y as usize;
         let start = std::time::Instant::now();
         let mut rgb = vec![[0.0f32; 3]; n];
+        // The packet kernel's instruction set tests the shadow rays on lanes too.
+        let lanes = self.packets.as_ref().map(|(isa, _)| *isa);
         // Blocks of LIT_BLOCK × LIT_BLOCK pixels, whose shadow rays towards each light go
         // through the BVH together (`shading::lit_block`); bands of LIT_BLOCK rows in
         // parallel.
@@ -837,7 +839,13 @@ impl<'a, T: Real> Shader<'a, T> {
                             }
                         }
                         let colours = &mut colours[..pixels.len()];
-                        crate::shading::lit_block(self.scene, self.plane.e, &pixels, colours);
+                        crate::shading::lit_block(
+                            self.scene,
+                            self.plane.e,
+                            &pixels,
+                            lanes,
+                            colours,
+                        );
                         for (dr, row) in colours.chunks(w).enumerate() {
                             let k = dr * x + c0;
                             rows[k..k + w].copy_from_slice(row);

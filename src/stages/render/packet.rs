@@ -192,6 +192,85 @@ impl<T: Real> BoxConst<T> {
     }
 }
 
+/// A sphere as a packet tests it ([`sphere_lanes`]): [`SphereConst`]'s numbers, one per
+/// lane — the same in every lane for rays from the eye ([`SphereLanes::splat`]), each
+/// lane's own for rays from their own origins ([`SphereLanes::from_origins`]).
+#[derive(Clone, Copy)]
+struct SphereLanes<L: Lanes> {
+    f: [L; 3],
+    R: L,
+    c: L,
+    four_RR: L,
+    g2ff: L,
+    len_f_R: L,
+}
+
+impl<L: Lanes> SphereLanes<L> {
+    /// The constants of rays from the eye, in every lane.
+    #[inline(always)]
+    fn splat(sc: &SphereConst<L::Elem>) -> Self {
+        let s = L::splat;
+        SphereLanes {
+            f: each3!(k => s(sc.f[k])),
+            R: s(sc.R),
+            c: s(sc.c),
+            four_RR: s(sc.four_RR),
+            g2ff: s(sc.g2ff),
+            len_f_R: s(sc.len_f_R),
+        }
+    }
+
+    /// The sphere `(center, R)` seen from each lane's origin `o`, by
+    /// [`SphereConst::new`]'s expressions lane by lane (`f = o − c`, `f·f` as
+    /// `x + y + z`, `|f| = √(f·f)`).
+    #[inline(always)]
+    fn from_origins(o: [L; 3], center: [L::Elem; 3], R: L::Elem) -> Self {
+        let s = L::splat;
+        let f: [L; 3] = each3!(k => o[k] - s(center[k]));
+        let ff = f[0] * f[0] + f[1] * f[1] + f[2] * f[2];
+        let two = L::Elem::TWO;
+        let g = two * two * L::Elem::gamma_n(16);
+        SphereLanes {
+            f,
+            R: s(R),
+            c: ff - s(R * R),
+            four_RR: s(two * two * R * R),
+            g2ff: s(g * g) * ff,
+            len_f_R: ff.sqrt() + s(R),
+        }
+    }
+}
+
+/// A box as a packet tests it ([`box_lanes`]): its planes relative to each lane's origin.
+#[derive(Clone, Copy)]
+struct BoxLanes<L: Lanes> {
+    lo_o: [L; 3],
+    hi_o: [L; 3],
+}
+
+impl<L: Lanes> BoxLanes<L> {
+    /// The planes relative to the eye, in every lane.
+    #[inline(always)]
+    fn splat(bc: &BoxConst<L::Elem>) -> Self {
+        let s = L::splat;
+        BoxLanes {
+            lo_o: each3!(k => s(bc.lo_o[k])),
+            hi_o: each3!(k => s(bc.hi_o[k])),
+        }
+    }
+
+    /// The planes of `b` relative to each lane's origin `o`: `x1 − o_x`, … as
+    /// [`BoxConst::new`] (and the slab functions) compute them.
+    #[inline(always)]
+    fn from_origins(o: [L; 3], b: &crate::stages::slab3d::BoxAt<L::Elem>) -> Self {
+        let s = L::splat;
+        BoxLanes {
+            lo_o: each3!(k => s(b.min[k]) - o[k]),
+            hi_o: each3!(k => s(b.max[k]) - o[k]),
+        }
+    }
+}
+
 /// The scene and camera of one render, prepared for the kernel.
 #[derive(Clone, Debug)]
 pub struct PacketScene<T: Real> {
@@ -413,16 +492,129 @@ pub fn trace_packet<L: Lanes>(
         }
         tested += 1;
         let t = if c.id < first_box {
-            sphere_lanes(&ps.spheres[c.id as usize], ps.gamma16, D, a, D_hat)
+            let sphere = SphereLanes::splat(&ps.spheres[c.id as usize]);
+            sphere_lanes(&sphere, ps.gamma16, D, a, D_hat)
         } else if c.id < first_placed {
             let b = &ps.boxes[(c.id - first_box) as usize];
-            box_lanes(b, ps.widen_far, inv, flip, zero, inf)
+            box_lanes(&BoxLanes::splat(b), ps.widen_far, inv, flip, zero, inf)
         } else {
             placed_lanes(ps, &ps.placed[(c.id - first_placed) as usize], D, zero, inf)
         };
         keep_nearest(t, c.id, &mut best, &mut best_id);
     }
     (best, best_id, tested)
+}
+
+/// A block's shadow rays towards one light, for the lanes ([`ShadowRays::run`]): each
+/// ray's origin and direction at the run's precision, by axis, and the objects the
+/// block's beam left ([`crate::shading::lit_block`]).
+pub struct ShadowRays<'a, T: Real> {
+    /// The scene.
+    pub scene: &'a RenderScene<T>,
+    /// The origins `o`, by axis: at least as many as `blocked` has rays, and a multiple
+    /// of [`MAX_LANES`] (the padding repeats a ray; its answers are dropped).
+    pub o: [&'a [T]; 3],
+    /// The directions `D_s`, by axis, as `o`.
+    pub D: [&'a [T]; 3],
+    /// The light's `t`: 1, or `+∞` for a directional light.
+    pub t_max: T,
+    /// The objects to ask, by id.
+    pub candidates: &'a [u32],
+    /// Out: per ray, whether one of the candidates is hit at `0 < t < t_max`.
+    pub blocked: &'a mut [bool],
+}
+
+// The lanes' nearest root is the first root `> 0`: the scalar tests' `t_min`.
+const _: () = assert!(crate::stages::sphere::T_MIN_PRIMARY == 0.0);
+
+impl<T: Real> LaneJob<T> for ShadowRays<'_, T> {
+    type Output = ();
+
+    /// Every ray's answer, a packet at a time: the ray set-up of [`SphereRay`] and
+    /// [`SlabRay`] on the lanes (only for the kinds among the candidates), then each
+    /// candidate's test — [`sphere_lanes`] and [`box_lanes`] with each lane's own origin,
+    /// [`placed_hit`] lane by lane — until every lane of the packet is blocked. Lane `k`
+    /// computes what [`crate::shading`]'s one-ray test computes for ray `k`, operation for
+    /// operation, so each answer is the teaching loop's (tested in `tests/shading.rs`).
+    ///
+    /// [`SphereRay`]: crate::shapes::sphere::SphereRay
+    /// [`SlabRay`]: crate::shapes::slab::SlabRay
+    #[inline(always)]
+    fn run<L: Lanes<Elem = T>>(self) {
+        let ShadowRays {
+            scene,
+            o,
+            D,
+            t_max,
+            candidates,
+            blocked,
+        } = self;
+        let s = L::splat;
+        let (zero, one, inf) = (s(T::ZERO), s(T::ONE), s(T::INFINITY));
+        let (ns, nb) = (scene.spheres.len() as u32, scene.boxes.len() as u32);
+        let spheres = candidates.iter().any(|&id| id < ns);
+        let boxes = candidates.iter().any(|&id| (ns..ns + nb).contains(&id));
+        let gamma16 = T::gamma_n(16);
+        let widen_far = T::ONE + T::TWO * T::gamma_n(3);
+        let t_max = s(t_max);
+        let w = L::WIDTH;
+        for start in (0..blocked.len()).step_by(w) {
+            let ol: [L; 3] = each3!(k => L::load(&o[k][start..]));
+            let Dl: [L; 3] = each3!(k => L::load(&D[k][start..]));
+            // SphereRay::new: a = D·D, D̂ = D·(1/√a); SlabRay::new: 1/D.
+            let a = Dl[0] * Dl[0] + Dl[1] * Dl[1] + Dl[2] * Dl[2];
+            let D_hat = if spheres {
+                let inv_len = one / a.sqrt();
+                each3!(k => Dl[k] * inv_len)
+            } else {
+                Dl
+            };
+            let inv = if boxes { each3!(k => one / Dl[k]) } else { Dl };
+            let flip = each3!(k => inv[k].sign_negative());
+            let mut hit = zero.lt(zero);
+            for &id in candidates {
+                let t = if id < ns {
+                    let sp = &scene.spheres[id as usize];
+                    let sl = SphereLanes::from_origins(ol, sp.center.to_array(), sp.radius);
+                    sphere_lanes(&sl, gamma16, Dl, a, D_hat)
+                } else if id < ns + nb {
+                    let bl = BoxLanes::from_origins(ol, &scene.boxes[(id - ns) as usize]);
+                    box_lanes(&bl, widen_far, inv, flip, zero, inf)
+                } else {
+                    placed_from_origins(&scene.placed[(id - ns - nb) as usize], ol, Dl)
+                };
+                hit = hit | t.lt(t_max);
+                if !(!hit).any() {
+                    break;
+                }
+            }
+            let mut lanes = [T::ZERO; MAX_LANES];
+            L::select(hit, one, zero).store(&mut lanes);
+            let n = w.min(blocked.len() - start);
+            for (b, x) in blocked[start..start + n].iter_mut().zip(lanes) {
+                *b = x == T::ONE;
+            }
+        }
+    }
+}
+
+/// [`placed_hit`] of each lane's ray from its own origin, `+∞` where it returns none.
+#[inline(always)]
+fn placed_from_origins<L: Lanes>(o: &PlacedAt<L::Elem>, ol: [L; 3], Dl: [L; 3]) -> L {
+    let mut v = [[L::Elem::ZERO; MAX_LANES]; 6];
+    for k in 0..3 {
+        ol[k].store(&mut v[k]);
+        Dl[k].store(&mut v[3 + k]);
+    }
+    let t_min = L::Elem::from_f64(crate::stages::sphere::T_MIN_PRIMARY);
+    let mut t = [L::Elem::INFINITY; MAX_LANES];
+    for lane in 0..L::WIDTH {
+        let at = |k: usize| <L::Elem as Real>::V3::new(v[k][lane], v[k + 1][lane], v[k + 2][lane]);
+        if let Some(x) = placed_hit(o, at(0), at(3), t_min) {
+            t[lane] = x;
+        }
+    }
+    L::load(&t)
 }
 
 /// [`placed_hit`] on every lane (the [`PlacedConst`] docs).
@@ -442,13 +634,20 @@ fn placed_lanes<L: Lanes>(
             let a = D1[0] * D1[0] + D1[1] * D1[1] + D1[2] * D1[2];
             let inv_len = s(L::Elem::ONE) / a.sqrt();
             let D_hat = each3!(k => D1[k] * inv_len);
-            sphere_lanes(sphere, ps.gamma16, D1, a, D_hat)
+            sphere_lanes(&SphereLanes::splat(sphere), ps.gamma16, D1, a, D_hat)
         }
         PlacedConst::Cube { inv, planes } => {
             let D1 = to_object_lanes(inv, D);
             let inv_D = each3!(k => s(L::Elem::ONE) / D1[k]);
             let flip = each3!(k => inv_D[k].sign_negative());
-            box_lanes(planes, ps.widen_far, inv_D, flip, zero, inf)
+            box_lanes(
+                &BoxLanes::splat(planes),
+                ps.widen_far,
+                inv_D,
+                flip,
+                zero,
+                inf,
+            )
         }
         PlacedConst::Scalar(o) => {
             let t_min = L::Elem::from_f64(crate::stages::sphere::T_MIN_PRIMARY);
@@ -517,7 +716,7 @@ fn keep_nearest<L: Lanes>(t: L, id: u32, best: &mut L, best_id: &mut L) {
 /// stable form, `+∞` where there is none.
 #[inline(always)]
 fn sphere_lanes<L: Lanes>(
-    sc: &SphereConst<L::Elem>,
+    sc: &SphereLanes<L>,
     gamma16: L::Elem,
     D: [L; 3],
     a: L,
@@ -525,23 +724,26 @@ fn sphere_lanes<L: Lanes>(
 ) -> L {
     let s = L::splat;
     let (zero, inf) = (s(L::Elem::ZERO), s(L::Elem::INFINITY));
-    let f = each3!(k => s(sc.f[k]));
+    let f = sc.f;
     // The closest-approach vector l = f − (f·D̂)D̂ and |l|².
     let fD_hat = f[0] * D_hat[0] + f[1] * D_hat[1] + f[2] * D_hat[2];
     let l: [L; 3] = each3!(k => f[k] - D_hat[k] * fD_hat);
     let ll = l[0] * l[0] + l[1] * l[1] + l[2] * l[2];
-    // Far-miss shortcut: |l|² > 4R² and |l|² > (4γ₁₆)²|f|² means a certain miss.
-    let far = ll.gt(s(sc.four_RR)) & ll.gt(s(sc.g2ff));
-    if !(!far).any() {
-        return inf;
-    }
     // Sphere quadratic coefficients: b = 2·D·f (c' is a constant of the sphere).
     let b = s(L::Elem::TWO) * (D[0] * f[0] + D[1] * f[1] + D[2] * f[2]);
-    let R = s(sc.R);
+    // sphere_hit's shortcuts: leaving the sphere from outside (b > 0, c' > 0: no root
+    // t > 0), and the far miss (|l|² > 4R² and |l|² > (4γ₁₆)²|f|²). The full solve gives
+    // +∞ on both; a packet whose every lane takes one is done.
+    let leaving = b.gt(zero) & sc.c.gt(zero);
+    let far = ll.gt(sc.four_RR) & ll.gt(sc.g2ff);
+    if !(!(far | leaving)).any() {
+        return inf;
+    }
+    let R = sc.R;
     // Discriminant from the closest approach: h = (R − |l|)(R + |l|), disc = 4a·h.
     let len_l = ll.sqrt();
     let h = (R - len_l) * (R + len_l);
-    let h_bound = s(gamma16) * (R + len_l) * (s(sc.len_f_R) + len_l);
+    let h_bound = s(gamma16) * (R + len_l) * (sc.len_f_R + len_l);
     let four_a = s(L::Elem::TWO) * s(L::Elem::TWO) * a;
     let disc = four_a * h;
     // No roots: the case is Miss (h < −δh), or a graze whose computed disc is negative.
@@ -550,7 +752,7 @@ fn sphere_lanes<L: Lanes>(
     let root = disc.sqrt();
     let half = s(L::Elem::HALF);
     let q = L::select(b.sign_negative(), (root - b) * half, -(b + root) * half);
-    let (t0, t1) = (s(sc.c) / q, q / a);
+    let (t0, t1) = (sc.c / q, q / a);
     let in_order = t0.le(t1);
     let (lo, hi) = (L::select(in_order, t0, t1), L::select(in_order, t1, t0));
     let touching = disc.eq(zero);
@@ -574,7 +776,7 @@ fn sphere_lanes<L: Lanes>(
 /// tnear` — the gap test already says miss, as the scalar verdict does.
 #[inline(always)]
 fn box_lanes<L: Lanes>(
-    bc: &BoxConst<L::Elem>,
+    bc: &BoxLanes<L>,
     widen_far: L::Elem,
     inv: [L; 3],
     flip: [L::Mask; 3],
@@ -604,7 +806,7 @@ struct SlabLanes<L: Lanes> {
 
 #[inline(always)]
 fn slabs_lanes<L: Lanes>(
-    bc: &BoxConst<L::Elem>,
+    bc: &BoxLanes<L>,
     inv: [L; 3],
     flip: [L::Mask; 3],
     inf: L,
@@ -618,7 +820,7 @@ fn slabs_lanes<L: Lanes>(
     };
     for k in 0..3 {
         // slab_interval_robust: near and far planes by the sign of 1/D.
-        let (lo, hi) = (s(bc.lo_o[k]), s(bc.hi_o[k]));
+        let (lo, hi) = (bc.lo_o[k], bc.hi_o[k]);
         let t1 = L::select(flip[k], hi, lo) * inv[k];
         let t2 = L::select(flip[k], lo, hi) * inv[k];
         // 0·∞ (origin on a plane, D = ±0) is NaN: no constraint from that plane.
@@ -909,7 +1111,7 @@ fn shade_packet<L: Lanes>(
         let bc = &ps.boxes[(first - spheres) as usize];
         let inv = each3!(k => one / D[k]);
         let flip = each3!(k => inv[k].sign_negative());
-        let slabs = slabs_lanes(bc, inv, flip, inf);
+        let slabs = slabs_lanes(&BoxLanes::splat(bc), inv, flip, inf);
         let inside = slabs.tnear.lt(zero);
         let axis = L::select(inside, slabs.far_axis, slabs.near_axis);
         // No axis (impossible for a hit, as D ≠ 0) is hit_face's fallback, face 0 (−X).

@@ -23,7 +23,8 @@
 //! and a placed object of its bounding box, for a sphere of its ball — the premise the
 //! primary rays' frustum test of a sphere's ball rests on too (point 1 of the BVH's
 //! module docs: a computed sphere hit lies within a few tens of `ε(|c − e| + R)` of the
-//! sphere). Grown by those margins, the greatest over the block's origins, and by `ρ`,
+//! sphere). Grown by those margins, the greatest over the block's origins (over the
+//! corners of their bounding box, which the caller passes instead), and by `ρ`,
 //! the bound meets the pyramid. Towards a directional light the segments are half-lines
 //! along the one rounded `D` all the block's rays share; the prism's sides are parallel
 //! to `D` up to their rounding, so a ray drifts out of them by a few `2⁻⁵³` of the
@@ -65,27 +66,26 @@ const ROUND_UP: f64 = 1.0 + 1.0 / (1u64 << 48) as f64;
 const PLANE_ROUNDING: f64 = 1.0 / (1u64 << 46) as f64;
 
 impl Beam {
-    /// The pyramid from a point light at `light` through the origins of its shadow rays,
-    /// `ends` holding each ray's origin `o` and its end `q = o + D` (the light, as the
-    /// run's rounded `D` reaches it). Its axis `a` is the mean direction from the light to
-    /// the origins; each origin `w = o − ℓ` has `A = w·b₁/w·a` and `B = w·b₂/w·a` across
-    /// it, and the four sides bound `A` and `B` to their least and greatest, the caps
-    /// `w·a` to `[0, max]`. `None` when an origin lies more than about 75° off the axis (the
-    /// pyramid would be too wide to cull) or is the light itself: the caller walks those
-    /// rays one at a time.
-    pub fn towards_point(light: [f64; 3], ends: &[([f64; 3], [f64; 3])]) -> Option<Beam> {
-        // The axis: the sum of the `w`, which for a tile's origins (neighbours, seen from
+    /// The pyramid from a point light at `light` through `points`: the rays' origins, or
+    /// any points whose convex hull holds them (the corners of their bounding box), and
+    /// `rho` the farthest any ray's end `q = o + D` (the light, as the run's rounded `D`
+    /// reaches it) lies from the light. Its axis `a` is the mean direction from the light
+    /// to the points; each point `w = x − ℓ` has `A = w·b₁/w·a` and `B = w·b₂/w·a` across
+    /// it, and the four sides bound `A` and `B` to their least and greatest, the caps `w·a`
+    /// to `[0, max]`. A point of the hull has `A`, `B` and `w·a` within those of the points
+    /// (`A` and `B`, ratios of linear functions with `w·a > 0`, have their extremes over a
+    /// polytope at its vertices; `w·a` is linear), so the pyramid holds every origin.
+    /// `None` when a point lies more than about 75° off the axis (the pyramid would be too
+    /// wide to cull) or is the light itself: the caller walks those rays one at a time.
+    pub fn towards_point(light: [f64; 3], points: &[[f64; 3]], rho: f64) -> Option<Beam> {
+        // The axis: the sum of the `w`, which for a tile's points (neighbours, seen from
         // the light within a few degrees of each other) is as good as the mean of the unit
-        // `w` and costs no square root a ray.
+        // `w` and costs no square root a point.
         let mut axis = [0.0; 3];
-        let mut rho2: f64 = 0.0;
-        for (o, q) in ends {
+        for o in points {
             let w = sub(*o, light);
             axis = std::array::from_fn(|k| axis[k] + w[k]);
-            let miss = sub(*q, light);
-            rho2 = rho2.max(dot(miss, miss));
         }
-        let rho = rho2.sqrt();
         let a = unit(axis);
         if a.iter().any(|x| !x.is_finite()) {
             return None;
@@ -96,7 +96,7 @@ impl Beam {
             (f64::INFINITY, f64::NEG_INFINITY),
             0.0f64,
         );
-        for (o, _) in ends {
+        for o in points {
             let w = sub(*o, light);
             let z = dot(w, a);
             // z > |w|/4, squared: within arccos(1/4) ≈ 75.5° of the axis (an origin at
@@ -133,9 +133,11 @@ impl Beam {
     }
 
     /// The prism along `D` (towards a directional light, the rounded direction all the
-    /// tile's shadow rays share) through the rays' `origins`: two pairs of sides parallel
-    /// to `D` bounding the origins across it, and a near cap behind the nearest origin
-    /// along it. `None` for no origins or a `D` of zero or non-finite length.
+    /// tile's shadow rays share) through the rays' `origins` (or points whose convex hull
+    /// holds them: each plane's distance is linear, so its extremes are at the points):
+    /// two pairs of sides parallel to `D` bounding the points across it, and a near cap
+    /// behind the nearest along it. `None` for no points or a `D` of zero or non-finite
+    /// length.
     pub fn towards_direction(D: [f64; 3], origins: &[[f64; 3]]) -> Option<Beam> {
         let r = *origins.first()?;
         let d = unit(D);
@@ -207,9 +209,10 @@ fn across(a: [f64; 3]) -> ([f64; 3], [f64; 3]) {
 }
 
 impl Bvh {
-    /// The objects that may block a shadow ray of `beam` from one of `origins`: those
-    /// whose bound, grown by the margin of [`Bvh::along_ray_from`] for the worst of the
-    /// origins and by the beam's slack, is inside every plane of the beam (the module
+    /// The objects that may block a shadow ray of `beam` from an origin in the convex hull
+    /// of `origins`: those whose bound, grown by the margin of [`Bvh::along_ray_from`] for
+    /// the worst of the points (its origin term `|e − o| + |o|` is convex in `o`, so no
+    /// point of the hull is worse than the worst vertex) and by the beam's slack, is inside every plane of the beam (the module
     /// docs derive why no blocker is left out), into `out` in the walk's order. `stack` is
     /// scratch space.
     pub fn in_beam(
