@@ -126,7 +126,7 @@ pub fn faces_point(N: glam::DVec3, t: glam::DVec3) -> Option<bool> {
 }
 
 /// `2ᵏ` as an `f64`, for `−1022 ≤ k ≤ 1023`.
-const fn two_to(k: i32) -> f64 {
+pub const fn two_to(k: i32) -> f64 {
     f64::from_bits(((1023 + k) as u64) << 52)
 }
 
@@ -386,6 +386,39 @@ const BEAM_MIN_RAYS: usize = 2;
 /// A camera ray's direction `D` and its nearest hit `(t, id)`, if any.
 pub type CameraHit<T> = (<T as Real>::V3, Option<(T, usize)>);
 
+/// A thread's room for [`lit_block`], reused block after block: the block's surfaces,
+/// their lights' bits, their shadow rays' origins and one light's rays.
+pub struct LitScratch<T: Real> {
+    surfaces: Vec<Option<(Surface, usize)>>,
+    masks: Vec<u64>,
+    starts: Vec<Start<T>>,
+    rays: BlockRays<T>,
+}
+
+impl<T: Real> LitScratch<T> {
+    /// Room for blocks of up to `pixels` pixels (more grow it).
+    pub fn new(pixels: usize) -> Self {
+        LitScratch {
+            surfaces: Vec::with_capacity(pixels),
+            masks: Vec::with_capacity(pixels),
+            starts: Vec::with_capacity(pixels),
+            rays: BlockRays::with_room(pixels),
+        }
+    }
+}
+
+/// Where a block's hit sends its shadow rays from ([`lit_block`]): its pixel `k`, `p` and
+/// `N`, and the origin `o = p + N·δ` (the same towards every light: [`shadow_ray`]'s
+/// expression) in `f64` and at the run's precision.
+#[derive(Clone, Copy)]
+struct Start<T: Real> {
+    k: usize,
+    p: glam::DVec3,
+    N: glam::DVec3,
+    o: glam::DVec3,
+    oT: T::V3,
+}
+
 /// A block's shadow rays towards one light ([`lit_block`]): each one's pixel in the
 /// block, and its origin and direction at the run's precision, by axis (room for a block
 /// and the lanes' padding, written in place).
@@ -410,8 +443,9 @@ impl<T: Real> BlockRays<T> {
         }
     }
 
+    /// Write a ray in the next place, not yet counted.
     #[inline]
-    fn push(&mut self, k: usize, o: T::V3, D: T::V3) {
+    fn put(&mut self, k: usize, o: T::V3, D: T::V3) {
         let r = self.n;
         self.pixel[r] = k;
         let (o, D) = (o.to_array(), D.to_array());
@@ -419,6 +453,12 @@ impl<T: Real> BlockRays<T> {
             self.o[axis][r] = o[axis];
             self.D[axis][r] = D[axis];
         }
+    }
+
+    /// Add a ray.
+    #[inline]
+    fn push(&mut self, k: usize, o: T::V3, D: T::V3) {
+        self.put(k, o, D);
         self.n += 1;
     }
 
@@ -457,69 +497,73 @@ pub fn lit_block<T: Element>(
     e: T::V3,
     pixels: &[CameraHit<T>],
     lanes: Option<Isa>,
+    scratch: &mut LitScratch<T>,
     out: &mut [[f32; 3]],
 ) {
-    let surfaces: Vec<Option<(Surface, usize)>> = pixels
-        .iter()
-        .map(|&(D, hit)| {
-            hit.map(|(t, id)| {
-                let N = crate::stages::render::hit_normal(scene, e, D, t, id);
-                (Surface::at(scene, e, D, t, id, N), id)
-            })
+    let LitScratch {
+        surfaces,
+        masks,
+        starts,
+        rays,
+    } = scratch;
+    surfaces.clear();
+    surfaces.extend(pixels.iter().map(|&(D, hit)| {
+        hit.map(|(t, id)| {
+            let N = crate::stages::render::hit_normal(scene, e, D, t, id);
+            (Surface::at(scene, e, D, t, id, N), id)
         })
-        .collect();
-    let mut masks = vec![0u64; pixels.len()];
+    }));
+    masks.clear();
+    masks.resize(pixels.len(), 0);
     let start = std::time::Instant::now();
     let mut sent = 0;
-    // Each hit's shadow-ray origin `o = p + N·δ`, the same towards every light
-    // (`shadow_ray`'s expression), and at the run's precision.
-    let starts: Vec<(usize, &Surface, glam::DVec3, T::V3)> = surfaces
-        .iter()
-        .enumerate()
-        .filter_map(|(k, s)| {
-            let (s, _) = s.as_ref()?;
-            let o = s.p + s.N * s.delta;
-            Some((k, s, o, T::V3::from_dvec3(o)))
+    starts.clear();
+    starts.extend(surfaces.iter().enumerate().filter_map(|(k, s)| {
+        let (s, _) = s.as_ref()?;
+        let o = s.p + s.N * s.delta;
+        Some(Start {
+            k,
+            p: s.p,
+            N: s.N,
+            o,
+            oT: T::V3::from_dvec3(o),
         })
-        .collect();
-    let corners = origin_corners::<T>(starts.iter().map(|st| st.3));
-    let mut rays = BlockRays::<T>::with_room(pixels.len());
+    }));
+    let corners = origin_corners::<T>(starts.iter().map(|st| st.oT));
+    // The surface of a start, for the rare rays decided in full.
+    let surface = |k: usize| surfaces[k].as_ref().map(|(s, _)| s);
+    if rays.pixel.len() < pixels.len() {
+        *rays = BlockRays::with_room(pixels.len());
+    }
     BLOCK.with_borrow_mut(|sc| {
         for (index, light) in scene.lights.iter().enumerate() {
             rays.n = 0;
-            // How far the rounded ends `o + D` miss a point light (the beam's `ρ`).
-            let mut rho2: f64 = 0.0;
             // The rays `shadow_ray` sends (`Surface::towards` for a spot's cone), each
             // from its `o` along `D` at the run's precision.
             match light.kind {
                 LightKind::Point { location } => {
-                    for &(k, s, o, oT) in &starts {
-                        let sends = faces_point(s.N, location - s.p)
-                            .unwrap_or_else(|| shadow_ray(s.p, s.N, s.delta, light).is_some());
-                        if sends {
-                            let D = T::V3::from_dvec3(location - o);
-                            let miss = oT.to_dvec3() + D.to_dvec3() - location;
-                            rho2 = rho2.max(miss.length_squared());
-                            rays.push(k, oT, D);
-                        }
+                    for &Start { k, p, N, o, oT } in starts.iter() {
+                        let sends = faces_point(N, location - p).unwrap_or_else(|| {
+                            surface(k).is_some_and(|s| shadow_ray(p, N, s.delta, light).is_some())
+                        });
+                        // Written either way, kept when sent: no branch to mispredict.
+                        rays.put(k, oT, T::V3::from_dvec3(location - o));
+                        rays.n += usize::from(sends);
                     }
                 }
                 LightKind::Directional { direction } => {
                     let L = (-direction).normalize_or_zero();
                     let D = T::V3::from_dvec3(-direction);
-                    for &(k, s, _, oT) in &starts {
-                        if s.N.dot(L) > 0.0 {
+                    for &Start { k, N, oT, .. } in starts.iter() {
+                        if N.dot(L) > 0.0 {
                             rays.push(k, oT, D);
                         }
                     }
                 }
-                LightKind::Spot { location, .. } => {
-                    for &(k, s, _, oT) in &starts {
-                        if let (Some(ray), _) = s.towards(light) {
-                            let D = T::V3::from_dvec3(ray.direction);
-                            let miss = oT.to_dvec3() + D.to_dvec3() - location;
-                            rho2 = rho2.max(miss.length_squared());
-                            rays.push(k, oT, D);
+                LightKind::Spot { .. } => {
+                    for &Start { k, oT, .. } in starts.iter() {
+                        if let Some((Some(ray), _)) = surface(k).map(|s| s.towards(light)) {
+                            rays.push(k, oT, T::V3::from_dvec3(ray.direction));
                         }
                     }
                 }
@@ -541,7 +585,7 @@ pub fn lit_block<T: Element>(
                     Ok(())
                 }
                 Some(bvh) if n >= BEAM_MIN_RAYS => match &corners {
-                    Some(c) if beam_of::<T>(bvh, light, c, rho2.sqrt(), sc) => Ok(()),
+                    Some(c) if beam_of::<T>(bvh, light, c, sc) => Ok(()),
                     _ => Err(bvh),
                 },
                 Some(bvh) => Err(bvh),
@@ -585,7 +629,7 @@ pub fn lit_block<T: Element>(
         });
     }
     let background = scene.background;
-    for ((c, s), mask) in out.iter_mut().zip(&surfaces).zip(masks) {
+    for ((c, s), &mut mask) in out.iter_mut().zip(surfaces.iter()).zip(masks) {
         *c = match s {
             Some((s, id)) => lit_steps(scene, s, *id, None, scene.depth, 1.0, Some(mask))
                 .as_vec3()
@@ -615,21 +659,43 @@ fn origin_corners<T: Real>(origins: impl Iterator<Item = T::V3>) -> Option<[[f64
     }))
 }
 
+/// How far the end `q = o + D` of a shadow ray towards a point light at `light` can
+/// miss it (the beam's `ρ`), for any origin `o` in the box with `corners`, `o` and `D`
+/// rounded to the run's precision `T`: a bound, not a measurement.
+///
+/// Per axis, with `o` the `f64` origin and `d = ℓ ⊖ o` its `f64` direction,
+/// `|o_T + D_T − ℓ| ≤ |o_T − o| + |D_T − d| + |d − (ℓ − o)| ≤ u|o| + (u(1 + 2⁻⁵³) + 2⁻⁵³)|ℓ − o|`
+/// (`u` the unit roundoff of `T`), and `|o| ≤ |o_T|/(1 − u)`, `|ℓ − o| ≤ |ℓ − o_T| + u|o|`:
+/// below `(2u + 2⁻⁵²)(|o_T| + |ℓ − o_T|)(1 + 3u)`. Over the box each term is at most its
+/// greatest at a corner (both are convex in `o_T`), and `√3` for the length is below the
+/// factor 2 used, which also covers the `(1 + 3u)` and this bound's own rounding.
+fn rho_bound<T: Real>(light: glam::DVec3, corners: &[[f64; 3]; 8]) -> f64 {
+    let (mut o, mut to_light) = (0.0f64, 0.0f64);
+    for c in corners {
+        for k in 0..3 {
+            o = o.max(c[k].abs());
+            to_light = to_light.max((light[k] - c[k]).abs());
+        }
+    }
+    2.0 * (2.0 * T::UNIT_ROUNDOFF + two_to(-52)) * (o + to_light)
+}
+
 /// The candidates of the beam towards `light` of the block's shadow rays, whose origins
-/// lie in the box with `corners` and whose ends miss a point light by at most `rho`,
-/// into `sc.ids` ([`lit_block`]); false when the rays go one at a time instead (a beam
-/// too wide). `T` is the run's precision, which rounds a directional light's direction.
+/// lie in the box with `corners`, into `sc.ids` ([`lit_block`]); false when the rays go
+/// one at a time instead (a beam too wide). `T` is the run's precision, which rounds the
+/// rays' directions ([`rho_bound`]).
 fn beam_of<T: Real>(
     bvh: &crate::stages::render::bvh::Bvh,
     light: &Light,
     corners: &[[f64; 3]; 8],
-    rho: f64,
     sc: &mut BlockScratch,
 ) -> bool {
     let beam = match light.kind {
-        LightKind::Point { location } | LightKind::Spot { location, .. } => {
-            Beam::towards_point(location.to_array(), corners, rho)
-        }
+        LightKind::Point { location } | LightKind::Spot { location, .. } => Beam::towards_point(
+            location.to_array(),
+            corners,
+            rho_bound::<T>(location, corners),
+        ),
         LightKind::Directional { direction } => {
             let D = T::V3::from_dvec3(-direction).to_dvec3().to_array();
             Beam::towards_direction(D, corners)

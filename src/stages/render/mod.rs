@@ -825,6 +825,7 @@ impl<'a, T: Element> Shader<'a, T> {
                     let h = rows.len() / x;
                     let mut pixels = Vec::with_capacity(LIT_BLOCK * LIT_BLOCK);
                     let mut colours = vec![[0.0f32; 3]; LIT_BLOCK * LIT_BLOCK];
+                    let mut scratch = crate::shading::LitScratch::new(LIT_BLOCK * LIT_BLOCK);
                     for c0 in (0..x).step_by(LIT_BLOCK) {
                         let w = LIT_BLOCK.min(x - c0);
                         pixels.clear();
@@ -844,6 +845,7 @@ impl<'a, T: Element> Shader<'a, T> {
                             self.plane.e,
                             &pixels,
                             lanes,
+                            &mut scratch,
                             colours,
                         );
                         for (dr, row) in colours.chunks(w).enumerate() {
