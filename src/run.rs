@@ -815,17 +815,19 @@ fn run_render<T: Element>(
             "primary_shadow_seconds": primary_shadow_seconds(&rays),
             "primary_shadow_mrays_per_second":
                 rays.primary_shadow as f64 / primary_shadow_seconds(&rays).max(1e-9) / 1e6,
-            "note": "the lit pass of a lit shading (phong, blinn_phong): every pixel's colour, \
+            "note": format!("the lit pass of a lit shading (phong, blinn_phong): every pixel's colour, \
                      its shadow rays (one a light facing the surface) and its reflected and \
                      refracted rays; seconds and Mrays/s count that pass, with its shading, \
                      not the primary trace. primary_shadow: the shadow rays from the camera \
-                     rays' hits, which blocks of 16 x 16 pixels send together towards each light \
+                     rays' hits, which blocks of {b} x {b} pixels send together towards each light \
                      (a beam walked once through the shadow BVH, then each ray tests the \
                      objects it left, on the packet kernel's lanes a packet of rays at a time); \
                      their seconds are their own time (setting the rays up from the hits, the \
                      beams, the walks and the tests, not the shading), summed over the threads and divided by \
                      their number; reflected and refracted rays and their shadow rays go one \
                      at a time",
+                b = render::LIT_BLOCK
+            ),
         })),
         "note": "seconds: bvh_build = building the BVH (0 without one); hit_buffers = allocating the \
                  per-pixel t and object id (8 or 12 bytes a pixel) and faulting their pages in, on \

@@ -15,7 +15,7 @@ use tracer::stages::camera::{ImagePlane, camera_frame};
 use tracer::stages::rays::direction_camera;
 use tracer::stages::render::bvh::{Bvh, MARGIN_ULPS};
 use tracer::stages::render::{
-    Kernel, RenderScene, Shader, closest_hit, hit_normal, trace, trace_pixel,
+    Kernel, LIT_BLOCK, RenderScene, Shader, closest_hit, hit_normal, trace, trace_pixel,
 };
 
 /// For every pixel that hits, and every light that faces the hit: whether its shadow
@@ -474,7 +474,8 @@ fn crowded(seed: u64, X: f64) -> String {
 
 /// The lit colour of every pixel with the scene's shadow BVH, and over every object, one
 /// pixel at a time; and the render's lit pass, whose blocks of pixels send their shadow
-/// rays together through beams (`shading::lit_block`), the same bits.
+/// rays together through beams (`shading::lit_block`), the same bits — on every kernel,
+/// in blocks of 3 × 3 pixels and of the render's own size.
 fn with_and_without_bvh<T: Element>(text: &str) -> (usize, usize) {
     let scene = Scene::parse("crowded", text).unwrap();
     let c = &scene.camera;
@@ -502,8 +503,11 @@ fn with_and_without_bvh<T: Element>(text: &str) -> (usize, usize) {
         }
     }
     let (hits, _) = trace(&rs, &plane, Kernel::Scalar, None, &|| {});
-    for kernel in every_kernel() {
-        let shader = Shader::new(&rs, &plane, &hits, kernel);
+    for (kernel, block) in every_kernel()
+        .into_iter()
+        .flat_map(|k| [(k, 3), (k, LIT_BLOCK)])
+    {
+        let shader = Shader::with_lit_blocks(&rs, &plane, &hits, kernel, block);
         let lit = shader.lit_colours().unwrap();
         for (k, c) in lit.iter().enumerate() {
             let (i, j) = (
@@ -513,7 +517,7 @@ fn with_and_without_bvh<T: Element>(text: &str) -> (usize, usize) {
             let one = trace_pixel(&rs, &plane, i, j).rgb;
             assert!(
                 c.map(f32::to_bits) == one.map(f32::to_bits),
-                "pixel ({i}, {j}): {c:?} from the blocks' beams ({kernel:?}), {one:?} alone"
+                "pixel ({i}, {j}): {c:?} from the blocks' beams ({kernel:?}, {block} × {block}), {one:?} alone"
             );
         }
     }
@@ -788,10 +792,11 @@ fn lights_on_spheres(seed: u64, X: f64) -> String {
     t
 }
 
-/// The pixels whose lit colour from the render's lit pass (its blocks' beams, through a
-/// shadow BVH built with margins of `margin_ulps`) differs from the loop's over every
-/// object, one pixel at a time.
-fn beams_against_the_loop<T: Element>(text: &str, margin_ulps: f64) -> usize {
+/// The pixels whose lit colour from the render's lit pass (its blocks' beams, blocks of
+/// `block` × `block` pixels, through a shadow BVH built with margins of `margin_ulps`)
+/// differs from the loop's over every object, one pixel at a time, summed over every
+/// kernel.
+fn beams_against_the_loop<T: Element>(text: &str, margin_ulps: f64, block: usize) -> usize {
     let scene = Scene::parse("lights_on_spheres", text).unwrap();
     let c = &scene.camera;
     let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
@@ -812,7 +817,7 @@ fn beams_against_the_loop<T: Element>(text: &str, margin_ulps: f64) -> usize {
     every_kernel()
         .into_iter()
         .map(|kernel| {
-            let shader = Shader::new(&rs, &plane, &hits, kernel);
+            let shader = Shader::with_lit_blocks(&rs, &plane, &hits, kernel, block);
             let lit = shader.lit_colours().unwrap();
             (0..lit.len())
                 .filter(|&k| lit[k].map(f32::to_bits) != one[k].map(f32::to_bits))
@@ -823,18 +828,22 @@ fn beams_against_the_loop<T: Element>(text: &str, margin_ulps: f64) -> usize {
 
 #[test]
 fn the_beams_lose_no_blocker_where_their_margins_decide() {
-    // These scenes decide: with the beam's margins and slack set to 0 in `Bvh::in_beam`
-    // (an edit of the source, measured once), this test fails, the beams losing the
-    // blockers of 190 pixel renders over the five kernels of an AVX-512 machine (the
-    // teaching loop and four instruction sets) — mostly by `ρ`, the rounded direction missing the light by
-    // an ulp of 10⁵. With them, none (and none at 0, 10³ and 10⁴, measured on 200 scenes
-    // each); and none with the BVH's margins at 0 units, where `ρ` alone covers these.
+    // These scenes decide, in blocks of 2 × 2 pixels, whose beams are tight: with the
+    // beam's margins and slack set to 0 in `Bvh::in_beam` (an edit of the source,
+    // measured once), this test fails, the beams losing the blockers of 270 pixel renders
+    // over the five kernels of an AVX-512 machine (the teaching loop and four instruction
+    // sets) — mostly by `ρ`, the rounded direction missing the light by an ulp of 10⁵.
+    // The render's own blocks (LIT_BLOCK, whose beams go through the corners of the box
+    // around their origins) lost none that way. With the margins, none; and none with the
+    // BVH's margins at 0 units, where `ρ` alone covers these.
     let mut lost = 0;
     for seed in 0..100 {
         let text = lights_on_spheres(seed, 1e5);
-        lost += beams_against_the_loop::<f32>(&text, MARGIN_ULPS);
-        lost += beams_against_the_loop::<f64>(&text, MARGIN_ULPS);
-        lost += beams_against_the_loop::<f32>(&lights_on_spheres(seed, 1e5), 0.0);
+        for block in [2, LIT_BLOCK] {
+            lost += beams_against_the_loop::<f32>(&text, MARGIN_ULPS, block);
+            lost += beams_against_the_loop::<f64>(&text, MARGIN_ULPS, block);
+            lost += beams_against_the_loop::<f32>(&text, 0.0, block);
+        }
     }
     assert_eq!(lost, 0, "the beams lost the blockers of {lost} pixels");
 }

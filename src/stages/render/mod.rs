@@ -764,12 +764,15 @@ pub struct Shader<'a, T: Real> {
     lit_cost: Option<(crate::shading::RayCounts, f64)>,
 }
 
-/// The side of a block of pixels whose shadow rays the lit pass sends together: 16. The
+/// The side of a block of pixels whose shadow rays the lit pass sends together: 32. The
 /// colours do not depend on it. Measured on `benches/lit_vs_mitsuba.py`'s scene (100
-/// spheres, 3 lights, 1920 × 1080, f32, 2 threads; the best 3 of 8 runs of the shadow
-/// rays' own time): 4 × 4 took 44 ms, 8 × 8 35 ms, 16 × 16 33–34 ms, 32 × 32 35 ms —
-/// a wider block builds fewer beams, and keeps more candidates in each.
-const LIT_BLOCK: usize = 16;
+/// spheres, 3 lights, 1920 × 1080, f32, packet kernel on AVX-512, 2 threads; the fastest
+/// of 15 runs of the shadow rays' own time, twice): 16 × 16 took 8.3 and 9.9 ms, 32 × 32
+/// 7.5 and 7.9 ms, 64 × 64 8.3 and 8.2 ms; by instruction count (`valgrind
+/// --tool=callgrind`, AVX2, one thread) the blocks' light loop took 357 M instructions
+/// at 8 × 8, 270 M at 16 × 16 and 260 M at 32 × 32. A wider block builds fewer beams
+/// (8 corners and a walk each, whatever its size), and keeps more candidates in each.
+pub const LIT_BLOCK: usize = 32;
 
 impl<'a, T: Element> Shader<'a, T> {
     /// The shader of `hits`, traced from `scene` through `plane` by `kernel` (whose
@@ -779,6 +782,19 @@ impl<'a, T: Element> Shader<'a, T> {
         plane: &'a ImagePlane<T>,
         hits: &'a Hits<T>,
         kernel: Kernel,
+    ) -> Self {
+        Self::with_lit_blocks(scene, plane, hits, kernel, LIT_BLOCK)
+    }
+
+    /// [`Shader::new`], with the lit pass's blocks `block` × `block` pixels (at least 1)
+    /// instead of [`LIT_BLOCK`]: the same colours, with other beams (for the tests of
+    /// their margins, which small blocks make tight).
+    pub fn with_lit_blocks(
+        scene: &'a RenderScene<T>,
+        plane: &'a ImagePlane<T>,
+        hits: &'a Hits<T>,
+        kernel: Kernel,
+        block: usize,
     ) -> Self {
         Shader {
             scene,
@@ -795,7 +811,7 @@ impl<'a, T: Element> Shader<'a, T> {
             lit: None,
             lit_cost: None,
         }
-        .lit_once()
+        .lit_once(block.max(1))
     }
 
     /// For a lit shading, the rays its lit pass sent and the seconds it took.
@@ -804,7 +820,7 @@ impl<'a, T: Element> Shader<'a, T> {
     }
 
     /// For a lit shading, every pixel's colour, in parallel.
-    fn lit_once(mut self) -> Self {
+    fn lit_once(mut self, block: usize) -> Self {
         if !matches!(self.scene.shading, Shading::Phong | Shading::BlinnPhong) {
             return self;
         }
@@ -814,20 +830,20 @@ impl<'a, T: Element> Shader<'a, T> {
         let mut rgb = vec![[0.0f32; 3]; n];
         // The packet kernel's instruction set tests the shadow rays on lanes too.
         let lanes = self.packets.as_ref().map(|(isa, _)| *isa);
-        // Blocks of LIT_BLOCK × LIT_BLOCK pixels, whose shadow rays towards each light go
-        // through the BVH together (`shading::lit_block`); bands of LIT_BLOCK rows in
+        // Blocks of `block` × `block` pixels, whose shadow rays towards each light go
+        // through the BVH together (`shading::lit_block`); bands of `block` rows in
         // parallel.
         let ((), rays) = crate::shading::count_rays(|| {
-            rgb.par_chunks_mut(x * LIT_BLOCK)
+            rgb.par_chunks_mut(x * block)
                 .enumerate()
                 .for_each(|(band, rows)| {
-                    let r0 = band * LIT_BLOCK;
+                    let r0 = band * block;
                     let h = rows.len() / x;
-                    let mut pixels = Vec::with_capacity(LIT_BLOCK * LIT_BLOCK);
-                    let mut colours = vec![[0.0f32; 3]; LIT_BLOCK * LIT_BLOCK];
-                    let mut scratch = crate::shading::LitScratch::new(LIT_BLOCK * LIT_BLOCK);
-                    for c0 in (0..x).step_by(LIT_BLOCK) {
-                        let w = LIT_BLOCK.min(x - c0);
+                    let mut pixels = Vec::with_capacity(block * block);
+                    let mut colours = vec![[0.0f32; 3]; block * block];
+                    let mut scratch = crate::shading::LitScratch::new(block * block);
+                    for c0 in (0..x).step_by(block) {
+                        let w = block.min(x - c0);
                         pixels.clear();
                         for r in r0..r0 + h {
                             for i in c0..c0 + w {
