@@ -815,6 +815,10 @@ fn run_render<T: Element>(
             "primary_shadow_seconds": primary_shadow_seconds(&rays),
             "primary_shadow_mrays_per_second":
                 rays.primary_shadow as f64 / primary_shadow_seconds(&rays).max(1e-9) / 1e6,
+            "primary_shadow_trace_seconds": per_thread(rays.primary_shadow_trace_nanos),
+            "primary_shadow_trace_mrays_per_second": rays.primary_shadow as f64
+                / per_thread(rays.primary_shadow_trace_nanos).max(1e-9)
+                / 1e6,
             "note": format!("the lit pass of a lit shading (phong, blinn_phong): every pixel's colour, \
                      its shadow rays (one a light facing the surface) and its reflected and \
                      refracted rays; seconds and Mrays/s count that pass, with its shading, \
@@ -824,7 +828,8 @@ fn run_render<T: Element>(
                      objects it left, on the packet kernel's lanes a packet of rays at a time); \
                      their seconds are their own time (setting the rays up from the hits, the \
                      beams, the walks and the tests, not the shading), summed over the threads and divided by \
-                     their number; reflected and refracted rays and their shadow rays go one \
+                     their number; primary_shadow_trace: the part of that after the rays were set up \
+                     (origins, directions, whether the light faces the hit): the beams, walks and tests; reflected and refracted rays and their shadow rays go one \
                      at a time",
                 b = render::LIT_BLOCK
             ),
@@ -881,12 +886,17 @@ fn run_render<T: Element>(
     let line = match shader.lit_cost() {
         Some((rays, seconds)) => format!(
             "{line} · lit {seconds:.3} s: {} shadow and {} secondary rays = {:.1} Mrays/s \
-             (the camera hits' shadow rays alone: {:.3} s = {:.1} Mrays/s)",
+             (the camera hits' shadow rays alone: {:.3} s = {:.1} Mrays/s, {:.3} s = {:.1} Mrays/s \
+             after their set-up)",
             rays.shadow,
             rays.secondary,
             (rays.shadow + rays.secondary) as f64 / seconds.max(1e-9) / 1e6,
             primary_shadow_seconds(&rays),
             rays.primary_shadow as f64 / primary_shadow_seconds(&rays).max(1e-9) / 1e6,
+            per_thread(rays.primary_shadow_trace_nanos),
+            rays.primary_shadow as f64
+                / per_thread(rays.primary_shadow_trace_nanos).max(1e-9)
+                / 1e6,
         ),
         None => line,
     };
@@ -897,7 +907,12 @@ fn run_render<T: Element>(
 /// summed over the threads), over the thread count: their share of the lit pass's wall
 /// clock, were the threads kept equally busy.
 fn primary_shadow_seconds(rays: &crate::shading::RayCounts) -> f64 {
-    rays.primary_shadow_nanos as f64 / 1e9 / rayon::current_num_threads() as f64
+    per_thread(rays.primary_shadow_nanos)
+}
+
+/// Nanoseconds summed over the threads, as seconds over the thread count.
+fn per_thread(nanos: u64) -> f64 {
+    nanos as f64 / 1e9 / rayon::current_num_threads() as f64
 }
 
 /// A progress bar on stderr for long runs, counting image rows over every per-pixel pass

@@ -303,10 +303,15 @@ pub struct RayCounts {
     /// Of the shadow rays, those from the camera rays' hits, which blocks of pixels trace
     /// together ([`lit_block`]).
     pub primary_shadow: u64,
-    /// The time those took (building the beams, walking them through the BVH and
-    /// testing the candidates, or walking a ray alone), in nanoseconds summed over the
-    /// threads: not a count, and not the same from run to run.
+    /// The time those took (setting them up from the hits, building the beams, walking
+    /// them through the BVH and testing the candidates, or walking a ray alone), in
+    /// nanoseconds summed over the threads: not a count, and not the same from run to run.
     pub primary_shadow_nanos: u64,
+    /// Of that time, the part after the rays were set up (their origins, directions and
+    /// whether the light faces the hit): building the beams, walking them and testing
+    /// the candidates — what a trace of given rays costs. Nanoseconds summed over the
+    /// threads.
+    pub primary_shadow_trace_nanos: u64,
 }
 
 std::thread_local! {
@@ -317,6 +322,7 @@ std::thread_local! {
             secondary: 0,
             primary_shadow: 0,
             primary_shadow_nanos: 0,
+            primary_shadow_trace_nanos: 0,
         })
     };
 }
@@ -341,6 +347,8 @@ impl std::ops::Add for RayCounts {
             secondary: self.secondary + o.secondary,
             primary_shadow: self.primary_shadow + o.primary_shadow,
             primary_shadow_nanos: self.primary_shadow_nanos + o.primary_shadow_nanos,
+            primary_shadow_trace_nanos: self.primary_shadow_trace_nanos
+                + o.primary_shadow_trace_nanos,
         }
     }
 }
@@ -517,6 +525,7 @@ pub fn lit_block<T: Element>(
     masks.resize(pixels.len(), 0);
     let start = std::time::Instant::now();
     let mut sent = 0;
+    let mut traced = std::time::Duration::ZERO;
     starts.clear();
     starts.extend(surfaces.iter().enumerate().filter_map(|(k, s)| {
         let (s, _) = s.as_ref()?;
@@ -573,6 +582,7 @@ pub fn lit_block<T: Element>(
                 continue;
             }
             sent += n as u64;
+            let trace_start = std::time::Instant::now();
             let t_max = match light.kind {
                 LightKind::Directional { .. } => f64::INFINITY,
                 _ => 1.0,
@@ -616,6 +626,7 @@ pub fn lit_block<T: Element>(
                     rays.blocked[r] = sc.ids.iter().any(|&id| probe.blocked_by(scene, id));
                 }
             }
+            traced += trace_start.elapsed();
             for (&k, &b) in rays.pixel[..n].iter().zip(&rays.blocked[..n]) {
                 masks[k] |= u64::from(b) << index;
             }
@@ -625,6 +636,7 @@ pub fn lit_block<T: Element>(
         add_counts(RayCounts {
             primary_shadow: sent,
             primary_shadow_nanos: start.elapsed().as_nanos() as u64,
+            primary_shadow_trace_nanos: traced.as_nanos() as u64,
             ..RayCounts::default()
         });
     }
