@@ -10,7 +10,9 @@ tracer (`--stage render --shading phong`, the release binary) is run twice:
 `render.json` gives the primary rays' Mrays/s and the lit pass's rays and seconds. The
 shadow-ray rate is the depth-0 lit pass's shadow rays over its seconds (the shading of
 every hit is in those seconds too: a lower bound of the rays' own rate), and, beside it,
-over their own time (`primary_shadow_seconds`: the blocks' beams, walks and tests); the secondary
+over their own time (`primary_shadow_seconds`: the rays' set-up from the hits, the blocks'
+beams, walks and tests), and over the part after the set-up (`primary_shadow_trace_seconds`:
+the beams, walks and tests of given rays); the secondary
 rate is the depth-1 pass's extra rays (reflected, and their shadow rays) over its extra
 seconds.
 
@@ -138,6 +140,7 @@ def main():
     primary = d0["mrays_per_second"]
     shadow = d0["lit"]["shadow_rays"] / d0["lit"]["seconds"] / 1e6
     own = d0["lit"]["primary_shadow_mrays_per_second"]
+    traced = d0["lit"]["primary_shadow_trace_mrays_per_second"]
     extra_rays = (d1["lit"]["shadow_rays"] + d1["lit"]["secondary_rays"]) - d0["lit"]["shadow_rays"]
     extra_seconds = d1["lit"]["seconds"] - d0["lit"]["seconds"]
     secondary = extra_rays / max(extra_seconds, 1e-9) / 1e6
@@ -150,12 +153,13 @@ def main():
           f"{d0['precision']}, {d0['threads']} threads, kernel {d0['kernel']['name']} {d0['kernel']['isa']}; {vs_mitsuba.cpu_name()}")
     print(f"tracer primary rays            {primary:8.1f} Mrays/s")
     print(f"tracer shadow rays (depth 0)   {shadow:8.1f} Mrays/s  ({d0['lit']['shadow_rays']} rays in {d0['lit']['seconds']:.3f} s, shading included)")
-    print(f"tracer shadow rays, own time   {own:8.1f} Mrays/s  ({d0['lit']['primary_shadow_rays']} rays in {d0['lit']['primary_shadow_seconds']:.4f} s: beams, walks and tests)")
+    print(f"tracer shadow rays, own time   {own:8.1f} Mrays/s  ({d0['lit']['primary_shadow_rays']} rays in {d0['lit']['primary_shadow_seconds']:.4f} s: set-up, beams, walks and tests)")
+    print(f"tracer shadow rays, traced     {traced:8.1f} Mrays/s  (the same rays in {d0['lit']['primary_shadow_trace_seconds']:.4f} s: beams, walks and tests, after their set-up)")
     print(f"tracer secondary (depth 1)     {secondary:8.1f} Mrays/s  ({extra_rays} more rays in {extra_seconds:.3f} s)")
     print(f"tracer, all rays at depth 1    {tracer_rate:8.1f} Mrays/s  ({tracer_rays} rays)")
     print(f"Mitsuba path, max_depth 2      {mitsuba_rate:8.1f} Mrays/s  ({mitsuba_rays} rays in {seconds:.3f} s)")
     print(f"ratio, all rays                {tracer_rate / mitsuba_rate:8.2f}x")
-    print(f"shadow / primary               {shadow / primary:8.3f}  (own time: {own / primary:.3f})")
+    print(f"shadow / primary               {shadow / primary:8.3f}  (own time: {own / primary:.3f}; traced: {traced / primary:.3f})")
     return 0
 
 
