@@ -564,7 +564,10 @@ pub fn lit_block<T: Element>(
                     let L = (-direction).normalize_or_zero();
                     let D = T::V3::from_dvec3(-direction);
                     for &Start { k, N, oT, .. } in starts.iter() {
-                        if N.dot(L) > 0.0 {
+                        // `shadow_ray`'s test as it is written: no ray at `N·L ≤ 0` (so a
+                        // NaN would send one).
+                        let NL = N.dot(L);
+                        if NL > 0.0 || NL.is_nan() {
                             rays.push(k, oT, D);
                         }
                     }
@@ -680,7 +683,9 @@ fn origin_corners<T: Real>(origins: impl Iterator<Item = T::V3>) -> Option<[[f64
 /// (`u` the unit roundoff of `T`), and `|o| ≤ |o_T|/(1 − u)`, `|ℓ − o| ≤ |ℓ − o_T| + u|o|`:
 /// below `(2u + 2⁻⁵²)(|o_T| + |ℓ − o_T|)(1 + 3u)`. Over the box each term is at most its
 /// greatest at a corner (both are convex in `o_T`), and `√3` for the length is below the
-/// factor 2 used, which also covers the `(1 + 3u)` and this bound's own rounding.
+/// factor 2 used, which also covers the `(1 + 3u)` and this bound's own rounding. Those
+/// relative bounds fail only where a rounding lands among the subnormals, erring there by
+/// at most half their spacing (`2⁻¹⁵⁰` in `f32`): the `2⁻¹²⁰` added covers three such.
 fn rho_bound<T: Real>(light: glam::DVec3, corners: &[[f64; 3]; 8]) -> f64 {
     let (mut o, mut to_light) = (0.0f64, 0.0f64);
     for c in corners {
@@ -689,7 +694,7 @@ fn rho_bound<T: Real>(light: glam::DVec3, corners: &[[f64; 3]; 8]) -> f64 {
             to_light = to_light.max((light[k] - c[k]).abs());
         }
     }
-    2.0 * (2.0 * T::UNIT_ROUNDOFF + two_to(-52)) * (o + to_light)
+    2.0 * (2.0 * T::UNIT_ROUNDOFF + two_to(-52)) * (o + to_light) + two_to(-120)
 }
 
 /// The candidates of the beam towards `light` of the block's shadow rays, whose origins
