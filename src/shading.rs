@@ -376,8 +376,8 @@ struct Scratch {
     stack: Vec<u32>,
 }
 
-/// A thread's scratch space for [`lit_block`]'s beams, reused block after block (apart
-/// from [`Scratch`], which the rays it walks one at a time borrow meanwhile).
+/// [`lit_block`]'s room for a beam's walk ([`LitScratch`]; the rays it walks one at a
+/// time use [`Scratch`]).
 #[derive(Default)]
 struct BlockScratch {
     /// The beam's candidates.
@@ -395,12 +395,13 @@ const BEAM_MIN_RAYS: usize = 2;
 pub type CameraHit<T> = (<T as Real>::V3, Option<(T, usize)>);
 
 /// A thread's room for [`lit_block`], reused block after block: the block's surfaces,
-/// their lights' bits, their shadow rays' origins and one light's rays.
+/// their lights' bits, their shadow rays' origins, one light's rays and its beam's walk.
 pub struct LitScratch<T: Real> {
     surfaces: Vec<Option<(Surface, usize)>>,
     masks: Vec<u64>,
     starts: Vec<Start<T>>,
     rays: BlockRays<T>,
+    beams: BlockScratch,
 }
 
 impl<T: Real> LitScratch<T> {
@@ -411,6 +412,7 @@ impl<T: Real> LitScratch<T> {
             masks: Vec::with_capacity(pixels),
             starts: Vec::with_capacity(pixels),
             rays: BlockRays::with_room(pixels),
+            beams: BlockScratch::default(),
         }
     }
 }
@@ -513,6 +515,7 @@ pub fn lit_block<T: Element>(
         masks,
         starts,
         rays,
+        beams,
     } = scratch;
     surfaces.clear();
     surfaces.extend(pixels.iter().map(|&(D, hit)| {
@@ -544,7 +547,8 @@ pub fn lit_block<T: Element>(
     if rays.pixel.len() < pixels.len() {
         *rays = BlockRays::with_room(pixels.len());
     }
-    BLOCK.with_borrow_mut(|sc| {
+    {
+        let sc = &mut *beams;
         for (index, light) in scene.lights.iter().enumerate() {
             rays.n = 0;
             // The rays `shadow_ray` sends (`Surface::towards` for a spot's cone), each
@@ -634,7 +638,7 @@ pub fn lit_block<T: Element>(
                 masks[k] |= u64::from(b) << index;
             }
         }
-    });
+    }
     if sent > 0 {
         add_counts(RayCounts {
             primary_shadow: sent,
@@ -655,8 +659,7 @@ pub fn lit_block<T: Element>(
 }
 
 /// The corners of the box around the block's shadow-ray `origins` at the run's
-/// precision: a
-/// beam through them holds every ray of the block ([`Beam::towards_point`]). `None` with
+/// precision: a beam through them holds every ray of the block ([`Beam::towards_point`]). `None` with
 /// an origin that is not finite (those rays are walked one at a time).
 fn origin_corners<T: Real>(origins: impl Iterator<Item = T::V3>) -> Option<[[f64; 3]; 8]> {
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
@@ -728,9 +731,6 @@ fn beam_of<T: Real>(
 std::thread_local! {
     /// This thread's [`Scratch`].
     static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
-    /// This thread's [`BlockScratch`].
-    static BLOCK: std::cell::RefCell<BlockScratch> =
-        std::cell::RefCell::new(BlockScratch::default());
 }
 
 /// A spot light's fall-off towards `L` (unit, from the hit to the light): 0 outside its
