@@ -24,10 +24,15 @@ pub struct Served {
 impl Served {
     /// Start `tracer serve --port 0` with `args` in `dir`, and wait for its URL.
     fn start(dir: &Path, args: &[&str]) -> Served {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_tracer"))
-            .arg("serve")
-            .args(["--port", "0"])
-            .args(args)
+        let mut command = Command::new(env!("CARGO_BIN_EXE_tracer"));
+        command.arg("serve").args(["--port", "0"]).args(args);
+        Served::start_command(dir, command)
+    }
+
+    /// Start `command` (a `tracer serve --port 0`, perhaps through a shell that `exec`s
+    /// it) in `dir`, and wait for its URL.
+    fn start_command(dir: &Path, mut command: Command) -> Served {
+        let mut child = command
             .current_dir(dir)
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
@@ -123,8 +128,8 @@ fn send_then(port: u16, raw: &[u8], half_close: bool) -> (u16, Vec<u8>) {
     (status, body)
 }
 
-/// Send `raw` and read the answer's status line only (a refused request's connection is
-/// left open by the server).
+/// Send `raw` and read the answer's status line only (not the rest of a refused
+/// request).
 fn status_of(port: u16, raw: &[u8]) -> u16 {
     let mut s = TcpStream::connect(("127.0.0.1", port)).unwrap();
     s.set_read_timeout(Some(std::time::Duration::from_secs(30)))
@@ -344,9 +349,14 @@ fn it_serves_nothing_outside_the_run_and_holds_against_bad_requests() {
         tracer::serve::MAX_BODY + 1
     );
     assert_eq!(status_of(s.port, big.as_bytes()), 413);
-    // On any request, a claimed length tiny_http would allocate whole to discard (2⁶³
-    // bytes aborted the process; 2⁶⁴ − 1 panicked a worker): 413, and the server goes on.
-    for length in ["9223372036854775807", "18446744073709551615"] {
+    // On any request, a claimed length past any allocation (2⁶³ bytes aborted the process
+    // of the HTTP crate used before; 2⁶⁴ − 1 panicked a worker), or past a u64: 413, and
+    // the server goes on.
+    for length in [
+        "9223372036854775807",
+        "18446744073709551615",
+        "99999999999999999999999999",
+    ] {
         for path in ["/api/state", "/api/render"] {
             let raw = format!("GET {path} HTTP/1.1\r\nHost: x\r\nContent-Length: {length}\r\n\r\n");
             assert_eq!(status_of(s.port, raw.as_bytes()), 413, "{path} {length}");
@@ -357,8 +367,8 @@ fn it_serves_nothing_outside_the_run_and_holds_against_bad_requests() {
         assert_eq!(status_of(s.port, raw.as_bytes()), 413);
     }
     assert_eq!(get(s.port, "/api/state").0, 200);
-    // Twelve clients that send half a scene and wait hold threads of their own, not the
-    // workers: the page is still answered.
+    // Twelve clients that send half a scene and wait hold connections of their own, not
+    // the turns to be answered: the page is still answered.
     let stalled: Vec<TcpStream> = (0..12)
         .map(|_| {
             let mut c = TcpStream::connect(("127.0.0.1", s.port)).unwrap();
@@ -391,6 +401,150 @@ fn it_serves_nothing_outside_the_run_and_holds_against_bad_requests() {
             assert_eq!(body, expected);
         }
     }
+}
+
+/// A raw connection to the server on `port`, its reads bounded by 30 s.
+fn connect(port: u16) -> TcpStream {
+    let c = TcpStream::connect(("127.0.0.1", port)).unwrap();
+    c.set_read_timeout(Some(std::time::Duration::from_secs(30)))
+        .unwrap();
+    c
+}
+
+/// Everything the server sends on `c` until it closes: its status and whole answer.
+fn answer_of(mut c: TcpStream) -> (u16, String) {
+    let mut answer = Vec::new();
+    let _ = c.read_to_end(&mut answer);
+    let text = String::from_utf8_lossy(&answer).into_owned();
+    let status = text
+        .split(' ')
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0);
+    (status, text)
+}
+
+/// How many threads the process `pid` has now.
+#[cfg(target_os = "linux")]
+fn threads(pid: u32) -> usize {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("Threads:"))
+        .and_then(|n| n.trim().parse().ok())
+        .unwrap()
+}
+
+/// Poll `ok` every 50 ms for up to `seconds`: whether it came true.
+fn eventually(seconds: u64, mut ok: impl FnMut() -> bool) -> bool {
+    let until = std::time::Instant::now() + std::time::Duration::from_secs(seconds);
+    while std::time::Instant::now() < until {
+        if ok() {
+            return true;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    ok()
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn what_a_client_holds_is_bounded_and_given_back() {
+    use tracer::serve::http::{HEAD_TIMEOUT, MAX_CONNECTIONS, MAX_HEAD};
+    let dir = tempfile::tempdir().unwrap();
+    let s = Served::start(
+        dir.path(),
+        &["--scene", repo("scenes/tiny.toml").to_str().unwrap()],
+    );
+    let pid = s.child.id();
+    assert_eq!(get(s.port, "/").0, 200);
+    // Once that request's connection has lingered its last (at most a second).
+    std::thread::sleep(tracer::serve::http::LINGER + std::time::Duration::from_millis(500));
+    let idle_threads = threads(pid);
+    // A header line that never ends: 431 once the head passes its cap, not a buffer
+    // that grows with what the client sends.
+    let mut c = connect(s.port);
+    c.write_all(b"GET / HTTP/1.1\r\nX-Long: ").unwrap();
+    let line = vec![b'a'; 4 * MAX_HEAD];
+    // The server may stop reading (and close) before all of it is written.
+    let _ = c.write_all(&line);
+    assert_eq!(answer_of(c).0, 431);
+    // So does a head of many short lines.
+    let mut c = connect(s.port);
+    let _ = c.write_all(format!("GET / HTTP/1.1\r\n{}", "A: b\r\n".repeat(MAX_HEAD)).as_bytes());
+    assert_eq!(answer_of(c).0, 431);
+    // Fifty bodies refused by their length: each connection is answered 413 and closed,
+    // and its thread ends (the HTTP crate used before kept both, for good).
+    for _ in 0..50 {
+        let mut c = connect(s.port);
+        let raw = "POST /api/render HTTP/1.1\r\nHost: x\r\nContent-Length: 99999999999\r\n\r\n";
+        c.write_all(raw.as_bytes()).unwrap();
+        let (status, _) = answer_of(c);
+        assert_eq!(status, 413);
+    }
+    assert!(
+        eventually(5, || threads(pid) <= idle_threads),
+        "{} threads after the refusals, {idle_threads} before",
+        threads(pid)
+    );
+    // Connections that send nothing, to the cap: one more is answered 503 at once, while
+    // the page waits for them...
+    let start = std::time::Instant::now();
+    let idle: Vec<TcpStream> = (0..MAX_CONNECTIONS).map(|_| connect(s.port)).collect();
+    // (each is being read once its thread runs)
+    assert!(eventually(10, || threads(pid) >= idle_threads + MAX_CONNECTIONS));
+    let (status, text) = answer_of(connect(s.port));
+    assert_eq!(status, 503, "{text}");
+    // ...until their time to send a head is up: then each is answered 408 and closed,
+    // and the page is answered again.
+    for c in idle {
+        let (status, text) = answer_of(c);
+        assert_eq!(status, 408, "{text}");
+    }
+    assert!(start.elapsed() >= HEAD_TIMEOUT);
+    assert!(eventually(5, || get(s.port, "/api/state").0 == 200));
+    assert!(eventually(5, || threads(pid) <= idle_threads));
+    // A head sent slowly, a byte a second, gets 408 at the same deadline, not one a read.
+    let mut c = connect(s.port);
+    let start = std::time::Instant::now();
+    let mut sent = 0;
+    let slow = b"GET /api/state HTTP/1.1\r\nHost: x\r\nX-Pad: aaaaaaaaaaaaaaaaaaaaaaaaaa\r\n\r\n";
+    while start.elapsed() < HEAD_TIMEOUT + std::time::Duration::from_secs(2) && sent < slow.len() {
+        if c.write_all(&slow[sent..sent + 1]).is_err() {
+            break;
+        }
+        sent += 1;
+        std::thread::sleep(std::time::Duration::from_millis(500));
+    }
+    assert!(
+        sent < slow.len(),
+        "the whole head went through, a byte at a time"
+    );
+    assert_eq!(answer_of(c).0, 408);
+}
+
+#[cfg(unix)]
+#[test]
+fn out_of_file_descriptors_it_waits_and_answers_again() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut command = Command::new("sh");
+    // 40 descriptors: room for the render of a tiny scene and a few connections.
+    command.args([
+        "-c",
+        "ulimit -n 40 && exec \"$0\" serve --port 0 --scene \"$1\"",
+        env!("CARGO_BIN_EXE_tracer"),
+        repo("scenes/tiny.toml").to_str().unwrap(),
+    ]);
+    let s = Served::start_command(dir.path(), command);
+    assert_eq!(get(s.port, "/api/state").0, 200);
+    // More connections than descriptors: those past the limit wait unaccepted.
+    let held: Vec<TcpStream> = (0..80).map(|_| connect(s.port)).collect();
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    drop(held);
+    // Once they close, it accepts and answers again (the HTTP crate used before ended
+    // its accepting thread at the first failed accept, and answered nothing more).
+    assert!(eventually(10, || get(s.port, "/api/state").0 == 200));
+    assert_eq!(get(s.port, "/api/trace?i=1&j=1").0, 200);
 }
 
 #[test]
@@ -874,4 +1028,67 @@ fn in_a_browser_the_page_shows_the_traces_numbers_and_the_scenes_errors() {
         .filter(|e| e["level"] == "SEVERE")
         .collect();
     assert!(severe.is_empty(), "console errors: {severe:?}");
+}
+
+#[test]
+fn the_bounds_docs_serve_md_states_are_the_servers() {
+    use tracer::serve::http::*;
+    let page = std::fs::read_to_string(repo("docs/serve.md")).unwrap();
+    let row = |what: &str| {
+        page.lines()
+            .find(|l| l.trim_start().starts_with(&format!("| {what} |")))
+            .unwrap_or_else(|| panic!("no row {what:?} in docs/serve.md"))
+            .to_string()
+    };
+    let mib = |n: u64| n >> 20;
+    let cases = [
+        ("connections open at once", format!("| {MAX_CONNECTIONS} |")),
+        (
+            "requests answered at once (traces, files, renders)",
+            format!("| {MAX_ANSWERING} |"),
+        ),
+        (
+            "a request head (request line and header lines)",
+            format!("| {} KiB, {MAX_HEADERS} lines |", MAX_HEAD >> 10),
+        ),
+        (
+            "the time to send the head",
+            format!("| {} s from connecting |", HEAD_TIMEOUT.as_secs()),
+        ),
+        (
+            "a body",
+            format!(
+                "| {} MiB + {} KiB,",
+                mib(tracer::scene::MAX_SCENE_BYTES as u64),
+                (tracer::serve::MAX_BODY - tracer::scene::MAX_SCENE_BYTES) >> 10
+            ),
+        ),
+        (
+            "bodies over 64 KiB being read",
+            format!("| {} KiB being", SMALL_BODY >> 10).replace("| ", "over "),
+        ),
+        (
+            "the time to send a body",
+            format!("| {} s + 1 s per MiB |", HEAD_TIMEOUT.as_secs()),
+        ),
+        (
+            "the time to take an answer",
+            format!("| {} s + 1 s per MiB |", WRITE_TIMEOUT.as_secs()),
+        ),
+        (
+            "a refused body still arriving",
+            format!(
+                "| {} MiB read and dropped, for {} s |",
+                mib(LINGER_BYTES),
+                LINGER.as_secs()
+            ),
+        ),
+    ];
+    for (what, says) in cases {
+        assert!(
+            row(what).contains(&says),
+            "{what}: {:?} lacks {says:?}",
+            row(what)
+        );
+    }
 }

@@ -15,15 +15,13 @@
 //! and a larger one is refused with 413 before it is read; the scene caps are the
 //! command line's. One render runs at a time: a second request to render while one runs
 //! gets 503. Only the files the last render wrote are served, by name from a list, so no
-//! path reaches outside the run's directory. Malformed HTTP gets 400 (from
-//! `tiny_http`) and the server goes on. Ctrl-C (SIGINT) removes the scratch directory
-//! with every file in it and ends with exit 130, as any run does
-//! ([`crate::output::temporaries`]).
-//!
-//! `tiny_http` reads a request's header lines without a bound of its own; on loopback
-//! only the user's own programs can reach the server.
+//! path reaches outside the run's directory. Malformed HTTP gets 400 and the server goes
+//! on; the connections, their requests' heads and bodies, and the time a client may take
+//! are bounded ([`http`]). Ctrl-C (SIGINT) removes the scratch directory with every file
+//! in it and ends with exit 130, as any run does ([`crate::output::temporaries`]).
 
-use std::io::Read as _;
+pub mod http;
+
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, PoisonError};
 
@@ -33,6 +31,7 @@ use crate::precision::PrecisionChoice;
 use crate::run::Config;
 use crate::scene::PixelAt;
 use crate::stages::Stage;
+use http::{Body, Method, Request, Response};
 
 /// The page, its script and its style, served as they are (no build step, nothing
 /// fetched from elsewhere).
@@ -42,10 +41,6 @@ const STYLE: &str = include_str!("page.css");
 
 /// The largest request body read: a scene at its cap, plus 64 KiB.
 pub const MAX_BODY: usize = crate::scene::MAX_SCENE_BYTES + (64 << 10);
-
-/// Worker threads answering requests without a body: a click's trace need not wait for
-/// a render (requests with a body, a render, get a thread each).
-const WORKERS: usize = 8;
 
 /// `tracer serve`'s settings.
 #[derive(Clone, Debug)]
@@ -127,49 +122,20 @@ pub fn run(config: &ServeConfig) -> Result<()> {
         drawing: Mutex::new(()),
         root,
     });
-    let server = tiny_http::Server::http(("127.0.0.1", config.port)).map_err(|e| {
+    let listener = std::net::TcpListener::bind(("127.0.0.1", config.port)).map_err(|e| {
         Error::Input(format!(
             "error: tracer serve: cannot listen on 127.0.0.1:{}: {e}",
             config.port
         ))
     })?;
-    let port = server
-        .server_addr()
-        .to_ip()
-        .map_or(config.port, |a| a.port());
+    let port = listener.local_addr().map_or(config.port, |a| a.port());
     println!("tracer serve: http://127.0.0.1:{port}/ (Ctrl-C stops it)");
-    let server = Arc::new(server);
-    let workers: Vec<_> = (0..WORKERS)
-        .map(|_| {
-            let (server, shared) = (Arc::clone(&server), Arc::clone(&shared));
-            std::thread::spawn(move || {
-                for request in server.incoming_requests() {
-                    // A request with a body is answered on a thread of its own: a client
-                    // that sends half a body and waits then holds that thread, not one of
-                    // the workers that answer the page.
-                    if request
-                        .body_length()
-                        .is_some_and(|n| n > 0 && n <= MAX_BODY)
-                        || request.method() == &tiny_http::Method::Post
-                    {
-                        let shared = Arc::clone(&shared);
-                        // Without a thread to be had, the request is dropped with the
-                        // closure, and tiny_http answers it 500.
-                        let _ = std::thread::Builder::new()
-                            .name("tracer-serve-body".into())
-                            .spawn(move || answer(&shared, request));
-                        continue;
-                    }
-                    answer(&shared, request);
-                }
-            })
-        })
-        .collect();
-    for w in workers {
-        let _ = w.join();
-    }
-    drop(scratch);
-    Ok(())
+    // The scratch directory goes with the process: Ctrl-C's handler removes it
+    // ([`crate::output::temporaries`]), and `serve` answers until then.
+    let _scratch = scratch;
+    http::serve(&listener, MAX_BODY, move |request| {
+        reply_to(&shared, request)
+    })
 }
 
 /// A finished render: its files, size, summary line and warnings.
@@ -213,49 +179,23 @@ fn render(name: &str, text: &[u8], out: &Path) -> Result<Rendered> {
     })
 }
 
-/// An HTTP response: status, content type, body.
-type Reply = (u16, &'static str, Vec<u8>);
-
-fn json_reply(status: u16, v: &serde_json::Value) -> Reply {
-    (status, "application/json", v.to_string().into_bytes())
+/// A JSON answer.
+fn json_reply(status: u16, v: &serde_json::Value) -> Response {
+    bytes_reply(status, "application/json", v.to_string().into_bytes())
 }
 
-fn error_reply(status: u16, message: &str) -> Reply {
-    json_reply(status, &serde_json::json!({ "error": message }))
+/// An answer of `bytes`.
+fn bytes_reply(status: u16, content_type: &'static str, bytes: Vec<u8>) -> Response {
+    Response {
+        status,
+        content_type,
+        attachment: false,
+        body: Body::Bytes(bytes),
+    }
 }
 
-/// Answer one request (a worker's loop body); a failed write (the client gone) is
-/// dropped.
-fn answer(shared: &Shared, mut request: tiny_http::Request) {
-    // A body longer than the cap is refused before anything else. tiny_http discards an
-    // unread body when the request is dropped, into one buffer of the length the client
-    // claimed (a claim of 2⁶³ bytes aborts the process); so the 413 is written through
-    // `upgrade`, and the connection, with its unread body, is left unread and unclosed
-    // (`forget`): a thread and a socket per such request, not the server.
-    if request.body_length().is_some_and(|n| n > MAX_BODY) {
-        let (_, kind, body) = error_reply(
-            413,
-            &format!("a scene is at most {} bytes", crate::scene::MAX_SCENE_BYTES),
-        );
-        let header = tiny_http::Header::from_bytes("Content-Type", kind).expect("an ASCII header");
-        let response = tiny_http::Response::from_data(body)
-            .with_status_code(413)
-            .with_header(header);
-        std::mem::forget(request.upgrade("tracer-refused", response));
-        return;
-    }
-    let reply = reply_to(shared, &mut request);
-    let (status, kind, body) = reply;
-    let header = tiny_http::Header::from_bytes("Content-Type", kind).expect("an ASCII header");
-    let mut response = tiny_http::Response::from_data(body)
-        .with_status_code(status)
-        .with_header(header);
-    if kind == "application/json" && request.url().starts_with("/api/trace.json") {
-        let disposition = tiny_http::Header::from_bytes("Content-Disposition", "attachment")
-            .expect("an ASCII header");
-        response = response.with_header(disposition);
-    }
-    let _ = request.respond(response);
+fn error_reply(status: u16, message: &str) -> Response {
+    Response::error(status, message)
 }
 
 /// The query's value of `key` in a URL's `?a=1&b=2`.
@@ -299,19 +239,21 @@ fn pixel_of(url: &str) -> std::result::Result<(u32, u32), String> {
     Ok((get("i")?, get("j")?))
 }
 
-fn reply_to(shared: &Shared, request: &mut tiny_http::Request) -> Reply {
-    let url = request.url().to_string();
+/// Answer one request (every connection's, [`http::serve`]).
+fn reply_to(shared: &Shared, request: &Request) -> Response {
+    let url = request.target.as_str();
     let path = url.split('?').next().unwrap_or("");
-    let method = request.method().clone();
-    use tiny_http::Method::{Get, Post};
-    match (&method, path) {
-        (Get, "/") => (200, "text/html; charset=utf-8", PAGE.as_bytes().to_vec()),
-        (Get, "/page.js") => (
+    use Method::{Get, Post};
+    match (request.method, path) {
+        (Get, "/") => bytes_reply(200, "text/html; charset=utf-8", PAGE.as_bytes().to_vec()),
+        (Get, "/page.js") => bytes_reply(
             200,
             "text/javascript; charset=utf-8",
             SCRIPT.as_bytes().to_vec(),
         ),
-        (Get, "/page.css") => (200, "text/css; charset=utf-8", STYLE.as_bytes().to_vec()),
+        (Get, "/page.css") => {
+            bytes_reply(200, "text/css; charset=utf-8", STYLE.as_bytes().to_vec())
+        }
         (Get, "/api/state") => {
             let s = shared
                 .session
@@ -336,25 +278,23 @@ fn reply_to(shared: &Shared, request: &mut tiny_http::Request) -> Reply {
                     .session
                     .lock()
                     .unwrap_or_else(PoisonError::into_inner);
-                match (trace_config(&s, &s.dir, &url), pixel_of(&url)) {
+                match (trace_config(&s, &s.dir, url), pixel_of(url)) {
                     (Ok(c), Ok(p)) => (c, p),
                     (Err(m), _) | (_, Err(m)) => return error_reply(400, &m),
                 }
             };
-            match crate::run::pixel_trace_json(&config, i, j) {
+            let mut reply = match crate::run::pixel_trace_json(&config, i, j) {
                 // With the newline `--pixel I,J --json` ends its line with.
-                Ok(json) => (200, "application/json", format!("{json}\n").into_bytes()),
+                Ok(json) => bytes_reply(200, "application/json", format!("{json}\n").into_bytes()),
                 Err(e) => error_reply(400, &e.to_string()),
-            }
-        }
-        (Get, "/api/figures") => figures(shared, &url),
-        (Post, "/api/render") => {
-            let Some(text) = read_body(request) else {
-                return error_reply(
-                    413,
-                    &format!("a scene is at most {} bytes", crate::scene::MAX_SCENE_BYTES),
-                );
             };
+            // `/api/trace.json` is the download for a submission.
+            reply.attachment = path == "/api/trace.json";
+            reply
+        }
+        (Get, "/api/figures") => figures(shared, url),
+        (Post, "/api/render") => {
+            let text = request.body.clone();
             let Some(_one) = free(&shared.rendering) else {
                 return error_reply(503, "a render is running: try again when it is done");
             };
@@ -409,8 +349,15 @@ fn reply_to(shared: &Shared, request: &mut tiny_http::Request) -> Reply {
                 return error_reply(404, "no such file among the run's outputs");
             };
             drop(s);
-            match std::fs::read(file) {
-                Ok(bytes) => (200, content_type(name), bytes),
+            // Sent from disk a piece at a time: an open file is read to its end even if
+            // the next render removes it meanwhile.
+            match std::fs::File::open(file).and_then(|f| Ok((f.metadata()?.len(), f))) {
+                Ok((length, f)) => Response {
+                    status: 200,
+                    content_type: content_type(name),
+                    attachment: false,
+                    body: Body::File(f, length),
+                },
                 Err(_) => error_reply(404, "no such file among the run's outputs"),
             }
         }
@@ -450,24 +397,10 @@ fn content_type(name: &str) -> &'static str {
     }
 }
 
-/// The request's body, if it is at most [`MAX_BODY`] bytes.
-fn read_body(request: &mut tiny_http::Request) -> Option<Vec<u8>> {
-    if request.body_length().is_some_and(|n| n > MAX_BODY) {
-        return None;
-    }
-    let mut body = Vec::new();
-    request
-        .as_reader()
-        .take(MAX_BODY as u64 + 1)
-        .read_to_end(&mut body)
-        .ok()?;
-    (body.len() <= MAX_BODY).then_some(body)
-}
-
 /// The stage figures of pixel `(i, j)`: the stages that mark a pixel's ray (camera,
 /// rays, slab3d), run with `--pixel I,J` into `pixel/` of the scratch directory, their
 /// SVG names returned. One pixel at a time; another asked meanwhile gets 503.
-fn figures(shared: &Shared, url: &str) -> Reply {
+fn figures(shared: &Shared, url: &str) -> Response {
     let (i, j) = match pixel_of(url) {
         Ok(p) => p,
         Err(m) => return error_reply(400, &m),

@@ -1,0 +1,571 @@
+//! `tracer serve`'s HTTP/1.1 connections, with everything a client can hold bounded.
+//!
+//! `httparse` reads the request head; this module owns the sockets around it, because
+//! the bounds are about the sockets: how many are open, how long a client may take, how
+//! much of a request is read. Each request has a connection of its own (every answer
+//! says `Connection: close`), so no idle connection is kept between requests.
+//!
+//! | what | bound | past it |
+//! |---|---|---|
+//! | connections open at once | [`MAX_CONNECTIONS`] | 503 at once, closed |
+//! | requests being answered at once | [`MAX_ANSWERING`] | waits its turn |
+//! | the request head (request line and header lines) | [`MAX_HEAD`] bytes, [`MAX_HEADERS`] lines | 431 |
+//! | the time to send the head | [`HEAD_TIMEOUT`] from the connection | 408 |
+//! | the body | the caller's cap, by its `Content-Length`, before it is read | 413 |
+//! | the time to send the body | [`HEAD_TIMEOUT`] plus 1 s per MiB claimed | 408 |
+//! | the time to take the answer | [`WRITE_TIMEOUT`] plus 1 s per MiB | closed |
+//! | a refused body still arriving | [`LINGER_BYTES`] read and dropped, for [`LINGER`] | closed |
+//!
+//! A failed `accept` (out of file descriptors, say) waits a moment and accepts again:
+//! the server never stops answering while it runs.
+
+use std::io::{Read, Write};
+use std::net::{Shutdown, TcpListener, TcpStream};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Condvar, Mutex, PoisonError};
+use std::time::{Duration, Instant};
+
+/// The longest request head read, in bytes: the page's requests are a few hundred, a
+/// browser's rarely over 2 KiB; 16 KiB is what many servers allow.
+pub const MAX_HEAD: usize = 16 << 10;
+
+/// The most header lines a request head may have.
+pub const MAX_HEADERS: usize = 64;
+
+/// Connections open at once. One more is answered 503 and closed on the spot, without a
+/// thread of its own. A browser opens six per host.
+pub const MAX_CONNECTIONS: usize = 64;
+
+/// Requests answered at once (a trace, a file, a render): the rest wait for a turn, so
+/// that at most this many scenes are in memory for traces.
+pub const MAX_ANSWERING: usize = 8;
+
+/// How long a client has to send its request head, from the moment it connected. A
+/// page's head arrives in one packet on loopback.
+pub const HEAD_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// How long a client has to take an answer of up to 1 MiB (1 s more per further MiB).
+pub const WRITE_TIMEOUT: Duration = Duration::from_secs(30);
+
+/// After a refusal (413, 431, …) the rest of what the client sends is read and dropped,
+/// up to this many bytes, so that closing the socket does not reset the connection
+/// before the client reads the answer.
+pub const LINGER_BYTES: u64 = 1 << 20;
+
+/// …and for at most this long.
+pub const LINGER: Duration = Duration::from_secs(1);
+
+/// The largest body read while another is: a trace's or a file's request has none, and
+/// a scene this small is read beside others. A larger one (a scene up to the cap) is
+/// read one at a time, and one sent meanwhile gets 503, so that the bodies in memory at
+/// once are at most one cap plus [`MAX_CONNECTIONS`] of these.
+pub const SMALL_BODY: u64 = 64 << 10;
+
+/// A request's method: the page uses two.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// `GET`.
+    Get,
+    /// `POST`.
+    Post,
+    /// Any other (answered 405 by the page).
+    Other,
+}
+
+/// A whole request, its body read.
+#[derive(Debug)]
+pub struct Request {
+    /// Its method.
+    pub method: Method,
+    /// Its target as sent (`/api/trace?i=1&j=2`), not percent-decoded.
+    pub target: String,
+    /// Its body (empty without one).
+    pub body: Vec<u8>,
+}
+
+/// What an answer carries.
+pub enum Body {
+    /// Bytes in memory.
+    Bytes(Vec<u8>),
+    /// A file, sent from disk a piece at a time (a render's EXR can be hundreds of MB).
+    File(std::fs::File, u64),
+}
+
+/// An answer.
+pub struct Response {
+    /// The status code.
+    pub status: u16,
+    /// Its `Content-Type`.
+    pub content_type: &'static str,
+    /// With `Content-Disposition: attachment` (the browser saves it).
+    pub attachment: bool,
+    /// Its body.
+    pub body: Body,
+}
+
+impl Response {
+    /// A JSON answer `{"error": message}`.
+    pub fn error(status: u16, message: &str) -> Response {
+        Response {
+            status,
+            content_type: "application/json",
+            attachment: false,
+            body: Body::Bytes(
+                serde_json::json!({ "error": message })
+                    .to_string()
+                    .into_bytes(),
+            ),
+        }
+    }
+}
+
+/// Accept connections on `listener` for as long as the process runs, each on a thread of
+/// its own, and answer each one's request with `answer` (at most [`MAX_ANSWERING`] at
+/// once). A request whose `Content-Length` passes `max_body` is refused with 413 before
+/// its body is read.
+pub fn serve<F>(listener: &TcpListener, max_body: usize, answer: F) -> !
+where
+    F: Fn(&Request) -> Response + Send + Sync + 'static,
+{
+    let answer = Arc::new(answer);
+    let open = Arc::new(AtomicUsize::new(0));
+    let limits = Arc::new(Limits {
+        turns: Turns::new(MAX_ANSWERING),
+        large: Mutex::new(()),
+        max_body,
+    });
+    loop {
+        let stream = match listener.accept() {
+            Ok((stream, _)) => stream,
+            // Out of descriptors or memory, or a connection gone before it was
+            // accepted: wait for some to close, and accept again.
+            Err(_) => {
+                std::thread::sleep(Duration::from_millis(20));
+                continue;
+            }
+        };
+        if open.fetch_add(1, Ordering::AcqRel) >= MAX_CONNECTIONS {
+            open.fetch_sub(1, Ordering::AcqRel);
+            busy(stream);
+            continue;
+        }
+        let slot = Slot(Arc::clone(&open));
+        let (answer, limits) = (Arc::clone(&answer), Arc::clone(&limits));
+        // Without a thread to be had, the closure is dropped with the stream and its
+        // slot: the connection closes.
+        let _ = std::thread::Builder::new()
+            .name("tracer-serve".into())
+            .spawn(move || {
+                let _slot = slot;
+                connection(stream, &limits, &*answer);
+            });
+    }
+}
+
+/// What the connections share.
+struct Limits {
+    /// The turns to be answered.
+    turns: Turns,
+    /// Held while a body over [`SMALL_BODY`] is read.
+    large: Mutex<()>,
+    /// The longest body read.
+    max_body: usize,
+}
+
+/// One of the [`MAX_CONNECTIONS`], given back when dropped.
+struct Slot(Arc<AtomicUsize>);
+
+impl Drop for Slot {
+    fn drop(&mut self) {
+        self.0.fetch_sub(1, Ordering::AcqRel);
+    }
+}
+
+/// A counting semaphore: [`MAX_ANSWERING`] turns.
+struct Turns {
+    free: Mutex<usize>,
+    freed: Condvar,
+}
+
+impl Turns {
+    fn new(n: usize) -> Turns {
+        Turns {
+            free: Mutex::new(n),
+            freed: Condvar::new(),
+        }
+    }
+
+    /// Wait for a turn, and hold it until the guard drops.
+    fn take(&self) -> Turn<'_> {
+        let mut free = self.free.lock().unwrap_or_else(PoisonError::into_inner);
+        while *free == 0 {
+            free = self
+                .freed
+                .wait(free)
+                .unwrap_or_else(PoisonError::into_inner);
+        }
+        *free -= 1;
+        Turn(self)
+    }
+}
+
+/// A turn of [`Turns`].
+struct Turn<'a>(&'a Turns);
+
+impl Drop for Turn<'_> {
+    fn drop(&mut self) {
+        *self.0.free.lock().unwrap_or_else(PoisonError::into_inner) += 1;
+        self.0.freed.notify_one();
+    }
+}
+
+/// A connection past [`MAX_CONNECTIONS`]: 503, written without waiting (a fresh socket's
+/// buffer holds it), and closed.
+fn busy(stream: TcpStream) {
+    let _ = stream.set_nonblocking(true);
+    let response = Response::error(503, "too many connections at once: try again");
+    let _ = write_head_and_bytes(&stream, &response);
+    let _ = stream.shutdown(Shutdown::Write);
+}
+
+/// What a request head says that the server needs.
+struct Head {
+    method: Method,
+    target: String,
+    /// `Content-Length`, `u64::MAX` for one too long to read as a number.
+    length: u64,
+    /// `Expect: 100-continue`.
+    expect_continue: bool,
+}
+
+/// Parse the head at the start of `buf`: its length and what it says once complete,
+/// `None` while it is not, or the status refusing it (400, 411, 431).
+fn parse_head(buf: &[u8]) -> Result<Option<(usize, Head)>, (u16, &'static str)> {
+    let mut headers = [httparse::EMPTY_HEADER; MAX_HEADERS];
+    let mut request = httparse::Request::new(&mut headers);
+    let end = match request.parse(buf) {
+        Ok(httparse::Status::Complete(end)) => end,
+        Ok(httparse::Status::Partial) => return Ok(None),
+        Err(httparse::Error::TooManyHeaders) => {
+            return Err((431, "too many header lines"));
+        }
+        Err(_) => return Err((400, "malformed HTTP request")),
+    };
+    let method = match request.method {
+        Some("GET") => Method::Get,
+        Some("POST") => Method::Post,
+        _ => Method::Other,
+    };
+    let mut length = None;
+    let mut expect_continue = false;
+    for h in request.headers.iter() {
+        if h.name.eq_ignore_ascii_case("content-length") {
+            let v = std::str::from_utf8(h.value).unwrap_or("").trim();
+            if v.is_empty() || !v.bytes().all(|b| b.is_ascii_digit()) {
+                return Err((400, "Content-Length is not a number"));
+            }
+            // All digits: a number too long for u64 is simply too long.
+            let n = v.parse::<u64>().unwrap_or(u64::MAX);
+            if length.is_some_and(|m| m != n) {
+                return Err((400, "two different Content-Lengths"));
+            }
+            length = Some(n);
+        } else if h.name.eq_ignore_ascii_case("transfer-encoding") {
+            return Err((411, "send the body with a Content-Length, not chunked"));
+        } else if h.name.eq_ignore_ascii_case("expect") {
+            expect_continue = h.value.eq_ignore_ascii_case(b"100-continue");
+        }
+    }
+    Ok(Some((
+        end,
+        Head {
+            method,
+            target: request.path.unwrap_or("").to_string(),
+            length: length.unwrap_or(0),
+            expect_continue,
+        },
+    )))
+}
+
+/// How a read of the request ended short of it.
+enum Short {
+    /// The client closed the connection: nothing to answer.
+    Closed,
+    /// The deadline passed: 408.
+    Late,
+}
+
+/// Read more of the request into `buf`, up to `limit` bytes in all, by `deadline`.
+fn read_more(
+    mut stream: &TcpStream,
+    buf: &mut Vec<u8>,
+    limit: usize,
+    deadline: Instant,
+) -> Result<(), Short> {
+    let left = deadline.saturating_duration_since(Instant::now());
+    if left.is_zero() {
+        return Err(Short::Late);
+    }
+    stream
+        .set_read_timeout(Some(left))
+        .map_err(|_| Short::Closed)?;
+    let old = buf.len();
+    let want = (limit - old).min(64 << 10);
+    buf.resize(old + want, 0);
+    let got = stream.read(&mut buf[old..]);
+    match got {
+        Ok(0) => {
+            buf.truncate(old);
+            Err(Short::Closed)
+        }
+        Ok(n) => {
+            buf.truncate(old + n);
+            Ok(())
+        }
+        Err(e) => {
+            buf.truncate(old);
+            match e.kind() {
+                std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut => Err(Short::Late),
+                std::io::ErrorKind::Interrupted => Ok(()),
+                _ => Err(Short::Closed),
+            }
+        }
+    }
+}
+
+/// 1 s per MiB of `bytes`: a floor on the rate a client must keep up.
+fn per_mib(bytes: u64) -> Duration {
+    Duration::from_secs(bytes >> 20)
+}
+
+/// Read one request from `stream` and answer it (the body of a connection's thread).
+fn connection<F>(stream: TcpStream, limits: &Limits, answer: &F)
+where
+    F: Fn(&Request) -> Response,
+{
+    let start = Instant::now();
+    let _ = stream.set_nodelay(true);
+    let mut buf = Vec::with_capacity(4096);
+    let deadline = start + HEAD_TIMEOUT;
+    let (end, head) = loop {
+        match parse_head(&buf) {
+            Ok(Some(done)) => break done,
+            Ok(None) if buf.len() >= MAX_HEAD => {
+                return refuse(stream, 431, "the request head is too long");
+            }
+            Ok(None) => match read_more(&stream, &mut buf, MAX_HEAD, deadline) {
+                Ok(()) => {}
+                Err(Short::Closed) => return,
+                Err(Short::Late) => {
+                    return refuse(stream, 408, "the request head took too long");
+                }
+            },
+            Err((status, message)) => return refuse(stream, status, message),
+        }
+    };
+    if head.length > limits.max_body as u64 {
+        let message = format!("a scene is at most {} bytes", crate::scene::MAX_SCENE_BYTES);
+        return refuse(stream, 413, &message);
+    }
+    // One large body at a time; a holder that panicked left nothing half-done.
+    let _large = if head.length > SMALL_BODY {
+        match limits.large.try_lock() {
+            Ok(guard) => Some(guard),
+            Err(std::sync::TryLockError::Poisoned(p)) => Some(p.into_inner()),
+            Err(std::sync::TryLockError::WouldBlock) => {
+                return refuse(stream, 503, "another scene is being sent: try again");
+            }
+        }
+    } else {
+        None
+    };
+    let length = head.length as usize;
+    if head.expect_continue && length > buf.len() - end {
+        let _ = (&stream).write_all(b"HTTP/1.1 100 Continue\r\n\r\n");
+    }
+    let mut body = buf.split_off(end);
+    body.truncate(length);
+    body.reserve_exact(length - body.len());
+    let deadline = Instant::now() + HEAD_TIMEOUT + per_mib(head.length);
+    while body.len() < length {
+        match read_more(&stream, &mut body, length, deadline) {
+            Ok(()) => {}
+            Err(Short::Closed) => return,
+            Err(Short::Late) => return refuse(stream, 408, "the request body took too long"),
+        }
+    }
+    let request = Request {
+        method: head.method,
+        target: head.target,
+        body,
+    };
+    let response = {
+        let _turn = limits.turns.take();
+        answer(&request)
+    };
+    drop(request);
+    let _ = send(&stream, response);
+    linger(stream);
+}
+
+/// Answer `status` with `message` and close.
+fn refuse(stream: TcpStream, status: u16, message: &str) {
+    let _ = stream.set_write_timeout(Some(WRITE_TIMEOUT));
+    let _ = write_head_and_bytes(&stream, &Response::error(status, message));
+    linger(stream);
+}
+
+/// End the connection without resetting it: close the sending side, then read and drop
+/// what the client still sends (at most [`LINGER_BYTES`], for at most [`LINGER`]), so
+/// that it reads the answer before it sees the connection close.
+fn linger(stream: TcpStream) {
+    let _ = stream.shutdown(Shutdown::Write);
+    let until = Instant::now() + LINGER;
+    let mut left = LINGER_BYTES;
+    let mut sink = [0u8; 8192];
+    while left > 0 {
+        let wait = until.saturating_duration_since(Instant::now());
+        if wait.is_zero() || stream.set_read_timeout(Some(wait)).is_err() {
+            return;
+        }
+        match (&stream).read(&mut sink) {
+            Ok(0) | Err(_) => return,
+            Ok(n) => left = left.saturating_sub(n as u64),
+        }
+    }
+}
+
+/// A status's reason phrase.
+fn reason(status: u16) -> &'static str {
+    match status {
+        200 => "OK",
+        400 => "Bad Request",
+        404 => "Not Found",
+        405 => "Method Not Allowed",
+        408 => "Request Timeout",
+        411 => "Length Required",
+        413 => "Content Too Large",
+        431 => "Request Header Fields Too Large",
+        503 => "Service Unavailable",
+        _ => "Error",
+    }
+}
+
+/// The head of `response`, for a body of `length` bytes.
+fn head_of(response: &Response, length: u64) -> String {
+    let disposition = if response.attachment {
+        "Content-Disposition: attachment\r\n"
+    } else {
+        ""
+    };
+    format!(
+        "HTTP/1.1 {} {}\r\nContent-Type: {}\r\nContent-Length: {length}\r\n{disposition}Connection: close\r\n\r\n",
+        response.status,
+        reason(response.status),
+        response.content_type,
+    )
+}
+
+/// Write a response whose body is in memory, head and body together.
+fn write_head_and_bytes(mut stream: &TcpStream, response: &Response) -> std::io::Result<()> {
+    let Body::Bytes(bytes) = &response.body else {
+        unreachable!("only in-memory answers are written whole")
+    };
+    let mut all = head_of(response, bytes.len() as u64).into_bytes();
+    all.extend_from_slice(bytes);
+    stream.write_all(&all)
+}
+
+/// Write `response`, by a deadline of [`WRITE_TIMEOUT`] plus 1 s per MiB.
+fn send(mut stream: &TcpStream, response: Response) -> std::io::Result<()> {
+    let length = match &response.body {
+        Body::Bytes(b) => b.len() as u64,
+        Body::File(_, n) => *n,
+    };
+    let deadline = Instant::now() + WRITE_TIMEOUT + per_mib(length);
+    let mut out = head_of(&response, length).into_bytes();
+    let mut file = match response.body {
+        Body::Bytes(bytes) => {
+            out.extend_from_slice(&bytes);
+            None
+        }
+        Body::File(file, n) => Some(file.take(n)),
+    };
+    let mut chunk = vec![0u8; 64 << 10];
+    loop {
+        let mut at = 0;
+        while at < out.len() {
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                return Err(std::io::ErrorKind::TimedOut.into());
+            }
+            stream.set_write_timeout(Some(left))?;
+            match stream.write(&out[at..]) {
+                Ok(0) => return Err(std::io::ErrorKind::WriteZero.into()),
+                Ok(n) => at += n,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(e),
+            }
+        }
+        let Some(f) = file.as_mut() else {
+            return Ok(());
+        };
+        let n = f.read(&mut chunk)?;
+        if n == 0 {
+            return Ok(());
+        }
+        out.clear();
+        out.extend_from_slice(&chunk[..n]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_head_is_read_once_whole_and_refused_by_what_it_says() {
+        let whole = b"POST /api/render HTTP/1.1\r\nHost: x\r\nContent-Length: 12\r\n\r\nbody";
+        for cut in 0..whole.len() - 4 {
+            assert!(matches!(parse_head(&whole[..cut]), Ok(None)), "{cut}");
+        }
+        let Ok(Some((end, head))) = parse_head(whole) else {
+            panic!("a whole head")
+        };
+        assert_eq!(&whole[end..], b"body");
+        assert_eq!(
+            (head.method, head.target.as_str()),
+            (Method::Post, "/api/render")
+        );
+        assert_eq!(head.length, 12);
+        let status = |raw: &[u8]| parse_head(raw).err().map(|(s, _)| s);
+        assert_eq!(status(b"GARBAGE\r\n\r\n"), Some(400));
+        assert_eq!(
+            status(b"GET / HTTP/1.1\r\nBad header line\r\n\r\n"),
+            Some(400)
+        );
+        assert_eq!(
+            status(b"GET / HTTP/1.1\r\nContent-Length: 1x\r\n\r\n"),
+            Some(400)
+        );
+        assert_eq!(
+            status(b"GET / HTTP/1.1\r\nContent-Length: -1\r\n\r\n"),
+            Some(400)
+        );
+        assert_eq!(
+            status(b"GET / HTTP/1.1\r\nContent-Length: 1\r\nContent-Length: 2\r\n\r\n"),
+            Some(400)
+        );
+        assert_eq!(
+            status(b"POST / HTTP/1.1\r\nTransfer-Encoding: chunked\r\n\r\n"),
+            Some(411)
+        );
+        let many = format!(
+            "GET / HTTP/1.1\r\n{}\r\n",
+            "A: b\r\n".repeat(MAX_HEADERS + 1)
+        );
+        assert_eq!(status(many.as_bytes()), Some(431));
+        let huge = b"GET / HTTP/1.1\r\nContent-Length: 99999999999999999999999\r\n\r\n";
+        assert!(matches!(parse_head(huge), Ok(Some((_, h))) if h.length == u64::MAX));
+    }
+}
