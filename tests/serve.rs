@@ -237,6 +237,48 @@ fn the_trace_is_the_command_lines_byte_for_byte() {
 }
 
 #[test]
+fn every_iv_example_is_served_and_its_traces_are_the_command_lines() {
+    let mut examples: Vec<_> = std::fs::read_dir(repo("scenes/iv"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "iv"))
+        .collect();
+    examples.sort();
+    assert!(examples.len() >= 10, "{examples:?}");
+    for scene in examples {
+        let dir = tempfile::tempdir().unwrap();
+        let name = scene.to_str().unwrap();
+        let s = Served::start(dir.path(), &["--scene", name]);
+        let state = json(&get(s.port, "/api/state").1);
+        assert_eq!(state["scene"], name, "{name}");
+        let [w, h] = [0, 1].map(|k| state["resolution"][k].as_u64().unwrap());
+        // The centre, where the objects are, and a pixel off it.
+        for (i, j) in [(w / 2, h / 2), (w / 3, 2 * h / 3)] {
+            let (status, body) = get(s.port, &format!("/api/trace?i={i}&j={j}"));
+            assert_eq!(status, 200, "{name}: {}", String::from_utf8_lossy(&body));
+            let pixel = format!("{i},{j}");
+            let o = tracer(
+                dir.path(),
+                &["--scene", name, "--pixel", &pixel, "--json", "--out", "cli"],
+            );
+            assert!(o.status.success(), "{name}: {}", stderr(&o));
+            assert_eq!(
+                String::from_utf8_lossy(&body),
+                stdout(&o),
+                "{name} ({i}, {j})"
+            );
+        }
+        let (status, body) = get(s.port, &format!("/api/figures?i={}&j={}", w / 2, h / 2));
+        assert_eq!(status, 200, "{name}: {}", String::from_utf8_lossy(&body));
+        assert!(
+            json(&body)["figures"].as_array().unwrap().len() >= 3,
+            "{name}"
+        );
+        assert_eq!(get(s.port, "/files/render.png").0, 200, "{name}");
+    }
+}
+
+#[test]
 fn a_bad_scene_is_the_command_lines_error_and_the_last_render_stays() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::copy(repo("scenes/tiny.toml"), dir.path().join("mine.toml")).unwrap();
