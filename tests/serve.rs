@@ -146,13 +146,13 @@ fn status_of(port: u16, raw: &[u8]) -> u16 {
 fn get(port: u16, path: &str) -> (u16, Vec<u8>) {
     send(
         port,
-        format!("GET {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").as_bytes(),
+        format!("GET {path} HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n").as_bytes(),
     )
 }
 
 fn post(port: u16, path: &str, body: &[u8]) -> (u16, Vec<u8>) {
     let mut raw = format!(
-        "POST {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\nContent-Length: {}\r\n\r\n",
+        "POST {path} HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\nContent-Length: {}\r\n\r\n",
         body.len()
     )
     .into_bytes();
@@ -305,7 +305,11 @@ fn a_bad_scene_is_the_command_lines_error_and_the_last_render_stays() {
     assert_eq!(answer["ok"], true, "{answer}");
     let state = json(&get(s.port, "/api/state").1);
     assert_eq!(state["version"], 2);
-    assert_eq!(state["text"], good);
+    let (status, text) = get(s.port, "/api/scene");
+    assert_eq!(
+        (status, String::from_utf8_lossy(&text)),
+        (200, good.as_str().into())
+    );
     assert_eq!(state["resolution"], serde_json::json!([640, 480]));
     assert_eq!(state["warnings"], serde_json::json!([]));
     // A scene's warnings are the command line's, at their line and column.
@@ -358,7 +362,7 @@ fn it_serves_nothing_outside_the_run_and_holds_against_bad_requests() {
     assert_eq!(
         send(
             s.port,
-            b"DELETE / HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"
+            b"DELETE / HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n"
         )
         .0,
         405
@@ -387,7 +391,7 @@ fn it_serves_nothing_outside_the_run_and_holds_against_bad_requests() {
     }
     // An oversized body is refused by its length, before it is read.
     let big = format!(
-        "POST /api/render HTTP/1.1\r\nHost: x\r\nConnection: close\r\nContent-Length: {}\r\n\r\n",
+        "POST /api/render HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\nContent-Length: {}\r\n\r\n",
         tracer::serve::MAX_BODY + 1
     );
     assert_eq!(status_of(s.port, big.as_bytes()), 413);
@@ -400,12 +404,15 @@ fn it_serves_nothing_outside_the_run_and_holds_against_bad_requests() {
         "99999999999999999999999999",
     ] {
         for path in ["/api/state", "/api/render"] {
-            let raw = format!("GET {path} HTTP/1.1\r\nHost: x\r\nContent-Length: {length}\r\n\r\n");
+            let raw = format!(
+                "GET {path} HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: {length}\r\n\r\n"
+            );
             assert_eq!(status_of(s.port, raw.as_bytes()), 413, "{path} {length}");
         }
     }
     for _ in 0..10 {
-        let raw = "GET / HTTP/1.1\r\nHost: x\r\nContent-Length: 18446744073709551615\r\n\r\n";
+        let raw =
+            "GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 18446744073709551615\r\n\r\n";
         assert_eq!(status_of(s.port, raw.as_bytes()), 413);
     }
     assert_eq!(get(s.port, "/api/state").0, 200);
@@ -415,7 +422,7 @@ fn it_serves_nothing_outside_the_run_and_holds_against_bad_requests() {
         .map(|_| {
             let mut c = TcpStream::connect(("127.0.0.1", s.port)).unwrap();
             c.write_all(
-                b"POST /api/render HTTP/1.1\r\nHost: x\r\nContent-Length: 5000\r\n\r\n[camera",
+                b"POST /api/render HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 5000\r\n\r\n[camera",
             )
             .unwrap();
             c
@@ -443,6 +450,259 @@ fn it_serves_nothing_outside_the_run_and_holds_against_bad_requests() {
             assert_eq!(body, expected);
         }
     }
+}
+
+/// Send `raw` on `c` a byte every 200 ms from another thread, until the server closes
+/// or 40 s pass, and read the answer: its status, and the time from `start` it took.
+fn dribble(c: TcpStream, raw: &'static [u8], start: std::time::Instant) -> (u16, f64) {
+    let mut w = c.try_clone().unwrap();
+    let writer = std::thread::spawn(move || {
+        for b in raw.iter().cycle().take(200) {
+            if w.write_all(std::slice::from_ref(b)).is_err() {
+                return;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(200));
+        }
+    });
+    let (status, _) = answer_of(c);
+    let took = start.elapsed().as_secs_f64();
+    let _ = writer.join();
+    (status, took)
+}
+
+#[test]
+fn a_client_sending_slowly_gets_408_at_its_deadline_not_at_its_last_byte() {
+    use tracer::serve::http::HEAD_TIMEOUT;
+    let dir = tempfile::tempdir().unwrap();
+    let s = Served::start(
+        dir.path(),
+        &["--scene", repo("scenes/tiny.toml").to_str().unwrap()],
+    );
+    let port = s.port;
+    // A head that keeps coming, a byte every 200 ms (a deadline renewed by each read
+    // would never end it), and a body likewise after a head sent at once.
+    let head = std::thread::spawn(move || {
+        let start = std::time::Instant::now();
+        dribble(
+            connect(port),
+            b"GET /api/state HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Pad: aaaa",
+            start,
+        )
+    });
+    let mut c = connect(port);
+    c.write_all(b"POST /api/render HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 5000\r\n\r\n")
+        .unwrap();
+    let (body_status, body_took) = dribble(c, b"# a comment\n", std::time::Instant::now());
+    let (head_status, head_took) = head.join().unwrap();
+    // The deadline, and a margin for the machine's load.
+    let limit = HEAD_TIMEOUT.as_secs_f64() + 3.0;
+    assert_eq!(head_status, 408);
+    assert!(
+        head_took >= HEAD_TIMEOUT.as_secs_f64() && head_took < limit,
+        "{head_took} s"
+    );
+    assert_eq!(body_status, 408);
+    assert!(
+        body_took >= HEAD_TIMEOUT.as_secs_f64() && body_took < limit,
+        "{body_took} s"
+    );
+    assert_eq!(get(port, "/api/state").0, 200);
+}
+
+#[test]
+fn another_sites_page_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = Served::start(
+        dir.path(),
+        &["--scene", repo("scenes/tiny.toml").to_str().unwrap()],
+    );
+    let port = s.port;
+    let state = |host: &str| {
+        let raw = format!("GET /api/state HTTP/1.1\r\n{host}Connection: close\r\n\r\n");
+        send(port, raw.as_bytes()).0
+    };
+    // This server by its address or by localhost, with its port or none.
+    for host in [
+        format!("Host: 127.0.0.1:{port}\r\n"),
+        "Host: 127.0.0.1\r\n".into(),
+        format!("Host: LocalHost:{port}\r\n"),
+    ] {
+        assert_eq!(state(&host), 200, "{host}");
+    }
+    // A name a page elsewhere gave 127.0.0.1 (DNS rebinding), another port, or none.
+    for (host, status) in [
+        ("Host: rebind.example.com\r\n".to_string(), 403),
+        (format!("Host: rebind.example.com:{port}\r\n"), 403),
+        ("Host: 127.0.0.1:1\r\n".into(), 403),
+        ("Host: 127.0.0.1.example.com\r\n".into(), 403),
+        (String::new(), 400),
+    ] {
+        assert_eq!(state(&host), status, "{host:?}");
+    }
+    // An absolute target names the host itself.
+    let raw = format!("GET http://127.0.0.1:{port}/api/state HTTP/1.1\r\nHost: x\r\n\r\n");
+    assert_eq!(send(port, raw.as_bytes()).0, 200);
+    let raw = "GET http://rebind.example.com/api/state HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n";
+    assert_eq!(send(port, raw.as_bytes()).0, 403);
+    // A form on another site posting a scene: 403, and nothing is rendered.
+    let scene = std::fs::read(repo("scenes/tiny.toml")).unwrap();
+    let render = |origin: &str| {
+        let mut raw = format!(
+            "POST /api/render HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nOrigin: {origin}\r\nContent-Type: text/plain\r\nContent-Length: {}\r\n\r\n",
+            scene.len()
+        )
+        .into_bytes();
+        raw.extend_from_slice(&scene);
+        send(port, &raw)
+    };
+    for origin in [
+        "http://evil.example",
+        "null",
+        "https://127.0.0.1",
+        &format!("http://127.0.0.1:{port}.evil.example"),
+    ] {
+        assert_eq!(render(origin).0, 403, "{origin}");
+    }
+    assert_eq!(json(&get(port, "/api/state").1)["version"], 1);
+    // The page's own.
+    let (status, body) = render(&format!("http://127.0.0.1:{port}"));
+    assert_eq!(
+        (status, json(&body)["ok"].clone()),
+        (200, serde_json::json!(true))
+    );
+    assert_eq!(json(&get(port, "/api/state").1)["version"], 2);
+    // HEAD is not served, and the answer says what is.
+    let raw = "HEAD / HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n";
+    let mut c = connect(port);
+    c.write_all(raw.as_bytes()).unwrap();
+    let (status, text) = answer_of(c);
+    assert_eq!(status, 405);
+    assert!(text.contains("\r\nAllow: GET, POST\r\n"), "{text}");
+}
+
+#[test]
+fn large_bodies_are_read_one_at_a_time_and_only_while_read() {
+    use tracer::serve::http::SMALL;
+    let dir = tempfile::tempdir().unwrap();
+    let s = Served::start(
+        dir.path(),
+        &["--scene", repo("scenes/tiny.toml").to_str().unwrap()],
+    );
+    let port = s.port;
+    // tiny.toml with a comment to make it over SMALL bytes.
+    let mut scene = std::fs::read_to_string(repo("scenes/tiny.toml")).unwrap();
+    scene.push_str(&format!("# {}\n", "x".repeat(SMALL as usize)));
+    let head = format!(
+        "POST /api/render HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: {}\r\n\r\n",
+        scene.len()
+    );
+    // While one is half sent, another gets 503.
+    let mut first = connect(port);
+    first.write_all(head.as_bytes()).unwrap();
+    first.write_all(&scene.as_bytes()[..1000]).unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let mut raw = head.clone().into_bytes();
+    raw.extend_from_slice(scene.as_bytes());
+    let (status, body) = send(port, &raw);
+    assert_eq!(status, 503, "{}", String::from_utf8_lossy(&body));
+    // Once it is all sent, it renders.
+    first.write_all(&scene.as_bytes()[1000..]).unwrap();
+    let (status, text) = answer_of(first);
+    assert_eq!(status, 200, "{text}");
+    assert!(text.contains("\"ok\":true"), "{text}");
+    // A large body read whole, its client neither reading the answer nor closing (the
+    // server lingers for it): the next large body is read all the same.
+    let big = "render.png";
+    let mut stuck = connect(port);
+    let get_head = format!(
+        "GET /files/{big} HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: {}\r\n\r\n",
+        scene.len()
+    );
+    stuck.write_all(get_head.as_bytes()).unwrap();
+    stuck.write_all(scene.as_bytes()).unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let (status, body) = send(port, &raw);
+    assert_eq!(status, 200, "{}", String::from_utf8_lossy(&body));
+    drop(stuck);
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn an_answer_not_taken_is_given_up_at_its_deadline() {
+    use tracer::serve::http::{PER_MIB, WRITE_TIMEOUT};
+    let dir = tempfile::tempdir().unwrap();
+    // The default scene, whose float images are 6 MB: more than the sockets'
+    // buffers hold for a client that reads nothing.
+    let s = Served::start(dir.path(), &[]);
+    let pid = s.child.id();
+    let state = json(&get(s.port, "/api/state").1);
+    let (status, first) = get(s.port, "/files/rays.error.exr");
+    assert_eq!(status, 200, "{state}");
+    let size = first.len() as u64;
+    assert!(size > 5 << 20, "{size} bytes");
+    std::thread::sleep(tracer::serve::http::LINGER + std::time::Duration::from_millis(500));
+    let idle = threads(pid);
+    let mut c = connect(s.port);
+    let start = std::time::Instant::now();
+    c.write_all(b"GET /files/rays.error.exr HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")
+        .unwrap();
+    assert!(eventually(5, || threads(pid) > idle));
+    let deadline = WRITE_TIMEOUT + PER_MIB * (size >> 20) as u32;
+    assert!(
+        eventually(deadline.as_secs() + 10, || threads(pid) <= idle),
+        "still sending after {:?}",
+        start.elapsed()
+    );
+    // It waited for the client that long (the buffers did not take it all).
+    assert!(start.elapsed() >= WRITE_TIMEOUT, "{:?}", start.elapsed());
+    drop(c);
+    assert_eq!(get(s.port, "/api/state").0, 200);
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn the_scenes_text_is_sent_without_a_copy_per_client() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = Served::start(
+        dir.path(),
+        &["--scene", repo("scenes/tiny.toml").to_str().unwrap()],
+    );
+    let pid = s.child.id();
+    let rss = || {
+        let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
+        status
+            .lines()
+            .find_map(|l| l.strip_prefix("VmRSS:"))
+            .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+            .unwrap()
+            << 10
+    };
+    // A scene of 8 MiB (a comment of quotes, which JSON would double).
+    let mut scene = std::fs::read_to_string(repo("scenes/tiny.toml")).unwrap();
+    scene.push_str(&format!("# {}\n", "\"".repeat(8 << 20)));
+    let (status, body) = post(s.port, "/api/render", scene.as_bytes());
+    assert_eq!(status, 200, "{}", String::from_utf8_lossy(&body));
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let before = rss();
+    // Twenty clients ask for it and read nothing.
+    let clients: Vec<TcpStream> = (0..20)
+        .map(|_| {
+            let mut c = connect(s.port);
+            c.write_all(b"GET /api/scene HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")
+                .unwrap();
+            c
+        })
+        .collect();
+    std::thread::sleep(std::time::Duration::from_millis(1000));
+    let grown = rss().saturating_sub(before);
+    // Copies would be 20 × 8 MiB; each connection holds its stack and buffers.
+    assert!(grown < 32 << 20, "{} MiB more for 20 clients", grown >> 20);
+    // And the state, which every page asks for, stays small.
+    let (_, state) = get(s.port, "/api/state");
+    assert!(state.len() < 64 << 10, "{} bytes", state.len());
+    drop(clients);
+    let (status, text) = get(s.port, "/api/scene");
+    assert_eq!((status, text.len()), (200, scene.len()));
 }
 
 /// A raw connection to the server on `port`, its reads bounded by 30 s.
@@ -519,7 +779,8 @@ fn what_a_client_holds_is_bounded_and_given_back() {
     // and its thread ends (the HTTP crate used before kept both, for good).
     for _ in 0..50 {
         let mut c = connect(s.port);
-        let raw = "POST /api/render HTTP/1.1\r\nHost: x\r\nContent-Length: 99999999999\r\n\r\n";
+        let raw =
+            "POST /api/render HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 99999999999\r\n\r\n";
         c.write_all(raw.as_bytes()).unwrap();
         let (status, _) = answer_of(c);
         assert_eq!(status, 413);
@@ -546,26 +807,9 @@ fn what_a_client_holds_is_bounded_and_given_back() {
     assert!(start.elapsed() >= HEAD_TIMEOUT);
     assert!(eventually(5, || get(s.port, "/api/state").0 == 200));
     assert!(eventually(5, || threads(pid) <= idle_threads));
-    // A head sent slowly, a byte a second, gets 408 at the same deadline, not one a read.
-    let mut c = connect(s.port);
-    let start = std::time::Instant::now();
-    let mut sent = 0;
-    let slow = b"GET /api/state HTTP/1.1\r\nHost: x\r\nX-Pad: aaaaaaaaaaaaaaaaaaaaaaaaaa\r\n\r\n";
-    while start.elapsed() < HEAD_TIMEOUT + std::time::Duration::from_secs(2) && sent < slow.len() {
-        if c.write_all(&slow[sent..sent + 1]).is_err() {
-            break;
-        }
-        sent += 1;
-        std::thread::sleep(std::time::Duration::from_millis(500));
-    }
-    assert!(
-        sent < slow.len(),
-        "the whole head went through, a byte at a time"
-    );
-    assert_eq!(answer_of(c).0, 408);
 }
 
-#[cfg(unix)]
+#[cfg(target_os = "linux")]
 #[test]
 fn out_of_file_descriptors_it_waits_and_answers_again() {
     let dir = tempfile::tempdir().unwrap();
@@ -579,9 +823,35 @@ fn out_of_file_descriptors_it_waits_and_answers_again() {
     ]);
     let s = Served::start_command(dir.path(), command);
     assert_eq!(get(s.port, "/api/state").0, 200);
-    // More connections than descriptors: those past the limit wait unaccepted.
+    // More connections than descriptors: those past the limit wait unaccepted, and the
+    // server waits between failed accepts instead of spinning on them.
+    let pid = s.child.id();
+    let open = || {
+        std::fs::read_dir(format!("/proc/{pid}/fd"))
+            .unwrap()
+            .count()
+    };
+    // The CPU time it has used, in clock ticks (fields 14 and 15 of /proc/PID/stat).
+    let cpu = || {
+        let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap();
+        // The fields after the command's name, from the 3rd (the state) on.
+        let f: Vec<&str> = stat[stat.rfind(')').unwrap() + 2..].split(' ').collect();
+        f[14 - 3].parse::<u64>().unwrap() + f[15 - 3].parse::<u64>().unwrap()
+    };
     let held: Vec<TcpStream> = (0..80).map(|_| connect(s.port)).collect();
-    std::thread::sleep(std::time::Duration::from_millis(500));
+    assert!(
+        eventually(5, || open() >= 38),
+        "{} descriptors open",
+        open()
+    );
+    let used = cpu();
+    std::thread::sleep(std::time::Duration::from_millis(1000));
+    let spent = cpu() - used;
+    // A second of failed accepts: a spinning loop spends ~100 ticks, the waits ~0.
+    assert!(
+        spent < 20,
+        "{spent} clock ticks over a second out of descriptors"
+    );
     drop(held);
     // Once they close, it accepts and answers again (the HTTP crate used before ended
     // its accepting thread at the first failed accept, and answered nothing more).
@@ -1082,55 +1352,76 @@ fn the_bounds_docs_serve_md_states_are_the_servers() {
             .unwrap_or_else(|| panic!("no row {what:?} in docs/serve.md"))
             .to_string()
     };
-    let mib = |n: u64| n >> 20;
-    let cases = [
-        ("connections open at once", format!("| {MAX_CONNECTIONS} |")),
+    let (kib, mib) = (|n: u64| n >> 10, |n: u64| n >> 20);
+    let secs = |d: std::time::Duration| d.as_secs_f64();
+    let cases: Vec<(String, String)> = vec![
         (
-            "requests answered at once (traces, files, renders)",
-            format!("| {MAX_ANSWERING} |"),
+            "connections open at once".into(),
+            format!("| {MAX_CONNECTIONS} | 503"),
         ),
         (
-            "a request head (request line and header lines)",
-            format!("| {} KiB, {MAX_HEADERS} lines |", MAX_HEAD >> 10),
+            "requests not naming this server, or from another site's page".into(),
+            "| 403 |".into(),
         ),
         (
-            "the time to send the head",
-            format!("| {} s from connecting |", HEAD_TIMEOUT.as_secs()),
+            "requests answered at once (traces, files, renders)".into(),
+            format!("| {MAX_ANSWERING} | wait"),
         ),
         (
-            "a body",
+            format!("answers over {} KiB held in memory", kib(SMALL)),
+            "| one being sent, and those being made |".into(),
+        ),
+        (
+            "a request head (request line and header lines)".into(),
+            format!("| {} KiB, {MAX_HEADERS} lines | 431", kib(MAX_HEAD as u64)),
+        ),
+        (
+            "the time to send the head".into(),
+            format!("| {} s from connecting | 408", secs(HEAD_TIMEOUT)),
+        ),
+        (
+            "a body".into(),
             format!(
                 "| {} MiB + {} KiB,",
                 mib(tracer::scene::MAX_SCENE_BYTES as u64),
-                (tracer::serve::MAX_BODY - tracer::scene::MAX_SCENE_BYTES) >> 10
+                kib((tracer::serve::MAX_BODY - tracer::scene::MAX_SCENE_BYTES) as u64)
             ),
         ),
         (
-            "bodies over 64 KiB being read",
-            format!("| {} KiB being", SMALL_BODY >> 10).replace("| ", "over "),
+            format!("bodies over {} KiB being read", kib(SMALL)),
+            "| one at a time | 503 |".into(),
         ),
         (
-            "the time to send a body",
-            format!("| {} s + 1 s per MiB |", HEAD_TIMEOUT.as_secs()),
+            "the time to send a body".into(),
+            format!(
+                "| {} s + {} s per MiB | 408",
+                secs(HEAD_TIMEOUT),
+                secs(PER_MIB)
+            ),
         ),
         (
-            "the time to take an answer",
-            format!("| {} s + 1 s per MiB |", WRITE_TIMEOUT.as_secs()),
+            "the time to take an answer".into(),
+            format!(
+                "| {} s + {} s per MiB |",
+                secs(WRITE_TIMEOUT),
+                secs(PER_MIB)
+            ),
         ),
         (
-            "a refused body still arriving",
+            "a refused body still arriving".into(),
             format!(
                 "| {} MiB read and dropped, for {} s |",
                 mib(LINGER_BYTES),
-                LINGER.as_secs()
+                secs(LINGER)
             ),
+        ),
+        (
+            "a failed accept (out of file descriptors)".into(),
+            format!("| waits {} ms |", ACCEPT_RETRY.as_millis()),
         ),
     ];
     for (what, says) in cases {
-        assert!(
-            row(what).contains(&says),
-            "{what}: {:?} lacks {says:?}",
-            row(what)
-        );
+        let line = row(&what);
+        assert!(line.contains(&says), "{what}: {line:?} lacks {says:?}");
     }
 }

@@ -9,15 +9,24 @@
 //! |---|---|---|
 //! | connections open at once | [`MAX_CONNECTIONS`] | 503 at once, closed |
 //! | requests being answered at once | [`MAX_ANSWERING`] | waits its turn |
+//! | answers over [`SMALL`] bytes held in memory | one being sent, and those being made | waits its turn |
 //! | the request head (request line and header lines) | [`MAX_HEAD`] bytes, [`MAX_HEADERS`] lines | 431 |
 //! | the time to send the head | [`HEAD_TIMEOUT`] from the connection | 408 |
 //! | the body | the caller's cap, by its `Content-Length`, before it is read | 413 |
-//! | the time to send the body | [`HEAD_TIMEOUT`] plus 1 s per MiB claimed | 408 |
-//! | the time to take the answer | [`WRITE_TIMEOUT`] plus 1 s per MiB | closed |
+//! | bodies over [`SMALL`] bytes being read | one | 503 |
+//! | the time to send the body | [`HEAD_TIMEOUT`] plus [`PER_MIB`] per MiB claimed | 408 |
+//! | the time to take the answer | [`WRITE_TIMEOUT`] plus [`PER_MIB`] per MiB | closed |
 //! | a refused body still arriving | [`LINGER_BYTES`] read and dropped, for [`LINGER`] | closed |
 //!
-//! A failed `accept` (out of file descriptors, say) waits a moment and accepts again:
-//! the server never stops answering while it runs.
+//! A failed `accept` (out of file descriptors, say) waits [`ACCEPT_RETRY`] and accepts
+//! again: the server never stops answering while it runs.
+//!
+//! **Other sites.** Binding 127.0.0.1 keeps other machines out, not other web pages: a
+//! page from anywhere, open in the student's browser, may send requests to
+//! `http://127.0.0.1:PORT/` (a form's POST needs no permission), or reach it under a
+//! name of its own that resolves to 127.0.0.1 (DNS rebinding) and read the answers. So a
+//! request must name this server in its `Host` (`127.0.0.1` or `localhost`, with this
+//! port or none) and, if it has an `Origin`, come from this server's page: otherwise 403.
 
 use std::io::{Read, Write};
 use std::net::{Shutdown, TcpListener, TcpStream};
@@ -44,8 +53,9 @@ pub const MAX_ANSWERING: usize = 8;
 /// page's head arrives in one packet on loopback.
 pub const HEAD_TIMEOUT: Duration = Duration::from_secs(10);
 
-/// How long a client has to take an answer of up to 1 MiB (1 s more per further MiB).
-pub const WRITE_TIMEOUT: Duration = Duration::from_secs(30);
+/// How long a client has to take an answer of up to 1 MiB ([`PER_MIB`] more per
+/// further MiB). A browser takes the page's answers as they come.
+pub const WRITE_TIMEOUT: Duration = Duration::from_secs(10);
 
 /// After a refusal (413, 431, …) the rest of what the client sends is read and dropped,
 /// up to this many bytes, so that closing the socket does not reset the connection
@@ -55,11 +65,28 @@ pub const LINGER_BYTES: u64 = 1 << 20;
 /// …and for at most this long.
 pub const LINGER: Duration = Duration::from_secs(1);
 
-/// The largest body read while another is: a trace's or a file's request has none, and
-/// a scene this small is read beside others. A larger one (a scene up to the cap) is
-/// read one at a time, and one sent meanwhile gets 503, so that the bodies in memory at
-/// once are at most one cap plus [`MAX_CONNECTIONS`] of these.
-pub const SMALL_BODY: u64 = 64 << 10;
+/// The largest body read while another is, and the largest answer in memory sent
+/// while another is: a trace's or a file's request has no body, a small scene's is read
+/// beside others, and a small scene's trace is sent beside others. A larger body (a
+/// scene up to the cap) is read one at a time, and one sent meanwhile gets 503. A larger
+/// answer in memory (a large scene's trace) is made holding its turn, and sent one at a
+/// time: so the bodies in memory at once are at most one cap plus [`MAX_CONNECTIONS`]
+/// of these, and the answers at most [`MAX_ANSWERING`] + 1 large ones.
+pub const SMALL: u64 = 64 << 10;
+
+/// The time a client has per MiB of a body, on top of [`HEAD_TIMEOUT`], or of an
+/// answer, on top of [`WRITE_TIMEOUT`]: a floor of 1 MiB/s on the rate it keeps up (on
+/// loopback a scene at the cap arrives in well under a second).
+pub const PER_MIB: Duration = Duration::from_secs(1);
+
+/// How long a failed `accept` waits before the next: long enough not to spin while
+/// descriptors are out, short enough not to be noticed.
+pub const ACCEPT_RETRY: Duration = Duration::from_millis(20);
+
+/// The stack of a connection's thread: the main thread's 8 MiB, since a scene is parsed
+/// there as on the command line (the parsers bound their nesting; this keeps the same
+/// room). Only the pages used are memory.
+const STACK: usize = 8 << 20;
 
 /// A request's method: the page uses two.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -87,6 +114,8 @@ pub struct Request {
 pub enum Body {
     /// Bytes in memory.
     Bytes(Vec<u8>),
+    /// Bytes shared with the server's state (the scene's text), not copied per answer.
+    Shared(Arc<[u8]>),
     /// A file, sent from disk a piece at a time (a render's EXR can be hundreds of MB).
     File(std::fs::File, u64),
 }
@@ -129,18 +158,15 @@ where
 {
     let answer = Arc::new(answer);
     let open = Arc::new(AtomicUsize::new(0));
-    let limits = Arc::new(Limits {
-        turns: Turns::new(MAX_ANSWERING),
-        large: Mutex::new(()),
-        max_body,
-    });
+    let port = listener.local_addr().map_or(0, |a| a.port());
+    let limits = Arc::new(Limits::new(max_body, port));
     loop {
         let stream = match listener.accept() {
             Ok((stream, _)) => stream,
             // Out of descriptors or memory, or a connection gone before it was
             // accepted: wait for some to close, and accept again.
             Err(_) => {
-                std::thread::sleep(Duration::from_millis(20));
+                std::thread::sleep(ACCEPT_RETRY);
                 continue;
             }
         };
@@ -155,6 +181,7 @@ where
         // slot: the connection closes.
         let _ = std::thread::Builder::new()
             .name("tracer-serve".into())
+            .stack_size(STACK)
             .spawn(move || {
                 let _slot = slot;
                 connection(stream, &limits, &*answer);
@@ -166,10 +193,57 @@ where
 struct Limits {
     /// The turns to be answered.
     turns: Turns,
-    /// Held while a body over [`SMALL_BODY`] is read.
-    large: Mutex<()>,
+    /// Held while a body over [`SMALL`] is read.
+    large_body: Mutex<()>,
+    /// Held while an answer in memory over [`SMALL`] is sent.
+    large_answer: Mutex<()>,
     /// The longest body read.
     max_body: usize,
+    /// The port listened on (a `Host` may name it).
+    port: u16,
+}
+
+impl Limits {
+    fn new(max_body: usize, port: u16) -> Limits {
+        Limits {
+            turns: Turns::new(MAX_ANSWERING),
+            large_body: Mutex::new(()),
+            large_answer: Mutex::new(()),
+            max_body,
+            port,
+        }
+    }
+
+    /// Whether `host` (a `Host` header's value, or an absolute target's authority)
+    /// names this server: `127.0.0.1` or `localhost`, with its port or none.
+    fn is_ours(&self, host: &str) -> bool {
+        let (name, port) = match host.rsplit_once(':') {
+            Some((name, port)) => (name, Some(port)),
+            None => (host, None),
+        };
+        (name == "127.0.0.1" || name.eq_ignore_ascii_case("localhost"))
+            && port.is_none_or(|p| p.parse::<u16>() == Ok(self.port))
+    }
+
+    /// Whether `origin` (an `Origin` header's value) is this server's page.
+    fn is_our_page(&self, origin: &str) -> bool {
+        origin
+            .strip_prefix("http://")
+            .is_some_and(|host| self.is_ours(host))
+    }
+}
+
+/// `m`'s lock, waiting for it if `wait`, else only if free. A holder that panicked left
+/// nothing half-done (each guards only who goes next), so its lock is taken.
+fn lock(m: &Mutex<()>, wait: bool) -> Option<std::sync::MutexGuard<'_, ()>> {
+    if wait {
+        return Some(m.lock().unwrap_or_else(PoisonError::into_inner));
+    }
+    match m.try_lock() {
+        Ok(guard) => Some(guard),
+        Err(std::sync::TryLockError::Poisoned(p)) => Some(p.into_inner()),
+        Err(std::sync::TryLockError::WouldBlock) => None,
+    }
 }
 
 /// One of the [`MAX_CONNECTIONS`], given back when dropped.
@@ -223,8 +297,7 @@ impl Drop for Turn<'_> {
 /// buffer holds it), and closed.
 fn busy(stream: TcpStream) {
     let _ = stream.set_nonblocking(true);
-    let response = Response::error(503, "too many connections at once: try again");
-    let _ = write_head_and_bytes(&stream, &response);
+    let _ = write_error(&stream, 503, "too many connections at once: try again");
     let _ = stream.shutdown(Shutdown::Write);
 }
 
@@ -234,8 +307,12 @@ struct Head {
     target: String,
     /// `Content-Length`, `u64::MAX` for one too long to read as a number.
     length: u64,
-    /// `Expect: 100-continue`.
+    /// `Expect: 100-continue` in an HTTP/1.1 request (HTTP/1.0 has no 100).
     expect_continue: bool,
+    /// `Host`, if given.
+    host: Option<String>,
+    /// `Origin`, if given.
+    origin: Option<String>,
 }
 
 /// Parse the head at the start of `buf`: its length and what it says once complete,
@@ -258,6 +335,8 @@ fn parse_head(buf: &[u8]) -> Result<Option<(usize, Head)>, (u16, &'static str)> 
     };
     let mut length = None;
     let mut expect_continue = false;
+    let (mut host, mut origin) = (None, None);
+    let text = |v: &[u8]| String::from_utf8_lossy(v).trim().to_string();
     for h in request.headers.iter() {
         if h.name.eq_ignore_ascii_case("content-length") {
             let v = std::str::from_utf8(h.value).unwrap_or("").trim();
@@ -274,15 +353,36 @@ fn parse_head(buf: &[u8]) -> Result<Option<(usize, Head)>, (u16, &'static str)> 
             return Err((411, "send the body with a Content-Length, not chunked"));
         } else if h.name.eq_ignore_ascii_case("expect") {
             expect_continue = h.value.eq_ignore_ascii_case(b"100-continue");
+        } else if h.name.eq_ignore_ascii_case("host") {
+            if host.is_some() {
+                return Err((400, "two Host headers"));
+            }
+            host = Some(text(h.value));
+        } else if h.name.eq_ignore_ascii_case("origin") {
+            origin = Some(text(h.value));
         }
+    }
+    // An absolute target (`GET http://127.0.0.1:8681/ HTTP/1.1`) names the host itself
+    // and stands for its path.
+    let mut target = request.path.unwrap_or("").to_string();
+    if let Some(rest) = target.strip_prefix("http://") {
+        let (authority, path) = rest.split_at(rest.find('/').unwrap_or(rest.len()));
+        host = Some(authority.to_string());
+        target = if path.is_empty() {
+            "/".into()
+        } else {
+            path.into()
+        };
     }
     Ok(Some((
         end,
         Head {
             method,
-            target: request.path.unwrap_or("").to_string(),
+            target,
             length: length.unwrap_or(0),
-            expect_continue,
+            expect_continue: expect_continue && request.version == Some(1),
+            host,
+            origin,
         },
     )))
 }
@@ -333,9 +433,9 @@ fn read_more(
     }
 }
 
-/// 1 s per MiB of `bytes`: a floor on the rate a client must keep up.
+/// [`PER_MIB`] for each whole MiB of `bytes`.
 fn per_mib(bytes: u64) -> Duration {
-    Duration::from_secs(bytes >> 20)
+    PER_MIB.saturating_mul(u32::try_from(bytes >> 20).unwrap_or(u32::MAX))
 }
 
 /// Read one request from `stream` and answer it (the body of a connection's thread).
@@ -363,19 +463,32 @@ where
             Err((status, message)) => return refuse(stream, status, message),
         }
     };
+    // Another site's page, or a name of its own for 127.0.0.1 (module docs).
+    match &head.host {
+        None => return refuse(stream, 400, "a request names its Host"),
+        Some(h) if !limits.is_ours(h) => {
+            let message = format!("this server answers http://127.0.0.1:{}/ only", limits.port);
+            return refuse(stream, 403, &message);
+        }
+        _ => {}
+    }
+    if head
+        .origin
+        .as_deref()
+        .is_some_and(|o| !limits.is_our_page(o))
+    {
+        return refuse(stream, 403, "only the server's own page may ask it");
+    }
     if head.length > limits.max_body as u64 {
         let message = format!("a scene is at most {} bytes", crate::scene::MAX_SCENE_BYTES);
         return refuse(stream, 413, &message);
     }
-    // One large body at a time; a holder that panicked left nothing half-done.
-    let _large = if head.length > SMALL_BODY {
-        match limits.large.try_lock() {
-            Ok(guard) => Some(guard),
-            Err(std::sync::TryLockError::Poisoned(p)) => Some(p.into_inner()),
-            Err(std::sync::TryLockError::WouldBlock) => {
-                return refuse(stream, 503, "another scene is being sent: try again");
-            }
-        }
+    // One large body at a time, while it is read.
+    let large_body = if head.length > SMALL {
+        let Some(guard) = lock(&limits.large_body, false) else {
+            return refuse(stream, 503, "another scene is being sent: try again");
+        };
+        Some(guard)
     } else {
         None
     };
@@ -394,14 +507,23 @@ where
             Err(Short::Late) => return refuse(stream, 408, "the request body took too long"),
         }
     }
+    drop(large_body);
     let request = Request {
         method: head.method,
         target: head.target,
         body,
     };
-    let response = {
+    let (response, _sending) = {
         let _turn = limits.turns.take();
-        answer(&request)
+        let response = answer(&request);
+        // A large answer in memory waits, holding its turn, until no other is sent.
+        let large = matches!(&response.body, Body::Bytes(b) if b.len() as u64 > SMALL);
+        let sending = if large {
+            lock(&limits.large_answer, true)
+        } else {
+            None
+        };
+        (response, sending)
     };
     drop(request);
     let _ = send(&stream, response);
@@ -411,7 +533,7 @@ where
 /// Answer `status` with `message` and close.
 fn refuse(stream: TcpStream, status: u16, message: &str) {
     let _ = stream.set_write_timeout(Some(WRITE_TIMEOUT));
-    let _ = write_head_and_bytes(&stream, &Response::error(status, message));
+    let _ = write_error(&stream, status, message);
     linger(stream);
 }
 
@@ -440,6 +562,7 @@ fn reason(status: u16) -> &'static str {
     match status {
         200 => "OK",
         400 => "Bad Request",
+        403 => "Forbidden",
         404 => "Not Found",
         405 => "Method Not Allowed",
         408 => "Request Timeout",
@@ -458,70 +581,117 @@ fn head_of(response: &Response, length: u64) -> String {
     } else {
         ""
     };
+    let allow = if response.status == 405 {
+        "Allow: GET, POST\r\n"
+    } else {
+        ""
+    };
     format!(
-        "HTTP/1.1 {} {}\r\nContent-Type: {}\r\nContent-Length: {length}\r\n{disposition}Connection: close\r\n\r\n",
+        "HTTP/1.1 {} {}\r\nContent-Type: {}\r\nContent-Length: {length}\r\n{disposition}{allow}Connection: close\r\n\r\n",
         response.status,
         reason(response.status),
         response.content_type,
     )
 }
 
-/// Write a response whose body is in memory, head and body together.
-fn write_head_and_bytes(mut stream: &TcpStream, response: &Response) -> std::io::Result<()> {
+/// Write the answer `{"error": message}` with `status`, head and body together.
+fn write_error(mut stream: &TcpStream, status: u16, message: &str) -> std::io::Result<()> {
+    let response = Response::error(status, message);
     let Body::Bytes(bytes) = &response.body else {
-        unreachable!("only in-memory answers are written whole")
+        return Ok(());
     };
-    let mut all = head_of(response, bytes.len() as u64).into_bytes();
+    let mut all = head_of(&response, bytes.len() as u64).into_bytes();
     all.extend_from_slice(bytes);
     stream.write_all(&all)
 }
 
-/// Write `response`, by a deadline of [`WRITE_TIMEOUT`] plus 1 s per MiB.
+/// Write `response`, by a deadline of [`WRITE_TIMEOUT`] plus [`PER_MIB`] per MiB.
 fn send(mut stream: &TcpStream, response: Response) -> std::io::Result<()> {
     let length = match &response.body {
         Body::Bytes(b) => b.len() as u64,
+        Body::Shared(b) => b.len() as u64,
         Body::File(_, n) => *n,
     };
     let deadline = Instant::now() + WRITE_TIMEOUT + per_mib(length);
-    let mut out = head_of(&response, length).into_bytes();
-    let mut file = match response.body {
-        Body::Bytes(bytes) => {
-            out.extend_from_slice(&bytes);
-            None
-        }
-        Body::File(file, n) => Some(file.take(n)),
-    };
-    let mut chunk = vec![0u8; 64 << 10];
-    loop {
+    let mut write_all = |bytes: &[u8]| -> std::io::Result<()> {
         let mut at = 0;
-        while at < out.len() {
+        while at < bytes.len() {
             let left = deadline.saturating_duration_since(Instant::now());
             if left.is_zero() {
                 return Err(std::io::ErrorKind::TimedOut.into());
             }
             stream.set_write_timeout(Some(left))?;
-            match stream.write(&out[at..]) {
+            match stream.write(&bytes[at..]) {
                 Ok(0) => return Err(std::io::ErrorKind::WriteZero.into()),
                 Ok(n) => at += n,
                 Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
                 Err(e) => return Err(e),
             }
         }
-        let Some(f) = file.as_mut() else {
-            return Ok(());
-        };
-        let n = f.read(&mut chunk)?;
-        if n == 0 {
-            return Ok(());
+        Ok(())
+    };
+    write_all(head_of(&response, length).as_bytes())?;
+    match response.body {
+        Body::Bytes(bytes) => write_all(&bytes),
+        Body::Shared(bytes) => write_all(&bytes),
+        Body::File(file, n) => {
+            let (mut file, mut chunk) = (file.take(n), vec![0u8; 64 << 10]);
+            loop {
+                match file.read(&mut chunk)? {
+                    0 => return Ok(()),
+                    k => write_all(&chunk[..k])?,
+                }
+            }
         }
-        out.clear();
-        out.extend_from_slice(&chunk[..n]);
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_turns_let_so_many_at_once_and_no_more() {
+        let limits = Limits::new(1, 8681);
+        assert_eq!(*limits.turns.free.lock().unwrap(), MAX_ANSWERING);
+        let (now, most) = (AtomicUsize::new(0), AtomicUsize::new(0));
+        std::thread::scope(|s| {
+            for _ in 0..4 * MAX_ANSWERING {
+                s.spawn(|| {
+                    let _turn = limits.turns.take();
+                    let n = now.fetch_add(1, Ordering::SeqCst) + 1;
+                    most.fetch_max(n, Ordering::SeqCst);
+                    std::thread::sleep(Duration::from_millis(20));
+                    now.fetch_sub(1, Ordering::SeqCst);
+                });
+            }
+        });
+        assert_eq!(most.load(Ordering::SeqCst), MAX_ANSWERING);
+        assert_eq!(*limits.turns.free.lock().unwrap(), MAX_ANSWERING);
+    }
+
+    #[test]
+    fn a_host_is_this_server_by_its_address_or_localhost() {
+        let limits = Limits::new(1, 8681);
+        for ours in ["127.0.0.1", "127.0.0.1:8681", "localhost", "LOCALHOST:8681"] {
+            assert!(limits.is_ours(ours), "{ours}");
+        }
+        for other in [
+            "",
+            "127.0.0.1:8682",
+            "127.0.0.1:",
+            "example.com",
+            "localhost.example.com:8681",
+            "127.0.0.1.nip.io",
+            "[::1]:8681",
+            "127.0.0.1:8681:8681",
+        ] {
+            assert!(!limits.is_ours(other), "{other}");
+        }
+        assert!(limits.is_our_page("http://127.0.0.1:8681"));
+        assert!(!limits.is_our_page("https://127.0.0.1:8681"));
+        assert!(!limits.is_our_page("null"));
+    }
 
     #[test]
     fn a_head_is_read_once_whole_and_refused_by_what_it_says() {

@@ -55,8 +55,9 @@ pub struct ServeConfig {
 struct Session {
     /// How the scene's messages name it: its path, as on the command line.
     name: String,
-    /// The scene's text as the last good render read it.
-    text: Vec<u8>,
+    /// The scene's text as the last good render read it (shared with the answers that
+    /// send it, not copied for each).
+    text: Arc<[u8]>,
     /// The files that render wrote, by name relative to [`Shared::out`].
     files: Vec<String>,
     /// The image size of that render.
@@ -110,7 +111,7 @@ pub fn run(config: &ServeConfig) -> Result<()> {
     let shared = Arc::new(Shared {
         session: Mutex::new(Session {
             name,
-            text,
+            text: text.into(),
             files: first.files,
             resolution: first.resolution,
             version: 1,
@@ -263,7 +264,6 @@ fn reply_to(shared: &Shared, request: &Request) -> Response {
                 200,
                 &serde_json::json!({
                     "scene": crate::scene::printable(&s.name, 200),
-                    "text": String::from_utf8_lossy(&s.text),
                     "resolution": s.resolution,
                     "files": s.files,
                     "version": s.version,
@@ -271,6 +271,20 @@ fn reply_to(shared: &Shared, request: &Request) -> Response {
                     "warnings": s.warnings,
                 }),
             )
+        }
+        // The scene's text, as the last good render read it (apart from the state: it
+        // can be as long as the scene's cap, and is sent without a copy).
+        (Get, "/api/scene") => {
+            let s = shared
+                .session
+                .lock()
+                .unwrap_or_else(PoisonError::into_inner);
+            Response {
+                status: 200,
+                content_type: "text/plain; charset=utf-8",
+                attachment: false,
+                body: Body::Shared(Arc::clone(&s.text)),
+            }
         }
         (Get, "/api/trace" | "/api/trace.json") => {
             let (config, (i, j)) = {
@@ -312,7 +326,7 @@ fn reply_to(shared: &Shared, request: &Request) -> Response {
                         .session
                         .lock()
                         .unwrap_or_else(PoisonError::into_inner);
-                    (s.text, s.files, s.resolution) = (text, r.files, r.resolution);
+                    (s.text, s.files, s.resolution) = (text.into(), r.files, r.resolution);
                     (s.summary, s.warnings) = (r.summary, r.warnings);
                     s.version += 1;
                     let old = std::mem::replace(&mut s.dir, dir);
@@ -358,7 +372,11 @@ fn reply_to(shared: &Shared, request: &Request) -> Response {
                     attachment: false,
                     body: Body::File(f, length),
                 },
-                Err(_) => error_reply(404, "no such file among the run's outputs"),
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                    error_reply(404, "no such file among the run's outputs")
+                }
+                // Out of descriptors, say: the file is there, but cannot be sent now.
+                Err(e) => error_reply(503, &format!("cannot open it now ({e}): try again")),
             }
         }
         (Get | Post, _) => error_reply(404, "no such page"),
@@ -415,7 +433,7 @@ fn figures(shared: &Shared, url: &str) -> Response {
             .session
             .lock()
             .unwrap_or_else(PoisonError::into_inner);
-        (s.name.clone(), s.text.clone())
+        (s.name.clone(), Arc::clone(&s.text))
     };
     let out = shared.root.join("pixel");
     let mut names = Vec::new();

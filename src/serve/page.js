@@ -25,7 +25,7 @@ async function loadState() {
   $("summary").textContent = body.summary;
   $("warnings").textContent = body.warnings.join("\n");
   if (document.activeElement !== $("scene")) {
-    $("scene").value = body.text;
+    $("scene").value = await (await fetch("/api/scene")).text();
   }
   const list = $("files");
   list.replaceChildren();
