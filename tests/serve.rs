@@ -581,7 +581,7 @@ fn another_sites_page_is_refused() {
 }
 
 #[test]
-fn large_bodies_are_read_one_at_a_time_and_only_while_read() {
+fn large_bodies_are_read_and_answered_one_at_a_time_and_no_longer() {
     use tracer::serve::http::SMALL;
     let dir = tempfile::tempdir().unwrap();
     let s = Served::start(
@@ -703,6 +703,116 @@ fn the_scenes_text_is_sent_without_a_copy_per_client() {
     drop(clients);
     let (status, text) = get(s.port, "/api/scene");
     assert_eq!((status, text.len()), (200, scene.len()));
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_large_answer_not_taken_holds_up_no_other_and_is_cut_at_its_deadline() {
+    use tracer::serve::http::{LARGE_ANSWER, PER_MIB, WRITE_TIMEOUT};
+    let dir = tempfile::tempdir().unwrap();
+    // 20 000 spheres in a row, behind one another from the eye, at a small size: the
+    // trace of a pixel lists every object, several MB of it.
+    let mut scene = String::from(
+        "[camera]\neye = [0, 0, 10]\ncoi = [0, 0, 0]\nup = [0, 1, 0]\nfov_y = 40\nresolution = [16, 12]\n",
+    );
+    for k in 0..20_000 {
+        scene.push_str(&format!(
+            "[[sphere]]\ncenter = [{}, 0, -{k}]\nradius = 0.25\ncolor = [0.5, 0.5, 0.5]\n",
+            (k % 7) as f64 * 0.1
+        ));
+    }
+    std::fs::write(dir.path().join("many.toml"), &scene).unwrap();
+    let s = Served::start(dir.path(), &["--scene", "many.toml"]);
+    let port = s.port;
+    let (status, trace) = get(port, "/api/trace?i=8&j=6");
+    assert_eq!(status, 200);
+    let size = trace.len() as u64;
+    // Large, and more than the sockets' buffers hold for a client that reads nothing.
+    let need = LARGE_ANSWER.max(5 << 20);
+    assert!(size > need, "{size} bytes");
+    // A client that asks for it and reads nothing.
+    let mut stuck = connect(port);
+    stuck
+        .write_all(b"GET /api/trace?i=8&j=6 HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    // Meanwhile another large answer is 503 at once (the page asks again), and the page's
+    // small answers go on.
+    let start = std::time::Instant::now();
+    let (status, body) = get(port, "/api/trace?i=3&j=3");
+    let shown = String::from_utf8_lossy(&body[..body.len().min(300)]).into_owned();
+    assert_eq!(status, 503, "{shown}");
+    assert_eq!(get(port, "/api/state").0, 200);
+    assert_eq!(get(port, "/").0, 200);
+    assert!(start.elapsed().as_secs_f64() < 5.0, "{:?}", start.elapsed());
+    drop(stuck);
+    // A client that reads it slowly, 16 KiB every half second (a write deadline renewed
+    // by each write would never end it): given up at the answer's deadline, its thread
+    // ended, while the client still reads what the kernel had queued.
+    assert!(eventually(10, || get(port, "/api/trace?i=8&j=6").0 == 200));
+    let pid = s.child.id();
+    std::thread::sleep(tracer::serve::http::LINGER + std::time::Duration::from_millis(500));
+    let idle = threads(pid);
+    let start = std::time::Instant::now();
+    let reader = std::thread::spawn(move || {
+        let mut slow = connect(port);
+        slow.write_all(b"GET /api/trace?i=8&j=6 HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")
+            .unwrap();
+        let mut buf = vec![0u8; 16 << 10];
+        let begun = std::time::Instant::now();
+        while begun.elapsed().as_secs() < 40 {
+            match slow.read(&mut buf) {
+                Ok(0) | Err(_) => return,
+                Ok(_) => std::thread::sleep(std::time::Duration::from_millis(500)),
+            }
+        }
+    });
+    assert!(eventually(5, || threads(pid) > idle));
+    let deadline = (WRITE_TIMEOUT + PER_MIB * (size >> 20) as u32).as_secs_f64();
+    assert!(eventually(deadline as u64 + 10, || threads(pid) <= idle));
+    let took = start.elapsed().as_secs_f64();
+    assert!(took >= deadline - 1.0, "{took} s, deadline {deadline} s");
+    assert!(
+        !reader.is_finished(),
+        "the client had all of it within {took} s"
+    );
+    drop(reader);
+}
+
+#[test]
+fn a_request_from_another_site_by_its_browsers_word_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = Served::start(
+        dir.path(),
+        &["--scene", repo("scenes/tiny.toml").to_str().unwrap()],
+    );
+    let port = s.port;
+    let with = |header: &str| {
+        let raw = format!(
+            "GET /api/figures?i=1&j=1 HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\n{header}Connection: close\r\n\r\n"
+        );
+        send(port, raw.as_bytes()).0
+    };
+    // An <img> on another site's page: the browser says cross-site (or same-site, for
+    // another port of localhost), and sends no Origin.
+    for (header, status) in [
+        ("Sec-Fetch-Site: cross-site\r\n", 403),
+        ("Sec-Fetch-Site: same-site\r\n", 403),
+        ("Sec-Fetch-Site: same-origin\r\n", 200),
+        ("Sec-Fetch-Site: none\r\n", 200),
+        ("", 200),
+        ("Sec-Fetch-Site: none\r\nSec-Fetch-Site: none\r\n", 400),
+        // An origin names its port: one without is another server's (port 80's).
+        ("Origin: http://127.0.0.1\r\n", 403),
+        ("Origin: http://localhost\r\n", 403),
+        (&format!("Origin: http://localhost:{port}\r\n"), 200),
+        (
+            &format!("Origin: http://evil.example\r\nOrigin: http://127.0.0.1:{port}\r\n"),
+            400,
+        ),
+    ] {
+        assert_eq!(with(header), status, "{header:?}");
+    }
 }
 
 /// A raw connection to the server on `port`, its reads bounded by 30 s.
@@ -1368,8 +1478,11 @@ fn the_bounds_docs_serve_md_states_are_the_servers() {
             format!("| {MAX_ANSWERING} | wait"),
         ),
         (
-            format!("answers over {} KiB held in memory", kib(SMALL)),
-            "| one being sent, and those being made |".into(),
+            format!(
+                "answers over {} MiB held in memory (a trace of some 3000 objects)",
+                mib(LARGE_ANSWER)
+            ),
+            "| one being sent | 503".into(),
         ),
         (
             "a request head (request line and header lines)".into(),
@@ -1388,7 +1501,10 @@ fn the_bounds_docs_serve_md_states_are_the_servers() {
             ),
         ),
         (
-            format!("bodies over {} KiB being read", kib(SMALL)),
+            format!(
+                "bodies over {} KiB, from being read to being answered",
+                kib(SMALL)
+            ),
             "| one at a time | 503 |".into(),
         ),
         (

@@ -9,11 +9,11 @@
 //! |---|---|---|
 //! | connections open at once | [`MAX_CONNECTIONS`] | 503 at once, closed |
 //! | requests being answered at once | [`MAX_ANSWERING`] | waits its turn |
-//! | answers over [`SMALL`] bytes held in memory | one being sent, and those being made | waits its turn |
+//! | answers over [`LARGE_ANSWER`] bytes held in memory | one being sent | 503 |
 //! | the request head (request line and header lines) | [`MAX_HEAD`] bytes, [`MAX_HEADERS`] lines | 431 |
 //! | the time to send the head | [`HEAD_TIMEOUT`] from the connection | 408 |
 //! | the body | the caller's cap, by its `Content-Length`, before it is read | 413 |
-//! | bodies over [`SMALL`] bytes being read | one | 503 |
+//! | bodies over [`SMALL`] bytes, from being read to being answered | one | 503 |
 //! | the time to send the body | [`HEAD_TIMEOUT`] plus [`PER_MIB`] per MiB claimed | 408 |
 //! | the time to take the answer | [`WRITE_TIMEOUT`] plus [`PER_MIB`] per MiB | closed |
 //! | a refused body still arriving | [`LINGER_BYTES`] read and dropped, for [`LINGER`] | closed |
@@ -26,7 +26,9 @@
 //! `http://127.0.0.1:PORT/` (a form's POST needs no permission), or reach it under a
 //! name of its own that resolves to 127.0.0.1 (DNS rebinding) and read the answers. So a
 //! request must name this server in its `Host` (`127.0.0.1` or `localhost`, with this
-//! port or none) and, if it has an `Origin`, come from this server's page: otherwise 403.
+//! port or none), and, if it has an `Origin`, come from this server's page, and, if the
+//! browser says where it comes from (`Sec-Fetch-Site`), come from the same origin or
+//! from the user (a typed address, a bookmark): otherwise 403.
 
 use std::io::{Read, Write};
 use std::net::{Shutdown, TcpListener, TcpStream};
@@ -65,14 +67,18 @@ pub const LINGER_BYTES: u64 = 1 << 20;
 /// …and for at most this long.
 pub const LINGER: Duration = Duration::from_secs(1);
 
-/// The largest body read while another is, and the largest answer in memory sent
-/// while another is: a trace's or a file's request has no body, a small scene's is read
-/// beside others, and a small scene's trace is sent beside others. A larger body (a
-/// scene up to the cap) is read one at a time, and one sent meanwhile gets 503. A larger
-/// answer in memory (a large scene's trace) is made holding its turn, and sent one at a
-/// time: so the bodies in memory at once are at most one cap plus [`MAX_CONNECTIONS`]
-/// of these, and the answers at most [`MAX_ANSWERING`] + 1 large ones.
+/// The largest body read while another is: a trace's or a file's request has none, and
+/// a small scene's is read beside others. A larger one (a scene up to the cap) is read,
+/// and answered, one at a time (one sent meanwhile gets 503), so the bodies in memory
+/// at once are at most one cap and [`MAX_CONNECTIONS`] − 1 of these.
 pub const SMALL: u64 = 64 << 10;
+
+/// The largest answer held in memory that is sent while another is: a trace is about
+/// 350 bytes an object, so this is a scene of some 3000 objects. A larger one made while
+/// another is being sent gets 503 instead (the page asks again), so the answers in
+/// memory at once are at most [`MAX_ANSWERING`] being made, one larger being sent, and
+/// [`MAX_CONNECTIONS`] of these; no request waits for another's client to read.
+pub const LARGE_ANSWER: u64 = 1 << 20;
 
 /// The time a client has per MiB of a body, on top of [`HEAD_TIMEOUT`], or of an
 /// answer, on top of [`WRITE_TIMEOUT`]: a floor of 1 MiB/s on the rate it keeps up (on
@@ -154,7 +160,7 @@ impl Response {
 /// its body is read.
 pub fn serve<F>(listener: &TcpListener, max_body: usize, answer: F) -> !
 where
-    F: Fn(&Request) -> Response + Send + Sync + 'static,
+    F: Fn(Request) -> Response + Send + Sync + 'static,
 {
     let answer = Arc::new(answer);
     let open = Arc::new(AtomicUsize::new(0));
@@ -193,9 +199,9 @@ where
 struct Limits {
     /// The turns to be answered.
     turns: Turns,
-    /// Held while a body over [`SMALL`] is read.
+    /// Held while a body over [`SMALL`] is read and answered.
     large_body: Mutex<()>,
-    /// Held while an answer in memory over [`SMALL`] is sent.
+    /// Held while an answer in memory over [`LARGE_ANSWER`] is sent.
     large_answer: Mutex<()>,
     /// The longest body read.
     max_body: usize,
@@ -222,23 +228,35 @@ impl Limits {
             None => (host, None),
         };
         (name == "127.0.0.1" || name.eq_ignore_ascii_case("localhost"))
-            && port.is_none_or(|p| p.parse::<u16>() == Ok(self.port))
+            && port.is_none_or(|p| self.is_our_port(p))
     }
 
-    /// Whether `origin` (an `Origin` header's value) is this server's page.
+    /// Whether `port` is this server's, in plain digits.
+    fn is_our_port(&self, port: &str) -> bool {
+        !port.is_empty()
+            && port.bytes().all(|b| b.is_ascii_digit())
+            && port.parse::<u16>() == Ok(self.port)
+    }
+
+    /// Whether `origin` (an `Origin` header's value) is this server's page: an origin
+    /// names its port unless it is HTTP's 80, so one without names another server.
     fn is_our_page(&self, origin: &str) -> bool {
-        origin
-            .strip_prefix("http://")
-            .is_some_and(|host| self.is_ours(host))
+        let Some(host) = origin.strip_prefix("http://") else {
+            return false;
+        };
+        match host.rsplit_once(':') {
+            Some((name, port)) => {
+                (name == "127.0.0.1" || name.eq_ignore_ascii_case("localhost"))
+                    && self.is_our_port(port)
+            }
+            None => self.port == 80 && self.is_ours(host),
+        }
     }
 }
 
-/// `m`'s lock, waiting for it if `wait`, else only if free. A holder that panicked left
-/// nothing half-done (each guards only who goes next), so its lock is taken.
-fn lock(m: &Mutex<()>, wait: bool) -> Option<std::sync::MutexGuard<'_, ()>> {
-    if wait {
-        return Some(m.lock().unwrap_or_else(PoisonError::into_inner));
-    }
+/// `m`'s lock if no one holds it, without waiting. A holder that panicked left nothing
+/// half-done (each guards only who goes next), so its lock is taken.
+fn lock(m: &Mutex<()>) -> Option<std::sync::MutexGuard<'_, ()>> {
     match m.try_lock() {
         Ok(guard) => Some(guard),
         Err(std::sync::TryLockError::Poisoned(p)) => Some(p.into_inner()),
@@ -313,6 +331,8 @@ struct Head {
     host: Option<String>,
     /// `Origin`, if given.
     origin: Option<String>,
+    /// `Sec-Fetch-Site`, if given: where the browser says the request comes from.
+    fetch_site: Option<String>,
 }
 
 /// Parse the head at the start of `buf`: its length and what it says once complete,
@@ -335,7 +355,7 @@ fn parse_head(buf: &[u8]) -> Result<Option<(usize, Head)>, (u16, &'static str)> 
     };
     let mut length = None;
     let mut expect_continue = false;
-    let (mut host, mut origin) = (None, None);
+    let (mut host, mut origin, mut fetch_site) = (None, None, None);
     let text = |v: &[u8]| String::from_utf8_lossy(v).trim().to_string();
     for h in request.headers.iter() {
         if h.name.eq_ignore_ascii_case("content-length") {
@@ -359,19 +379,31 @@ fn parse_head(buf: &[u8]) -> Result<Option<(usize, Head)>, (u16, &'static str)> 
             }
             host = Some(text(h.value));
         } else if h.name.eq_ignore_ascii_case("origin") {
+            if origin.is_some() {
+                return Err((400, "two Origin headers"));
+            }
             origin = Some(text(h.value));
+        } else if h.name.eq_ignore_ascii_case("sec-fetch-site") {
+            if fetch_site.is_some() {
+                return Err((400, "two Sec-Fetch-Site headers"));
+            }
+            fetch_site = Some(text(h.value));
         }
     }
     // An absolute target (`GET http://127.0.0.1:8681/ HTTP/1.1`) names the host itself
     // and stands for its path.
     let mut target = request.path.unwrap_or("").to_string();
-    if let Some(rest) = target.strip_prefix("http://") {
-        let (authority, path) = rest.split_at(rest.find('/').unwrap_or(rest.len()));
+    if target
+        .get(..7)
+        .is_some_and(|p| p.eq_ignore_ascii_case("http://"))
+    {
+        let rest = &target[7..];
+        let (authority, path) = rest.split_at(rest.find(['/', '?']).unwrap_or(rest.len()));
         host = Some(authority.to_string());
-        target = if path.is_empty() {
-            "/".into()
-        } else {
-            path.into()
+        target = match path.strip_prefix('?') {
+            Some(query) => format!("/?{query}"),
+            None if path.is_empty() => "/".into(),
+            None => path.into(),
         };
     }
     Ok(Some((
@@ -383,6 +415,7 @@ fn parse_head(buf: &[u8]) -> Result<Option<(usize, Head)>, (u16, &'static str)> 
             expect_continue: expect_continue && request.version == Some(1),
             host,
             origin,
+            fetch_site,
         },
     )))
 }
@@ -441,26 +474,37 @@ fn per_mib(bytes: u64) -> Duration {
 /// Read one request from `stream` and answer it (the body of a connection's thread).
 fn connection<F>(stream: TcpStream, limits: &Limits, answer: &F)
 where
-    F: Fn(&Request) -> Response,
+    F: Fn(Request) -> Response,
 {
     let start = Instant::now();
     let _ = stream.set_nodelay(true);
     let mut buf = Vec::with_capacity(4096);
     let deadline = start + HEAD_TIMEOUT;
+    // The head is parsed once its request line has ended (a malformed one is refused
+    // at once), then only once it can be whole (a blank line has come): not after every
+    // read, which a client sending a byte at a time would make quadratic.
+    let (mut scanned, mut line_parsed) = (0usize, false);
     let (end, head) = loop {
-        match parse_head(&buf) {
-            Ok(Some(done)) => break done,
-            Ok(None) if buf.len() >= MAX_HEAD => {
-                return refuse(stream, 431, "the request head is too long");
+        let from = scanned.saturating_sub(3);
+        let whole = buf[from..].windows(2).any(|w| w == b"\n\n")
+            || buf[from..].windows(3).any(|w| w == b"\n\r\n");
+        let line_ended = !line_parsed && buf[scanned..].contains(&b'\n');
+        scanned = buf.len();
+        if whole || line_ended {
+            line_parsed = true;
+            match parse_head(&buf) {
+                Ok(Some(done)) => break done,
+                Ok(None) => {}
+                Err((status, message)) => return refuse(stream, status, message),
             }
-            Ok(None) => match read_more(&stream, &mut buf, MAX_HEAD, deadline) {
-                Ok(()) => {}
-                Err(Short::Closed) => return,
-                Err(Short::Late) => {
-                    return refuse(stream, 408, "the request head took too long");
-                }
-            },
-            Err((status, message)) => return refuse(stream, status, message),
+        }
+        if buf.len() >= MAX_HEAD {
+            return refuse(stream, 431, "the request head is too long");
+        }
+        match read_more(&stream, &mut buf, MAX_HEAD, deadline) {
+            Ok(()) => {}
+            Err(Short::Closed) => return,
+            Err(Short::Late) => return refuse(stream, 408, "the request head took too long"),
         }
     };
     // Another site's page, or a name of its own for 127.0.0.1 (module docs).
@@ -479,13 +523,22 @@ where
     {
         return refuse(stream, 403, "only the server's own page may ask it");
     }
+    // `none` is the user's own (a typed address, a bookmark); a browser that sends no
+    // `Sec-Fetch-Site` is judged by its `Origin` alone.
+    if head
+        .fetch_site
+        .as_deref()
+        .is_some_and(|site| !matches!(site, "same-origin" | "none"))
+    {
+        return refuse(stream, 403, "only the server's own page may ask it");
+    }
     if head.length > limits.max_body as u64 {
         let message = format!("a scene is at most {} bytes", crate::scene::MAX_SCENE_BYTES);
         return refuse(stream, 413, &message);
     }
-    // One large body at a time, while it is read.
+    // One large body at a time, from being read to being answered.
     let large_body = if head.length > SMALL {
-        let Some(guard) = lock(&limits.large_body, false) else {
+        let Some(guard) = lock(&limits.large_body) else {
             return refuse(stream, 503, "another scene is being sent: try again");
         };
         Some(guard)
@@ -507,25 +560,28 @@ where
             Err(Short::Late) => return refuse(stream, 408, "the request body took too long"),
         }
     }
-    drop(large_body);
     let request = Request {
         method: head.method,
         target: head.target,
         body,
     };
-    let (response, _sending) = {
+    let response = {
         let _turn = limits.turns.take();
-        let response = answer(&request);
-        // A large answer in memory waits, holding its turn, until no other is sent.
-        let large = matches!(&response.body, Body::Bytes(b) if b.len() as u64 > SMALL);
-        let sending = if large {
-            lock(&limits.large_answer, true)
-        } else {
-            None
-        };
-        (response, sending)
+        answer(request)
     };
-    drop(request);
+    drop(large_body);
+    // A large answer in memory while another is being sent: 503, not a wait (module
+    // docs).
+    let large = matches!(&response.body, Body::Bytes(b) if b.len() as u64 > LARGE_ANSWER);
+    let _sending = if large {
+        let Some(guard) = lock(&limits.large_answer) else {
+            drop(response);
+            return refuse(stream, 503, "another large answer is being sent: try again");
+        };
+        Some(guard)
+    } else {
+        None
+    };
     let _ = send(&stream, response);
     linger(stream);
 }
@@ -685,10 +741,15 @@ mod tests {
             "127.0.0.1.nip.io",
             "[::1]:8681",
             "127.0.0.1:8681:8681",
+            "127.0.0.1:+8681",
+            "127.0.0.1: 8681",
         ] {
             assert!(!limits.is_ours(other), "{other}");
         }
         assert!(limits.is_our_page("http://127.0.0.1:8681"));
+        assert!(limits.is_our_page("http://localhost:8681"));
+        assert!(!limits.is_our_page("http://127.0.0.1"));
+        assert!(Limits::new(1, 80).is_our_page("http://127.0.0.1"));
         assert!(!limits.is_our_page("https://127.0.0.1:8681"));
         assert!(!limits.is_our_page("null"));
     }

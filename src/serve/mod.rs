@@ -241,7 +241,7 @@ fn pixel_of(url: &str) -> std::result::Result<(u32, u32), String> {
 }
 
 /// Answer one request (every connection's, [`http::serve`]).
-fn reply_to(shared: &Shared, request: &Request) -> Response {
+fn reply_to(shared: &Shared, request: Request) -> Response {
     let url = request.target.as_str();
     let path = url.split('?').next().unwrap_or("");
     use Method::{Get, Post};
@@ -308,7 +308,7 @@ fn reply_to(shared: &Shared, request: &Request) -> Response {
         }
         (Get, "/api/figures") => figures(shared, url),
         (Post, "/api/render") => {
-            let text = request.body.clone();
+            let text = request.body;
             let Some(_one) = free(&shared.rendering) else {
                 return error_reply(503, "a render is running: try again when it is done");
             };

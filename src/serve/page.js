@@ -136,7 +136,12 @@ async function select(pixel, withFigures) {
   const query = `i=${i}&j=${j}&${settings()}`;
   $("download").href = `/api/trace.json?${query}`;
   $("download").download = `pixel_${i}_${j}.json`;
-  const { status, body } = await getJson(`/api/trace?${query}`);
+  let { status, body } = await getJson(`/api/trace?${query}`);
+  // A large scene's trace while another is being sent: ask again, if still wanted.
+  for (let k = 0; status === 503 && k < 20 && asked === state.asked; k++) {
+    await new Promise((done) => setTimeout(done, 300));
+    ({ status, body } = await getJson(`/api/trace?${query}`));
+  }
   if (asked !== state.asked) return; // a later pixel was asked meanwhile
   const trace = $("trace");
   trace.replaceChildren();
