@@ -810,9 +810,38 @@ fn a_request_from_another_site_by_its_browsers_word_is_refused() {
             &format!("Origin: http://evil.example\r\nOrigin: http://127.0.0.1:{port}\r\n"),
             400,
         ),
+        // A link elsewhere opens the page itself, not anything else.
+        (
+            "Sec-Fetch-Site: cross-site\r\nSec-Fetch-Mode: navigate\r\nSec-Fetch-Dest: document\r\n",
+            403,
+        ),
     ] {
         assert_eq!(with(header), status, "{header:?}");
     }
+    let navigate = |path: &str| {
+        let raw = format!(
+            "GET {path} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nSec-Fetch-Site: cross-site\r\nSec-Fetch-Mode: navigate\r\nSec-Fetch-Dest: document\r\n\r\n"
+        );
+        send(port, raw.as_bytes()).0
+    };
+    assert_eq!(navigate("/"), 200);
+    assert_eq!(navigate("/?from=notes"), 200);
+    assert_eq!(navigate("/api/state"), 403);
+    assert_eq!(navigate("/files/render.png"), 403);
+    // An <iframe> is not a page opened: 403.
+    let raw = format!(
+        "GET / HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nSec-Fetch-Site: cross-site\r\nSec-Fetch-Mode: navigate\r\nSec-Fetch-Dest: iframe\r\n\r\n"
+    );
+    assert_eq!(send(port, raw.as_bytes()).0, 403);
+    // HTTP/1.0 may leave out the Host (no browser does); HTTP/1.1 may not.
+    assert_eq!(send(port, b"GET /api/state HTTP/1.0\r\n\r\n").0, 200);
+    assert_eq!(send(port, b"GET /api/state HTTP/1.1\r\n\r\n").0, 400);
+    // A head with bare CRs for line ends is malformed at once, not after the deadline.
+    let start = std::time::Instant::now();
+    let mut c = connect(port);
+    c.write_all(b"GET / HTTP/1.1\rHost: 127.0.0.1\r\r").unwrap();
+    assert_eq!(answer_of(c).0, 400);
+    assert!(start.elapsed().as_secs_f64() < 5.0, "{:?}", start.elapsed());
 }
 
 /// A raw connection to the server on `port`, its reads bounded by 30 s.
@@ -862,7 +891,7 @@ fn eventually(seconds: u64, mut ok: impl FnMut() -> bool) -> bool {
 #[cfg(target_os = "linux")]
 #[test]
 fn what_a_client_holds_is_bounded_and_given_back() {
-    use tracer::serve::http::{HEAD_TIMEOUT, MAX_CONNECTIONS, MAX_HEAD};
+    use tracer::serve::http::{HEAD_TIMEOUT, MAX_CONNECTIONS, MAX_HEAD, SILENT};
     let dir = tempfile::tempdir().unwrap();
     let s = Served::start(
         dir.path(),
@@ -900,10 +929,16 @@ fn what_a_client_holds_is_bounded_and_given_back() {
         "{} threads after the refusals, {idle_threads} before",
         threads(pid)
     );
-    // Connections that send nothing, to the cap: one more is answered 503 at once, while
-    // the page waits for them...
+    // Connections that send a byte of a head and wait, to the cap: one more is answered
+    // 503 at once, while the page waits for them...
     let start = std::time::Instant::now();
-    let idle: Vec<TcpStream> = (0..MAX_CONNECTIONS).map(|_| connect(s.port)).collect();
+    let idle: Vec<TcpStream> = (0..MAX_CONNECTIONS)
+        .map(|_| {
+            let mut c = connect(s.port);
+            c.write_all(b"G").unwrap();
+            c
+        })
+        .collect();
     // (each is being read once its thread runs)
     assert!(eventually(10, || threads(pid) >= idle_threads + MAX_CONNECTIONS));
     let (status, text) = answer_of(connect(s.port));
@@ -916,6 +951,33 @@ fn what_a_client_holds_is_bounded_and_given_back() {
     }
     assert!(start.elapsed() >= HEAD_TIMEOUT);
     assert!(eventually(5, || get(s.port, "/api/state").0 == 200));
+    assert!(eventually(5, || threads(pid) <= idle_threads));
+    // Connections that send nothing at all (a browser's preconnects, which another
+    // site's page can have it open under names of their own for 127.0.0.1), to the cap:
+    // while more than half the connections are taken, silent ones are closed, unanswered,
+    // after SILENT, not after HEAD_TIMEOUT: the page is answered again within seconds,
+    // while they are all still open on this side.
+    let start = std::time::Instant::now();
+    let silent: Vec<TcpStream> = (0..MAX_CONNECTIONS).map(|_| connect(s.port)).collect();
+    assert!(eventually(10, || get(s.port, "/api/state").0 == 200));
+    let took = start.elapsed();
+    assert!(took >= SILENT && took < HEAD_TIMEOUT / 2, "{took:?}");
+    // Those closed were closed without a word; the rest, once no longer crowded, wait
+    // for their head as any connection does.
+    let (closed, answered): (Vec<_>, Vec<_>) = silent
+        .into_iter()
+        .map(answer_of)
+        .partition(|(status, _)| *status == 0);
+    assert!(
+        closed.len() >= MAX_CONNECTIONS / 2 - 1,
+        "{} closed",
+        closed.len()
+    );
+    assert!(closed.iter().all(|(_, text)| text.is_empty()));
+    assert!(
+        answered.iter().all(|(status, _)| *status == 408),
+        "{answered:?}"
+    );
     assert!(eventually(5, || threads(pid) <= idle_threads));
 }
 
@@ -1487,6 +1549,10 @@ fn the_bounds_docs_serve_md_states_are_the_servers() {
         (
             "a request head (request line and header lines)".into(),
             format!("| {} KiB, {MAX_HEADERS} lines | 431", kib(MAX_HEAD as u64)),
+        ),
+        (
+            "the time to send a first byte, while more than half the connections are taken".into(),
+            format!("| {} s | closed, unanswered |", secs(SILENT)),
         ),
         (
             "the time to send the head".into(),

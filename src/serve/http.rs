@@ -12,6 +12,7 @@
 //! | answers over [`LARGE_ANSWER`] bytes held in memory | one being sent | 503 |
 //! | the request head (request line and header lines) | [`MAX_HEAD`] bytes, [`MAX_HEADERS`] lines | 431 |
 //! | the time to send the head | [`HEAD_TIMEOUT`] from the connection | 408 |
+//! | the time to send a first byte, while over half the connections are taken | [`SILENT`] | closed, unanswered |
 //! | the body | the caller's cap, by its `Content-Length`, before it is read | 413 |
 //! | bodies over [`SMALL`] bytes, from being read to being answered | one | 503 |
 //! | the time to send the body | [`HEAD_TIMEOUT`] plus [`PER_MIB`] per MiB claimed | 408 |
@@ -84,6 +85,14 @@ pub const LARGE_ANSWER: u64 = 1 << 20;
 /// answer, on top of [`WRITE_TIMEOUT`]: a floor of 1 MiB/s on the rate it keeps up (on
 /// loopback a scene at the cap arrives in well under a second).
 pub const PER_MIB: Duration = Duration::from_secs(1);
+
+/// How long a connection may stay silent, sending not a byte, while more than half the
+/// connections are taken. A browser opens connections ahead of its requests
+/// (preconnect), and a page on another site can have it open many under names of their
+/// own for 127.0.0.1 (`a1.localhost`, …) and send nothing: those go after this long,
+/// not after [`HEAD_TIMEOUT`]. A browser whose unused connection is closed opens
+/// another.
+pub const SILENT: Duration = Duration::from_secs(1);
 
 /// How long a failed `accept` waits before the next: long enough not to spin while
 /// descriptors are out, short enough not to be noticed.
@@ -163,7 +172,6 @@ where
     F: Fn(Request) -> Response + Send + Sync + 'static,
 {
     let answer = Arc::new(answer);
-    let open = Arc::new(AtomicUsize::new(0));
     let port = listener.local_addr().map_or(0, |a| a.port());
     let limits = Arc::new(Limits::new(max_body, port));
     loop {
@@ -176,12 +184,12 @@ where
                 continue;
             }
         };
-        if open.fetch_add(1, Ordering::AcqRel) >= MAX_CONNECTIONS {
-            open.fetch_sub(1, Ordering::AcqRel);
+        if limits.open.fetch_add(1, Ordering::AcqRel) >= MAX_CONNECTIONS {
+            limits.open.fetch_sub(1, Ordering::AcqRel);
             busy(stream);
             continue;
         }
-        let slot = Slot(Arc::clone(&open));
+        let slot = Slot(Arc::clone(&limits));
         let (answer, limits) = (Arc::clone(&answer), Arc::clone(&limits));
         // Without a thread to be had, the closure is dropped with the stream and its
         // slot: the connection closes.
@@ -207,6 +215,8 @@ struct Limits {
     max_body: usize,
     /// The port listened on (a `Host` may name it).
     port: u16,
+    /// The connections open.
+    open: AtomicUsize,
 }
 
 impl Limits {
@@ -217,7 +227,14 @@ impl Limits {
             large_answer: Mutex::new(()),
             max_body,
             port,
+            open: AtomicUsize::new(0),
         }
+    }
+
+    /// Whether more than half the connections are taken: then one that has sent nothing
+    /// for [`SILENT`] is closed to make room.
+    fn crowded(&self) -> bool {
+        self.open.load(Ordering::Acquire) > MAX_CONNECTIONS / 2
     }
 
     /// Whether `host` (a `Host` header's value, or an absolute target's authority)
@@ -265,11 +282,11 @@ fn lock(m: &Mutex<()>) -> Option<std::sync::MutexGuard<'_, ()>> {
 }
 
 /// One of the [`MAX_CONNECTIONS`], given back when dropped.
-struct Slot(Arc<AtomicUsize>);
+struct Slot(Arc<Limits>);
 
 impl Drop for Slot {
     fn drop(&mut self) {
-        self.0.fetch_sub(1, Ordering::AcqRel);
+        self.0.open.fetch_sub(1, Ordering::AcqRel);
     }
 }
 
@@ -327,6 +344,11 @@ struct Head {
     length: u64,
     /// `Expect: 100-continue` in an HTTP/1.1 request (HTTP/1.0 has no 100).
     expect_continue: bool,
+    /// An HTTP/1.0 request (which may have no `Host`).
+    http_1_0: bool,
+    /// `Sec-Fetch-Mode: navigate` with `Sec-Fetch-Dest: document`: the browser is
+    /// opening a page (a link followed, an address typed), not a page asking.
+    navigates: bool,
     /// `Host`, if given.
     host: Option<String>,
     /// `Origin`, if given.
@@ -356,6 +378,7 @@ fn parse_head(buf: &[u8]) -> Result<Option<(usize, Head)>, (u16, &'static str)> 
     let mut length = None;
     let mut expect_continue = false;
     let (mut host, mut origin, mut fetch_site) = (None, None, None);
+    let (mut mode, mut dest) = (None, None);
     let text = |v: &[u8]| String::from_utf8_lossy(v).trim().to_string();
     for h in request.headers.iter() {
         if h.name.eq_ignore_ascii_case("content-length") {
@@ -383,6 +406,10 @@ fn parse_head(buf: &[u8]) -> Result<Option<(usize, Head)>, (u16, &'static str)> 
                 return Err((400, "two Origin headers"));
             }
             origin = Some(text(h.value));
+        } else if h.name.eq_ignore_ascii_case("sec-fetch-mode") {
+            mode = Some(text(h.value));
+        } else if h.name.eq_ignore_ascii_case("sec-fetch-dest") {
+            dest = Some(text(h.value));
         } else if h.name.eq_ignore_ascii_case("sec-fetch-site") {
             if fetch_site.is_some() {
                 return Err((400, "two Sec-Fetch-Site headers"));
@@ -413,6 +440,8 @@ fn parse_head(buf: &[u8]) -> Result<Option<(usize, Head)>, (u16, &'static str)> 
             target,
             length: length.unwrap_or(0),
             expect_continue: expect_continue && request.version == Some(1),
+            http_1_0: request.version == Some(0),
+            navigates: mode.as_deref() == Some("navigate") && dest.as_deref() == Some("document"),
             host,
             origin,
             fetch_site,
@@ -480,18 +509,32 @@ where
     let _ = stream.set_nodelay(true);
     let mut buf = Vec::with_capacity(4096);
     let deadline = start + HEAD_TIMEOUT;
-    // The head is parsed once its request line has ended (a malformed one is refused
-    // at once), then only once it can be whole (a blank line has come): not after every
-    // read, which a client sending a byte at a time would make quadratic.
-    let (mut scanned, mut line_parsed) = (0usize, false);
+    // The head is parsed once it can be whole (a blank line has come), and when a line
+    // ends (a malformed line is refused at once) if the head has doubled since the last
+    // parse: not after every read, which a client sending a byte at a time would make
+    // quadratic; doubling keeps the parses' work within twice the head's length.
+    // Silent while crowded, for SILENT: closed, unanswered (a preconnect, say).
+    while buf.is_empty() {
+        let wait = (Instant::now() + SILENT).min(deadline);
+        match read_more(&stream, &mut buf, MAX_HEAD, wait) {
+            Ok(()) => {}
+            Err(Short::Closed) => return,
+            Err(Short::Late) if Instant::now() >= deadline => {
+                return refuse(stream, 408, "the request head took too long");
+            }
+            Err(Short::Late) if limits.crowded() => return,
+            Err(Short::Late) => {}
+        }
+    }
+    let (mut scanned, mut parsed) = (0usize, 0usize);
     let (end, head) = loop {
         let from = scanned.saturating_sub(3);
         let whole = buf[from..].windows(2).any(|w| w == b"\n\n")
             || buf[from..].windows(3).any(|w| w == b"\n\r\n");
-        let line_ended = !line_parsed && buf[scanned..].contains(&b'\n');
+        let line_ended = buf[scanned..].iter().any(|&b| b == b'\n' || b == b'\r');
         scanned = buf.len();
-        if whole || line_ended {
-            line_parsed = true;
+        if whole || (line_ended && buf.len() >= 2 * parsed) {
+            parsed = buf.len();
             match parse_head(&buf) {
                 Ok(Some(done)) => break done,
                 Ok(None) => {}
@@ -509,6 +552,7 @@ where
     };
     // Another site's page, or a name of its own for 127.0.0.1 (module docs).
     match &head.host {
+        None if head.http_1_0 => {}
         None => return refuse(stream, 400, "a request names its Host"),
         Some(h) if !limits.is_ours(h) => {
             let message = format!("this server answers http://127.0.0.1:{}/ only", limits.port);
@@ -524,11 +568,14 @@ where
         return refuse(stream, 403, "only the server's own page may ask it");
     }
     // `none` is the user's own (a typed address, a bookmark); a browser that sends no
-    // `Sec-Fetch-Site` is judged by its `Origin` alone.
+    // `Sec-Fetch-Site` is judged by its `Origin` alone. A link elsewhere may open the
+    // page itself (`/`, which changes nothing and which another site cannot read).
+    let opens_the_page =
+        head.navigates && head.method == Method::Get && head.target.split('?').next() == Some("/");
     if head
         .fetch_site
         .as_deref()
-        .is_some_and(|site| !matches!(site, "same-origin" | "none"))
+        .is_some_and(|site| !matches!(site, "same-origin" | "none") && !opens_the_page)
     {
         return refuse(stream, 403, "only the server's own page may ask it");
     }
@@ -573,7 +620,7 @@ where
     // A large answer in memory while another is being sent: 503, not a wait (module
     // docs).
     let large = matches!(&response.body, Body::Bytes(b) if b.len() as u64 > LARGE_ANSWER);
-    let _sending = if large {
+    let sending = if large {
         let Some(guard) = lock(&limits.large_answer) else {
             drop(response);
             return refuse(stream, 503, "another large answer is being sent: try again");
@@ -583,6 +630,7 @@ where
         None
     };
     let _ = send(&stream, response);
+    drop(sending);
     linger(stream);
 }
 

@@ -138,7 +138,8 @@ async function select(pixel, withFigures) {
   $("download").download = `pixel_${i}_${j}.json`;
   let { status, body } = await getJson(`/api/trace?${query}`);
   // A large scene's trace while another is being sent: ask again, if still wanted.
-  for (let k = 0; status === 503 && k < 20 && asked === state.asked; k++) {
+  // (for up to 30 s: another client may take up to 10 s + 1 s per MiB to take its own)
+  for (let k = 0; status === 503 && k < 100 && asked === state.asked; k++) {
     await new Promise((done) => setTimeout(done, 300));
     ({ status, body } = await getJson(`/api/trace?${query}`));
   }
