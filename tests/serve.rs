@@ -29,6 +29,14 @@ impl Served {
         Served::start_command(dir, command)
     }
 
+    /// Start `tracer serve --port 0 --scene scenes/tiny.toml` in `dir`.
+    fn tiny(dir: &Path) -> Served {
+        Served::start(
+            dir,
+            &["--scene", repo("scenes/tiny.toml").to_str().unwrap()],
+        )
+    }
+
     /// Start `command` (a `tracer serve --port 0`, perhaps through a shell that `exec`s
     /// it) in `dir`, and wait for its URL.
     fn start_command(dir: &Path, mut command: Command) -> Served {
@@ -340,10 +348,7 @@ fn a_bad_scene_is_the_command_lines_error_and_the_last_render_stays() {
 fn it_serves_nothing_outside_the_run_and_holds_against_bad_requests() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("secret.txt"), "not for the page").unwrap();
-    let s = Served::start(
-        dir.path(),
-        &["--scene", repo("scenes/tiny.toml").to_str().unwrap()],
-    );
+    let s = Served::tiny(dir.path());
     for path in [
         "/files/../secret.txt",
         "/files/%2e%2e/secret.txt",
@@ -474,10 +479,7 @@ fn dribble(c: TcpStream, raw: &'static [u8], start: std::time::Instant) -> (u16,
 fn a_client_sending_slowly_gets_408_at_its_deadline_not_at_its_last_byte() {
     use tracer::serve::http::HEAD_TIMEOUT;
     let dir = tempfile::tempdir().unwrap();
-    let s = Served::start(
-        dir.path(),
-        &["--scene", repo("scenes/tiny.toml").to_str().unwrap()],
-    );
+    let s = Served::tiny(dir.path());
     let port = s.port;
     // A head that keeps coming, a byte every 200 ms (a deadline renewed by each read
     // would never end it), and a body likewise after a head sent at once.
@@ -512,10 +514,7 @@ fn a_client_sending_slowly_gets_408_at_its_deadline_not_at_its_last_byte() {
 #[test]
 fn another_sites_page_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let s = Served::start(
-        dir.path(),
-        &["--scene", repo("scenes/tiny.toml").to_str().unwrap()],
-    );
+    let s = Served::tiny(dir.path());
     let port = s.port;
     let state = |host: &str| {
         let raw = format!("GET /api/state HTTP/1.1\r\n{host}Connection: close\r\n\r\n");
@@ -584,10 +583,7 @@ fn another_sites_page_is_refused() {
 fn large_bodies_are_read_and_answered_one_at_a_time_and_no_longer() {
     use tracer::serve::http::SMALL;
     let dir = tempfile::tempdir().unwrap();
-    let s = Served::start(
-        dir.path(),
-        &["--scene", repo("scenes/tiny.toml").to_str().unwrap()],
-    );
+    let s = Served::tiny(dir.path());
     let port = s.port;
     // tiny.toml with a comment to make it over SMALL bytes.
     let mut scene = std::fs::read_to_string(repo("scenes/tiny.toml")).unwrap();
@@ -663,10 +659,7 @@ fn an_answer_not_taken_is_given_up_at_its_deadline() {
 #[test]
 fn the_scenes_text_is_sent_without_a_copy_per_client() {
     let dir = tempfile::tempdir().unwrap();
-    let s = Served::start(
-        dir.path(),
-        &["--scene", repo("scenes/tiny.toml").to_str().unwrap()],
-    );
+    let s = Served::tiny(dir.path());
     let pid = s.child.id();
     let rss = || {
         let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
@@ -782,10 +775,7 @@ fn a_large_answer_not_taken_holds_up_no_other_and_is_cut_at_its_deadline() {
 #[test]
 fn a_request_from_another_site_by_its_browsers_word_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let s = Served::start(
-        dir.path(),
-        &["--scene", repo("scenes/tiny.toml").to_str().unwrap()],
-    );
+    let s = Served::tiny(dir.path());
     let port = s.port;
     let with = |header: &str| {
         let raw = format!(
@@ -893,10 +883,7 @@ fn eventually(seconds: u64, mut ok: impl FnMut() -> bool) -> bool {
 fn what_a_client_holds_is_bounded_and_given_back() {
     use tracer::serve::http::{HEAD_TIMEOUT, MAX_CONNECTIONS, MAX_HEAD, SILENT};
     let dir = tempfile::tempdir().unwrap();
-    let s = Served::start(
-        dir.path(),
-        &["--scene", repo("scenes/tiny.toml").to_str().unwrap()],
-    );
+    let s = Served::tiny(dir.path());
     let pid = s.child.id();
     assert_eq!(get(s.port, "/").0, 200);
     // Once that request's connection has lingered its last (at most a second).
@@ -1034,10 +1021,7 @@ fn out_of_file_descriptors_it_waits_and_answers_again() {
 #[test]
 fn one_render_at_a_time() {
     let dir = tempfile::tempdir().unwrap();
-    let s = Served::start(
-        dir.path(),
-        &["--scene", repo("scenes/tiny.toml").to_str().unwrap()],
-    );
+    let s = Served::tiny(dir.path());
     // A render that takes a while (the default scene at 1024 × 768, every stage), and
     // others sent while it runs: those get 503, or render after it.
     let slow = std::fs::read_to_string(repo("scenes/default.toml"))

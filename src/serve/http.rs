@@ -244,8 +244,7 @@ impl Limits {
             Some((name, port)) => (name, Some(port)),
             None => (host, None),
         };
-        (name == "127.0.0.1" || name.eq_ignore_ascii_case("localhost"))
-            && port.is_none_or(|p| self.is_our_port(p))
+        is_our_name(name) && port.is_none_or(|p| self.is_our_port(p))
     }
 
     /// Whether `port` is this server's, in plain digits.
@@ -262,18 +261,22 @@ impl Limits {
             return false;
         };
         match host.rsplit_once(':') {
-            Some((name, port)) => {
-                (name == "127.0.0.1" || name.eq_ignore_ascii_case("localhost"))
-                    && self.is_our_port(port)
-            }
+            Some((name, port)) => is_our_name(name) && self.is_our_port(port),
             None => self.port == 80 && self.is_ours(host),
         }
     }
 }
 
+/// Whether `name` (a host without its port) is 127.0.0.1's: the address itself or
+/// `localhost`.
+fn is_our_name(name: &str) -> bool {
+    name == "127.0.0.1" || name.eq_ignore_ascii_case("localhost")
+}
+
 /// `m`'s lock if no one holds it, without waiting. A holder that panicked left nothing
-/// half-done (each guards only who goes next), so its lock is taken.
-fn lock(m: &Mutex<()>) -> Option<std::sync::MutexGuard<'_, ()>> {
+/// half-done (each of the server's locks guards only who goes next: the session changes
+/// only after a run succeeds), so its lock is taken.
+pub(super) fn lock_if_free(m: &Mutex<()>) -> Option<std::sync::MutexGuard<'_, ()>> {
     match m.try_lock() {
         Ok(guard) => Some(guard),
         Err(std::sync::TryLockError::Poisoned(p)) => Some(p.into_inner()),
@@ -585,7 +588,7 @@ where
     }
     // One large body at a time, from being read to being answered.
     let large_body = if head.length > SMALL {
-        let Some(guard) = lock(&limits.large_body) else {
+        let Some(guard) = lock_if_free(&limits.large_body) else {
             return refuse(stream, 503, "another scene is being sent: try again");
         };
         Some(guard)
@@ -621,7 +624,7 @@ where
     // docs).
     let large = matches!(&response.body, Body::Bytes(b) if b.len() as u64 > LARGE_ANSWER);
     let sending = if large {
-        let Some(guard) = lock(&limits.large_answer) else {
+        let Some(guard) = lock_if_free(&limits.large_answer) else {
             drop(response);
             return refuse(stream, 503, "another large answer is being sent: try again");
         };

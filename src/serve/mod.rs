@@ -195,10 +195,6 @@ fn bytes_reply(status: u16, content_type: &'static str, bytes: Vec<u8>) -> Respo
     }
 }
 
-fn error_reply(status: u16, message: &str) -> Response {
-    Response::error(status, message)
-}
-
 /// The query's value of `key` in a URL's `?a=1&b=2`.
 fn query<'u>(url: &'u str, key: &str) -> Option<&'u str> {
     let (_, q) = url.split_once('?')?;
@@ -294,13 +290,13 @@ fn reply_to(shared: &Shared, request: Request) -> Response {
                     .unwrap_or_else(PoisonError::into_inner);
                 match (trace_config(&s, &s.dir, url), pixel_of(url)) {
                     (Ok(c), Ok(p)) => (c, p),
-                    (Err(m), _) | (_, Err(m)) => return error_reply(400, &m),
+                    (Err(m), _) | (_, Err(m)) => return Response::error(400, &m),
                 }
             };
             let mut reply = match crate::run::pixel_trace_json(&config, i, j) {
                 // With the newline `--pixel I,J --json` ends its line with.
                 Ok(json) => bytes_reply(200, "application/json", format!("{json}\n").into_bytes()),
-                Err(e) => error_reply(400, &e.to_string()),
+                Err(e) => Response::error(400, &e.to_string()),
             };
             // `/api/trace.json` is the download for a submission.
             reply.attachment = path == "/api/trace.json";
@@ -309,8 +305,8 @@ fn reply_to(shared: &Shared, request: Request) -> Response {
         (Get, "/api/figures") => figures(shared, url),
         (Post, "/api/render") => {
             let text = request.body;
-            let Some(_one) = free(&shared.rendering) else {
-                return error_reply(503, "a render is running: try again when it is done");
+            let Some(_one) = http::lock_if_free(&shared.rendering) else {
+                return Response::error(503, "a render is running: try again when it is done");
             };
             let (name, version) = {
                 let s = shared
@@ -360,7 +356,7 @@ fn reply_to(shared: &Shared, request: Request) -> Response {
             } else if let Some(f) = name.strip_prefix("pixel/").filter(|f| is_plain_name(f)) {
                 shared.root.join("pixel").join(f)
             } else {
-                return error_reply(404, "no such file among the run's outputs");
+                return Response::error(404, "no such file among the run's outputs");
             };
             drop(s);
             // Sent from disk a piece at a time: an open file is read to its end even if
@@ -373,24 +369,14 @@ fn reply_to(shared: &Shared, request: Request) -> Response {
                     body: Body::File(f, length),
                 },
                 Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-                    error_reply(404, "no such file among the run's outputs")
+                    Response::error(404, "no such file among the run's outputs")
                 }
                 // Out of descriptors, say: the file is there, but cannot be sent now.
-                Err(e) => error_reply(503, &format!("cannot open it now ({e}): try again")),
+                Err(e) => Response::error(503, &format!("cannot open it now ({e}): try again")),
             }
         }
-        (Get | Post, _) => error_reply(404, "no such page"),
-        _ => error_reply(405, "only GET and POST"),
-    }
-}
-
-/// The lock `m` if no one holds it, without waiting. A holder that panicked left nothing
-/// half-done (the session changes only after a run succeeds), so its lock is taken.
-fn free(m: &Mutex<()>) -> Option<std::sync::MutexGuard<'_, ()>> {
-    match m.try_lock() {
-        Ok(guard) => Some(guard),
-        Err(std::sync::TryLockError::Poisoned(p)) => Some(p.into_inner()),
-        Err(std::sync::TryLockError::WouldBlock) => None,
+        (Get | Post, _) => Response::error(404, "no such page"),
+        _ => Response::error(405, "only GET and POST"),
     }
 }
 
@@ -421,12 +407,12 @@ fn content_type(name: &str) -> &'static str {
 fn figures(shared: &Shared, url: &str) -> Response {
     let (i, j) = match pixel_of(url) {
         Ok(p) => p,
-        Err(m) => return error_reply(400, &m),
+        Err(m) => return Response::error(400, &m),
     };
     // One pixel's figures at a time, and none waiting: a worker waiting here could not
     // answer a trace.
-    let Some(_one) = free(&shared.drawing) else {
-        return error_reply(503, "another pixel's figures are being drawn: try again");
+    let Some(_one) = http::lock_if_free(&shared.drawing) else {
+        return Response::error(503, "another pixel's figures are being drawn: try again");
     };
     let (name, text) = {
         let s = shared
@@ -455,7 +441,7 @@ fn figures(shared: &Shared, url: &str) -> Response {
                     .filter_map(|p| p.file_name())
                     .map(|f| format!("pixel/{}", f.to_string_lossy())),
             ),
-            Err(e) => return error_reply(400, &e.to_string()),
+            Err(e) => return Response::error(400, &e.to_string()),
         }
     }
     json_reply(
