@@ -72,14 +72,21 @@ pub fn offset_distance<T: Real>(
     t: T,
     id: usize,
 ) -> f64 {
-    let inf = |v: T::V3| v.to_dvec3().abs().max_element();
     let p = e + D * t;
     let size = object_size(scene, e, D, t, id);
-    OFFSET_ULPS * T::UNIT_ROUNDOFF * (inf(e) + t.to_f64().abs() * inf(D) + inf(p) + size)
+    let sum = inf_norm::<T>(e) + t.to_f64().abs() * inf_norm::<T>(D) + inf_norm::<T>(p) + size;
+    OFFSET_ULPS * T::UNIT_ROUNDOFF * sum
+}
+
+/// `|v|∞` in `f64`.
+#[inline]
+fn inf_norm<T: Real>(v: T::V3) -> f64 {
+    v.to_dvec3().abs().max_element()
 }
 
 /// The object's own term of the offset at the hit ([`OFFSET_ULPS`]): a sphere's radius,
 /// nothing for a box, and for a placed object `ρ|p − c| + 1/|A⁻ᵀn′|`.
+#[inline(always)]
 fn object_size<T: Real>(scene: &RenderScene<T>, e: T::V3, D: T::V3, t: T, id: usize) -> f64 {
     let (ns, nb) = (scene.spheres.len(), scene.boxes.len());
     if id < ns {
@@ -130,11 +137,15 @@ pub const fn two_to(k: i32) -> f64 {
     f64::from_bits(((1023 + k) as u64) << 52)
 }
 
-/// The bounds of [`faces_point`].
-const TWO_TO_MINUS_200: f64 = two_to(-200);
-const TWO_TO_200: f64 = two_to(200);
-const TWO_TO_MINUS_100: f64 = two_to(-100);
-const TWO_TO_MINUS_49: f64 = two_to(-49);
+/// The bounds of [`faces_point`] (also on lanes,
+/// [`crate::stages::render::packet::TowardsPoint`]): `t·t` at least this,
+pub(crate) const TWO_TO_MINUS_200: f64 = two_to(-200);
+/// `t·t` at most this,
+pub(crate) const TWO_TO_200: f64 = two_to(200);
+/// `Σ|Nᵢtᵢ|` at least this,
+pub(crate) const TWO_TO_MINUS_100: f64 = two_to(-100);
+/// and `|N·t|` more than this times `Σ|Nᵢtᵢ|`.
+pub(crate) const TWO_TO_MINUS_49: f64 = two_to(-49);
 
 /// The shadow ray towards `light` from the hit `p` with outward normal `N` (facing the
 /// eye) and offset `delta`: its origin, its direction (to the light itself for a point or
@@ -394,13 +405,10 @@ const BEAM_MIN_RAYS: usize = 2;
 /// A camera ray's direction `D` and its nearest hit `(t, id)`, if any.
 pub type CameraHit<T> = (<T as Real>::V3, Option<(T, usize)>);
 
-/// A thread's room for [`lit_block`], reused block after block: the block's surfaces,
-/// their lights' bits, their shadow rays' origins, one light's rays and its beam's walk.
+/// A thread's room for [`lit_block`], reused block after block: the block's hits and
+/// their shadow rays, and one beam's walk.
 pub struct LitScratch<T: Real> {
-    surfaces: Vec<Option<(Surface, usize)>>,
-    masks: Vec<u64>,
-    starts: Vec<Start<T>>,
-    rays: BlockRays<T>,
+    hits: BlockHits<T>,
     beams: BlockScratch,
 }
 
@@ -408,97 +416,146 @@ impl<T: Real> LitScratch<T> {
     /// Room for blocks of up to `pixels` pixels (more grow it).
     pub fn new(pixels: usize) -> Self {
         LitScratch {
-            surfaces: Vec::with_capacity(pixels),
-            masks: Vec::with_capacity(pixels),
-            starts: Vec::with_capacity(pixels),
-            rays: BlockRays::with_room(pixels),
+            hits: BlockHits::with_room(pixels),
             beams: BlockScratch::default(),
         }
     }
 }
 
-/// Where a block's hit sends its shadow rays from ([`lit_block`]): its pixel `k`, `p` and
-/// `N`, and the origin `o = p + N·δ` (the same towards every light: [`shadow_ray`]'s
-/// expression) in `f64` and at the run's precision.
-#[derive(Clone, Copy)]
-struct Start<T: Real> {
-    k: usize,
-    p: glam::DVec3,
-    N: glam::DVec3,
-    o: glam::DVec3,
-    oT: T::V3,
-}
-
-/// A block's shadow rays towards one light ([`lit_block`]): each one's pixel in the
-/// block, and its origin and direction at the run's precision, by axis (room for a block
-/// and the lanes' padding, written in place).
-struct BlockRays<T: Real> {
-    /// How many rays.
+/// A block's hits ([`lit_block`]), by axis for the lanes: per hit its pixel, object and
+/// [`Surface`] (`p`, `N`, `V`, the camera ray's `D`, and whether it enters the solid, in
+/// `f64`), the camera ray's `t`, and the object's own term of the offset; then the offset
+/// `δ` and the origin `o = p + N·δ` (the same towards every light: [`shadow_ray`]'s
+/// expression) in `f64` and at the run's precision; then, one light at a time, each
+/// ray's direction, whether it is sent and whether it is blocked. Room for a block and
+/// the lanes' padding, which repeats the last hit and sends nothing.
+struct BlockHits<T: Real> {
+    /// How many hits.
     n: usize,
+    /// `n` rounded up to a multiple of the widest lanes.
+    padded: usize,
     pixel: Vec<usize>,
-    o: [Vec<T>; 3],
+    id: Vec<usize>,
+    p: [Vec<f64>; 3],
+    N: [Vec<f64>; 3],
+    V: [Vec<f64>; 3],
+    camera_D: [Vec<f64>; 3],
+    entering: Vec<bool>,
+    t: Vec<f64>,
+    /// [`object_size`].
+    size: Vec<f64>,
+    delta: Vec<f64>,
+    o: [Vec<f64>; 3],
+    oT: [Vec<T>; 3],
+    /// One light's `D_s` at the run's precision.
     D: [Vec<T>; 3],
-    blocked: Vec<bool>,
+    /// 1 where the ray towards this light is sent, else 0.
+    sends: Vec<T>,
+    /// 1 where it is sent and blocked, else 0.
+    blocked: Vec<T>,
+    /// Per hit, bit `k` set where the ray towards light `k` is blocked.
+    mask: Vec<u64>,
 }
 
-impl<T: Real> BlockRays<T> {
+impl<T: Real> BlockHits<T> {
     fn with_room(n: usize) -> Self {
-        let axis = || vec![T::ZERO; n + crate::stages::render::packet::MAX_LANES];
-        BlockRays {
+        let room = n + crate::stages::render::packet::MAX_LANES;
+        let f64s = || std::array::from_fn(|_| vec![0.0; room]);
+        let ts = || std::array::from_fn(|_| vec![T::ZERO; room]);
+        BlockHits {
             n: 0,
-            pixel: vec![0; n],
-            o: std::array::from_fn(|_| axis()),
-            D: std::array::from_fn(|_| axis()),
-            blocked: vec![false; n],
+            padded: 0,
+            pixel: vec![0; room],
+            id: vec![0; room],
+            p: f64s(),
+            N: f64s(),
+            V: f64s(),
+            camera_D: f64s(),
+            entering: vec![false; room],
+            t: vec![0.0; room],
+            size: vec![0.0; room],
+            delta: vec![0.0; room],
+            o: f64s(),
+            oT: ts(),
+            D: ts(),
+            sends: vec![T::ZERO; room],
+            blocked: vec![T::ZERO; room],
+            mask: vec![0; room],
         }
     }
 
-    /// Write a ray in the next place, not yet counted.
+    /// Add the hit `s` of pixel `k` on object `id`, by a camera ray at `t`.
     #[inline]
-    fn put(&mut self, k: usize, o: T::V3, D: T::V3) {
+    fn push(&mut self, k: usize, id: usize, t: f64, s: &Surface) {
         let r = self.n;
         self.pixel[r] = k;
-        let (o, D) = (o.to_array(), D.to_array());
+        self.id[r] = id;
         for axis in 0..3 {
-            self.o[axis][r] = o[axis];
-            self.D[axis][r] = D[axis];
+            self.p[axis][r] = s.p[axis];
+            self.N[axis][r] = s.N[axis];
+            self.V[axis][r] = s.V[axis];
+            self.camera_D[axis][r] = s.D[axis];
         }
-    }
-
-    /// Add a ray.
-    #[inline]
-    fn push(&mut self, k: usize, o: T::V3, D: T::V3) {
-        self.put(k, o, D);
+        self.entering[r] = s.entering;
+        self.t[r] = t;
         self.n += 1;
     }
 
-    #[inline]
-    fn ray(&self, r: usize) -> (T::V3, T::V3) {
-        let at = |v: &[Vec<T>; 3]| T::V3::new(v[0][r], v[1][r], v[2][r]);
-        (at(&self.o), at(&self.D))
+    /// Hit `r`'s surface.
+    #[inline(always)]
+    fn surface(&self, r: usize) -> Surface {
+        let at = |v: &[Vec<f64>; 3]| glam::DVec3::new(v[0][r], v[1][r], v[2][r]);
+        Surface {
+            p: at(&self.p),
+            N: at(&self.N),
+            V: at(&self.V),
+            D: at(&self.camera_D),
+            entering: self.entering[r],
+            delta: self.delta[r],
+        }
     }
 
-    /// The axes' first `n` rounded up to a multiple of the widest lanes, the padding
-    /// copies of the last ray.
-    fn padded(&mut self) -> usize {
+    /// Fill the padding after the `n` hits with copies of the last.
+    fn pad(&mut self) {
         let lanes = crate::stages::render::packet::MAX_LANES;
         let (n, m) = (self.n, self.n.div_ceil(lanes) * lanes);
-        for v in self.o.iter_mut().chain(self.D.iter_mut()) {
+        self.padded = m;
+        if n == 0 {
+            return;
+        }
+        let axes = self
+            .p
+            .iter_mut()
+            .chain(&mut self.N)
+            .chain(&mut self.camera_D);
+        for v in axes.chain([&mut self.t, &mut self.size]) {
             let last = v[n - 1];
             v[n..m].fill(last);
         }
-        m
+    }
+
+    /// Hit `r`'s origin and direction at the run's precision.
+    #[inline]
+    fn ray(&self, r: usize) -> (T::V3, T::V3) {
+        let at = |v: &[Vec<T>; 3]| T::V3::new(v[0][r], v[1][r], v[2][r]);
+        (at(&self.oT), at(&self.D))
+    }
+
+    #[inline]
+    fn at(v: &[Vec<f64>; 3], r: usize) -> glam::DVec3 {
+        glam::DVec3::new(v[0][r], v[1][r], v[2][r])
     }
 }
 
 /// The lit colours of a block of neighbouring pixels whose rays from the eye `e` along
 /// `D` found `hit` (the background where none), into `out` — each, bit for bit, the
 /// colour [`lit`] gives the pixel alone. The block's shadow rays towards one light go
-/// together: the shadow BVH is walked once for their beam
-/// ([`crate::stages::render::bvh::Bvh::in_beam`]), and each ray then asks only the
-/// objects the beam left whether one blocks it, by the teaching loop's own tests
-/// ([`Probe::blocked_by`]) — or, given an instruction set `lanes` (the packet kernel),
-/// a packet of rays at a time by the same tests on lanes
+/// together: they are set up on lanes ([`crate::stages::render::packet::Offsets`], and
+/// towards a point light [`crate::stages::render::packet::TowardsPoint`]), the shadow BVH
+/// is walked once for their beam ([`crate::stages::render::bvh::Bvh::in_beam`]), and each
+/// ray then asks only the objects the beam left whether one blocks it, by the teaching
+/// loop's own tests ([`Probe::blocked_by`]) — or, given an instruction set `lanes` (the
+/// packet kernel), a packet of rays at a time by the same tests on lanes
 /// ([`crate::stages::render::packet::ShadowRays`]). A ray is blocked exactly when some
 /// object is hit before the light, so the order of asking changes nothing. The reflected
 /// and refracted rays, and their shadow rays, go one at a time.
@@ -510,133 +567,185 @@ pub fn lit_block<T: Element>(
     scratch: &mut LitScratch<T>,
     out: &mut [[f32; 3]],
 ) {
-    let LitScratch {
-        surfaces,
-        masks,
-        starts,
-        rays,
-        beams,
-    } = scratch;
-    surfaces.clear();
-    surfaces.extend(pixels.iter().map(|&(D, hit)| {
-        hit.map(|(t, id)| {
+    let LitScratch { hits: st, beams } = scratch;
+    if st.pixel.len() < pixels.len() + crate::stages::render::packet::MAX_LANES {
+        *st = BlockHits::with_room(pixels.len());
+    }
+    // The shading's surfaces.
+    st.n = 0;
+    for (k, &(D, hit)) in pixels.iter().enumerate() {
+        if let Some((t, id)) = hit {
             let N = crate::stages::render::hit_normal(scene, e, D, t, id);
-            (Surface::at(scene, e, D, t, id, N), id)
-        })
-    }));
-    masks.clear();
-    masks.resize(pixels.len(), 0);
+            st.push(k, id, t.to_f64(), &Surface::facing(e, D, t, N));
+        }
+    }
+    let n = st.n;
+    out.fill(scene.background);
+    if n == 0 {
+        return;
+    }
     let start = std::time::Instant::now();
+    // Each hit's offset `δ` and origin `o = p + N·δ`, on lanes.
+    for r in 0..n {
+        let D = T::V3::from_dvec3(BlockHits::<T>::at(&st.camera_D, r));
+        st.size[r] = object_size(scene, e, D, T::from_f64(st.t[r]), st.id[r]);
+    }
+    st.pad();
+    let m = st.padded;
+    let setup_isa = lanes.unwrap_or(Isa::PORTABLE);
+    {
+        let [o0, o1, o2] = &mut st.o;
+        let [q0, q1, q2] = &mut st.oT;
+        let job = crate::stages::render::packet::Offsets {
+            scale: OFFSET_ULPS * T::UNIT_ROUNDOFF,
+            inf_e: inf_norm::<T>(e),
+            p: [&st.p[0][..m], &st.p[1][..m], &st.p[2][..m]],
+            N: [&st.N[0][..m], &st.N[1][..m], &st.N[2][..m]],
+            D: [
+                &st.camera_D[0][..m],
+                &st.camera_D[1][..m],
+                &st.camera_D[2][..m],
+            ],
+            t: &st.t[..m],
+            size: &st.size[..m],
+            delta: &mut st.delta[..m],
+            o: [&mut o0[..m], &mut o1[..m], &mut o2[..m]],
+            oT: [&mut q0[..m], &mut q1[..m], &mut q2[..m]],
+        };
+        f64::dispatch(setup_isa, job);
+    }
+    st.mask[..n].fill(0);
+    let corners = origin_corners::<T>([&st.oT[0][..n], &st.oT[1][..n], &st.oT[2][..n]]);
     let mut sent = 0;
     let mut traced = std::time::Duration::ZERO;
-    starts.clear();
-    starts.extend(surfaces.iter().enumerate().filter_map(|(k, s)| {
-        let (s, _) = s.as_ref()?;
-        let o = s.p + s.N * s.delta;
-        Some(Start {
-            k,
-            p: s.p,
-            N: s.N,
-            o,
-            oT: T::V3::from_dvec3(o),
-        })
-    }));
-    let corners = origin_corners::<T>(starts.iter().map(|st| st.oT));
-    // The surface of a start, for the rare rays decided in full.
-    let surface = |k: usize| surfaces[k].as_ref().map(|(s, _)| s);
-    if rays.pixel.len() < pixels.len() {
-        *rays = BlockRays::with_room(pixels.len());
-    }
-    {
-        let sc = &mut *beams;
-        for (index, light) in scene.lights.iter().enumerate() {
-            rays.n = 0;
-            // The rays `shadow_ray` sends (`Surface::towards` for a spot's cone), each
-            // from its `o` along `D` at the run's precision.
-            match light.kind {
-                LightKind::Point { location } => {
-                    for &Start { k, p, N, o, oT } in starts.iter() {
-                        let sends = faces_point(N, location - p).unwrap_or_else(|| {
-                            surface(k).is_some_and(|s| shadow_ray(p, N, s.delta, light).is_some())
-                        });
-                        // Written either way, kept when sent: no branch to mispredict.
-                        rays.put(k, oT, T::V3::from_dvec3(location - o));
-                        rays.n += usize::from(sends);
-                    }
-                }
-                LightKind::Directional { direction } => {
-                    let L = (-direction).normalize_or_zero();
-                    let D = T::V3::from_dvec3(-direction);
-                    for &Start { k, N, oT, .. } in starts.iter() {
-                        // `shadow_ray`'s test as it is written: no ray at `N·L ≤ 0` (so a
-                        // NaN would send one).
-                        let NL = N.dot(L);
-                        if NL > 0.0 || NL.is_nan() {
-                            rays.push(k, oT, D);
-                        }
-                    }
-                }
-                LightKind::Spot { .. } => {
-                    for &Start { k, oT, .. } in starts.iter() {
-                        if let Some((Some(ray), _)) = surface(k).map(|s| s.towards(light)) {
-                            rays.push(k, oT, T::V3::from_dvec3(ray.direction));
-                        }
-                    }
-                }
-            }
-            let n = rays.n;
-            if n == 0 {
-                continue;
-            }
-            sent += n as u64;
-            let trace_start = std::time::Instant::now();
-            let t_max = match light.kind {
-                LightKind::Directional { .. } => f64::INFINITY,
-                _ => 1.0,
-            };
-            let beam = match &scene.shadow_bvh {
-                None => {
-                    // Without a BVH, every object is a candidate: the teaching loop.
-                    sc.ids.clear();
-                    sc.ids.extend(0..scene.colors.len() as u32);
-                    Ok(())
-                }
-                Some(bvh) if n >= BEAM_MIN_RAYS => match &corners {
-                    Some(c) if beam_of::<T>(bvh, light, c, sc) => Ok(()),
-                    _ => Err(bvh),
-                },
-                Some(bvh) => Err(bvh),
-            };
-            rays.blocked[..n].fill(false);
-            if let Err(bvh) = beam {
-                for r in 0..n {
-                    let (o, D) = rays.ray(r);
-                    rays.blocked[r] = walk_blocked(scene, bvh, &Probe::new(scene, o, D, t_max));
-                }
-            } else if sc.ids.is_empty() {
-                // No candidate, no test: every ray reaches the light.
-            } else if let Some(isa) = lanes {
-                let m = rays.padded();
-                let job = crate::stages::render::packet::ShadowRays {
-                    scene,
-                    o: [&rays.o[0][..m], &rays.o[1][..m], &rays.o[2][..m]],
-                    D: [&rays.D[0][..m], &rays.D[1][..m], &rays.D[2][..m]],
-                    t_max: T::from_f64(t_max),
-                    candidates: &sc.ids,
-                    blocked: &mut rays.blocked[..n],
+    for (index, light) in scene.lights.iter().enumerate() {
+        let mut count = 0;
+        // The rays `shadow_ray` sends (`Surface::towards` for a spot's cone), each from
+        // its `o` along `D` at the run's precision.
+        match light.kind {
+            LightKind::Point { location } => {
+                let [D0, D1, D2] = &mut st.D;
+                let job = crate::stages::render::packet::TowardsPoint {
+                    location: location.to_array(),
+                    p: [&st.p[0][..m], &st.p[1][..m], &st.p[2][..m]],
+                    N: [&st.N[0][..m], &st.N[1][..m], &st.N[2][..m]],
+                    o: [&st.o[0][..m], &st.o[1][..m], &st.o[2][..m]],
+                    D: [&mut D0[..m], &mut D1[..m], &mut D2[..m]],
+                    sends: &mut st.sends[..m],
                 };
-                T::dispatch(isa, job);
-            } else {
-                for r in 0..n {
-                    let (o, D) = rays.ray(r);
-                    let probe = Probe::new(scene, o, D, t_max);
-                    rays.blocked[r] = sc.ids.iter().any(|&id| probe.blocked_by(scene, id));
+                let (faced, undecided) = f64::dispatch(setup_isa, job);
+                count = faced - st.sends[n..m].iter().filter(|&&s| s == T::ONE).count();
+                if undecided {
+                    // The rare hit `faces_point` leaves to `shadow_ray`.
+                    for r in 0..n {
+                        let (p, N) = (BlockHits::<T>::at(&st.p, r), BlockHits::<T>::at(&st.N, r));
+                        if faces_point(N, location - p).is_none()
+                            && shadow_ray(p, N, st.delta[r], light).is_some()
+                        {
+                            st.sends[r] = T::ONE;
+                            count += 1;
+                        }
+                    }
                 }
             }
-            traced += trace_start.elapsed();
-            for (&k, &b) in rays.pixel[..n].iter().zip(&rays.blocked[..n]) {
-                masks[k] |= u64::from(b) << index;
+            LightKind::Directional { direction } => {
+                let L = (-direction).normalize_or_zero();
+                let D = T::V3::from_dvec3(-direction).to_array();
+                for r in 0..m {
+                    // `shadow_ray`'s test as it is written: no ray at `N·L ≤ 0` (so a
+                    // NaN would send one).
+                    let NL = BlockHits::<T>::at(&st.N, r).dot(L);
+                    st.sends[r] = if NL > 0.0 || NL.is_nan() {
+                        T::ONE
+                    } else {
+                        T::ZERO
+                    };
+                    for (v, &d) in st.D.iter_mut().zip(&D) {
+                        v[r] = d;
+                    }
+                }
             }
+            LightKind::Spot { location, .. } => {
+                for r in 0..m {
+                    let ray = st.surface(r.min(n - 1)).towards(light).0;
+                    st.sends[r] = if ray.is_some() { T::ONE } else { T::ZERO };
+                    let D =
+                        ray.map_or(location - BlockHits::<T>::at(&st.o, r), |ray| ray.direction);
+                    let D = T::V3::from_dvec3(D).to_array();
+                    for (v, &d) in st.D.iter_mut().zip(&D) {
+                        v[r] = d;
+                    }
+                }
+            }
+        }
+        // The padding sends nothing.
+        st.sends[n..m].fill(T::ZERO);
+        if !matches!(light.kind, LightKind::Point { .. }) {
+            count = st.sends[..n].iter().filter(|&&s| s == T::ONE).count();
+        }
+        if count == 0 {
+            continue;
+        }
+        sent += count as u64;
+        let trace_start = std::time::Instant::now();
+        let t_max = match light.kind {
+            LightKind::Directional { .. } => f64::INFINITY,
+            _ => 1.0,
+        };
+        let sc = &mut *beams;
+        let beam = match &scene.shadow_bvh {
+            None => {
+                // Without a BVH, every object is a candidate: the teaching loop.
+                sc.ids.clear();
+                sc.ids.extend(0..scene.colors.len() as u32);
+                Ok(())
+            }
+            Some(bvh) if count >= BEAM_MIN_RAYS => match &corners {
+                Some(c) if beam_of::<T>(bvh, light, c, sc) => Ok(()),
+                _ => Err(bvh),
+            },
+            Some(bvh) => Err(bvh),
+        };
+        let blocked_by = |st: &BlockHits<T>, r: usize, test: &dyn Fn(T::V3, T::V3) -> bool| {
+            st.sends[r] == T::ONE && {
+                let (o, D) = st.ray(r);
+                test(o, D)
+            }
+        };
+        let as_t = |b: bool| if b { T::ONE } else { T::ZERO };
+        if let Err(bvh) = beam {
+            for r in 0..n {
+                let b = blocked_by(st, r, &|o, D| {
+                    walk_blocked(scene, bvh, &Probe::new(scene, o, D, t_max))
+                });
+                st.blocked[r] = as_t(b);
+            }
+        } else if sc.ids.is_empty() {
+            // No candidate, no test: every ray reaches the light.
+            st.blocked[..n].fill(T::ZERO);
+        } else if let Some(isa) = lanes {
+            let job = crate::stages::render::packet::ShadowRays {
+                scene,
+                o: [&st.oT[0][..m], &st.oT[1][..m], &st.oT[2][..m]],
+                D: [&st.D[0][..m], &st.D[1][..m], &st.D[2][..m]],
+                sends: &st.sends[..m],
+                t_max: T::from_f64(t_max),
+                candidates: &sc.ids,
+                blocked: &mut st.blocked[..m],
+            };
+            T::dispatch(isa, job);
+        } else {
+            for r in 0..n {
+                let b = blocked_by(st, r, &|o, D| {
+                    let probe = Probe::new(scene, o, D, t_max);
+                    sc.ids.iter().any(|&id| probe.blocked_by(scene, id))
+                });
+                st.blocked[r] = as_t(b);
+            }
+        }
+        traced += trace_start.elapsed();
+        for (mask, &b) in st.mask[..n].iter_mut().zip(&st.blocked[..n]) {
+            *mask |= u64::from(b == T::ONE) << index;
         }
     }
     if sent > 0 {
@@ -647,30 +756,39 @@ pub fn lit_block<T: Element>(
             ..RayCounts::default()
         });
     }
-    let background = scene.background;
-    for ((c, s), &mut mask) in out.iter_mut().zip(surfaces.iter()).zip(masks) {
-        *c = match s {
-            Some((s, id)) => lit_steps(scene, s, *id, None, scene.depth, 1.0, Some(mask))
-                .as_vec3()
-                .to_array(),
-            None => background,
-        };
+    for r in 0..n {
+        let s = st.surface(r);
+        out[st.pixel[r]] = lit_steps(
+            scene,
+            &s,
+            st.id[r],
+            None,
+            scene.depth,
+            1.0,
+            Some(st.mask[r]),
+        )
+        .as_vec3()
+        .to_array();
     }
 }
 
-/// The corners of the box around the block's shadow-ray `origins` at the run's
-/// precision: a beam through them holds every ray of the block ([`Beam::towards_point`]). `None` with
-/// an origin that is not finite (those rays are walked one at a time).
-fn origin_corners<T: Real>(origins: impl Iterator<Item = T::V3>) -> Option<[[f64; 3]; 8]> {
+/// The corners of the box around the block's shadow-ray origins at the run's precision,
+/// given by axis: a beam through them holds every ray of the block
+/// ([`Beam::towards_point`]). `None` with an origin that is not finite (those rays are
+/// walked one at a time).
+fn origin_corners<T: Real>(origins: [&[T]; 3]) -> Option<[[f64; 3]; 8]> {
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-    for o in origins {
-        let o = o.to_dvec3().to_array();
-        if o.iter().any(|x| !x.is_finite()) {
+    for k in 0..3 {
+        if !origins[k].iter().all(|x| x.is_finite()) {
             return None;
         }
-        for k in 0..3 {
-            (lo[k], hi[k]) = (lo[k].min(o[k]), hi[k].max(o[k]));
-        }
+        // Finite, so the order of comparing does not matter.
+        let (l, h) = origins[k]
+            .iter()
+            .fold((T::INFINITY, -T::INFINITY), |(l, h), &x| {
+                (if x < l { x } else { l }, if x > h { x } else { h })
+            });
+        (lo[k], hi[k]) = (l.to_f64(), h.to_f64());
     }
     Some(std::array::from_fn(|c| {
         std::array::from_fn(|k| if c >> k & 1 == 0 { lo[k] } else { hi[k] })
@@ -935,6 +1053,14 @@ impl Surface {
     /// The surface where `e + t·D` hits object `id`, whose outward unit normal there is
     /// `N`.
     fn at<T: Real>(scene: &RenderScene<T>, e: T::V3, D: T::V3, t: T, id: usize, N: T::V3) -> Self {
+        Surface {
+            delta: offset_distance(scene, e, D, t, id),
+            ..Surface::facing(e, D, t, N)
+        }
+    }
+
+    /// [`Surface::at`] but for its offset `δ`, left 0 to be set.
+    fn facing<T: Real>(e: T::V3, D: T::V3, t: T, N: T::V3) -> Self {
         let Dw = D.to_dvec3();
         // The normal that faces the eye (the inside of a surface seen from within).
         let N_out = N.to_dvec3();
@@ -945,7 +1071,7 @@ impl Surface {
             V: -Dw.normalize(),
             D: Dw,
             entering: N_out.dot(Dw) < 0.0,
-            delta: offset_distance(scene, e, D, t, id),
+            delta: 0.0,
         }
     }
 

@@ -834,14 +834,22 @@ impl<'a, T: Element> Shader<'a, T> {
         // through the BVH together (`shading::lit_block`); bands of `block` rows in
         // parallel.
         let ((), rays) = crate::shading::count_rays(|| {
-            rgb.par_chunks_mut(x * block)
-                .enumerate()
-                .for_each(|(band, rows)| {
+            // Each thread's room, made once and reused band after band: fresh pages
+            // would fault in inside the timed shadow rays.
+            let room = || {
+                let pixels: Vec<crate::shading::CameraHit<T>> = Vec::with_capacity(block * block);
+                let colours = vec![[0.0f32; 3]; block * block];
+                (
+                    pixels,
+                    colours,
+                    crate::shading::LitScratch::new(block * block),
+                )
+            };
+            rgb.par_chunks_mut(x * block).enumerate().for_each_init(
+                room,
+                |(pixels, colours, scratch), (band, rows)| {
                     let r0 = band * block;
                     let h = rows.len() / x;
-                    let mut pixels = Vec::with_capacity(block * block);
-                    let mut colours = vec![[0.0f32; 3]; block * block];
-                    let mut scratch = crate::shading::LitScratch::new(block * block);
                     for c0 in (0..x).step_by(block) {
                         let w = block.min(x - c0);
                         pixels.clear();
@@ -859,9 +867,9 @@ impl<'a, T: Element> Shader<'a, T> {
                         crate::shading::lit_block(
                             self.scene,
                             self.plane.e,
-                            &pixels,
+                            pixels,
                             lanes,
-                            &mut scratch,
+                            scratch,
                             colours,
                         );
                         for (dr, row) in colours.chunks(w).enumerate() {
@@ -869,7 +877,8 @@ impl<'a, T: Element> Shader<'a, T> {
                             rows[k..k + w].copy_from_slice(row);
                         }
                     }
-                });
+                },
+            );
         });
         self.lit = Some(rgb);
         self.lit_cost = Some((rays, start.elapsed().as_secs_f64()));

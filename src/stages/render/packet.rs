@@ -202,7 +202,10 @@ struct SphereLanes<L: Lanes> {
     c: L,
     four_RR: L,
     g2ff: L,
-    len_f_R: L,
+    /// `|f| + R`, or `None` where [`sphere_lanes`] computes it from `f·f` (`ff`), after its
+    /// shortcuts: a square root a packet that most tests from a shadow ray's origin skip.
+    len_f_R: Option<L>,
+    ff: L,
 }
 
 impl<L: Lanes> SphereLanes<L> {
@@ -216,7 +219,8 @@ impl<L: Lanes> SphereLanes<L> {
             c: s(sc.c),
             four_RR: s(sc.four_RR),
             g2ff: s(sc.g2ff),
-            len_f_R: s(sc.len_f_R),
+            len_f_R: Some(s(sc.len_f_R)),
+            ff: s(L::Elem::ZERO),
         }
     }
 
@@ -236,7 +240,8 @@ impl<L: Lanes> SphereLanes<L> {
             c: ff - s(R * R),
             four_RR: s(two * two * R * R),
             g2ff: s(g * g) * ff,
-            len_f_R: ff.sqrt() + s(R),
+            len_f_R: None,
+            ff,
         }
     }
 }
@@ -505,23 +510,189 @@ pub fn trace_packet<L: Lanes>(
     (best, best_id, tested)
 }
 
+/// A block's hits' offset origins, on `f64` lanes ([`crate::shading::lit_block`]): the
+/// offset `δ` by [`crate::shading::offset_distance`]'s expression,
+/// `64u·(|e|∞ + |t|·|D|∞ + |p|∞ + s)`, and `o = p + N·δ`, in `f64` and rounded to the run's
+/// precision `T` — lane by lane the operations the scalar code does, in its order.
+pub struct Offsets<'a, T: Real> {
+    /// `64u` (`OFFSET_ULPS` times the run's unit roundoff).
+    pub scale: f64,
+    /// `|e|∞`.
+    pub inf_e: f64,
+    /// The hits `p`, by axis: a multiple of [`MAX_LANES`] of them (padding included).
+    pub p: [&'a [f64]; 3],
+    /// Their unit normals `N` (facing the eye), by axis, as `p`.
+    pub N: [&'a [f64]; 3],
+    /// The camera rays' directions `D`, by axis, as `p`.
+    pub D: [&'a [f64]; 3],
+    /// The hits' `t`, as `p`.
+    pub t: &'a [f64],
+    /// The objects' own terms `s` of the offset, as `p`.
+    pub size: &'a [f64],
+    /// Out: `δ`, as `p`.
+    pub delta: &'a mut [f64],
+    /// Out: `o`, by axis, as `p`.
+    pub o: [&'a mut [f64]; 3],
+    /// Out: `o` at the run's precision, by axis, as `p`.
+    pub oT: [&'a mut [T]; 3],
+}
+
+impl<T: Real> LaneJob<f64> for Offsets<'_, T> {
+    type Output = ();
+
+    /// `|v|∞` as glam's `abs().max_element()`: `max(max(|x|, |y|), |z|)` with `max(a, b)`
+    /// `a` where `a > b`, else `b`.
+    #[inline(always)]
+    fn run<L: Lanes<Elem = f64>>(self) {
+        let Offsets {
+            scale,
+            inf_e,
+            p,
+            N,
+            D,
+            t,
+            size,
+            delta,
+            o,
+            oT,
+        } = self;
+        let s = L::splat;
+        let w = L::WIDTH;
+        let mut lanes = [0.0; MAX_LANES];
+        for c in 0..delta.len() / w {
+            let r = c * w;
+            let pl: [L; 3] = each3!(k => L::load(&p[k][r..r + w]));
+            let Dl: [L; 3] = each3!(k => L::load(&D[k][r..r + w]));
+            let sum = s(inf_e)
+                + abs_lanes(L::load(&t[r..r + w])) * inf_norm_lanes(Dl)
+                + inf_norm_lanes(pl)
+                + L::load(&size[r..r + w]);
+            let d = s(scale) * sum;
+            d.store(&mut delta[r..r + w]);
+            for k in 0..3 {
+                let ok = pl[k] + L::load(&N[k][r..r + w]) * d;
+                ok.store(&mut o[k][r..r + w]);
+                ok.store(&mut lanes);
+                for (x, &y) in oT[k][r..r + w].iter_mut().zip(&lanes) {
+                    *x = T::from_f64(y);
+                }
+            }
+        }
+    }
+}
+
+/// `|v|∞` on every lane, as glam's `abs().max_element()` ([`Offsets`]).
+#[inline(always)]
+fn inf_norm_lanes<L: Lanes>(v: [L; 3]) -> L {
+    let a = each3!(k => abs_lanes(v[k]));
+    let xy = L::select(a[0].gt(a[1]), a[0], a[1]);
+    L::select(xy.gt(a[2]), xy, a[2])
+}
+
+/// A block's shadow rays towards one point light, set up on `f64` lanes
+/// ([`crate::shading::lit_block`]): from each hit `p` with normal `N` and offset origin
+/// `o`, whether the light faces the hit, by [`crate::shading::faces_point`] of `N` and
+/// `ℓ − p` (its expressions lane by lane), and the direction `ℓ − o` rounded to the
+/// run's precision `T`, as [`crate::shading::shadow_ray`] and the one-ray test compute
+/// them.
+pub struct TowardsPoint<'a, T: Real> {
+    /// The light's position `ℓ`.
+    pub location: [f64; 3],
+    /// The hits `p`, by axis: a multiple of [`MAX_LANES`] of them (padding included).
+    pub p: [&'a [f64]; 3],
+    /// Their unit normals `N` (facing the eye), by axis, as `p`.
+    pub N: [&'a [f64]; 3],
+    /// The offset origins `o`, by axis, as `p`.
+    pub o: [&'a [f64]; 3],
+    /// Out: `ℓ − o` at the run's precision, by axis, as `p`.
+    pub D: [&'a mut [T]; 3],
+    /// Out, per hit: 1 where `faces_point` says the light faces it, else 0 (where it says
+    /// it does not, or leaves that to [`crate::shading::shadow_ray`]).
+    pub sends: &'a mut [T],
+}
+
+impl<T: Real> LaneJob<f64> for TowardsPoint<'_, T> {
+    /// How many hits `faces_point` sends a ray from, and whether it left some undecided.
+    type Output = (usize, bool);
+
+    /// `t = ℓ − p`, `t·t`, `N·t` and `Σ|Nᵢtᵢ|` as `faces_point` evaluates them (glam's
+    /// `dot` is `(x + y) + z`), its three bounds, and `ℓ − o`, a packet of hits at a time.
+    #[inline(always)]
+    fn run<L: Lanes<Elem = f64>>(self) -> (usize, bool) {
+        use crate::shading::{TWO_TO_200, TWO_TO_MINUS_49, TWO_TO_MINUS_100, TWO_TO_MINUS_200};
+        let TowardsPoint {
+            location,
+            p,
+            N,
+            o,
+            D,
+            sends,
+        } = self;
+        let s = L::splat;
+        let l: [L; 3] = each3!(k => s(location[k]));
+        let (zero, one) = (s(0.0), s(1.0));
+        let mut undecided = zero.lt(zero);
+        let mut count = zero;
+        let w = L::WIDTH;
+        let mut lanes = [0.0; MAX_LANES];
+        for c in 0..sends.len() / w {
+            let start = c * w;
+            let pl: [L; 3] = each3!(k => L::load(&p[k][start..start + w]));
+            let Nl: [L; 3] = each3!(k => L::load(&N[k][start..start + w]));
+            let t: [L; 3] = each3!(k => l[k] - pl[k]);
+            let tt = t[0] * t[0] + t[1] * t[1] + t[2] * t[2];
+            let Nt: [L; 3] = each3!(k => Nl[k] * t[k]);
+            let st = Nt[0] + Nt[1] + Nt[2];
+            let a = abs_lanes(Nt[0]) + abs_lanes(Nt[1]) + abs_lanes(Nt[2]);
+            let decided = s(TWO_TO_MINUS_200).le(tt)
+                & tt.le(s(TWO_TO_200))
+                & s(TWO_TO_MINUS_100).le(a)
+                & abs_lanes(st).gt(s(TWO_TO_MINUS_49) * a);
+            undecided = undecided | !decided;
+            let yes = L::select(decided & st.gt(zero), one, zero);
+            count = count + yes;
+            yes.store(&mut lanes);
+            for (x, &y) in sends[start..start + w].iter_mut().zip(&lanes) {
+                *x = T::from_f64(y);
+            }
+            for k in 0..3 {
+                (l[k] - L::load(&o[k][start..start + w])).store(&mut lanes);
+                for (x, &y) in D[k][start..start + w].iter_mut().zip(&lanes) {
+                    *x = T::from_f64(y);
+                }
+            }
+        }
+        count.store(&mut lanes);
+        (lanes[..w].iter().sum::<f64>() as usize, undecided.any())
+    }
+}
+
+/// `|x|` on every lane: the sign bit cleared (of `−x` where it is set), as `f64::abs`.
+#[inline(always)]
+fn abs_lanes<L: Lanes>(x: L) -> L {
+    L::select(x.sign_negative(), -x, x)
+}
+
 /// A block's shadow rays towards one light, for the lanes ([`ShadowRays::run`]): each
-/// ray's origin and direction at the run's precision, by axis, and the objects the
-/// block's beam left ([`crate::shading::lit_block`]).
+/// ray's origin and direction at the run's precision, by axis, whether it is sent, and
+/// the objects the block's beam left ([`crate::shading::lit_block`]).
 pub struct ShadowRays<'a, T: Real> {
     /// The scene.
     pub scene: &'a RenderScene<T>,
-    /// The origins `o`, by axis: at least as many as `blocked` has rays, and a multiple
-    /// of [`MAX_LANES`] (the padding repeats a ray; its answers are dropped).
+    /// The origins `o`, by axis: as many as `sends`, a multiple of [`MAX_LANES`].
     pub o: [&'a [T]; 3],
     /// The directions `D_s`, by axis, as `o`.
     pub D: [&'a [T]; 3],
+    /// Per ray, 1 where it is sent, 0 where it is not (the light behind the hit, or the
+    /// padding): those lanes are not asked, and their answers are 0.
+    pub sends: &'a [T],
     /// The light's `t`: 1, or `+∞` for a directional light.
     pub t_max: T,
     /// The objects to ask, by id.
     pub candidates: &'a [u32],
-    /// Out: per ray, whether one of the candidates is hit at `0 < t < t_max`.
-    pub blocked: &'a mut [bool],
+    /// Out, as `sends`: 1 where the ray is sent and one of the candidates is hit at
+    /// `0 < t < t_max`, else 0.
+    pub blocked: &'a mut [T],
 }
 
 // The lanes' nearest root is the first root `> 0`: the scalar tests' `t_min`.
@@ -530,12 +701,12 @@ const _: () = assert!(crate::stages::sphere::T_MIN_PRIMARY == 0.0);
 impl<T: Real> LaneJob<T> for ShadowRays<'_, T> {
     type Output = ();
 
-    /// Every ray's answer, a packet at a time: the ray set-up of [`SphereRay`] and
+    /// Every sent ray's answer, a packet at a time: the ray set-up of [`SphereRay`] and
     /// [`SlabRay`] on the lanes (only for the kinds among the candidates), then each
     /// candidate's test — [`sphere_lanes`] and [`box_lanes`] with each lane's own origin,
-    /// [`placed_hit`] lane by lane — until every lane of the packet is blocked. Lane `k`
-    /// computes what [`crate::shading`]'s one-ray test computes for ray `k`, operation for
-    /// operation, so each answer is the teaching loop's (tested in `tests/shading.rs`).
+    /// [`placed_hit`] lane by lane — until every sent lane of the packet is blocked. Lane
+    /// `k` computes what [`crate::shading`]'s one-ray test computes for ray `k`, operation
+    /// for operation, so each answer is the teaching loop's (tested in `tests/shading.rs`).
     ///
     /// [`SphereRay`]: crate::shapes::sphere::SphereRay
     /// [`SlabRay`]: crate::shapes::slab::SlabRay
@@ -545,20 +716,26 @@ impl<T: Real> LaneJob<T> for ShadowRays<'_, T> {
             scene,
             o,
             D,
+            sends,
             t_max,
             candidates,
             blocked,
         } = self;
         let s = L::splat;
-        let (zero, one, inf) = (s(T::ZERO), s(T::ONE), s(T::INFINITY));
+        let (zero, half, one, inf) = (s(T::ZERO), s(T::HALF), s(T::ONE), s(T::INFINITY));
         let (ns, nb) = (scene.spheres.len() as u32, scene.boxes.len() as u32);
         let spheres = candidates.iter().any(|&id| id < ns);
         let boxes = candidates.iter().any(|&id| (ns..ns + nb).contains(&id));
+        let placed = candidates.iter().any(|&id| id >= ns + nb);
         let gamma16 = T::gamma_n(16);
         let widen_far = T::ONE + T::TWO * T::gamma_n(3);
         let t_max = s(t_max);
-        let w = L::WIDTH;
-        for start in (0..blocked.len()).step_by(w) {
+        for start in (0..blocked.len()).step_by(L::WIDTH) {
+            let sent = L::load(&sends[start..]).gt(half);
+            if !sent.any() {
+                zero.store(&mut blocked[start..]);
+                continue;
+            }
             let ol: [L; 3] = each3!(k => L::load(&o[k][start..]));
             let Dl: [L; 3] = each3!(k => L::load(&D[k][start..]));
             // SphereRay::new: a = D·D, D̂ = D·(1/√a); SlabRay::new: 1/D.
@@ -571,7 +748,10 @@ impl<T: Real> LaneJob<T> for ShadowRays<'_, T> {
             };
             let inv = if boxes { each3!(k => one / Dl[k]) } else { Dl };
             let flip = each3!(k => inv[k].sign_negative());
-            let mut hit = zero.lt(zero);
+            // A lane not sent counts as done.
+            let mut done = !sent;
+            // The spheres and boxes, then the placed objects: in a loop of their own, the
+            // per-lane work of theirs is not set up for packets that never get to them.
             for &id in candidates {
                 let t = if id < ns {
                     let sp = &scene.spheres[id as usize];
@@ -581,19 +761,23 @@ impl<T: Real> LaneJob<T> for ShadowRays<'_, T> {
                     let bl = BoxLanes::from_origins(ol, &scene.boxes[(id - ns) as usize]);
                     box_lanes(&bl, widen_far, inv, flip, zero, inf)
                 } else {
-                    placed_from_origins(&scene.placed[(id - ns - nb) as usize], ol, Dl)
+                    continue;
                 };
-                hit = hit | t.lt(t_max);
-                if !(!hit).any() {
+                done = done | t.lt(t_max);
+                if !(!done).any() {
                     break;
                 }
             }
-            let mut lanes = [T::ZERO; MAX_LANES];
-            L::select(hit, one, zero).store(&mut lanes);
-            let n = w.min(blocked.len() - start);
-            for (b, x) in blocked[start..start + n].iter_mut().zip(lanes) {
-                *b = x == T::ONE;
+            if placed && (!done).any() {
+                for &id in candidates.iter().filter(|&&id| id >= ns + nb) {
+                    let o = &scene.placed[(id - ns - nb) as usize];
+                    done = done | placed_from_origins(o, ol, Dl).lt(t_max);
+                    if !(!done).any() {
+                        break;
+                    }
+                }
             }
+            L::select(done & sent, one, zero).store(&mut blocked[start..]);
         }
     }
 }
@@ -725,16 +909,20 @@ fn sphere_lanes<L: Lanes>(
     let s = L::splat;
     let (zero, inf) = (s(L::Elem::ZERO), s(L::Elem::INFINITY));
     let f = sc.f;
-    // The closest-approach vector l = f − (f·D̂)D̂ and |l|².
-    let fD_hat = f[0] * D_hat[0] + f[1] * D_hat[1] + f[2] * D_hat[2];
-    let l: [L; 3] = each3!(k => f[k] - D_hat[k] * fD_hat);
-    let ll = l[0] * l[0] + l[1] * l[1] + l[2] * l[2];
     // Sphere quadratic coefficients: b = 2·D·f (c' is a constant of the sphere).
     let b = s(L::Elem::TWO) * (D[0] * f[0] + D[1] * f[1] + D[2] * f[2]);
     // sphere_hit's shortcuts: leaving the sphere from outside (b > 0, c' > 0: no root
     // t > 0), and the far miss (|l|² > 4R² and |l|² > (4γ₁₆)²|f|²). The full solve gives
-    // +∞ on both; a packet whose every lane takes one is done.
+    // +∞ on both; a packet whose every lane takes one is done. Leaving is asked first, on
+    // its own: every shadow ray leaves the sphere it starts on.
     let leaving = b.gt(zero) & sc.c.gt(zero);
+    if !(!leaving).any() {
+        return inf;
+    }
+    // The closest-approach vector l = f − (f·D̂)D̂ and |l|².
+    let fD_hat = f[0] * D_hat[0] + f[1] * D_hat[1] + f[2] * D_hat[2];
+    let l: [L; 3] = each3!(k => f[k] - D_hat[k] * fD_hat);
+    let ll = l[0] * l[0] + l[1] * l[1] + l[2] * l[2];
     let far = ll.gt(sc.four_RR) & ll.gt(sc.g2ff);
     if !(!(far | leaving)).any() {
         return inf;
@@ -743,7 +931,11 @@ fn sphere_lanes<L: Lanes>(
     // Discriminant from the closest approach: h = (R − |l|)(R + |l|), disc = 4a·h.
     let len_l = ll.sqrt();
     let h = (R - len_l) * (R + len_l);
-    let h_bound = s(gamma16) * (R + len_l) * (sc.len_f_R + len_l);
+    let len_f_R = match sc.len_f_R {
+        Some(x) => x,
+        None => sc.ff.sqrt() + R,
+    };
+    let h_bound = s(gamma16) * (R + len_l) * (len_f_R + len_l);
     let four_a = s(L::Elem::TWO) * s(L::Elem::TWO) * a;
     let disc = four_a * h;
     // No roots: the case is Miss (h < −δh), or a graze whose computed disc is negative.
