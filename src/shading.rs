@@ -593,7 +593,7 @@ pub fn lit_block<T: Element>(
     st.pad();
     let m = st.padded;
     let setup_isa = lanes.unwrap_or(Isa::PORTABLE);
-    {
+    let (lo, hi, nan) = {
         let [o0, o1, o2] = &mut st.o;
         let [q0, q1, q2] = &mut st.oT;
         let job = crate::stages::render::packet::Offsets {
@@ -612,10 +612,10 @@ pub fn lit_block<T: Element>(
             o: [&mut o0[..m], &mut o1[..m], &mut o2[..m]],
             oT: [&mut q0[..m], &mut q1[..m], &mut q2[..m]],
         };
-        f64::dispatch(setup_isa, job);
-    }
+        f64::dispatch(setup_isa, job)
+    };
     st.mask[..n].fill(0);
-    let corners = origin_corners::<T>([&st.oT[0][..n], &st.oT[1][..n], &st.oT[2][..n]]);
+    let corners = (!nan).then(|| origin_corners::<T>(lo, hi)).flatten();
     let mut sent = 0;
     let mut traced = std::time::Duration::ZERO;
     for (index, light) in scene.lights.iter().enumerate() {
@@ -773,22 +773,16 @@ pub fn lit_block<T: Element>(
 }
 
 /// The corners of the box around the block's shadow-ray origins at the run's precision,
-/// given by axis: a beam through them holds every ray of the block
-/// ([`Beam::towards_point`]). `None` with an origin that is not finite (those rays are
-/// walked one at a time).
-fn origin_corners<T: Real>(origins: [&[T]; 3]) -> Option<[[f64; 3]; 8]> {
-    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-    for k in 0..3 {
-        if !origins[k].iter().all(|x| x.is_finite()) {
-            return None;
-        }
-        // Finite, so the order of comparing does not matter.
-        let (l, h) = origins[k]
-            .iter()
-            .fold((T::INFINITY, -T::INFINITY), |(l, h), &x| {
-                (if x < l { x } else { l }, if x > h { x } else { h })
-            });
-        (lo[k], hi[k]) = (l.to_f64(), h.to_f64());
+/// from the least and greatest `f64` origins `lo` and `hi` (rounding to the nearest is
+/// monotonic, so the rounded origins' least and greatest are `lo` and `hi` rounded): a
+/// beam through them holds every ray of the block ([`Beam::towards_point`]). `None` with
+/// an origin that is not finite at the run's precision (those rays are walked one at a
+/// time).
+fn origin_corners<T: Real>(lo: [f64; 3], hi: [f64; 3]) -> Option<[[f64; 3]; 8]> {
+    let round = |v: [f64; 3]| v.map(|x| T::from_f64(x).to_f64());
+    let (lo, hi) = (round(lo), round(hi));
+    if lo.iter().chain(&hi).any(|x| !x.is_finite()) {
+        return None;
     }
     Some(std::array::from_fn(|c| {
         std::array::from_fn(|k| if c >> k & 1 == 0 { lo[k] } else { hi[k] })

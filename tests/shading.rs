@@ -847,3 +847,274 @@ fn the_beams_lose_no_blocker_where_their_margins_decide() {
     }
     assert_eq!(lost, 0, "the beams lost the blockers of {lost} pixels");
 }
+
+/// A unit vector of uniformly random components, normalized.
+fn random_unit(rng: &mut Rng) -> glam::DVec3 {
+    glam::DVec3::new(
+        rng.uniform(-1.0, 1.0),
+        rng.uniform(-1.0, 1.0),
+        rng.uniform(-1.0, 1.0),
+    )
+    .normalize()
+}
+
+/// Each lane set-up of the camera hits' shadow rays against the scalar code it stands
+/// for, bit for bit, on every instruction set, with the directions rounded to `f32` and
+/// to `f64`: `TowardsPoint` against `faces_point` and `ℓ − o` (on the facing test's own
+/// hard cases, lights in the tangent plane), and `Offsets` against `offset_distance`,
+/// `p + N·δ` and the box around the origins, on hits 10⁵ from the origin and near it.
+#[test]
+fn the_lanes_set_up_shadow_rays_as_the_scalar_code_does() {
+    use tracer::stages::render::packet::{MAX_LANES, Offsets, TowardsPoint};
+    fn towards<T: Element>(isa: Isa, rng: &mut Rng) -> (usize, usize) {
+        let n = 4096;
+        let (mut P, mut Ns, mut O) = (
+            [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+            [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+            [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+        );
+        let location = random_unit(rng) * 10f64.powf(rng.uniform(-2.0, 5.0));
+        let mut expect = Vec::new();
+        for r in 0..n {
+            let N = random_unit(rng);
+            let dist = 10f64.powf(rng.uniform(-8.0, 8.0));
+            let mut t = random_unit(rng) * dist;
+            if r % 2 == 0 {
+                // Into the tangent plane, then off it by a fraction of an ulp or a few.
+                t -= N * t.dot(N);
+                t += N * (dist * f64::EPSILON * rng.uniform(-4.0, 4.0));
+            }
+            let p = location - t;
+            let o = p + N * (dist * 1e-9);
+            for k in 0..3 {
+                (P[k][r], Ns[k][r], O[k][r]) = (p[k], N[k], o[k]);
+            }
+            expect.push((
+                faces_point(N, location - p),
+                T::V3::from_dvec3(location - o),
+            ));
+        }
+        let mut D = [vec![T::ZERO; n], vec![T::ZERO; n], vec![T::ZERO; n]];
+        let mut sends = vec![T::ZERO; n];
+        let [D0, D1, D2] = &mut D;
+        let (faced, undecided) = f64::dispatch(
+            isa,
+            TowardsPoint {
+                location: location.to_array(),
+                p: [&P[0], &P[1], &P[2]],
+                N: [&Ns[0], &Ns[1], &Ns[2]],
+                o: [&O[0], &O[1], &O[2]],
+                D: [D0, D1, D2],
+                sends: &mut sends,
+            },
+        );
+        let mut left = 0;
+        for (r, (faces, D_s)) in expect.iter().enumerate() {
+            let want = if *faces == Some(true) {
+                T::ONE
+            } else {
+                T::ZERO
+            };
+            assert_eq!(sends[r], want, "{} hit {r}: {faces:?}", isa.name());
+            let got = T::V3::new(D[0][r], D[1][r], D[2][r]);
+            assert_eq!(
+                got.to_dvec3().to_array().map(f64::to_bits),
+                D_s.to_dvec3().to_array().map(f64::to_bits),
+                "{} hit {r}",
+                isa.name()
+            );
+            left += usize::from(faces.is_none());
+        }
+        let yes = expect.iter().filter(|(f, _)| *f == Some(true)).count();
+        assert_eq!((faced, undecided), (yes, left > 0), "{}", isa.name());
+        (yes, left)
+    }
+    fn offsets<T: Element>(isa: Isa, X: f64) -> usize {
+        let text = lights_on_spheres(7, X);
+        let scene = Scene::parse("offsets", &text).unwrap();
+        let c = &scene.camera;
+        let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
+        let plane = ImagePlane::<T>::new(c, &frame);
+        let rs = RenderScene::<T>::new(&scene);
+        let (mut axes, mut t, mut size, mut want) = (
+            vec![[Vec::new(), Vec::new(), Vec::new()]; 3],
+            Vec::new(),
+            Vec::new(),
+            Vec::new(),
+        );
+        for j in 0..plane.Y {
+            for i in 0..plane.X {
+                let D = direction_camera(&plane, i, j);
+                let Some((tt, id)) = closest_hit(&rs, plane.e, D) else {
+                    continue;
+                };
+                let mut N = hit_normal(&rs, plane.e, D, tt, id).to_dvec3();
+                if N.dot(D.to_dvec3()) > 0.0 {
+                    N = -N;
+                }
+                let p = (plane.e + D * tt).to_dvec3();
+                for (v, x) in axes.iter_mut().zip([p, N, D.to_dvec3()]) {
+                    for k in 0..3 {
+                        v[k].push(x[k]);
+                    }
+                }
+                t.push(tt.to_f64());
+                size.push(rs.spheres.get(id).map_or(0.0, |s| s.radius.to_f64()));
+                let delta = offset_distance(&rs, plane.e, D, tt, id);
+                want.push((delta, p + N * delta));
+            }
+        }
+        let n = t.len();
+        let m = n.div_ceil(MAX_LANES) * MAX_LANES;
+        for v in axes.iter_mut().flatten().chain([&mut t, &mut size]) {
+            let last = v[n - 1];
+            v.resize(m, last);
+        }
+        let (mut delta, mut o, mut oT) = (
+            vec![0.0; m],
+            [vec![0.0; m], vec![0.0; m], vec![0.0; m]],
+            [vec![T::ZERO; m], vec![T::ZERO; m], vec![T::ZERO; m]],
+        );
+        let [o0, o1, o2] = &mut o;
+        let [q0, q1, q2] = &mut oT;
+        let [p, N, D] = &axes[..] else { unreachable!() };
+        let (lo, hi, nan) = f64::dispatch(
+            isa,
+            Offsets {
+                scale: tracer::shading::OFFSET_ULPS * T::UNIT_ROUNDOFF,
+                inf_e: plane.e.to_dvec3().abs().max_element(),
+                p: [&p[0], &p[1], &p[2]],
+                N: [&N[0], &N[1], &N[2]],
+                D: [&D[0], &D[1], &D[2]],
+                t: &t,
+                size: &size,
+                delta: &mut delta,
+                o: [o0, o1, o2],
+                oT: [q0, q1, q2],
+            },
+        );
+        assert!(!nan);
+        for (r, (d, o_want)) in want.iter().enumerate() {
+            assert_eq!(
+                delta[r].to_bits(),
+                d.to_bits(),
+                "{} X {X} hit {r}",
+                isa.name()
+            );
+            for k in 0..3 {
+                assert_eq!(
+                    o[k][r].to_bits(),
+                    o_want[k].to_bits(),
+                    "{} X {X} hit {r}",
+                    isa.name()
+                );
+                assert_eq!(
+                    oT[k][r],
+                    T::from_f64(o_want[k]),
+                    "{} X {X} hit {r}",
+                    isa.name()
+                );
+            }
+        }
+        for k in 0..3 {
+            let (l, h) = want
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), (_, o)| {
+                    (l.min(o[k]), h.max(o[k]))
+                });
+            assert_eq!((lo[k], hi[k]), (l, h), "{} X {X}", isa.name());
+        }
+        n
+    }
+    let mut rng = Rng(681);
+    let (mut yes, mut left, mut hits) = (0, 0, 0);
+    for isa in std::iter::once(Isa::PORTABLE).chain(Isa::available()) {
+        for _ in 0..8 {
+            let (y, l) = towards::<f32>(isa, &mut rng);
+            towards::<f64>(isa, &mut rng);
+            (yes, left) = (yes + y, left + l);
+        }
+        for X in [0.0, 1e5] {
+            hits += offsets::<f32>(isa, X) + offsets::<f64>(isa, X);
+        }
+    }
+    // The facing test decided most hits, and left many of the tangent ones.
+    assert!(yes > 10_000 && left > 1_000, "{yes} faced, {left} left");
+    assert!(hits > 4_000, "{hits} hits");
+}
+
+/// A shiny sphere seen from its front, with point lights in the tangent planes of some of
+/// its hits (off them by less than an ulp or so, where the facing test leaves the choice
+/// to `shadow_ray`, which then sends some rays and not others), on the far side from the
+/// eye, and a small sphere halfway to each light, which blocks its ray. Returns the scene
+/// and how many of those rays `shadow_ray` alone decided to send.
+fn tangent_lights<T: Element>(seed: u64) -> (String, usize) {
+    // Specular, so that a light at a graze still adds a highlight where it is not blocked
+    // (its diffuse term, `N·L`, is about 0).
+    let base = "shading = \"phong\"\n[camera]\neye = [0.3, 0.2, 6]\ncoi = [0, 0, 0]\nfov_y = 40\nresolution = [48, 36]\n[[sphere]]\ncenter = [0.1, -0.2, 0.05]\nradius = 1.5\nspecular = [1, 1, 1]\nshininess = 0.05\n";
+    let scene = Scene::parse("tangent", base).unwrap();
+    let c = &scene.camera;
+    let frame = camera_frame(c.eye, c.coi, c.up).unwrap();
+    let plane = ImagePlane::<T>::new(c, &frame);
+    let rs = RenderScene::<T>::new(&scene);
+    let mut rng = Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
+    let (mut text, mut pairs) = (base.to_string(), Vec::new());
+    while pairs.len() < 60 {
+        let (i, j) = (rng.below(48) as u32, rng.below(36) as u32);
+        let D = direction_camera(&plane, i, j);
+        let Some((t, id)) = closest_hit(&rs, plane.e, D) else {
+            continue;
+        };
+        let mut N = hit_normal(&rs, plane.e, D, t, id).to_dvec3();
+        if N.dot(D.to_dvec3()) > 0.0 {
+            N = -N;
+        }
+        let p = (plane.e + D * t).to_dvec3();
+        let delta = offset_distance(&rs, plane.e, D, t, id);
+        for _ in 0..3 {
+            let mut w = random_unit(&mut rng);
+            w -= N * w.dot(N);
+            // Away from the eye, where the reflection of `L` about `N` points at it.
+            if w.dot(D.to_dvec3()) < 0.0 {
+                w = -w;
+            }
+            let w = w.normalize() * 0.8;
+            let location = p + w + N * (0.8 * f64::EPSILON * rng.uniform(-1.0, 1.0));
+            let mid = p + w * 0.5;
+            text.push_str(&format!(
+                "[[light]]\nkind = \"point\"\nposition = [{:?}, {:?}, {:?}]\n[[sphere]]\ncenter = [{:?}, {:?}, {:?}]\nradius = 0.03\n",
+                location.x, location.y, location.z, mid.x, mid.y, mid.z
+            ));
+            let light = Light {
+                kind: LightKind::Point { location },
+                color: glam::DVec3::ONE,
+                intensity: 1.0,
+            };
+            pairs.push(
+                faces_point(N, location - p).is_none() && shadow_ray(p, N, delta, &light).is_some(),
+            );
+        }
+    }
+    (text, pairs.iter().filter(|&&x| x).count())
+}
+
+#[test]
+fn lights_in_a_hits_tangent_plane_light_a_block_as_they_light_the_pixel_alone() {
+    // Where `faces_point` leaves the choice to `shadow_ray` and it sends the ray, the
+    // block's lanes must ask it too: each such ray here is blocked by the small sphere
+    // halfway, so a block that did not send it would light its pixel.
+    let (mut undecided, mut lost) = (0, 0);
+    for seed in 0..6 {
+        let (text, u) = tangent_lights::<f32>(seed);
+        undecided += u;
+        lost += beams_against_the_loop::<f32>(&text, MARGIN_ULPS, LIT_BLOCK);
+        let (text, u) = tangent_lights::<f64>(seed);
+        undecided += u;
+        lost += beams_against_the_loop::<f64>(&text, MARGIN_ULPS, LIT_BLOCK);
+    }
+    assert!(
+        undecided >= 20,
+        "only {undecided} rays left to shadow_ray and sent"
+    );
+    assert_eq!(lost, 0, "{lost} pixels differ from the loop's");
+}

@@ -513,7 +513,8 @@ pub fn trace_packet<L: Lanes>(
 /// A block's hits' offset origins, on `f64` lanes ([`crate::shading::lit_block`]): the
 /// offset `δ` by [`crate::shading::offset_distance`]'s expression,
 /// `64u·(|e|∞ + |t|·|D|∞ + |p|∞ + s)`, and `o = p + N·δ`, in `f64` and rounded to the run's
-/// precision `T` — lane by lane the operations the scalar code does, in its order.
+/// precision `T` — lane by lane the operations the scalar code does, in its order — and
+/// the box around the origins.
 pub struct Offsets<'a, T: Real> {
     /// `64u` (`OFFSET_ULPS` times the run's unit roundoff).
     pub scale: f64,
@@ -538,12 +539,14 @@ pub struct Offsets<'a, T: Real> {
 }
 
 impl<T: Real> LaneJob<f64> for Offsets<'_, T> {
-    type Output = ();
+    /// The box around the origins `o`, in `f64`: its least and greatest corner, and
+    /// whether some `o` is NaN (then the box means nothing).
+    type Output = ([f64; 3], [f64; 3], bool);
 
     /// `|v|∞` as glam's `abs().max_element()`: `max(max(|x|, |y|), |z|)` with `max(a, b)`
     /// `a` where `a > b`, else `b`.
     #[inline(always)]
-    fn run<L: Lanes<Elem = f64>>(self) {
+    fn run<L: Lanes<Elem = f64>>(self) -> ([f64; 3], [f64; 3], bool) {
         let Offsets {
             scale,
             inf_e,
@@ -559,6 +562,9 @@ impl<T: Real> LaneJob<f64> for Offsets<'_, T> {
         let s = L::splat;
         let w = L::WIDTH;
         let mut lanes = [0.0; MAX_LANES];
+        let mut lo = [s(f64::INFINITY); 3];
+        let mut hi = [s(f64::NEG_INFINITY); 3];
+        let mut nan = lo[0].lt(lo[0]);
         for c in 0..delta.len() / w {
             let r = c * w;
             let pl: [L; 3] = each3!(k => L::load(&p[k][r..r + w]));
@@ -571,6 +577,8 @@ impl<T: Real> LaneJob<f64> for Offsets<'_, T> {
             d.store(&mut delta[r..r + w]);
             for k in 0..3 {
                 let ok = pl[k] + L::load(&N[k][r..r + w]) * d;
+                nan = nan | ok.is_nan();
+                (lo[k], hi[k]) = (lo[k].min(ok), hi[k].max(ok));
                 ok.store(&mut o[k][r..r + w]);
                 ok.store(&mut lanes);
                 for (x, &y) in oT[k][r..r + w].iter_mut().zip(&lanes) {
@@ -578,6 +586,16 @@ impl<T: Real> LaneJob<f64> for Offsets<'_, T> {
                 }
             }
         }
+        let reduce = |v: [L; 3], keep: fn(f64, f64) -> f64| {
+            let mut out = [0.0; 3];
+            for k in 0..3 {
+                let mut x = [0.0; MAX_LANES];
+                v[k].store(&mut x);
+                out[k] = x[..w].iter().copied().reduce(keep).unwrap_or(0.0);
+            }
+            out
+        };
+        (reduce(lo, f64::min), reduce(hi, f64::max), nan.any())
     }
 }
 
