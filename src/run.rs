@@ -826,11 +826,12 @@ fn run_render<T: Element>(
                      rays' hits, which blocks of {b} x {b} pixels send together towards each light \
                      (a beam walked once through the shadow BVH, then each ray tests the \
                      objects it left, on the packet kernel's lanes a packet of rays at a time); \
-                     their seconds are their own time (setting the rays up from the hits, the \
-                     beams, the walks and the tests, not the shading), summed over the threads and divided by \
-                     their number; primary_shadow_trace: the part of that after the rays were set up \
-                     (origins, directions, whether the light faces the hit): the beams, walks and tests; reflected and refracted rays and their shadow rays go one \
-                     at a time",
+                     their seconds are their own time (setting the rays up from the hits: the \
+                     offset origins, the directions and whether the light faces the hit; then the \
+                     beams, the walks and the tests; not the shading), summed over the threads and \
+                     divided by their number; primary_shadow_trace: the part of that after the rays \
+                     were set up: the beams, walks and tests; reflected and refracted rays and their \
+                     shadow rays go one at a time",
                 b = render::LIT_BLOCK
             ),
         })),

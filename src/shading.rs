@@ -314,7 +314,8 @@ pub struct RayCounts {
     /// Of the shadow rays, those from the camera rays' hits, which blocks of pixels trace
     /// together ([`lit_block`]).
     pub primary_shadow: u64,
-    /// The time those took (setting them up from the hits, building the beams, walking
+    /// The time those took (setting them up from the hits — the offset origins, the
+    /// directions and whether the light faces the hit — then building the beams, walking
     /// them through the BVH and testing the candidates, or walking a ray alone), in
     /// nanoseconds summed over the threads: not a count, and not the same from run to run.
     pub primary_shadow_nanos: u64,

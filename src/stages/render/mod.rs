@@ -772,6 +772,9 @@ pub struct Shader<'a, T: Real> {
 /// --tool=callgrind`, AVX2, one thread) the blocks' light loop took 357 M instructions
 /// at 8 × 8, 270 M at 16 × 16 and 260 M at 32 × 32. A wider block builds fewer beams
 /// (8 corners and a walk each, whatever its size), and keeps more candidates in each.
+/// Measured again once the set-up went on lanes (the same scene, fastest and median of 15
+/// runs): 16 × 16 4.18 and 4.31 ms, 32 × 32 3.99 and 4.38 ms, 64 × 64 3.73 and 4.44 ms,
+/// within the machine's ±20 % of each other, so 32 stays.
 pub const LIT_BLOCK: usize = 32;
 
 impl<'a, T: Element> Shader<'a, T> {
