@@ -18,6 +18,33 @@ use tracer::stages::render::{
     Kernel, LIT_BLOCK, RenderScene, Shader, closest_hit, hit_normal, trace, trace_pixel,
 };
 
+/// A camera ray's hit as the lit pass sees it: the ray's `D`, its `t` and object, the
+/// point `p = e + t·D` and the unit normal turned to face the eye, in `f64`.
+struct FacingHit<T: Element> {
+    D: <T as tracer::precision::Real>::V3,
+    t: T,
+    id: usize,
+    p: glam::DVec3,
+    N: glam::DVec3,
+}
+
+/// The hit of pixel `(i, j)`, if its ray hits.
+fn facing_hit<T: Element>(
+    rs: &RenderScene<T>,
+    plane: &ImagePlane<T>,
+    i: u32,
+    j: u32,
+) -> Option<FacingHit<T>> {
+    let D = direction_camera(plane, i, j);
+    let (t, id) = closest_hit(rs, plane.e, D)?;
+    let mut N = hit_normal(rs, plane.e, D, t, id).to_dvec3();
+    if N.dot(D.to_dvec3()) > 0.0 {
+        N = -N;
+    }
+    let p = (plane.e + D * t).to_dvec3();
+    Some(FacingHit { D, t, id, p, N })
+}
+
 /// For every pixel that hits, and every light that faces the hit: whether its shadow
 /// ray, from the origin moved by `delta(offset)`, is blocked. Returns (lit tests, blocked).
 fn shadow_counts<T: Element>(text: &str, offset: impl Fn(f64) -> f64) -> (usize, usize) {
@@ -29,15 +56,9 @@ fn shadow_counts<T: Element>(text: &str, offset: impl Fn(f64) -> f64) -> (usize,
     let (mut tests, mut hit) = (0, 0);
     for j in 0..plane.Y {
         for i in 0..plane.X {
-            let D = direction_camera(&plane, i, j);
-            let Some((t, id)) = closest_hit(&rs, plane.e, D) else {
+            let Some(FacingHit { D, t, id, p, N }) = facing_hit(&rs, &plane, i, j) else {
                 continue;
             };
-            let mut N = hit_normal(&rs, plane.e, D, t, id).to_dvec3();
-            if N.dot(D.to_dvec3()) > 0.0 {
-                N = -N;
-            }
-            let p = (plane.e + D * t).to_dvec3();
             let delta = offset(offset_distance(&rs, plane.e, D, t, id));
             for light in &rs.lights {
                 if let Some(ray) = shadow_ray(p, N, delta, light) {
@@ -944,15 +965,9 @@ fn the_lanes_set_up_shadow_rays_as_the_scalar_code_does() {
         );
         for j in 0..plane.Y {
             for i in 0..plane.X {
-                let D = direction_camera(&plane, i, j);
-                let Some((tt, id)) = closest_hit(&rs, plane.e, D) else {
+                let Some(FacingHit { D, t: tt, id, p, N }) = facing_hit(&rs, &plane, i, j) else {
                     continue;
                 };
-                let mut N = hit_normal(&rs, plane.e, D, tt, id).to_dvec3();
-                if N.dot(D.to_dvec3()) > 0.0 {
-                    N = -N;
-                }
-                let p = (plane.e + D * tt).to_dvec3();
                 for (v, x) in axes.iter_mut().zip([p, N, D.to_dvec3()]) {
                     for k in 0..3 {
                         v[k].push(x[k]);
@@ -1061,15 +1076,9 @@ fn tangent_lights<T: Element>(seed: u64) -> (String, usize) {
     let (mut text, mut pairs) = (base.to_string(), Vec::new());
     while pairs.len() < 60 {
         let (i, j) = (rng.below(48) as u32, rng.below(36) as u32);
-        let D = direction_camera(&plane, i, j);
-        let Some((t, id)) = closest_hit(&rs, plane.e, D) else {
+        let Some(FacingHit { D, t, id, p, N }) = facing_hit(&rs, &plane, i, j) else {
             continue;
         };
-        let mut N = hit_normal(&rs, plane.e, D, t, id).to_dvec3();
-        if N.dot(D.to_dvec3()) > 0.0 {
-            N = -N;
-        }
-        let p = (plane.e + D * t).to_dvec3();
         let delta = offset_distance(&rs, plane.e, D, t, id);
         for _ in 0..3 {
             let mut w = random_unit(&mut rng);
