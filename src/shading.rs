@@ -505,12 +505,11 @@ impl<T: Real> BlockHits<T> {
     /// Hit `r`'s surface.
     #[inline(always)]
     fn surface(&self, r: usize) -> Surface {
-        let at = |v: &[Vec<f64>; 3]| glam::DVec3::new(v[0][r], v[1][r], v[2][r]);
         Surface {
-            p: at(&self.p),
-            N: at(&self.N),
-            V: at(&self.V),
-            D: at(&self.camera_D),
+            p: Self::at(&self.p, r),
+            N: Self::at(&self.N, r),
+            V: Self::at(&self.V, r),
+            D: Self::at(&self.camera_D, r),
             entering: self.entering[r],
             delta: self.delta[r],
         }
@@ -542,10 +541,26 @@ impl<T: Real> BlockHits<T> {
         (at(&self.oT), at(&self.D))
     }
 
+    /// Row `r` of the axes `v`.
     #[inline]
     fn at(v: &[Vec<f64>; 3], r: usize) -> glam::DVec3 {
         glam::DVec3::new(v[0][r], v[1][r], v[2][r])
     }
+
+    /// Each of the `n` hits' answer, 1 where its ray is sent and `blocked(o, D)`, one ray
+    /// at a time (the teaching loop, and the rays no beam holds).
+    fn test_one_at_a_time(&mut self, blocked: impl Fn(T::V3, T::V3) -> bool) {
+        for r in 0..self.n {
+            let (o, D) = self.ray(r);
+            self.blocked[r] = flag(self.sends[r] == T::ONE && blocked(o, D));
+        }
+    }
+}
+
+/// 1 for yes, 0 for no, as the lanes' masks are kept.
+#[inline]
+fn flag<T: Real>(yes: bool) -> T {
+    if yes { T::ONE } else { T::ZERO }
 }
 
 /// The lit colours of a block of neighbouring pixels whose rays from the eye `e` along
@@ -620,7 +635,6 @@ pub fn lit_block<T: Element>(
     let mut sent = 0;
     let mut traced = std::time::Duration::ZERO;
     for (index, light) in scene.lights.iter().enumerate() {
-        let mut count = 0;
         // The rays `shadow_ray` sends (`Surface::towards` for a spot's cone), each from
         // its `o` along `D` at the run's precision.
         match light.kind {
@@ -634,9 +648,7 @@ pub fn lit_block<T: Element>(
                     D: [&mut D0[..m], &mut D1[..m], &mut D2[..m]],
                     sends: &mut st.sends[..m],
                 };
-                let (faced, undecided) = f64::dispatch(setup_isa, job);
-                count = faced - st.sends[n..m].iter().filter(|&&s| s == T::ONE).count();
-                if undecided {
+                if f64::dispatch(setup_isa, job) {
                     // The rare hit `faces_point` leaves to `shadow_ray`.
                     for r in 0..n {
                         let (p, N) = (BlockHits::<T>::at(&st.p, r), BlockHits::<T>::at(&st.N, r));
@@ -644,7 +656,6 @@ pub fn lit_block<T: Element>(
                             && shadow_ray(p, N, st.delta[r], light).is_some()
                         {
                             st.sends[r] = T::ONE;
-                            count += 1;
                         }
                     }
                 }
@@ -656,11 +667,7 @@ pub fn lit_block<T: Element>(
                     // `shadow_ray`'s test as it is written: no ray at `N·L ≤ 0` (so a
                     // NaN would send one).
                     let NL = BlockHits::<T>::at(&st.N, r).dot(L);
-                    st.sends[r] = if NL > 0.0 || NL.is_nan() {
-                        T::ONE
-                    } else {
-                        T::ZERO
-                    };
+                    st.sends[r] = flag(NL > 0.0 || NL.is_nan());
                     for (v, &d) in st.D.iter_mut().zip(&D) {
                         v[r] = d;
                     }
@@ -669,7 +676,7 @@ pub fn lit_block<T: Element>(
             LightKind::Spot { location, .. } => {
                 for r in 0..m {
                     let ray = st.surface(r.min(n - 1)).towards(light).0;
-                    st.sends[r] = if ray.is_some() { T::ONE } else { T::ZERO };
+                    st.sends[r] = flag(ray.is_some());
                     let D =
                         ray.map_or(location - BlockHits::<T>::at(&st.o, r), |ray| ray.direction);
                     let D = T::V3::from_dvec3(D).to_array();
@@ -681,9 +688,7 @@ pub fn lit_block<T: Element>(
         }
         // The padding sends nothing.
         st.sends[n..m].fill(T::ZERO);
-        if !matches!(light.kind, LightKind::Point { .. }) {
-            count = st.sends[..n].iter().filter(|&&s| s == T::ONE).count();
-        }
+        let count = st.sends[..n].iter().filter(|&&s| s == T::ONE).count();
         if count == 0 {
             continue;
         }
@@ -707,20 +712,8 @@ pub fn lit_block<T: Element>(
             },
             Some(bvh) => Err(bvh),
         };
-        let blocked_by = |st: &BlockHits<T>, r: usize, test: &dyn Fn(T::V3, T::V3) -> bool| {
-            st.sends[r] == T::ONE && {
-                let (o, D) = st.ray(r);
-                test(o, D)
-            }
-        };
-        let as_t = |b: bool| if b { T::ONE } else { T::ZERO };
         if let Err(bvh) = beam {
-            for r in 0..n {
-                let b = blocked_by(st, r, &|o, D| {
-                    walk_blocked(scene, bvh, &Probe::new(scene, o, D, t_max))
-                });
-                st.blocked[r] = as_t(b);
-            }
+            st.test_one_at_a_time(|o, D| walk_blocked(scene, bvh, &Probe::new(scene, o, D, t_max)));
         } else if sc.ids.is_empty() {
             // No candidate, no test: every ray reaches the light.
             st.blocked[..n].fill(T::ZERO);
@@ -736,13 +729,10 @@ pub fn lit_block<T: Element>(
             };
             T::dispatch(isa, job);
         } else {
-            for r in 0..n {
-                let b = blocked_by(st, r, &|o, D| {
-                    let probe = Probe::new(scene, o, D, t_max);
-                    sc.ids.iter().any(|&id| probe.blocked_by(scene, id))
-                });
-                st.blocked[r] = as_t(b);
-            }
+            st.test_one_at_a_time(|o, D| {
+                let probe = Probe::new(scene, o, D, t_max);
+                sc.ids.iter().any(|&id| probe.blocked_by(scene, id))
+            });
         }
         traced += trace_start.elapsed();
         for (mask, &b) in st.mask[..n].iter_mut().zip(&st.blocked[..n]) {

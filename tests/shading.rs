@@ -918,7 +918,7 @@ fn the_lanes_set_up_shadow_rays_as_the_scalar_code_does() {
         let mut D = [vec![T::ZERO; n], vec![T::ZERO; n], vec![T::ZERO; n]];
         let mut sends = vec![T::ZERO; n];
         let [D0, D1, D2] = &mut D;
-        let (faced, undecided) = f64::dispatch(
+        let undecided = f64::dispatch(
             isa,
             TowardsPoint {
                 location: location.to_array(),
@@ -947,7 +947,7 @@ fn the_lanes_set_up_shadow_rays_as_the_scalar_code_does() {
             left += usize::from(faces.is_none());
         }
         let yes = expect.iter().filter(|(f, _)| *f == Some(true)).count();
-        assert_eq!((faced, undecided), (yes, left > 0), "{}", isa.name());
+        assert_eq!(undecided, left > 0, "{}", isa.name());
         (yes, left)
     }
     fn offsets<T: Element>(isa: Isa, X: f64) -> usize {

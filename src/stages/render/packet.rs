@@ -630,13 +630,13 @@ pub struct TowardsPoint<'a, T: Real> {
 }
 
 impl<T: Real> LaneJob<f64> for TowardsPoint<'_, T> {
-    /// How many hits `faces_point` sends a ray from, and whether it left some undecided.
-    type Output = (usize, bool);
+    /// Whether `faces_point` left some hit undecided.
+    type Output = bool;
 
     /// `t = ℓ − p`, `t·t`, `N·t` and `Σ|Nᵢtᵢ|` as `faces_point` evaluates them (glam's
     /// `dot` is `(x + y) + z`), its three bounds, and `ℓ − o`, a packet of hits at a time.
     #[inline(always)]
-    fn run<L: Lanes<Elem = f64>>(self) -> (usize, bool) {
+    fn run<L: Lanes<Elem = f64>>(self) -> bool {
         use crate::shading::{TWO_TO_200, TWO_TO_MINUS_49, TWO_TO_MINUS_100, TWO_TO_MINUS_200};
         let TowardsPoint {
             location,
@@ -650,7 +650,6 @@ impl<T: Real> LaneJob<f64> for TowardsPoint<'_, T> {
         let l: [L; 3] = each3!(k => s(location[k]));
         let (zero, one) = (s(0.0), s(1.0));
         let mut undecided = zero.lt(zero);
-        let mut count = zero;
         let w = L::WIDTH;
         let mut lanes = [0.0; MAX_LANES];
         for c in 0..sends.len() / w {
@@ -667,9 +666,7 @@ impl<T: Real> LaneJob<f64> for TowardsPoint<'_, T> {
                 & s(TWO_TO_MINUS_100).le(a)
                 & abs_lanes(st).gt(s(TWO_TO_MINUS_49) * a);
             undecided = undecided | !decided;
-            let yes = L::select(decided & st.gt(zero), one, zero);
-            count = count + yes;
-            yes.store(&mut lanes);
+            L::select(decided & st.gt(zero), one, zero).store(&mut lanes);
             for (x, &y) in sends[start..start + w].iter_mut().zip(&lanes) {
                 *x = T::from_f64(y);
             }
@@ -680,8 +677,7 @@ impl<T: Real> LaneJob<f64> for TowardsPoint<'_, T> {
                 }
             }
         }
-        count.store(&mut lanes);
-        (lanes[..w].iter().sum::<f64>() as usize, undecided.any())
+        undecided.any()
     }
 }
 
